@@ -1,0 +1,91 @@
+//! ASTM E57 via the `e57` crate: every scan (`data3D` entry) of the file, each
+//! with its pose applied; Cartesian or spherical coordinates (spherical are
+//! converted to Cartesian in the scan frame before the pose); points whose
+//! coordinate is flagged invalid or is only a direction (invalid state 1 or 2)
+//! are skipped and counted.
+//!
+//! Viewpoints: a scan's scanner position is the origin of its local frame, so
+//! its pose translation in file coordinates. It is recorded as the scan's
+//! viewpoint when the scan is evidently a scan from one station: it has a pose
+//! or spherical coordinates. A scan with neither (a converted mesh or a merged
+//! cloud, like the libE57 reference bunny, whose local origin is just a point
+//! below the model) records no viewpoint, so orientation falls back to the
+//! viewpoint-free method instead of being pointed at an arbitrary origin.
+//!
+//! Colour: normalized by the scan's colour limits to 0..1, then to 0..255. It is
+//! kept only if every scan has colour; a point whose colour is flagged invalid
+//! gets mid grey. Intensity is not turned into colour.
+
+use std::path::Path;
+
+use e57::{CartesianCoordinate, E57Reader};
+
+use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+
+pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+    let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
+    let e57_err = |what: &str, e: e57::Error| malformed(path, format!("E57 {what}: {e}"));
+    let mut reader = E57Reader::new(std::io::BufReader::with_capacity(1 << 20, file))
+        .map_err(|e| e57_err("file", e))?;
+    let scans = reader.pointclouds();
+    let all_color = !scans.is_empty() && scans.iter().all(|s| s.has_color());
+    let total: u64 = scans.iter().map(|s| s.records).sum();
+    let mut points = Points::with_capacity(total.min(1 << 28) as usize, all_color);
+    let mut viewpoints = Vec::new();
+    let mut vindex: Vec<u32> = Vec::new();
+    let mut any_viewpoint = false;
+    let mut done = 0u64;
+    for (si, scan) in scans.iter().enumerate() {
+        let name = scan.name.clone().unwrap_or_else(|| format!("#{si}"));
+        let viewpoint = (scan.transform.is_some() || scan.has_spherical()).then(|| {
+            let t = scan.transform.clone().unwrap_or_default().translation;
+            [t.x, t.y, t.z]
+        });
+        let vi = match viewpoint {
+            Some(v) => {
+                any_viewpoint = true;
+                viewpoints.push(v);
+                u32::try_from(viewpoints.len() - 1).unwrap_or(u32::MAX)
+            }
+            None => u32::MAX,
+        };
+        let mut iter = reader
+            .pointcloud_simple(scan)
+            .map_err(|e| e57_err(&format!("scan {name}"), e))?;
+        iter.apply_pose(true);
+        iter.spherical_to_cartesian(true);
+        iter.intensity_to_color(false);
+        iter.normalize_color(true);
+        let before = points.positions.len();
+        for (i, p) in iter.enumerate() {
+            let p = p.map_err(|e| e57_err(&format!("scan {name} point {i}"), e))?;
+            match p.cartesian {
+                CartesianCoordinate::Valid { x, y, z } => {
+                    let c = all_color.then(|| match &p.color {
+                        Some(c) => [ch(c.red), ch(c.green), ch(c.blue), 255],
+                        None => [128, 128, 128, 255],
+                    });
+                    points.push([x, y, z], c);
+                }
+                _ => points.skipped += 1,
+            }
+            if i % (1 << 18) == 0 {
+                progress(done + i as u64, total);
+            }
+        }
+        vindex.extend(std::iter::repeat_n(vi, points.positions.len() - before));
+        done += scan.records;
+        progress(done, total);
+    }
+    let mut cloud = points.into_cloud(all_color);
+    if any_viewpoint {
+        cloud.viewpoints = viewpoints;
+        cloud.viewpoint_index = Some(vindex);
+    }
+    Ok(cloud)
+}
+
+#[inline]
+fn ch(v: f32) -> u8 {
+    if v.is_nan() { 0 } else { (v * 255.0).round().clamp(0.0, 255.0) as u8 }
+}

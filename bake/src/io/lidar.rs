@@ -1,0 +1,91 @@
+//! LAS 1.0-1.4 and LAZ (including COPC files, read as plain LAZ) via the `las` crate.
+//!
+//! Coordinates are the scaled integers decoded in f64 (`raw * scale + offset`),
+//! so georeferenced files with large offsets keep their full precision here.
+//! Colour: LAS stores 16-bit RGB. It is mapped to 8 bits with `>> 8`, except
+//! when every value in the file is <= 255 (software that writes 8-bit colour
+//! into the 16-bit fields), in which case the values are kept as they are.
+
+use std::path::Path;
+
+use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+
+/// Points decoded per `fill_points` call.
+const BATCH: u64 = 1 << 20;
+
+pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+    let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
+    let las_err = |e: las::Error| malformed(path, format!("not a valid LAS/LAZ file: {e}"));
+    let mut reader = las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file))
+        .map_err(las_err)?;
+    let header = reader.header();
+    let total = header.number_of_points();
+    let has_color = header.point_format().has_color;
+    let mut points = Points::with_capacity(total.min(1 << 28) as usize, false);
+    let mut rgb16: Vec<[u16; 3]> = Vec::new();
+    if has_color {
+        rgb16.reserve(total.min(1 << 28) as usize);
+    }
+    let mut batch = las::PointDataBuilder::new().for_header(header).build();
+    let mut done = 0u64;
+    while done < total {
+        let n = reader
+            .fill_points(BATCH.min(total - done), &mut batch)
+            .map_err(|e| malformed(path, format!("LAS/LAZ point {done}: {e}")))?;
+        if n == 0 {
+            return Err(malformed(
+                path,
+                format!("truncated: the header declares {total} points but the data ends after {done}"),
+            ));
+        }
+        let before = points.positions.len();
+        for ((x, y), z) in batch.x().zip(batch.y()).zip(batch.z()) {
+            points.push([x, y, z], None);
+        }
+        if has_color && let Some(rgb) = batch.rgb() {
+            // Keep colours aligned with the kept (finite) positions. LAS coordinates
+            // are scaled integers, so they are always finite unless the header's
+            // scale/offset are not; then drop colours of the skipped points too.
+            if points.positions.len() - before == n as usize {
+                rgb16.extend(rgb.map(|(r, g, b)| [r, g, b]));
+            } else {
+                for (((x, y), z), (r, g, b)) in batch.x().zip(batch.y()).zip(batch.z()).zip(rgb) {
+                    if x.is_finite() && y.is_finite() && z.is_finite() {
+                        rgb16.push([r, g, b]);
+                    }
+                }
+            }
+        }
+        done += n;
+        progress(done, total);
+    }
+    let mut cloud = points.into_cloud(false);
+    if has_color {
+        cloud.colors = Some(rgb16_to_rgba8(&rgb16));
+    }
+    Ok(cloud)
+}
+
+/// 16-bit LAS RGB to RGBA8: `>> 8`, unless every channel is <= 255 (8-bit data
+/// stored in the 16-bit fields), then kept as is.
+pub(crate) fn rgb16_to_rgba8(rgb: &[[u16; 3]]) -> Vec<[u8; 4]> {
+    let eight_bit = rgb.iter().all(|c| c.iter().all(|&v| v <= 255));
+    let shift = if eight_bit { 0 } else { 8 };
+    rgb.iter()
+        .map(|c| [(c[0] >> shift) as u8, (c[1] >> shift) as u8, (c[2] >> shift) as u8, 255])
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colour_depth_detection() {
+        assert_eq!(rgb16_to_rgba8(&[[255, 0, 17]]), vec![[255, 0, 17, 255]]);
+        assert_eq!(
+            rgb16_to_rgba8(&[[65535, 256, 17], [0, 0, 0]]),
+            vec![[255, 1, 0, 255], [0, 0, 0, 255]]
+        );
+    }
+}

@@ -1,0 +1,377 @@
+//! Point-cloud readers: PLY, XYZ/PTS/TXT, LAS/LAZ, E57, PCD.
+//!
+//! Contract shared by every reader: positions come out in f64 world
+//! coordinates (the pipeline subtracts a local origin before anything becomes
+//! f32); invalid points (NaN/Inf, or flagged invalid by the format) are
+//! skipped and counted, never returned; colour is returned when the file has it.
+
+use std::path::{Path, PathBuf};
+
+mod e57scan;
+mod lidar;
+mod pcd;
+mod ply;
+mod text;
+mod text_util;
+
+/// Which reader to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InputFormat {
+    /// Stanford PLY (ascii, binary little- and big-endian).
+    Ply,
+    /// Text: XYZ, PTS (count line skipped), TXT; whitespace or comma separated.
+    Xyz,
+    /// ASPRS LAS 1.0-1.4 and LAZ.
+    Las,
+    /// ASTM E57 (every scan, pose applied).
+    E57,
+    /// PCL PCD 0.7 (ascii, binary, binary_compressed).
+    Pcd,
+}
+
+/// A point cloud read from one or more files.
+#[derive(Clone, Debug, Default)]
+pub struct PointCloud {
+    /// Point positions, f64 world coordinates.
+    pub positions: Vec<[f64; 3]>,
+    /// Per-point RGBA8 colour, when the source has colour (same length as `positions`).
+    pub colors: Option<Vec<[u8; 4]>>,
+    /// Per-point index into `viewpoints` (scanner position known per scan), same length as `positions`.
+    pub viewpoint_index: Option<Vec<u32>>,
+    /// Known scanner positions (f64 world coordinates).
+    pub viewpoints: Vec<[f64; 3]>,
+    /// Points skipped because a coordinate was NaN/Inf or the format flagged them invalid.
+    pub skipped_invalid: u64,
+    /// The files read, in order.
+    pub sources: Vec<PathBuf>,
+}
+
+/// An input file that could not be read. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum InputError {
+    /// I/O error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The file's extension names no supported format and `--format` was not given.
+    #[error("{path}: unknown input format (extension {ext:?}); supported: .ply .xyz .pts .txt .las .laz .e57 .pcd, or pass --format")]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+        /// Its extension.
+        ext: String,
+    },
+    /// The file is malformed; `what` says how and where (line, byte offset, element).
+    #[error("{path}: {what}")]
+    Malformed {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        what: String,
+    },
+}
+
+impl InputFormat {
+    /// Guess from the extension (case-insensitive).
+    pub fn from_path(path: &Path) -> Result<Self, InputError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        Ok(match ext.as_str() {
+            "ply" => Self::Ply,
+            "xyz" | "pts" | "txt" | "csv" => Self::Xyz,
+            "las" | "laz" => Self::Las,
+            "e57" => Self::E57,
+            "pcd" => Self::Pcd,
+            _ => {
+                return Err(InputError::UnknownFormat {
+                    path: path.to_path_buf(),
+                    ext,
+                })
+            }
+        })
+    }
+}
+
+/// Progress callback of a reader: `(bytes or points done, total)`; called now and then, cheaply.
+pub type ReadProgress<'a> = &'a (dyn Fn(u64, u64) + Sync);
+
+
+impl InputFormat {
+    /// All formats, for help texts and CLI value lists.
+    pub const ALL: [InputFormat; 5] = [Self::Ply, Self::Xyz, Self::Las, Self::E57, Self::Pcd];
+
+    /// The short lower-case name used by `--format` (`ply`, `xyz`, `las`, `e57`, `pcd`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ply => "ply",
+            Self::Xyz => "xyz",
+            Self::Las => "las",
+            Self::E57 => "e57",
+            Self::Pcd => "pcd",
+        }
+    }
+
+    /// Recognize a format from the first bytes of a file by its magic / header
+    /// keywords. Text point lists (XYZ) have no magic and give `None`.
+    pub fn sniff(head: &[u8]) -> Option<Self> {
+        if head.starts_with(b"ply\n") || head.starts_with(b"ply\r\n") {
+            return Some(Self::Ply);
+        }
+        if head.starts_with(b"LASF") {
+            return Some(Self::Las);
+        }
+        if head.starts_with(b"ASTM-E57") {
+            return Some(Self::E57);
+        }
+        // PCD: optional '#' comment lines, then VERSION or FIELDS.
+        for (_, line) in text_util::lines(head) {
+            let line = line.trim_ascii();
+            if line.is_empty() {
+                continue;
+            }
+            if line.starts_with(b"#") {
+                if line.windows(4).any(|w| w == b".PCD") {
+                    return Some(Self::Pcd);
+                }
+                continue;
+            }
+            if line.starts_with(b"VERSION") || line.starts_with(b"FIELDS") {
+                return Some(Self::Pcd);
+            }
+            break;
+        }
+        None
+    }
+}
+
+impl std::fmt::Display for InputFormat {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for InputFormat {
+    type Err = String;
+    /// Parse a `--format` value: `ply`, `xyz` (also `pts`, `txt`, `csv`),
+    /// `las` (also `laz`), `e57`, `pcd`; case-insensitive.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s.to_ascii_lowercase().as_str() {
+            "ply" => Self::Ply,
+            "xyz" | "pts" | "txt" | "csv" => Self::Xyz,
+            "las" | "laz" => Self::Las,
+            "e57" => Self::E57,
+            "pcd" => Self::Pcd,
+            _ => {
+                return Err(format!(
+                    "unknown input format {s:?}; expected one of ply, xyz, las, e57, pcd"
+                ));
+            }
+        })
+    }
+}
+
+pub(crate) fn malformed(path: &Path, what: impl Into<String>) -> InputError {
+    InputError::Malformed {
+        path: path.to_path_buf(),
+        what: what.into(),
+    }
+}
+
+pub(crate) fn io_error(path: &Path, source: std::io::Error) -> InputError {
+    InputError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Read a whole file. The readers parse an in-memory buffer (a page-cache
+/// copy runs at several GB/s, far ahead of parsing); no `unsafe` mmap needed.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, InputError> {
+    std::fs::read(path).map_err(|e| io_error(path, e))
+}
+
+/// Points decoded by one reader or one parallel block of it.
+#[derive(Default)]
+pub(crate) struct Points {
+    pub positions: Vec<[f64; 3]>,
+    /// Empty when the source has no colour, else one per position.
+    pub colors: Vec<[u8; 4]>,
+    pub skipped: u64,
+}
+
+impl Points {
+    pub(crate) fn with_capacity(n: usize, color: bool) -> Self {
+        Points {
+            positions: Vec::with_capacity(n),
+            colors: if color { Vec::with_capacity(n) } else { Vec::new() },
+            skipped: 0,
+        }
+    }
+
+    /// Keep a point if all its coordinates are finite, else count it as skipped.
+    #[inline]
+    pub(crate) fn push(&mut self, p: [f64; 3], color: Option<[u8; 4]>) {
+        if p.iter().all(|c| c.is_finite()) {
+            self.positions.push(p);
+            if let Some(c) = color {
+                self.colors.push(c);
+            }
+        } else {
+            self.skipped += 1;
+        }
+    }
+
+    /// Concatenate blocks in order.
+    pub(crate) fn concat(blocks: Vec<Points>) -> Points {
+        let n: usize = blocks.iter().map(|b| b.positions.len()).sum();
+        let nc: usize = blocks.iter().map(|b| b.colors.len()).sum();
+        let mut out = Points {
+            positions: Vec::with_capacity(n),
+            colors: Vec::with_capacity(nc),
+            skipped: 0,
+        };
+        for b in blocks {
+            out.positions.extend_from_slice(&b.positions);
+            out.colors.extend_from_slice(&b.colors);
+            out.skipped += b.skipped;
+        }
+        out
+    }
+
+    /// Into a single-source cloud (no viewpoint).
+    pub(crate) fn into_cloud(self, has_color: bool) -> PointCloud {
+        debug_assert!(!has_color || self.colors.len() == self.positions.len());
+        PointCloud {
+            positions: self.positions,
+            colors: has_color.then_some(self.colors),
+            viewpoint_index: None,
+            viewpoints: Vec::new(),
+            skipped_invalid: self.skipped,
+            sources: Vec::new(),
+        }
+    }
+}
+
+/// Read one file; `format` overrides the guess from the extension.
+///
+/// Without `format`, a file whose content is recognizably another format than
+/// its extension says (for example a PLY renamed `.las`) is rejected with an
+/// error naming both. With `format`, the chosen reader runs and reports what
+/// it finds wrong.
+pub fn read(
+    path: &Path,
+    format: Option<InputFormat>,
+    progress: ReadProgress<'_>,
+) -> Result<PointCloud, InputError> {
+    let fmt = match format {
+        Some(f) => f,
+        None => InputFormat::from_path(path)?,
+    };
+    let head = read_head(path, 4096)?;
+    if format.is_none()
+        && let Some(actual) = InputFormat::sniff(&head)
+        && actual != fmt
+    {
+        return Err(malformed(
+            path,
+            format!(
+                "the extension says {fmt} but the content is {actual} (starts with {:?}); \
+                 rename the file or pass --format {actual}",
+                String::from_utf8_lossy(&head[..head.len().min(8)])
+            ),
+        ));
+    }
+    let mut cloud = match fmt {
+        InputFormat::Ply => ply::read(path, progress)?,
+        InputFormat::Xyz => text::read(path, progress)?,
+        InputFormat::Las => lidar::read(path, progress)?,
+        InputFormat::E57 => e57scan::read(path, progress)?,
+        InputFormat::Pcd => pcd::read(path, progress)?,
+    };
+    cloud.sources = vec![path.to_path_buf()];
+    Ok(cloud)
+}
+
+fn read_head(path: &Path, n: usize) -> Result<Vec<u8>, InputError> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
+    let mut head = Vec::with_capacity(n);
+    f.by_ref()
+        .take(n as u64)
+        .read_to_end(&mut head)
+        .map_err(|e| io_error(path, e))?;
+    Ok(head)
+}
+
+/// Read several files and merge them into one cloud, keeping each point's own viewpoint
+/// (a file without a known scanner position contributes no viewpoint for its points: the
+/// merged `viewpoint_index` uses `u32::MAX` for those). Colour is kept only if every file has it.
+///
+/// Progress is reported in bytes over all files together.
+pub fn read_all(
+    paths: &[PathBuf],
+    format: Option<InputFormat>,
+    progress: ReadProgress<'_>,
+) -> Result<PointCloud, InputError> {
+    let sizes: Vec<u64> = paths
+        .iter()
+        .map(|p| std::fs::metadata(p).map(|m| m.len().max(1)).map_err(|e| io_error(p, e)))
+        .collect::<Result<_, _>>()?;
+    let total: u64 = sizes.iter().sum();
+    let mut merged = PointCloud::default();
+    let mut all_color = true;
+    let mut any_viewpoint = false;
+    let mut clouds = Vec::with_capacity(paths.len());
+    let mut offset = 0u64;
+    for (path, &size) in paths.iter().zip(&sizes) {
+        let per_file = move |done: u64, of: u64| {
+            let frac = if of == 0 { 1.0 } else { (done as f64 / of as f64).min(1.0) };
+            progress(offset + (frac * size as f64) as u64, total);
+        };
+        let cloud = read(path, format, &per_file)?;
+        offset += size;
+        progress(offset, total);
+        all_color &= cloud.colors.is_some();
+        any_viewpoint |= cloud.viewpoint_index.is_some();
+        clouds.push(cloud);
+    }
+    if clouds.len() == 1 {
+        let mut c = clouds.pop().unwrap_or_default();
+        if !all_color {
+            c.colors = None;
+        }
+        return Ok(c);
+    }
+    let n: usize = clouds.iter().map(|c| c.positions.len()).sum();
+    merged.positions.reserve_exact(n);
+    let mut colors = all_color.then(|| Vec::with_capacity(n));
+    let mut vindex = any_viewpoint.then(|| Vec::with_capacity(n));
+    for c in clouds {
+        let base = u32::try_from(merged.viewpoints.len()).unwrap_or(u32::MAX);
+        if let Some(vi) = vindex.as_mut() {
+            match &c.viewpoint_index {
+                Some(idx) => vi.extend(idx.iter().map(|&i| {
+                    if i == u32::MAX { u32::MAX } else { base.saturating_add(i) }
+                })),
+                None => vi.extend(std::iter::repeat_n(u32::MAX, c.positions.len())),
+            }
+        }
+        merged.viewpoints.extend_from_slice(&c.viewpoints);
+        if let (Some(out), Some(cc)) = (colors.as_mut(), &c.colors) {
+            out.extend_from_slice(cc);
+        }
+        merged.positions.extend_from_slice(&c.positions);
+        merged.skipped_invalid += c.skipped_invalid;
+        merged.sources.extend(c.sources);
+    }
+    merged.colors = colors;
+    merged.viewpoint_index = vindex;
+    Ok(merged)
+}

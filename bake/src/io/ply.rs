@@ -1,0 +1,626 @@
+//! Stanford PLY reader: ascii, binary_little_endian, binary_big_endian.
+//!
+//! Hand-written rather than `ply-rs-bw` (4.x): that crate reads a line into a
+//! `String` per element and builds a key map (or calls a property-access trait
+//! once per property) per element, on one thread, so each vertex costs several
+//! allocations and dynamic calls. PLY's grammar is a dozen header keywords, and
+//! the hot path here is trivial: the binary vertex element with a fixed stride
+//! is decoded straight from the file buffer in parallel blocks (memory-bandwidth
+//! bound), and ASCII lines are tokenized in place in parallel newline-aligned
+//! blocks with no per-line allocation. Everything the crate would add (a generic
+//! element model) is exactly what we skip.
+//!
+//! Supported: any element order; extra properties and elements (faces,
+//! `range_grid`, `tristrips`, list properties anywhere, including in the vertex
+//! element) are skipped; unknown header lines (`obj_info`, `comment`, other
+//! vendor keywords) are ignored; `x y z` of any scalar type; colour from
+//! `red green blue [alpha]` (also `r g b a` and `diffuse_*`): integer types are
+//! taken as 0..255 (`ushort` as 0..65535, mapped with `>> 8`), float types as
+//! 0..1. Every declared element must be fully present in the data: a truncated
+//! file is an error naming the element and the instance where the data ends.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+
+use super::text_util::{self, BLOCK_BYTES};
+use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "char" | "int8" => Self::I8,
+            "uchar" | "uint8" => Self::U8,
+            "short" | "int16" => Self::I16,
+            "ushort" | "uint16" => Self::U16,
+            "int" | "int32" => Self::I32,
+            "uint" | "uint32" => Self::U32,
+            "float" | "float32" => Self::F32,
+            "double" | "float64" => Self::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Self::I8 | Self::U8 => 1,
+            Self::I16 | Self::U16 => 2,
+            Self::I32 | Self::U32 | Self::F32 => 4,
+            Self::F64 => 8,
+        }
+    }
+
+    /// Decode one value; `b` must hold at least `self.size()` bytes.
+    #[inline]
+    fn read(self, b: &[u8], be: bool) -> f64 {
+        #[inline]
+        fn arr<const N: usize>(b: &[u8], be: bool) -> [u8; N] {
+            let mut a = [0u8; N];
+            a.copy_from_slice(&b[..N]);
+            if be {
+                a.reverse();
+            }
+            a
+        }
+        match self {
+            Self::I8 => f64::from(b[0] as i8),
+            Self::U8 => f64::from(b[0]),
+            Self::I16 => f64::from(i16::from_le_bytes(arr(b, be))),
+            Self::U16 => f64::from(u16::from_le_bytes(arr(b, be))),
+            Self::I32 => f64::from(i32::from_le_bytes(arr(b, be))),
+            Self::U32 => f64::from(u32::from_le_bytes(arr(b, be))),
+            Self::F32 => f64::from(f32::from_le_bytes(arr(b, be))),
+            Self::F64 => f64::from_le_bytes(arr(b, be)),
+        }
+    }
+
+    /// A colour channel of this type as 0..255.
+    #[inline]
+    fn to_channel(self, v: f64) -> u8 {
+        let v = match self {
+            Self::F32 | Self::F64 => v * 255.0,
+            Self::U16 => (v as u32 >> 8) as f64,
+            _ => v,
+        };
+        if v.is_nan() { 0 } else { v.round().clamp(0.0, 255.0) as u8 }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    Scalar(Scalar),
+    List { count: Scalar, item: Scalar },
+}
+
+#[derive(Clone, Debug)]
+struct Property {
+    name: String,
+    kind: Kind,
+}
+
+#[derive(Clone, Debug)]
+struct Element {
+    name: String,
+    count: u64,
+    props: Vec<Property>,
+}
+
+impl Element {
+    /// Bytes per instance when all properties are scalars.
+    fn fixed_stride(&self) -> Option<usize> {
+        self.props
+            .iter()
+            .map(|p| match p.kind {
+                Kind::Scalar(s) => Some(s.size()),
+                Kind::List { .. } => None,
+            })
+            .sum()
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Ascii,
+    BinaryLe,
+    BinaryBe,
+}
+
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    /// Byte offset of the first data byte (just after `end_header\n`).
+    data_start: usize,
+}
+
+fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
+    if !(data.starts_with(b"ply\n") || data.starts_with(b"ply\r\n")) {
+        return Err(malformed(
+            path,
+            format!(
+                "not a PLY file: it must start with the line \"ply\" (starts with {:?})",
+                String::from_utf8_lossy(&data[..data.len().min(16)])
+            ),
+        ));
+    }
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    for (lineno, (start, line)) in text_util::lines(data).enumerate().skip(1) {
+        let lineno = lineno + 1;
+        let text = String::from_utf8_lossy(line);
+        let mut words = text.split_ascii_whitespace();
+        let Some(keyword) = words.next() else {
+            continue;
+        };
+        let bad = |what: &str| malformed(path, format!("header line {lineno}: {what}: {text:?}"));
+        match keyword {
+            "format" => {
+                encoding = Some(match words.next() {
+                    Some("ascii") => Encoding::Ascii,
+                    Some("binary_little_endian") => Encoding::BinaryLe,
+                    Some("binary_big_endian") => Encoding::BinaryBe,
+                    _ => return Err(bad("unknown format")),
+                });
+            }
+            "element" => {
+                let (Some(name), Some(count)) = (words.next(), words.next()) else {
+                    return Err(bad("expected `element NAME COUNT`"));
+                };
+                let count: u64 = count.parse().map_err(|_| bad("bad element count"))?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    props: Vec::new(),
+                });
+            }
+            "property" => {
+                let Some(el) = elements.last_mut() else {
+                    return Err(bad("property before any element"));
+                };
+                let ty = words.next().ok_or_else(|| bad("expected a property type"))?;
+                let kind = if ty == "list" {
+                    let count = words.next().and_then(Scalar::parse);
+                    let item = words.next().and_then(Scalar::parse);
+                    match (count, item) {
+                        (Some(count), Some(item))
+                            if !matches!(count, Scalar::F32 | Scalar::F64) =>
+                        {
+                            Kind::List { count, item }
+                        }
+                        _ => return Err(bad("bad list property types")),
+                    }
+                } else {
+                    Kind::Scalar(Scalar::parse(ty).ok_or_else(|| bad("unknown property type"))?)
+                };
+                let name = words.next().ok_or_else(|| bad("property without a name"))?;
+                el.props.push(Property {
+                    name: name.to_string(),
+                    kind,
+                });
+            }
+            "end_header" => {
+                let mut data_start = start + line.len();
+                // Skip the line end exactly ("\n" or "\r\n"); binary data follows.
+                if data.get(data_start) == Some(&b'\r') {
+                    data_start += 1;
+                }
+                if data.get(data_start) == Some(&b'\n') {
+                    data_start += 1;
+                }
+                let encoding = encoding
+                    .ok_or_else(|| malformed(path, "PLY header has no `format` line"))?;
+                return Ok(Header {
+                    encoding,
+                    elements,
+                    data_start,
+                });
+            }
+            // comment, obj_info and vendor extensions carry nothing we need.
+            _ => {}
+        }
+    }
+    Err(malformed(path, "PLY header has no `end_header` line (file truncated or not PLY)"))
+}
+
+/// Slots of the wanted vertex properties.
+const X: usize = 0;
+const R: usize = 3;
+const A: usize = 6;
+
+struct VertexLayout {
+    /// For each vertex property, the slot (x y z r g b a) it fills.
+    slot: Vec<Option<usize>>,
+    /// Type of each slot's property.
+    ty: [Scalar; 7],
+    has_color: bool,
+    has_alpha: bool,
+}
+
+fn vertex_layout(path: &Path, el: &Element) -> Result<VertexLayout, InputError> {
+    let names: [&[&str]; 7] = [
+        &["x"],
+        &["y"],
+        &["z"],
+        &["red", "r", "diffuse_red"],
+        &["green", "g", "diffuse_green"],
+        &["blue", "b", "diffuse_blue"],
+        &["alpha", "a", "diffuse_alpha"],
+    ];
+    let mut slot = vec![None; el.props.len()];
+    let mut ty = [Scalar::F32; 7];
+    let mut found = [false; 7];
+    for (pi, p) in el.props.iter().enumerate() {
+        let Some(s) = names.iter().position(|n| n.contains(&p.name.as_str())) else {
+            continue;
+        };
+        if found[s] {
+            continue;
+        }
+        match p.kind {
+            Kind::Scalar(t) => {
+                slot[pi] = Some(s);
+                ty[s] = t;
+                found[s] = true;
+            }
+            Kind::List { .. } if s < R => {
+                return Err(malformed(
+                    path,
+                    format!("vertex property {:?} is a list, expected a scalar", p.name),
+                ));
+            }
+            Kind::List { .. } => {}
+        }
+    }
+    for (s, n) in ["x", "y", "z"].iter().enumerate() {
+        if !found[s] {
+            return Err(malformed(
+                path,
+                format!("the vertex element has no {n:?} property"),
+            ));
+        }
+    }
+    Ok(VertexLayout {
+        slot,
+        ty,
+        has_color: found[R] && found[R + 1] && found[R + 2],
+        has_alpha: found[A],
+    })
+}
+
+impl VertexLayout {
+    #[inline]
+    fn emit(&self, vals: &[f64; 7], out: &mut Points) {
+        let p = [vals[X], vals[X + 1], vals[X + 2]];
+        let c = self.has_color.then(|| {
+            let a = if self.has_alpha {
+                self.ty[A].to_channel(vals[A])
+            } else {
+                255
+            };
+            [
+                self.ty[R].to_channel(vals[R]),
+                self.ty[R + 1].to_channel(vals[R + 1]),
+                self.ty[R + 2].to_channel(vals[R + 2]),
+                a,
+            ]
+        });
+        out.push(p, c);
+    }
+}
+
+pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+    let data = super::read_bytes(path)?;
+    let header = parse_header(path, &data)?;
+    let vi = header
+        .elements
+        .iter()
+        .position(|e| e.name == "vertex")
+        .ok_or_else(|| malformed(path, "the PLY header declares no `vertex` element"))?;
+    let layout = vertex_layout(path, &header.elements[vi])?;
+    let total = data.len() as u64;
+    let points = match header.encoding {
+        Encoding::Ascii => read_ascii(path, &data, &header, vi, &layout, progress)?,
+        e => read_binary(path, &data, &header, vi, &layout, e == Encoding::BinaryBe, progress)?,
+    };
+    progress(total, total);
+    Ok(points.into_cloud(layout.has_color))
+}
+
+fn truncated(path: &Path, el: &Element, index: u64, offset: usize) -> InputError {
+    malformed(
+        path,
+        format!(
+            "truncated: element {:?} declares {} instances but the data ends in instance {} \
+             (byte offset {offset})",
+            el.name, el.count, index
+        ),
+    )
+}
+
+/// Skip one binary instance of `el` at `pos`; `None` when the data ends inside it.
+fn skip_binary(el: &Element, data: &[u8], mut pos: usize, be: bool) -> Option<Result<usize, String>> {
+    for p in &el.props {
+        match p.kind {
+            Kind::Scalar(s) => pos += s.size(),
+            Kind::List { count, item } => {
+                let b = data.get(pos..pos + count.size())?;
+                let n = count.read(b, be);
+                if n < 0.0 {
+                    return Some(Err(format!("negative list length {n} in property {:?}", p.name)));
+                }
+                pos += count.size() + n as usize * item.size();
+            }
+        }
+        if pos > data.len() {
+            return None;
+        }
+    }
+    Some(Ok(pos))
+}
+
+fn skip_binary_element(path: &Path, el: &Element, data: &[u8], pos: usize, be: bool) -> Result<usize, InputError> {
+    if let Some(stride) = el.fixed_stride() {
+        let need = (stride as u128) * u128::from(el.count);
+        let have = (data.len() - pos) as u128;
+        if need > have {
+            let index = if stride == 0 { 0 } else { (have / stride as u128) as u64 };
+            return Err(truncated(path, el, index, data.len()));
+        }
+        return Ok(pos + need as usize);
+    }
+    let mut pos = pos;
+    for i in 0..el.count {
+        match skip_binary(el, data, pos, be) {
+            None => return Err(truncated(path, el, i, data.len())),
+            Some(Err(what)) => {
+                return Err(malformed(
+                    path,
+                    format!("element {:?} instance {i} (byte offset {pos}): {what}", el.name),
+                ));
+            }
+            Some(Ok(next)) => pos = next,
+        }
+    }
+    Ok(pos)
+}
+
+fn read_binary(
+    path: &Path,
+    data: &[u8],
+    header: &Header,
+    vi: usize,
+    layout: &VertexLayout,
+    be: bool,
+    progress: ReadProgress<'_>,
+) -> Result<Points, InputError> {
+    let mut pos = header.data_start;
+    for el in &header.elements[..vi] {
+        pos = skip_binary_element(path, el, data, pos, be)?;
+    }
+    let el = &header.elements[vi];
+    let total = data.len() as u64;
+    let points = if let Some(stride) = el.fixed_stride() {
+        let end = skip_binary_element(path, el, data, pos, be)?;
+        // Byte offset of each slot's property within an instance.
+        let mut offsets: Vec<(usize, usize, Scalar)> = Vec::new();
+        let mut off = 0;
+        for (pi, p) in el.props.iter().enumerate() {
+            if let (Kind::Scalar(s), Some(slot)) = (p.kind, layout.slot[pi]) {
+                offsets.push((slot, off, s));
+            }
+            if let Kind::Scalar(s) = p.kind {
+                off += s.size();
+            }
+        }
+        let body = &data[pos..end];
+        let done = AtomicU64::new(pos as u64);
+        let per_block = (BLOCK_BYTES / stride.max(1)).max(1) * stride.max(1);
+        let blocks: Vec<Points> = if stride == 0 {
+            Vec::new()
+        } else {
+            body.par_chunks(per_block)
+                .map(|block| {
+                    let mut out = Points::with_capacity(block.len() / stride, layout.has_color);
+                    let mut vals = [0.0f64; 7];
+                    for inst in block.chunks_exact(stride) {
+                        for &(slot, off, s) in &offsets {
+                            vals[slot] = s.read(&inst[off..], be);
+                        }
+                        layout.emit(&vals, &mut out);
+                    }
+                    let d = done.fetch_add(block.len() as u64, Ordering::Relaxed);
+                    progress(d + block.len() as u64, total);
+                    out
+                })
+                .collect()
+        };
+        pos = end;
+        Points::concat(blocks)
+    } else {
+        // Lists inside the vertex element: variable stride, walk sequentially.
+        let mut out = Points::with_capacity(
+            (el.count as usize).min((data.len() - pos) / 4 + 1),
+            layout.has_color,
+        );
+        let mut vals = [0.0f64; 7];
+        for i in 0..el.count {
+            let start = pos;
+            for (pi, p) in el.props.iter().enumerate() {
+                match p.kind {
+                    Kind::Scalar(s) => {
+                        let Some(b) = data.get(pos..pos + s.size()) else {
+                            return Err(truncated(path, el, i, data.len()));
+                        };
+                        if let Some(slot) = layout.slot[pi] {
+                            vals[slot] = s.read(b, be);
+                        }
+                        pos += s.size();
+                    }
+                    Kind::List { .. } => {
+                        let single = Element {
+                            name: String::new(),
+                            count: 1,
+                            props: vec![p.clone()],
+                        };
+                        match skip_binary(&single, data, pos, be) {
+                            None => return Err(truncated(path, el, i, data.len())),
+                            Some(Err(what)) => {
+                                return Err(malformed(
+                                    path,
+                                    format!("vertex {i} (byte offset {start}): {what}"),
+                                ));
+                            }
+                            Some(Ok(next)) => pos = next,
+                        }
+                    }
+                }
+            }
+            layout.emit(&vals, &mut out);
+            if i % (1 << 20) == 0 {
+                progress(pos as u64, total);
+            }
+        }
+        out
+    };
+    for el in &header.elements[vi + 1..] {
+        pos = skip_binary_element(path, el, data, pos, be)?;
+    }
+    Ok(points)
+}
+
+/// Advance over `el.count` non-blank lines starting at `pos`; the offset after them.
+fn skip_ascii_element(path: &Path, el: &Element, data: &[u8], mut pos: usize) -> Result<usize, InputError> {
+    let mut i = 0;
+    while i < el.count {
+        if pos >= data.len() {
+            return Err(truncated(path, el, i, data.len()));
+        }
+        let end = match data[pos..].iter().position(|&b| b == b'\n') {
+            Some(p) => pos + p + 1,
+            None => data.len(),
+        };
+        if !text_util::is_blank(&data[pos..end]) {
+            i += 1;
+        }
+        pos = end;
+    }
+    Ok(pos)
+}
+
+fn read_ascii(
+    path: &Path,
+    data: &[u8],
+    header: &Header,
+    vi: usize,
+    layout: &VertexLayout,
+    progress: ReadProgress<'_>,
+) -> Result<Points, InputError> {
+    let mut pos = header.data_start;
+    for el in &header.elements[..vi] {
+        pos = skip_ascii_element(path, el, data, pos)?;
+    }
+    let el = &header.elements[vi];
+    let start = pos;
+    let end = skip_ascii_element(path, el, data, pos)?;
+    let section = &data[start..end];
+    let total = data.len() as u64;
+    let done = AtomicU64::new(start as u64);
+    let blocks: Vec<Result<Points, (usize, String)>> = text_util::newline_blocks(section, BLOCK_BYTES)
+        .into_par_iter()
+        .map(|range| {
+            let block = &section[range.clone()];
+            let mut out = Points::with_capacity(block.len() / 24, layout.has_color);
+            let mut vals = [0.0f64; 7];
+            for (off, line) in text_util::lines(block) {
+                if text_util::is_blank(line) {
+                    continue;
+                }
+                let at = start + range.start + off;
+                let mut toks = text_util::ws_tokens(line);
+                for (pi, p) in el.props.iter().enumerate() {
+                    let Some(tok) = toks.next() else {
+                        return Err((at, format!("vertex line ends before property {:?}", p.name)));
+                    };
+                    match p.kind {
+                        Kind::Scalar(_) => {
+                            if let Some(slot) = layout.slot[pi] {
+                                vals[slot] = text_util::parse_f64(tok).ok_or_else(|| {
+                                    (at, format!("property {:?}: not a number: {:?}", p.name, text_util::show(tok)))
+                                })?;
+                            }
+                        }
+                        Kind::List { .. } => {
+                            let n = text_util::parse_uint(tok).ok_or_else(|| {
+                                (at, format!("list {:?}: bad length {:?}", p.name, text_util::show(tok)))
+                            })?;
+                            for _ in 0..n {
+                                if toks.next().is_none() {
+                                    return Err((at, format!("list {:?} shorter than its length {n}", p.name)));
+                                }
+                            }
+                        }
+                    }
+                }
+                layout.emit(&vals, &mut out);
+            }
+            let d = done.fetch_add(block.len() as u64, Ordering::Relaxed);
+            progress(d + block.len() as u64, total);
+            Ok(out)
+        })
+        .collect();
+    let mut ok = Vec::with_capacity(blocks.len());
+    for b in blocks {
+        match b {
+            Ok(p) => ok.push(p),
+            Err((at, what)) => {
+                return Err(malformed(
+                    path,
+                    format!("line {}: {what}", text_util::line_number(data, at)),
+                ));
+            }
+        }
+    }
+    pos = end;
+    for el in &header.elements[vi + 1..] {
+        pos = skip_ascii_element(path, el, data, pos)?;
+    }
+    Ok(Points::concat(ok))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scalar_decoding_both_endians() {
+        let v = 1234.5f32;
+        assert_eq!(Scalar::F32.read(&v.to_le_bytes(), false), 1234.5);
+        assert_eq!(Scalar::F32.read(&v.to_be_bytes(), true), 1234.5);
+        assert_eq!(Scalar::I16.read(&(-7i16).to_be_bytes(), true), -7.0);
+        assert_eq!(Scalar::U32.read(&u32::MAX.to_le_bytes(), false), f64::from(u32::MAX));
+        assert_eq!(Scalar::I8.read(&[0xFF], false), -1.0);
+    }
+
+    #[test]
+    fn channel_mapping() {
+        assert_eq!(Scalar::U8.to_channel(200.0), 200);
+        assert_eq!(Scalar::F32.to_channel(1.0), 255);
+        assert_eq!(Scalar::F32.to_channel(0.5), 128);
+        assert_eq!(Scalar::F64.to_channel(-3.0), 0);
+        assert_eq!(Scalar::U16.to_channel(65535.0), 255);
+        assert_eq!(Scalar::U16.to_channel(256.0), 1);
+        assert_eq!(Scalar::I32.to_channel(1000.0), 255);
+    }
+}

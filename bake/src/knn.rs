@@ -1,0 +1,159 @@
+//! Stage 2: k nearest neighbours, the kernel width `h`, isolated outliers.
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rayon::prelude::*;
+use std::num::NonZeroUsize;
+
+/// Marks an unused slot of a neighbour list (after outliers were removed from it).
+pub const NONE: u32 = u32::MAX;
+
+/// Default outlier ratio: a point whose `h` exceeds 4× the median `h` of its own
+/// neighbours is isolated. Measured: on the clean and density-varying synthetic
+/// surfaces (tenfold density gradient) the largest ratio seen is below 2, on the raw
+/// bunny scans the scan borders reach about 2.5; a point 10 spacings off a
+/// surface has a ratio above 6. 4 keeps every surface point and drops those.
+pub const DEFAULT_OUTLIER_RATIO: f32 = 4.0;
+
+/// Which neighbour gives the kernel width: the 7th (index 6), as the paper says.
+pub const H_NEIGHBOUR: usize = 6;
+
+/// The neighbour lists of every point.
+#[derive(Clone, Debug, Default)]
+pub struct Neighbours {
+    /// Slots per point.
+    pub k: usize,
+    /// `k` neighbour indices per point, nearest first; unused slots hold [`NONE`] at the end.
+    pub idx: Vec<u32>,
+    /// Euclidean distances, same layout.
+    pub dist: Vec<f32>,
+    /// Kernel width per point: the distance to the 7th valid neighbour
+    /// (the farthest valid one if fewer remain).
+    pub h: Vec<f32>,
+    /// Points flagged as isolated outliers (not baked).
+    pub outlier: Vec<bool>,
+    /// Number of outliers.
+    pub outliers: u64,
+}
+
+impl Neighbours {
+    /// The valid neighbours of point `i` (indices and distances), nearest first.
+    pub fn of(&self, i: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+        let s = i * self.k;
+        self.idx[s..s + self.k]
+            .iter()
+            .zip(&self.dist[s..s + self.k])
+            .take_while(|(j, _)| **j != NONE)
+            .map(|(&j, &d)| (j as usize, d))
+    }
+}
+
+fn kernel_width(idx: &[u32], dist: &[f32]) -> f32 {
+    let valid = idx.iter().take_while(|&&j| j != NONE).count();
+    if valid == 0 {
+        0.0
+    } else {
+        dist[H_NEIGHBOUR.min(valid - 1)]
+    }
+}
+
+/// k-NN of every point (self excluded), then outlier removal.
+/// `progress(done)` is called now and then with the number of points done.
+pub fn neighbours(
+    pos: &[[f32; 3]],
+    k: usize,
+    outlier_ratio: f32,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Neighbours {
+    let n = pos.len();
+    let k = k.min(n.saturating_sub(1)).max(1);
+    // Built sequentially: a parallel build might lay the tree out differently and
+    // break ties between equidistant neighbours differently for other thread counts.
+    let tree: ImmutableKdTree<f32, 3> =
+        ImmutableKdTree::new_from_slice(pos).expect("the k-d tree accepts any finite points");
+    let mut idx = vec![NONE; n * k];
+    let mut dist = vec![0f32; n * k];
+    let q = NonZeroUsize::new(k + 1).expect("k + 1 > 0");
+    const BLOCK: usize = 1024;
+    idx.par_chunks_mut(BLOCK * k)
+        .zip(dist.par_chunks_mut(BLOCK * k))
+        .enumerate()
+        .for_each(|(b, (ib, db))| {
+            let first = b * BLOCK;
+            for (li, (il, dl)) in ib.chunks_mut(k).zip(db.chunks_mut(k)).enumerate() {
+                let i = first + li;
+                let res = tree
+                    .query(&pos[i])
+                    .nearest_n::<SquaredEuclidean<f32>>(q)
+                    .execute();
+                let mut s = 0;
+                for r in res {
+                    if r.item as usize == i || s == k {
+                        continue;
+                    }
+                    il[s] = r.item;
+                    dl[s] = r.distance.sqrt();
+                    s += 1;
+                }
+            }
+            progress((ib.len() / k) as u64);
+        });
+    let h: Vec<f32> = idx
+        .par_chunks(k)
+        .zip(dist.par_chunks(k))
+        .map(|(i, d)| kernel_width(i, d))
+        .collect();
+    // Isolated outliers: h far above the median h of the point's own neighbours.
+    let outlier: Vec<bool> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let mut hs: Vec<f32> = idx[i * k..(i + 1) * k]
+                .iter()
+                .take_while(|&&j| j != NONE)
+                .map(|&j| h[j as usize])
+                .collect();
+            if hs.is_empty() {
+                return true;
+            }
+            let m = hs.len() / 2;
+            let (_, med, _) = hs.select_nth_unstable_by(m, f32::total_cmp);
+            h[i] > outlier_ratio * *med
+        })
+        .collect();
+    let outliers = outlier.iter().filter(|&&o| o).count() as u64;
+    let mut nb = Neighbours {
+        k,
+        idx,
+        dist,
+        h,
+        outlier,
+        outliers,
+    };
+    if outliers > 0 {
+        // Remove outliers from every list (compact, pad with NONE) and recompute h.
+        let outlier = &nb.outlier;
+        nb.idx
+            .par_chunks_mut(k)
+            .zip(nb.dist.par_chunks_mut(k))
+            .zip(nb.h.par_iter_mut())
+            .for_each(|((il, dl), h)| {
+                if !il.iter().any(|&j| j != NONE && outlier[j as usize]) {
+                    return;
+                }
+                let mut s = 0;
+                for t in 0..il.len() {
+                    let j = il[t];
+                    if j != NONE && !outlier[j as usize] {
+                        il[s] = j;
+                        dl[s] = dl[t];
+                        s += 1;
+                    }
+                }
+                for t in s..il.len() {
+                    il[t] = NONE;
+                    dl[t] = 0.0;
+                }
+                *h = kernel_width(il, dl);
+            });
+    }
+    nb
+}

@@ -1,0 +1,156 @@
+//! octabake: raw point scans to curved octagonal splats.
+//!
+//! The pipeline of `../shared/ALGORITHM.md`, stage by stage:
+//!
+//! 1. **prepare** ([`prepare`]): non-finite points skipped, a local f64 origin
+//!    (the bounding-box centre) subtracted before anything becomes f32, points
+//!    sorted by [`octasplat_format::morton::key`] (so the k-NN queries, the
+//!    fit blocks and the written chunks are spatially coherent), exact
+//!    duplicates merged.
+//! 2. **neighbours** ([`knn`]): exact k-NN with a kiddo k-d tree, kernel width
+//!    `h` = distance to the 7th neighbour, isolated outliers removed.
+//! 3. **normals** ([`normals`]): Gaussian-weighted covariance, eigen frame,
+//!    degenerate neighbourhoods detected.
+//! 4. **orientation** ([`orient`]): MST (Kruskal over the symmetric k-NN graph)
+//!    per connected component, or towards a viewpoint.
+//! 5. **fit** ([`fit`]): cubic MLS with h-scaling, conditioning check and
+//!    lower-degree fallback, ω1…ω4 with bounds, the eight curved vertices and
+//!    their normals (eqs. 4 and 5).
+//! 6. **write**: streamed block by block through [`octasplat_format::SplatWriter`].
+//!
+//! Every stage is a deterministic parallel map (rayon) or a sequential step, so
+//! the output is byte-identical for any number of threads.
+
+pub mod fit;
+pub mod inspect;
+pub mod io;
+pub mod knn;
+pub mod normals;
+pub mod orient;
+pub mod prepare;
+mod progress;
+mod summary;
+pub mod synth;
+
+mod pipeline;
+
+pub use pipeline::{Baked, bake_cloud, bake_files};
+pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
+
+use std::path::PathBuf;
+
+/// How normals get a consistent sign.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Orient {
+    /// Viewpoint when every point has a known scanner position (or `--viewpoint`
+    /// is given), otherwise the minimal spanning tree.
+    #[default]
+    Auto,
+    /// Minimal spanning tree over the k-NN graph, per connected component,
+    /// seeded at the component's highest point (normal towards +z there).
+    Mst,
+    /// Towards the point's scanner position (or the `--viewpoint`).
+    Viewpoint,
+    /// Leave the eigenvector signs as they come (for tests and comparisons).
+    None,
+}
+
+/// Every parameter of a bake. `Default` gives the measured defaults (see `bake/README.md`).
+#[derive(Clone, Debug)]
+pub struct BakeOptions {
+    /// Neighbours per point (at least 10: the cubic fit has 10 coefficients).
+    pub k: usize,
+    /// Orientation method.
+    pub orient: Orient,
+    /// A viewpoint for every point, world coordinates (overrides the file's scanner positions).
+    pub viewpoint: Option<[f64; 3]>,
+    /// Worker threads (`None`: all cores). The output does not depend on it.
+    pub threads: Option<usize>,
+    /// Flat splats: no polynomial lift, the splat's normal on all 9 vertices.
+    pub flat: bool,
+    /// No progress bars.
+    pub quiet: bool,
+    /// Splats per chunk of the output file.
+    pub chunk_size: u32,
+    /// Input format override (`None`: from each file's extension).
+    pub format: Option<io::InputFormat>,
+    /// Centre the covariance at the weighted centroid instead of at the point (paper).
+    pub centroid: bool,
+    /// Let the point itself enter the MLS fit (weight 1, height 0).
+    pub fit_includes_center: bool,
+    /// Move the centre vertex onto the MLS surface (`r + p(x0)·n`).
+    pub project_center: bool,
+    /// Lower bound of ω as a multiple of `h`.
+    pub omega_min: f32,
+    /// Upper bound of ω as a multiple of `h`.
+    pub omega_max: f32,
+    /// A point whose `h` exceeds this multiple of its neighbours' median `h` is an isolated outlier.
+    pub outlier_ratio: f32,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        Self {
+            k: fit::DEFAULT_K,
+            orient: Orient::Auto,
+            viewpoint: None,
+            threads: None,
+            flat: false,
+            quiet: false,
+            chunk_size: 4096,
+            format: None,
+            centroid: normals::DEFAULT_CENTROID,
+            fit_includes_center: fit::DEFAULT_FIT_INCLUDES_CENTER,
+            project_center: fit::DEFAULT_PROJECT_CENTER,
+            omega_min: fit::DEFAULT_OMEGA_MIN,
+            omega_max: fit::DEFAULT_OMEGA_MAX,
+            outlier_ratio: knn::DEFAULT_OUTLIER_RATIO,
+        }
+    }
+}
+
+/// Everything that can make a bake fail. Every variant names the file(s) concerned.
+#[derive(Debug, thiserror::Error)]
+pub enum BakeError {
+    /// An input could not be read.
+    #[error(transparent)]
+    Input(#[from] io::InputError),
+    /// The output could not be written.
+    #[error("{path}: cannot write the splat file: {source}")]
+    Output {
+        /// The output file.
+        path: PathBuf,
+        /// The format crate's error.
+        source: octasplat_format::FormatError,
+    },
+    /// Not enough usable points to bake.
+    #[error("{sources}: too few usable points: {found} (after skipping invalid and merging duplicates), need at least {needed}")]
+    TooFewPoints {
+        /// The input file(s).
+        sources: String,
+        /// Usable points found.
+        found: usize,
+        /// Minimum needed.
+        needed: usize,
+    },
+    /// Viewpoint orientation was asked for but some points have no known scanner position.
+    #[error("{sources}: --orient viewpoint: {missing} points have no known scanner position; pass --viewpoint X,Y,Z or use --orient mst")]
+    NoViewpoint {
+        /// The input file(s).
+        sources: String,
+        /// Points without a viewpoint.
+        missing: usize,
+    },
+    /// An option is out of range.
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// The worker thread pool could not be built.
+    #[error("cannot start {threads} worker threads: {message}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// Why.
+        message: String,
+    },
+}

@@ -1,0 +1,156 @@
+//! `octabake`: bake raw point scans into `.osplat` curved-splat files, and inspect them.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use octasplat_bake::io::InputFormat;
+use octasplat_bake::{BakeOptions, Orient, bake_files, inspect};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "octabake", version, about = "Raw point scans to curved octagonal splats")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum FormatArg {
+    Ply,
+    Xyz,
+    Las,
+    E57,
+    Pcd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Bake one or more scans (merged into one cloud) into a splat file.
+    Bake {
+        /// Input files (.ply .xyz .pts .txt .las .laz .e57 .pcd).
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output .osplat file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Neighbours per point (10..=64).
+        #[arg(long, default_value_t = BakeOptions::default().k)]
+        k: usize,
+        /// Normal orientation (auto: viewpoint when every point has a scanner position, else mst).
+        #[arg(long, value_enum, default_value_t = Orient::Auto)]
+        orient: Orient,
+        /// Viewpoint X,Y,Z (world coordinates) for every point; implies viewpoint orientation under auto.
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+        viewpoint: Option<[f64; 3]>,
+        /// Worker threads (default: all cores). The output does not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Flat splats (no polynomial lift, one normal per splat), for comparison.
+        #[arg(long)]
+        flat: bool,
+        /// Splats per chunk.
+        #[arg(long, default_value_t = BakeOptions::default().chunk_size)]
+        chunk_size: u32,
+        /// Input format (default: from each file's extension).
+        #[arg(long, value_enum)]
+        format: Option<FormatArg>,
+        /// Print the summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+        /// No progress bars.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Describe a splat file.
+    Info {
+        /// The .osplat file.
+        file: PathBuf,
+        /// As JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check every checksum and structural invariant of a splat file.
+    Verify {
+        /// The .osplat file.
+        file: PathBuf,
+    },
+    /// Export a splat file as PLY (points with normals, or the splat triangles with --mesh).
+    Export {
+        /// The .osplat file.
+        file: PathBuf,
+        /// Output PLY.
+        #[arg(long)]
+        ply: PathBuf,
+        /// Write the 8 triangles of every splat instead of the centres.
+        #[arg(long)]
+        mesh: bool,
+    },
+}
+
+fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("{s:?}: expected X,Y,Z: {e}"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([*x, *y, *z]),
+        _ => Err(format!("{s:?}: expected three finite numbers X,Y,Z")),
+    }
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let text = match cli.cmd {
+        Cmd::Bake {
+            inputs,
+            output,
+            k,
+            orient,
+            viewpoint,
+            threads,
+            flat,
+            chunk_size,
+            format,
+            json,
+            quiet,
+        } => {
+            if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
+                && !dir.is_dir()
+            {
+                bail!("{}: the output directory does not exist", dir.display());
+            }
+            let opts = BakeOptions {
+                k,
+                orient,
+                viewpoint,
+                threads,
+                flat,
+                quiet,
+                chunk_size,
+                format: format.map(|f| match f {
+                    FormatArg::Ply => InputFormat::Ply,
+                    FormatArg::Xyz => InputFormat::Xyz,
+                    FormatArg::Las => InputFormat::Las,
+                    FormatArg::E57 => InputFormat::E57,
+                    FormatArg::Pcd => InputFormat::Pcd,
+                }),
+                ..BakeOptions::default()
+            };
+            let summary = bake_files(&inputs, &output, &opts)
+                .with_context(|| format!("baking {}", output.display()))?;
+            if json {
+                serde_json::to_string_pretty(&summary)?
+            } else {
+                summary.to_text()
+            }
+        }
+        Cmd::Info { file, json } => inspect::info(&file, json)?,
+        Cmd::Verify { file } => inspect::verify(&file)?,
+        Cmd::Export { file, ply, mesh } => inspect::export_ply(&file, &ply, mesh)?,
+    };
+    let text = text.trim_end();
+    if !text.is_empty() {
+        println!("{text}");
+    }
+    Ok(())
+}

@@ -1,0 +1,207 @@
+//! Stage 4: consistent normal orientation.
+//!
+//! MST (Hoppe et al. 1992): Kruskal over the symmetric k-NN graph with edge cost
+//! `1 − |n_i·n_j|`. Edges are sorted by the key `(cost as f32 bits, edge index)`:
+//! non-negative f32 bit patterns order like the values, so the sort is exact, total
+//! and deterministic (a parallel sort of u64 keys: no comparator, no ties). The
+//! forest is then walked breadth-first from each component's highest point.
+
+use crate::knn::{NONE, Neighbours};
+use crate::normals::{Frame, Kind};
+use rayon::prelude::*;
+
+/// Result of orientation.
+#[derive(Clone, Debug, Default)]
+pub struct Orientation {
+    /// Whether each point's normal (and κ2) must be flipped.
+    pub flip: Vec<bool>,
+    /// Connected components of the k-NN graph among the baked points.
+    pub components: u64,
+}
+
+struct Dsu {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+}
+
+impl Dsu {
+    fn new(n: usize) -> Self {
+        Self {
+            parent: (0..n as u32).collect(),
+            size: vec![1; n],
+        }
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[x as usize];
+            self.parent[x as usize] = self.parent[p as usize];
+            x = p;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) -> bool {
+        let (mut a, mut b) = (self.find(a), self.find(b));
+        if a == b {
+            return false;
+        }
+        if self.size[a as usize] < self.size[b as usize] {
+            std::mem::swap(&mut a, &mut b);
+        }
+        self.parent[b as usize] = a;
+        self.size[a as usize] += self.size[b as usize];
+        true
+    }
+}
+
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Connected components of the symmetric k-NN graph (outliers excluded).
+pub fn components(nb: &Neighbours) -> u64 {
+    let n = nb.h.len();
+    let mut dsu = Dsu::new(n);
+    for i in 0..n {
+        if nb.outlier[i] {
+            continue;
+        }
+        for (j, _) in nb.of(i) {
+            dsu.union(i as u32, j as u32);
+        }
+    }
+    (0..n)
+        .filter(|&i| !nb.outlier[i] && dsu.find(i as u32) == i as u32)
+        .count() as u64
+}
+
+/// MST orientation. `progress(done)` reports edges processed.
+pub fn mst(
+    pos: &[[f32; 3]],
+    nb: &Neighbours,
+    frames: &[Frame],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Orientation {
+    let n = pos.len();
+    let k = nb.k;
+    // Degenerate normals are arbitrary: edges touching them cost more than any
+    // real edge (2 > 1), so they become leaves and never steer their neighbours.
+    let keys: Vec<u64> = nb
+        .idx
+        .par_iter()
+        .enumerate()
+        .filter_map(|(e, &j)| {
+            let i = e / k;
+            if j == NONE || nb.outlier[i] {
+                return None;
+            }
+            let (fi, fj) = (&frames[i], &frames[j as usize]);
+            let cost = if fi.kind != Kind::Surface || fj.kind != Kind::Surface {
+                2.0f32
+            } else {
+                (1.0 - dot(fi.n, fj.n).abs()).max(0.0)
+            };
+            Some(((cost.to_bits() as u64) << 32) | e as u64)
+        })
+        .collect();
+    let mut keys = keys;
+    keys.par_sort_unstable();
+    progress(keys.len() as u64 / 2);
+    let mut dsu = Dsu::new(n);
+    // Forest as adjacency in CSR form: first collect the tree edges.
+    let mut tree: Vec<(u32, u32)> = Vec::with_capacity(n);
+    for &key in &keys {
+        let e = (key & 0xFFFF_FFFF) as usize;
+        let (i, j) = ((e / k) as u32, nb.idx[e]);
+        if dsu.union(i, j) {
+            tree.push((i, j));
+        }
+    }
+    progress(keys.len() as u64 - keys.len() as u64 / 2);
+    drop(keys);
+    let mut deg = vec![0u32; n + 1];
+    for &(a, b) in &tree {
+        deg[a as usize + 1] += 1;
+        deg[b as usize + 1] += 1;
+    }
+    for i in 0..n {
+        deg[i + 1] += deg[i];
+    }
+    let start = deg;
+    let mut fill = start.clone();
+    let mut adj = vec![0u32; 2 * tree.len()];
+    for &(a, b) in &tree {
+        adj[fill[a as usize] as usize] = b;
+        fill[a as usize] += 1;
+        adj[fill[b as usize] as usize] = a;
+        fill[b as usize] += 1;
+    }
+    drop(tree);
+    // Seeds: the highest point of each component (ties: lowest index).
+    let mut seed: Vec<u32> = vec![NONE; n];
+    for i in 0..n {
+        if nb.outlier[i] {
+            continue;
+        }
+        let root = dsu.find(i as u32) as usize;
+        let s = seed[root];
+        if s == NONE || pos[i][2] > pos[s as usize][2] {
+            seed[root] = i as u32;
+        }
+    }
+    let mut flip = vec![false; n];
+    let mut visited = vec![false; n];
+    let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
+    let mut comps = 0u64;
+    // Effective normal of a visited point: frames[i].n, negated when flipped.
+    let eff = |flip: &[bool], i: usize| {
+        let m = frames[i].n;
+        if flip[i] { [-m[0], -m[1], -m[2]] } else { m }
+    };
+    for root in 0..n {
+        let s = seed[root];
+        if s == NONE {
+            continue;
+        }
+        comps += 1;
+        let s = s as usize;
+        flip[s] = frames[s].n[2] < 0.0;
+        visited[s] = true;
+        queue.push_back(s as u32);
+        while let Some(p) = queue.pop_front() {
+            let p = p as usize;
+            let np = eff(&flip, p);
+            for &c in &adj[start[p] as usize..start[p + 1] as usize] {
+                let c = c as usize;
+                if visited[c] {
+                    continue;
+                }
+                visited[c] = true;
+                flip[c] = dot(np, frames[c].n) < 0.0;
+                queue.push_back(c as u32);
+            }
+        }
+    }
+    Orientation {
+        flip,
+        components: comps,
+    }
+}
+
+/// Orientation towards each point's viewpoint (local frame).
+pub fn towards(pos: &[[f32; 3]], frames: &[Frame], viewpoints: &[Option<[f64; 3]>]) -> Vec<bool> {
+    pos.par_iter()
+        .zip(frames.par_iter())
+        .zip(viewpoints.par_iter())
+        .map(|((p, f), v)| match v {
+            Some(v) => {
+                let d = [
+                    v[0] - p[0] as f64,
+                    v[1] - p[1] as f64,
+                    v[2] - p[2] as f64,
+                ];
+                (d[0] * f.n[0] as f64 + d[1] * f.n[1] as f64 + d[2] * f.n[2] as f64) < 0.0
+            }
+            None => false,
+        })
+        .collect()
+}

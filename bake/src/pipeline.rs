@@ -1,0 +1,436 @@
+//! The stages glued together: in memory ([`bake_cloud`]) or streamed to a file ([`bake_files`]).
+
+use crate::fit::{FitInfo, FitParams, splat_of};
+use crate::io::PointCloud;
+use crate::knn::{H_NEIGHBOUR, Neighbours};
+use crate::normals::{Frame, Kind};
+use crate::progress::{Stages, peak_rss, reset_peak};
+use crate::summary::{BakeParams, BakeSummary};
+use crate::{BakeError, BakeOptions, Orient};
+use octasplat_format::{ColorMode, Splat, SplatWriter, WriterOptions};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+/// Points per fit block: fitted in parallel, then streamed to the writer in order.
+/// Bounds the memory of the fit+write stage (16 Ki splats ≈ 3.5 MiB) independently of the cloud.
+const FIT_BLOCK: usize = 16 * 1024;
+
+/// An in-memory bake.
+#[derive(Clone, Debug, Default)]
+pub struct Baked {
+    /// Splats in Morton order, local frame.
+    pub splats: Vec<Splat>,
+    /// One colour per splat, when the cloud had colour.
+    pub colors: Option<Vec<[u8; 4]>>,
+    /// f64 origin of the local frame (world = origin + local).
+    pub origin: [f64; 3],
+    /// Statistics.
+    pub summary: BakeSummary,
+}
+
+/// The state after orientation: everything the fit needs.
+struct Ready {
+    pos: Vec<[f32; 3]>,
+    colors: Option<Vec<[u8; 4]>>,
+    nb: Neighbours,
+    frames: Vec<Frame>,
+    flip: Vec<bool>,
+    summary: BakeSummary,
+}
+
+fn validate(opts: &BakeOptions) -> Result<(), BakeError> {
+    if !(10..=64).contains(&opts.k) {
+        return Err(BakeError::InvalidOption(format!(
+            "--k {}: must be between 10 (a cubic has 10 coefficients) and 64",
+            opts.k
+        )));
+    }
+    if opts.chunk_size == 0 {
+        return Err(BakeError::InvalidOption("chunk size must be at least 1".into()));
+    }
+    if !(opts.omega_min > 0.0 && opts.omega_max >= opts.omega_min) {
+        return Err(BakeError::InvalidOption(format!(
+            "omega bounds {}..{} (units of h): need 0 < min <= max",
+            opts.omega_min, opts.omega_max
+        )));
+    }
+    if !(opts.outlier_ratio > 1.0) {
+        return Err(BakeError::InvalidOption("outlier ratio must exceed 1".into()));
+    }
+    if let Some(v) = opts.viewpoint
+        && !v.iter().all(|c| c.is_finite())
+    {
+        return Err(BakeError::InvalidOption(format!("--viewpoint {v:?} is not finite")));
+    }
+    if opts.threads == Some(0) {
+        return Err(BakeError::InvalidOption("--threads must be at least 1".into()));
+    }
+    Ok(())
+}
+
+fn with_pool<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> Result<T, BakeError> + Send,
+) -> Result<T, BakeError> {
+    match threads {
+        None => f(),
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| BakeError::Threads {
+                threads: t,
+                message: e.to_string(),
+            })?
+            .install(f),
+    }
+}
+
+fn counter<'a>(bar: &'a indicatif::ProgressBar) -> impl Fn(u64) + Sync + 'a {
+    move |d| bar.inc(d)
+}
+
+fn source_names(cloud: &PointCloud) -> Vec<String> {
+    if cloud.sources.is_empty() {
+        vec!["<memory>".into()]
+    } else {
+        cloud.sources.iter().map(|p| p.display().to_string()).collect()
+    }
+}
+
+fn prepare_all(
+    cloud: &PointCloud,
+    opts: &BakeOptions,
+    stages: &mut Stages,
+) -> Result<Ready, BakeError> {
+    let mut summary = BakeSummary {
+        tool: "octabake".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        inputs: source_names(cloud),
+        ..Default::default()
+    };
+    let sources = summary.inputs.join(", ");
+    summary.params = BakeParams {
+        k: opts.k,
+        orient: format!("{:?}", opts.orient).to_lowercase(),
+        viewpoint: opts.viewpoint,
+        threads: rayon::current_num_threads(),
+        flat: opts.flat,
+        chunk_size: opts.chunk_size,
+        centroid: opts.centroid,
+        fit_includes_center: opts.fit_includes_center,
+        project_center: opts.project_center,
+        omega_min: opts.omega_min,
+        omega_max: opts.omega_max,
+        outlier_ratio: opts.outlier_ratio,
+        h_neighbour: H_NEIGHBOUR + 1,
+        ..Default::default()
+    };
+    let pts = &mut summary.points;
+    pts.read = cloud.positions.len() as u64 + cloud.skipped_invalid;
+
+    stages.begin("prepare");
+    let prep = crate::prepare::prepare(cloud, opts.viewpoint);
+    stages.end(cloud.positions.len() as u64);
+    pts.skipped_invalid = cloud.skipped_invalid + prep.skipped_nonfinite;
+    pts.duplicates_merged = prep.duplicates_merged;
+    summary.origin = prep.origin;
+    let n = prep.positions.len();
+    let needed = H_NEIGHBOUR + 2;
+    if n < needed {
+        return Err(BakeError::TooFewPoints {
+            sources,
+            found: n,
+            needed,
+        });
+    }
+    if (n as u64) * (opts.k as u64) >= u32::MAX as u64 {
+        return Err(BakeError::InvalidOption(format!(
+            "{n} points × k {} exceeds the 2^32 edge limit of the orientation stage; lower --k",
+            opts.k
+        )));
+    }
+    // Orientation: resolve Auto, check viewpoints.
+    let missing = match &prep.viewpoints {
+        Some(v) => v.iter().filter(|v| v.is_none()).count(),
+        None => n,
+    };
+    let orient = match opts.orient {
+        Orient::Auto if missing == 0 => Orient::Viewpoint,
+        Orient::Auto => Orient::Mst,
+        Orient::Viewpoint if missing > 0 => {
+            return Err(BakeError::NoViewpoint { sources, missing });
+        }
+        o => o,
+    };
+    summary.params.orient_used = format!("{orient:?}").to_lowercase();
+
+    stages.begin("neighbours");
+    let bar = stages.bar("neighbours", n as u64, "points");
+    let nb = crate::knn::neighbours(&prep.positions, opts.k, opts.outlier_ratio, &counter(&bar));
+    bar.finish();
+    stages.end(n as u64);
+    let mut nb = nb;
+    // A point left without neighbours (all of them outliers) is isolated too.
+    for i in 0..n {
+        if !nb.outlier[i] && !(nb.h[i] > 0.0) {
+            nb.outlier[i] = true;
+            nb.outliers += 1;
+        }
+    }
+    summary.points.outliers_removed = nb.outliers;
+
+    stages.begin("normals");
+    let bar = stages.bar("normals", n as u64, "points");
+    let frames = crate::normals::frames(&prep.positions, &nb, opts.centroid, &counter(&bar));
+    bar.finish();
+    stages.end(n as u64);
+    for (f, &o) in frames.iter().zip(&nb.outlier) {
+        if o {
+            continue;
+        }
+        match f.kind {
+            Kind::Collinear => summary.points.degenerate_collinear += 1,
+            Kind::Coincident => summary.points.degenerate_coincident += 1,
+            Kind::Surface => {}
+        }
+    }
+
+    stages.begin("orientation");
+    let edges = (n * nb.k) as u64;
+    let bar = stages.bar("orientation", edges, "edges");
+    let flip = match orient {
+        Orient::Mst => {
+            let o = crate::orient::mst(&prep.positions, &nb, &frames, &counter(&bar));
+            summary.components = o.components;
+            o.flip
+        }
+        Orient::Viewpoint => {
+            summary.components = crate::orient::components(&nb);
+            let vps = prep.viewpoints.as_deref().unwrap_or(&[]);
+            crate::orient::towards(&prep.positions, &frames, vps)
+        }
+        Orient::None | Orient::Auto => {
+            summary.components = crate::orient::components(&nb);
+            vec![false; n]
+        }
+    };
+    bar.finish();
+    stages.end(edges);
+    Ok(Ready {
+        pos: prep.positions,
+        colors: prep.colors,
+        nb,
+        frames,
+        flip,
+        summary,
+    })
+}
+
+impl Ready {
+    /// Fit every splat block by block and hand them, in order, to `emit`.
+    fn emit(
+        &mut self,
+        opts: &BakeOptions,
+        stages: &mut Stages,
+        emit: &mut dyn FnMut(&Splat, Option<[u8; 4]>) -> Result<(), BakeError>,
+    ) -> Result<(), BakeError> {
+        let params = FitParams {
+            flat: opts.flat,
+            include_center: opts.fit_includes_center,
+            project_center: opts.project_center,
+            omega_min: opts.omega_min,
+            omega_max: opts.omega_max,
+        };
+        let n = self.pos.len();
+        let used = self.nb.outlier.iter().filter(|&&o| !o).count() as u64;
+        let fit_bar = stages.bar("fit", used, "splats");
+        let write_bar = stages.bar("write", used, "splats");
+        let reset = reset_peak();
+        let (mut t_fit, mut t_write) = (0f64, 0f64);
+        let done = AtomicU64::new(0);
+        let f = &mut self.summary.fit;
+        let pc = &mut self.summary.points;
+        let mut start = 0;
+        while start < n {
+            let end = (start + FIT_BLOCK).min(n);
+            let t = Instant::now();
+            let block: Vec<Option<(Splat, FitInfo)>> = (start..end)
+                .into_par_iter()
+                .map(|i| {
+                    (!self.nb.outlier[i]).then(|| {
+                        splat_of(&self.pos, &self.nb, &self.frames[i], self.flip[i], i, &params)
+                    })
+                })
+                .collect();
+            t_fit += t.elapsed().as_secs_f64();
+            let got = block.iter().flatten().count() as u64;
+            done.fetch_add(got, Ordering::Relaxed);
+            fit_bar.inc(got);
+            let t = Instant::now();
+            for (off, item) in block.iter().enumerate() {
+                let Some((s, info)) = item else { continue };
+                match info.degree {
+                    3 => f.cubic += 1,
+                    2 => f.quadratic += 1,
+                    1 => f.linear += 1,
+                    _ => f.flat += 1,
+                }
+                f.ill_conditioned += info.ill_conditioned as u64;
+                f.lift_rejected += info.lift_rejected as u64;
+                f.empty_sectors += info.empty_sectors as u64;
+                f.omega_clamped_min += info.clamped_min as u64;
+                f.omega_clamped_max += info.clamped_max as u64;
+                pc.nonfinite_repaired += info.repaired as u64;
+                pc.used += 1;
+                let c = self.colors.as_ref().map(|c| c[start + off]);
+                emit(s, c)?;
+            }
+            write_bar.inc(got);
+            t_write += t.elapsed().as_secs_f64();
+            start = end;
+        }
+        fit_bar.finish();
+        write_bar.finish();
+        let peak = peak_rss();
+        let used = done.load(Ordering::Relaxed);
+        stages.record("fit", t_fit, used, peak, reset);
+        stages.record("write", t_write, used, peak, reset);
+        Ok(())
+    }
+}
+
+/// Bake a cloud in memory (no file): the splats, their colours and the statistics.
+pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeError> {
+    validate(opts)?;
+    let t0 = Instant::now();
+    with_pool(opts.threads, || {
+        let mut stages = Stages::new(opts.quiet);
+        let mut ready = prepare_all(cloud, opts, &mut stages)?;
+        let mut splats = Vec::with_capacity(ready.pos.len());
+        let mut colors = ready.colors.as_ref().map(|_| Vec::with_capacity(ready.pos.len()));
+        ready.emit(opts, &mut stages, &mut |s, c| {
+            splats.push(*s);
+            if let (Some(v), Some(c)) = (colors.as_mut(), c) {
+                v.push(c);
+            }
+            Ok(())
+        })?;
+        let mut summary = ready.summary;
+        summary.stages = stages.stats;
+        summary.total_seconds = t0.elapsed().as_secs_f64();
+        summary.peak_bytes = peak_rss();
+        Ok(Baked {
+            splats,
+            colors,
+            origin: summary.origin,
+            summary,
+        })
+    })
+}
+
+/// Read `inputs` (merged into one cloud), bake, and stream the splats to `output`
+/// (written atomically: on any error no output file is left behind).
+pub fn bake_files(
+    inputs: &[PathBuf],
+    output: &Path,
+    opts: &BakeOptions,
+) -> Result<BakeSummary, BakeError> {
+    validate(opts)?;
+    if inputs.is_empty() {
+        return Err(BakeError::InvalidOption("no input files".into()));
+    }
+    let t0 = Instant::now();
+    with_pool(opts.threads, || {
+        let mut stages = Stages::new(opts.quiet);
+        stages.begin("read");
+        let bar = stages.bar("read", 0, "bytes");
+        let cloud = crate::io::read_all(inputs, opts.format, &|d, t| {
+            bar.set_length(t);
+            bar.set_position(d);
+        })?;
+        bar.finish();
+        stages.end(cloud.positions.len() as u64);
+        let mut ready = prepare_all(&cloud, opts, &mut stages)?;
+        drop(cloud);
+        let wopts = WriterOptions {
+            chunk_size: opts.chunk_size,
+            origin: ready.summary.origin,
+            color_mode: if ready.colors.is_some() {
+                ColorMode::PerSplat
+            } else {
+                ColorMode::None
+            },
+        };
+        let out_err = |source| BakeError::Output {
+            path: output.to_path_buf(),
+            source,
+        };
+        let mut writer = SplatWriter::create(output, wopts).map_err(out_err)?;
+        ready.emit(opts, &mut stages, &mut |s, c| {
+            let cs: &[[u8; 4]] = match &c {
+                Some(c) => std::slice::from_ref(c),
+                None => &[],
+            };
+            writer.push(s, cs).map_err(out_err)
+        })?;
+        let mut summary = ready.summary;
+        summary.stages = stages.stats;
+        summary.total_seconds = t0.elapsed().as_secs_f64();
+        summary.peak_bytes = peak_rss();
+        // Metadata: the summary so far (tool, sources, counts, parameters, stages);
+        // timings are informative only and do not enter any checksum of geometry.
+        let meta = metadata_json(&summary);
+        let t = Instant::now();
+        let ws = writer.finish(&meta).map_err(out_err)?;
+        if let Some(w) = summary.stages.iter_mut().find(|s| s.name == "write") {
+            w.seconds += t.elapsed().as_secs_f64();
+        }
+        summary.total_seconds = t0.elapsed().as_secs_f64();
+        summary.output = Some(output.display().to_string());
+        summary.output_bytes = Some(ws.file_bytes);
+        summary.chunks = Some(ws.chunk_count);
+        summary.bytes_per_splat = (ws.splat_count > 0).then(|| ws.file_bytes as f64 / ws.splat_count as f64);
+        Ok(summary)
+    })
+}
+
+/// The metadata JSON stored in the file. Deterministic: no timings, no memory figures,
+/// no thread count (so `--threads 1` and `--threads 2` give byte-identical files).
+fn metadata_json(s: &BakeSummary) -> String {
+    #[derive(serde::Serialize)]
+    struct Meta<'a> {
+        tool: &'a str,
+        version: &'a str,
+        sources: Vec<String>,
+        origin: [f64; 3],
+        params: BakeParams,
+        points: &'a crate::summary::PointCounts,
+        components: u64,
+        fit: &'a crate::summary::FitCounts,
+    }
+    let mut params = s.params.clone();
+    params.threads = 0;
+    let sources = s
+        .inputs
+        .iter()
+        .map(|p| {
+            Path::new(p)
+                .file_name()
+                .map(|f| f.to_string_lossy().into_owned())
+                .unwrap_or_else(|| p.clone())
+        })
+        .collect();
+    serde_json::to_string(&Meta {
+        tool: &s.tool,
+        version: &s.version,
+        sources,
+        origin: s.origin,
+        params,
+        points: &s.points,
+        components: s.components,
+        fit: &s.fit,
+    })
+    .expect("metadata serializes")
+}

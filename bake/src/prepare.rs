@@ -1,0 +1,130 @@
+//! Stage 1: from the reader's f64 world points to a clean, Morton-ordered f32 local cloud.
+
+use crate::io::PointCloud;
+use rayon::prelude::*;
+
+/// The cleaned cloud in the local frame.
+#[derive(Clone, Debug, Default)]
+pub struct Prepared {
+    /// Local positions (`world − origin`), Morton-sorted, without duplicates.
+    pub positions: Vec<[f32; 3]>,
+    /// Per-point colour, same order.
+    pub colors: Option<Vec<[u8; 4]>>,
+    /// Per-point viewpoint in the local frame (f64: a scanner may stand far away), when known.
+    /// `None` entries are points whose file gave no scanner position.
+    pub viewpoints: Option<Vec<Option<[f64; 3]>>>,
+    /// The f64 origin of the local frame.
+    pub origin: [f64; 3],
+    /// Points skipped here because a coordinate was NaN/Inf (the readers skip their own).
+    pub skipped_nonfinite: u64,
+    /// Exact duplicates merged (same f32 local position; the first in Morton order is kept).
+    pub duplicates_merged: u64,
+}
+
+/// Prepare `cloud`: skip non-finite points, choose the origin (bounding-box centre, f64),
+/// convert to f32 local coordinates, sort by Morton key and merge exact duplicates.
+/// `viewpoint` (world) overrides the cloud's scanner positions.
+pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
+    let n = cloud.positions.len();
+    let finite: Vec<u32> = (0..n as u32)
+        .filter(|&i| cloud.positions[i as usize].iter().all(|c| c.is_finite()))
+        .collect();
+    let skipped_nonfinite = (n - finite.len()) as u64;
+    if finite.is_empty() {
+        return Prepared {
+            skipped_nonfinite,
+            ..Default::default()
+        };
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for &i in &finite {
+        let p = cloud.positions[i as usize];
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    // Origin: the bounding-box centre, so a georeferenced scan (coordinates ~1e6 m)
+    // keeps full f32 precision relative to its own extent.
+    let origin = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ];
+    let local: Vec<[f32; 3]> = finite
+        .par_iter()
+        .map(|&i| {
+            let p = cloud.positions[i as usize];
+            [
+                (p[0] - origin[0]) as f32,
+                (p[1] - origin[1]) as f32,
+                (p[2] - origin[2]) as f32,
+            ]
+        })
+        .collect();
+    let mut lmin = [f32::INFINITY; 3];
+    let mut lmax = [f32::NEG_INFINITY; 3];
+    for p in &local {
+        for a in 0..3 {
+            lmin[a] = lmin[a].min(p[a]);
+            lmax[a] = lmax[a].max(p[a]);
+        }
+    }
+    let keys: Vec<u64> = local
+        .par_iter()
+        .map(|&p| octasplat_format::morton::key(p, lmin, lmax))
+        .collect();
+    // Total order (key, then exact coordinates, then input index): deterministic,
+    // and exact duplicates end up adjacent.
+    let mut order: Vec<u32> = (0..local.len() as u32).collect();
+    order.par_sort_unstable_by(|&a, &b| {
+        let (a, b) = (a as usize, b as usize);
+        keys[a]
+            .cmp(&keys[b])
+            .then_with(|| local[a][0].total_cmp(&local[b][0]))
+            .then_with(|| local[a][1].total_cmp(&local[b][1]))
+            .then_with(|| local[a][2].total_cmp(&local[b][2]))
+            .then_with(|| a.cmp(&b))
+    });
+    let mut kept: Vec<u32> = Vec::with_capacity(order.len());
+    for &o in &order {
+        if let Some(&last) = kept.last()
+            && local[last as usize] == local[o as usize]
+        {
+            continue;
+        }
+        kept.push(o);
+    }
+    let duplicates_merged = (order.len() - kept.len()) as u64;
+    let positions: Vec<[f32; 3]> = kept.par_iter().map(|&o| local[o as usize]).collect();
+    let colors = cloud.colors.as_ref().and_then(|c| {
+        (c.len() == n).then(|| {
+            kept.par_iter()
+                .map(|&o| c[finite[o as usize] as usize])
+                .collect()
+        })
+    });
+    let to_local = |v: [f64; 3]| [v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]];
+    let viewpoints = if let Some(v) = viewpoint {
+        let v = to_local(v);
+        Some(vec![Some(v); kept.len()])
+    } else if let Some(idx) = cloud.viewpoint_index.as_ref().filter(|i| i.len() == n) {
+        let vps: Vec<[f64; 3]> = cloud.viewpoints.iter().map(|&v| to_local(v)).collect();
+        Some(
+            kept.iter()
+                .map(|&o| vps.get(idx[finite[o as usize] as usize] as usize).copied())
+                .collect(),
+        )
+    } else {
+        None
+    };
+    Prepared {
+        positions,
+        colors,
+        viewpoints,
+        origin,
+        skipped_nonfinite,
+        duplicates_merged,
+    }
+}

@@ -1,0 +1,270 @@
+//! Typed errors of the format crate.
+
+use std::path::PathBuf;
+
+/// Everything that can be wrong with an `.osplat` file or its writing.
+///
+/// Reader errors say what is wrong and where (byte offset, section, chunk);
+/// they carry no path because the reader parses `&[u8]`: callers that opened
+/// a file add its name (see `octabake verify`).
+#[derive(Debug, thiserror::Error)]
+pub enum FormatError {
+    /// An I/O error on `path`.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The input has no bytes at all.
+    #[error("empty file (0 bytes): not an .osplat file")]
+    Empty,
+    /// The first bytes are not the `.osplat` magic.
+    #[error("not an .osplat file: magic bytes {found:02x?} (expected 89 4f 53 50 4c 41 54 0a)")]
+    BadMagic {
+        /// The bytes found at offset 0 (up to 8).
+        found: Vec<u8>,
+    },
+    /// The major version is not one this reader knows.
+    #[error("unsupported .osplat major version {major}.{minor} (this reader reads {supported}.x)")]
+    UnsupportedVersion {
+        /// Major version in the file.
+        major: u16,
+        /// Minor version in the file.
+        minor: u16,
+        /// The major version this reader supports.
+        supported: u16,
+    },
+    /// The input is shorter than the header, section table or declared file length.
+    #[error("truncated file: {what} needs {expected} bytes, the file has {actual}")]
+    Truncated {
+        /// What needed the bytes ("header", "section table", "declared file length").
+        what: &'static str,
+        /// Bytes needed.
+        expected: u64,
+        /// Bytes present.
+        actual: u64,
+    },
+    /// The input is longer than the file length declared in the header.
+    #[error("{extra} trailing bytes after the declared file length {expected} (the file has {actual})")]
+    TrailingBytes {
+        /// Declared file length.
+        expected: u64,
+        /// Bytes present.
+        actual: u64,
+        /// `actual - expected`.
+        extra: u64,
+    },
+    /// The header checksum does not match the header and section table.
+    #[error("header checksum mismatch (stored {stored:#018x}, computed {computed:#018x}): header or section table corrupted")]
+    HeaderChecksum {
+        /// Stored value.
+        stored: u64,
+        /// Computed value.
+        computed: u64,
+    },
+    /// A header field has an invalid value.
+    #[error("invalid header field `{field}` at byte {offset}: {reason}")]
+    InvalidHeader {
+        /// Field name as in SPEC.md.
+        field: &'static str,
+        /// Byte offset of the field.
+        offset: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A reserved field, flag bit or padding byte that must be zero is not.
+    #[error("non-zero reserved bytes: {location}")]
+    ReservedNonZero {
+        /// Where (field name and byte offset, or chunk index).
+        location: String,
+    },
+    /// A section's offset is not a multiple of the section alignment.
+    #[error("section {index} ({name}) at offset {offset} is not aligned to {align} bytes")]
+    SectionMisaligned {
+        /// Index in the section table.
+        index: usize,
+        /// Section name.
+        name: &'static str,
+        /// Its offset.
+        offset: u64,
+        /// Required alignment.
+        align: usize,
+    },
+    /// A section extends past the end of the file.
+    #[error("section {index} ({name}) spans bytes {offset}..{end} but the file has {file_len} bytes")]
+    SectionOutOfBounds {
+        /// Index in the section table.
+        index: usize,
+        /// Section name.
+        name: &'static str,
+        /// Its offset.
+        offset: u64,
+        /// Its end (saturating).
+        end: u64,
+        /// The file length.
+        file_len: u64,
+    },
+    /// A section starts before the previous one (or the header + table) ends.
+    #[error("section {index} ({name}) at offset {offset} overlaps {previous}, which ends at {previous_end}")]
+    SectionOverlap {
+        /// Index in the section table.
+        index: usize,
+        /// Section name.
+        name: &'static str,
+        /// Its offset.
+        offset: u64,
+        /// What it overlaps ("section 1 (colors)", "header and section table").
+        previous: String,
+        /// Where that ends.
+        previous_end: u64,
+    },
+    /// Bytes between two sections (or after the last one) that no section claims,
+    /// beyond the alignment padding.
+    #[error("hole in the file: bytes {start}..{end} belong to no section (only padding to {align} bytes is allowed)")]
+    Hole {
+        /// Start of the unclaimed bytes.
+        start: u64,
+        /// End of the unclaimed bytes.
+        end: u64,
+        /// Section alignment.
+        align: usize,
+    },
+    /// A required section is missing.
+    #[error("missing required section: {name}")]
+    MissingSection {
+        /// Section name.
+        name: &'static str,
+    },
+    /// A section kind appears more than once.
+    #[error("section {index}: duplicate {name} section")]
+    DuplicateSection {
+        /// Index in the section table.
+        index: usize,
+        /// Section name.
+        name: &'static str,
+    },
+    /// A section kind this version does not define, in a file of this minor version.
+    #[error("section {index}: unknown section kind {kind} in a v{major}.{minor} file")]
+    UnknownSection {
+        /// Index in the section table.
+        index: usize,
+        /// The kind found.
+        kind: u32,
+        /// File major version.
+        major: u16,
+        /// File minor version.
+        minor: u16,
+    },
+    /// A section's length disagrees with the header's counts.
+    #[error("section {index} ({name}) has {actual} bytes, expected {expected}")]
+    SectionLength {
+        /// Index in the section table.
+        index: usize,
+        /// Section name.
+        name: &'static str,
+        /// Expected bytes.
+        expected: u64,
+        /// Bytes declared.
+        actual: u64,
+    },
+    /// A section's checksum does not match its bytes.
+    #[error("section {index} ({name}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})")]
+    SectionChecksum {
+        /// Index in the section table.
+        index: usize,
+        /// Section name.
+        name: &'static str,
+        /// Stored value.
+        stored: u64,
+        /// Computed value.
+        computed: u64,
+    },
+    /// A chunk record is inconsistent.
+    #[error("chunk {chunk}: {reason}")]
+    InvalidChunk {
+        /// Chunk index.
+        chunk: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A chunk's data (vertices, colours) does not match its checksum.
+    #[error("chunk {chunk} (splats {first_splat}..{end_splat}, bytes at {offset}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})")]
+    ChunkChecksum {
+        /// Chunk index.
+        chunk: usize,
+        /// Its first splat.
+        first_splat: u64,
+        /// One past its last splat.
+        end_splat: u64,
+        /// Byte offset of its vertex records.
+        offset: u64,
+        /// Stored value.
+        stored: u64,
+        /// Computed value.
+        computed: u64,
+    },
+    /// The metadata section is not a UTF-8 JSON object.
+    #[error("invalid metadata: {reason}")]
+    InvalidMetadata {
+        /// What is wrong.
+        reason: String,
+    },
+    /// The byte buffer is not 8-byte aligned, so records cannot be used in place.
+    #[error("buffer at address {address:#x} is not {align}-byte aligned; use AlignedBytes or a memory map")]
+    BufferMisaligned {
+        /// Buffer address.
+        address: usize,
+        /// Required alignment.
+        align: usize,
+    },
+    /// The writer got a splat with a NaN or infinite coordinate.
+    #[error("splat {splat}: vertex {vertex} has a non-finite {what} {value:?}")]
+    NonFinite {
+        /// Index the splat would have had.
+        splat: u64,
+        /// Vertex index (0 centre, 1..=8 ring).
+        vertex: usize,
+        /// "position" or "normal".
+        what: &'static str,
+        /// The offending value.
+        value: [f32; 3],
+    },
+    /// The writer got a zero-length normal.
+    #[error("splat {splat}: vertex {vertex} has a zero normal")]
+    ZeroNormal {
+        /// Index the splat would have had.
+        splat: u64,
+        /// Vertex index.
+        vertex: usize,
+    },
+    /// The writer got the wrong number of colours for its colour mode.
+    #[error("splat {splat}: {got} colours given, colour mode {mode:?} needs {expected}")]
+    ColorCount {
+        /// Index the splat would have had.
+        splat: u64,
+        /// The file's colour mode.
+        mode: crate::ColorMode,
+        /// Colours needed.
+        expected: usize,
+        /// Colours given.
+        got: usize,
+    },
+    /// A chunk's bounds would be too large to represent (extent overflows f32).
+    #[error("chunk {chunk}: bounds {min:?}..{max:?} have an extent that overflows f32")]
+    BoundsOverflow {
+        /// Chunk index.
+        chunk: usize,
+        /// Minimum corner.
+        min: [f32; 3],
+        /// Maximum corner.
+        max: [f32; 3],
+    },
+    /// Writer options are invalid.
+    #[error("invalid writer options: {reason}")]
+    InvalidOptions {
+        /// What is wrong.
+        reason: String,
+    },
+}

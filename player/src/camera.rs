@@ -1,0 +1,112 @@
+//! A right-handed look-at camera in the file's local frame.
+
+use glam::{Mat4, Vec3};
+
+/// Right-handed look-at camera; coordinates are in the file's local frame
+/// (the frame of [`octasplat_format::SplatFile::bounds`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub eye: Vec3,
+    /// Point looked at.
+    pub target: Vec3,
+    /// Up direction (need not be orthogonal to the view direction).
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+}
+
+/// Default vertical field of view of fitted cameras, degrees.
+pub const DEFAULT_FOV_Y_DEG: f32 = 40.0;
+
+impl Camera {
+    /// A camera looking at the centre of the box from +Z with +Y up, far
+    /// enough that the box's bounding sphere fits the view at this aspect
+    /// (width / height).
+    pub fn fit(bounds_min: Vec3, bounds_max: Vec3, aspect: f32) -> Camera {
+        Self::fit_from(bounds_min, bounds_max, aspect, Vec3::Z, Vec3::Y)
+    }
+
+    /// Like [`Camera::fit`], looking along `-dir` (the eye sits on the `dir` side).
+    pub fn fit_from(bounds_min: Vec3, bounds_max: Vec3, aspect: f32, dir: Vec3, up: Vec3) -> Camera {
+        let centre = (bounds_min + bounds_max) * 0.5;
+        let radius = ((bounds_max - bounds_min).length() * 0.5).max(1e-6);
+        let fov_y = DEFAULT_FOV_Y_DEG.to_radians();
+        let half_x = ((fov_y * 0.5).tan() * aspect.max(1e-3)).atan();
+        let half = (fov_y * 0.5).min(half_x);
+        let dist = radius / half.sin();
+        let dir = dir.try_normalize().unwrap_or(Vec3::Z);
+        Camera {
+            eye: centre + dir * dist,
+            target: centre,
+            up,
+            fov_y_deg: DEFAULT_FOV_Y_DEG,
+        }
+    }
+
+    /// World-to-view matrix.
+    pub fn view(&self) -> Mat4 {
+        Mat4::look_at_rh(self.eye, self.target, self.up)
+    }
+
+    /// Near and far planes enclosing the sphere around the box, from this eye.
+    pub fn clip_planes(&self, bounds_min: Vec3, bounds_max: Vec3) -> (f32, f32) {
+        let centre = (bounds_min + bounds_max) * 0.5;
+        let radius = ((bounds_max - bounds_min).length() * 0.5).max(1e-6);
+        let d = (centre - self.eye).length();
+        let far = (d + radius) * 1.01;
+        let near = (d - radius).max(far * 1e-4) * 0.99;
+        (near, far)
+    }
+
+    /// View-projection matrix (wgpu clip space, depth 0..1) for a scene within the box.
+    pub fn view_proj(&self, aspect: f32, bounds_min: Vec3, bounds_max: Vec3) -> Mat4 {
+        let (near, far) = self.clip_planes(bounds_min, bounds_max);
+        Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, near, far) * self.view()
+    }
+
+    /// The ray through the centre of pixel (`px`, `py`) of a `width` × `height`
+    /// image (pixel (0,0) is the top left): origin and unit direction.
+    pub fn pixel_ray(&self, px: f32, py: f32, width: u32, height: u32) -> (Vec3, Vec3) {
+        let forward = (self.target - self.eye).normalize();
+        let right = forward.cross(self.up).normalize();
+        let up = right.cross(forward);
+        let t = (self.fov_y_deg.to_radians() * 0.5).tan();
+        let aspect = width as f32 / height as f32;
+        let x = ((px + 0.5) / width as f32 * 2.0 - 1.0) * t * aspect;
+        let y = (1.0 - (py + 0.5) / height as f32 * 2.0) * t;
+        (self.eye, (forward + right * x + up * y).normalize())
+    }
+
+    /// Orbit the eye about the target: `yaw` about `up`, `pitch` about the
+    /// camera's right axis (radians); pitch stops short of the poles.
+    pub fn orbit(&mut self, yaw: f32, pitch: f32) {
+        let up = self.up.normalize();
+        let offset = self.eye - self.target;
+        let yawed = glam::Quat::from_axis_angle(up, -yaw) * offset;
+        let right = yawed.cross(up).try_normalize().unwrap_or(Vec3::X);
+        let current = (yawed.normalize().dot(up)).clamp(-1.0, 1.0).acos();
+        let limit = 0.01;
+        let new = (current - pitch).clamp(limit, std::f32::consts::PI - limit);
+        let pitched = glam::Quat::from_axis_angle(right, current - new) * yawed;
+        self.eye = self.target + pitched;
+    }
+
+    /// Move the eye towards the target by `factor` (< 1 zooms in).
+    pub fn zoom(&mut self, factor: f32) {
+        self.eye = self.target + (self.eye - self.target) * factor;
+    }
+
+    /// Pan eye and target in the view plane by fractions of the view height.
+    pub fn pan(&mut self, dx: f32, dy: f32) {
+        let forward = self.target - self.eye;
+        let dist = forward.length();
+        let f = forward / dist;
+        let right = f.cross(self.up).normalize();
+        let up = right.cross(f);
+        let scale = 2.0 * dist * (self.fov_y_deg.to_radians() * 0.5).tan();
+        let delta = (-right * dx + up * dy) * scale;
+        self.eye += delta;
+        self.target += delta;
+    }
+}

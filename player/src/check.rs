@@ -1,0 +1,204 @@
+//! Image checks shared by this crate's tests, the root crate's tests and the
+//! quality harness: reference comparison with ONE tolerance, and analytic
+//! sphere silhouettes with erosion / dilation.
+
+use crate::{Camera, Image};
+use glam::Vec3;
+use std::path::{Path, PathBuf};
+
+/// A channel differing by more than this (0..=255) marks a pixel as different.
+pub const CHANNEL_TOLERANCE: u8 = 24;
+/// A comparison fails when more than this fraction of pixels differ.
+pub const MAX_DIFFERENT_FRACTION: f64 = 0.01;
+/// Set to `1` to (re)write missing or failing reference images.
+pub const BLESS_ENV: &str = "OCTASPLAT_BLESS";
+
+/// Paths written beside a reference on failure: `NAME.actual.png`, `NAME.diff.png`.
+pub fn failure_paths(reference: &Path) -> (PathBuf, PathBuf) {
+    let stem = reference
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let dir = reference.parent().unwrap_or(Path::new("."));
+    (
+        dir.join(format!("{stem}.actual.png")),
+        dir.join(format!("{stem}.diff.png")),
+    )
+}
+
+/// Compare `actual` with the PNG at `reference` using [`CHANNEL_TOLERANCE`]
+/// and [`MAX_DIFFERENT_FRACTION`]. A missing reference is an error (set
+/// `OCTASPLAT_BLESS=1` to write it). On failure the actual image and a
+/// difference image (red where pixels differ) are written beside the reference.
+pub fn compare_to_reference(actual: &Image, reference: &Path) -> Result<(), String> {
+    let bless = std::env::var(BLESS_ENV).is_ok_and(|v| v == "1");
+    let (actual_path, diff_path) = failure_paths(reference);
+    if bless {
+        actual
+            .save_png(reference)
+            .map_err(|e| format!("blessing failed: {e}"))?;
+        eprintln!("blessed {}", reference.display());
+        let _ = std::fs::remove_file(&actual_path);
+        let _ = std::fs::remove_file(&diff_path);
+        return Ok(());
+    }
+    if !reference.exists() {
+        return Err(format!(
+            "missing reference image {}: run the test with {BLESS_ENV}=1 to create it, \
+             look at it, and commit it",
+            reference.display()
+        ));
+    }
+    let expected = Image::load_png(reference).map_err(|e| e.to_string())?;
+    let write_failure = |diff: &Image| {
+        let a = actual.save_png(&actual_path);
+        let d = diff.save_png(&diff_path);
+        format!(
+            "actual image: {} ({}), difference: {} ({})",
+            actual_path.display(),
+            a.map_or_else(|e| e.to_string(), |_| "written".into()),
+            diff_path.display(),
+            d.map_or_else(|e| e.to_string(), |_| "written".into()),
+        )
+    };
+    if (expected.width, expected.height) != (actual.width, actual.height) {
+        let msg = write_failure(actual);
+        return Err(format!(
+            "{}: reference is {}x{}, actual {}x{}; {msg}",
+            reference.display(),
+            expected.width,
+            expected.height,
+            actual.width,
+            actual.height
+        ));
+    }
+    let mut diff = Image::filled(actual.width, actual.height, [0, 0, 0, 255]);
+    let mut different = 0usize;
+    for (i, (a, e)) in actual
+        .rgba
+        .chunks_exact(4)
+        .zip(expected.rgba.chunks_exact(4))
+        .enumerate()
+    {
+        let d = a.iter().zip(e).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+        let o = &mut diff.rgba[i * 4..i * 4 + 4];
+        if d > CHANNEL_TOLERANCE {
+            different += 1;
+            o.copy_from_slice(&[255, 0, 0, 255]);
+        } else {
+            let g = e[0] / 4 + e[1] / 4 + e[2] / 4;
+            o.copy_from_slice(&[g, g, g, 255]);
+        }
+    }
+    let total = (actual.width * actual.height) as usize;
+    let fraction = different as f64 / total as f64;
+    if fraction > MAX_DIFFERENT_FRACTION {
+        let msg = write_failure(&diff);
+        return Err(format!(
+            "{}: {different} of {total} pixels ({:.2}%) differ by more than {CHANNEL_TOLERANCE} \
+             (allowed {:.2}%); {msg}",
+            reference.display(),
+            fraction * 100.0,
+            MAX_DIFFERENT_FRACTION * 100.0
+        ));
+    }
+    Ok(())
+}
+
+/// A boolean per pixel, row-major from the top left.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Mask {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height` flags.
+    pub bits: Vec<bool>,
+}
+
+impl Mask {
+    /// Flag of pixel (`x`, `y`).
+    pub fn get(&self, x: u32, y: u32) -> bool {
+        self.bits[(y * self.width + x) as usize]
+    }
+
+    /// Pixels whose centre ray hits the sphere (the analytic silhouette).
+    pub fn sphere(camera: &Camera, width: u32, height: u32, centre: Vec3, radius: f32) -> Self {
+        let mut bits = Vec::with_capacity((width * height) as usize);
+        for y in 0..height {
+            for x in 0..width {
+                let (o, d) = camera.pixel_ray(x as f32, y as f32, width, height);
+                let oc = o - centre;
+                let b = oc.dot(d);
+                let c = oc.length_squared() - radius * radius;
+                bits.push(b * b - c >= 0.0 && (-b + (b * b - c).max(0.0).sqrt()) > 0.0);
+            }
+        }
+        Self {
+            width,
+            height,
+            bits,
+        }
+    }
+
+    /// Pixels of `image` that are not exactly `background`.
+    pub fn not_background(image: &Image, background: [u8; 3]) -> Self {
+        Self {
+            width: image.width,
+            height: image.height,
+            bits: image
+                .rgba
+                .chunks_exact(4)
+                .map(|p| p[..3] != background)
+                .collect(),
+        }
+    }
+
+    fn morph(&self, r: i32, all: bool) -> Self {
+        let (w, h) = (self.width as i32, self.height as i32);
+        let mut bits = vec![false; self.bits.len()];
+        for y in 0..h {
+            for x in 0..w {
+                let mut acc = all;
+                'n: for dy in -r..=r {
+                    for dx in -r..=r {
+                        if dx * dx + dy * dy > r * r {
+                            continue;
+                        }
+                        let (nx, ny) = (x + dx, y + dy);
+                        let v = nx >= 0 && ny >= 0 && nx < w && ny < h && self.get(nx as u32, ny as u32);
+                        if all && !v {
+                            acc = false;
+                            break 'n;
+                        }
+                        if !all && v {
+                            acc = true;
+                            break 'n;
+                        }
+                    }
+                }
+                bits[(y * w + x) as usize] = acc;
+            }
+        }
+        Self {
+            width: self.width,
+            height: self.height,
+            bits,
+        }
+    }
+
+    /// Erosion by a disk of radius `r` pixels (outside the image counts as unset).
+    pub fn eroded(&self, r: u32) -> Self {
+        self.morph(r as i32, true)
+    }
+
+    /// Dilation by a disk of radius `r` pixels.
+    pub fn dilated(&self, r: u32) -> Self {
+        self.morph(r as i32, false)
+    }
+
+    /// Number of set pixels.
+    pub fn count(&self) -> usize {
+        self.bits.iter().filter(|&&b| b).count()
+    }
+}

@@ -1,0 +1,354 @@
+//! Offscreen rendering: one reusable renderer for many frames, files and meshes.
+
+use crate::render::{Globals, MeshBuffers, Renderer, Shared, Targets, HEADLESS_FORMAT};
+use crate::scene::{LoadLimits, Scene};
+use crate::{Camera, Gpu, GpuOptions, Image, PlayerError, Style};
+use octasplat_format::{mmap::MappedFile, SplatFile};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Bytes queued per upload step before a submit (bounds staging memory).
+pub const UPLOAD_STEP_BYTES: u64 = 64 << 20;
+
+/// What [`Headless::load`] did.
+#[derive(Clone, Debug)]
+pub struct LoadReport {
+    /// Splats in the file.
+    pub total_splats: u64,
+    /// Splats on the GPU (fewer when the file does not fit).
+    pub loaded_splats: u64,
+    /// Bytes uploaded (vertices and colours).
+    pub bytes: u64,
+    /// Seconds from the start of buffer creation to the upload being complete on the GPU.
+    pub seconds: f64,
+    /// Set when the file does not fit in GPU memory.
+    pub warning: Option<String>,
+}
+
+/// Options of [`render_file_to_png`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Camera; `None` fits the model to the view.
+    pub camera: Option<Camera>,
+    /// Background, half splats, MSAA, shading.
+    pub style: Style,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        Self {
+            width: 1024,
+            height: 768,
+            camera: None,
+            style: Style::default(),
+        }
+    }
+}
+
+/// A headless renderer of one image size, reusable for many frames.
+pub struct Headless {
+    gpu: Gpu,
+    shared: Arc<Shared>,
+    renderers: Vec<(Renderer, Targets)>,
+    output: wgpu::Texture,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+    width: u32,
+    height: u32,
+    scene: Option<Scene>,
+}
+
+impl Headless {
+    /// A renderer of `width` × `height` images on the default adapter ([`GpuOptions::default`]).
+    pub fn new(width: u32, height: u32) -> Result<Self, PlayerError> {
+        Self::with_options(width, height, GpuOptions::default())
+    }
+
+    /// A renderer on the adapter `opts` picks.
+    pub fn with_options(width: u32, height: u32, opts: GpuOptions) -> Result<Self, PlayerError> {
+        let gpu = Gpu::new(opts)?;
+        let max = gpu.device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(PlayerError::BadOption(format!(
+                "image size {width}x{height} must be between 1x1 and {max}x{max}"
+            )));
+        }
+        let shared = Arc::new(Shared::new(&gpu.device));
+        let output = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("headless output"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: HEADLESS_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut s = Self {
+            gpu,
+            shared,
+            renderers: Vec::new(),
+            output,
+            readback,
+            padded_row,
+            width,
+            height,
+            scene: None,
+        };
+        s.gpu.take_error()?;
+        s.renderer_index(1);
+        Ok(s)
+    }
+
+    /// The adapter, device and queue.
+    pub fn gpu(&self) -> &Gpu {
+        &self.gpu
+    }
+
+    /// Image size.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// The loaded scene, if any.
+    pub fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
+    }
+
+    fn renderer_index(&mut self, samples: u32) -> usize {
+        if let Some(i) = self.renderers.iter().position(|(r, _)| r.samples == samples) {
+            return i;
+        }
+        let d = &self.gpu.device;
+        let r = Renderer::new(d, self.shared.clone(), HEADLESS_FORMAT, samples);
+        let t = Targets::new(d, self.width, self.height, HEADLESS_FORMAT, samples);
+        self.renderers.push((r, t));
+        self.renderers.len() - 1
+    }
+
+    /// Upload a whole file (replacing any previous one) and wait for it to be on the GPU.
+    pub fn load(&mut self, file: &SplatFile<'_>) -> Result<LoadReport, PlayerError> {
+        self.load_with(file, "splat file", LoadLimits::of(&self.gpu.device))
+    }
+
+    /// [`Headless::load`] with a name for messages and explicit limits.
+    pub fn load_with(
+        &mut self,
+        file: &SplatFile<'_>,
+        name: &str,
+        limits: LoadLimits,
+    ) -> Result<LoadReport, PlayerError> {
+        self.scene = None;
+        let start = Instant::now();
+        let mut scene = Scene::new(&self.gpu.device, &self.shared, file, name, limits)?;
+        let mut bytes = 0;
+        while !scene.is_complete() {
+            bytes += scene.upload(&self.gpu.queue, file, UPLOAD_STEP_BYTES);
+            self.gpu.queue.submit([]);
+            self.wait()?;
+        }
+        self.gpu.take_error()?;
+        let report = LoadReport {
+            total_splats: scene.total_splats,
+            loaded_splats: scene.loaded_splats,
+            bytes,
+            seconds: start.elapsed().as_secs_f64(),
+            warning: scene.warning.clone(),
+        };
+        self.scene = Some(scene);
+        Ok(report)
+    }
+
+    /// Start loading `file` without uploading anything: then call
+    /// [`Headless::upload_step`] and render whenever you like (the loaded
+    /// prefix of chunks is drawn).
+    pub fn begin_load(&mut self, file: &SplatFile<'_>, name: &str) -> Result<(), PlayerError> {
+        self.scene = None;
+        self.scene = Some(Scene::new(
+            &self.gpu.device,
+            &self.shared,
+            file,
+            name,
+            LoadLimits::of(&self.gpu.device),
+        )?);
+        Ok(())
+    }
+
+    /// Queue about `budget_bytes` more of the file begun with [`Headless::begin_load`];
+    /// returns whether the upload is complete.
+    pub fn upload_step(&mut self, file: &SplatFile<'_>, budget_bytes: u64) -> Result<bool, PlayerError> {
+        let scene = self.scene.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        scene.upload(&self.gpu.queue, file, budget_bytes);
+        Ok(scene.is_complete())
+    }
+
+    /// A camera fitting the loaded scene.
+    pub fn fit_camera(&self) -> Result<Camera, PlayerError> {
+        let s = self.scene.as_ref().ok_or(PlayerError::NothingLoaded)?;
+        Ok(Camera::fit(s.bounds.0, s.bounds.1, self.width as f32 / self.height as f32))
+    }
+
+    fn wait(&self) -> Result<(), PlayerError> {
+        self.gpu
+            .device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map(|_| ())
+            .map_err(|e| PlayerError::Gpu(e.to_string()))
+    }
+
+    /// Render the loaded file.
+    pub fn render(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
+        let scene = self.scene.take().ok_or(PlayerError::NothingLoaded)?;
+        let color_mode = match scene.color_mode {
+            octasplat_format::ColorMode::None => 0,
+            octasplat_format::ColorMode::PerSplat => 1,
+            octasplat_format::ColorMode::PerVertex => 2,
+        };
+        let globals = Globals::new(camera, self.aspect(), scene.bounds, style, color_mode);
+        let result = self.frame(style, &globals, |r, pass| r.draw_scene(pass, &scene));
+        self.scene = Some(scene);
+        result
+    }
+
+    /// Render a triangle mesh (local-frame f32 positions, per-vertex normals,
+    /// u32 indices) with the same pipeline state and fragment shader as splats.
+    pub fn render_mesh(
+        &mut self,
+        positions: &[[f32; 3]],
+        normals: &[[f32; 3]],
+        indices: &[u32],
+        camera: &Camera,
+        style: &Style,
+    ) -> Result<Image, PlayerError> {
+        let mesh = MeshBuffers::new(&self.gpu.device, positions, normals, indices)?;
+        let globals = Globals::new(camera, self.aspect(), mesh.bounds, style, 0);
+        self.frame(style, &globals, |r, pass| r.draw_mesh(pass, &mesh))
+    }
+
+    fn aspect(&self) -> f32 {
+        self.width as f32 / self.height as f32
+    }
+
+    fn frame(
+        &mut self,
+        style: &Style,
+        globals: &Globals,
+        draw: impl FnOnce(&Renderer, &mut wgpu::RenderPass<'_>),
+    ) -> Result<Image, PlayerError> {
+        let samples = if style.msaa {
+            self.gpu.msaa_samples(HEADLESS_FORMAT)
+        } else {
+            1
+        };
+        let ri = self.renderer_index(samples);
+        let (renderer, targets) = &self.renderers[ri];
+        let device = &self.gpu.device;
+        let queue = &self.gpu.queue;
+        queue.write_buffer(&self.shared.uniforms, 0, bytemuck::bytes_of(globals));
+        let view = self.output.create_view(&Default::default());
+        let mut encoder = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = targets.begin_pass(&mut encoder, &view, style.background);
+            draw(renderer, &mut pass);
+        }
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.output,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
+        self.wait()?;
+        rx.recv()
+            .map_err(|e| PlayerError::Gpu(e.to_string()))?
+            .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+        let mut rgba = Vec::with_capacity((self.width * self.height * 4) as usize);
+        {
+            let data = self
+                .readback
+                .slice(..)
+                .get_mapped_range()
+                .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+            for row in data.chunks_exact(self.padded_row as usize) {
+                rgba.extend_from_slice(&row[..(self.width * 4) as usize]);
+            }
+        }
+        self.readback.unmap();
+        self.gpu.take_error()?;
+        Ok(Image {
+            width: self.width,
+            height: self.height,
+            rgba,
+        })
+    }
+}
+
+/// Open, validate and map `path`.
+pub fn open_file(path: &Path) -> Result<MappedFile, PlayerError> {
+    MappedFile::open(path).map_err(|source| PlayerError::File {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Parse mapped bytes, naming `path` in errors.
+pub fn parse_file<'a>(path: &Path, bytes: &'a [u8]) -> Result<SplatFile<'a>, PlayerError> {
+    SplatFile::parse(bytes).map_err(|source| PlayerError::File {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Render one frame of `file` into `out_png` (written atomically). A file
+/// that does not fit in GPU memory is drawn partially, with the reason on stderr.
+pub fn render_file_to_png(file: &Path, out_png: &Path, opts: &RenderOptions) -> Result<(), PlayerError> {
+    let mapped = open_file(file)?;
+    let splats = parse_file(file, mapped.bytes())?;
+    let mut h = Headless::new(opts.width, opts.height)?;
+    let report = h.load_with(&splats, &file.display().to_string(), LoadLimits::of(&h.gpu.device))?;
+    if let Some(w) = &report.warning {
+        eprintln!("warning: {w}");
+    }
+    let camera = match opts.camera {
+        Some(c) => c,
+        None => h.fit_camera()?,
+    };
+    let image = h.render(&camera, &opts.style)?;
+    image.save_png(out_png)
+}

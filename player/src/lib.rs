@@ -1,0 +1,88 @@
+//! octaplay: maps an `.osplat` file, streams its chunks into wgpu vertex
+//! buffers and draws them, in a window ([`run_window`]) or headless
+//! ([`render_file_to_png`], [`Headless`]).
+//!
+//! Every pipeline comes from one WGSL module, `shaders/render.wgsl`: splats
+//! (`vs_splat`, `vs_splat_vcolor`) and plain triangle meshes (`vs_mesh`)
+//! share the fragment stage `fs_main`, so their images are comparable. The
+//! vertex layouts sit in [`layout`] beside the format's Rust records.
+//!
+//! Coordinates (cameras, meshes) are in the file's local frame, the frame of
+//! [`octasplat_format::SplatFile::bounds`].
+
+pub mod camera;
+pub mod check;
+pub mod gpu;
+pub mod headless;
+pub mod image;
+pub mod layout;
+pub mod render;
+pub mod scene;
+pub mod window;
+
+pub use camera::Camera;
+pub use gpu::{Gpu, GpuOptions};
+pub use headless::{render_file_to_png, Headless, LoadReport, RenderOptions};
+pub use image::Image;
+pub use render::{Shading, Style};
+pub use window::run_window;
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in the player.
+#[derive(Debug, thiserror::Error)]
+pub enum PlayerError {
+    /// No GPU adapter at all.
+    #[error("{}", gpu::NO_ADAPTER_HELP)]
+    NoAdapter,
+    /// The adapter refused to create a device.
+    #[error("could not create a GPU device: {0}")]
+    Device(String),
+    /// A GPU error (validation, out of memory) reported by wgpu.
+    #[error("GPU error: {0}")]
+    Gpu(String),
+    /// The splat file could not be opened or is malformed.
+    #[error("{}: {source}", path.display())]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// What the format crate found.
+        #[source]
+        source: octasplat_format::FormatError,
+    },
+    /// The file has no splats.
+    #[error("{0}: the file contains no splats")]
+    Empty(String),
+    /// One chunk alone exceeds the device's buffer limit.
+    #[error("{file}: chunk {chunk} holds {bytes} bytes, more than the device's largest buffer ({limit} bytes)")]
+    ChunkTooLarge {
+        /// The file.
+        file: String,
+        /// Chunk index.
+        chunk: usize,
+        /// Bytes of the chunk.
+        bytes: u64,
+        /// Device limit.
+        limit: u64,
+    },
+    /// A mesh given to [`Headless::render_mesh`] is inconsistent.
+    #[error("bad mesh: {0}")]
+    BadMesh(String),
+    /// Nothing loaded before rendering.
+    #[error("no splat file loaded")]
+    NothingLoaded,
+    /// Reading or writing an image failed.
+    #[error("{}: {message}", path.display())]
+    Image {
+        /// The image file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// An invalid option value.
+    #[error("{0}")]
+    BadOption(String),
+    /// The window system failed (no display, event loop error).
+    #[error("window: {0}")]
+    Window(String),
+}
