@@ -17,7 +17,8 @@ fn open(path: &Path) -> anyhow::Result<MappedFile> {
 }
 
 fn parse<'a>(path: &Path, map: &'a MappedFile) -> anyhow::Result<SplatFile<'a>> {
-    SplatFile::parse(map.bytes()).with_context(|| format!("{}: not a valid .osplat file", path.display()))
+    SplatFile::parse(map.bytes())
+        .with_context(|| format!("{}: not a valid .osplat file", path.display()))
 }
 
 fn mode_name(m: ColorMode) -> &'static str {
@@ -40,7 +41,11 @@ fn human_bytes(n: u64) -> String {
         v /= 1024.0;
         u += 1;
     }
-    if u == 0 { format!("{n} B") } else { format!("{v:.2} {} ({n} bytes)", UNITS[u]) }
+    if u == 0 {
+        format!("{n} B")
+    } else {
+        format!("{v:.2} {} ({n} bytes)", UNITS[u])
+    }
 }
 
 /// Describe a splat file: version, splat and chunk counts, bounds (local and
@@ -55,7 +60,11 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     let splats = f.splat_count();
     let geometry = SPLAT_BYTES;
     let color = f.color_mode().bytes_per_splat();
-    let per_splat = if splats > 0 { f.file_len() as f64 / splats as f64 } else { 0.0 };
+    let per_splat = if splats > 0 {
+        f.file_len() as f64 / splats as f64
+    } else {
+        0.0
+    };
     let metadata: serde_json::Value = serde_json::from_str(f.metadata())
         .unwrap_or_else(|_| serde_json::Value::String(f.metadata().to_owned()));
     if json {
@@ -92,17 +101,30 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     line(format!("format:          .osplat v{major}.{minor}"));
     line(format!("size:            {}", human_bytes(f.file_len())));
     line(format!("splats:          {splats}"));
-    line(format!("chunks:          {} (at most {} splats each)", f.chunk_count(), f.max_chunk_splats()));
+    line(format!(
+        "chunks:          {} (at most {} splats each)",
+        f.chunk_count(),
+        f.max_chunk_splats()
+    ));
     line(format!("colour:          {}", mode_name(f.color_mode())));
     line(format!(
         "bytes per splat: {per_splat:.2} in the file ({geometry} geometry + {color} colour)"
     ));
     line(format!("origin:          {origin:?}"));
     line(format!("bounds (local):  {lo:?} .. {hi:?}"));
-    line(format!("bounds (world):  {:?} .. {:?}", world(origin, lo), world(origin, hi)));
+    line(format!(
+        "bounds (world):  {:?} .. {:?}",
+        world(origin, lo),
+        world(origin, hi)
+    ));
     line("sections:".into());
     for (i, x) in f.sections().iter().enumerate() {
-        line(format!("  {i}: {:<12} offset {:>12}  length {:>12}", x.name(), x.offset, x.length));
+        line(format!(
+            "  {i}: {:<12} offset {:>12}  length {:>12}",
+            x.name(),
+            x.offset,
+            x.length
+        ));
     }
     let pretty = serde_json::to_string_pretty(&metadata)?;
     line(format!("metadata:\n{pretty}"));
@@ -115,7 +137,8 @@ pub fn verify(path: &Path) -> anyhow::Result<String> {
     let map = open(path)?;
     let t = Instant::now();
     let f = parse(path, &map)?;
-    f.verify().with_context(|| format!("{}: corrupted", path.display()))?;
+    f.verify()
+        .with_context(|| format!("{}: corrupted", path.display()))?;
     let secs = t.elapsed().as_secs_f64();
     let checks = f.chunk_count() + f.sections().iter().filter(|s| s.has_own_checksum()).count() + 1;
     Ok(format!(
@@ -143,7 +166,11 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
     let double = origin != [0.0; 3];
     let has_color = f.color_mode() != ColorMode::None;
     let splats = f.splat_count();
-    let vertices = if mesh { splats * VERTS_PER_SPLAT as u64 } else { splats };
+    let vertices = if mesh {
+        splats * VERTS_PER_SPLAT as u64
+    } else {
+        splats
+    };
     let faces = if mesh { splats * 8 } else { 0 };
     if mesh && vertices > u64::from(u32::MAX) {
         bail!(
@@ -152,9 +179,13 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
         );
     }
     let mut w = AtomicFile::create(out).with_context(|| format!("creating {}", out.display()))?;
-    let werr = |e: std::io::Error| anyhow::Error::new(e).context(format!("writing {}", out.display()));
+    let werr =
+        |e: std::io::Error| anyhow::Error::new(e).context(format!("writing {}", out.display()));
     let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
-    let source = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let source = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     header.push_str(&format!("comment octabake export of {source}\n"));
     if double {
         header.push_str(&format!("comment world = local + origin {origin:?}\n"));
@@ -173,13 +204,15 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
         }
     }
     if mesh {
-        header.push_str(&format!("element face {faces}\nproperty list uchar uint vertex_indices\n"));
+        header.push_str(&format!(
+            "element face {faces}\nproperty list uchar uint vertex_indices\n"
+        ));
     }
     header.push_str("end_header\n");
     w.write_all(header.as_bytes()).map_err(werr)?;
 
     let mut buf = Vec::with_capacity(1 << 20);
-    let mut put_vertex = |buf: &mut Vec<u8>, p: [f32; 3], n: [f32; 3], c: Option<[u8; 4]>| {
+    let put_vertex = |buf: &mut Vec<u8>, p: [f32; 3], n: [f32; 3], c: Option<[u8; 4]>| {
         if double {
             for x in world(origin, p) {
                 buf.extend_from_slice(&x.to_le_bytes());
@@ -201,10 +234,20 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
             let s = f.chunk_splat(i, j);
             if mesh {
                 for v in 0..VERTS_PER_SPLAT {
-                    put_vertex(&mut buf, s.positions[v], s.normals[v], s.colors.map(|c| c[v]));
+                    put_vertex(
+                        &mut buf,
+                        s.positions[v],
+                        s.normals[v],
+                        s.colors.map(|c| c[v]),
+                    );
                 }
             } else {
-                put_vertex(&mut buf, s.positions[0], s.normals[0], s.colors.map(|c| c[0]));
+                put_vertex(
+                    &mut buf,
+                    s.positions[0],
+                    s.normals[0],
+                    s.colors.map(|c| c[0]),
+                );
             }
         }
         if buf.len() >= 1 << 20 {
@@ -228,11 +271,17 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
         }
     }
     w.write_all(&buf).map_err(werr)?;
-    let bytes = w.commit().with_context(|| format!("finishing {}", out.display()))?;
+    let bytes = w
+        .commit()
+        .with_context(|| format!("finishing {}", out.display()))?;
     Ok(format!(
         "{}: wrote {vertices} vertices{} ({}, {} coordinates{})",
         out.display(),
-        if mesh { format!(" and {faces} triangles") } else { String::new() },
+        if mesh {
+            format!(" and {faces} triangles")
+        } else {
+            String::new()
+        },
         human_bytes(bytes),
         t,
         if has_color { ", with colour" } else { "" }
@@ -246,7 +295,11 @@ mod tests {
 
     /// `n` flat octagons of radius 0.1 on a grid in z = local height `k`.
     fn write(path: &Path, n: usize, origin: [f64; 3], mode: ColorMode) -> Vec<Splat> {
-        let options = WriterOptions { chunk_size: 4, origin, color_mode: mode };
+        let options = WriterOptions {
+            chunk_size: 4,
+            origin,
+            color_mode: mode,
+        };
         let mut w = SplatWriter::create(path, options).unwrap();
         let mut out = Vec::new();
         for k in 0..n {
@@ -258,12 +311,14 @@ mod tests {
                 s.positions[v] = [c[0] + 0.1 * a.cos(), c[1] + 0.1 * a.sin(), c[2]];
             }
             s.normals = [[0.0, 0.0, 1.0]; 9];
-            let colors: Vec<[u8; 4]> =
-                (0..mode.colors_per_splat()).map(|v| [k as u8, v as u8, 7, 255]).collect();
+            let colors: Vec<[u8; 4]> = (0..mode.colors_per_splat())
+                .map(|v| [k as u8, v as u8, 7, 255])
+                .collect();
             w.push(&s, &colors).unwrap();
             out.push(s);
         }
-        w.finish(r#"{"tool":"inspect-test","params":{"k":12}}"#).unwrap();
+        w.finish(r#"{"tool":"inspect-test","params":{"k":12}}"#)
+            .unwrap();
         out
     }
 
@@ -272,7 +327,10 @@ mod tests {
         let b = std::fs::read(path).unwrap();
         let end = b.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
         let header = String::from_utf8(b[..end].to_vec()).unwrap();
-        (header.lines().map(str::to_owned).collect(), b[end..].to_vec())
+        (
+            header.lines().map(str::to_owned).collect(),
+            b[end..].to_vec(),
+        )
     }
 
     #[test]
@@ -298,7 +356,10 @@ mod tests {
         assert!((wmax_z - (-5.0 + 4.5)).abs() < 1e-6, "{wmax_z}");
         let text = info(&p, false).unwrap();
         assert!(text.contains("splats:          10"), "{text}");
-        assert!(text.contains("per-splat") && text.contains("inspect-test"), "{text}");
+        assert!(
+            text.contains("per-splat") && text.contains("inspect-test"),
+            "{text}"
+        );
     }
 
     #[test]
@@ -320,8 +381,14 @@ mod tests {
         // Truncated: the parse error names the file.
         std::fs::write(&p, &b[..100]).unwrap();
         let err = format!("{:#}", verify(&p).unwrap_err());
-        assert!(err.contains("v.osplat") && err.contains("truncated"), "{err}");
-        let err = format!("{:#}", verify(&dir.path().join("missing.osplat")).unwrap_err());
+        assert!(
+            err.contains("v.osplat") && err.contains("truncated"),
+            "{err}"
+        );
+        let err = format!(
+            "{:#}",
+            verify(&dir.path().join("missing.osplat")).unwrap_err()
+        );
         assert!(err.contains("missing.osplat"), "{err}");
     }
 
@@ -352,7 +419,10 @@ mod tests {
             assert_eq!(&r[36..40], &[k as u8, 0, 7, 255]);
         }
         // No temporary file is left beside the output.
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names.len(), 2, "{names:?}");
     }
 
@@ -363,7 +433,10 @@ mod tests {
         let splats = write(&p, 5, [0.0; 3], ColorMode::None);
         let out = dir.path().join("m.ply");
         let msg = export_ply(&p, &out, true).unwrap();
-        assert!(msg.contains("45 vertices") && msg.contains("40 triangles"), "{msg}");
+        assert!(
+            msg.contains("45 vertices") && msg.contains("40 triangles"),
+            "{msg}"
+        );
         let (h, body) = read_ply(&out);
         assert!(h.contains(&"element vertex 45".to_owned()));
         assert!(h.contains(&"property float x".to_owned()));
@@ -382,8 +455,9 @@ mod tests {
         let faces = &body[vbytes..];
         for (t, face) in faces.chunks_exact(13).enumerate() {
             assert_eq!(face[0], 3);
-            let idx: Vec<u32> =
-                (0..3).map(|k| u32::from_le_bytes(face[1 + 4 * k..5 + 4 * k].try_into().unwrap())).collect();
+            let idx: Vec<u32> = (0..3)
+                .map(|k| u32::from_le_bytes(face[1 + 4 * k..5 + 4 * k].try_into().unwrap()))
+                .collect();
             let (s, i) = (t / 8, t % 8 + 1);
             let base = 9 * s as u32;
             assert_eq!(idx, [base, base + i as u32, base + (i % 8 + 1) as u32]);

@@ -47,7 +47,9 @@ pub enum FormatError {
         actual: u64,
     },
     /// The input is longer than the file length declared in the header.
-    #[error("{extra} trailing bytes after the declared file length {expected} (the file has {actual})")]
+    #[error(
+        "{extra} trailing bytes after the declared file length {expected} (the file has {actual})"
+    )]
     TrailingBytes {
         /// Declared file length.
         expected: u64,
@@ -57,7 +59,9 @@ pub enum FormatError {
         extra: u64,
     },
     /// The header checksum does not match the header and section table.
-    #[error("header checksum mismatch (stored {stored:#018x}, computed {computed:#018x}): header or section table corrupted")]
+    #[error(
+        "header checksum mismatch (stored {stored:#018x}, computed {computed:#018x}): header or section table corrupted"
+    )]
     HeaderChecksum {
         /// Stored value.
         stored: u64,
@@ -93,7 +97,9 @@ pub enum FormatError {
         align: usize,
     },
     /// A section extends past the end of the file.
-    #[error("section {index} ({name}) spans bytes {offset}..{end} but the file has {file_len} bytes")]
+    #[error(
+        "section {index} ({name}) spans bytes {offset}..{end} but the file has {file_len} bytes"
+    )]
     SectionOutOfBounds {
         /// Index in the section table.
         index: usize,
@@ -107,7 +113,9 @@ pub enum FormatError {
         file_len: u64,
     },
     /// A section starts before the previous one (or the header + table) ends.
-    #[error("section {index} ({name}) at offset {offset} overlaps {previous}, which ends at {previous_end}")]
+    #[error(
+        "section {index} ({name}) at offset {offset} overlaps {previous}, which ends at {previous_end}"
+    )]
     SectionOverlap {
         /// Index in the section table.
         index: usize,
@@ -122,7 +130,9 @@ pub enum FormatError {
     },
     /// Bytes between two sections (or after the last one) that no section claims,
     /// beyond the alignment padding.
-    #[error("hole in the file: bytes {start}..{end} belong to no section (only padding to {align} bytes is allowed)")]
+    #[error(
+        "hole in the file: bytes {start}..{end} belong to no section (only padding to {align} bytes is allowed)"
+    )]
     Hole {
         /// Start of the unclaimed bytes.
         start: u64,
@@ -170,7 +180,9 @@ pub enum FormatError {
         actual: u64,
     },
     /// A section's checksum does not match its bytes.
-    #[error("section {index} ({name}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})")]
+    #[error(
+        "section {index} ({name}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})"
+    )]
     SectionChecksum {
         /// Index in the section table.
         index: usize,
@@ -190,7 +202,9 @@ pub enum FormatError {
         reason: String,
     },
     /// A chunk's data (vertices, colours) does not match its checksum.
-    #[error("chunk {chunk} (splats {first_splat}..{end_splat}, bytes at {offset}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})")]
+    #[error(
+        "chunk {chunk} (splats {first_splat}..{end_splat}, bytes at {offset}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})"
+    )]
     ChunkChecksum {
         /// Chunk index.
         chunk: usize,
@@ -212,7 +226,9 @@ pub enum FormatError {
         reason: String,
     },
     /// The byte buffer is not 8-byte aligned, so records cannot be used in place.
-    #[error("buffer at address {address:#x} is not {align}-byte aligned; use AlignedBytes or a memory map")]
+    #[error(
+        "buffer at address {address:#x} is not {align}-byte aligned; use AlignedBytes or a memory map"
+    )]
     BufferMisaligned {
         /// Buffer address.
         address: usize,

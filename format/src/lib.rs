@@ -148,7 +148,8 @@ pub fn encode_normal(n: [f32; 3]) -> [i16; 2] {
     for ex in cx {
         for ey in cy {
             let d = decode_normal([ex, ey]);
-            let dot = f64::from(d[0]) * unit[0] + f64::from(d[1]) * unit[1] + f64::from(d[2]) * unit[2];
+            let dot =
+                f64::from(d[0]) * unit[0] + f64::from(d[1]) * unit[1] + f64::from(d[2]) * unit[2];
             if dot > best_dot {
                 best_dot = dot;
                 best = [ex, ey];
@@ -180,7 +181,11 @@ pub const POSITION_MAX: [u32; 3] = [(1 << 21) - 1, (1 << 21) - 1, (1 << 22) - 1]
 
 /// Pack quantized coordinates (21, 21, 22 bits; higher bits are dropped) into [`Vertex::pos`].
 pub fn pack_position(q: [u32; 3]) -> [u32; 2] {
-    let [qx, qy, qz] = [q[0] & POSITION_MAX[0], q[1] & POSITION_MAX[1], q[2] & POSITION_MAX[2]];
+    let [qx, qy, qz] = [
+        q[0] & POSITION_MAX[0],
+        q[1] & POSITION_MAX[1],
+        q[2] & POSITION_MAX[2],
+    ];
     [qx | (qy << 21), (qy >> 11) | (qz << 10)]
 }
 
@@ -206,7 +211,7 @@ pub fn dequantize_axis(q: u32, min: f32, max: f32, axis: usize) -> f32 {
 pub fn quantize_axis(p: f32, min: f32, max: f32, axis: usize) -> u32 {
     let qmax = POSITION_MAX[axis];
     let ext = max - min;
-    if !(ext > 0.0) || !p.is_finite() {
+    if ext.is_nan() || ext <= 0.0 || !p.is_finite() {
         return 0;
     }
     let t = (f64::from(p) - f64::from(min)) / f64::from(ext) * f64::from(qmax);
@@ -260,13 +265,15 @@ impl ColorMode {
 }
 
 #[cfg(target_endian = "big")]
-compile_error!("octasplat-format casts little-endian file bytes in place; big-endian hosts are not supported");
+compile_error!(
+    "octasplat-format casts little-endian file bytes in place; big-endian hosts are not supported"
+);
 
 pub mod atomic;
 mod error;
 pub mod mmap;
-pub mod spec;
 mod reader;
+pub mod spec;
 mod writer;
 
 pub use error::FormatError;

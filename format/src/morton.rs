@@ -55,7 +55,10 @@ mod tests {
     #[test]
     fn out_of_box_and_degenerate_clamp() {
         let (lo, hi) = ([0.0; 3], [1.0; 3]);
-        assert_eq!(key([-5.0, f32::NAN, 9.0], lo, hi), key([0.0, 0.0, 1.0], lo, hi));
+        assert_eq!(
+            key([-5.0, f32::NAN, 9.0], lo, hi),
+            key([0.0, 0.0, 1.0], lo, hi)
+        );
         assert_eq!(key([3.0, 3.0, 3.0], [3.0; 3], [3.0; 3]), 0);
     }
 

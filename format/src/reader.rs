@@ -10,10 +10,10 @@
 //! hashes everything else.
 
 use crate::spec::{
-    FLAG_COLOR_PER_SPLAT, FLAG_COLOR_PER_VERTEX, HEADER_BYTES, HEADER_CHECKSUM_RANGE,
-    KNOWN_FLAGS, MAGIC, MAX_SECTIONS, SECTION_ALIGN, SECTION_CHUNK_TABLE, SECTION_COLORS,
-    SECTION_ENTRY_BYTES, SECTION_METADATA, SECTION_VERTICES, VERSION_MAJOR, VERSION_MINOR,
-    align_up, header_checksum, section_name,
+    FLAG_COLOR_PER_SPLAT, FLAG_COLOR_PER_VERTEX, HEADER_BYTES, HEADER_CHECKSUM_RANGE, KNOWN_FLAGS,
+    MAGIC, MAX_SECTIONS, SECTION_ALIGN, SECTION_CHUNK_TABLE, SECTION_COLORS, SECTION_ENTRY_BYTES,
+    SECTION_METADATA, SECTION_VERTICES, VERSION_MAJOR, VERSION_MINOR, align_up, header_checksum,
+    section_name,
 };
 use crate::{ChunkRecord, ColorMode, FormatError, SPLAT_BYTES, VERTS_PER_SPLAT, Vertex};
 use std::ops::Range;
@@ -104,9 +104,8 @@ impl AlignedBytes {
         };
         let mut f = std::fs::File::open(path).map_err(io_err)?;
         let len = f.metadata().map_err(io_err)?.len();
-        let len = usize::try_from(len).map_err(|_| {
-            io_err(std::io::Error::other("file does not fit in memory"))
-        })?;
+        let len = usize::try_from(len)
+            .map_err(|_| io_err(std::io::Error::other("file does not fit in memory")))?;
         let mut words = vec![0u64; len.div_ceil(8)];
         f.read_exact(&mut bytemuck::cast_slice_mut::<u64, u8>(&mut words)[..len])
             .map_err(io_err)?;
@@ -134,7 +133,11 @@ fn f64_at(b: &[u8], o: usize) -> f64 {
     f64::from_le_bytes(b[o..o + 8].try_into().expect("8 bytes"))
 }
 
-fn check_zero(bytes: &[u8], range: Range<usize>, what: impl FnOnce() -> String) -> Result<(), FormatError> {
+fn check_zero(
+    bytes: &[u8],
+    range: Range<usize>,
+    what: impl FnOnce() -> String,
+) -> Result<(), FormatError> {
     if let Some(i) = bytes[range.clone()].iter().position(|&b| b != 0) {
         return Err(FormatError::ReservedNonZero {
             location: format!("{} (byte {})", what(), range.start + i),
@@ -152,7 +155,9 @@ fn bounds_valid(min: [f32; 3], max: [f32; 3]) -> Result<(), String> {
             return Err(format!("bounds min {min:?} exceed max {max:?} on axis {a}"));
         }
         if !(max[a] - min[a]).is_finite() {
-            return Err(format!("bounds {min:?}..{max:?} have an extent overflowing f32"));
+            return Err(format!(
+                "bounds {min:?}..{max:?} have an extent overflowing f32"
+            ));
         }
     }
     Ok(())
@@ -202,18 +207,22 @@ impl<'a> SplatFile<'a> {
         let version = (u16_at(bytes, 8), u16_at(bytes, 10));
         // Reserved bytes, flag bits and section kinds are only checked for the
         // minors this reader knows; a newer minor may give them a meaning.
-        let strict = version.1 <= VERSION_MINOR;
+        let newer_minor = version.1 > VERSION_MINOR;
+        let strict = !newer_minor;
         let header_bytes = u32_at(bytes, 12);
         let header_ok = if strict {
             header_bytes as usize == HEADER_BYTES
         } else {
-            header_bytes as usize >= HEADER_BYTES && header_bytes % 8 == 0
+            header_bytes as usize >= HEADER_BYTES && header_bytes.is_multiple_of(8)
         };
         if !header_ok {
             return Err(bad_header(
                 "header_bytes",
                 12,
-                format!("{header_bytes} (expected {HEADER_BYTES} for v{}.{})", version.0, version.1),
+                format!(
+                    "{header_bytes} (expected {HEADER_BYTES} for v{}.{})",
+                    version.0, version.1
+                ),
             ));
         }
         let section_count = u32_at(bytes, 20);
@@ -258,10 +267,16 @@ impl<'a> SplatFile<'a> {
         let flags = u32_at(bytes, 16);
         if strict && flags & !KNOWN_FLAGS != 0 {
             return Err(FormatError::ReservedNonZero {
-                location: format!("header flags {flags:#x}: bits {:#x} are undefined in v1.0 (byte 16)", flags & !KNOWN_FLAGS),
+                location: format!(
+                    "header flags {flags:#x}: bits {:#x} are undefined in v1.0 (byte 16)",
+                    flags & !KNOWN_FLAGS
+                ),
             });
         }
-        let color_mode = match (flags & FLAG_COLOR_PER_SPLAT != 0, flags & FLAG_COLOR_PER_VERTEX != 0) {
+        let color_mode = match (
+            flags & FLAG_COLOR_PER_SPLAT != 0,
+            flags & FLAG_COLOR_PER_VERTEX != 0,
+        ) {
             (false, false) => ColorMode::None,
             (true, false) => ColorMode::PerSplat,
             (false, true) => ColorMode::PerVertex,
@@ -285,7 +300,11 @@ impl<'a> SplatFile<'a> {
         }
         let origin = [0, 1, 2].map(|a| f64_at(bytes, 56 + 8 * a));
         if origin.iter().any(|c| !c.is_finite()) {
-            return Err(bad_header("origin", 56, format!("{origin:?} is not finite")));
+            return Err(bad_header(
+                "origin",
+                56,
+                format!("{origin:?} is not finite"),
+            ));
         }
         let bounds = (
             [0, 1, 2].map(|a| f32_at(bytes, 80 + 4 * a)),
@@ -303,7 +322,9 @@ impl<'a> SplatFile<'a> {
             return Err(bad_header(
                 "splat_count",
                 32,
-                format!("{splat_count} splats do not fit in {chunk_count} chunks of at most {max_chunk_splats}"),
+                format!(
+                    "{splat_count} splats do not fit in {chunk_count} chunks of at most {max_chunk_splats}"
+                ),
             ));
         }
 
@@ -321,9 +342,11 @@ impl<'a> SplatFile<'a> {
             };
             let name = s.name();
             if strict {
-                check_zero(bytes, o + 4..o + 8, || format!("section {index} ({name}) reserved field"))?;
+                check_zero(bytes, o + 4..o + 8, || {
+                    format!("section {index} ({name}) reserved field")
+                })?;
             }
-            if s.offset % SECTION_ALIGN as u64 != 0 {
+            if !s.offset.is_multiple_of(SECTION_ALIGN as u64) {
                 return Err(FormatError::SectionMisaligned {
                     index,
                     name,
@@ -367,7 +390,10 @@ impl<'a> SplatFile<'a> {
             })?;
             if s.checksum != 0 && !s.has_own_checksum() {
                 return Err(FormatError::ReservedNonZero {
-                    location: format!("section {index} ({name}) checksum field must be 0 (byte {})", o + 24),
+                    location: format!(
+                        "section {index} ({name}) checksum field must be 0 (byte {})",
+                        o + 24
+                    ),
                 });
             }
             prev_end = s.offset + s.length;
@@ -403,20 +429,20 @@ impl<'a> SplatFile<'a> {
                 name: section_name(kind),
             })
         };
-        if strict {
-            if let Some((index, s)) = sections.iter().enumerate().find(|(_, s)| {
+        if strict
+            && let Some((index, s)) = sections.iter().enumerate().find(|(_, s)| {
                 !matches!(
                     s.kind,
                     SECTION_VERTICES | SECTION_COLORS | SECTION_CHUNK_TABLE | SECTION_METADATA
                 )
-            }) {
-                return Err(FormatError::UnknownSection {
-                    index,
-                    kind: s.kind,
-                    major: version.0,
-                    minor: version.1,
-                });
-            }
+            })
+        {
+            return Err(FormatError::UnknownSection {
+                index,
+                kind: s.kind,
+                major: version.0,
+                minor: version.1,
+            });
         }
         let vi = required(find(SECTION_VERTICES)?, SECTION_VERTICES)?;
         let ti = required(find(SECTION_CHUNK_TABLE)?, SECTION_CHUNK_TABLE)?;
@@ -454,7 +480,10 @@ impl<'a> SplatFile<'a> {
         check_len(vi, splat_count.checked_mul(SPLAT_BYTES as u64))?;
         check_len(ti, chunk_count.checked_mul(size_of::<ChunkRecord>() as u64))?;
         if let Some(ci) = ci {
-            check_len(ci, splat_count.checked_mul(color_mode.bytes_per_splat() as u64))?;
+            check_len(
+                ci,
+                splat_count.checked_mul(color_mode.bytes_per_splat() as u64),
+            )?;
         }
 
         // Chunk table: checksum, then every record.
@@ -470,15 +499,14 @@ impl<'a> SplatFile<'a> {
         }
         let address = bytes.as_ptr() as usize;
         let align = align_of::<ChunkRecord>();
-        if address % align != 0 {
+        if !address.is_multiple_of(align) {
             return Err(FormatError::BufferMisaligned { address, align });
         }
-        let chunks: &[ChunkRecord] = bytemuck::try_cast_slice(chunk_table).map_err(|e| {
-            FormatError::InvalidChunk {
+        let chunks: &[ChunkRecord] =
+            bytemuck::try_cast_slice(chunk_table).map_err(|e| FormatError::InvalidChunk {
                 chunk: 0,
                 reason: format!("chunk table cannot be viewed in place: {e}"),
-            }
-        })?;
+            })?;
         let vertex_base = sections[vi].offset;
         let mut next_splat = 0u64;
         let mut union: Option<([f32; 3], [f32; 3])> = None;
@@ -486,7 +514,10 @@ impl<'a> SplatFile<'a> {
             let bad = |reason: String| FormatError::InvalidChunk { chunk, reason };
             if strict && (c.reserved0 != 0 || c.reserved1 != 0) {
                 return Err(FormatError::ReservedNonZero {
-                    location: format!("chunk {chunk} reserved field (chunk table entry at byte {})", sections[ti].offset + chunk as u64 * 64),
+                    location: format!(
+                        "chunk {chunk} reserved field (chunk table entry at byte {})",
+                        sections[ti].offset + chunk as u64 * 64
+                    ),
                 });
             }
             if c.splat_count == 0 || c.splat_count > max_chunk_splats {
@@ -727,14 +758,15 @@ impl<'a> SplatFile<'a> {
     /// If `i` or `j` is out of range.
     pub fn chunk_splat(&self, i: usize, j: usize) -> DecodedSplat {
         let c = &self.chunks[i];
-        assert!(j < c.splat_count as usize, "splat {j} out of range for chunk {i}");
+        assert!(
+            j < c.splat_count as usize,
+            "splat {j} out of range for chunk {i}"
+        );
         let verts = &self.chunk_vertices(i)[j * VERTS_PER_SPLAT..(j + 1) * VERTS_PER_SPLAT];
         let positions = std::array::from_fn(|v| verts[v].position(c.bounds_min, c.bounds_max));
         let normals = std::array::from_fn(|v| verts[v].decoded_normal());
         let colors = self.chunk_colors(i).map(|cols| match self.color_mode {
-            ColorMode::PerVertex => {
-                std::array::from_fn(|v| cols[j * VERTS_PER_SPLAT + v])
-            }
+            ColorMode::PerVertex => std::array::from_fn(|v| cols[j * VERTS_PER_SPLAT + v]),
             _ => [cols[j]; VERTS_PER_SPLAT],
         });
         DecodedSplat {

@@ -235,10 +235,10 @@ impl SplatWriter {
         if let Err(e) = self.out.write_all(vbytes) {
             return Err(self.out.error(e));
         }
-        if let Some(spill) = &mut self.color_spill {
-            if let Err(e) = spill.write_all(cbytes) {
-                return Err(self.out.error(e));
-            }
+        if let Some(spill) = &mut self.color_spill
+            && let Err(e) = spill.write_all(cbytes)
+        {
+            return Err(self.out.error(e));
         }
         self.vertex_bytes += vbytes.len() as u64;
         self.color_bytes += cbytes.len() as u64;

@@ -42,8 +42,14 @@ fn wrong_magic() {
     let (mut b, _) = valid();
     b[1] = b'X';
     assert!(matches!(parse(&b), Err(FormatError::BadMagic { .. })));
-    assert!(matches!(parse(b"PK\x03\x04 zip file"), Err(FormatError::BadMagic { .. })));
-    assert!(matches!(parse(b"ply\nformat ascii 1.0\n"), Err(FormatError::BadMagic { .. })));
+    assert!(matches!(
+        parse(b"PK\x03\x04 zip file"),
+        Err(FormatError::BadMagic { .. })
+    ));
+    assert!(matches!(
+        parse(b"ply\nformat ascii 1.0\n"),
+        Err(FormatError::BadMagic { .. })
+    ));
 }
 
 #[test]
@@ -53,7 +59,11 @@ fn unknown_major_version() {
         let mut m = b.clone();
         m[8..10].copy_from_slice(&major.to_le_bytes());
         match parse(&m) {
-            Err(FormatError::UnsupportedVersion { major: got, supported: 1, .. }) => assert_eq!(got, major),
+            Err(FormatError::UnsupportedVersion {
+                major: got,
+                supported: 1,
+                ..
+            }) => assert_eq!(got, major),
             other => panic!("{other:?}"),
         }
     }
@@ -76,7 +86,10 @@ fn newer_minor_is_read_and_its_extensions_ignored() {
     // The same edits in a v1.0 file are errors.
     b[10..12].copy_from_slice(&0u16.to_le_bytes());
     reseal(&mut b);
-    assert!(matches!(parse(&b), Err(FormatError::ReservedNonZero { .. })));
+    assert!(matches!(
+        parse(&b),
+        Err(FormatError::ReservedNonZero { .. })
+    ));
 }
 
 #[test]
@@ -85,7 +98,11 @@ fn truncated_at_every_section_boundary() {
     let table_end = 128 + 4 * 32;
     let mut cuts = vec![1, 5, 8, 11, 12, 64, 127, 128, 129, table_end - 1, table_end];
     for x in &s {
-        cuts.extend([x.offset as usize - 1, x.offset as usize, x.offset as usize + 1]);
+        cuts.extend([
+            x.offset as usize - 1,
+            x.offset as usize,
+            x.offset as usize + 1,
+        ]);
         cuts.push((x.offset + x.length) as usize - 1);
         cuts.push((x.offset + x.length) as usize);
     }
@@ -107,7 +124,9 @@ fn trailing_bytes() {
     let len = b.len() as u64;
     b.extend_from_slice(&[0; 3]);
     match parse(&b) {
-        Err(FormatError::TrailingBytes { expected, extra: 3, .. }) => assert_eq!(expected, len),
+        Err(FormatError::TrailingBytes {
+            expected, extra: 3, ..
+        }) => assert_eq!(expected, len),
         other => panic!("{other:?}"),
     }
 }
@@ -120,12 +139,18 @@ fn offsets_pointing_outside_the_file() {
     let mut m = b.clone();
     put_u64(&mut m, entry(META, 8), (len + 64) / 64 * 64 + 64);
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::SectionOutOfBounds { index: META, .. })));
+    assert!(matches!(
+        parse(&m),
+        Err(FormatError::SectionOutOfBounds { index: META, .. })
+    ));
     // Length that overflows u64 when added to the offset.
     let mut m = b.clone();
     put_u64(&mut m, entry(TABLE, 16), u64::MAX - 10);
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::SectionOutOfBounds { index: TABLE, .. })));
+    assert!(matches!(
+        parse(&m),
+        Err(FormatError::SectionOutOfBounds { index: TABLE, .. })
+    ));
     // A declared file length of u64::MAX with the real bytes: truncated, no allocation, no panic.
     let mut m = b.clone();
     put_u64(&mut m, 24, u64::MAX);
@@ -140,13 +165,20 @@ fn overlapping_sections() {
     let mut m = b.clone();
     put_u64(&mut m, entry(TABLE, 8), s[COLORS].offset);
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::SectionOverlap { index: TABLE, .. })));
+    assert!(matches!(
+        parse(&m),
+        Err(FormatError::SectionOverlap { index: TABLE, .. })
+    ));
     // The first section overlapping the header.
     let mut m = b.clone();
     put_u64(&mut m, entry(VERTS, 8), 192);
     reseal(&mut m);
     match parse(&m) {
-        Err(FormatError::SectionOverlap { index: VERTS, previous, .. }) => {
+        Err(FormatError::SectionOverlap {
+            index: VERTS,
+            previous,
+            ..
+        }) => {
             assert!(previous.contains("header"), "{previous}")
         }
         other => panic!("{other:?}"),
@@ -165,7 +197,11 @@ fn holes_between_and_after_sections() {
     let l = m.len() as u64;
     put_u64(&mut m, 24, l);
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::Hole { .. })), "{:?}", parse(&m));
+    assert!(
+        matches!(parse(&m), Err(FormatError::Hole { .. })),
+        "{:?}",
+        parse(&m)
+    );
     // Bytes after the last section that no section claims.
     let mut m = b.clone();
     m.extend_from_slice(&[0; 5]);
@@ -173,7 +209,9 @@ fn holes_between_and_after_sections() {
     put_u64(&mut m, 24, l);
     reseal(&mut m);
     match parse(&m) {
-        Err(FormatError::Hole { start, end, .. }) => assert_eq!((start, end), (b.len() as u64, m.len() as u64)),
+        Err(FormatError::Hole { start, end, .. }) => {
+            assert_eq!((start, end), (b.len() as u64, m.len() as u64))
+        }
         other => panic!("{other:?}"),
     }
 }
@@ -183,7 +221,14 @@ fn misaligned_section() {
     let (mut b, s) = valid();
     put_u64(&mut b, entry(META, 8), s[META].offset + 8);
     reseal(&mut b);
-    assert!(matches!(parse(&b), Err(FormatError::SectionMisaligned { index: META, align: 64, .. })));
+    assert!(matches!(
+        parse(&b),
+        Err(FormatError::SectionMisaligned {
+            index: META,
+            align: 64,
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -193,18 +238,31 @@ fn bad_checksums() {
     for at in [17, 60, 130, entry(TABLE, 8) + 1] {
         let mut m = b.clone();
         m[at] ^= 0x10;
-        assert!(matches!(parse(&m), Err(FormatError::HeaderChecksum { .. })), "byte {at}");
+        assert!(
+            matches!(parse(&m), Err(FormatError::HeaderChecksum { .. })),
+            "byte {at}"
+        );
     }
     // Chunk table: caught by parse, naming the section.
     let mut m = b.clone();
     m[s[TABLE].offset as usize + 70] ^= 1;
-    assert!(matches!(parse(&m), Err(FormatError::SectionChecksum { index: TABLE, .. })));
+    assert!(matches!(
+        parse(&m),
+        Err(FormatError::SectionChecksum { index: TABLE, .. })
+    ));
     // Metadata (still valid UTF-8): parse succeeds, verify names the section.
     let mut m = b.clone();
     let at = s[META].offset as usize + 3;
     m[at] = if m[at] == b'a' { b'b' } else { b'a' };
     parse(&m).unwrap();
-    assert!(matches!(parse_verify(&m), Err(FormatError::SectionChecksum { index: META, name: "metadata", .. })));
+    assert!(matches!(
+        parse_verify(&m),
+        Err(FormatError::SectionChecksum {
+            index: META,
+            name: "metadata",
+            ..
+        })
+    ));
     // A vertex byte of each chunk, then a colour byte: verify names the chunk.
     for (chunk, splat) in [(0usize, 0usize), (1, 7), (2, 11)] {
         let mut m = b.clone();
@@ -228,7 +286,10 @@ fn non_zero_reserved_fields_and_padding() {
     let (b, s) = valid();
     let table = s[TABLE].offset as usize;
     let padding_before_colors = (s[VERTS].offset + s[VERTS].length) as usize;
-    assert!(padding_before_colors < s[COLORS].offset as usize, "the test file has padding");
+    assert!(
+        padding_before_colors < s[COLORS].offset as usize,
+        "the test file has padding"
+    );
     let places = [
         ("header 52", 52),
         ("header 104", 104),
@@ -255,12 +316,19 @@ fn non_zero_reserved_fields_and_padding() {
     parse(&m).unwrap();
     m[240] = 9;
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::ReservedNonZero { .. })), "{:?}", parse(&m));
+    assert!(
+        matches!(parse(&m), Err(FormatError::ReservedNonZero { .. })),
+        "{:?}",
+        parse(&m)
+    );
     // An undefined flag bit.
     let mut m = b.clone();
     m[16] |= 0x80;
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::ReservedNonZero { .. })));
+    assert!(matches!(
+        parse(&m),
+        Err(FormatError::ReservedNonZero { .. })
+    ));
 }
 
 #[test]
@@ -275,32 +343,192 @@ fn inconsistent_header_and_sections() {
             other => panic!("{what}: {other:?}"),
         }
     };
-    check(&|m| put_u32(m, 16, 3), &|e| matches!(e, FormatError::InvalidHeader { field: "flags", .. }), "both colour flags");
-    check(&|m| put_u32(m, 16, 0), &|e| matches!(e, FormatError::InvalidHeader { field: "flags", .. }), "colours without flag");
-    check(&|m| put_u32(m, 16, 1), &|e| matches!(e, FormatError::SectionLength { index: COLORS, .. }), "per-splat flag, per-vertex bytes");
-    check(&|m| put_u32(m, entry(META, 0), 99), &|e| matches!(e, FormatError::UnknownSection { kind: 99, .. }), "unknown kind");
-    check(&|m| put_u32(m, entry(COLORS, 0), 1), &|e| matches!(e, FormatError::DuplicateSection { index: COLORS, name: "vertices" }), "duplicate");
-    check(&|m| put_u32(m, 20, 1000), &|e| matches!(e, FormatError::InvalidHeader { field: "section_count", .. }), "section count");
-    check(&|m| put_u32(m, 12, 136), &|e| matches!(e, FormatError::InvalidHeader { field: "header_bytes", .. }), "header bytes");
-    check(&|m| put_u64(m, 32, 13), &|e| matches!(e, FormatError::SectionLength { index: VERTS, .. }), "splat count");
-    check(&|m| put_u64(m, 40, 4), &|e| matches!(e, FormatError::SectionLength { index: TABLE, .. }), "chunk count");
-    check(&|m| put_u32(m, 48, 0), &|e| matches!(e, FormatError::InvalidHeader { field: "max_chunk_splats", .. }), "max chunk 0");
-    check(&|m| put_u32(m, 48, 4), &|e| matches!(e, FormatError::InvalidHeader { .. } | FormatError::InvalidChunk { .. }), "max chunk 4 < 5");
-    check(&|m| m[56..64].copy_from_slice(&f64::NAN.to_le_bytes()), &|e| matches!(e, FormatError::InvalidHeader { field: "origin", .. }), "origin NaN");
-    check(&|m| m[92..96].copy_from_slice(&1e6f32.to_le_bytes()), &|e| matches!(e, FormatError::InvalidHeader { field: "bounds", .. }), "bounds != union");
-    check(&|m| m[80..84].copy_from_slice(&f32::INFINITY.to_le_bytes()), &|e| matches!(e, FormatError::InvalidHeader { field: "bounds", .. }), "bounds inf");
+    check(
+        &|m| put_u32(m, 16, 3),
+        &|e| matches!(e, FormatError::InvalidHeader { field: "flags", .. }),
+        "both colour flags",
+    );
+    check(
+        &|m| put_u32(m, 16, 0),
+        &|e| matches!(e, FormatError::InvalidHeader { field: "flags", .. }),
+        "colours without flag",
+    );
+    check(
+        &|m| put_u32(m, 16, 1),
+        &|e| matches!(e, FormatError::SectionLength { index: COLORS, .. }),
+        "per-splat flag, per-vertex bytes",
+    );
+    check(
+        &|m| put_u32(m, entry(META, 0), 99),
+        &|e| matches!(e, FormatError::UnknownSection { kind: 99, .. }),
+        "unknown kind",
+    );
+    check(
+        &|m| put_u32(m, entry(COLORS, 0), 1),
+        &|e| {
+            matches!(
+                e,
+                FormatError::DuplicateSection {
+                    index: COLORS,
+                    name: "vertices"
+                }
+            )
+        },
+        "duplicate",
+    );
+    check(
+        &|m| put_u32(m, 20, 1000),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "section_count",
+                    ..
+                }
+            )
+        },
+        "section count",
+    );
+    check(
+        &|m| put_u32(m, 12, 136),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "header_bytes",
+                    ..
+                }
+            )
+        },
+        "header bytes",
+    );
+    check(
+        &|m| put_u64(m, 32, 13),
+        &|e| matches!(e, FormatError::SectionLength { index: VERTS, .. }),
+        "splat count",
+    );
+    check(
+        &|m| put_u64(m, 40, 4),
+        &|e| matches!(e, FormatError::SectionLength { index: TABLE, .. }),
+        "chunk count",
+    );
+    check(
+        &|m| put_u32(m, 48, 0),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "max_chunk_splats",
+                    ..
+                }
+            )
+        },
+        "max chunk 0",
+    );
+    check(
+        &|m| put_u32(m, 48, 4),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader { .. } | FormatError::InvalidChunk { .. }
+            )
+        },
+        "max chunk 4 < 5",
+    );
+    check(
+        &|m| m[56..64].copy_from_slice(&f64::NAN.to_le_bytes()),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "origin",
+                    ..
+                }
+            )
+        },
+        "origin NaN",
+    );
+    check(
+        &|m| m[92..96].copy_from_slice(&1e6f32.to_le_bytes()),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "bounds",
+                    ..
+                }
+            )
+        },
+        "bounds != union",
+    );
+    check(
+        &|m| m[80..84].copy_from_slice(&f32::INFINITY.to_le_bytes()),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "bounds",
+                    ..
+                }
+            )
+        },
+        "bounds inf",
+    );
     // Chunk records.
     let t = s[TABLE].offset as usize;
-    check(&|m| put_u32(m, t + 64 + 12, 0), &|e| matches!(e, FormatError::InvalidChunk { chunk: 1, .. }), "empty chunk");
-    check(&|m| put_u64(m, t + 64 + 32, 6), &|e| matches!(e, FormatError::InvalidChunk { chunk: 1, .. }), "first splat");
-    check(&|m| { let v = get_u64(m, t + 128 + 40); put_u64(m, t + 128 + 40, v + 4) }, &|e| matches!(e, FormatError::InvalidChunk { chunk: 2, .. }), "vertex offset");
-    check(&|m| m[t..t + 4].copy_from_slice(&f32::NAN.to_le_bytes()), &|e| matches!(e, FormatError::InvalidChunk { chunk: 0, .. }), "chunk bounds NaN");
-    check(&|m| m[t + 16..t + 20].copy_from_slice(&(-1e30f32).to_le_bytes()), &|e| matches!(e, FormatError::InvalidChunk { chunk: 0, .. }), "chunk min > max");
-    check(&|m| put_u32(m, t + 128 + 12, 1), &|e| matches!(e, FormatError::InvalidHeader { field: "splat_count", .. }), "chunks hold fewer splats");
-    check(&|m| put_u32(m, t + 128 + 12, 3), &|e| matches!(e, FormatError::InvalidChunk { chunk: 2, .. }), "chunks hold more splats");
+    check(
+        &|m| put_u32(m, t + 64 + 12, 0),
+        &|e| matches!(e, FormatError::InvalidChunk { chunk: 1, .. }),
+        "empty chunk",
+    );
+    check(
+        &|m| put_u64(m, t + 64 + 32, 6),
+        &|e| matches!(e, FormatError::InvalidChunk { chunk: 1, .. }),
+        "first splat",
+    );
+    check(
+        &|m| {
+            let v = get_u64(m, t + 128 + 40);
+            put_u64(m, t + 128 + 40, v + 4)
+        },
+        &|e| matches!(e, FormatError::InvalidChunk { chunk: 2, .. }),
+        "vertex offset",
+    );
+    check(
+        &|m| m[t..t + 4].copy_from_slice(&f32::NAN.to_le_bytes()),
+        &|e| matches!(e, FormatError::InvalidChunk { chunk: 0, .. }),
+        "chunk bounds NaN",
+    );
+    check(
+        &|m| m[t + 16..t + 20].copy_from_slice(&(-1e30f32).to_le_bytes()),
+        &|e| matches!(e, FormatError::InvalidChunk { chunk: 0, .. }),
+        "chunk min > max",
+    );
+    check(
+        &|m| put_u32(m, t + 128 + 12, 1),
+        &|e| {
+            matches!(
+                e,
+                FormatError::InvalidHeader {
+                    field: "splat_count",
+                    ..
+                }
+            )
+        },
+        "chunks hold fewer splats",
+    );
+    check(
+        &|m| put_u32(m, t + 128 + 12, 3),
+        &|e| matches!(e, FormatError::InvalidChunk { chunk: 2, .. }),
+        "chunks hold more splats",
+    );
     // Metadata that is not UTF-8.
     let mo = s[META].offset as usize;
-    check(&|m| m[mo + 1] = 0xFF, &|e| matches!(e, FormatError::InvalidMetadata { .. }), "metadata utf-8");
+    check(
+        &|m| m[mo + 1] = 0xFF,
+        &|e| matches!(e, FormatError::InvalidMetadata { .. }),
+        "metadata utf-8",
+    );
 }
 
 #[test]
@@ -315,7 +543,14 @@ fn missing_sections() {
     m[entry(META, 0)..entry(META, 32)].fill(0);
     put_u64(&mut m, 24, end as u64);
     reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::MissingSection { name: "metadata" })), "{:?}", parse(&m));
+    assert!(
+        matches!(
+            parse(&m),
+            Err(FormatError::MissingSection { name: "metadata" })
+        ),
+        "{:?}",
+        parse(&m)
+    );
 }
 
 #[test]
@@ -324,7 +559,10 @@ fn misaligned_buffer() {
     let mut shifted = vec![0u8; 4];
     shifted.extend_from_slice(&b);
     let a = AlignedBytes::from_slice(&shifted);
-    assert!(matches!(SplatFile::parse(&a.bytes()[4..]), Err(FormatError::BufferMisaligned { align: 8, .. })));
+    assert!(matches!(
+        SplatFile::parse(&a.bytes()[4..]),
+        Err(FormatError::BufferMisaligned { align: 8, .. })
+    ));
 }
 
 #[test]
@@ -333,7 +571,13 @@ fn errors_say_where() {
     let mut m = b.clone();
     m[s[VERTS].offset as usize + 7 * 108] ^= 1;
     let msg = parse_verify(&m).unwrap_err().to_string();
-    assert!(msg.contains("chunk 1") && msg.contains("splats 5..10"), "{msg}");
+    assert!(
+        msg.contains("chunk 1") && msg.contains("splats 5..10"),
+        "{msg}"
+    );
     let msg = parse(&b[..200]).unwrap_err().to_string();
-    assert!(msg.contains("section table") && msg.contains("200"), "{msg}");
+    assert!(
+        msg.contains("section table") && msg.contains("200"),
+        "{msg}"
+    );
 }

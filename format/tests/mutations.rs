@@ -20,7 +20,14 @@ fn exercise(bytes: &[u8]) -> bool {
         let c = f.chunks()[i];
         let first = f.splat(c.first_splat);
         let last = f.splat(c.first_splat + u64::from(c.splat_count) - 1);
-        assert!(first.positions.iter().chain(&last.positions).flatten().all(|x| x.is_finite()));
+        assert!(
+            first
+                .positions
+                .iter()
+                .chain(&last.positions)
+                .flatten()
+                .all(|x| x.is_finite())
+        );
         assert!(first.normals.iter().flatten().all(|x| x.is_finite()));
     }
     sink += f.metadata().len() as u64 + f.chunk_table_bytes().len() as u64;
@@ -49,7 +56,11 @@ fn every_single_byte_corruption_is_caught() {
             for x in [0x01u8, 0x80, 0xFF] {
                 let mut m = base.clone();
                 m[at] ^= x;
-                assert!(!exercise(&m), "corrupting byte {at} (xor {x:#x}) of a {}-byte file went unnoticed", base.len());
+                assert!(
+                    !exercise(&m),
+                    "corrupting byte {at} (xor {x:#x}) of a {}-byte file went unnoticed",
+                    base.len()
+                );
                 cases += 1;
             }
         }
@@ -78,7 +89,8 @@ fn random_and_mutated_inputs_never_panic() {
             1 => {
                 for _ in 0..=rng.below(4) {
                     let at = rng.below(m.len() as u64) as usize;
-                    m[at] = [0x00, 0xFF, 0x7F, 0x80, 0x01, rng.next_u64() as u8][rng.below(6) as usize];
+                    m[at] =
+                        [0x00, 0xFF, 0x7F, 0x80, 0x01, rng.next_u64() as u8][rng.below(6) as usize];
                 }
             }
             // Truncations.
@@ -107,7 +119,14 @@ fn random_and_mutated_inputs_never_panic() {
             _ => {
                 let region = [0usize, 128, m.len() - 600][rng.below(3) as usize];
                 let at = (region + rng.below(600.min(m.len() - region) as u64) as usize) & !3;
-                let v: u64 = [0, 1, u64::MAX, rng.next_u64(), rng.below(5000), 64 * rng.below(50)][rng.below(6) as usize];
+                let v: u64 = [
+                    0,
+                    1,
+                    u64::MAX,
+                    rng.next_u64(),
+                    rng.below(5000),
+                    64 * rng.below(50),
+                ][rng.below(6) as usize];
                 let w = if rng.below(2) == 0 { 4 } else { 8 };
                 let end = (at + w).min(m.len());
                 let bytes = v.to_le_bytes();

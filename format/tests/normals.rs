@@ -52,10 +52,16 @@ fn special_normals_within_bound() {
     let mut worst = 0.0f64;
     for n in special_normals() {
         let e = err_deg(n);
-        assert!(e <= SPEC_MAX_DEG, "normal {n:?}: error {e}° > {SPEC_MAX_DEG}°");
+        assert!(
+            e <= SPEC_MAX_DEG,
+            "normal {n:?}: error {e}° > {SPEC_MAX_DEG}°"
+        );
         worst = worst.max(e);
     }
-    assert!(worst <= ACHIEVED_MAX_DEG, "worst special-case error {worst}°");
+    assert!(
+        worst <= ACHIEVED_MAX_DEG,
+        "worst special-case error {worst}°"
+    );
     eprintln!("special normals: max error {worst:.5}°");
 }
 
@@ -66,7 +72,10 @@ fn random_normals_within_bound() {
     for _ in 0..1_000_000 {
         let n = rng.unit();
         let e = err_deg(n);
-        assert!(e <= SPEC_MAX_DEG, "normal {n:?}: error {e}° > {SPEC_MAX_DEG}°");
+        assert!(
+            e <= SPEC_MAX_DEG,
+            "normal {n:?}: error {e}° > {SPEC_MAX_DEG}°"
+        );
         worst = worst.max(e);
     }
     assert!(worst <= ACHIEVED_MAX_DEG, "worst random error {worst}°");

@@ -9,7 +9,10 @@ use octasplat_format::{
 use proptest::prelude::*;
 
 fn diag(b: ([f32; 3], [f32; 3])) -> f64 {
-    (0..3).map(|a| (f64::from(b.1[a]) - f64::from(b.0[a])).powi(2)).sum::<f64>().sqrt()
+    (0..3)
+        .map(|a| (f64::from(b.1[a]) - f64::from(b.0[a])).powi(2))
+        .sum::<f64>()
+        .sqrt()
 }
 
 /// Check every splat of `file` against what was pushed; returns (max position
@@ -65,7 +68,10 @@ fn compare(file: &SplatFile, splats: &[Splat], colors: &[Vec<[u8; 4]>]) -> (f64,
             }
         }
         assert_eq!((c.bounds_min, c.bounds_max), (clo, chi), "chunk {i} bounds");
-        assert_eq!(file.chunk_vertex_bytes(i).len(), c.splat_count as usize * SPLAT_BYTES);
+        assert_eq!(
+            file.chunk_vertex_bytes(i).len(),
+            c.splat_count as usize * SPLAT_BYTES
+        );
         assert_eq!(file.chunk_vertices(i).len(), c.splat_count as usize * 9);
     }
     assert_eq!(next, file.splat_count());
@@ -199,7 +205,12 @@ fn bad_splats_are_rejected_and_never_written() {
         let mut s = good;
         s.positions[v][1] = value;
         match w.push(&s, &[[0; 4]]) {
-            Err(FormatError::NonFinite { splat: 1, vertex, what: "position", .. }) => {
+            Err(FormatError::NonFinite {
+                splat: 1,
+                vertex,
+                what: "position",
+                ..
+            }) => {
                 assert_eq!(vertex, v)
             }
             other => panic!("{other:?}"),
@@ -213,25 +224,44 @@ fn bad_splats_are_rejected_and_never_written() {
     }
     let mut s = good;
     s.normals[4] = [0.0; 3];
-    assert!(matches!(w.push(&s, &[[0; 4]]), Err(FormatError::ZeroNormal { vertex: 4, .. })));
+    assert!(matches!(
+        w.push(&s, &[[0; 4]]),
+        Err(FormatError::ZeroNormal { vertex: 4, .. })
+    ));
     assert!(matches!(
         w.push(&good, &[]),
-        Err(FormatError::ColorCount { expected: 1, got: 0, .. })
+        Err(FormatError::ColorCount {
+            expected: 1,
+            got: 0,
+            ..
+        })
     ));
     // Extent overflowing f32.
     let mut far = good;
     far.positions[0] = [3e38, 0.0, 0.0];
     let mut w2far = far;
     w2far.positions[1] = [-3e38, 0.0, 0.0];
-    assert!(matches!(w.push(&w2far, &[[0; 4]]), Err(FormatError::BoundsOverflow { .. })));
+    assert!(matches!(
+        w.push(&w2far, &[[0; 4]]),
+        Err(FormatError::BoundsOverflow { .. })
+    ));
     // Metadata must be a JSON object.
     w.push(&good, &[[5, 6, 7, 8]]).unwrap();
     assert_eq!(w.splat_count(), 2);
-    let err = SplatWriter::create(&path, WriterOptions { chunk_size: 0, ..Default::default() });
+    let err = SplatWriter::create(
+        &path,
+        WriterOptions {
+            chunk_size: 0,
+            ..Default::default()
+        },
+    );
     assert!(matches!(err, Err(FormatError::InvalidOptions { .. })));
     let err = SplatWriter::create(
         &path,
-        WriterOptions { origin: [f64::NAN, 0.0, 0.0], ..Default::default() },
+        WriterOptions {
+            origin: [f64::NAN, 0.0, 0.0],
+            ..Default::default()
+        },
     );
     assert!(matches!(err, Err(FormatError::InvalidOptions { .. })));
     assert!(!path.exists());
@@ -250,7 +280,10 @@ fn invalid_metadata_is_rejected_without_output() {
     let path = dir.path().join("m.osplat");
     for bad in ["", "[1,2]", "{", "\"text\""] {
         let w = SplatWriter::create(&path, WriterOptions::default()).unwrap();
-        assert!(matches!(w.finish(bad), Err(FormatError::InvalidMetadata { .. })), "{bad:?}");
+        assert!(
+            matches!(w.finish(bad), Err(FormatError::InvalidMetadata { .. })),
+            "{bad:?}"
+        );
         assert!(!path.exists());
     }
     // Nothing left behind in the directory either.
@@ -264,10 +297,15 @@ fn dropped_writer_leaves_nothing() {
     std::fs::write(&path, b"previous contents").unwrap();
     {
         let mut rng = Rng(1);
-        let options = WriterOptions { chunk_size: 2, color_mode: ColorMode::PerVertex, ..Default::default() };
+        let options = WriterOptions {
+            chunk_size: 2,
+            color_mode: ColorMode::PerVertex,
+            ..Default::default()
+        };
         let mut w = SplatWriter::create(&path, options).unwrap();
         for _ in 0..10 {
-            w.push(&random_splat(&mut rng, 1.0, 0.1), &[[9; 4]; 9]).unwrap();
+            w.push(&random_splat(&mut rng, 1.0, 0.1), &[[9; 4]; 9])
+                .unwrap();
         }
         // Dropped here, as if the bake were interrupted.
     }
@@ -278,26 +316,42 @@ fn dropped_writer_leaves_nothing() {
 
 #[test]
 fn writer_errors_name_the_path() {
-    let err = SplatWriter::create(std::path::Path::new("/nonexistent-dir/x.osplat"), WriterOptions::default())
-        .err()
-        .unwrap();
-    assert!(err.to_string().contains("/nonexistent-dir/x.osplat"), "{err}");
+    let err = SplatWriter::create(
+        std::path::Path::new("/nonexistent-dir/x.osplat"),
+        WriterOptions::default(),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        err.to_string().contains("/nonexistent-dir/x.osplat"),
+        "{err}"
+    );
 }
 
 #[test]
 fn accessors_agree_with_the_raw_layout() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("acc.osplat");
-    let options = WriterOptions { chunk_size: 10, color_mode: ColorMode::PerSplat, ..Default::default() };
+    let options = WriterOptions {
+        chunk_size: 10,
+        color_mode: ColorMode::PerSplat,
+        ..Default::default()
+    };
     write_random(&path, 9, 35, options, "{}");
     let map = MappedFile::open(&path).unwrap();
     let f = SplatFile::parse(map.bytes()).unwrap();
     assert_eq!(f.chunk_count(), 4);
     assert_eq!(f.chunk_table_bytes().len(), 4 * 64);
-    assert_eq!(bytemuck::cast_slice::<_, u8>(f.chunks()), f.chunk_table_bytes());
+    assert_eq!(
+        bytemuck::cast_slice::<_, u8>(f.chunks()),
+        f.chunk_table_bytes()
+    );
     for (i, c) in f.chunks().iter().enumerate() {
         let off = c.vertex_offset as usize;
-        assert_eq!(&map.bytes()[off..off + c.splat_count as usize * SPLAT_BYTES], f.chunk_vertex_bytes(i));
+        assert_eq!(
+            &map.bytes()[off..off + c.splat_count as usize * SPLAT_BYTES],
+            f.chunk_vertex_bytes(i)
+        );
         assert_eq!(f.chunk_colors(i).unwrap().len(), c.splat_count as usize);
         assert_eq!(f.chunk_of_splat(c.first_splat), Some(i));
     }

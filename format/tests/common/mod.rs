@@ -29,7 +29,11 @@ impl Rng {
     /// Uniform unit vector.
     pub fn unit(&mut self) -> [f64; 3] {
         loop {
-            let v = [self.range(-1.0, 1.0), self.range(-1.0, 1.0), self.range(-1.0, 1.0)];
+            let v = [
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+                self.range(-1.0, 1.0),
+            ];
             let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             if l > 1e-3 && l <= 1.0 {
                 return v.map(|c| c / l);
@@ -39,7 +43,11 @@ impl Rng {
 }
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn normalize(a: [f64; 3]) -> [f64; 3] {
     let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
@@ -51,7 +59,11 @@ fn normalize(a: [f64; 3]) -> [f64; 3] {
 pub fn random_splat(rng: &mut Rng, half: f64, r: f64) -> Splat {
     let c = [0; 3].map(|_| rng.range(-half, half));
     let n = rng.unit();
-    let helper = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+    let helper = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
     let u = normalize(cross(n, helper));
     let v = cross(n, u);
     let mut s = Splat::default();
@@ -169,4 +181,3 @@ pub fn angle_deg(a: [f32; 3], b: [f64; 3]) -> f64 {
     let cl = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt() / (la * lb);
     cl.atan2(d).to_degrees()
 }
-
