@@ -24,13 +24,14 @@ use super::{InputError, PointCloud, Points, ReadProgress, malformed};
 
 pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
     let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
+    let file_len = file.metadata().map_err(|e| super::io_error(path, e))?.len();
     let e57_err = |what: &str, e: e57::Error| malformed(path, format!("E57 {what}: {e}"));
     let mut reader = E57Reader::new(std::io::BufReader::with_capacity(1 << 20, file))
         .map_err(|e| e57_err("file", e))?;
     let scans = reader.pointclouds();
     let all_color = !scans.is_empty() && scans.iter().all(|s| s.has_color());
     let total: u64 = scans.iter().map(|s| s.records).sum();
-    let mut points = Points::with_capacity(total.min(1 << 28) as usize, all_color);
+    let mut points = Points::with_capacity(total.min(file_len) as usize, all_color);
     let mut viewpoints = Vec::new();
     let mut vindex: Vec<u32> = Vec::new();
     let mut any_viewpoint = false;
@@ -87,5 +88,9 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
 
 #[inline]
 fn ch(v: f32) -> u8 {
-    if v.is_nan() { 0 } else { (v * 255.0).round().clamp(0.0, 255.0) as u8 }
+    if v.is_nan() {
+        0
+    } else {
+        (v * 255.0).round().clamp(0.0, 255.0) as u8
+    }
 }

@@ -15,16 +15,20 @@ const BATCH: u64 = 1 << 20;
 
 pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
     let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
+    // Reserve by the declared count, but never more than the file could hold
+    // (a corrupt header must not drive a huge allocation).
+    let file_len = file.metadata().map_err(|e| super::io_error(path, e))?.len();
     let las_err = |e: las::Error| malformed(path, format!("not a valid LAS/LAZ file: {e}"));
-    let mut reader = las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file))
-        .map_err(las_err)?;
+    let mut reader =
+        las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(las_err)?;
     let header = reader.header();
     let total = header.number_of_points();
     let has_color = header.point_format().has_color;
-    let mut points = Points::with_capacity(total.min(1 << 28) as usize, false);
+    let reserve = total.min(file_len) as usize;
+    let mut points = Points::with_capacity(reserve, false);
     let mut rgb16: Vec<[u16; 3]> = Vec::new();
     if has_color {
-        rgb16.reserve(total.min(1 << 28) as usize);
+        rgb16.reserve(reserve);
     }
     let mut batch = las::PointDataBuilder::new().for_header(header).build();
     let mut done = 0u64;
@@ -35,7 +39,9 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
         if n == 0 {
             return Err(malformed(
                 path,
-                format!("truncated: the header declares {total} points but the data ends after {done}"),
+                format!(
+                    "truncated: the header declares {total} points but the data ends after {done}"
+                ),
             ));
         }
         let before = points.positions.len();
@@ -72,7 +78,14 @@ pub(crate) fn rgb16_to_rgba8(rgb: &[[u16; 3]]) -> Vec<[u8; 4]> {
     let eight_bit = rgb.iter().all(|c| c.iter().all(|&v| v <= 255));
     let shift = if eight_bit { 0 } else { 8 };
     rgb.iter()
-        .map(|c| [(c[0] >> shift) as u8, (c[1] >> shift) as u8, (c[2] >> shift) as u8, 255])
+        .map(|c| {
+            [
+                (c[0] >> shift) as u8,
+                (c[1] >> shift) as u8,
+                (c[2] >> shift) as u8,
+                255,
+            ]
+        })
         .collect()
 }
 

@@ -4,6 +4,31 @@
 //! coordinates (the pipeline subtracts a local origin before anything becomes
 //! f32); invalid points (NaN/Inf, or flagged invalid by the format) are
 //! skipped and counted, never returned; colour is returned when the file has it.
+//!
+//! # Per-format decisions (details in each reader's module docs)
+//! - **PLY** (hand-written, see `ply.rs` for why not `ply-rs-bw`): any element
+//!   order, extra properties / elements / list properties skipped, unknown
+//!   header lines ignored; colour from `red green blue [alpha]`; every declared
+//!   element must be present (truncation names the element and instance).
+//! - **XYZ/PTS/TXT/CSV**: separators whitespace `,` `;`; `#` comments; PTS
+//!   count lines and one column-name header line skipped; colour from columns
+//!   5-7 when the first data line has exactly 7 columns (PTS
+//!   `x y z intensity r g b`), else columns 4-6 when it has 6 or more, and only
+//!   if those are integers 0..=255 on every line.
+//! - **LAS/LAZ**: f64 `raw * scale + offset`; RGB `>> 8` unless every value is
+//!   <= 255 (8-bit data in 16-bit fields, kept as is).
+//! - **E57**: every scan, pose applied, spherical converted; invalid / direction-only
+//!   points skipped. A scan's viewpoint is its pose translation, recorded only
+//!   when the scan has a pose or spherical coordinates (else it is probably a
+//!   merged cloud or mesh, and its local origin means nothing).
+//! - **PCD**: ascii / binary / binary_compressed (LZF, field-major); packed
+//!   `rgb`/`rgba`; `VIEWPOINT` recorded only when not the default identity.
+//! - Without a `format` override, a file whose magic says another format than
+//!   its extension is an error naming both.
+//! - Text parsing runs in parallel over 4 MiB newline-aligned blocks with no
+//!   per-line allocation; binary fixed-stride records decode in parallel
+//!   straight into the output vectors. Files are read whole into memory (no
+//!   `unsafe` mmap); LAS/LAZ and E57 stream through their crates.
 
 use std::path::{Path, PathBuf};
 
@@ -58,7 +83,9 @@ pub enum InputError {
         source: std::io::Error,
     },
     /// The file's extension names no supported format and `--format` was not given.
-    #[error("{path}: unknown input format (extension {ext:?}); supported: .ply .xyz .pts .txt .las .laz .e57 .pcd, or pass --format")]
+    #[error(
+        "{path}: unknown input format (extension {ext:?}); supported: .ply .xyz .pts .txt .las .laz .e57 .pcd, or pass --format"
+    )]
     UnknownFormat {
         /// The file.
         path: PathBuf,
@@ -93,7 +120,7 @@ impl InputFormat {
                 return Err(InputError::UnknownFormat {
                     path: path.to_path_buf(),
                     ext,
-                })
+                });
             }
         })
     }
@@ -101,7 +128,6 @@ impl InputFormat {
 
 /// Progress callback of a reader: `(bytes or points done, total)`; called now and then, cheaply.
 pub type ReadProgress<'a> = &'a (dyn Fn(u64, u64) + Sync);
-
 
 impl InputFormat {
     /// All formats, for help texts and CLI value lists.
@@ -210,7 +236,11 @@ impl Points {
     pub(crate) fn with_capacity(n: usize, color: bool) -> Self {
         Points {
             positions: Vec::with_capacity(n),
-            colors: if color { Vec::with_capacity(n) } else { Vec::new() },
+            colors: if color {
+                Vec::with_capacity(n)
+            } else {
+                Vec::new()
+            },
             skipped: 0,
         }
     }
@@ -225,6 +255,38 @@ impl Points {
             }
         } else {
             self.skipped += 1;
+        }
+    }
+
+    /// From full-length decoded positions (and colours, or an empty vector):
+    /// drop the non-finite points, colours in lockstep, and count them.
+    pub(crate) fn from_unfiltered(
+        mut positions: Vec<[f64; 3]>,
+        mut colors: Vec<[u8; 4]>,
+    ) -> Points {
+        let finite = |p: &[f64; 3]| p.iter().all(|c| c.is_finite());
+        let bad = positions.iter().filter(|p| !finite(p)).count();
+        if bad > 0 {
+            let has_color = !colors.is_empty();
+            let mut w = 0;
+            for r in 0..positions.len() {
+                if finite(&positions[r]) {
+                    positions[w] = positions[r];
+                    if has_color {
+                        colors[w] = colors[r];
+                    }
+                    w += 1;
+                }
+            }
+            positions.truncate(w);
+            if has_color {
+                colors.truncate(w);
+            }
+        }
+        Points {
+            positions,
+            colors,
+            skipped: bad as u64,
         }
     }
 
@@ -322,7 +384,11 @@ pub fn read_all(
 ) -> Result<PointCloud, InputError> {
     let sizes: Vec<u64> = paths
         .iter()
-        .map(|p| std::fs::metadata(p).map(|m| m.len().max(1)).map_err(|e| io_error(p, e)))
+        .map(|p| {
+            std::fs::metadata(p)
+                .map(|m| m.len().max(1))
+                .map_err(|e| io_error(p, e))
+        })
         .collect::<Result<_, _>>()?;
     let total: u64 = sizes.iter().sum();
     let mut merged = PointCloud::default();
@@ -332,7 +398,11 @@ pub fn read_all(
     let mut offset = 0u64;
     for (path, &size) in paths.iter().zip(&sizes) {
         let per_file = move |done: u64, of: u64| {
-            let frac = if of == 0 { 1.0 } else { (done as f64 / of as f64).min(1.0) };
+            let frac = if of == 0 {
+                1.0
+            } else {
+                (done as f64 / of as f64).min(1.0)
+            };
             progress(offset + (frac * size as f64) as u64, total);
         };
         let cloud = read(path, format, &per_file)?;
@@ -358,7 +428,11 @@ pub fn read_all(
         if let Some(vi) = vindex.as_mut() {
             match &c.viewpoint_index {
                 Some(idx) => vi.extend(idx.iter().map(|&i| {
-                    if i == u32::MAX { u32::MAX } else { base.saturating_add(i) }
+                    if i == u32::MAX {
+                        u32::MAX
+                    } else {
+                        base.saturating_add(i)
+                    }
                 })),
                 None => vi.extend(std::iter::repeat_n(u32::MAX, c.positions.len())),
             }

@@ -106,7 +106,9 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
         let key = words.next().unwrap_or_default();
         let rest: Vec<&str> = words.collect();
         let nums = || -> Result<Vec<usize>, InputError> {
-            rest.iter().map(|w| w.parse().map_err(|_| bad("expected integers"))).collect()
+            rest.iter()
+                .map(|w| w.parse().map_err(|_| bad("expected integers")))
+                .collect()
         };
         match key {
             "VERSION" => {}
@@ -124,9 +126,28 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                     .collect::<Result<_, _>>()?
             }
             "COUNT" => counts = Some(nums()?),
-            "WIDTH" => width = Some(nums()?.first().copied().ok_or_else(|| bad("missing value"))?),
-            "HEIGHT" => height = nums()?.first().copied().ok_or_else(|| bad("missing value"))?,
-            "POINTS" => npoints = Some(nums()?.first().copied().ok_or_else(|| bad("missing value"))?),
+            "WIDTH" => {
+                width = Some(
+                    nums()?
+                        .first()
+                        .copied()
+                        .ok_or_else(|| bad("missing value"))?,
+                )
+            }
+            "HEIGHT" => {
+                height = nums()?
+                    .first()
+                    .copied()
+                    .ok_or_else(|| bad("missing value"))?
+            }
+            "POINTS" => {
+                npoints = Some(
+                    nums()?
+                        .first()
+                        .copied()
+                        .ok_or_else(|| bad("missing value"))?,
+                )
+            }
             "VIEWPOINT" => {
                 let v: Vec<f64> = rest
                     .iter()
@@ -208,7 +229,9 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                 }
                 .filter(|&(i, _)| fields[i].size == 4);
                 let w = width.ok_or_else(|| malformed(path, "PCD header has no WIDTH"))?;
-                let wh = w.checked_mul(height).ok_or_else(|| malformed(path, "PCD header: WIDTH*HEIGHT overflows"))?;
+                let wh = w
+                    .checked_mul(height)
+                    .ok_or_else(|| malformed(path, "PCD header: WIDTH*HEIGHT overflows"))?;
                 let points = npoints.unwrap_or(wh);
                 if points != wh {
                     return Err(malformed(
@@ -230,7 +253,10 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
             _ => return Err(bad("unknown PCD header keyword (not a PCD file?)")),
         }
     }
-    Err(malformed(path, "PCD header has no DATA line (file truncated or not PCD)"))
+    Err(malformed(
+        path,
+        "PCD header has no DATA line (file truncated or not PCD)",
+    ))
 }
 
 #[inline]
@@ -261,22 +287,21 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
                 ));
             }
             let rows = &body[..need as usize];
-            let per_block = (BLOCK_BYTES / h.point_size).max(1) * h.point_size;
-            let blocks: Vec<Points> = rows
-                .par_chunks(per_block)
-                .map(|block| {
-                    let mut out = Points::with_capacity(block.len() / h.point_size, has_color);
-                    for rec in block.chunks_exact(h.point_size) {
-                        let p = h.xyz.map(|i| h.fields[i].read(&rec[h.fields[i].offset..]));
-                        let c = h.color.map(|(i, rgba)| {
-                            unpack(h.fields[i].read_packed(&rec[h.fields[i].offset..]), rgba)
-                        });
-                        out.push(p, c);
-                    }
-                    out
-                })
+            let ps = h.point_size;
+            let positions: Vec<[f64; 3]> = rows
+                .par_chunks_exact(ps)
+                .with_min_len(4096)
+                .map(|rec| h.xyz.map(|i| h.fields[i].read(&rec[h.fields[i].offset..])))
                 .collect();
-            Points::concat(blocks)
+            let colors: Vec<[u8; 4]> = match h.color {
+                Some((i, rgba)) => rows
+                    .par_chunks_exact(ps)
+                    .with_min_len(4096)
+                    .map(|rec| unpack(h.fields[i].read_packed(&rec[h.fields[i].offset..]), rgba))
+                    .collect(),
+                None => Vec::new(),
+            };
+            Points::from_unfiltered(positions, colors)
         }
         Data::Compressed => read_compressed(path, body, &h)?,
     };
@@ -320,8 +345,22 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
     if h.points == 0 {
         return Ok(Points::default());
     }
+    // LZF expands at most 264 bytes from a 3-byte back reference (< 89x): a
+    // larger declared size is corrupt, and must not drive a huge allocation.
+    if usize_ as u128 > csize as u128 * 89 + 64 {
+        return Err(malformed(
+            path,
+            format!(
+                "DATA binary_compressed: {csize} compressed bytes cannot expand to {usize_} \
+                 (corrupt sizes)"
+            ),
+        ));
+    }
     let raw = lzf::decompress(&body[8..8 + csize], usize_).map_err(|e| {
-        malformed(path, format!("DATA binary_compressed: corrupt LZF data: {e}"))
+        malformed(
+            path,
+            format!("DATA binary_compressed: corrupt LZF data: {e}"),
+        )
     })?;
     if raw.len() != usize_ {
         return Err(malformed(
@@ -340,32 +379,28 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
         (&raw[start..start + n * f.size * f.count], f.size * f.count)
     };
     let xyz = h.xyz.map(col);
-    let color = h.color.map(|(i, rgba)| (col(i), rgba));
-    const CHUNK: usize = 1 << 16;
-    let blocks: Vec<Points> = (0..n.div_ceil(CHUNK))
+    let positions: Vec<[f64; 3]> = (0..n)
         .into_par_iter()
-        .map(|b| {
-            let range = b * CHUNK..((b + 1) * CHUNK).min(n);
-            let mut out = Points::with_capacity(range.len(), color.is_some());
-            for i in range {
-                let p = [0, 1, 2].map(|k| {
-                    let (bytes, stride) = xyz[k];
-                    h.fields[h.xyz[k]].read(&bytes[i * stride..])
-                });
-                let c = color.map(|((bytes, stride), rgba)| {
-                    unpack(u32::from_le_bytes([
-                        bytes[i * stride],
-                        bytes[i * stride + 1],
-                        bytes[i * stride + 2],
-                        bytes[i * stride + 3],
-                    ]), rgba)
-                });
-                out.push(p, c);
-            }
-            out
+        .with_min_len(4096)
+        .map(|i| {
+            [0, 1, 2].map(|k| {
+                let (bytes, stride) = xyz[k];
+                h.fields[h.xyz[k]].read(&bytes[i * stride..])
+            })
         })
         .collect();
-    Ok(Points::concat(blocks))
+    let colors: Vec<[u8; 4]> = match h.color {
+        Some((ci, rgba)) => {
+            let (bytes, stride) = col(ci);
+            (0..n)
+                .into_par_iter()
+                .with_min_len(4096)
+                .map(|i| unpack(h.fields[ci].read_packed(&bytes[i * stride..]), rgba))
+                .collect()
+        }
+        None => Vec::new(),
+    };
+    Ok(Points::from_unfiltered(positions, colors))
 }
 
 fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError> {
@@ -380,7 +415,9 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
     let body = &data[h.data_start..];
     let has_color = h.color.is_some();
     let wanted: Vec<usize> = h.xyz.iter().map(|&i| tok_index[i]).collect();
-    let color_tok = h.color.map(|(i, rgba)| (tok_index[i], h.fields[i].ty, rgba));
+    let color_tok = h
+        .color
+        .map(|(i, rgba)| (tok_index[i], h.fields[i].ty, rgba));
     let blocks: Vec<Result<Points, (usize, String)>> = text_util::newline_blocks(body, BLOCK_BYTES)
         .into_par_iter()
         .map(|range| {
@@ -400,7 +437,14 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
                 let mut p = [0.0; 3];
                 for k in 0..3 {
                     p[k] = text_util::parse_f64(toks[wanted[k]]).ok_or_else(|| {
-                        (at, format!("field {:?}: not a number: {:?}", ["x", "y", "z"][k], text_util::show(toks[wanted[k]])))
+                        (
+                            at,
+                            format!(
+                                "field {:?}: not a number: {:?}",
+                                ["x", "y", "z"][k],
+                                text_util::show(toks[wanted[k]])
+                            ),
+                        )
                     })?;
                 }
                 let c = match color_tok {
@@ -415,7 +459,10 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
                             }),
                         };
                         let word = word.ok_or_else(|| {
-                            (at, format!("colour field: bad value {:?}", text_util::show(tok)))
+                            (
+                                at,
+                                format!("colour field: bad value {:?}", text_util::show(tok)),
+                            )
                         })?;
                         Some(unpack(word, rgba))
                     }
@@ -442,13 +489,19 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
     if seen < h.points as u64 {
         return Err(malformed(
             path,
-            format!("truncated: DATA ascii declares {} points but has {seen} lines", h.points),
+            format!(
+                "truncated: DATA ascii declares {} points but has {seen} lines",
+                h.points
+            ),
         ));
     }
     if seen > h.points as u64 {
         return Err(malformed(
             path,
-            format!("DATA ascii declares {} points but has {seen} lines", h.points),
+            format!(
+                "DATA ascii declares {} points but has {seen} lines",
+                h.points
+            ),
         ));
     }
     Ok(points)

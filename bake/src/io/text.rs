@@ -34,7 +34,7 @@ struct Block {
 /// Strip a `#` comment.
 #[inline]
 fn strip_comment(line: &[u8]) -> &[u8] {
-    match line.iter().position(|&b| b == b'#') {
+    match memchr::memchr(b'#', line) {
         Some(p) => &line[..p],
         None => line,
     }
@@ -48,7 +48,11 @@ fn is_count_line(line: &[u8]) -> bool {
 }
 
 pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
-    let data = super::read_bytes(path)?;
+    let mut data = super::read_bytes(path)?;
+    // A UTF-8 byte-order mark (spreadsheet exports) would hide the first number.
+    if data.starts_with(b"\xEF\xBB\xBF") {
+        data.drain(..3);
+    }
     if let Some(p) = data[..data.len().min(1 << 16)].iter().position(|&b| b == 0) {
         return Err(malformed(
             path,
@@ -98,28 +102,43 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
             let mut toks: [&[u8]; 7] = [&[]; 7];
             for (off, raw) in text_util::lines(block) {
                 let line = strip_comment(raw);
-                if text_util::is_blank(line) || is_count_line(line) {
-                    continue;
-                }
                 let mut n = 0;
                 for t in text_util::sep_tokens(line).take(7) {
                     toks[n] = t;
                     n += 1;
                 }
+                // Blank, comment-only or a PTS count line.
+                if n == 0 || (n == 1 && text_util::parse_uint(toks[0]).is_some()) {
+                    continue;
+                }
                 let at = body_start + range.start + off;
                 if n < 3 {
-                    return Err((at, format!("expected at least 3 columns (x y z), found {n}")));
+                    return Err((
+                        at,
+                        format!("expected at least 3 columns (x y z), found {n}"),
+                    ));
                 }
                 let mut p = [0.0; 3];
                 for (k, c) in p.iter_mut().enumerate() {
                     *c = text_util::parse_f64(toks[k]).ok_or_else(|| {
-                        (at, format!("column {}: not a number: {:?}", k + 1, text_util::show(toks[k])))
+                        (
+                            at,
+                            format!(
+                                "column {}: not a number: {:?}",
+                                k + 1,
+                                text_util::show(toks[k])
+                            ),
+                        )
                     })?;
                 }
                 let mut color = None;
                 if color_ok && let Some(cols) = color_cols {
                     let ch = |i: usize| {
-                        if i < n { text_util::parse_u8_channel(toks[i]) } else { None }
+                        if i < n {
+                            text_util::parse_u8_channel(toks[i])
+                        } else {
+                            None
+                        }
                     };
                     match (ch(cols[0]), ch(cols[1]), ch(cols[2])) {
                         (Some(r), Some(g), Some(b)) => color = Some([r, g, b, 255]),

@@ -5,6 +5,8 @@
 
 use std::ops::Range;
 
+use rayon::prelude::*;
+
 /// Target size of one parallel parse block (bytes). Large enough that the
 /// per-block overhead (a few small `Vec`s, one rayon task) is negligible,
 /// small enough that 2..16 cores get many blocks each for load balancing.
@@ -19,7 +21,7 @@ pub(crate) fn newline_blocks(data: &[u8], target: usize) -> Vec<Range<usize>> {
     while start < data.len() {
         let mut end = (start + target).min(data.len());
         if end < data.len() {
-            match data[end..].iter().position(|&b| b == b'\n') {
+            match memchr::memchr(b'\n', &data[end..]) {
                 Some(p) => end += p + 1,
                 None => end = data.len(),
             }
@@ -33,7 +35,7 @@ pub(crate) fn newline_blocks(data: &[u8], target: usize) -> Vec<Range<usize>> {
 /// 1-based line number of byte `offset` in `data`.
 pub(crate) fn line_number(data: &[u8], offset: usize) -> usize {
     let offset = offset.min(data.len());
-    data[..offset].iter().filter(|&&b| b == b'\n').count() + 1
+    memchr::memchr_iter(b'\n', &data[..offset]).count() + 1
 }
 
 /// Iterate over the lines of `data` as `(start offset, line without the line end)`.
@@ -44,10 +46,7 @@ pub(crate) fn lines(data: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
             return None;
         }
         let start = pos;
-        let end = match data[pos..].iter().position(|&b| b == b'\n') {
-            Some(p) => pos + p,
-            None => data.len(),
-        };
+        let end = memchr::memchr(b'\n', &data[pos..]).map_or(data.len(), |p| pos + p);
         pos = end + 1;
         let mut line = &data[start..end];
         if let Some(stripped) = line.strip_suffix(b"\r") {
@@ -55,6 +54,67 @@ pub(crate) fn lines(data: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
         }
         Some((start, line))
     })
+}
+
+/// Number of non-blank lines in `data`.
+fn count_nonblank(data: &[u8]) -> u64 {
+    let mut n = 0;
+    let mut start = 0;
+    for nl in memchr::memchr_iter(b'\n', data) {
+        n += u64::from(!is_blank(&data[start..nl]));
+        start = nl + 1;
+    }
+    n + u64::from(start < data.len() && !is_blank(&data[start..]))
+}
+
+/// Offset just after the line end of the `n`-th (1-based) non-blank line of
+/// `data`, if it has that many.
+fn nth_nonblank_end(data: &[u8], n: u64) -> Option<usize> {
+    let mut seen = 0;
+    let mut start = 0;
+    while start < data.len() {
+        let end = memchr::memchr(b'\n', &data[start..]).map_or(data.len(), |p| start + p + 1);
+        if !is_blank(&data[start..end]) {
+            seen += 1;
+            if seen == n {
+                return Some(end);
+            }
+        }
+        start = end;
+    }
+    None
+}
+
+/// Offset just after `count` non-blank lines of `data` (blank lines before,
+/// between and after them are passed over only up to the last one), or
+/// `Err(found)` when `data` has fewer. Parallel: 1 MiB blocks are counted in
+/// waves of a few per thread, so the cost is proportional to the section
+/// skipped, not to the rest of the file.
+pub(crate) fn skip_nonblank_lines(data: &[u8], count: u64) -> Result<usize, u64> {
+    if count == 0 {
+        return Ok(0);
+    }
+    if count <= 4096 {
+        return nth_nonblank_end(data, count).ok_or_else(|| count_nonblank(data));
+    }
+    let blocks = newline_blocks(data, 1 << 20);
+    let wave = rayon::current_num_threads().max(1) * 2;
+    let mut seen = 0u64;
+    for group in blocks.chunks(wave) {
+        let counts: Vec<u64> = group
+            .par_iter()
+            .map(|r| count_nonblank(&data[r.clone()]))
+            .collect();
+        for (r, c) in group.iter().zip(counts) {
+            if seen + c >= count {
+                let inside =
+                    nth_nonblank_end(&data[r.clone()], count - seen).unwrap_or(r.end - r.start);
+                return Ok(r.start + inside);
+            }
+            seen += c;
+        }
+    }
+    Err(seen)
 }
 
 /// True for a line holding only whitespace.
@@ -77,15 +137,110 @@ pub(crate) fn sep_tokens(line: &[u8]) -> impl Iterator<Item = &[u8]> {
         .filter(|t| !t.is_empty())
 }
 
-/// Parse a decimal floating-point token (`1`, `-2.5e3`, `nan`, `inf`).
-///
-/// `std`'s parser (Eisel-Lemire) is exact and fast enough that tokenizing,
-/// not number conversion, dominates; the UTF-8 check of a short token is a
-/// handful of instructions.
+/// Exact powers of ten representable in f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Clinger's fast path for the plain decimal tokens point files are made of
+/// (`-12.345`, `1.5e-3`): with at most 2^53 as the digit value and a power of
+/// ten up to 10^22, both are exact in f64 and one IEEE multiply or divide is
+/// correctly rounded, so the result equals `str::parse`'s. Anything else
+/// (more digits, large exponents, `nan`, `inf`, garbage) returns `None` and
+/// goes to the standard parser.
+#[inline]
+fn fast_f64(t: &[u8]) -> Option<f64> {
+    let mut i = 0;
+    let neg = match *t.first()? {
+        b'-' => {
+            i = 1;
+            true
+        }
+        b'+' => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut m: u64 = 0;
+    let mut sig = 0u32; // significant digits taken into m
+    let mut exp: i32 = 0;
+    let mut any = false;
+    while i < t.len() && t[i].is_ascii_digit() {
+        if m != 0 || t[i] != b'0' {
+            sig += 1;
+            if sig > 19 {
+                return None;
+            }
+        }
+        m = m * 10 + u64::from(t[i] - b'0');
+        any = true;
+        i += 1;
+    }
+    if i < t.len() && t[i] == b'.' {
+        i += 1;
+        while i < t.len() && t[i].is_ascii_digit() {
+            if m != 0 || t[i] != b'0' {
+                sig += 1;
+                if sig > 19 {
+                    return None;
+                }
+            }
+            m = m * 10 + u64::from(t[i] - b'0');
+            exp -= 1;
+            any = true;
+            i += 1;
+        }
+    }
+    if !any {
+        return None;
+    }
+    if i < t.len() && (t[i] == b'e' || t[i] == b'E') {
+        i += 1;
+        let eneg = match t.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e: i32 = 0;
+        while i < t.len() && t[i].is_ascii_digit() && i - start < 5 {
+            e = e * 10 + i32::from(t[i] - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp += if eneg { -e } else { e };
+    }
+    if i != t.len() || m > (1u64 << 53) {
+        return None;
+    }
+    let v = m as f64;
+    let v = match exp {
+        0 => v,
+        1..=22 => v * POW10[exp as usize],
+        -22..=-1 => v / POW10[(-exp) as usize],
+        _ => return None,
+    };
+    Some(if neg { -v } else { v })
+}
+
+/// Parse a decimal floating-point token (`1`, `-2.5e3`, `nan`, `inf`):
+/// [`fast_f64`] for the common case, else `std`'s exact parser.
 #[inline]
 pub(crate) fn parse_f64(tok: &[u8]) -> Option<f64> {
+    if let Some(v) = fast_f64(tok) {
+        return Some(v);
+    }
     let s = std::str::from_utf8(tok).ok()?;
-    // `std` rejects a leading '+' only for some forms; accept it uniformly.
     let s = s.strip_prefix('+').unwrap_or(s);
     s.parse::<f64>().ok()
 }
@@ -136,6 +291,82 @@ mod tests {
             }
         }
         assert!(newline_blocks(b"", 4).is_empty());
+    }
+
+    #[test]
+    fn skipping_nonblank_lines() {
+        let data = b"a\n\n  \nb\r\nc\n\nd";
+        assert_eq!(skip_nonblank_lines(data, 0), Ok(0));
+        assert_eq!(skip_nonblank_lines(data, 1), Ok(2));
+        assert_eq!(skip_nonblank_lines(data, 2), Ok(9));
+        assert_eq!(skip_nonblank_lines(data, 4), Ok(data.len()));
+        assert_eq!(skip_nonblank_lines(data, 5), Err(4));
+        // The parallel path agrees with the sequential one.
+        let mut big = Vec::new();
+        for i in 0..300_000 {
+            big.extend_from_slice(format!("{i} 1 2\n").as_bytes());
+            if i % 1000 == 0 {
+                big.extend_from_slice(b"\n \n");
+            }
+        }
+        for n in [4097u64, 123_456, 299_999, 300_000] {
+            assert_eq!(
+                skip_nonblank_lines(&big, n).ok(),
+                nth_nonblank_end(&big, n),
+                "{n}"
+            );
+        }
+        assert_eq!(skip_nonblank_lines(&big, 300_001), Err(300_000));
+    }
+
+    #[test]
+    fn fast_float_path_matches_std_exactly() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut fast_hits = 0;
+        for _ in 0..200_000 {
+            let r = next();
+            let mag = f64::from_bits(r & 0x3FFF_FFFF_FFFF_FFFF) * 1e-300;
+            let v = if r & 1 == 0 { mag } else { -mag };
+            let digits = (r >> 8) % 18;
+            let forms = [
+                format!("{v}"),
+                format!("{v:.*}", digits as usize),
+                format!("{v:e}"),
+                format!("{:.*e}", (r >> 16) as usize % 12, v),
+                format!("{}", (r >> 20) % 100_000),
+                format!("{}.{:0>3}", (r >> 24) % 1000, (r >> 40) % 1000),
+            ];
+            for s in forms {
+                let want: f64 = s.parse().unwrap();
+                let got = parse_f64(s.as_bytes()).unwrap();
+                assert_eq!(got.to_bits(), want.to_bits(), "{s}");
+                fast_hits += usize::from(fast_f64(s.as_bytes()).is_some());
+            }
+        }
+        assert!(fast_hits > 200_000, "fast path used {fast_hits} times");
+        for s in [
+            "1e", "1e+", ".", "-", "+.e1", "1.2.3", "0x10", "1_0", "--1", "",
+        ] {
+            assert_eq!(parse_f64(s.as_bytes()), None, "{s}");
+        }
+        assert_eq!(
+            parse_f64(b"-0").map(f64::to_bits),
+            Some((-0.0f64).to_bits())
+        );
+        assert_eq!(parse_f64(b".5"), Some(0.5));
+        assert_eq!(parse_f64(b"5."), Some(5.0));
+        assert_eq!(parse_f64(b"1E5"), Some(1e5));
+        assert_eq!(
+            parse_f64(b"123456789012345678901234"),
+            Some(1.2345678901234568e23)
+        );
+        assert!(parse_f64(b"-inf").unwrap().is_infinite());
     }
 
     #[test]

@@ -46,7 +46,12 @@ pub fn sphere(n: usize, seed: u64) -> (Vec<[f64; 3]>, Vec<[u8; 4]>) {
         let r = (1.0 - z * z).sqrt();
         let q = [1.0 + r * a.cos(), -2.0 + r * a.sin(), 3.0 + z];
         p.push(q.map(|v| f64::from(v as f32)));
-        c.push([(i % 256) as u8, (i * 7 % 256) as u8, (i * 13 % 256) as u8, 255]);
+        c.push([
+            (i % 256) as u8,
+            (i * 7 % 256) as u8,
+            (i * 13 % 256) as u8,
+            255,
+        ]);
     }
     (p, c)
 }
@@ -105,7 +110,13 @@ pub fn read_err_as(path: &Path, format: Option<octasplat_bake::io::InputFormat>)
 /// Read every prefix of `bytes` (cut at `step` intervals) as `name`: each must
 /// give a point cloud or an error, never a panic, and a strict prefix of a
 /// file with at least one point must never read as the full file.
-pub fn truncations_never_panic(dir: &Path, name: &str, bytes: &[u8], step: usize, full_points: usize) {
+pub fn truncations_never_panic(
+    dir: &Path,
+    name: &str,
+    bytes: &[u8],
+    step: usize,
+    full_points: usize,
+) {
     let mut cut = 0;
     while cut < bytes.len() {
         let path = write(dir, name, &bytes[..cut]);
