@@ -54,13 +54,13 @@ struct VertexOutput {
     @location(4) color: vec4<f32>,
 };
 
-// Exact inverse of octasplat_format::encode_normal (octahedral map).
+// Octahedral decode, exactly octasplat_format::decode_normal (format/SPEC.md);
+// `e` is the snorm16 pair already converted as max(c / 32767, -1).
 fn decode_oct(e: vec2<f32>) -> vec3<f32> {
     var n = vec3<f32>(e.x, e.y, 1.0 - abs(e.x) - abs(e.y));
-    if (n.z < 0.0) {
-        let s = select(vec2<f32>(-1.0), vec2<f32>(1.0), n.xy >= vec2<f32>(0.0));
-        n = vec3<f32>((1.0 - abs(n.yx)) * s, n.z);
-    }
+    let t = max(-n.z, 0.0);
+    n.x += select(t, -t, n.x >= 0.0);
+    n.y += select(t, -t, n.y >= 0.0);
     return normalize(n);
 }
 

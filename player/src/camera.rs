@@ -28,7 +28,13 @@ impl Camera {
     }
 
     /// Like [`Camera::fit`], looking along `-dir` (the eye sits on the `dir` side).
-    pub fn fit_from(bounds_min: Vec3, bounds_max: Vec3, aspect: f32, dir: Vec3, up: Vec3) -> Camera {
+    pub fn fit_from(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        dir: Vec3,
+        up: Vec3,
+    ) -> Camera {
         let centre = (bounds_min + bounds_max) * 0.5;
         let radius = ((bounds_max - bounds_min).length() * 0.5).max(1e-6);
         let fov_y = DEFAULT_FOV_Y_DEG.to_radians();
@@ -46,7 +52,7 @@ impl Camera {
 
     /// World-to-view matrix.
     pub fn view(&self) -> Mat4 {
-        Mat4::look_at_rh(self.eye, self.target, self.up)
+        glam::camera::rh::view::look_at_mat4(self.eye, self.target, self.up)
     }
 
     /// Near and far planes enclosing the sphere around the box, from this eye.
@@ -62,7 +68,9 @@ impl Camera {
     /// View-projection matrix (wgpu clip space, depth 0..1) for a scene within the box.
     pub fn view_proj(&self, aspect: f32, bounds_min: Vec3, bounds_max: Vec3) -> Mat4 {
         let (near, far) = self.clip_planes(bounds_min, bounds_max);
-        Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, near, far) * self.view()
+        // wgpu clip space: right-handed view, NDC y up, depth 0..1 (the DirectX convention).
+        glam::camera::rh::proj::directx::perspective(self.fov_y_deg.to_radians(), aspect, near, far)
+            * self.view()
     }
 
     /// The ray through the centre of pixel (`px`, `py`) of a `width` × `height`

@@ -80,7 +80,12 @@ pub fn compare_to_reference(actual: &Image, reference: &Path) -> Result<(), Stri
         .zip(expected.rgba.chunks_exact(4))
         .enumerate()
     {
-        let d = a.iter().zip(e).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+        let d = a
+            .iter()
+            .zip(e)
+            .map(|(x, y)| x.abs_diff(*y))
+            .max()
+            .unwrap_or(0);
         let o = &mut diff.rgba[i * 4..i * 4 + 4];
         if d > CHANNEL_TOLERANCE {
             different += 1;
@@ -166,7 +171,11 @@ impl Mask {
                             continue;
                         }
                         let (nx, ny) = (x + dx, y + dy);
-                        let v = nx >= 0 && ny >= 0 && nx < w && ny < h && self.get(nx as u32, ny as u32);
+                        let v = nx >= 0
+                            && ny >= 0
+                            && nx < w
+                            && ny < h
+                            && self.get(nx as u32, ny as u32);
                         if all && !v {
                             acc = false;
                             break 'n;
@@ -201,4 +210,71 @@ impl Mask {
     pub fn count(&self) -> usize {
         self.bits.iter().filter(|&&b| b).count()
     }
+}
+
+/// Splats tiling a sphere analytically: `n` centres on a Fibonacci sphere,
+/// each a curved octagon whose 8 ring vertices lie on the sphere at angular
+/// radius `angular_radius` (radians) from the centre, counter-clockwise seen
+/// from outside; all normals radial. Dense enough `n` and an angular radius
+/// of about `2 / sqrt(n)` cover the sphere with overlap.
+pub fn sphere_splats(
+    n: usize,
+    centre: Vec3,
+    radius: f32,
+    angular_radius: f32,
+) -> Vec<octasplat_format::Splat> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let phi = golden * i as f64;
+            let c = glam::DVec3::new(r * phi.cos(), r * phi.sin(), z);
+            let helper = if c.z.abs() < 0.9 {
+                glam::DVec3::Z
+            } else {
+                glam::DVec3::X
+            };
+            let t1 = helper.cross(c).normalize();
+            let t2 = c.cross(t1);
+            let a = f64::from(angular_radius);
+            let mut s = octasplat_format::Splat::default();
+            for k in 0..9 {
+                let d = if k == 0 {
+                    c
+                } else {
+                    let th = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
+                    (c * a.cos() + (t1 * th.cos() + t2 * th.sin()) * a.sin()).normalize()
+                };
+                let p = centre.as_dvec3() + d * f64::from(radius);
+                s.positions[k] = p.as_vec3().to_array();
+                s.normals[k] = d.as_vec3().to_array();
+            }
+            s
+        })
+        .collect()
+}
+
+/// Write `splats` to `path` with the format crate's writer, colouring each
+/// splat (or each vertex) with `color(splat_index, vertex_index)`.
+pub fn write_splat_file(
+    path: &Path,
+    splats: &[octasplat_format::Splat],
+    options: octasplat_format::WriterOptions,
+    color: impl Fn(usize, usize) -> [u8; 4],
+) -> Result<octasplat_format::WriteSummary, octasplat_format::FormatError> {
+    use octasplat_format::ColorMode;
+    let mode = options.color_mode;
+    let mut w = octasplat_format::SplatWriter::create(path, options)?;
+    let mut colors = Vec::with_capacity(9);
+    for (i, s) in splats.iter().enumerate() {
+        colors.clear();
+        match mode {
+            ColorMode::None => {}
+            ColorMode::PerSplat => colors.push(color(i, 0)),
+            ColorMode::PerVertex => colors.extend((0..9).map(|k| color(i, k))),
+        }
+        w.push(s, &colors)?;
+    }
+    w.finish(r#"{"generator":"octasplat_player::check"}"#)
 }

@@ -78,9 +78,17 @@ fn rank(info: &wgpu::AdapterInfo, prefer_cpu: bool) -> u32 {
         D::Cpu => 20,
         D::Other => 10,
     };
-    let cpu_bonus = if prefer_cpu && info.device_type == D::Cpu { 100 } else { 0 };
+    let cpu_bonus = if prefer_cpu && info.device_type == D::Cpu {
+        100
+    } else {
+        0
+    };
     // Vulkan first: it is the backend the project is tested on.
-    let backend = if info.backend == wgpu::Backend::Vulkan { 5 } else { 0 };
+    let backend = if info.backend == wgpu::Backend::Vulkan {
+        5
+    } else {
+        0
+    };
     base + cpu_bonus + backend
 }
 
@@ -136,7 +144,10 @@ impl Gpu {
     /// Human-readable adapter description.
     pub fn describe(&self) -> String {
         let i = self.adapter.get_info();
-        format!("{} ({:?}, {:?}, driver {})", i.name, i.device_type, i.backend, i.driver_info)
+        format!(
+            "{} ({:?}, {:?}, driver {})",
+            i.name, i.device_type, i.backend, i.driver_info
+        )
     }
 
     /// Return (and clear) the first uncaptured device error since the last call.
@@ -156,6 +167,10 @@ impl Gpu {
                 .flags
                 .sample_count_supported(4)
         };
-        if ok(format) && ok(crate::render::DEPTH_FORMAT) { 4 } else { 1 }
+        if ok(format) && ok(crate::render::DEPTH_FORMAT) {
+            4
+        } else {
+            1
+        }
     }
 }

@@ -1,9 +1,9 @@
 //! Offscreen rendering: one reusable renderer for many frames, files and meshes.
 
-use crate::render::{Globals, MeshBuffers, Renderer, Shared, Targets, HEADLESS_FORMAT};
+use crate::render::{Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, Image, PlayerError, Style};
-use octasplat_format::{mmap::MappedFile, SplatFile};
+use octasplat_format::{SplatFile, mmap::MappedFile};
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
@@ -56,8 +56,6 @@ pub struct Headless {
     shared: Arc<Shared>,
     renderers: Vec<(Renderer, Targets)>,
     output: wgpu::Texture,
-    readback: wgpu::Buffer,
-    padded_row: u32,
     width: u32,
     height: u32,
     scene: Option<Scene>,
@@ -93,21 +91,11 @@ impl Headless {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
             view_formats: &[],
         });
-        let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: u64::from(padded_row) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
         let mut s = Self {
             gpu,
             shared,
             renderers: Vec::new(),
             output,
-            readback,
-            padded_row,
             width,
             height,
             scene: None,
@@ -133,7 +121,11 @@ impl Headless {
     }
 
     fn renderer_index(&mut self, samples: u32) -> usize {
-        if let Some(i) = self.renderers.iter().position(|(r, _)| r.samples == samples) {
+        if let Some(i) = self
+            .renderers
+            .iter()
+            .position(|(r, _)| r.samples == samples)
+        {
             return i;
         }
         let d = &self.gpu.device;
@@ -193,7 +185,11 @@ impl Headless {
 
     /// Queue about `budget_bytes` more of the file begun with [`Headless::begin_load`];
     /// returns whether the upload is complete.
-    pub fn upload_step(&mut self, file: &SplatFile<'_>, budget_bytes: u64) -> Result<bool, PlayerError> {
+    pub fn upload_step(
+        &mut self,
+        file: &SplatFile<'_>,
+        budget_bytes: u64,
+    ) -> Result<bool, PlayerError> {
         let scene = self.scene.as_mut().ok_or(PlayerError::NothingLoaded)?;
         scene.upload(&self.gpu.queue, file, budget_bytes);
         Ok(scene.is_complete())
@@ -202,7 +198,11 @@ impl Headless {
     /// A camera fitting the loaded scene.
     pub fn fit_camera(&self) -> Result<Camera, PlayerError> {
         let s = self.scene.as_ref().ok_or(PlayerError::NothingLoaded)?;
-        Ok(Camera::fit(s.bounds.0, s.bounds.1, self.width as f32 / self.height as f32))
+        Ok(Camera::fit(
+            s.bounds.0,
+            s.bounds.1,
+            self.width as f32 / self.height as f32,
+        ))
     }
 
     fn wait(&self) -> Result<(), PlayerError> {
@@ -268,55 +268,81 @@ impl Headless {
             let mut pass = targets.begin_pass(&mut encoder, &view, style.background);
             draw(renderer, &mut pass);
         }
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.output,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            },
-        );
-        queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        self.readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
-        self.wait()?;
-        rx.recv()
-            .map_err(|e| PlayerError::Gpu(e.to_string()))?
-            .map_err(|e| PlayerError::Gpu(e.to_string()))?;
-        let mut rgba = Vec::with_capacity((self.width * self.height * 4) as usize);
-        {
-            let data = self
-                .readback
-                .slice(..)
-                .get_mapped_range()
-                .map_err(|e| PlayerError::Gpu(e.to_string()))?;
-            for row in data.chunks_exact(self.padded_row as usize) {
-                rgba.extend_from_slice(&row[..(self.width * 4) as usize]);
-            }
-        }
-        self.readback.unmap();
-        self.gpu.take_error()?;
-        Ok(Image {
-            width: self.width,
-            height: self.height,
-            rgba,
-        })
+        read_back(&self.gpu, encoder, &self.output, self.width, self.height)
     }
+}
+
+/// Finish `encoder` with a copy of `texture` (RGBA8 or BGRA8, `width` ×
+/// `height`), submit, wait and return the pixels as RGBA8.
+pub(crate) fn read_back(
+    gpu: &Gpu,
+    mut encoder: wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    width: u32,
+    height: u32,
+) -> Result<Image, PlayerError> {
+    let padded_row = (width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+        * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let readback = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded_row) * u64::from(height),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &readback,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded_row),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    readback
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| PlayerError::Gpu(e.to_string()))?
+        .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+    let mut rgba = Vec::with_capacity((width * height * 4) as usize);
+    {
+        let data = readback
+            .slice(..)
+            .get_mapped_range()
+            .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+        for row in data.chunks_exact(padded_row as usize) {
+            rgba.extend_from_slice(&row[..(width * 4) as usize]);
+        }
+    }
+    readback.unmap();
+    if texture.format().remove_srgb_suffix() == wgpu::TextureFormat::Bgra8Unorm {
+        for p in rgba.chunks_exact_mut(4) {
+            p.swap(0, 2);
+        }
+    }
+    gpu.take_error()?;
+    Ok(Image {
+        width,
+        height,
+        rgba,
+    })
 }
 
 /// Open, validate and map `path`.
@@ -337,11 +363,19 @@ pub fn parse_file<'a>(path: &Path, bytes: &'a [u8]) -> Result<SplatFile<'a>, Pla
 
 /// Render one frame of `file` into `out_png` (written atomically). A file
 /// that does not fit in GPU memory is drawn partially, with the reason on stderr.
-pub fn render_file_to_png(file: &Path, out_png: &Path, opts: &RenderOptions) -> Result<(), PlayerError> {
+pub fn render_file_to_png(
+    file: &Path,
+    out_png: &Path,
+    opts: &RenderOptions,
+) -> Result<(), PlayerError> {
     let mapped = open_file(file)?;
     let splats = parse_file(file, mapped.bytes())?;
     let mut h = Headless::new(opts.width, opts.height)?;
-    let report = h.load_with(&splats, &file.display().to_string(), LoadLimits::of(&h.gpu.device))?;
+    let report = h.load_with(
+        &splats,
+        &file.display().to_string(),
+        LoadLimits::of(&h.gpu.device),
+    )?;
     if let Some(w) = &report.warning {
         eprintln!("warning: {w}");
     }

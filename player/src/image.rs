@@ -27,7 +27,12 @@ impl Image {
     /// The pixel at column `x`, row `y`.
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
         let i = ((y * self.width + x) * 4) as usize;
-        [self.rgba[i], self.rgba[i + 1], self.rgba[i + 2], self.rgba[i + 3]]
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
     }
 
     /// Iterate over `(x, y, rgba)`.
@@ -66,6 +71,14 @@ impl Image {
         };
         let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| err(e.to_string()))?;
         std::io::Write::write_all(&mut tmp, &bytes).map_err(|e| err(e.to_string()))?;
+        // Temporary files are created 0600; an output image is an ordinary file.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            tmp.as_file()
+                .set_permissions(std::fs::Permissions::from_mode(0o644))
+                .map_err(|e| err(e.to_string()))?;
+        }
         tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
         tmp.persist(path).map_err(|e| err(e.to_string()))?;
         Ok(())
@@ -85,7 +98,9 @@ impl Image {
             .output_buffer_size()
             .ok_or_else(|| err("image too large".into()))?;
         let mut buf = vec![0; size];
-        let info = reader.next_frame(&mut buf).map_err(|e| err(e.to_string()))?;
+        let info = reader
+            .next_frame(&mut buf)
+            .map_err(|e| err(e.to_string()))?;
         buf.truncate(info.buffer_size());
         let rgba = match info.color_type {
             png::ColorType::Rgba => buf,

@@ -22,7 +22,7 @@ pub mod window;
 
 pub use camera::Camera;
 pub use gpu::{Gpu, GpuOptions};
-pub use headless::{render_file_to_png, Headless, LoadReport, RenderOptions};
+pub use headless::{Headless, LoadReport, RenderOptions, render_file_to_png};
 pub use image::Image;
 pub use render::{Shading, Style};
 pub use window::run_window;
@@ -42,7 +42,7 @@ pub enum PlayerError {
     #[error("GPU error: {0}")]
     Gpu(String),
     /// The splat file could not be opened or is malformed.
-    #[error("{}: {source}", path.display())]
+    #[error("{}", file_message(path, source))]
     File {
         /// The file.
         path: PathBuf,
@@ -54,7 +54,9 @@ pub enum PlayerError {
     #[error("{0}: the file contains no splats")]
     Empty(String),
     /// One chunk alone exceeds the device's buffer limit.
-    #[error("{file}: chunk {chunk} holds {bytes} bytes, more than the device's largest buffer ({limit} bytes)")]
+    #[error(
+        "{file}: chunk {chunk} holds {bytes} bytes, more than the device's largest buffer ({limit} bytes)"
+    )]
     ChunkTooLarge {
         /// The file.
         file: String,
@@ -85,4 +87,12 @@ pub enum PlayerError {
     /// The window system failed (no display, event loop error).
     #[error("window: {0}")]
     Window(String),
+}
+
+fn file_message(path: &std::path::Path, source: &octasplat_format::FormatError) -> String {
+    match source {
+        // I/O errors already name the path.
+        octasplat_format::FormatError::Io { .. } => source.to_string(),
+        _ => format!("{}: {source}", path.display()),
+    }
 }

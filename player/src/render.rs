@@ -237,10 +237,13 @@ impl Shared {
     }
 
     /// A bind group whose per-splat colour buffer is `colors`.
-    pub(crate) fn bind_group(&self, device: &wgpu::Device, colors: &wgpu::Buffer) -> wgpu::BindGroup {
+    pub(crate) fn bind_group(
+        &self,
+        device: &wgpu::Device,
+        colors: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
         Self::bind_group_with(device, &self.bind_group_layout, &self.uniforms, colors)
     }
-
 }
 
 impl Renderer {
@@ -325,8 +328,15 @@ impl Renderer {
     /// Draw the loaded part of `scene`; the caller has written the uniforms.
     pub fn draw_scene(&self, pass: &mut wgpu::RenderPass<'_>, scene: &Scene) {
         let vcolor = scene.color_mode == octasplat_format::ColorMode::PerVertex;
-        pass.set_pipeline(if vcolor { &self.splat_vcolor } else { &self.splat });
-        pass.set_index_buffer(self.shared.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
+        pass.set_pipeline(if vcolor {
+            &self.splat_vcolor
+        } else {
+            &self.splat
+        });
+        pass.set_index_buffer(
+            self.shared.index_buffer.slice(..),
+            wgpu::IndexFormat::Uint32,
+        );
         pass.set_vertex_buffer(1, scene.chunk_table.slice(..));
         let mut current_segment = usize::MAX;
         for (i, c) in scene.placements[..scene.chunks_loaded].iter().enumerate() {
@@ -388,7 +398,7 @@ impl MeshBuffers {
                 normals.len()
             ));
         }
-        if positions.is_empty() || indices.is_empty() || indices.len() % 3 != 0 {
+        if positions.is_empty() || indices.is_empty() || !indices.len().is_multiple_of(3) {
             return bad(format!(
                 "{} vertices and {} indices (need a non-empty multiple of 3)",
                 positions.len(),
@@ -396,7 +406,10 @@ impl MeshBuffers {
             ));
         }
         if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return bad(format!("index {i} out of range ({} vertices)", positions.len()));
+            return bad(format!(
+                "index {i} out of range ({} vertices)",
+                positions.len()
+            ));
         }
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);
@@ -412,9 +425,21 @@ impl MeshBuffers {
             })
         };
         Ok(Self {
-            positions: make("mesh positions", bytemuck::cast_slice(positions), wgpu::BufferUsages::VERTEX),
-            normals: make("mesh normals", bytemuck::cast_slice(normals), wgpu::BufferUsages::VERTEX),
-            indices: make("mesh indices", bytemuck::cast_slice(indices), wgpu::BufferUsages::INDEX),
+            positions: make(
+                "mesh positions",
+                bytemuck::cast_slice(positions),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            normals: make(
+                "mesh normals",
+                bytemuck::cast_slice(normals),
+                wgpu::BufferUsages::VERTEX,
+            ),
+            indices: make(
+                "mesh indices",
+                bytemuck::cast_slice(indices),
+                wgpu::BufferUsages::INDEX,
+            ),
             index_count: indices.len() as u32,
             bounds: (lo, hi),
         })
@@ -435,7 +460,13 @@ pub struct Targets {
 
 impl Targets {
     /// Create attachments for `format` × `samples`.
-    pub fn new(device: &wgpu::Device, width: u32, height: u32, format: wgpu::TextureFormat, samples: u32) -> Self {
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+        samples: u32,
+    ) -> Self {
         let make = |label, format, samples| {
             device
                 .create_texture(&wgpu::TextureDescriptor {

@@ -1,9 +1,9 @@
 //! A splat file's GPU buffers, filled chunk by chunk from the mapped file.
 
-use crate::render::Shared;
 use crate::PlayerError;
+use crate::render::Shared;
 use glam::Vec3;
-use octasplat_format::{ColorMode, SplatFile, SPLAT_BYTES, VERTS_PER_SPLAT};
+use octasplat_format::{ColorMode, SPLAT_BYTES, SplatFile, VERTS_PER_SPLAT};
 
 /// Where a chunk lives on the GPU.
 #[derive(Clone, Copy, Debug)]
@@ -47,7 +47,7 @@ impl LoadLimits {
         let l = device.limits();
         Self {
             max_buffer_bytes: l.max_buffer_size,
-            max_storage_binding_bytes: u64::from(l.max_storage_buffer_binding_size),
+            max_storage_binding_bytes: l.max_storage_buffer_binding_size,
             memory_cap: None,
         }
     }
@@ -113,10 +113,11 @@ impl Scene {
                     limit: limits.max_buffer_bytes,
                 });
             }
+            let segs = segment_splats.len();
             match segment_splats.last_mut() {
                 Some(s) if *s + n <= max_splats => {
                     placements.push(Placement {
-                        segment: segment_splats.len() - 1,
+                        segment: segs - 1,
                         base_vertex: (*s * VERTS_PER_SPLAT as u64) as u32,
                         splat_count: c.splat_count,
                         byte_offset: *s * SPLAT_BYTES as u64,

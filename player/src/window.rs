@@ -1,10 +1,471 @@
-//! Window mode (winit).
+//! Window mode (winit 0.30): orbit / zoom / pan, R reset, P screenshot,
+//! H half splats; the file streams in while frames are drawn.
 
-use crate::PlayerError;
-use std::path::Path;
+use crate::headless::{open_file, parse_file, read_back};
+use crate::render::{Globals, HEADLESS_FORMAT, Renderer, Shared, Targets};
+use crate::scene::{LoadLimits, Scene};
+use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
+use octasplat_format::mmap::MappedFile;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
 
-/// Open a window showing `file`.
+/// Upload time per frame while loading (the rest of the frame draws).
+pub const UPLOAD_TIME_PER_FRAME: Duration = Duration::from_millis(12);
+/// Bytes per upload call within a frame's upload time.
+const UPLOAD_SLICE_BYTES: u64 = 4 << 20;
+
+/// Options of [`run_window_with`].
+#[derive(Clone, Debug)]
+pub struct WindowOptions {
+    /// Initial inner width.
+    pub width: u32,
+    /// Initial inner height.
+    pub height: u32,
+    /// Initial camera (`None`: fitted; `R` returns to it).
+    pub camera: Option<Camera>,
+    /// Initial style (`H` toggles half splats).
+    pub style: Style,
+    /// Testing: after this many frames save a screenshot to the path and exit.
+    pub screenshot_after_frames: Option<(u32, PathBuf)>,
+}
+
+impl Default for WindowOptions {
+    fn default() -> Self {
+        Self {
+            width: 1024,
+            height: 768,
+            camera: None,
+            style: Style::default(),
+            screenshot_after_frames: None,
+        }
+    }
+}
+
+/// Open a window showing `file` (see the module docs for the controls).
 pub fn run_window(file: &Path) -> Result<(), PlayerError> {
-    let _ = file;
-    Err(PlayerError::Window("not yet".into()))
+    run_window_with(file, WindowOptions::default())
+}
+
+/// [`run_window`] with options.
+pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerError> {
+    let mapped = open_file(file)?;
+    // Validate before opening a window.
+    parse_file(file, mapped.bytes())?;
+    let event_loop = EventLoop::new().map_err(|e| {
+        PlayerError::Window(format!(
+            "cannot open a window ({e}); is a display available (DISPLAY / WAYLAND_DISPLAY)? \
+             Use --png OUT.png to render without one"
+        ))
+    })?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App {
+        path: file.to_path_buf(),
+        mapped,
+        opts,
+        state: None,
+        error: None,
+    };
+    event_loop
+        .run_app(&mut app)
+        .map_err(|e| PlayerError::Window(e.to_string()))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+struct App {
+    path: PathBuf,
+    mapped: MappedFile,
+    opts: WindowOptions,
+    state: Option<State>,
+    error: Option<PlayerError>,
+}
+
+struct State {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    gpu: Gpu,
+    shared: Arc<Shared>,
+    renderer: Renderer,
+    targets: Targets,
+    scene: Scene,
+    camera: Camera,
+    home: Camera,
+    style: Style,
+    cursor: Option<(f64, f64)>,
+    left: bool,
+    right: bool,
+    shift: bool,
+    frames: u32,
+    fps_frames: u32,
+    fps_start: Instant,
+    fps: f64,
+    screenshot_requested: bool,
+    warned: bool,
+}
+
+impl App {
+    fn init(&mut self, event_loop: &ActiveEventLoop) -> Result<State, PlayerError> {
+        let name = self
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let attrs = Window::default_attributes()
+            .with_title(format!("octaplay — {name}"))
+            .with_inner_size(winit::dpi::PhysicalSize::new(
+                self.opts.width,
+                self.opts.height,
+            ));
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .map_err(|e| PlayerError::Window(e.to_string()))?,
+        );
+        let gpu_opts = GpuOptions::default();
+        let instance = Gpu::instance(&gpu_opts);
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| PlayerError::Window(e.to_string()))?;
+        let gpu = Gpu::with_instance(instance, gpu_opts, Some(&surface))?;
+        let size = window.inner_size();
+        let mut config = surface
+            .get_default_config(&gpu.adapter, size.width.max(1), size.height.max(1))
+            .ok_or_else(|| {
+                PlayerError::Window("the surface is not supported by the adapter".into())
+            })?;
+        // The shader encodes sRGB itself: prefer a non-sRGB surface format.
+        let caps = surface.get_capabilities(&gpu.adapter);
+        if let Some(f) = caps.formats.iter().find(|f| !f.is_srgb()) {
+            config.format = *f;
+        } else {
+            config.view_formats.push(config.format.remove_srgb_suffix());
+            config.format = config.format.remove_srgb_suffix();
+        }
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        surface.configure(&gpu.device, &config);
+        let shared = Arc::new(Shared::new(&gpu.device));
+        let samples = if self.opts.style.msaa {
+            gpu.msaa_samples(config.format)
+        } else {
+            1
+        };
+        let renderer = Renderer::new(&gpu.device, shared.clone(), config.format, samples);
+        let targets = Targets::new(
+            &gpu.device,
+            config.width,
+            config.height,
+            config.format,
+            samples,
+        );
+        let file = parse_file(&self.path, self.mapped.bytes())?;
+        let scene = Scene::new(
+            &gpu.device,
+            &shared,
+            &file,
+            &self.path.display().to_string(),
+            LoadLimits::of(&gpu.device),
+        )?;
+        eprintln!("octaplay: {} on {}", self.path.display(), gpu.describe());
+        let aspect = config.width as f32 / config.height as f32;
+        let home = self
+            .opts
+            .camera
+            .unwrap_or_else(|| Camera::fit(scene.bounds.0, scene.bounds.1, aspect));
+        Ok(State {
+            window,
+            surface,
+            config,
+            gpu,
+            shared,
+            renderer,
+            targets,
+            scene,
+            camera: home,
+            home,
+            style: self.opts.style,
+            cursor: None,
+            left: false,
+            right: false,
+            shift: false,
+            frames: 0,
+            fps_frames: 0,
+            fps_start: Instant::now(),
+            fps: 0.0,
+            screenshot_requested: false,
+            warned: false,
+        })
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: PlayerError) {
+        self.error = Some(e);
+        event_loop.exit();
+    }
+}
+
+impl State {
+    fn globals(&self, aspect: f32) -> Globals {
+        let cm = match self.scene.color_mode {
+            octasplat_format::ColorMode::None => 0,
+            octasplat_format::ColorMode::PerSplat => 1,
+            octasplat_format::ColorMode::PerVertex => 2,
+        };
+        Globals::new(&self.camera, aspect, self.scene.bounds, &self.style, cm)
+    }
+
+    fn resize(&mut self, w: u32, h: u32) {
+        if w == 0 || h == 0 {
+            return;
+        }
+        self.config.width = w;
+        self.config.height = h;
+        self.surface.configure(&self.gpu.device, &self.config);
+        self.targets = Targets::new(
+            &self.gpu.device,
+            w,
+            h,
+            self.config.format,
+            self.renderer.samples,
+        );
+    }
+
+    fn upload(&mut self, mapped: &MappedFile, path: &Path) -> Result<(), PlayerError> {
+        if self.scene.is_complete() {
+            return Ok(());
+        }
+        let file = parse_file(path, mapped.bytes())?;
+        let start = Instant::now();
+        while !self.scene.is_complete() && start.elapsed() < UPLOAD_TIME_PER_FRAME {
+            self.scene
+                .upload(&self.gpu.queue, &file, UPLOAD_SLICE_BYTES);
+        }
+        Ok(())
+    }
+
+    fn draw(&mut self) -> Result<(), PlayerError> {
+        let frame = match self.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                self.surface.configure(&self.gpu.device, &self.config);
+                return Ok(());
+            }
+            _ => return Ok(()),
+        };
+        let aspect = self.config.width as f32 / self.config.height as f32;
+        let globals = self.globals(aspect);
+        self.gpu
+            .queue
+            .write_buffer(&self.shared.uniforms, 0, bytemuck::bytes_of(&globals));
+        let view = frame.texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(self.config.format),
+            ..Default::default()
+        });
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = self
+                .targets
+                .begin_pass(&mut encoder, &view, self.style.background);
+            self.renderer.draw_scene(&mut pass, &self.scene);
+        }
+        self.gpu.queue.submit([encoder.finish()]);
+        self.window.pre_present_notify();
+        self.gpu.queue.present(frame);
+        self.gpu.take_error()?;
+        self.frames += 1;
+        self.fps_frames += 1;
+        let dt = self.fps_start.elapsed().as_secs_f64();
+        if dt >= 0.5 || self.frames == 1 {
+            self.fps = f64::from(self.fps_frames) / dt.max(1e-9);
+            self.fps_frames = 0;
+            self.fps_start = Instant::now();
+            self.window.set_title(&format!(
+                "octaplay — {:.0} fps — {} / {} splats{}{}",
+                self.fps,
+                self.scene.loaded_splats,
+                self.scene.total_splats,
+                if self.style.half_splats {
+                    " — half"
+                } else {
+                    ""
+                },
+                if self.scene.warning.is_some() {
+                    " — too large for GPU memory, see terminal"
+                } else {
+                    ""
+                }
+            ));
+        }
+        Ok(())
+    }
+
+    /// Render the current view offscreen at window size and write a PNG.
+    fn screenshot(&mut self, out: &Path) -> Result<(), PlayerError> {
+        let (w, h) = (self.config.width, self.config.height);
+        let samples = self.renderer.samples;
+        let renderer = Renderer::new(
+            &self.gpu.device,
+            self.shared.clone(),
+            HEADLESS_FORMAT,
+            samples,
+        );
+        let targets = Targets::new(&self.gpu.device, w, h, HEADLESS_FORMAT, samples);
+        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("screenshot"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: HEADLESS_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let globals = self.globals(w as f32 / h as f32);
+        self.gpu
+            .queue
+            .write_buffer(&self.shared.uniforms, 0, bytemuck::bytes_of(&globals));
+        let view = texture.create_view(&Default::default());
+        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = targets.begin_pass(&mut encoder, &view, self.style.background);
+            renderer.draw_scene(&mut pass, &self.scene);
+        }
+        let image = read_back(&self.gpu, encoder, &texture, w, h)?;
+        image.save_png(out)?;
+        println!("{}", out.display());
+        Ok(())
+    }
+
+    fn key(&mut self, code: KeyCode) -> Result<(), PlayerError> {
+        match code {
+            KeyCode::KeyR => self.camera = self.home,
+            KeyCode::KeyH => self.style.half_splats = !self.style.half_splats,
+            KeyCode::KeyP => self.screenshot_requested = true,
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.state.is_some() {
+            return;
+        }
+        match self.init(event_loop) {
+            Ok(s) => {
+                s.window.request_redraw();
+                self.state = Some(s);
+            }
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        // Draw continuously: frames stream the file in and show the frame rate.
+        if let Some(st) = &self.state {
+            st.window.request_redraw();
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(st) = self.state.as_mut() else {
+            return;
+        };
+        let result: Result<(), PlayerError> = match event {
+            WindowEvent::CloseRequested => {
+                event_loop.exit();
+                Ok(())
+            }
+            WindowEvent::Resized(s) => {
+                st.resize(s.width, s.height);
+                Ok(())
+            }
+            WindowEvent::ModifiersChanged(m) => {
+                st.shift = m.state().shift_key();
+                Ok(())
+            }
+            WindowEvent::KeyboardInput { event, .. } => match (event.state, event.physical_key) {
+                (ElementState::Pressed, PhysicalKey::Code(KeyCode::Escape | KeyCode::KeyQ)) => {
+                    event_loop.exit();
+                    Ok(())
+                }
+                (ElementState::Pressed, PhysicalKey::Code(c)) if !event.repeat => st.key(c),
+                _ => Ok(()),
+            },
+            WindowEvent::MouseInput { state, button, .. } => {
+                let down = state == ElementState::Pressed;
+                match button {
+                    MouseButton::Left => st.left = down,
+                    MouseButton::Right | MouseButton::Middle => st.right = down,
+                    _ => {}
+                }
+                Ok(())
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                if let Some((x0, y0)) = st.cursor {
+                    let (dx, dy) = ((position.x - x0) as f32, (position.y - y0) as f32);
+                    let h = st.config.height.max(1) as f32;
+                    if st.right || (st.left && st.shift) {
+                        st.camera.pan(dx / h, dy / h);
+                    } else if st.left {
+                        st.camera.orbit(dx * 0.01, dy * 0.01);
+                    }
+                }
+                st.cursor = Some((position.x, position.y));
+                Ok(())
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                st.camera.zoom(0.9f32.powf(lines));
+                Ok(())
+            }
+            WindowEvent::RedrawRequested => {
+                let r = st.upload(&self.mapped, &self.path).and_then(|()| st.draw());
+                if r.is_ok() && st.scene.is_complete() && !st.warned {
+                    st.warned = true;
+                    if let Some(w) = &st.scene.warning {
+                        eprintln!("warning: {w}");
+                    }
+                }
+                r.and_then(|()| {
+                    if st.screenshot_requested {
+                        st.screenshot_requested = false;
+                        let secs = std::time::SystemTime::now()
+                            .duration_since(std::time::UNIX_EPOCH)
+                            .map(|d| d.as_secs())
+                            .unwrap_or(0);
+                        st.screenshot(Path::new(&format!("octaplay-{secs}.png")))?;
+                    }
+                    if let Some((n, out)) = &self.opts.screenshot_after_frames
+                        && st.frames >= *n
+                        && st.scene.is_complete()
+                    {
+                        st.screenshot(out)?;
+                        event_loop.exit();
+                    }
+                    Ok(())
+                })
+            }
+            _ => Ok(()),
+        };
+        if let Err(e) = result {
+            self.fail(event_loop, e);
+        }
+    }
 }

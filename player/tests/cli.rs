@@ -1,0 +1,192 @@
+//! The `octaplay` binary: headless PNG output and bad input.
+
+mod common;
+
+use common::*;
+use octasplat_format::ColorMode;
+use octasplat_player::Image;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn octaplay(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_octaplay"))
+        .args(args)
+        .env("OCTASPLAT_ADAPTER", "cpu")
+        .output()
+        .expect("run octaplay")
+}
+
+fn assert_clean_failure(out: &Output, png: &Path, expect: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "exit status {:?}, stderr {err}",
+        out.status
+    );
+    assert!(!err.contains("panicked"), "panic: {err}");
+    for e in expect {
+        assert!(err.contains(e), "stderr lacks `{e}`: {err}");
+    }
+    assert!(!png.exists(), "an output was written despite the error");
+}
+
+#[test]
+fn missing_truncated_and_corrupt_files_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let png_s = png.to_str().unwrap();
+    let missing = dir.path().join("nope.osplat");
+    let out = octaplay(&[missing.to_str().unwrap(), "--png", png_s]);
+    assert_clean_failure(&out, &png, &["nope.osplat", "No such file"]);
+
+    // A valid file, then damaged copies of it.
+    let good = write_sphere(dir.path(), "good.osplat", 600, ColorMode::PerSplat, 128);
+    let bytes = std::fs::read(&good).unwrap();
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("empty.osplat", vec![], "empty"),
+        (
+            "half.osplat",
+            bytes[..bytes.len() / 2].to_vec(),
+            "truncated",
+        ),
+        ("header.osplat", bytes[..40].to_vec(), "truncated"),
+        (
+            "magic.osplat",
+            {
+                let mut b = bytes.clone();
+                b[0] ^= 0xFF;
+                b
+            },
+            "magic",
+        ),
+        (
+            "text.osplat",
+            b"ply\nformat ascii 1.0\nend_header\n".to_vec(),
+            "not an .osplat file",
+        ),
+    ];
+    for (name, content, expect) in cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, content).unwrap();
+        let out = octaplay(&[p.to_str().unwrap(), "--png", png_s]);
+        assert_clean_failure(&out, &png, &[name, expect]);
+        // Window mode validates the file before it opens a window.
+        let out = octaplay(&[p.to_str().unwrap()]);
+        assert_clean_failure(&out, &png, &[name]);
+    }
+    // A flipped byte inside the header is caught too (any message, no panic).
+    let mut b = bytes.clone();
+    b[20] ^= 0x55;
+    let p = dir.path().join("flip.osplat");
+    std::fs::write(&p, b).unwrap();
+    let out = octaplay(&[p.to_str().unwrap(), "--png", png_s]);
+    assert_clean_failure(&out, &png, &["flip.osplat"]);
+}
+
+#[test]
+fn bad_option_values_fail_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write_sphere(dir.path(), "good.osplat", 300, ColorMode::None, 128);
+    let png = dir.path().join("out.png");
+    let (g, o) = (good.to_str().unwrap(), png.to_str().unwrap());
+    for (args, expect) in [
+        (vec!["--size", "0x10"], "--size"),
+        (vec!["--size", "big"], "--size"),
+        (vec!["--background", "300,0,0"], "--background"),
+        (vec!["--background", "1,2"], "--background"),
+        (vec!["--fov", "0"], "--fov"),
+        (vec!["--eye", "1,2"], "--eye"),
+        (vec!["--eye", "0,0,0", "--target", "0,0,0"], "eye"),
+        (vec!["--normals", "sideways"], "--normals"),
+    ] {
+        let mut a = vec![g, "--png", o];
+        a.extend(args);
+        let out = octaplay(&a);
+        assert_clean_failure(&out, &png, &[expect]);
+    }
+}
+
+#[test]
+fn png_mode_writes_the_requested_image() {
+    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
+        println!("SKIPPED GPU test png_mode_writes_the_requested_image: {SKIP_ENV}=1");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_sphere(dir.path(), "s.osplat", 3000, ColorMode::None, 512);
+    let png = dir.path().join("out.png");
+    let (f, o) = (file.to_str().unwrap(), png.to_str().unwrap());
+    let out = octaplay(&[f, "--png", o, "--size", "80x50", "--background", "10,20,30"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), o);
+    let img = Image::load_png(&png).unwrap();
+    assert_eq!((img.width, img.height), (80, 50));
+    // Fitted: background in the corners (exactly), the model in the centre.
+    for (x, y) in [(0, 0), (79, 0), (0, 49), (79, 49)] {
+        assert_eq!(img.pixel(x, y), [10, 20, 30, 255]);
+    }
+    assert_ne!(img.pixel(40, 25), [10, 20, 30, 255]);
+
+    // Camera options pointing away from the model: pure background.
+    let c = SPHERE_CENTRE;
+    let eye = format!("{},{},{}", c.x, c.y, c.z + 4.0);
+    let target = format!("{},{},{}", c.x, c.y, c.z + 8.0);
+    let out = octaplay(&[
+        f,
+        "--png",
+        o,
+        "--size",
+        "40x40",
+        "--background",
+        "1,2,3",
+        "--eye",
+        &eye,
+        "--target",
+        &target,
+        "--up",
+        "0,1,0",
+        "--fov",
+        "60",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = Image::load_png(&png).unwrap();
+    assert!(img.pixels().all(|(_, _, p)| p == [1, 2, 3, 255]));
+    // The same eye looking at the model sees it (and -values parse).
+    let target = format!("{},{},{}", c.x, c.y, c.z);
+    let out = octaplay(&[
+        f,
+        "--png",
+        o,
+        "--size",
+        "40x40",
+        "--background",
+        "1,2,3",
+        "--eye",
+        &eye,
+        "--target",
+        &target,
+        "--half",
+        "--normals",
+        "world",
+        "--no-msaa",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = Image::load_png(&png).unwrap();
+    let drawn = img
+        .pixels()
+        .filter(|&(_, _, p)| p != [1, 2, 3, 255])
+        .count();
+    assert!(drawn > 200, "{drawn}");
+}
