@@ -9,12 +9,18 @@ use octasplat_format::Splat;
 pub const DEFAULT_K: usize = 16;
 /// Default: the point itself enters the fit with weight 1 at height 0.
 pub const DEFAULT_FIT_INCLUDES_CENTER: bool = true;
-/// Default: the centre vertex stays at `r` (the paper's choice).
-pub const DEFAULT_PROJECT_CENTER: bool = false;
+/// Default: the splat is moved onto the MLS surface (centre `r + p(x0)·n`, ring
+/// `r + x + p(x)·n`) instead of passing through `r`. Measured on a noisy sphere
+/// (`measure_center_projection`): mean distance to the true surface drops from 0.079 to
+/// 0.031 spacings (centre) and 0.083 to 0.036 (ring) at noise 0.1, 0.25 → 0.11 at 0.3;
+/// identical on clean data.
+pub const DEFAULT_PROJECT_CENTER: bool = true;
+/// Default: the degree is chosen by AICc (see `bake/README.md`, "Measured choices").
+pub const DEFAULT_SELECT_DEGREE: bool = true;
 /// Default lower bound of ω, in units of `h`.
 pub const DEFAULT_OMEGA_MIN: f32 = 0.25;
 /// Default upper bound of ω, in units of `h`.
-pub const DEFAULT_OMEGA_MAX: f32 = 1.5;
+pub const DEFAULT_OMEGA_MAX: f32 = 3.0;
 /// Reciprocal condition estimate (of the equilibrated normal equations) below which a
 /// degree is rejected and the next lower one tried.
 pub const RCOND_MIN: f64 = 1e-8;
@@ -38,6 +44,9 @@ pub struct FitParams {
     pub omega_min: f32,
     /// ω upper bound in units of h.
     pub omega_max: f32,
+    /// Choose the degree (cubic, quadratic, linear) by AICc instead of always the highest
+    /// that is well conditioned.
+    pub select_degree: bool,
 }
 
 /// What happened while fitting one splat.
@@ -109,26 +118,32 @@ impl Poly {
 /// Coefficients per degree.
 const NCOEF: [usize; 4] = [1, 3, 6, 10];
 
-/// Weighted least squares of degree `deg` on h-scaled samples `(u, v, f, w)`.
-/// Returns `None` when the equilibrated normal equations are not positive definite
-/// or their reciprocal condition estimate is below [`RCOND_MIN`].
-pub fn solve_ls(samples: &[[f64; 4]], deg: usize) -> Option<Poly> {
-    let m = NCOEF[deg];
-    if samples.len() < m {
-        return None;
-    }
+/// Weighted normal equations of the full cubic on h-scaled samples `(u, v, f, w)`
+/// (upper triangle filled). The basis is ordered by degree, so the leading
+/// `m × m` block is the system of every lower degree.
+pub fn normal_equations(samples: &[[f64; 4]]) -> ([[f64; 10]; 10], [f64; 10]) {
     let mut a = [[0f64; 10]; 10];
     let mut b = [0f64; 10];
     for s in samples {
         let phi = Poly::basis(s[0], s[1]);
-        for r in 0..m {
+        for r in 0..10 {
             let wr = s[3] * phi[r];
             b[r] += wr * s[2];
-            for c in r..m {
+            for c in r..10 {
                 a[r][c] += wr * phi[c];
             }
         }
     }
+    (a, b)
+}
+
+/// Solve the leading block of degree `deg` of the normal equations. Returns `None`
+/// when the equilibrated system is not positive definite or its reciprocal
+/// condition estimate is below [`RCOND_MIN`].
+pub fn solve_degree(a: &[[f64; 10]; 10], b: &[f64; 10], deg: usize) -> Option<Poly> {
+    let m = NCOEF[deg];
+    let mut a = *a;
+    let mut b = *b;
     // Jacobi equilibration: unit diagonal, so the pivots measure conditioning.
     let mut d = [0f64; 10];
     for r in 0..m {
@@ -191,6 +206,34 @@ pub fn solve_ls(samples: &[[f64; 4]], deg: usize) -> Option<Poly> {
         c[i] = x[i] * d[i];
     }
     c.iter().all(|v| v.is_finite()).then_some(Poly(c))
+}
+
+/// Weighted least squares of degree `deg` (see [`normal_equations`], [`solve_degree`]).
+pub fn solve_ls(samples: &[[f64; 4]], deg: usize) -> Option<Poly> {
+    if samples.len() < NCOEF[deg] {
+        return None;
+    }
+    let (a, b) = normal_equations(samples);
+    solve_degree(&a, &b, deg)
+}
+
+/// Small-sample Akaike criterion of a fit: `n ln(RSS/Σw) + 2p + 2p(p+1)/(n−p−1)`, with
+/// `n` the number of samples and the weighted residual floored at f32 resolution
+/// (so exact data, e.g. a plane, picks the simplest model). Lower is better.
+pub fn aicc(samples: &[[f64; 4]], c: &Poly, deg: usize) -> f64 {
+    let p = NCOEF[deg] as f64;
+    let n = samples.len() as f64;
+    if n - p - 1.0 <= 0.0 {
+        return f64::INFINITY;
+    }
+    let (mut rss, mut ws) = (0f64, 0f64);
+    for s in samples {
+        let e = c.eval(s[0], s[1]) - s[2];
+        rss += s[3] * e * e;
+        ws += s[3];
+    }
+    let mse = (rss / ws).max(1e-14);
+    n * mse.ln() + 2.0 * p + 2.0 * p * (p + 1.0) / (n - p - 1.0)
 }
 
 /// The octagon ring in local plane coordinates (paper eq. 4, corrected), CCW seen from +n.
@@ -302,21 +345,38 @@ pub fn splat_of(
     let mut poly = Poly::default();
     info.degree = 0;
     if !p.flat && frame.kind == Kind::Surface {
+        let (a, b) = normal_equations(samples);
+        let mut best = f64::INFINITY;
         for deg in (1..=3usize).rev() {
-            match solve_ls(samples, deg) {
+            if samples.len() < NCOEF[deg] {
+                info.ill_conditioned += 1;
+                continue;
+            }
+            match solve_degree(&a, &b, deg) {
                 None => info.ill_conditioned += 1,
                 Some(c) => {
                     let c0 = c.eval(0.0, 0.0);
-                    let ok = ring2.iter().all(|x| {
-                        let lift = h * (c.eval(x[0] as f64 / h, x[1] as f64 / h) - c0);
-                        lift.abs() <= MAX_LIFT_RATIO * wmax
-                    });
-                    if ok {
+                    // The projected centre must stay within the splat's own extent too.
+                    let ok = (!p.project_center || (h * c0).abs() <= wmax)
+                        && ring2.iter().all(|x| {
+                            let lift = h * (c.eval(x[0] as f64 / h, x[1] as f64 / h) - c0);
+                            lift.abs() <= MAX_LIFT_RATIO * wmax
+                        });
+                    if !ok {
+                        info.lift_rejected += 1;
+                        continue;
+                    }
+                    if !p.select_degree {
                         poly = c;
                         info.degree = deg as u8;
                         break;
                     }
-                    info.lift_rejected += 1;
+                    let score = aicc(samples, &c, deg);
+                    if score < best {
+                        best = score;
+                        poly = c;
+                        info.degree = deg as u8;
+                    }
                 }
             }
         }
@@ -346,7 +406,9 @@ pub fn splat_of(
     s.normals[0] = normal_at(0.0, 0.0);
     for (t, x) in ring2.iter().enumerate() {
         let (u, v) = (x[0] as f64 / h, x[1] as f64 / h);
-        let lift = h * (poly.eval(u, v) - c0);
+        // Through r (the paper), or the whole splat on the MLS surface (projected).
+        let base = if p.project_center { 0.0 } else { c0 };
+        let lift = h * (poly.eval(u, v) - base);
         s.positions[t + 1] = to_world(x[0] as f64, x[1] as f64, lift);
         s.normals[t + 1] = normal_at(u, v);
     }

@@ -21,6 +21,11 @@
 //! Every stage is a deterministic parallel map (rayon) or a sequential step, so
 //! the output is byte-identical for any number of threads.
 
+// `!(x > 0.0)` is deliberate throughout: it is true for NaN too, which is exactly the
+// case the guards exist for. Index loops are the clearest way to write the small dense
+// linear algebra (Cholesky, covariance) here.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 pub mod fit;
 pub mod inspect;
 pub mod io;
@@ -34,7 +39,7 @@ pub mod synth;
 
 mod pipeline;
 
-pub use pipeline::{Baked, bake_cloud, bake_files};
+pub use pipeline::{Baked, bake_cloud, bake_cloud_to_file, bake_files};
 pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
 
 use std::path::PathBuf;
@@ -79,8 +84,10 @@ pub struct BakeOptions {
     pub centroid: bool,
     /// Let the point itself enter the MLS fit (weight 1, height 0).
     pub fit_includes_center: bool,
-    /// Move the centre vertex onto the MLS surface (`r + p(x0)·n`).
+    /// Move the whole splat onto the MLS surface (centre `r + p(x0)·n`) instead of through `r`.
     pub project_center: bool,
+    /// Choose the MLS degree per point by AICc (else: always the highest well-conditioned one).
+    pub select_degree: bool,
     /// Lower bound of ω as a multiple of `h`.
     pub omega_min: f32,
     /// Upper bound of ω as a multiple of `h`.
@@ -103,6 +110,7 @@ impl Default for BakeOptions {
             centroid: normals::DEFAULT_CENTROID,
             fit_includes_center: fit::DEFAULT_FIT_INCLUDES_CENTER,
             project_center: fit::DEFAULT_PROJECT_CENTER,
+            select_degree: fit::DEFAULT_SELECT_DEGREE,
             omega_min: fit::DEFAULT_OMEGA_MIN,
             omega_max: fit::DEFAULT_OMEGA_MAX,
             outlier_ratio: knn::DEFAULT_OUTLIER_RATIO,
@@ -125,7 +133,9 @@ pub enum BakeError {
         source: octasplat_format::FormatError,
     },
     /// Not enough usable points to bake.
-    #[error("{sources}: too few usable points: {found} (after skipping invalid and merging duplicates), need at least {needed}")]
+    #[error(
+        "{sources}: too few usable points: {found} (after skipping invalid and merging duplicates), need at least {needed}"
+    )]
     TooFewPoints {
         /// The input file(s).
         sources: String,
@@ -135,7 +145,9 @@ pub enum BakeError {
         needed: usize,
     },
     /// Viewpoint orientation was asked for but some points have no known scanner position.
-    #[error("{sources}: --orient viewpoint: {missing} points have no known scanner position; pass --viewpoint X,Y,Z or use --orient mst")]
+    #[error(
+        "{sources}: --orient viewpoint: {missing} points have no known scanner position; pass --viewpoint X,Y,Z or use --orient mst"
+    )]
     NoViewpoint {
         /// The input file(s).
         sources: String,

@@ -7,7 +7,11 @@ use octasplat_bake::{BakeOptions, Orient, bake_files, inspect};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "octabake", version, about = "Raw point scans to curved octagonal splats")]
+#[command(
+    name = "octabake",
+    version,
+    about = "Raw point scans to curved octagonal splats"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -98,7 +102,28 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
-fn main() -> Result<()> {
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // The chain, without repeating a cause that its parent already quotes
+            // (the typed errors include their source in their own message).
+            let mut msg = format!("error: {e}");
+            let mut last = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !last.contains(&c) {
+                    msg += &format!("\n  caused by: {c}");
+                }
+                last = c;
+            }
+            eprintln!("{msg}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<()> {
     let cli = Cli::parse();
     let text = match cli.cmd {
         Cmd::Bake {

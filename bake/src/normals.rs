@@ -121,7 +121,11 @@ pub fn frame_of(pos: &[[f32; 3]], nb: &Neighbours, i: usize, centroid: bool) -> 
     let col = |c: usize| {
         let v = eig.eigenvectors.column(c);
         let len = v.norm();
-        [(v[0] / len) as f32, (v[1] / len) as f32, (v[2] / len) as f32]
+        [
+            (v[0] / len) as f32,
+            (v[1] / len) as f32,
+            (v[2] / len) as f32,
+        ]
     };
     if !(l2 > 1e-12) || !l2.is_finite() {
         return fallback;

@@ -83,41 +83,71 @@ pub fn mst(
 ) -> Orientation {
     let n = pos.len();
     let k = nb.k;
-    // Degenerate normals are arbitrary: edges touching them cost more than any
-    // real edge (2 > 1), so they become leaves and never steer their neighbours.
-    let keys: Vec<u64> = nb
+    // Degenerate normals are arbitrary: edges touching them go to the last bucket, after
+    // every real edge, so they become leaves and never steer their neighbours.
+    // Each undirected edge once: i→j is skipped when j < i and j lists i (j→i covers it).
+    const BUCKETS: usize = 1 << 16;
+    let bucket: Vec<u32> = nb
         .idx
         .par_iter()
         .enumerate()
-        .filter_map(|(e, &j)| {
+        .map(|(e, &j)| {
             let i = e / k;
             if j == NONE || nb.outlier[i] {
-                return None;
+                return u32::MAX;
             }
-            let (fi, fj) = (&frames[i], &frames[j as usize]);
-            let cost = if fi.kind != Kind::Surface || fj.kind != Kind::Surface {
-                2.0f32
-            } else {
-                (1.0 - dot(fi.n, fj.n).abs()).max(0.0)
-            };
-            Some(((cost.to_bits() as u64) << 32) | e as u64)
+            let ju = j as usize;
+            if ju < i && nb.idx[ju * k..(ju + 1) * k].contains(&(i as u32)) {
+                return u32::MAX;
+            }
+            let (fi, fj) = (&frames[i], &frames[ju]);
+            if fi.kind != Kind::Surface || fj.kind != Kind::Surface {
+                return BUCKETS as u32;
+            }
+            // Cost 1 − |n_i·n_j| ≈ θ²/2: bucket by √cost (≈ angle), 2^16 levels over [0, 1],
+            // i.e. about 2e-5 rad resolution; ties inside a bucket keep edge order.
+            let cost = (1.0 - dot(fi.n, fj.n).abs()).clamp(0.0, 1.0);
+            ((cost.sqrt() * (BUCKETS - 1) as f32) as u32).min(BUCKETS as u32 - 1)
         })
         .collect();
-    let mut keys = keys;
-    keys.par_sort_unstable();
-    progress(keys.len() as u64 / 2);
+    // Counting sort (stable, sequential, deterministic): the edge order by bucket.
+    let mut start_of = vec![0u32; BUCKETS + 2];
+    for &b in &bucket {
+        if b != u32::MAX {
+            start_of[b as usize + 1] += 1;
+        }
+    }
+    for t in 0..=BUCKETS {
+        start_of[t + 1] += start_of[t];
+    }
+    let total = start_of[BUCKETS + 1] as usize;
+    let mut order = vec![0u32; total];
+    for (e, &b) in bucket.iter().enumerate() {
+        if b != u32::MAX {
+            let slot = &mut start_of[b as usize];
+            order[*slot as usize] = e as u32;
+            *slot += 1;
+        }
+    }
+    drop(bucket);
+    progress(total as u64 / 2);
     let mut dsu = Dsu::new(n);
-    // Forest as adjacency in CSR form: first collect the tree edges.
+    let active = (0..n).filter(|&i| !nb.outlier[i]).count();
+    let comps_upper = components(nb) as usize;
+    // Kruskal; a spanning forest has exactly active − components edges: stop there.
     let mut tree: Vec<(u32, u32)> = Vec::with_capacity(n);
-    for &key in &keys {
-        let e = (key & 0xFFFF_FFFF) as usize;
+    for &e in &order {
+        let e = e as usize;
         let (i, j) = ((e / k) as u32, nb.idx[e]);
         if dsu.union(i, j) {
             tree.push((i, j));
+            if tree.len() + comps_upper == active {
+                break;
+            }
         }
     }
-    progress(keys.len() as u64 - keys.len() as u64 / 2);
-    drop(keys);
+    progress(total as u64 - total as u64 / 2);
+    drop(order);
     let mut deg = vec![0u32; n + 1];
     for &(a, b) in &tree {
         deg[a as usize + 1] += 1;
@@ -194,11 +224,7 @@ pub fn towards(pos: &[[f32; 3]], frames: &[Frame], viewpoints: &[Option<[f64; 3]
         .zip(viewpoints.par_iter())
         .map(|((p, f), v)| match v {
             Some(v) => {
-                let d = [
-                    v[0] - p[0] as f64,
-                    v[1] - p[1] as f64,
-                    v[2] - p[2] as f64,
-                ];
+                let d = [v[0] - p[0] as f64, v[1] - p[1] as f64, v[2] - p[2] as f64];
                 (d[0] * f.n[0] as f64 + d[1] * f.n[1] as f64 + d[2] * f.n[2] as f64) < 0.0
             }
             None => false,

@@ -10,12 +10,14 @@ use crate::{BakeError, BakeOptions, Orient};
 use octasplat_format::{ColorMode, Splat, SplatWriter, WriterOptions};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// Points per fit block: fitted in parallel, then streamed to the writer in order.
 /// Bounds the memory of the fit+write stage (16 Ki splats ≈ 3.5 MiB) independently of the cloud.
 const FIT_BLOCK: usize = 16 * 1024;
+
+/// Where fitted splats go, in order: the file writer or a vector.
+type SplatSink<'a> = dyn FnMut(&Splat, Option<[u8; 4]>) -> Result<(), BakeError> + Send + 'a;
 
 /// An in-memory bake.
 #[derive(Clone, Debug, Default)]
@@ -48,7 +50,9 @@ fn validate(opts: &BakeOptions) -> Result<(), BakeError> {
         )));
     }
     if opts.chunk_size == 0 {
-        return Err(BakeError::InvalidOption("chunk size must be at least 1".into()));
+        return Err(BakeError::InvalidOption(
+            "chunk size must be at least 1".into(),
+        ));
     }
     if !(opts.omega_min > 0.0 && opts.omega_max >= opts.omega_min) {
         return Err(BakeError::InvalidOption(format!(
@@ -57,15 +61,21 @@ fn validate(opts: &BakeOptions) -> Result<(), BakeError> {
         )));
     }
     if !(opts.outlier_ratio > 1.0) {
-        return Err(BakeError::InvalidOption("outlier ratio must exceed 1".into()));
+        return Err(BakeError::InvalidOption(
+            "outlier ratio must exceed 1".into(),
+        ));
     }
     if let Some(v) = opts.viewpoint
         && !v.iter().all(|c| c.is_finite())
     {
-        return Err(BakeError::InvalidOption(format!("--viewpoint {v:?} is not finite")));
+        return Err(BakeError::InvalidOption(format!(
+            "--viewpoint {v:?} is not finite"
+        )));
     }
     if opts.threads == Some(0) {
-        return Err(BakeError::InvalidOption("--threads must be at least 1".into()));
+        return Err(BakeError::InvalidOption(
+            "--threads must be at least 1".into(),
+        ));
     }
     Ok(())
 }
@@ -95,7 +105,11 @@ fn source_names(cloud: &PointCloud) -> Vec<String> {
     if cloud.sources.is_empty() {
         vec!["<memory>".into()]
     } else {
-        cloud.sources.iter().map(|p| p.display().to_string()).collect()
+        cloud
+            .sources
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect()
     }
 }
 
@@ -121,6 +135,7 @@ fn prepare_all(
         centroid: opts.centroid,
         fit_includes_center: opts.fit_includes_center,
         project_center: opts.project_center,
+        select_degree: opts.select_degree,
         omega_min: opts.omega_min,
         omega_max: opts.omega_max,
         outlier_ratio: opts.outlier_ratio,
@@ -165,6 +180,10 @@ fn prepare_all(
         o => o,
     };
     summary.params.orient_used = format!("{orient:?}").to_lowercase();
+    if prep.viewpoints.is_some() {
+        // Scanner positions known for some points only: auto falls back to MST for all.
+        summary.points.no_viewpoint = missing as u64;
+    }
 
     stages.begin("neighbours");
     let bar = stages.bar("neighbours", n as u64, "points");
@@ -230,11 +249,16 @@ fn prepare_all(
 
 impl Ready {
     /// Fit every splat block by block and hand them, in order, to `emit`.
+    ///
+    /// The fit of block `b + 1` (rayon, all threads) overlaps the sequential hand-over
+    /// of block `b` (one writer thread, fed through a bounded channel of 2 blocks): the
+    /// format crate's writer quantizes and checksums on one core, so without the overlap
+    /// the other cores would idle for the whole write.
     fn emit(
         &mut self,
         opts: &BakeOptions,
         stages: &mut Stages,
-        emit: &mut dyn FnMut(&Splat, Option<[u8; 4]>) -> Result<(), BakeError>,
+        emit: &mut SplatSink<'_>,
     ) -> Result<(), BakeError> {
         let params = FitParams {
             flat: opts.flat,
@@ -242,61 +266,81 @@ impl Ready {
             project_center: opts.project_center,
             omega_min: opts.omega_min,
             omega_max: opts.omega_max,
+            select_degree: opts.select_degree,
         };
         let n = self.pos.len();
         let used = self.nb.outlier.iter().filter(|&&o| !o).count() as u64;
         let fit_bar = stages.bar("fit", used, "splats");
         let write_bar = stages.bar("write", used, "splats");
         let reset = reset_peak();
-        let (mut t_fit, mut t_write) = (0f64, 0f64);
-        let done = AtomicU64::new(0);
-        let f = &mut self.summary.fit;
-        let pc = &mut self.summary.points;
-        let mut start = 0;
-        while start < n {
-            let end = (start + FIT_BLOCK).min(n);
-            let t = Instant::now();
-            let block: Vec<Option<(Splat, FitInfo)>> = (start..end)
-                .into_par_iter()
-                .map(|i| {
-                    (!self.nb.outlier[i]).then(|| {
-                        splat_of(&self.pos, &self.nb, &self.frames[i], self.flip[i], i, &params)
-                    })
-                })
-                .collect();
-            t_fit += t.elapsed().as_secs_f64();
-            let got = block.iter().flatten().count() as u64;
-            done.fetch_add(got, Ordering::Relaxed);
-            fit_bar.inc(got);
-            let t = Instant::now();
-            for (off, item) in block.iter().enumerate() {
-                let Some((s, info)) = item else { continue };
-                match info.degree {
-                    3 => f.cubic += 1,
-                    2 => f.quadratic += 1,
-                    1 => f.linear += 1,
-                    _ => f.flat += 1,
+        let t_all = Instant::now();
+        let mut t_fit = 0f64;
+        let (pos, nb, frames, flip) = (&self.pos, &self.nb, &self.frames, &self.flip);
+        let colors = self.colors.as_deref();
+        let summary = &mut self.summary;
+        type Block = (usize, Vec<Option<(Splat, FitInfo)>>);
+        let result: Result<f64, BakeError> = std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Block>(2);
+            let write_bar = &write_bar;
+            let writer = scope.spawn(move || -> Result<f64, BakeError> {
+                let mut busy = 0f64;
+                let f = &mut summary.fit;
+                let pc = &mut summary.points;
+                for (start, block) in rx {
+                    let t = Instant::now();
+                    let mut got = 0;
+                    for (off, item) in block.iter().enumerate() {
+                        let Some((s, info)) = item else { continue };
+                        match info.degree {
+                            3 => f.cubic += 1,
+                            2 => f.quadratic += 1,
+                            1 => f.linear += 1,
+                            _ => f.flat += 1,
+                        }
+                        f.ill_conditioned += info.ill_conditioned as u64;
+                        f.lift_rejected += info.lift_rejected as u64;
+                        f.empty_sectors += info.empty_sectors as u64;
+                        f.omega_clamped_min += info.clamped_min as u64;
+                        f.omega_clamped_max += info.clamped_max as u64;
+                        pc.nonfinite_repaired += info.repaired as u64;
+                        pc.used += 1;
+                        got += 1;
+                        emit(s, colors.map(|c| c[start + off]))?;
+                    }
+                    write_bar.inc(got);
+                    busy += t.elapsed().as_secs_f64();
                 }
-                f.ill_conditioned += info.ill_conditioned as u64;
-                f.lift_rejected += info.lift_rejected as u64;
-                f.empty_sectors += info.empty_sectors as u64;
-                f.omega_clamped_min += info.clamped_min as u64;
-                f.omega_clamped_max += info.clamped_max as u64;
-                pc.nonfinite_repaired += info.repaired as u64;
-                pc.used += 1;
-                let c = self.colors.as_ref().map(|c| c[start + off]);
-                emit(s, c)?;
+                Ok(busy)
+            });
+            let mut start = 0;
+            while start < n {
+                let end = (start + FIT_BLOCK).min(n);
+                let t = Instant::now();
+                let block: Vec<Option<(Splat, FitInfo)>> = (start..end)
+                    .into_par_iter()
+                    .map(|i| {
+                        (!nb.outlier[i]).then(|| splat_of(pos, nb, &frames[i], flip[i], i, &params))
+                    })
+                    .collect();
+                t_fit += t.elapsed().as_secs_f64();
+                fit_bar.inc(block.iter().flatten().count() as u64);
+                if tx.send((start, block)).is_err() {
+                    break; // the writer stopped on an error: it reports it below
+                }
+                start = end;
             }
-            write_bar.inc(got);
-            t_write += t.elapsed().as_secs_f64();
-            start = end;
-        }
+            drop(tx);
+            writer.join().expect("the writer thread does not panic")
+        });
+        let t_write = result?;
         fit_bar.finish();
         write_bar.finish();
         let peak = peak_rss();
-        let used = done.load(Ordering::Relaxed);
-        stages.record("fit", t_fit, used, peak, reset);
-        stages.record("write", t_write, used, peak, reset);
+        // Wall time of the overlapped stage: fit is the parallel compute time, write the
+        // writer thread's busy time (they overlap, so they may add up to more than the wall).
+        let _ = t_all;
+        stages.record("fit", t_fit, self.summary.points.used, peak, reset);
+        stages.record("write", t_write, self.summary.points.used, peak, reset);
         Ok(())
     }
 }
@@ -309,7 +353,10 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
         let mut stages = Stages::new(opts.quiet);
         let mut ready = prepare_all(cloud, opts, &mut stages)?;
         let mut splats = Vec::with_capacity(ready.pos.len());
-        let mut colors = ready.colors.as_ref().map(|_| Vec::with_capacity(ready.pos.len()));
+        let mut colors = ready
+            .colors
+            .as_ref()
+            .map(|_| Vec::with_capacity(ready.pos.len()));
         ready.emit(opts, &mut stages, &mut |s, c| {
             splats.push(*s);
             if let (Some(v), Some(c)) = (colors.as_mut(), c) {
@@ -320,7 +367,7 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
         let mut summary = ready.summary;
         summary.stages = stages.stats;
         summary.total_seconds = t0.elapsed().as_secs_f64();
-        summary.peak_bytes = peak_rss();
+        summary.peak_bytes = overall_peak(&summary.stages);
         Ok(Baked {
             splats,
             colors,
@@ -352,48 +399,87 @@ pub fn bake_files(
         })?;
         bar.finish();
         stages.end(cloud.positions.len() as u64);
-        let mut ready = prepare_all(&cloud, opts, &mut stages)?;
-        drop(cloud);
-        let wopts = WriterOptions {
-            chunk_size: opts.chunk_size,
-            origin: ready.summary.origin,
-            color_mode: if ready.colors.is_some() {
-                ColorMode::PerSplat
-            } else {
-                ColorMode::None
-            },
-        };
-        let out_err = |source| BakeError::Output {
-            path: output.to_path_buf(),
-            source,
-        };
-        let mut writer = SplatWriter::create(output, wopts).map_err(out_err)?;
-        ready.emit(opts, &mut stages, &mut |s, c| {
-            let cs: &[[u8; 4]] = match &c {
-                Some(c) => std::slice::from_ref(c),
-                None => &[],
-            };
-            writer.push(s, cs).map_err(out_err)
-        })?;
-        let mut summary = ready.summary;
-        summary.stages = stages.stats;
-        summary.total_seconds = t0.elapsed().as_secs_f64();
-        summary.peak_bytes = peak_rss();
-        // Metadata: the summary so far (tool, sources, counts, parameters, stages);
-        // timings are informative only and do not enter any checksum of geometry.
-        let meta = metadata_json(&summary);
-        let t = Instant::now();
-        let ws = writer.finish(&meta).map_err(out_err)?;
-        if let Some(w) = summary.stages.iter_mut().find(|s| s.name == "write") {
-            w.seconds += t.elapsed().as_secs_f64();
-        }
-        summary.total_seconds = t0.elapsed().as_secs_f64();
-        summary.output = Some(output.display().to_string());
-        summary.output_bytes = Some(ws.file_bytes);
-        summary.chunks = Some(ws.chunk_count);
-        summary.bytes_per_splat = (ws.splat_count > 0).then(|| ws.file_bytes as f64 / ws.splat_count as f64);
-        Ok(summary)
+        to_file(std::borrow::Cow::Owned(cloud), output, opts, stages, t0)
     })
+}
+
+/// Bake an in-memory cloud and stream the splats to `output` (atomically, as [`bake_files`]).
+pub fn bake_cloud_to_file(
+    cloud: &PointCloud,
+    output: &Path,
+    opts: &BakeOptions,
+) -> Result<BakeSummary, BakeError> {
+    validate(opts)?;
+    let t0 = Instant::now();
+    with_pool(opts.threads, || {
+        let stages = Stages::new(opts.quiet);
+        to_file(std::borrow::Cow::Borrowed(cloud), output, opts, stages, t0)
+    })
+}
+
+fn to_file(
+    cloud: std::borrow::Cow<'_, PointCloud>,
+    output: &Path,
+    opts: &BakeOptions,
+    mut stages: Stages,
+    t0: Instant,
+) -> Result<BakeSummary, BakeError> {
+    let mut ready = prepare_all(&cloud, opts, &mut stages)?;
+    // The reader's cloud is no longer needed: free it before the fit (peak memory).
+    drop(cloud);
+    let wopts = WriterOptions {
+        chunk_size: opts.chunk_size,
+        origin: ready.summary.origin,
+        color_mode: if ready.colors.is_some() {
+            ColorMode::PerSplat
+        } else {
+            ColorMode::None
+        },
+    };
+    let out_err = |source| BakeError::Output {
+        path: output.to_path_buf(),
+        source,
+    };
+    let mut writer = SplatWriter::create(output, wopts).map_err(out_err)?;
+    ready.emit(opts, &mut stages, &mut |s, c| {
+        let cs: &[[u8; 4]] = match &c {
+            Some(c) => std::slice::from_ref(c),
+            None => &[],
+        };
+        writer.push(s, cs).map_err(out_err)
+    })?;
+    let Ready { summary, .. } = ready;
+    let mut summary = summary;
+    summary.stages = stages.stats;
+    let meta = metadata_json(&summary);
+    let t = Instant::now();
+    let ws = writer.finish(&meta).map_err(out_err)?;
+    if let Some(w) = summary.stages.iter_mut().find(|s| s.name == "write") {
+        w.seconds += t.elapsed().as_secs_f64();
+        w.items_per_second = if w.seconds > 0.0 {
+            w.items as f64 / w.seconds
+        } else {
+            0.0
+        };
+    }
+    summary.total_seconds = t0.elapsed().as_secs_f64();
+    summary.peak_bytes = overall_peak(&summary.stages);
+    summary.output = Some(output.display().to_string());
+    summary.output_bytes = Some(ws.file_bytes);
+    summary.chunks = Some(ws.chunk_count);
+    summary.bytes_per_splat =
+        (ws.splat_count > 0).then(|| ws.file_bytes as f64 / ws.splat_count as f64);
+    Ok(summary)
+}
+
+/// The process peak over the whole bake: the largest per-stage peak (each stage resets
+/// the mark where the OS permits), or the current mark.
+fn overall_peak(stages: &[crate::summary::StageStat]) -> Option<u64> {
+    stages
+        .iter()
+        .filter_map(|s| s.peak_bytes)
+        .chain(peak_rss())
+        .max()
 }
 
 /// The metadata JSON stored in the file. Deterministic: no timings, no memory figures,

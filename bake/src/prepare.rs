@@ -71,22 +71,25 @@ pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
             lmax[a] = lmax[a].max(p[a]);
         }
     }
-    let keys: Vec<u64> = local
+    // (key, index) pairs sorted by the total order (key, then exact coordinates, then
+    // input index): deterministic, and exact duplicates end up adjacent. The key sits next
+    // to the index, so the comparator rarely touches the coordinates (equal keys are rare).
+    let mut keyed: Vec<(u64, u32)> = local
         .par_iter()
-        .map(|&p| octasplat_format::morton::key(p, lmin, lmax))
+        .enumerate()
+        .map(|(i, &p)| (octasplat_format::morton::key(p, lmin, lmax), i as u32))
         .collect();
-    // Total order (key, then exact coordinates, then input index): deterministic,
-    // and exact duplicates end up adjacent.
-    let mut order: Vec<u32> = (0..local.len() as u32).collect();
-    order.par_sort_unstable_by(|&a, &b| {
-        let (a, b) = (a as usize, b as usize);
-        keys[a]
-            .cmp(&keys[b])
-            .then_with(|| local[a][0].total_cmp(&local[b][0]))
-            .then_with(|| local[a][1].total_cmp(&local[b][1]))
-            .then_with(|| local[a][2].total_cmp(&local[b][2]))
-            .then_with(|| a.cmp(&b))
+    keyed.par_sort_unstable_by(|&(ka, a), &(kb, b)| {
+        ka.cmp(&kb).then_with(|| {
+            let (pa, pb) = (local[a as usize], local[b as usize]);
+            pa[0]
+                .total_cmp(&pb[0])
+                .then_with(|| pa[1].total_cmp(&pb[1]))
+                .then_with(|| pa[2].total_cmp(&pb[2]))
+                .then_with(|| a.cmp(&b))
+        })
     });
+    let order: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
     let mut kept: Vec<u32> = Vec::with_capacity(order.len());
     for &o in &order {
         if let Some(&last) = kept.last()

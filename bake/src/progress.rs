@@ -49,13 +49,22 @@ impl Stages {
         if !self.visible {
             return ProgressBar::hidden();
         }
-        let style = ProgressStyle::with_template(&format!(
-            "{{prefix:>12.bold}} [{{bar:32}}] {{human_pos}}/{{human_len}} {unit} {{per_sec}} ETA {{eta}}"
-        ))
-        .expect("static template")
-        .progress_chars("=> ");
-        self.multi
-            .add(ProgressBar::new(total).with_style(style).with_prefix(name.to_string()))
+        let template = if unit == "bytes" {
+            "{prefix:>12.bold} [{bar:32}] {binary_bytes}/{binary_total_bytes} {binary_bytes_per_sec} ETA {eta}"
+                .to_string()
+        } else {
+            format!(
+                "{{prefix:>12.bold}} [{{bar:32}}] {{human_pos}}/{{human_len}} {unit} {{per_sec:0}} ETA {{eta}}"
+            )
+        };
+        let style = ProgressStyle::with_template(&template)
+            .expect("static template")
+            .progress_chars("=> ");
+        self.multi.add(
+            ProgressBar::new(total)
+                .with_style(style)
+                .with_prefix(name.to_string()),
+        )
     }
 
     /// Start timing a stage (resets the peak memory mark).
@@ -72,7 +81,11 @@ impl Stages {
                 name,
                 seconds,
                 items,
-                items_per_second: if seconds > 0.0 { items as f64 / seconds } else { 0.0 },
+                items_per_second: if seconds > 0.0 {
+                    items as f64 / seconds
+                } else {
+                    0.0
+                },
                 peak_bytes: peak_rss(),
                 peak_is_per_stage: reset,
             });
@@ -85,7 +98,11 @@ impl Stages {
             name: name.to_string(),
             seconds,
             items,
-            items_per_second: if seconds > 0.0 { items as f64 / seconds } else { 0.0 },
+            items_per_second: if seconds > 0.0 {
+                items as f64 / seconds
+            } else {
+                0.0
+            },
             peak_bytes: peak,
             peak_is_per_stage: reset,
         });

@@ -43,6 +43,8 @@ pub struct BakeParams {
     pub fit_includes_center: bool,
     /// Centre vertex projected onto the MLS surface.
     pub project_center: bool,
+    /// MLS degree chosen by AICc.
+    pub select_degree: bool,
     /// ω lower bound / h.
     pub omega_min: f32,
     /// ω upper bound / h.
@@ -70,7 +72,7 @@ pub struct PointCounts {
     pub degenerate_coincident: u64,
     /// Splats whose result was non-finite and replaced by a flat splat.
     pub nonfinite_repaired: u64,
-    /// Points without a viewpoint in viewpoint orientation (left as computed).
+    /// Points without a known scanner position when other points have one.
     pub no_viewpoint: u64,
     /// Points baked into splats.
     pub used: u64,
@@ -145,7 +147,13 @@ impl BakeSummary {
         let mut s = String::new();
         let p = &self.points;
         let f = &self.fit;
-        let _ = writeln!(s, "{} {}: {}", self.tool, self.version, self.inputs.join(", "));
+        let _ = writeln!(
+            s,
+            "{} {}: {}",
+            self.tool,
+            self.version,
+            self.inputs.join(", ")
+        );
         let _ = writeln!(
             s,
             "points: {} read, {} used; skipped {} invalid; merged {} duplicates; removed {} outliers",
@@ -185,7 +193,12 @@ impl BakeSummary {
                 mib(st.peak_bytes)
             );
         }
-        let _ = writeln!(s, "total {:.3} s, peak {}", self.total_seconds, mib(self.peak_bytes));
+        let _ = writeln!(
+            s,
+            "total {:.3} s, peak {}",
+            self.total_seconds,
+            mib(self.peak_bytes)
+        );
         if let (Some(out), Some(b)) = (&self.output, self.output_bytes) {
             let _ = writeln!(
                 s,
