@@ -37,14 +37,23 @@ fn main() -> Result<()> {
     let options = octasplat_bake::BakeOptions::default();
     let summary = octasplat_bake::bake_files(std::slice::from_ref(&input), &args.output, &options)
         .with_context(|| format!("baking {}", input.display()))?;
-    eprintln!("{summary}");
+    eprintln!("{}", summary.to_text());
 
     let has_display =
         std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
     if has_display && !args.headless {
-        octasplat_player::run_window(&args.output)
-            .with_context(|| format!("playing {}", args.output.display()))?;
-    } else {
+        match octasplat_player::run_window(&args.output) {
+            Ok(()) => return Ok(()),
+            // A DISPLAY that cannot be opened: fall back to a PNG rather than fail.
+            Err(octasplat_player::PlayerError::Window(e)) => {
+                eprintln!("no usable window ({e}); rendering a PNG instead");
+            }
+            Err(e) => {
+                return Err(e).with_context(|| format!("playing {}", args.output.display()));
+            }
+        }
+    }
+    {
         if let Some(dir) = args.png.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }

@@ -183,6 +183,7 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
     assert!(!out2.exists());
 }
 
+#[cfg(feature = "shared-data")]
 #[test]
 fn every_ply_in_the_shared_data_bakes() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data");
