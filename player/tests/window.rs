@@ -1,0 +1,83 @@
+//! Window mode under a real X server (Xvfb): the window opens, draws the
+//! model fitted to the view, and the screenshot it saves shows it.
+//!
+//! Needs `Xvfb` (Debian: `xvfb`); CI installs it. Without it the test fails
+//! with a message, unless OCTASPLAT_SKIP_WINDOW_TESTS=1 is set explicitly.
+
+mod common;
+
+use common::*;
+use octasplat_format::ColorMode;
+use octasplat_player::Image;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Start Xvfb on a free display number; returns the server and `:N`.
+fn start_xvfb() -> (Xvfb, String) {
+    for n in 0..50u32 {
+        let num = 140 + (std::process::id() % 200) + n;
+        if std::path::Path::new(&format!("/tmp/.X11-unix/X{num}")).exists() {
+            continue;
+        }
+        let child = Command::new("Xvfb")
+            .args([format!(":{num}").as_str(), "-screen", "0", "640x480x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| {
+                panic!("cannot start Xvfb ({e}): install it (Debian: apt-get install xvfb) or set OCTASPLAT_SKIP_WINDOW_TESTS=1")
+            });
+        let server = Xvfb(child);
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(10) {
+            if std::path::Path::new(&format!("/tmp/.X11-unix/X{num}")).exists() {
+                return (server, format!(":{num}"));
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+    panic!("Xvfb did not come up on any display");
+}
+
+#[test]
+fn window_mode_draws_the_model_and_saves_a_screenshot() {
+    if std::env::var("OCTASPLAT_SKIP_WINDOW_TESTS").is_ok_and(|v| v == "1")
+        || std::env::var("OCTASPLAT_SKIP_GPU_TESTS").is_ok_and(|v| v == "1")
+    {
+        println!("SKIPPED window test: skip switch set");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = write_sphere(dir.path(), "sphere.osplat", 5_000, ColorMode::None, 1024);
+    let shot = dir.path().join("shot.png");
+    let (_x, display) = start_xvfb();
+    let out = Command::new(env!("CARGO_BIN_EXE_octaplay"))
+        .arg(&file)
+        .arg("--screenshot-after-frames")
+        .arg("3")
+        .arg(&shot)
+        .env("DISPLAY", &display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("OCTASPLAT_ADAPTER", "cpu")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "octaplay window mode failed: {err}");
+    let img = Image::load_png(&shot).unwrap();
+    // The sphere fitted to the view covers the centre of the window and leaves the corners as background.
+    let bg = img.pixel(0, 0);
+    let centre = img.pixel(img.width / 2, img.height / 2);
+    assert_ne!(centre[..3], bg[..3], "nothing drawn at the window's centre");
+    let object = img.pixels().filter(|(_, _, p)| p[..3] != bg[..3]).count();
+    let frac = object as f64 / (img.width * img.height) as f64;
+    assert!((0.05..0.8).contains(&frac), "sphere covers {:.1}% of the window", frac * 100.0);
+}
