@@ -79,5 +79,9 @@ fn window_mode_draws_the_model_and_saves_a_screenshot() {
     assert_ne!(centre[..3], bg[..3], "nothing drawn at the window's centre");
     let object = img.pixels().filter(|(_, _, p)| p[..3] != bg[..3]).count();
     let frac = object as f64 / (img.width * img.height) as f64;
-    assert!((0.05..0.8).contains(&frac), "sphere covers {:.1}% of the window", frac * 100.0);
+    assert!(
+        (0.05..0.8).contains(&frac),
+        "sphere covers {:.1}% of the window",
+        frac * 100.0
+    );
 }
