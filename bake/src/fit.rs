@@ -5,8 +5,12 @@ use crate::knn::Neighbours;
 use crate::normals::{Frame, Kind, theta};
 use octasplat_format::Splat;
 
-/// Default neighbour count (see `bake/README.md`, "Measured choices").
-pub const DEFAULT_K: usize = 16;
+/// Default neighbour count (see `bake/README.md`, "Measured choices", and
+/// QUALITY.md): 24, not 16. At k 16 about a sixth of the bunny's points can only
+/// support a linear fit under AICc, and those splats show as dark specks among
+/// their curved neighbours; k 24 removes the specks and scores better against the
+/// mesh on every scan measured (bunny +0.7 dB, Igea +1.1 dB) for ~1.5x bake time.
+pub const DEFAULT_K: usize = 24;
 /// Default: the point itself enters the fit with weight 1 at height 0.
 pub const DEFAULT_FIT_INCLUDES_CENTER: bool = true;
 /// Default: the splat is moved onto the MLS surface (centre `r + p(x0)·n`, ring
