@@ -70,6 +70,9 @@ pub struct FitInfo {
     pub clamped_max: u8,
     /// The result had a non-finite value and was replaced by a flat splat.
     pub repaired: bool,
+    /// Viewpoint orientation: the fitted centre normal faced away from the viewpoint,
+    /// so the splat was fitted again in the flipped frame.
+    pub viewpoint_flipped: bool,
 }
 
 /// A bivariate polynomial of degree ≤ 3 in h-scaled coordinates; coefficient order

@@ -68,7 +68,8 @@ pub struct BakeOptions {
     pub k: usize,
     /// Orientation method.
     pub orient: Orient,
-    /// A viewpoint for every point, world coordinates (overrides the file's scanner positions).
+    /// The viewpoint (world coordinates) of every point whose file gives no scanner
+    /// position; points with a known scanner position (E57 poses, PCD `VIEWPOINT`) keep theirs.
     pub viewpoint: Option<[f64; 3]>,
     /// Worker threads (`None`: all cores). The output does not depend on it.
     pub threads: Option<usize>,

@@ -42,7 +42,8 @@ enum Cmd {
         /// Normal orientation (auto: viewpoint when every point has a scanner position, else mst).
         #[arg(long, value_enum, default_value_t = Orient::Auto)]
         orient: Orient,
-        /// Viewpoint X,Y,Z (world coordinates) for every point; implies viewpoint orientation under auto.
+        /// Viewpoint X,Y,Z (world coordinates) of the points whose file gives no scanner position
+        /// (E57 scans keep their poses); with it every point has one, so auto orients by viewpoint.
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         viewpoint: Option<[f64; 3]>,
         /// Worker threads (default: all cores). The output does not depend on it.

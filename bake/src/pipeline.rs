@@ -39,7 +39,18 @@ struct Ready {
     nb: Neighbours,
     frames: Vec<Frame>,
     flip: Vec<bool>,
+    /// Per-point viewpoints (local frame) when orienting by viewpoint, else `None`.
+    viewpoints: Option<Vec<Option<[f64; 3]>>>,
     summary: BakeSummary,
+}
+
+/// Whether the splat's centre normal points away from `v` (local frame).
+fn faces_away(s: &Splat, v: [f64; 3]) -> bool {
+    let (p, n) = (s.positions[0], s.normals[0]);
+    (0..3)
+        .map(|a| (v[a] - f64::from(p[a])) * f64::from(n[a]))
+        .sum::<f64>()
+        < 0.0
 }
 
 fn validate(opts: &BakeOptions) -> Result<(), BakeError> {
@@ -243,6 +254,11 @@ fn prepare_all(
         nb,
         frames,
         flip,
+        viewpoints: if orient == Orient::Viewpoint {
+            prep.viewpoints
+        } else {
+            None
+        },
         summary,
     })
 }
@@ -276,6 +292,7 @@ impl Ready {
         let t_all = Instant::now();
         let mut t_fit = 0f64;
         let (pos, nb, frames, flip) = (&self.pos, &self.nb, &self.frames, &self.flip);
+        let vps = self.viewpoints.as_deref();
         let colors = self.colors.as_deref();
         let summary = &mut self.summary;
         type Block = (usize, Vec<Option<(Splat, FitInfo)>>);
@@ -302,6 +319,7 @@ impl Ready {
                         f.empty_sectors += info.empty_sectors as u64;
                         f.omega_clamped_min += info.clamped_min as u64;
                         f.omega_clamped_max += info.clamped_max as u64;
+                        f.viewpoint_flipped += info.viewpoint_flipped as u64;
                         pc.nonfinite_repaired += info.repaired as u64;
                         pc.used += 1;
                         got += 1;
@@ -319,7 +337,21 @@ impl Ready {
                 let block: Vec<Option<(Splat, FitInfo)>> = (start..end)
                     .into_par_iter()
                     .map(|i| {
-                        (!nb.outlier[i]).then(|| splat_of(pos, nb, &frames[i], flip[i], i, &params))
+                        (!nb.outlier[i]).then(|| {
+                            let fitted = splat_of(pos, nb, &frames[i], flip[i], i, &params);
+                            // The frame normal faces the viewpoint, but the MLS gradient can tilt
+                            // the splat's own normal past 90° where the view grazes the surface:
+                            // then the flipped frame is the one whose splat faces the viewpoint.
+                            match vps.and_then(|v| v[i]) {
+                                Some(v) if faces_away(&fitted.0, v) => {
+                                    let (s, mut info) =
+                                        splat_of(pos, nb, &frames[i], !flip[i], i, &params);
+                                    info.viewpoint_flipped = true;
+                                    (s, info)
+                                }
+                                _ => fitted,
+                            }
+                        })
                     })
                     .collect();
                 t_fit += t.elapsed().as_secs_f64();

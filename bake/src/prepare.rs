@@ -23,7 +23,8 @@ pub struct Prepared {
 
 /// Prepare `cloud`: skip non-finite points, choose the origin (bounding-box centre, f64),
 /// convert to f32 local coordinates, sort by Morton key and merge exact duplicates.
-/// `viewpoint` (world) overrides the cloud's scanner positions.
+/// `viewpoint` (world) is the scanner position of every point whose file gives none;
+/// points with a known scanner position keep it.
 pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
     let n = cloud.positions.len();
     let finite: Vec<u32> = (0..n as u32)
@@ -109,18 +110,24 @@ pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
         })
     });
     let to_local = |v: [f64; 3]| [v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]];
-    let viewpoints = if let Some(v) = viewpoint {
-        let v = to_local(v);
-        Some(vec![Some(v); kept.len()])
-    } else if let Some(idx) = cloud.viewpoint_index.as_ref().filter(|i| i.len() == n) {
-        let vps: Vec<[f64; 3]> = cloud.viewpoints.iter().map(|&v| to_local(v)).collect();
-        Some(
-            kept.iter()
-                .map(|&o| vps.get(idx[finite[o as usize] as usize] as usize).copied())
-                .collect(),
-        )
-    } else {
-        None
+    // Each point keeps its own scanner position; `viewpoint` fills in the points whose
+    // file has none (so `a.e57 b.ply --viewpoint V` orients the E57 scans towards their
+    // own stations and the PLY towards V).
+    let user = viewpoint.map(to_local);
+    let viewpoints = match cloud.viewpoint_index.as_ref().filter(|i| i.len() == n) {
+        Some(idx) => {
+            let vps: Vec<[f64; 3]> = cloud.viewpoints.iter().map(|&v| to_local(v)).collect();
+            Some(
+                kept.iter()
+                    .map(|&o| {
+                        vps.get(idx[finite[o as usize] as usize] as usize)
+                            .copied()
+                            .or(user)
+                    })
+                    .collect(),
+            )
+        }
+        None => user.map(|v| vec![Some(v); kept.len()]),
     };
     Prepared {
         positions,

@@ -99,6 +99,9 @@ pub struct FitCounts {
     pub omega_clamped_min: u64,
     /// ω values lowered to the upper bound.
     pub omega_clamped_max: u64,
+    /// Viewpoint orientation: splats refitted in the flipped frame because their fitted
+    /// centre normal (tilted by the MLS gradient) faced away from the viewpoint.
+    pub viewpoint_flipped: u64,
 }
 
 /// The summary of a bake (what `--json` prints).
@@ -166,8 +169,8 @@ impl BakeSummary {
         );
         let _ = writeln!(
             s,
-            "orientation: {} ({} connected components); k = {}",
-            self.params.orient_used, self.components, self.params.k
+            "orientation: {} ({} connected components, {} splats refitted to face their viewpoint); k = {}",
+            self.params.orient_used, self.components, f.viewpoint_flipped, self.params.k
         );
         let _ = writeln!(
             s,

@@ -19,6 +19,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     // (a corrupt header must not drive a huge allocation).
     let file_len = file.metadata().map_err(|e| super::io_error(path, e))?.len();
     let las_err = |e: las::Error| malformed(path, format!("not a valid LAS/LAZ file: {e}"));
+    check_length(path, &file, file_len)?;
     let mut reader =
         las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(las_err)?;
     let header = reader.header();
@@ -35,7 +36,10 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     while done < total {
         let n = reader
             .fill_points(BATCH.min(total - done), &mut batch)
-            .map_err(|e| malformed(path, format!("LAS/LAZ point {done}: {e}")))?;
+            .map_err(|e| {
+                let upto = done + BATCH.min(total - done);
+                malformed(path, format!("LAS/LAZ points {done}..{upto}: {e}"))
+            })?;
         if n == 0 {
             return Err(malformed(
                 path,
@@ -70,6 +74,66 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
         cloud.colors = Some(rgb16_to_rgba8(&rgb16));
     }
     Ok(cloud)
+}
+
+/// Reject a truncated file up front with a message saying so: the `las` crate only
+/// reports the end of the data as an I/O error ("failed to fill whole buffer").
+///
+/// An uncompressed file must hold `offset_to_point_data + points × record_length`
+/// bytes. A LAZ file starts its point data with the byte offset of its chunk table
+/// (written at the end): that table must lie inside the file. A header that does
+/// not even parse is left to `las::Reader` to describe.
+fn check_length(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), InputError> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = file;
+    let Ok(raw) = las::raw::Header::read_from(&mut f) else {
+        f.seek(SeekFrom::Start(0))
+            .map_err(|e| super::io_error(path, e))?;
+        return Ok(());
+    };
+    let points = raw
+        .large_file
+        .map(|l| l.number_of_point_records)
+        .unwrap_or(u64::from(raw.number_of_point_records));
+    let start = u64::from(raw.offset_to_point_data);
+    let compressed = las::point::Format::new(raw.point_data_record_format)
+        .map(|f| f.is_compressed)
+        .unwrap_or(false);
+    let kind = if compressed { "LAZ (compressed LAS)" } else { "LAS" };
+    let truncated = |what: String| Err(malformed(path, format!("truncated {kind} file: {what}")));
+    if !compressed {
+        let need =
+            start.saturating_add(points.saturating_mul(u64::from(raw.point_data_record_length)));
+        if file_len < need {
+            let whole =
+                file_len.saturating_sub(start) / u64::from(raw.point_data_record_length.max(1));
+            return truncated(format!(
+                "the header declares {points} points of {} bytes from byte {start} ({need} bytes in all), \
+                 but the file has {file_len} bytes ({whole} whole points)",
+                raw.point_data_record_length
+            ));
+        }
+    } else if points > 0 {
+        if file_len < start + 8 {
+            return truncated(format!(
+                "the point data should start at byte {start}, but the file has {file_len} bytes"
+            ));
+        }
+        f.seek(SeekFrom::Start(start))
+            .map_err(|e| super::io_error(path, e))?;
+        let mut b = [0u8; 8];
+        f.read_exact(&mut b).map_err(|e| super::io_error(path, e))?;
+        let table = i64::from_le_bytes(b);
+        // -1 (or 0): no chunk table offset written (a streamed file); nothing to check.
+        if table > 0 && (table as u64).saturating_add(8) > file_len {
+            return truncated(format!(
+                "the chunk table should be at byte {table}, past the end of the file ({file_len} bytes)"
+            ));
+        }
+    }
+    f.seek(SeekFrom::Start(0))
+        .map_err(|e| super::io_error(path, e))?;
+    Ok(())
 }
 
 /// 16-bit LAS RGB to RGBA8: `>> 8`, unless every channel is <= 255 (8-bit data
