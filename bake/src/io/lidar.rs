@@ -99,7 +99,11 @@ fn check_length(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), 
     let compressed = las::point::Format::new(raw.point_data_record_format)
         .map(|f| f.is_compressed)
         .unwrap_or(false);
-    let kind = if compressed { "LAZ (compressed LAS)" } else { "LAS" };
+    let kind = if compressed {
+        "LAZ (compressed LAS)"
+    } else {
+        "LAS"
+    };
     let truncated = |what: String| Err(malformed(path, format!("truncated {kind} file: {what}")));
     if !compressed {
         let need =
