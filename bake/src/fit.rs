@@ -51,6 +51,51 @@ pub struct FitParams {
     /// Choose the degree (cubic, quadratic, linear) by AICc instead of always the highest
     /// that is well conditioned.
     pub select_degree: bool,
+    /// Splat axes from the principal directions of a quadratic fitted in the covariance
+    /// frame (the surface's own curvature directions) instead of the covariance's
+    /// eigenvectors (the paper, which calls them approximately the curvature directions).
+    pub curvature_axes: bool,
+}
+
+/// Rotate the tangent axes `(k1, k2)` onto the principal curvature directions of a
+/// weighted quadratic fitted to the neighbours in that frame. `None` when the
+/// quadratic cannot be fitted or is umbilic (no preferred direction).
+fn curvature_frame(
+    pos: &[[f32; 3]],
+    nb: &Neighbours,
+    i: usize,
+    h: f64,
+    n: [f32; 3],
+    k1: [f32; 3],
+    k2: [f32; 3],
+) -> Option<([f32; 3], [f32; 3])> {
+    let r = pos[i];
+    let mut samples = [[0f64; 4]; 65];
+    let mut m = 0;
+    for (j, d) in nb.of(i).take(64) {
+        let q = pos[j];
+        let dv = [0, 1, 2].map(|a| q[a] as f64 - r[a] as f64);
+        let dot = |v: [f32; 3]| dv[0] * v[0] as f64 + dv[1] * v[1] as f64 + dv[2] * v[2] as f64;
+        samples[m] = [dot(k1) / h, dot(k2) / h, dot(n) / h, theta(d as f64, h)];
+        m += 1;
+    }
+    samples[m] = [0.0, 0.0, 0.0, 1.0];
+    m += 1;
+    if m < NCOEF[2] + 1 {
+        return None;
+    }
+    let (a, b) = normal_equations(&samples[..m]);
+    let c = solve_degree(&a, &b, 2)?.0;
+    // Quadratic form c3 u² + c4 uv + c5 v²: its eigenvectors are at φ and φ + 90°.
+    let (diff, off) = (c[3] - c[5], c[4]);
+    if (diff * diff + off * off).sqrt() <= 1e-3 * (c[3].abs() + c[5].abs()) + 1e-12 {
+        return None;
+    }
+    let phi = 0.5 * off.atan2(diff);
+    let (cs, sn) = (phi.cos() as f32, phi.sin() as f32);
+    let nk1 = [0, 1, 2].map(|a| cs * k1[a] + sn * k2[a]);
+    let nk2 = cross(n, nk1);
+    Some((nk1, nk2))
 }
 
 /// What happened while fitting one splat.
@@ -288,8 +333,12 @@ pub fn splat_of(
     } else {
         frame.n
     };
-    let k1 = frame.k1;
-    let k2 = cross(n, k1);
+    let (k1, k2) = (frame.k1, cross(n, frame.k1));
+    let (k1, k2) = if p.curvature_axes && !p.flat && frame.kind == Kind::Surface {
+        curvature_frame(pos, nb, i, h, n, k1, k2).unwrap_or((k1, k2))
+    } else {
+        (k1, k2)
+    };
     let r64 = [r[0] as f64, r[1] as f64, r[2] as f64];
     // Local samples: (x, y) in the tangent plane, f the height, w the weight (unscaled).
     let mut samples = [[0f64; 4]; 65];

@@ -61,6 +61,17 @@ pub enum Orient {
     None,
 }
 
+/// Where a splat's tangent axes κ1, κ2 (and so its octagon's orientation) come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axes {
+    /// The covariance's two largest eigenvectors (the paper).
+    #[default]
+    Covariance,
+    /// The principal curvature directions of a quadratic MLS fit in the covariance frame.
+    Curvature,
+}
+
 /// Every parameter of a bake. `Default` gives the measured defaults (see `bake/README.md`).
 #[derive(Clone, Debug)]
 pub struct BakeOptions {
@@ -83,6 +94,8 @@ pub struct BakeOptions {
     pub format: Option<io::InputFormat>,
     /// Centre the covariance at the weighted centroid instead of at the point (paper).
     pub centroid: bool,
+    /// Where the splat axes κ1, κ2 come from (see [`Axes`]).
+    pub axes: Axes,
     /// Let the point itself enter the MLS fit (weight 1, height 0).
     pub fit_includes_center: bool,
     /// Move the whole splat onto the MLS surface (centre `r + p(x0)·n`) instead of through `r`.
@@ -109,6 +122,7 @@ impl Default for BakeOptions {
             chunk_size: 4096,
             format: None,
             centroid: normals::DEFAULT_CENTROID,
+            axes: Axes::default(),
             fit_includes_center: fit::DEFAULT_FIT_INCLUDES_CENTER,
             project_center: fit::DEFAULT_PROJECT_CENTER,
             select_degree: fit::DEFAULT_SELECT_DEGREE,

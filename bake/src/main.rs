@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use octasplat_bake::io::InputFormat;
-use octasplat_bake::{BakeOptions, Orient, bake_files, inspect};
+use octasplat_bake::{Axes, BakeOptions, Orient, bake_files, inspect};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -52,6 +52,10 @@ enum Cmd {
         /// Flat splats (no polynomial lift, one normal per splat), for comparison.
         #[arg(long)]
         flat: bool,
+        /// Splat axes: the covariance's eigenvectors (the paper) or the fitted surface's
+        /// principal curvature directions.
+        #[arg(long, value_enum, default_value_t = BakeOptions::default().axes)]
+        axes: Axes,
         /// Splats per chunk.
         #[arg(long, default_value_t = BakeOptions::default().chunk_size)]
         chunk_size: u32,
@@ -135,6 +139,7 @@ fn run() -> Result<()> {
             viewpoint,
             threads,
             flat,
+            axes,
             chunk_size,
             format,
             json,
@@ -151,6 +156,7 @@ fn run() -> Result<()> {
                 viewpoint,
                 threads,
                 flat,
+                axes,
                 quiet,
                 chunk_size,
                 format: format.map(|f| match f {

@@ -147,6 +147,7 @@ fn prepare_all(
         fit_includes_center: opts.fit_includes_center,
         project_center: opts.project_center,
         select_degree: opts.select_degree,
+        axes: opts.axes,
         omega_min: opts.omega_min,
         omega_max: opts.omega_max,
         outlier_ratio: opts.outlier_ratio,
@@ -283,6 +284,7 @@ impl Ready {
             omega_min: opts.omega_min,
             omega_max: opts.omega_max,
             select_degree: opts.select_degree,
+            curvature_axes: opts.axes == crate::Axes::Curvature,
         };
         let n = self.pos.len();
         let used = self.nb.outlier.iter().filter(|&&o| !o).count() as u64;

@@ -45,6 +45,8 @@ pub struct BakeParams {
     pub project_center: bool,
     /// MLS degree chosen by AICc.
     pub select_degree: bool,
+    /// Where the splat axes come from.
+    pub axes: crate::Axes,
     /// ω lower bound / h.
     pub omega_min: f32,
     /// ω upper bound / h.

@@ -7,7 +7,7 @@
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use octasplat::quality::{self, Case, CaseScores, HarnessOptions, Variant, harness};
-use octasplat_bake::BakeOptions;
+use octasplat_bake::{Axes, BakeOptions};
 use octasplat_player::{GpuOptions, Headless};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -126,11 +126,11 @@ fn sweep(
     let _ = writeln!(md, "### Parameter sweep ({}, curved octagons)\n", case.name);
     let _ = writeln!(
         md,
-        "| k | ω min | ω max | covariance centre | holes % (max) | blobs % (mean) | PSNR dB (mean) | PSNR dB, covered (mean) | SSIM (mean) | normal ° (mean) | bake s |"
+        "| k | ω min | ω max | covariance centre | axes | holes % (max) | blobs % (mean) | PSNR dB (mean) | PSNR dB, covered (mean) | SSIM (mean) | normal ° (mean) | bake s |"
     );
     let _ = writeln!(
         md,
-        "|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|"
+        "|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|"
     );
     let mut variants = Vec::new();
     for k in [10, 12, 16, 24, 32] {
@@ -150,14 +150,21 @@ fn sweep(
         centroid: !defaults.centroid,
         ..defaults.clone()
     });
+    variants.push(BakeOptions {
+        axes: match defaults.axes {
+            Axes::Covariance => Axes::Curvature,
+            Axes::Curvature => Axes::Covariance,
+        },
+        ..defaults.clone()
+    });
     for b in variants {
         let c = Case {
             bake: b.clone(),
             ..case.clone()
         };
         eprintln!(
-            "sweep {}: k {} ω {}..{} centroid {}",
-            case.name, b.k, b.omega_min, b.omega_max, b.centroid
+            "sweep {}: k {} ω {}..{} centroid {} axes {:?}",
+            case.name, b.k, b.omega_min, b.omega_max, b.centroid, b.axes
         );
         let p = harness::prepare(&c)?;
         let s = harness::measure_prepared(&p, &c, metric)?;
@@ -165,10 +172,11 @@ fn sweep(
         let default = b.k == defaults.k
             && b.omega_min == defaults.omega_min
             && b.omega_max == defaults.omega_max
-            && b.centroid == defaults.centroid;
+            && b.centroid == defaults.centroid
+            && b.axes == defaults.axes;
         let _ = writeln!(
             md,
-            "| {}{} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.4} | {:.2} | {:.2} |",
+            "| {}{} | {} | {} | {} | {:?} | {} | {} | {:.2} | {:.2} | {:.4} | {:.2} | {:.2} |",
             b.k,
             if default { " (default)" } else { "" },
             b.omega_min,
@@ -178,6 +186,7 @@ fn sweep(
             } else {
                 "the point"
             },
+            b.axes,
             pct(s.max(v, |s| s.hole_fraction)),
             pct(s.mean(v, |s| s.blob_fraction)),
             s.mean(v, |s| s.psnr_db),
