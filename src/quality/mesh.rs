@@ -9,6 +9,7 @@
 //! element other than `vertex`, `face` and `tristrips` is parsed and skipped.
 
 use super::QualityError;
+use octasplat_bake::io::PlyScalar as Scalar;
 use std::path::Path;
 
 /// A triangle mesh in f64 world coordinates.
@@ -25,43 +26,6 @@ enum Encoding {
     Ascii,
     Little,
     Big,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(s: &str) -> Option<Self> {
-        Some(match s {
-            "char" | "int8" => Self::I8,
-            "uchar" | "uint8" => Self::U8,
-            "short" | "int16" => Self::I16,
-            "ushort" | "uint16" => Self::U16,
-            "int" | "int32" => Self::I32,
-            "uint" | "uint32" => Self::U32,
-            "float" | "float32" => Self::F32,
-            "double" | "float64" => Self::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Self::I8 | Self::U8 => 1,
-            Self::I16 | Self::U16 => 2,
-            Self::I32 | Self::U32 | Self::F32 => 4,
-            Self::F64 => 8,
-        }
-    }
 }
 
 #[derive(Clone, Debug)]
@@ -105,21 +69,7 @@ impl Body<'_> {
                 let n = t.size();
                 let raw = self.bytes.get(self.at..self.at + n)?;
                 self.at += n;
-                let mut a = [0u8; 8];
-                a[..n].copy_from_slice(raw);
-                if self.enc == Encoding::Big {
-                    a[..n].reverse();
-                }
-                Some(match t {
-                    Scalar::I8 => f64::from(a[0] as i8),
-                    Scalar::U8 => f64::from(a[0]),
-                    Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
-                    Scalar::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
-                    Scalar::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-                    Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-                    Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-                    Scalar::F64 => f64::from_le_bytes(a),
-                })
+                Some(t.read(raw, self.enc == Encoding::Big))
             }
         }
     }

@@ -36,6 +36,7 @@ mod e57scan;
 mod lidar;
 mod pcd;
 mod ply;
+pub use ply::Scalar as PlyScalar;
 mod text;
 mod text_util;
 

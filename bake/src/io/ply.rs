@@ -32,20 +32,30 @@ use rayon::prelude::*;
 use super::text_util::{self, BLOCK_BYTES};
 use super::{InputError, PointCloud, Points, ReadProgress, malformed};
 
+/// A PLY scalar property type (also used by the quality harness's mesh reader).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Scalar {
+pub enum Scalar {
+    /// `char` / `int8`.
     I8,
+    /// `uchar` / `uint8`.
     U8,
+    /// `short` / `int16`.
     I16,
+    /// `ushort` / `uint16`.
     U16,
+    /// `int` / `int32`.
     I32,
+    /// `uint` / `uint32`.
     U32,
+    /// `float` / `float32`.
     F32,
+    /// `double` / `float64`.
     F64,
 }
 
 impl Scalar {
-    fn parse(s: &str) -> Option<Self> {
+    /// The type named in a `property` header line, or `None` if unknown.
+    pub fn parse(s: &str) -> Option<Self> {
         Some(match s {
             "char" | "int8" => Self::I8,
             "uchar" | "uint8" => Self::U8,
@@ -59,7 +69,8 @@ impl Scalar {
         })
     }
 
-    fn size(self) -> usize {
+    /// Bytes per value in a binary body.
+    pub fn size(self) -> usize {
         match self {
             Self::I8 | Self::U8 => 1,
             Self::I16 | Self::U16 => 2,
@@ -68,9 +79,9 @@ impl Scalar {
         }
     }
 
-    /// Decode one value; `b` must hold at least `self.size()` bytes.
+    /// Decode one value (big-endian when `be`); `b` must hold at least `self.size()` bytes.
     #[inline]
-    fn read(self, b: &[u8], be: bool) -> f64 {
+    pub fn read(self, b: &[u8], be: bool) -> f64 {
         #[inline]
         fn arr<const N: usize>(b: &[u8], be: bool) -> [u8; N] {
             let mut a = [0u8; N];
