@@ -26,38 +26,12 @@ fn write_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
         return path;
     }
     let t = Instant::now();
-    // The construction of octasplat_player::check::sphere_splats, streamed to bound memory.
+    // octasplat_player::check::sphere_splats, streamed to bound memory.
     let mut w = octasplat_format::SplatWriter::create(&path, WriterOptions::default()).unwrap();
-    let all = n;
-    let step = 1 << 20;
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let a = 3.0 / (all as f64).sqrt();
-    for start in (0..all).step_by(step) {
-        for i in start..(start + step).min(all) {
-            let z = 1.0 - (2.0 * i as f64 + 1.0) / all as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let phi = golden * i as f64;
-            let c = glam::DVec3::new(r * phi.cos(), r * phi.sin(), z);
-            let helper = if c.z.abs() < 0.9 {
-                glam::DVec3::Z
-            } else {
-                glam::DVec3::X
-            };
-            let t1 = helper.cross(c).normalize();
-            let t2 = c.cross(t1);
-            let mut s = octasplat_format::Splat::default();
-            for k in 0..9 {
-                let d = if k == 0 {
-                    c
-                } else {
-                    let th = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
-                    (c * a.cos() + (t1 * th.cos() + t2 * th.sin()) * a.sin()).normalize()
-                };
-                s.positions[k] = d.as_vec3().to_array();
-                s.normals[k] = d.as_vec3().to_array();
-            }
-            w.push(&s, &[]).unwrap();
-        }
+    let a = 3.0 / (n as f32).sqrt();
+    for i in 0..n {
+        let s = octasplat_player::check::sphere_splat(i, n, glam::Vec3::ZERO, 1.0, a);
+        w.push(&s, &[]).unwrap();
     }
     let sum = w.finish("{}").unwrap();
     eprintln!(

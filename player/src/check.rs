@@ -223,36 +223,45 @@ pub fn sphere_splats(
     radius: f32,
     angular_radius: f32,
 ) -> Vec<octasplat_format::Splat> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     (0..n)
-        .map(|i| {
-            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let phi = golden * i as f64;
-            let c = glam::DVec3::new(r * phi.cos(), r * phi.sin(), z);
-            let helper = if c.z.abs() < 0.9 {
-                glam::DVec3::Z
-            } else {
-                glam::DVec3::X
-            };
-            let t1 = helper.cross(c).normalize();
-            let t2 = c.cross(t1);
-            let a = f64::from(angular_radius);
-            let mut s = octasplat_format::Splat::default();
-            for k in 0..9 {
-                let d = if k == 0 {
-                    c
-                } else {
-                    let th = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
-                    (c * a.cos() + (t1 * th.cos() + t2 * th.sin()) * a.sin()).normalize()
-                };
-                let p = centre.as_dvec3() + d * f64::from(radius);
-                s.positions[k] = p.as_vec3().to_array();
-                s.normals[k] = d.as_vec3().to_array();
-            }
-            s
-        })
+        .map(|i| sphere_splat(i, n, centre, radius, angular_radius))
         .collect()
+}
+
+/// Splat `i` of [`sphere_splats`] (for streaming files too large to hold in memory).
+pub fn sphere_splat(
+    i: usize,
+    n: usize,
+    centre: Vec3,
+    radius: f32,
+    angular_radius: f32,
+) -> octasplat_format::Splat {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = golden * i as f64;
+    let c = glam::DVec3::new(r * phi.cos(), r * phi.sin(), z);
+    let helper = if c.z.abs() < 0.9 {
+        glam::DVec3::Z
+    } else {
+        glam::DVec3::X
+    };
+    let t1 = helper.cross(c).normalize();
+    let t2 = c.cross(t1);
+    let a = f64::from(angular_radius);
+    let mut s = octasplat_format::Splat::default();
+    for k in 0..9 {
+        let d = if k == 0 {
+            c
+        } else {
+            let th = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
+            (c * a.cos() + (t1 * th.cos() + t2 * th.sin()) * a.sin()).normalize()
+        };
+        let p = centre.as_dvec3() + d * f64::from(radius);
+        s.positions[k] = p.as_vec3().to_array();
+        s.normals[k] = d.as_vec3().to_array();
+    }
+    s
 }
 
 /// Write `splats` to `path` with the format crate's writer, colouring each

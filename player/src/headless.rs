@@ -1,6 +1,8 @@
 //! Offscreen rendering: one reusable renderer for many frames, files and meshes.
 
-use crate::render::{Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets};
+use crate::render::{
+    Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets, readback_texture,
+};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, Image, PlayerError, Style};
 use octasplat_format::{SplatFile, mmap::MappedFile};
@@ -77,20 +79,7 @@ impl Headless {
             )));
         }
         let shared = Arc::new(Shared::new(&gpu.device));
-        let output = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("headless output"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HEADLESS_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let output = readback_texture(&gpu.device, width, height, "headless output");
         let mut s = Self {
             gpu,
             shared,

@@ -12,6 +12,30 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Colour format of headless images (non-sRGB: the shader encodes sRGB itself,
 /// so the background is written exactly).
 pub const HEADLESS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+
+/// A single-sample [`HEADLESS_FORMAT`] texture to render into (or resolve to) and copy
+/// back to the CPU: the headless output and the window's screenshot target.
+pub fn readback_texture(
+    device: &wgpu::Device,
+    width: u32,
+    height: u32,
+    label: &str,
+) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: HEADLESS_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
 /// Splats per run of the shared index buffer: each draw covers at most this
 /// many splats of one chunk, reusing the buffer with a base vertex.
 pub const RUN_SPLATS: u32 = 4096;

@@ -2,7 +2,7 @@
 //! H half splats; the file streams in while frames are drawn.
 
 use crate::headless::{open_file, parse_file, read_back};
-use crate::render::{Globals, HEADLESS_FORMAT, Renderer, Shared, Targets};
+use crate::render::{Globals, HEADLESS_FORMAT, Renderer, Shared, Targets, readback_texture};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
 use octasplat_format::mmap::MappedFile;
@@ -318,20 +318,7 @@ impl State {
             samples,
         );
         let targets = Targets::new(&self.gpu.device, w, h, HEADLESS_FORMAT, samples);
-        let texture = self.gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("screenshot"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: HEADLESS_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = readback_texture(&self.gpu.device, w, h, "screenshot");
         let globals = self.globals(w as f32 / h as f32);
         self.gpu
             .queue
