@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 /// Everything that can be wrong with an `.osplat` file or its writing.
 ///
-/// Reader errors say what is wrong and where (byte offset, section, chunk);
+/// Reader errors say what is wrong and where (byte offset, section, node);
 /// they carry no path because the reader parses `&[u8]`: callers that opened
 /// a file add its name (see `octabake verify`).
 #[derive(Debug, thiserror::Error)]
@@ -81,7 +81,7 @@ pub enum FormatError {
     /// A reserved field, flag bit or padding byte that must be zero is not.
     #[error("non-zero reserved bytes: {location}")]
     ReservedNonZero {
-        /// Where (field name and byte offset, or chunk index).
+        /// Where (field name and byte offset, or node index).
         location: String,
     },
     /// A section's offset is not a multiple of the section alignment.
@@ -123,7 +123,7 @@ pub enum FormatError {
         name: &'static str,
         /// Its offset.
         offset: u64,
-        /// What it overlaps ("section 1 (colors)", "header and section table").
+        /// What it overlaps ("section 1 (metadata)", "header and section table").
         previous: String,
         /// Where that ends.
         previous_end: u64,
@@ -193,31 +193,53 @@ pub enum FormatError {
         /// Computed value.
         computed: u64,
     },
-    /// A chunk record is inconsistent.
-    #[error("chunk {chunk}: {reason}")]
-    InvalidChunk {
-        /// Chunk index.
-        chunk: usize,
+    /// A node record is inconsistent (structure checked by `parse`, content by `verify`).
+    #[error("node {node}: {reason}")]
+    InvalidNode {
+        /// Node index.
+        node: usize,
         /// What is wrong.
         reason: String,
     },
-    /// A chunk's data (vertices, colours) does not match its checksum.
+    /// A node's data (splat and attribute records) does not match its checksum.
     #[error(
-        "chunk {chunk} (splats {first_splat}..{end_splat}, bytes at {offset}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})"
+        "node {node} (level {level}, splats {first_splat}..{end_splat}, bytes at {offset}) checksum mismatch (stored {stored:#018x}, computed {computed:#018x})"
     )]
-    ChunkChecksum {
-        /// Chunk index.
-        chunk: usize,
+    NodeChecksum {
+        /// Node index.
+        node: usize,
+        /// Its level.
+        level: u8,
         /// Its first splat.
         first_splat: u64,
         /// One past its last splat.
         end_splat: u64,
-        /// Byte offset of its vertex records.
+        /// Byte offset of its data block.
         offset: u64,
         /// Stored value.
         stored: u64,
         /// Computed value.
         computed: u64,
+    },
+    /// An attribute-table entry is invalid.
+    #[error("attribute {index}: {reason}")]
+    InvalidAttribute {
+        /// Index in the attribute table.
+        index: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A file of an older major version that this reader does not open.
+    #[error(
+        "this is an .osplat v{major}.{minor} file; this octasplat reads v2 files only. Re-bake it from its source scan: `octabake bake SCAN -o OUT.osplat`{sources}"
+    )]
+    OldVersion {
+        /// Major version in the file.
+        major: u16,
+        /// Minor version in the file.
+        minor: u16,
+        /// The source files named in its metadata, when they could be read (", sources: a.ply, b.laz").
+        sources: String,
     },
     /// The metadata section is not a UTF-8 JSON object.
     #[error("invalid metadata: {reason}")]
@@ -235,47 +257,19 @@ pub enum FormatError {
         /// Required alignment.
         align: usize,
     },
-    /// The writer got a splat with a NaN or infinite coordinate.
-    #[error("splat {splat}: vertex {vertex} has a non-finite {what} {value:?}")]
-    NonFinite {
-        /// Index the splat would have had.
+    /// The writer got a splat it cannot encode.
+    #[error("splat {splat}: {reason}")]
+    InvalidSplat {
+        /// Index the splat would have had in its node.
         splat: u64,
-        /// Vertex index (0 centre, 1..=8 ring).
-        vertex: usize,
-        /// "position" or "normal".
-        what: &'static str,
-        /// The offending value.
-        value: [f32; 3],
+        /// What is wrong.
+        reason: &'static str,
     },
-    /// The writer got a zero-length normal.
-    #[error("splat {splat}: vertex {vertex} has a zero normal")]
-    ZeroNormal {
-        /// Index the splat would have had.
-        splat: u64,
-        /// Vertex index.
-        vertex: usize,
-    },
-    /// The writer got the wrong number of colours for its colour mode.
-    #[error("splat {splat}: {got} colours given, colour mode {mode:?} needs {expected}")]
-    ColorCount {
-        /// Index the splat would have had.
-        splat: u64,
-        /// The file's colour mode.
-        mode: crate::ColorMode,
-        /// Colours needed.
-        expected: usize,
-        /// Colours given.
-        got: usize,
-    },
-    /// A chunk's bounds would be too large to represent (extent overflows f32).
-    #[error("chunk {chunk}: bounds {min:?}..{max:?} have an extent that overflows f32")]
-    BoundsOverflow {
-        /// Chunk index.
-        chunk: usize,
-        /// Minimum corner.
-        min: [f32; 3],
-        /// Maximum corner.
-        max: [f32; 3],
+    /// The nodes given to the writer do not form one tree.
+    #[error("invalid hierarchy: {reason}")]
+    InvalidHierarchy {
+        /// What is wrong.
+        reason: String,
     },
     /// Writer options are invalid.
     #[error("invalid writer options: {reason}")]

@@ -1,34 +1,22 @@
-//! Zero-copy validating reader over `&[u8]`.
-//!
-//! [`SplatFile::parse`] checks, in this order and with checked arithmetic,
-//! everything that makes the in-place views safe to use: magic, major
-//! version, lengths, header checksum, header fields, section placement
-//! (alignment, bounds, overlaps, holes, zero padding), section lengths
-//! against the counts, the chunk table checksum and every chunk record, and
-//! the metadata. Its cost is proportional to the chunk count (plus the
-//! metadata length), never to the vertex bytes. [`SplatFile::verify`] then
-//! hashes everything else.
+//! The zero-copy validating v2 reader over `&[u8]`.
 
-use crate::spec::{
-    FLAG_COLOR_PER_SPLAT, FLAG_COLOR_PER_VERTEX, HEADER_BYTES, HEADER_CHECKSUM_RANGE, KNOWN_FLAGS,
-    MAGIC, MAX_SECTIONS, SECTION_ALIGN, SECTION_CHUNK_TABLE, SECTION_COLORS, SECTION_ENTRY_BYTES,
-    SECTION_METADATA, SECTION_VERTICES, VERSION_MAJOR, VERSION_MINOR, align_up, header_checksum,
-    section_name,
+use crate::spec::*;
+use crate::{
+    AttrType, AttributeRecord, FormatError, NodeRecord, RECORD_BYTES, Splat, SplatRecord, UpAxis,
 };
-use crate::{ChunkRecord, ColorMode, FormatError, SPLAT_BYTES, VERTS_PER_SPLAT, Vertex};
 use std::ops::Range;
-use xxhash_rust::xxh3::{Xxh3, xxh3_64};
+use xxhash_rust::xxh3::xxh3_64;
 
-/// One entry of the section table.
+/// One section-table entry, as read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SectionInfo {
-    /// Section kind (see [`crate::spec`]).
+    /// Section kind.
     pub kind: u32,
-    /// Absolute byte offset.
+    /// Absolute offset.
     pub offset: u64,
-    /// Length in bytes (without padding).
+    /// Length in bytes.
     pub length: u64,
-    /// Stored checksum (xxh3-64 of the section, or 0 for sections covered by chunk checksums).
+    /// Stored checksum (zero for node data).
     pub checksum: u64,
 }
 
@@ -37,44 +25,66 @@ impl SectionInfo {
     pub fn name(&self) -> &'static str {
         section_name(self.kind)
     }
-    /// Whether the section carries its own checksum (everything but vertices and colours).
+    /// Whether the section carries its own checksum (all but node data).
     pub fn has_own_checksum(&self) -> bool {
-        !matches!(self.kind, SECTION_VERTICES | SECTION_COLORS)
+        self.kind != SECTION_NODE_DATA
     }
     fn range(&self) -> Range<usize> {
-        // Validated by `parse` to lie inside the buffer.
         self.offset as usize..(self.offset + self.length) as usize
     }
 }
 
-/// A parsed, structurally validated `.osplat` file borrowing its bytes.
+/// One declared attribute, as read.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Attribute {
+    /// Its name.
+    pub name: String,
+    /// Component type.
+    pub ty: AttrType,
+    /// Components per splat.
+    pub count: u8,
+    /// Byte offset within a splat's attribute record.
+    pub offset: usize,
+}
+
+impl Attribute {
+    /// Bytes per splat.
+    pub fn size(&self) -> usize {
+        self.ty.size() * self.count as usize
+    }
+}
+
+/// Nodes, splats and geometric error of one level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LevelSummary {
+    /// The level (0 finest).
+    pub level: u8,
+    /// Nodes of this level.
+    pub nodes: u64,
+    /// Splats in them.
+    pub splats: u64,
+    /// Smallest geometric error of its nodes.
+    pub error_min: f32,
+    /// Largest geometric error of its nodes.
+    pub error_max: f32,
+}
+
+/// A parsed, structurally valid `.osplat` v2 file over borrowed bytes.
 #[derive(Clone, Debug)]
 pub struct SplatFile<'a> {
     bytes: &'a [u8],
     version: (u16, u16),
-    flags: u32,
-    color_mode: ColorMode,
     splat_count: u64,
-    max_chunk_splats: u32,
+    max_node_splats: u32,
+    level_count: u32,
+    up_axis: UpAxis,
     origin: [f64; 3],
     bounds: ([f32; 3], [f32; 3]),
-    sections: Vec<SectionInfo>,
-    chunk_table: &'a [u8],
-    chunks: &'a [ChunkRecord],
-    vertices: &'a [u8],
-    colors: &'a [u8],
+    stride: usize,
+    nodes: &'a [NodeRecord],
+    attributes: Vec<Attribute>,
     metadata: &'a str,
-}
-
-/// One splat decoded to f32 (local frame), for export and tests.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DecodedSplat {
-    /// Vertex positions (`[0]` centre).
-    pub positions: [[f32; 3]; 9],
-    /// Unit vertex normals.
-    pub normals: [[f32; 3]; 9],
-    /// Colours, when the file has them (per-splat colour is repeated 9 times).
-    pub colors: Option<[[u8; 4]; 9]>,
+    sections: Vec<SectionInfo>,
 }
 
 /// An owned byte buffer with 8-byte alignment, for parsing a file that is
@@ -171,8 +181,45 @@ fn bad_header(field: &'static str, offset: usize, reason: impl Into<String>) -> 
     }
 }
 
+/// The source names of a v1 file's metadata, for the re-bake hint (best effort).
+fn v1_sources(bytes: &[u8]) -> String {
+    let get = || -> Option<String> {
+        let count = u32_at(bytes.get(..24)?, 20) as usize;
+        for i in 0..count.min(16) {
+            let o = 128 + 32 * i;
+            let e = bytes.get(o..o + 32)?;
+            if u32_at(e, 0) == 4 {
+                let (off, len) = (u64_at(e, 8) as usize, u64_at(e, 16) as usize);
+                let meta = bytes.get(off..off.checked_add(len)?)?;
+                let v: serde_json::Value = serde_json::from_slice(meta).ok()?;
+                let names: Vec<String> = v
+                    .get("sources")?
+                    .as_array()?
+                    .iter()
+                    .filter_map(|s| {
+                        s.as_str()
+                            .map(str::to_string)
+                            .or_else(|| s.get("path")?.as_str().map(str::to_string))
+                            .or_else(|| s.get("file")?.as_str().map(str::to_string))
+                    })
+                    .collect();
+                if !names.is_empty() {
+                    return Some(format!(" (its sources: {})", names.join(", ")));
+                }
+            }
+        }
+        None
+    };
+    get().unwrap_or_default()
+}
+
+fn node_bad(node: usize, reason: String) -> FormatError {
+    FormatError::InvalidNode { node, reason }
+}
+
 impl<'a> SplatFile<'a> {
-    /// Parse and validate the structure in time proportional to the chunk count. No checksums of chunk data.
+    /// Parse and validate the structure in time proportional to the node count
+    /// (plus the attribute table); no checksums of node data (see [`verify`](Self::verify)).
     ///
     /// `bytes` must start at an 8-byte aligned address (a memory map, or
     /// [`AlignedBytes`]); otherwise [`FormatError::BufferMisaligned`].
@@ -189,6 +236,13 @@ impl<'a> SplatFile<'a> {
         }
         if bytes.len() >= 12 {
             let (major, minor) = (u16_at(bytes, 8), u16_at(bytes, 10));
+            if major == 1 {
+                return Err(FormatError::OldVersion {
+                    major,
+                    minor,
+                    sources: v1_sources(bytes),
+                });
+            }
             if major != VERSION_MAJOR {
                 return Err(FormatError::UnsupportedVersion {
                     major,
@@ -268,64 +322,72 @@ impl<'a> SplatFile<'a> {
         if strict && flags & !KNOWN_FLAGS != 0 {
             return Err(FormatError::ReservedNonZero {
                 location: format!(
-                    "header flags {flags:#x}: bits {:#x} are undefined in v1.0 (byte 16)",
+                    "header flags {flags:#x}: bits {:#x} are undefined in v2.0 (byte 16)",
                     flags & !KNOWN_FLAGS
                 ),
             });
         }
-        let color_mode = match (
-            flags & FLAG_COLOR_PER_SPLAT != 0,
-            flags & FLAG_COLOR_PER_VERTEX != 0,
-        ) {
-            (false, false) => ColorMode::None,
-            (true, false) => ColorMode::PerSplat,
-            (false, true) => ColorMode::PerVertex,
-            (true, true) => {
+        let splat_count = u64_at(bytes, 32);
+        let node_count = u32_at(bytes, 40);
+        let max_node_splats = u32_at(bytes, 44);
+        if node_count == 0 {
+            return Err(bad_header("node_count", 40, "must be at least 1"));
+        }
+        if max_node_splats == 0 || max_node_splats > MAX_NODE_SPLATS {
+            return Err(bad_header(
+                "max_node_splats",
+                44,
+                format!("{max_node_splats}, expected 1..={MAX_NODE_SPLATS}"),
+            ));
+        }
+        let origin = [0, 1, 2].map(|a| f64_at(bytes, 48 + 8 * a));
+        if origin.iter().any(|c| !c.is_finite()) {
+            return Err(bad_header("origin", 48, format!("{origin:?} is not finite")));
+        }
+        let bounds = (
+            [0, 1, 2].map(|a| f32_at(bytes, 72 + 4 * a)),
+            [0, 1, 2].map(|a| f32_at(bytes, 84 + 4 * a)),
+        );
+        bounds_valid(bounds.0, bounds.1).map_err(|r| bad_header("bounds", 72, r))?;
+        let record_bytes = u16_at(bytes, 96);
+        if record_bytes as usize != RECORD_BYTES {
+            return Err(bad_header(
+                "record_bytes",
+                96,
+                format!("{record_bytes}, expected {RECORD_BYTES}"),
+            ));
+        }
+        let stride = u16_at(bytes, 98) as usize;
+        let level_count = u32::from(bytes[100]);
+        if level_count == 0 || level_count > MAX_LEVELS {
+            return Err(bad_header(
+                "level_count",
+                100,
+                format!("{level_count}, expected 1..={MAX_LEVELS}"),
+            ));
+        }
+        let up_axis = match UpAxis::from_code(bytes[101]) {
+            Some(u) => u,
+            None if !strict => UpAxis::Unknown,
+            None => {
                 return Err(bad_header(
-                    "flags",
-                    16,
-                    "both per-splat and per-vertex colour flags are set",
+                    "up_axis",
+                    101,
+                    format!("{}, expected 0..=6", bytes[101]),
                 ));
             }
         };
-        let splat_count = u64_at(bytes, 32);
-        let chunk_count = u64_at(bytes, 40);
-        let max_chunk_splats = u32_at(bytes, 48);
-        if max_chunk_splats == 0 {
-            return Err(bad_header("max_chunk_splats", 48, "must be at least 1"));
+        let attribute_count = u32_at(bytes, 104);
+        if attribute_count > MAX_ATTRIBUTES {
+            return Err(bad_header(
+                "attribute_count",
+                104,
+                format!("{attribute_count}, at most {MAX_ATTRIBUTES}"),
+            ));
         }
         if strict {
-            check_zero(bytes, 52..56, || "header reserved field".into())?;
-            check_zero(bytes, 104..120, || "header reserved field".into())?;
-        }
-        let origin = [0, 1, 2].map(|a| f64_at(bytes, 56 + 8 * a));
-        if origin.iter().any(|c| !c.is_finite()) {
-            return Err(bad_header(
-                "origin",
-                56,
-                format!("{origin:?} is not finite"),
-            ));
-        }
-        let bounds = (
-            [0, 1, 2].map(|a| f32_at(bytes, 80 + 4 * a)),
-            [0, 1, 2].map(|a| f32_at(bytes, 92 + 4 * a)),
-        );
-        bounds_valid(bounds.0, bounds.1).map_err(|r| bad_header("bounds", 80, r))?;
-        if chunk_count > splat_count {
-            return Err(bad_header(
-                "chunk_count",
-                40,
-                format!("{chunk_count} chunks for {splat_count} splats"),
-            ));
-        }
-        if splat_count > chunk_count.saturating_mul(u64::from(max_chunk_splats)) {
-            return Err(bad_header(
-                "splat_count",
-                32,
-                format!(
-                    "{splat_count} splats do not fit in {chunk_count} chunks of at most {max_chunk_splats}"
-                ),
-            ));
+            check_zero(bytes, 102..104, || "header reserved field".into())?;
+            check_zero(bytes, 108..120, || "header reserved field".into())?;
         }
 
         // Section table: placement.
@@ -408,63 +470,42 @@ impl<'a> SplatFile<'a> {
             });
         }
 
-        // Section kinds.
-        let find = |kind: u32| -> Result<Option<usize>, FormatError> {
-            let mut found = None;
-            for (i, s) in sections.iter().enumerate() {
-                if s.kind == kind {
-                    if found.is_some() {
-                        return Err(FormatError::DuplicateSection {
-                            index: i,
-                            name: section_name(kind),
-                        });
-                    }
-                    found = Some(i);
-                }
+        // Section kinds: each at most once (known or not), no unknown kinds in a
+        // file this reader's minor describes.
+        for (i, s) in sections.iter().enumerate() {
+            if sections[..i].iter().any(|p| p.kind == s.kind) {
+                return Err(FormatError::DuplicateSection {
+                    index: i,
+                    name: s.name(),
+                });
             }
-            Ok(found)
-        };
-        let required = |i: Option<usize>, kind: u32| {
-            i.ok_or(FormatError::MissingSection {
+            if s.length == 0 {
+                return Err(FormatError::SectionLength {
+                    index: i,
+                    name: s.name(),
+                    expected: 1,
+                    actual: 0,
+                });
+            }
+            if strict && !(1..=4).contains(&s.kind) {
+                return Err(FormatError::UnknownSection {
+                    index: i,
+                    kind: s.kind,
+                    major: version.0,
+                    minor: version.1,
+                });
+            }
+        }
+        let find = |kind: u32| sections.iter().position(|s| s.kind == kind);
+        let required = |kind: u32| {
+            find(kind).ok_or(FormatError::MissingSection {
                 name: section_name(kind),
             })
         };
-        if strict
-            && let Some((index, s)) = sections.iter().enumerate().find(|(_, s)| {
-                !matches!(
-                    s.kind,
-                    SECTION_VERTICES | SECTION_COLORS | SECTION_CHUNK_TABLE | SECTION_METADATA
-                )
-            })
-        {
-            return Err(FormatError::UnknownSection {
-                index,
-                kind: s.kind,
-                major: version.0,
-                minor: version.1,
-            });
-        }
-        let vi = required(find(SECTION_VERTICES)?, SECTION_VERTICES)?;
-        let ti = required(find(SECTION_CHUNK_TABLE)?, SECTION_CHUNK_TABLE)?;
-        let mi = required(find(SECTION_METADATA)?, SECTION_METADATA)?;
-        let ci = find(SECTION_COLORS)?;
-        match (color_mode, ci) {
-            (ColorMode::None, Some(index)) => {
-                return Err(bad_header(
-                    "flags",
-                    16,
-                    format!("no colour flag is set but section {index} holds colours"),
-                ));
-            }
-            (ColorMode::PerSplat | ColorMode::PerVertex, None) => {
-                return Err(FormatError::MissingSection {
-                    name: section_name(SECTION_COLORS),
-                });
-            }
-            _ => {}
-        }
-
-        // Section lengths against the counts.
+        let ti = required(SECTION_NODE_TABLE)?;
+        let di = required(SECTION_NODE_DATA)?;
+        let mi = required(SECTION_METADATA)?;
+        let ai = find(SECTION_ATTRIBUTES);
         let check_len = |index: usize, expected: Option<u64>| -> Result<(), FormatError> {
             let s = &sections[index];
             match expected {
@@ -477,112 +518,286 @@ impl<'a> SplatFile<'a> {
                 }),
             }
         };
-        check_len(vi, splat_count.checked_mul(SPLAT_BYTES as u64))?;
-        check_len(ti, chunk_count.checked_mul(size_of::<ChunkRecord>() as u64))?;
-        if let Some(ci) = ci {
-            check_len(
-                ci,
-                splat_count.checked_mul(color_mode.bytes_per_splat() as u64),
-            )?;
+        check_len(ti, u64::from(node_count).checked_mul(NODE_BYTES as u64))?;
+        let own_checksum = |index: usize| -> Result<&'a [u8], FormatError> {
+            let s = &sections[index];
+            let b = &bytes[s.range()];
+            let computed = xxh3_64(b);
+            if computed != s.checksum {
+                return Err(FormatError::SectionChecksum {
+                    index,
+                    name: s.name(),
+                    stored: s.checksum,
+                    computed,
+                });
+            }
+            Ok(b)
+        };
+
+        // Attribute table.
+        let mut attributes = Vec::new();
+        match (ai, attribute_count) {
+            (None, 0) => {}
+            (None, n) => {
+                return Err(bad_header(
+                    "attribute_count",
+                    104,
+                    format!("{n} attributes but no attribute table section"),
+                ));
+            }
+            (Some(ai), n) => {
+                check_len(ai, Some(u64::from(n) * ATTRIBUTE_BYTES as u64))?;
+                let table = own_checksum(ai)?;
+                let records: Vec<AttributeRecord> = table
+                    .chunks_exact(ATTRIBUTE_BYTES)
+                    .map(bytemuck::pod_read_unaligned)
+                    .collect();
+                let mut end = 0usize;
+                for (index, r) in records.iter().enumerate() {
+                    let bad = |reason: String| FormatError::InvalidAttribute { index, reason };
+                    let len = r.name.iter().position(|&b| b == 0).unwrap_or(16);
+                    let name = &r.name[..len];
+                    if len == 0
+                        || len > 15
+                        || r.name[len..].iter().any(|&b| b != 0)
+                        || !name
+                            .iter()
+                            .all(|&b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+                    {
+                        return Err(bad(format!(
+                            "name {:?}: expected 1-15 characters of [a-z0-9_], NUL-padded",
+                            String::from_utf8_lossy(&r.name)
+                        )));
+                    }
+                    let name = String::from_utf8_lossy(name).into_owned();
+                    if attributes.iter().any(|a: &Attribute| a.name == name) {
+                        return Err(bad(format!("name {name:?} declared twice")));
+                    }
+                    let ty = AttrType::from_code(r.ty)
+                        .ok_or_else(|| bad(format!("type code {}, expected 1..=7", r.ty)))?;
+                    if !(1..=64).contains(&r.count) {
+                        return Err(bad(format!("count {}, expected 1..=64", r.count)));
+                    }
+                    if strict && r.reserved.iter().any(|&b| b != 0) {
+                        return Err(FormatError::ReservedNonZero {
+                            location: format!("attribute {index} reserved field"),
+                        });
+                    }
+                    // Laid out in table order with natural alignment, exactly.
+                    let offset = end.div_ceil(ty.size()) * ty.size();
+                    if r.offset as usize != offset {
+                        return Err(bad(format!(
+                            "offset {}, expected {offset} (table order, natural alignment)",
+                            r.offset
+                        )));
+                    }
+                    end = offset + ty.size() * r.count as usize;
+                    attributes.push(Attribute {
+                        name,
+                        ty,
+                        count: r.count,
+                        offset,
+                    });
+                }
+                if stride != end.div_ceil(4) * 4 {
+                    return Err(bad_header(
+                        "attribute_stride",
+                        98,
+                        format!(
+                            "{stride}, but the attributes end at byte {end} (expected {})",
+                            end.div_ceil(4) * 4
+                        ),
+                    ));
+                }
+            }
+        }
+        if attributes.is_empty() && stride != 0 {
+            return Err(bad_header(
+                "attribute_stride",
+                98,
+                format!("{stride} without attributes (expected 0)"),
+            ));
         }
 
-        // Chunk table: checksum, then every record.
-        let chunk_table = &bytes[sections[ti].range()];
-        let computed = xxh3_64(chunk_table);
-        if computed != sections[ti].checksum {
-            return Err(FormatError::SectionChecksum {
-                index: ti,
-                name: section_name(SECTION_CHUNK_TABLE),
-                stored: sections[ti].checksum,
-                computed,
-            });
-        }
+        // Node table: checksum, then the tree, counts and data placement.
+        let node_table = own_checksum(ti)?;
         let address = bytes.as_ptr() as usize;
-        let align = align_of::<ChunkRecord>();
+        let align = align_of::<NodeRecord>();
         if !address.is_multiple_of(align) {
             return Err(FormatError::BufferMisaligned { address, align });
         }
-        let chunks: &[ChunkRecord] =
-            bytemuck::try_cast_slice(chunk_table).map_err(|e| FormatError::InvalidChunk {
-                chunk: 0,
-                reason: format!("chunk table cannot be viewed in place: {e}"),
+        let nodes: &[NodeRecord] =
+            bytemuck::try_cast_slice(node_table).map_err(|e| FormatError::InvalidNode {
+                node: 0,
+                reason: format!("node table cannot be viewed in place: {e}"),
             })?;
-        let vertex_base = sections[vi].offset;
+        let block_bytes = (RECORD_BYTES + stride) as u64;
+        let data = &sections[di];
+        let mut next_child = 1u64;
         let mut next_splat = 0u64;
-        let mut union: Option<([f32; 3], [f32; 3])> = None;
-        for (chunk, c) in chunks.iter().enumerate() {
-            let bad = |reason: String| FormatError::InvalidChunk { chunk, reason };
-            if strict && (c.reserved0 != 0 || c.reserved1 != 0) {
+        let mut next_offset = data.offset;
+        let mut data_end = data.offset;
+        let mut most = 0u32;
+        let mut union = (bounds.0, bounds.1);
+        let mut first_union = true;
+        // parent_level[i] for i > 0, filled as children are met (parents come first).
+        let mut parent_level = vec![u8::MAX; nodes.len()];
+        for (i, n) in nodes.iter().enumerate() {
+            let bad = |reason: String| node_bad(i, reason);
+            if strict && (n.flags != 0 || n.reserved != 0) {
                 return Err(FormatError::ReservedNonZero {
                     location: format!(
-                        "chunk {chunk} reserved field (chunk table entry at byte {})",
-                        sections[ti].offset + chunk as u64 * 64
+                        "node {i} flags or reserved field (node table entry at byte {})",
+                        sections[ti].offset + (i * NODE_BYTES) as u64
                     ),
                 });
             }
-            if c.splat_count == 0 || c.splat_count > max_chunk_splats {
+            if n.splat_count == 0 || n.splat_count > max_node_splats {
                 return Err(bad(format!(
-                    "splat count {} outside 1..={max_chunk_splats}",
-                    c.splat_count
+                    "splat count {} outside 1..={max_node_splats}",
+                    n.splat_count
                 )));
             }
-            if c.first_splat != next_splat {
+            most = most.max(n.splat_count);
+            if u32::from(n.level) >= level_count {
                 return Err(bad(format!(
-                    "first splat {} but the previous chunks end at {next_splat}",
-                    c.first_splat
+                    "level {} but the file has {level_count} levels",
+                    n.level
                 )));
             }
-            // next_splat <= splat_count, checked below, so these do not overflow.
-            let expected_offset = next_splat
-                .checked_mul(SPLAT_BYTES as u64)
-                .and_then(|b| b.checked_add(vertex_base));
-            if expected_offset != Some(c.vertex_offset) {
+            if i == 0 && u32::from(n.level) + 1 != level_count {
                 return Err(bad(format!(
-                    "vertex offset {} but its splats start at byte {}",
-                    c.vertex_offset,
-                    expected_offset.unwrap_or(u64::MAX)
+                    "the root has level {} but the file has {level_count} levels",
+                    n.level
                 )));
             }
-            next_splat = match next_splat.checked_add(u64::from(c.splat_count)) {
-                Some(n) if n <= splat_count => n,
-                _ => {
+            if i > 0 && n.level >= parent_level[i] {
+                return Err(bad(format!(
+                    "level {} is not below its parent's level {}",
+                    n.level, parent_level[i]
+                )));
+            }
+            if !(n.geometric_error.is_finite() && n.geometric_error > 0.0) {
+                return Err(bad(format!(
+                    "geometric error {} is not finite and positive",
+                    n.geometric_error
+                )));
+            }
+            bounds_valid(n.bounds_min, n.bounds_max).map_err(|r| bad(format!("bounds: {r}")))?;
+            bounds_valid(n.quant_min, n.quant_max)
+                .map_err(|r| bad(format!("quantization box: {r}")))?;
+            if n.child_count == 0 {
+                if n.first_child != 0 {
                     return Err(bad(format!(
-                        "splats {}..{} exceed the file's {splat_count} splats",
-                        c.first_splat,
-                        c.first_splat.saturating_add(u64::from(c.splat_count))
+                        "first child {} but no children (expected 0)",
+                        n.first_child
                     )));
                 }
-            };
-            bounds_valid(c.bounds_min, c.bounds_max).map_err(bad)?;
-            let b = (c.bounds_min, c.bounds_max);
-            union = Some(match union {
-                None => b,
-                Some(u) => (
-                    [0, 1, 2].map(|a| u.0[a].min(b.0[a])),
-                    [0, 1, 2].map(|a| u.1[a].max(b.1[a])),
+            } else {
+                if u64::from(n.first_child) != next_child || n.first_child as usize <= i {
+                    return Err(bad(format!(
+                        "first child {}, expected {next_child} (children follow their parents, contiguous, in order)",
+                        n.first_child
+                    )));
+                }
+                let end = next_child + u64::from(n.child_count);
+                if end > u64::from(node_count) {
+                    return Err(bad(format!(
+                        "children {}..{end} exceed the {node_count} nodes",
+                        n.first_child
+                    )));
+                }
+                for c in next_child..end {
+                    parent_level[c as usize] = n.level;
+                }
+                next_child = end;
+            }
+            if n.first_splat != next_splat {
+                return Err(bad(format!(
+                    "first splat {}, but the previous nodes end at {next_splat}",
+                    n.first_splat
+                )));
+            }
+            next_splat += u64::from(n.splat_count);
+            if next_splat > splat_count {
+                return Err(bad(format!(
+                    "splats {}..{next_splat} exceed the file's {splat_count}",
+                    n.first_splat
+                )));
+            }
+            let expected = align_up(data_end).unwrap_or(u64::MAX).max(next_offset);
+            if n.data_offset != expected {
+                return Err(bad(format!(
+                    "data offset {}, expected {expected}",
+                    n.data_offset
+                )));
+            }
+            let len = u64::from(n.splat_count) * block_bytes;
+            let end = n.data_offset.checked_add(len).unwrap_or(u64::MAX);
+            if end > data.offset + data.length {
+                return Err(bad(format!(
+                    "data {}..{end} run past the node data section, which ends at {}",
+                    n.data_offset,
+                    data.offset + data.length
+                )));
+            }
+            check_zero(bytes, data_end as usize..n.data_offset as usize, || {
+                format!("padding before node {i}'s data")
+            })?;
+            data_end = end;
+            next_offset = end;
+            if first_union {
+                union = (n.bounds_min, n.bounds_max);
+                first_union = false;
+            } else {
+                for a in 0..3 {
+                    union.0[a] = union.0[a].min(n.bounds_min[a]);
+                    union.1[a] = union.1[a].max(n.bounds_max[a]);
+                }
+            }
+        }
+        if next_child != u64::from(node_count) {
+            return Err(node_bad(
+                0,
+                format!(
+                    "the tree reaches {next_child} of {node_count} nodes (every node but the root must be a child)"
                 ),
-            });
+            ));
         }
         if next_splat != splat_count {
             return Err(bad_header(
                 "splat_count",
                 32,
-                format!("{splat_count} but the chunks hold {next_splat}"),
+                format!("{splat_count}, but the nodes hold {next_splat}"),
             ));
         }
-        let union = union.unwrap_or(([0.0; 3], [0.0; 3]));
+        if most != max_node_splats {
+            return Err(bad_header(
+                "max_node_splats",
+                44,
+                format!("{max_node_splats}, but the largest node holds {most}"),
+            ));
+        }
+        if data_end != data.offset + data.length {
+            return Err(FormatError::SectionLength {
+                index: di,
+                name: data.name(),
+                expected: data_end - data.offset,
+                actual: data.length,
+            });
+        }
         if union != bounds {
             return Err(bad_header(
                 "bounds",
-                80,
+                72,
                 format!(
-                    "{:?}..{:?} but the union of the chunk bounds is {:?}..{:?}",
+                    "{:?}..{:?}, but the union of the node bounds is {:?}..{:?}",
                     bounds.0, bounds.1, union.0, union.1
                 ),
             ));
         }
 
-        // Metadata.
+        // Metadata: UTF-8 here; its checksum and JSON in verify.
         let metadata = std::str::from_utf8(&bytes[sections[mi].range()]).map_err(|e| {
             FormatError::InvalidMetadata {
                 reason: format!("not UTF-8 at byte {} of the section: {e}", e.valid_up_to()),
@@ -592,29 +807,37 @@ impl<'a> SplatFile<'a> {
         Ok(Self {
             bytes,
             version,
-            flags,
-            color_mode,
             splat_count,
-            max_chunk_splats,
+            max_node_splats,
+            level_count,
+            up_axis,
             origin,
             bounds,
-            chunk_table,
-            chunks,
-            vertices: &bytes[sections[vi].range()],
-            colors: ci.map_or(&[][..], |ci| &bytes[sections[ci].range()]),
+            stride,
+            nodes,
+            attributes,
             metadata,
             sections,
         })
     }
 
-    /// Verify every checksum; the error names the first bad chunk or section.
+    /// Verify every checksum and every node's content; the error names the
+    /// first bad section (in file order) or node (in node order).
     ///
-    /// Order: the sections with their own checksum (chunk table, metadata,
-    /// any section of a newer minor) in file order, then every chunk's
-    /// vertex and colour bytes in chunk order. Together with the checks of
-    /// [`parse`](Self::parse) (header checksum, zero padding and reserved
-    /// fields) this covers every byte of the file.
+    /// With [`parse`](Self::parse) this covers every byte of the file. The
+    /// per-node work is [`verify_node`](Self::verify_node), which callers may
+    /// run in parallel.
     pub fn verify(&self) -> Result<(), FormatError> {
+        self.verify_sections()?;
+        for i in 0..self.nodes.len() {
+            self.verify_node(i)?;
+        }
+        Ok(())
+    }
+
+    /// Verify the checksums of the sections that carry their own (metadata,
+    /// and any section of a newer minor), and that the metadata is a JSON object.
+    pub fn verify_sections(&self) -> Result<(), FormatError> {
         for (index, s) in self.sections.iter().enumerate() {
             if !s.has_own_checksum() {
                 continue;
@@ -629,160 +852,197 @@ impl<'a> SplatFile<'a> {
                 });
             }
         }
-        for (chunk, c) in self.chunks.iter().enumerate() {
-            let mut h = Xxh3::new();
-            h.update(self.chunk_vertex_bytes(chunk));
-            h.update(self.chunk_color_bytes(chunk));
-            let computed = h.digest();
-            if computed != c.checksum {
-                return Err(FormatError::ChunkChecksum {
-                    chunk,
-                    first_splat: c.first_splat,
-                    end_splat: c.first_splat + u64::from(c.splat_count),
-                    offset: c.vertex_offset,
-                    stored: c.checksum,
-                    computed,
+        match serde_json::from_str::<serde_json::Value>(self.metadata) {
+            Ok(serde_json::Value::Object(_)) => Ok(()),
+            Ok(_) => Err(FormatError::InvalidMetadata {
+                reason: "not a JSON object".into(),
+            }),
+            Err(e) => Err(FormatError::InvalidMetadata {
+                reason: format!("not JSON: {e}"),
+            }),
+        }
+    }
+
+    /// Verify node `i`: its checksum, the zero bit of every record, and that
+    /// its bounds are exactly the min/max over its decoded vertices.
+    pub fn verify_node(&self, i: usize) -> Result<(), FormatError> {
+        let n = &self.nodes[i];
+        let block = self.node_block(i);
+        let computed = xxh3_64(block);
+        if computed != n.checksum {
+            return Err(FormatError::NodeChecksum {
+                node: i,
+                level: n.level,
+                first_splat: n.first_splat,
+                end_splat: n.first_splat + u64::from(n.splat_count),
+                offset: n.data_offset,
+                stored: n.checksum,
+                computed,
+            });
+        }
+        let mut bmin = [f32::INFINITY; 3];
+        let mut bmax = [f32::NEG_INFINITY; 3];
+        for (j, r) in self.node_records(i).iter().enumerate() {
+            if !r.zero_bits_ok() {
+                return Err(FormatError::ReservedNonZero {
+                    location: format!("node {i} splat {j}: bit 447 of the record"),
                 });
             }
+            for v in r.decode(n.quant_min, n.quant_max).vertices() {
+                for a in 0..3 {
+                    bmin[a] = bmin[a].min(v[a]);
+                    bmax[a] = bmax[a].max(v[a]);
+                }
+            }
+        }
+        if (bmin, bmax) != (n.bounds_min, n.bounds_max) {
+            return Err(node_bad(
+                i,
+                format!(
+                    "bounds {:?}..{:?}, but its decoded vertices span {bmin:?}..{bmax:?}",
+                    n.bounds_min, n.bounds_max
+                ),
+            ));
         }
         Ok(())
     }
 
-    /// (major, minor) version of the file.
+    /// `(major, minor)`.
     pub fn version(&self) -> (u16, u16) {
         self.version
     }
-    /// Header flags (see [`crate::spec`]).
-    pub fn flags(&self) -> u32 {
-        self.flags
-    }
-    /// Total splats.
+    /// Total splats over all nodes (all levels).
     pub fn splat_count(&self) -> u64 {
         self.splat_count
     }
-    /// Number of chunks.
-    pub fn chunk_count(&self) -> usize {
-        self.chunks.len()
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
     }
-    /// The most splats any chunk may hold (the writer's `chunk_size`).
-    pub fn max_chunk_splats(&self) -> u32 {
-        self.max_chunk_splats
+    /// Most splats in any node.
+    pub fn max_node_splats(&self) -> u32 {
+        self.max_node_splats
     }
-    /// Total file length in bytes.
+    /// Number of levels (the root's level + 1).
+    pub fn level_count(&self) -> u32 {
+        self.level_count
+    }
+    /// The model's up axis.
+    pub fn up_axis(&self) -> UpAxis {
+        self.up_axis
+    }
+    /// File length in bytes.
     pub fn file_len(&self) -> u64 {
         self.bytes.len() as u64
     }
-    /// The section table, in file order.
+    /// The section table.
     pub fn sections(&self) -> &[SectionInfo] {
         &self.sections
     }
-    /// The chunk table.
-    pub fn chunks(&self) -> &'a [ChunkRecord] {
-        self.chunks
+    /// The node table, in file order (root first).
+    pub fn nodes(&self) -> &'a [NodeRecord] {
+        self.nodes
     }
-    /// The chunk table's raw bytes (the player's per-instance vertex buffer).
-    pub fn chunk_table_bytes(&self) -> &'a [u8] {
-        self.chunk_table
+    /// The raw node table bytes.
+    pub fn node_table_bytes(&self) -> &'a [u8] {
+        bytemuck::cast_slice(self.nodes)
     }
-    /// The whole vertex section (all chunks, in order).
-    pub fn vertex_bytes(&self) -> &'a [u8] {
-        self.vertices
+    /// Declared attributes.
+    pub fn attributes(&self) -> &[Attribute] {
+        &self.attributes
     }
-    fn splat_range(&self, i: usize) -> Range<usize> {
-        let c = &self.chunks[i];
-        let first = c.first_splat as usize;
-        first..first + c.splat_count as usize
+    /// The attribute called `name`.
+    pub fn attribute(&self, name: &str) -> Option<&Attribute> {
+        self.attributes.iter().find(|a| a.name == name)
     }
-    /// Vertex records of chunk `i` (9 per splat).
-    ///
-    /// # Panics
-    /// If `i >= chunk_count()`.
-    pub fn chunk_vertices(&self, i: usize) -> &'a [Vertex] {
-        // The vertex section is 4-aligned (64-aligned offset in an 8-aligned
-        // buffer) and each chunk starts at a multiple of 108 bytes.
-        bytemuck::cast_slice(self.chunk_vertex_bytes(i))
+    /// Bytes of one splat's attribute record.
+    pub fn attribute_stride(&self) -> usize {
+        self.stride
     }
-    /// Raw vertex bytes of chunk `i` (what the player uploads).
-    ///
-    /// # Panics
-    /// If `i >= chunk_count()`.
-    pub fn chunk_vertex_bytes(&self, i: usize) -> &'a [u8] {
-        let r = self.splat_range(i);
-        &self.vertices[r.start * SPLAT_BYTES..r.end * SPLAT_BYTES]
+    /// Node `i`'s whole data block: its splat records, then its attribute records.
+    pub fn node_block(&self, i: usize) -> &'a [u8] {
+        let n = &self.nodes[i];
+        let start = n.data_offset as usize;
+        let len = n.splat_count as usize * (RECORD_BYTES + self.stride);
+        &self.bytes[start..start + len]
     }
-    /// Colour stream kind.
-    pub fn color_mode(&self) -> ColorMode {
-        self.color_mode
+    /// Node `i`'s splat records as bytes (what the player uploads).
+    pub fn node_record_bytes(&self, i: usize) -> &'a [u8] {
+        &self.node_block(i)[..self.nodes[i].splat_count as usize * RECORD_BYTES]
     }
-    /// Raw colour bytes of chunk `i` (empty without colour).
-    ///
-    /// # Panics
-    /// If `i >= chunk_count()`.
-    pub fn chunk_color_bytes(&self, i: usize) -> &'a [u8] {
-        let r = self.splat_range(i);
-        let b = self.color_mode.bytes_per_splat();
-        &self.colors[r.start * b..r.end * b]
+    /// Node `i`'s splat records.
+    pub fn node_records(&self, i: usize) -> &'a [SplatRecord] {
+        bytemuck::cast_slice(self.node_record_bytes(i))
     }
-    /// RGBA8 colours of chunk `i`: one per splat or one per vertex as `color_mode` says.
-    ///
-    /// # Panics
-    /// If `i >= chunk_count()`.
-    pub fn chunk_colors(&self, i: usize) -> Option<&'a [[u8; 4]]> {
-        if self.color_mode == ColorMode::None {
-            return None;
-        }
-        Some(bytemuck::cast_slice(self.chunk_color_bytes(i)))
+    /// Node `i`'s attribute records (`attribute_stride()` bytes per splat).
+    pub fn node_attribute_bytes(&self, i: usize) -> &'a [u8] {
+        &self.node_block(i)[self.nodes[i].splat_count as usize * RECORD_BYTES..]
+    }
+    /// Node `i`'s splats, decoded.
+    pub fn node_splats(&self, i: usize) -> impl Iterator<Item = Splat> + 'a {
+        let n = self.nodes[i];
+        self.node_records(i)
+            .iter()
+            .map(move |r| r.decode(n.quant_min, n.quant_max))
+    }
+    /// The bytes of attribute `a` for splat `j` of node `i`.
+    pub fn splat_attribute(&self, i: usize, j: usize, a: &Attribute) -> &'a [u8] {
+        let start = j * self.stride + a.offset;
+        &self.node_attribute_bytes(i)[start..start + a.size()]
     }
     /// The metadata JSON text.
     pub fn metadata(&self) -> &'a str {
         self.metadata
     }
-    /// The f64 origin of the local frame: world = origin + local.
+    /// Origin of the local frame: world = origin + local.
     pub fn origin(&self) -> [f64; 3] {
         self.origin
     }
-    /// Bounds of all vertices (local frame).
+    /// Bounds of all nodes (local frame).
     pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
         self.bounds
     }
-    /// Index of the chunk holding splat `index`, or `None` if out of range.
-    pub fn chunk_of_splat(&self, index: u64) -> Option<usize> {
-        if index >= self.splat_count {
-            return None;
+    /// Parent of every node (`None` for the root).
+    pub fn parents(&self) -> Vec<Option<u32>> {
+        let mut p = vec![None; self.nodes.len()];
+        for (i, n) in self.nodes.iter().enumerate() {
+            for c in n.children() {
+                p[c] = Some(i as u32);
+            }
         }
-        Some(self.chunks.partition_point(|c| c.first_splat <= index) - 1)
+        p
     }
-    /// Decode splat `j` of chunk `i`.
-    ///
-    /// # Panics
-    /// If `i` or `j` is out of range.
-    pub fn chunk_splat(&self, i: usize, j: usize) -> DecodedSplat {
-        let c = &self.chunks[i];
-        assert!(
-            j < c.splat_count as usize,
-            "splat {j} out of range for chunk {i}"
-        );
-        let verts = &self.chunk_vertices(i)[j * VERTS_PER_SPLAT..(j + 1) * VERTS_PER_SPLAT];
-        let positions = std::array::from_fn(|v| verts[v].position(c.bounds_min, c.bounds_max));
-        let normals = std::array::from_fn(|v| verts[v].decoded_normal());
-        let colors = self.chunk_colors(i).map(|cols| match self.color_mode {
-            ColorMode::PerVertex => std::array::from_fn(|v| cols[j * VERTS_PER_SPLAT + v]),
-            _ => [cols[j]; VERTS_PER_SPLAT],
-        });
-        DecodedSplat {
-            positions,
-            normals,
-            colors,
+    /// The nodes that show level `level` alone: every node of level ≤ `level`
+    /// whose parent has a level above it (with replacement refinement, a
+    /// complete cut of the tree). Level 0 is every leaf; a level above the
+    /// root's is the root.
+    pub fn level_cut(&self, level: u8) -> Vec<usize> {
+        let parents = self.parents();
+        (0..self.nodes.len())
+            .filter(|&i| {
+                self.nodes[i].level <= level
+                    && parents[i].is_none_or(|p| self.nodes[p as usize].level > level)
+            })
+            .collect()
+    }
+    /// Per level: nodes, splats and geometric error range (finest first).
+    pub fn levels(&self) -> Vec<LevelSummary> {
+        let mut out: Vec<LevelSummary> = (0..self.level_count)
+            .map(|l| LevelSummary {
+                level: l as u8,
+                nodes: 0,
+                splats: 0,
+                error_min: f32::INFINITY,
+                error_max: 0.0,
+            })
+            .collect();
+        for n in self.nodes {
+            let s = &mut out[n.level as usize];
+            s.nodes += 1;
+            s.splats += u64::from(n.splat_count);
+            s.error_min = s.error_min.min(n.geometric_error);
+            s.error_max = s.error_max.max(n.geometric_error);
         }
-    }
-    /// Decode splat `index` (global index).
-    ///
-    /// # Panics
-    /// If `index >= splat_count()`.
-    pub fn splat(&self, index: u64) -> DecodedSplat {
-        let i = self
-            .chunk_of_splat(index)
-            .unwrap_or_else(|| panic!("splat {index} out of range ({} splats)", self.splat_count));
-        self.chunk_splat(i, (index - self.chunks[i].first_splat) as usize)
+        out
     }
 }

@@ -1,370 +1,501 @@
-//! Streaming, atomic, deterministic writer.
+//! The streaming, atomic, deterministic v2 writer.
+//!
+//! Nodes arrive in any order a bake produces them (leaves first, typically),
+//! each with its splats; the writer encodes each node at once and spools its
+//! data block to an unlinked temporary file, keeping only the node records in
+//! memory (about 120 bytes per node). [`SplatWriter::finish`] orders the tree
+//! root first, breadth first, writes the header, tables and metadata, copies
+//! the data blocks from the spool in that order, then fsyncs and renames.
+//! Memory is therefore bounded by the node count, not the splat count.
 
 use crate::atomic::AtomicFile;
-use crate::spec::{
-    FLAG_COLOR_PER_SPLAT, FLAG_COLOR_PER_VERTEX, HEADER_BYTES, MAGIC, SECTION_CHUNK_TABLE,
-    SECTION_COLORS, SECTION_ENTRY_BYTES, SECTION_METADATA, SECTION_VERTICES, VERSION_MAJOR,
-    VERSION_MINOR, align_up, header_checksum,
+use crate::spec::*;
+use crate::{
+    AttrType, AttributeRecord, FormatError, NodeRecord, RECORD_BYTES, Splat, SplatRecord, UpAxis,
 };
-use crate::{ChunkRecord, ColorMode, FormatError, SPLAT_BYTES, Splat, VERTS_PER_SPLAT, Vertex};
 use std::fs::File;
-use std::io::{self, BufWriter, Seek, SeekFrom, Write};
-use std::path::{Path, PathBuf};
-use xxhash_rust::xxh3::{Xxh3, xxh3_64};
+use std::io::{self, Read, Seek, SeekFrom, Write};
+use std::path::Path;
 
-/// Options of a file being written.
-#[derive(Clone, Debug)]
+/// One optional per-splat attribute to declare.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct AttributeDesc {
+    /// Name: 1–15 characters of `[a-z0-9_]` (see [`crate::attr`] for the well-known ones).
+    pub name: String,
+    /// Component type.
+    pub ty: AttrType,
+    /// Components per splat (1..=64).
+    pub count: u8,
+}
+
+/// What a file is written with.
+#[derive(Clone, Debug, Default)]
 pub struct WriterOptions {
-    /// Maximum splats per chunk (default 4096).
-    pub chunk_size: u32,
-    /// f64 origin of the local frame (world = origin + local).
+    /// Origin of the local frame in world coordinates: world = origin + local.
     pub origin: [f64; 3],
-    /// Colour stream to write.
-    pub color_mode: ColorMode,
+    /// The model's up axis.
+    pub up_axis: UpAxis,
+    /// Per-splat attributes, laid out in this order.
+    pub attributes: Vec<AttributeDesc>,
+    /// Metadata: a JSON object (empty string: `{}`).
+    pub metadata: String,
 }
 
-impl Default for WriterOptions {
-    fn default() -> Self {
-        Self {
-            chunk_size: 4096,
-            origin: [0.0; 3],
-            color_mode: ColorMode::None,
-        }
-    }
-}
+/// A node added to a [`SplatWriter`], to be named as a child of a later node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct NodeId(pub u32);
 
-/// What a finished write produced.
-#[derive(Clone, Debug)]
+/// What [`SplatWriter::finish`] wrote.
+#[derive(Clone, Debug, PartialEq)]
 pub struct WriteSummary {
-    /// Final path.
-    pub path: PathBuf,
-    /// Total file size in bytes.
-    pub file_bytes: u64,
-    /// Splats written.
+    /// Total splats.
     pub splat_count: u64,
-    /// Chunks written.
-    pub chunk_count: u64,
+    /// Nodes.
+    pub node_count: u32,
+    /// Levels (root level + 1).
+    pub level_count: u32,
+    /// Bytes of the file.
+    pub file_len: u64,
+    /// Bounds of the whole model (local frame).
+    pub bounds: ([f32; 3], [f32; 3]),
 }
 
-/// Streaming writer: memory bounded by one chunk (plus the 64-byte chunk
-/// table entries, one per chunk). Writes to a temporary file beside `path`;
-/// `finish` fsyncs and renames. Dropping without `finish` removes the
-/// temporary file. The same splats, colours, options and metadata always
-/// give the same bytes.
-///
-/// Colours (when the colour mode has them) are spilled to an anonymous
-/// temporary file in the same directory while the vertex section streams,
-/// and copied behind it by `finish`.
+struct PendingNode {
+    record: NodeRecord,
+    spool_offset: u64,
+    block_len: u64,
+    children: Vec<u32>,
+    has_parent: bool,
+}
+
+/// Writes one `.osplat` v2 file. See the module docs.
 pub struct SplatWriter {
     out: AtomicFile,
     options: WriterOptions,
-    color_spill: Option<BufWriter<File>>,
-    pending: Vec<Splat>,
-    pending_colors: Vec<[u8; 4]>,
-    pending_bounds: Option<([f32; 3], [f32; 3])>,
-    chunks: Vec<ChunkRecord>,
-    flushed_splats: u64,
-    vertex_offset: u64,
-    vertex_bytes: u64,
-    color_bytes: u64,
-    scratch: Vec<Vertex>,
-    section_count: u32,
+    metadata: Vec<u8>,
+    attributes: Vec<AttributeRecord>,
+    stride: usize,
+    spool: io::BufWriter<File>,
+    spool_len: u64,
+    nodes: Vec<PendingNode>,
+    buf: Vec<u8>,
 }
 
-fn section_count(mode: ColorMode) -> u32 {
-    if mode == ColorMode::None { 3 } else { 4 }
-}
-
-fn union(a: ([f32; 3], [f32; 3]), b: ([f32; 3], [f32; 3])) -> ([f32; 3], [f32; 3]) {
-    (
-        [0, 1, 2].map(|i| a.0[i].min(b.0[i])),
-        [0, 1, 2].map(|i| a.1[i].max(b.1[i])),
-    )
+/// Attribute records for `descs`, with their offsets, and the stride.
+fn layout(descs: &[AttributeDesc]) -> Result<(Vec<AttributeRecord>, usize), FormatError> {
+    let bad = |reason: String| FormatError::InvalidOptions { reason };
+    if descs.len() > MAX_ATTRIBUTES as usize {
+        return Err(bad(format!(
+            "{} attributes, at most {MAX_ATTRIBUTES}",
+            descs.len()
+        )));
+    }
+    let mut out = Vec::new();
+    let mut end = 0usize;
+    for (i, d) in descs.iter().enumerate() {
+        if d.name.is_empty()
+            || d.name.len() > 15
+            || !d
+                .name
+                .bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'_')
+        {
+            return Err(bad(format!(
+                "attribute name {:?}: 1-15 characters of [a-z0-9_]",
+                d.name
+            )));
+        }
+        if descs[..i].iter().any(|o| o.name == d.name) {
+            return Err(bad(format!("attribute {:?} declared twice", d.name)));
+        }
+        if !(1..=64).contains(&d.count) {
+            return Err(bad(format!("attribute {:?}: count {} not in 1..=64", d.name, d.count)));
+        }
+        let size = d.ty.size();
+        let offset = end.div_ceil(size) * size;
+        end = offset + size * d.count as usize;
+        let mut name = [0u8; 16];
+        name[..d.name.len()].copy_from_slice(d.name.as_bytes());
+        out.push(AttributeRecord {
+            name,
+            ty: d.ty.code(),
+            count: d.count,
+            offset: offset as u16,
+            reserved: [0; 12],
+        });
+    }
+    let stride = end.div_ceil(4) * 4;
+    if stride > MAX_ATTRIBUTE_STRIDE as usize {
+        return Err(bad(format!(
+            "attribute record of {stride} bytes, at most {MAX_ATTRIBUTE_STRIDE}"
+        )));
+    }
+    Ok((out, stride))
 }
 
 impl SplatWriter {
-    /// Start writing `path`.
+    /// Start writing `path` (it appears only when [`finish`](Self::finish) succeeds).
     pub fn create(path: &Path, options: WriterOptions) -> Result<Self, FormatError> {
-        if options.chunk_size == 0 {
-            return Err(FormatError::InvalidOptions {
-                reason: "chunk_size must be at least 1".into(),
-            });
-        }
-        if options.origin.iter().any(|c| !c.is_finite()) {
-            return Err(FormatError::InvalidOptions {
-                reason: format!("origin {:?} is not finite", options.origin),
-            });
-        }
-        let mut out = AtomicFile::create(path)?;
-        let sections = section_count(options.color_mode);
-        let table_end = (HEADER_BYTES + sections as usize * SECTION_ENTRY_BYTES) as u64;
-        let vertex_offset = align_up(table_end).unwrap_or(table_end);
-        // Placeholder for the header, section table and padding; rewritten by `finish`.
-        out.write_all(&vec![0u8; vertex_offset as usize])
-            .map_err(|e| out.error(e))?;
-        let color_spill = if options.color_mode == ColorMode::None {
-            None
+        let (attributes, stride) = layout(&options.attributes)?;
+        let meta = if options.metadata.trim().is_empty() {
+            "{}".to_string()
         } else {
-            let dir = match path.parent() {
-                Some(p) if !p.as_os_str().is_empty() => p,
-                _ => Path::new("."),
-            };
-            let f = tempfile::tempfile_in(dir).map_err(|e| out.error(e))?;
-            Some(BufWriter::with_capacity(1 << 20, f))
+            options.metadata.clone()
         };
-        let cap = options.chunk_size.min(1 << 16) as usize;
-        Ok(Self {
-            out,
-            color_spill,
-            pending: Vec::with_capacity(cap),
-            pending_colors: Vec::with_capacity(cap * options.color_mode.colors_per_splat()),
-            pending_bounds: None,
-            chunks: Vec::new(),
-            flushed_splats: 0,
-            vertex_offset,
-            vertex_bytes: 0,
-            color_bytes: 0,
-            scratch: Vec::with_capacity(cap * VERTS_PER_SPLAT),
-            section_count: sections,
-            options,
-        })
-    }
-
-    /// Splats accepted so far.
-    pub fn splat_count(&self) -> u64 {
-        self.flushed_splats + self.pending.len() as u64
-    }
-
-    /// Append one splat; `colors` must match the colour mode
-    /// (1 entry per splat for `PerSplat`, 9 for `PerVertex`, empty for `None`).
-    ///
-    /// A splat with a NaN/infinite position or normal, a zero normal, the
-    /// wrong number of colours, or one that would make its chunk's extent
-    /// overflow f32 is rejected with an error and not written; the writer
-    /// stays usable.
-    pub fn push(&mut self, splat: &Splat, colors: &[[u8; 4]]) -> Result<(), FormatError> {
-        let index = self.splat_count();
-        let mode = self.options.color_mode;
-        if colors.len() != mode.colors_per_splat() {
-            return Err(FormatError::ColorCount {
-                splat: index,
-                mode,
-                expected: mode.colors_per_splat(),
-                got: colors.len(),
-            });
-        }
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        for v in 0..VERTS_PER_SPLAT {
-            let p = splat.positions[v];
-            if p.iter().any(|c| !c.is_finite()) {
-                return Err(FormatError::NonFinite {
-                    splat: index,
-                    vertex: v,
-                    what: "position",
-                    value: p,
-                });
-            }
-            let n = splat.normals[v];
-            if n.iter().any(|c| !c.is_finite()) {
-                return Err(FormatError::NonFinite {
-                    splat: index,
-                    vertex: v,
-                    what: "normal",
-                    value: n,
-                });
-            }
-            if n.iter().all(|&c| c == 0.0) {
-                return Err(FormatError::ZeroNormal {
-                    splat: index,
-                    vertex: v,
-                });
-            }
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
-        let bounds = match self.pending_bounds {
-            Some(b) => union(b, (lo, hi)),
-            None => (lo, hi),
-        };
-        if (0..3).any(|a| !(bounds.1[a] - bounds.0[a]).is_finite()) {
-            return Err(FormatError::BoundsOverflow {
-                chunk: self.chunks.len(),
-                min: bounds.0,
-                max: bounds.1,
-            });
-        }
-        self.pending_bounds = Some(bounds);
-        self.pending.push(*splat);
-        self.pending_colors.extend_from_slice(colors);
-        if self.pending.len() >= self.options.chunk_size as usize {
-            self.flush_chunk()?;
-        }
-        Ok(())
-    }
-
-    fn flush_chunk(&mut self) -> Result<(), FormatError> {
-        let Some((min, max)) = self.pending_bounds.take() else {
-            return Ok(());
-        };
-        self.scratch.clear();
-        for s in &self.pending {
-            for v in 0..VERTS_PER_SPLAT {
-                self.scratch
-                    .push(Vertex::encode(s.positions[v], s.normals[v], min, max));
-            }
-        }
-        let vbytes: &[u8] = bytemuck::cast_slice(&self.scratch);
-        let cbytes: &[u8] = bytemuck::cast_slice(&self.pending_colors);
-        let mut h = Xxh3::new();
-        h.update(vbytes);
-        h.update(cbytes);
-        let count = self.pending.len() as u64;
-        self.chunks.push(ChunkRecord {
-            bounds_min: min,
-            splat_count: count as u32,
-            bounds_max: max,
-            reserved0: 0,
-            first_splat: self.flushed_splats,
-            vertex_offset: self.vertex_offset + self.flushed_splats * SPLAT_BYTES as u64,
-            checksum: h.digest(),
-            reserved1: 0,
-        });
-        if let Err(e) = self.out.write_all(vbytes) {
-            return Err(self.out.error(e));
-        }
-        if let Some(spill) = &mut self.color_spill
-            && let Err(e) = spill.write_all(cbytes)
-        {
-            return Err(self.out.error(e));
-        }
-        self.vertex_bytes += vbytes.len() as u64;
-        self.color_bytes += cbytes.len() as u64;
-        self.flushed_splats += count;
-        self.pending.clear();
-        self.pending_colors.clear();
-        Ok(())
-    }
-
-    /// Write the chunk table and the metadata JSON, fsync, rename into place.
-    ///
-    /// `metadata_json` must be a JSON object (tool version, sources, counts,
-    /// bake parameters); anything else is an [`FormatError::InvalidMetadata`].
-    pub fn finish(mut self, metadata_json: &str) -> Result<WriteSummary, FormatError> {
-        match serde_json::from_str::<serde_json::Value>(metadata_json) {
+        match serde_json::from_str::<serde_json::Value>(&meta) {
             Ok(serde_json::Value::Object(_)) => {}
             Ok(_) => {
                 return Err(FormatError::InvalidMetadata {
-                    reason: "metadata must be a JSON object".into(),
+                    reason: "not a JSON object".into(),
                 });
             }
             Err(e) => {
                 return Err(FormatError::InvalidMetadata {
-                    reason: format!("not valid JSON: {e}"),
+                    reason: format!("not JSON: {e}"),
                 });
             }
         }
-        self.flush_chunk()?;
-        let r = self.write_tail(metadata_json);
-        let file_len = r.map_err(|e| self.out.error(e))?;
-        let summary = WriteSummary {
-            path: self.out.path().to_path_buf(),
-            file_bytes: file_len,
-            splat_count: self.flushed_splats,
-            chunk_count: self.chunks.len() as u64,
+        if !options.origin.iter().all(|c| c.is_finite()) {
+            return Err(FormatError::InvalidOptions {
+                reason: format!("origin {:?} is not finite", options.origin),
+            });
+        }
+        let out = AtomicFile::create(path)?;
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
         };
-        let committed = self.out.commit()?;
-        debug_assert_eq!(committed, file_len);
-        Ok(summary)
+        // Unlinked at once: nothing is left behind, whatever kills the process.
+        let spool = tempfile::tempfile_in(dir).map_err(|source| FormatError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        Ok(Self {
+            out,
+            options,
+            metadata: meta.into_bytes(),
+            attributes,
+            stride,
+            spool: io::BufWriter::with_capacity(1 << 20, spool),
+            spool_len: 0,
+            nodes: Vec::new(),
+            buf: Vec::new(),
+        })
     }
 
-    /// Everything after the vertex section, then the header; returns the file length.
-    fn write_tail(&mut self, metadata: &str) -> io::Result<u64> {
-        let mut pos = self.vertex_offset + self.vertex_bytes;
-        // (kind, offset, length, checksum) in file order.
-        let mut sections: Vec<(u32, u64, u64, u64)> =
-            vec![(SECTION_VERTICES, self.vertex_offset, self.vertex_bytes, 0)];
-        let pad_to_align = |out: &mut AtomicFile, pos: &mut u64| -> io::Result<()> {
-            let aligned = align_up(*pos).ok_or_else(|| io::Error::other("file too large"))?;
-            out.write_all(&vec![0u8; (aligned - *pos) as usize])?;
-            *pos = aligned;
-            Ok(())
-        };
-        if let Some(spill) = self.color_spill.take() {
-            pad_to_align(&mut self.out, &mut pos)?;
-            let mut f = spill.into_inner().map_err(|e| e.into_error())?;
-            f.seek(SeekFrom::Start(0))?;
-            let copied = io::copy(&mut f, &mut self.out)?;
-            if copied != self.color_bytes {
-                return Err(io::Error::other(format!(
-                    "colour spill file: copied {copied} bytes, expected {}",
-                    self.color_bytes
+    /// Bytes of one splat's attribute record (0 without attributes).
+    pub fn attribute_stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Byte offset of attribute `name` within a splat's attribute record.
+    pub fn attribute_offset(&self, name: &str) -> Option<usize> {
+        self.options
+            .attributes
+            .iter()
+            .position(|d| d.name == name)
+            .map(|i| self.attributes[i].offset as usize)
+    }
+
+    /// Nodes added so far.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Add a node: its level (0 finest), the spacing its splats are sized for,
+    /// its splats (1 to [`MAX_NODE_SPLATS`]), their attribute records
+    /// (`attribute_stride() × splats.len()` bytes) and its children, nodes
+    /// added earlier that have no parent yet and a lower level.
+    pub fn add_node(
+        &mut self,
+        level: u8,
+        geometric_error: f32,
+        splats: &[Splat],
+        attributes: &[u8],
+        children: &[NodeId],
+    ) -> Result<NodeId, FormatError> {
+        let bad = |reason: String| FormatError::InvalidHierarchy { reason };
+        let id = self.nodes.len();
+        if u32::try_from(id).is_err() || id >= u32::MAX as usize - 1 {
+            return Err(bad("too many nodes".into()));
+        }
+        if splats.is_empty() || splats.len() > MAX_NODE_SPLATS as usize {
+            return Err(bad(format!(
+                "node {id} has {} splats, expected 1..={MAX_NODE_SPLATS}",
+                splats.len()
+            )));
+        }
+        if u32::from(level) >= MAX_LEVELS {
+            return Err(bad(format!("level {level} is not below {MAX_LEVELS}")));
+        }
+        if !(geometric_error.is_finite() && geometric_error > 0.0) {
+            return Err(bad(format!(
+                "node {id}: geometric error {geometric_error} is not finite and positive"
+            )));
+        }
+        if attributes.len() != self.stride * splats.len() {
+            return Err(FormatError::InvalidOptions {
+                reason: format!(
+                    "node {id}: {} attribute bytes for {} splats of {} bytes",
+                    attributes.len(),
+                    splats.len(),
+                    self.stride
+                ),
+            });
+        }
+        if children.len() > u16::MAX as usize {
+            return Err(bad(format!("node {id} has {} children", children.len())));
+        }
+        for (k, c) in children.iter().enumerate() {
+            let Some(child) = self.nodes.get(c.0 as usize) else {
+                return Err(bad(format!("node {id}: child {} does not exist", c.0)));
+            };
+            if child.has_parent || children[..k].contains(c) {
+                return Err(bad(format!("node {id}: child {} already has a parent", c.0)));
+            }
+            if child.record.level >= level {
+                return Err(bad(format!(
+                    "node {id} (level {level}): child {} has level {}, not below",
+                    c.0, child.record.level
                 )));
             }
-            sections.push((SECTION_COLORS, pos, copied, 0));
-            pos += copied;
         }
-        pad_to_align(&mut self.out, &mut pos)?;
-        let table: &[u8] = bytemuck::cast_slice(&self.chunks);
-        self.out.write_all(table)?;
-        sections.push((SECTION_CHUNK_TABLE, pos, table.len() as u64, xxh3_64(table)));
-        pos += table.len() as u64;
-        pad_to_align(&mut self.out, &mut pos)?;
-        let meta = metadata.as_bytes();
-        self.out.write_all(meta)?;
-        sections.push((SECTION_METADATA, pos, meta.len() as u64, xxh3_64(meta)));
-        pos += meta.len() as u64;
-        let file_len = pos;
-        debug_assert_eq!(sections.len() as u32, self.section_count);
-
-        let bounds = self
-            .chunks
-            .iter()
-            .map(|c| (c.bounds_min, c.bounds_max))
-            .reduce(union)
-            .unwrap_or(([0.0; 3], [0.0; 3]));
-        let flags = match self.options.color_mode {
-            ColorMode::None => 0,
-            ColorMode::PerSplat => FLAG_COLOR_PER_SPLAT,
-            ColorMode::PerVertex => FLAG_COLOR_PER_VERTEX,
+        // Quantization box: the centres' bounds.
+        let mut qmin = [f32::INFINITY; 3];
+        let mut qmax = [f32::NEG_INFINITY; 3];
+        for (i, s) in splats.iter().enumerate() {
+            if let Some(reason) = s.invalid() {
+                return Err(FormatError::InvalidSplat {
+                    splat: i as u64,
+                    reason,
+                });
+            }
+            for a in 0..3 {
+                qmin[a] = qmin[a].min(s.centre[a]);
+                qmax[a] = qmax[a].max(s.centre[a]);
+            }
+        }
+        if (0..3).any(|a| !(qmax[a] - qmin[a]).is_finite()) {
+            return Err(bad(format!(
+                "node {id}: centres span {qmin:?}..{qmax:?}, an extent that overflows f32"
+            )));
+        }
+        // Encode, then take the bounds over the decoded vertices.
+        self.buf.clear();
+        let mut bmin = [f32::INFINITY; 3];
+        let mut bmax = [f32::NEG_INFINITY; 3];
+        for s in splats {
+            let r = SplatRecord::encode(s, qmin, qmax);
+            for v in r.decode(qmin, qmax).vertices() {
+                for a in 0..3 {
+                    bmin[a] = bmin[a].min(v[a]);
+                    bmax[a] = bmax[a].max(v[a]);
+                }
+            }
+            self.buf.extend_from_slice(bytemuck::bytes_of(&r));
+        }
+        if (0..3).any(|a| !(bmin[a].is_finite() && bmax[a].is_finite() && (bmax[a] - bmin[a]).is_finite())) {
+            return Err(bad(format!(
+                "node {id}: vertex bounds {bmin:?}..{bmax:?} overflow f32"
+            )));
+        }
+        self.buf.extend_from_slice(attributes);
+        let checksum = xxhash_rust::xxh3::xxh3_64(&self.buf);
+        let block_len = self.buf.len() as u64;
+        self.spool
+            .write_all(&self.buf)
+            .map_err(|e| self.out.error(e))?;
+        let record = NodeRecord {
+            bounds_min: bmin,
+            geometric_error,
+            bounds_max: bmax,
+            splat_count: splats.len() as u32,
+            quant_min: qmin,
+            level,
+            flags: 0,
+            child_count: children.len() as u16,
+            quant_max: qmax,
+            first_child: 0,
+            first_splat: 0,
+            data_offset: 0,
+            checksum,
+            reserved: 0,
         };
-        let table_end = HEADER_BYTES + sections.len() * SECTION_ENTRY_BYTES;
+        for c in children {
+            self.nodes[c.0 as usize].has_parent = true;
+        }
+        self.nodes.push(PendingNode {
+            record,
+            spool_offset: self.spool_len,
+            block_len,
+            children: children.iter().map(|c| c.0).collect(),
+            has_parent: false,
+        });
+        self.spool_len += block_len;
+        Ok(NodeId(id as u32))
+    }
+
+    /// Order the tree root first, write the file and rename it into place.
+    /// The hierarchy must have exactly one root (one node without a parent).
+    pub fn finish(mut self) -> Result<WriteSummary, FormatError> {
+        let bad = |reason: String| FormatError::InvalidHierarchy { reason };
+        let roots: Vec<usize> = (0..self.nodes.len())
+            .filter(|&i| !self.nodes[i].has_parent)
+            .collect();
+        if roots.len() != 1 {
+            return Err(bad(format!(
+                "{} nodes without a parent (expected exactly one root)",
+                roots.len()
+            )));
+        }
+        // Breadth-first order from the root: children contiguous, parents first.
+        let mut order = vec![roots[0] as u32];
+        let mut i = 0;
+        while i < order.len() {
+            let n = order[i] as usize;
+            order.extend_from_slice(&self.nodes[n].children);
+            i += 1;
+        }
+        debug_assert_eq!(order.len(), self.nodes.len());
+        let mut table: Vec<NodeRecord> = Vec::with_capacity(order.len());
+        let mut next_child = 1u32;
+        let mut first_splat = 0u64;
+        let mut max_node = 0u32;
+        let mut bmin = [f32::INFINITY; 3];
+        let mut bmax = [f32::NEG_INFINITY; 3];
+        for &n in &order {
+            let p = &self.nodes[n as usize];
+            let mut r = p.record;
+            r.first_child = if p.children.is_empty() { 0 } else { next_child };
+            next_child += p.children.len() as u32;
+            r.first_splat = first_splat;
+            first_splat += u64::from(r.splat_count);
+            max_node = max_node.max(r.splat_count);
+            for a in 0..3 {
+                bmin[a] = bmin[a].min(r.bounds_min[a]);
+                bmax[a] = bmax[a].max(r.bounds_max[a]);
+            }
+            table.push(r);
+        }
+        let level_count = u32::from(table[0].level) + 1;
+        // Section placement: attribute table, metadata, node table, node data.
+        let mut kinds = Vec::new();
+        if !self.attributes.is_empty() {
+            kinds.push((
+                SECTION_ATTRIBUTES,
+                bytemuck::cast_slice::<_, u8>(&self.attributes).to_vec(),
+            ));
+        }
+        kinds.push((SECTION_METADATA, std::mem::take(&mut self.metadata)));
+        let section_count = kinds.len() + 2;
+        let table_end = HEADER_BYTES + SECTION_ENTRY_BYTES * section_count;
+        let mut offset = align_up(table_end as u64).expect("small");
+        let mut entries = Vec::new();
+        for (kind, bytes) in &kinds {
+            entries.push((*kind, offset, bytes.len() as u64, xxhash_rust::xxh3::xxh3_64(bytes)));
+            offset = align_up(offset + bytes.len() as u64).expect("small");
+        }
+        let node_table_offset = offset;
+        let node_table_len = (NODE_BYTES * table.len()) as u64;
+        let data_offset = align_up(node_table_offset + node_table_len)
+            .ok_or_else(|| bad("file too large".into()))?;
+        let mut at = data_offset;
+        let mut data_end = data_offset;
+        for (k, &n) in order.iter().enumerate() {
+            table[k].data_offset = at;
+            data_end = at + self.nodes[n as usize].block_len;
+            at = align_up(data_end).ok_or_else(|| bad("file too large".into()))?;
+        }
+        let node_bytes = bytemuck::cast_slice::<_, u8>(&table);
+        entries.push((
+            SECTION_NODE_TABLE,
+            node_table_offset,
+            node_table_len,
+            xxhash_rust::xxh3::xxh3_64(node_bytes),
+        ));
+        entries.push((SECTION_NODE_DATA, data_offset, data_end - data_offset, 0));
+        // Header.
         let mut head = vec![0u8; table_end];
         head[0..8].copy_from_slice(&MAGIC);
         head[8..10].copy_from_slice(&VERSION_MAJOR.to_le_bytes());
         head[10..12].copy_from_slice(&VERSION_MINOR.to_le_bytes());
         head[12..16].copy_from_slice(&(HEADER_BYTES as u32).to_le_bytes());
-        head[16..20].copy_from_slice(&flags.to_le_bytes());
-        head[20..24].copy_from_slice(&(sections.len() as u32).to_le_bytes());
-        head[24..32].copy_from_slice(&file_len.to_le_bytes());
-        head[32..40].copy_from_slice(&self.flushed_splats.to_le_bytes());
-        head[40..48].copy_from_slice(&(self.chunks.len() as u64).to_le_bytes());
-        head[48..52].copy_from_slice(&self.options.chunk_size.to_le_bytes());
-        // 52..56 reserved.
+        head[16..20].copy_from_slice(&0u32.to_le_bytes());
+        head[20..24].copy_from_slice(&(section_count as u32).to_le_bytes());
+        head[24..32].copy_from_slice(&data_end.to_le_bytes());
+        head[32..40].copy_from_slice(&first_splat.to_le_bytes());
+        head[40..44].copy_from_slice(&(table.len() as u32).to_le_bytes());
+        head[44..48].copy_from_slice(&max_node.to_le_bytes());
         for a in 0..3 {
-            let o = 56 + 8 * a;
-            head[o..o + 8].copy_from_slice(&self.options.origin[a].to_le_bytes());
-            let o = 80 + 4 * a;
-            head[o..o + 4].copy_from_slice(&bounds.0[a].to_le_bytes());
-            let o = 92 + 4 * a;
-            head[o..o + 4].copy_from_slice(&bounds.1[a].to_le_bytes());
+            head[48 + 8 * a..56 + 8 * a].copy_from_slice(&self.options.origin[a].to_le_bytes());
+            head[72 + 4 * a..76 + 4 * a].copy_from_slice(&bmin[a].to_le_bytes());
+            head[84 + 4 * a..88 + 4 * a].copy_from_slice(&bmax[a].to_le_bytes());
         }
-        // 104..120 reserved.
-        for (i, &(kind, off, len, sum)) in sections.iter().enumerate() {
-            let o = HEADER_BYTES + i * SECTION_ENTRY_BYTES;
-            head[o..o + 4].copy_from_slice(&kind.to_le_bytes());
-            // o+4..o+8 reserved.
-            head[o + 8..o + 16].copy_from_slice(&off.to_le_bytes());
-            head[o + 16..o + 24].copy_from_slice(&len.to_le_bytes());
-            head[o + 24..o + 32].copy_from_slice(&sum.to_le_bytes());
+        head[96..98].copy_from_slice(&(RECORD_BYTES as u16).to_le_bytes());
+        head[98..100].copy_from_slice(&(self.stride as u16).to_le_bytes());
+        head[100] = level_count as u8;
+        head[101] = self.options.up_axis.code();
+        head[104..108].copy_from_slice(&(self.attributes.len() as u32).to_le_bytes());
+        for (i, (kind, off, len, sum)) in entries.iter().enumerate() {
+            let e = HEADER_BYTES + SECTION_ENTRY_BYTES * i;
+            head[e..e + 4].copy_from_slice(&kind.to_le_bytes());
+            head[e + 8..e + 16].copy_from_slice(&off.to_le_bytes());
+            head[e + 16..e + 24].copy_from_slice(&len.to_le_bytes());
+            head[e + 24..e + 32].copy_from_slice(&sum.to_le_bytes());
         }
         let sum = header_checksum(&head, table_end);
         head[120..128].copy_from_slice(&sum.to_le_bytes());
-        self.out.seek(SeekFrom::Start(0))?;
-        self.out.write_all(&head)?;
-        self.out.flush()?;
-        Ok(file_len)
+        // Write it all out.
+        let mut pos = 0u64;
+        let pad_to = |out: &mut AtomicFile, pos: &mut u64, to: u64| -> io::Result<()> {
+            const ZEROS: [u8; SECTION_ALIGN] = [0; SECTION_ALIGN];
+            out.write_all(&ZEROS[..(to - *pos) as usize])?;
+            *pos = to;
+            Ok(())
+        };
+        let result = (|| -> io::Result<()> {
+            self.out.write_all(&head)?;
+            pos += head.len() as u64;
+            for ((_, bytes), (_, off, _, _)) in kinds.iter().zip(&entries) {
+                pad_to(&mut self.out, &mut pos, *off)?;
+                self.out.write_all(bytes)?;
+                pos += bytes.len() as u64;
+            }
+            pad_to(&mut self.out, &mut pos, node_table_offset)?;
+            self.out.write_all(node_bytes)?;
+            pos += node_table_len;
+            let mut spool = self.spool.into_inner().map_err(|e| e.into_error())?;
+            let mut block = Vec::new();
+            for (k, &n) in order.iter().enumerate() {
+                let p = &self.nodes[n as usize];
+                pad_to(&mut self.out, &mut pos, table[k].data_offset)?;
+                block.resize(p.block_len as usize, 0);
+                spool.seek(SeekFrom::Start(p.spool_offset))?;
+                spool.read_exact(&mut block)?;
+                self.out.write_all(&block)?;
+                pos += p.block_len;
+            }
+            Ok(())
+        })();
+        result.map_err(|e| self.out.error(e))?;
+        debug_assert_eq!(pos, data_end);
+        let file_len = self.out.commit()?;
+        Ok(WriteSummary {
+            splat_count: first_splat,
+            node_count: table.len() as u32,
+            level_count,
+            file_len,
+            bounds: (bmin, bmax),
+        })
     }
 }
+
+impl std::fmt::Debug for SplatWriter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SplatWriter")
+            .field("path", &self.out.path())
+            .field("nodes", &self.nodes.len())
+            .finish()
+    }
+}
+
