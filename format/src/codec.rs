@@ -118,7 +118,8 @@ impl Splat {
                 v[i + 1][a] = (f64::from(self.centre[a])
                     + f64::from(x[0]) * f64::from(k1[a])
                     + f64::from(x[1]) * f64::from(k2[a])
-                    + f64::from(self.lift[i]) * f64::from(n[a])) as f32;
+                    + f64::from(self.lift[i]) * f64::from(n[a]))
+                    as f32;
             }
         }
         v
@@ -291,9 +292,8 @@ impl SplatRecord {
         let frame = quat_to_frame(decode_quat(idx, abc));
         let scale = bf16(self.get(BIT_SCALE, 16));
         let omax = ((1u32 << OMEGA_BITS) - 1) as f32;
-        let omega = [0, 1, 2, 3].map(|j| {
-            self.get(BIT_OMEGA + j * OMEGA_BITS, OMEGA_BITS) as f32 / omax * scale
-        });
+        let omega = [0, 1, 2, 3]
+            .map(|j| self.get(BIT_OMEGA + j * OMEGA_BITS, OMEGA_BITS) as f32 / omax * scale);
         let range = lift_range(scale, self.get(BIT_LIFT_EXP, LIFT_EXP_BITS));
         let lmax = ((1i32 << (LIFT_BITS - 1)) - 1) as f32;
         let lift = [0, 1, 2, 3, 4, 5, 6, 7].map(|j| {
@@ -382,7 +382,11 @@ fn frame_to_quat(f: [[f32; 3]; 3]) -> [f64; 4] {
         n[0] * k1[1] - n[1] * k1[0],
     ];
     // m[row][col], columns k1, k2, n.
-    let m = [[k1[0], k2[0], n[0]], [k1[1], k2[1], n[1]], [k1[2], k2[2], n[2]]];
+    let m = [
+        [k1[0], k2[0], n[0]],
+        [k1[1], k2[1], n[1]],
+        [k1[2], k2[2], n[2]],
+    ];
     let tr = m[0][0] + m[1][1] + m[2][2];
     let q = if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
@@ -471,7 +475,9 @@ fn encode_quat(q: [f64; 4]) -> (u32, [i32; 3]) {
 /// Decode a smallest-three quaternion (f32, as the shader does) and normalize it.
 fn decode_quat(idx: u32, abc: [i32; 3]) -> [f32; 4] {
     let v = abc.map(|c| (c as f32 / QUAT_MAX as f32).max(-1.0) * QUAT_SCALE);
-    let big = (1.0 - v[0] * v[0] - v[1] * v[1] - v[2] * v[2]).max(0.0).sqrt();
+    let big = (1.0 - v[0] * v[0] - v[1] * v[1] - v[2] * v[2])
+        .max(0.0)
+        .sqrt();
     let mut q = [0f32; 4];
     let mut j = 0;
     for (i, c) in q.iter_mut().enumerate() {
@@ -566,7 +572,9 @@ mod tests {
     use super::*;
 
     fn angle(a: [f32; 3], b: [f32; 3]) -> f64 {
-        let d = (0..3).map(|i| f64::from(a[i]) * f64::from(b[i])).sum::<f64>();
+        let d = (0..3)
+            .map(|i| f64::from(a[i]) * f64::from(b[i]))
+            .sum::<f64>();
         let la = (0..3).map(|i| f64::from(a[i]).powi(2)).sum::<f64>().sqrt();
         let lb = (0..3).map(|i| f64::from(b[i]).powi(2)).sum::<f64>().sqrt();
         (d / la / lb).clamp(-1.0, 1.0).acos().to_degrees()
@@ -575,7 +583,10 @@ mod tests {
     #[test]
     fn bit_fields_round_trip_across_word_boundaries() {
         let mut r = SplatRecord::zeroed();
-        for (k, bit) in [0u32, 21, 30, 31, 62, 100, 250, 430].into_iter().enumerate() {
+        for (k, bit) in [0u32, 21, 30, 31, 62, 100, 250, 430]
+            .into_iter()
+            .enumerate()
+        {
             let w = 1 + (k as u32 * 5) % 17;
             let v = 0x5A5A_5A5Au32 & ((1u64 << w) - 1) as u32;
             r.set(bit, w, v);
@@ -588,7 +599,9 @@ mod tests {
         let mut worst = 0f64;
         let mut state = 12345u64;
         let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 40) as f32 / (1u64 << 24) as f32
         };
         for _ in 0..200_000 {
@@ -607,7 +620,9 @@ mod tests {
     fn quaternion_frames_within_two_hundredths_degree() {
         let mut state = 99u64;
         let mut rnd = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
         };
         let mut worst = 0f64;
@@ -618,7 +633,11 @@ mod tests {
                 continue;
             }
             let n = n.map(|c| c / l);
-            let t = if n[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            let t = if n[0].abs() < 0.9 {
+                [1.0, 0.0, 0.0]
+            } else {
+                [0.0, 1.0, 0.0]
+            };
             let d = dot(t, n);
             let k1 = [t[0] - d * n[0], t[1] - d * n[1], t[2] - d * n[2]];
             let l = dot(k1, k1).sqrt();
@@ -630,7 +649,10 @@ mod tests {
             ];
             let (i, abc) = encode_quat(frame_to_quat([k1, k2, n]));
             let f = quat_to_frame(decode_quat(i, abc));
-            worst = worst.max(angle(f[0], k1)).max(angle(f[1], k2)).max(angle(f[2], n));
+            worst = worst
+                .max(angle(f[0], k1))
+                .max(angle(f[1], k2))
+                .max(angle(f[2], n));
         }
         assert!(worst < 0.02, "worst {worst}°");
     }

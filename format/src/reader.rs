@@ -342,7 +342,11 @@ impl<'a> SplatFile<'a> {
         }
         let origin = [0, 1, 2].map(|a| f64_at(bytes, 48 + 8 * a));
         if origin.iter().any(|c| !c.is_finite()) {
-            return Err(bad_header("origin", 48, format!("{origin:?} is not finite")));
+            return Err(bad_header(
+                "origin",
+                48,
+                format!("{origin:?} is not finite"),
+            ));
         }
         let bounds = (
             [0, 1, 2].map(|a| f32_at(bytes, 72 + 4 * a)),

@@ -109,7 +109,10 @@ fn layout(descs: &[AttributeDesc]) -> Result<(Vec<AttributeRecord>, usize), Form
             return Err(bad(format!("attribute {:?} declared twice", d.name)));
         }
         if !(1..=64).contains(&d.count) {
-            return Err(bad(format!("attribute {:?}: count {} not in 1..=64", d.name, d.count)));
+            return Err(bad(format!(
+                "attribute {:?}: count {} not in 1..=64",
+                d.name, d.count
+            )));
         }
         let size = d.ty.size();
         let offset = end.div_ceil(size) * size;
@@ -251,7 +254,10 @@ impl SplatWriter {
                 return Err(bad(format!("node {id}: child {} does not exist", c.0)));
             };
             if child.has_parent || children[..k].contains(c) {
-                return Err(bad(format!("node {id}: child {} already has a parent", c.0)));
+                return Err(bad(format!(
+                    "node {id}: child {} already has a parent",
+                    c.0
+                )));
             }
             if child.record.level >= level {
                 return Err(bad(format!(
@@ -294,7 +300,9 @@ impl SplatWriter {
             }
             self.buf.extend_from_slice(bytemuck::bytes_of(&r));
         }
-        if (0..3).any(|a| !(bmin[a].is_finite() && bmax[a].is_finite() && (bmax[a] - bmin[a]).is_finite())) {
+        if (0..3).any(|a| {
+            !(bmin[a].is_finite() && bmax[a].is_finite() && (bmax[a] - bmin[a]).is_finite())
+        }) {
             return Err(bad(format!(
                 "node {id}: vertex bounds {bmin:?}..{bmax:?} overflow f32"
             )));
@@ -392,7 +400,12 @@ impl SplatWriter {
         let mut offset = align_up(table_end as u64).expect("small");
         let mut entries = Vec::new();
         for (kind, bytes) in &kinds {
-            entries.push((*kind, offset, bytes.len() as u64, xxhash_rust::xxh3::xxh3_64(bytes)));
+            entries.push((
+                *kind,
+                offset,
+                bytes.len() as u64,
+                xxhash_rust::xxh3::xxh3_64(bytes),
+            ));
             offset = align_up(offset + bytes.len() as u64).expect("small");
         }
         let node_table_offset = offset;
@@ -498,4 +511,3 @@ impl std::fmt::Debug for SplatWriter {
             .finish()
     }
 }
-

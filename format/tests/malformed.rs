@@ -1,51 +1,85 @@
 //! One test per kind of malformed file: each gives its own typed error, never a panic.
 
 mod common;
-use common::{entry, get_u64, put_u32, put_u64, reseal, small_file};
-use octasplat_format::{AlignedBytes, ColorMode, FormatError, SectionInfo, SplatFile};
+use common::*;
+use octasplat_format::{AlignedBytes, FormatError, SplatFile};
 
-/// A valid per-vertex-coloured file of 3 chunks (12 splats, chunks of 5) and its section table.
-fn valid() -> (Vec<u8>, Vec<SectionInfo>) {
-    let dir = tempfile::tempdir().unwrap();
-    let b = small_file(dir.path(), ColorMode::PerVertex, 12, 5);
+fn put_u16(b: &mut [u8], o: usize, v: u16) {
+    b[o..o + 2].copy_from_slice(&v.to_le_bytes());
+}
+fn put_u32(b: &mut [u8], o: usize, v: u32) {
+    b[o..o + 4].copy_from_slice(&v.to_le_bytes());
+}
+fn put_u64(b: &mut [u8], o: usize, v: u64) {
+    b[o..o + 8].copy_from_slice(&v.to_le_bytes());
+}
+fn put_f32(b: &mut [u8], o: usize, v: f32) {
+    b[o..o + 4].copy_from_slice(&v.to_le_bytes());
+}
+fn get_u64(b: &[u8], o: usize) -> u64 {
+    u64::from_le_bytes(b[o..o + 8].try_into().unwrap())
+}
+
+/// Section table entry `i`'s byte offset.
+fn entry(i: usize) -> usize {
+    128 + 32 * i
+}
+const ATTRS: usize = 0;
+const META: usize = 1;
+const NODES: usize = 2;
+const DATA: usize = 3;
+
+/// A valid file: 40 splats, leaves of 8 (5 leaves, 2 parents, a root), with attributes.
+fn valid() -> Vec<u8> {
+    let b = tree_bytes(40, 8, true, 1);
     let a = AlignedBytes::from_slice(&b);
     let f = SplatFile::parse(a.bytes()).unwrap();
     f.verify().unwrap();
-    assert_eq!(f.chunk_count(), 3);
-    let s = f.sections().to_vec();
-    assert_eq!(s.iter().map(|s| s.kind).collect::<Vec<_>>(), [1, 2, 3, 4]);
-    (b, s)
+    assert_eq!(f.node_count(), 8);
+    let kinds: Vec<u32> = f.sections().iter().map(|s| s.kind).collect();
+    assert_eq!(kinds, [3, 4, 1, 2]);
+    b
+}
+
+fn node_table(b: &[u8]) -> usize {
+    get_u64(b, entry(NODES) + 8) as usize
+}
+/// Byte offset of field `o` of node `i`.
+fn node(b: &[u8], i: usize, o: usize) -> usize {
+    node_table(b) + 96 * i + o
 }
 
 fn parse(b: &[u8]) -> Result<(), FormatError> {
     let a = AlignedBytes::from_slice(b);
     SplatFile::parse(a.bytes()).map(|_| ())
 }
-
 fn parse_verify(b: &[u8]) -> Result<(), FormatError> {
     let a = AlignedBytes::from_slice(b);
     SplatFile::parse(a.bytes())?.verify()
 }
 
-const VERTS: usize = 0;
-const COLORS: usize = 1;
-const TABLE: usize = 2;
-const META: usize = 3;
+/// Edit the node table, re-seal its checksum and the header's, and parse.
+fn node_edit(edit: impl FnOnce(&mut Vec<u8>)) -> Result<(), FormatError> {
+    let mut b = valid();
+    edit(&mut b);
+    fix_node_table_checksum(&mut b);
+    parse_verify(&b)
+}
 
-#[test]
-fn empty() {
-    assert!(matches!(parse(&[]), Err(FormatError::Empty)));
+/// Edit the header or section table, re-seal the header checksum, and parse.
+fn header_edit(edit: impl FnOnce(&mut Vec<u8>)) -> Result<(), FormatError> {
+    let mut b = valid();
+    edit(&mut b);
+    fix_header_checksum(&mut b);
+    parse_verify(&b)
 }
 
 #[test]
-fn wrong_magic() {
-    let (mut b, _) = valid();
+fn empty_and_wrong_magic() {
+    assert!(matches!(parse(&[]), Err(FormatError::Empty)));
+    let mut b = valid();
     b[1] = b'X';
     assert!(matches!(parse(&b), Err(FormatError::BadMagic { .. })));
-    assert!(matches!(
-        parse(b"PK\x03\x04 zip file"),
-        Err(FormatError::BadMagic { .. })
-    ));
     assert!(matches!(
         parse(b"ply\nformat ascii 1.0\n"),
         Err(FormatError::BadMagic { .. })
@@ -53,39 +87,39 @@ fn wrong_magic() {
 }
 
 #[test]
-fn unknown_major_version() {
-    let (b, _) = valid();
-    for major in [0u16, 2, 0xFFFF] {
-        let mut m = b.clone();
-        m[8..10].copy_from_slice(&major.to_le_bytes());
-        match parse(&m) {
-            Err(FormatError::UnsupportedVersion {
-                major: got,
-                supported: 1,
-                ..
-            }) => assert_eq!(got, major),
-            other => panic!("{other:?}"),
-        }
+fn versions() {
+    for major in [0u16, 3, 0xFFFF] {
+        let r = header_edit(|b| put_u16(b, 8, major));
+        assert!(
+            matches!(r, Err(FormatError::UnsupportedVersion { major: m, supported: 2, .. }) if m == major),
+            "{r:?}"
+        );
     }
+    // A v1 file gets one error saying how to re-bake it.
+    let r = header_edit(|b| put_u16(b, 8, 1));
+    let e = r.unwrap_err();
+    assert!(matches!(e, FormatError::OldVersion { major: 1, .. }));
+    assert!(e.to_string().contains("octabake bake"), "{e}");
 }
 
 #[test]
 fn newer_minor_is_read_and_its_extensions_ignored() {
-    let (mut b, s) = valid();
-    b[10..12].copy_from_slice(&7u16.to_le_bytes());
-    b[110] = 0xAB; // a header field a v1.7 writer might use
-    put_u32(&mut b, 16, 0x100 | 2); // an unknown flag bit beside per-vertex colour
-    put_u32(&mut b, entry(VERTS, 4), 5); // section reserved field
-    let _ = s;
-    reseal(&mut b);
+    let mut b = valid();
+    put_u16(&mut b, 10, 3);
+    b[110] = 0xAB; // a header field a v2.3 writer might use
+    put_u32(&mut b, 16, 0x100); // an unknown flag bit
+    put_u32(&mut b, entry(META) + 4, 5); // section reserved field
+    fix_header_checksum(&mut b);
+    let o = node(&b, 2, 45);
+    b[o] = 1; // node flags
+    fix_node_table_checksum(&mut b);
     let a = AlignedBytes::from_slice(&b);
     let f = SplatFile::parse(a.bytes()).unwrap();
     f.verify().unwrap();
-    assert_eq!(f.version(), (1, 7));
-    assert_eq!(f.color_mode(), ColorMode::PerVertex);
-    // The same edits in a v1.0 file are errors.
-    b[10..12].copy_from_slice(&0u16.to_le_bytes());
-    reseal(&mut b);
+    assert_eq!(f.version(), (2, 3));
+    // The same edits in a v2.0 file are errors.
+    put_u16(&mut b, 10, 0);
+    fix_header_checksum(&mut b);
     assert!(matches!(
         parse(&b),
         Err(FormatError::ReservedNonZero { .. })
@@ -93,238 +127,418 @@ fn newer_minor_is_read_and_its_extensions_ignored() {
 }
 
 #[test]
-fn truncated_at_every_section_boundary() {
-    let (b, s) = valid();
-    let table_end = 128 + 4 * 32;
-    let mut cuts = vec![1, 5, 8, 11, 12, 64, 127, 128, 129, table_end - 1, table_end];
-    for x in &s {
-        cuts.extend([
-            x.offset as usize - 1,
-            x.offset as usize,
-            x.offset as usize + 1,
-        ]);
-        cuts.push((x.offset + x.length) as usize - 1);
-        cuts.push((x.offset + x.length) as usize);
+fn truncated_and_trailing() {
+    let b = valid();
+    let mut cuts = vec![1, 8, 11, 12, 127, 128, 129, 128 + 4 * 32 - 1];
+    for i in 0..4 {
+        let off = get_u64(&b, entry(i) + 8) as usize;
+        let len = get_u64(&b, entry(i) + 16) as usize;
+        cuts.extend([off - 1, off, off + 1, off + len - 1]);
     }
-    cuts.retain(|&c| c < b.len());
     cuts.sort();
     cuts.dedup();
-    assert!(cuts.len() > 20);
     for cut in cuts {
         match parse(&b[..cut]) {
             Err(FormatError::Truncated { actual, .. }) => assert_eq!(actual, cut as u64),
             other => panic!("cut at {cut}: {other:?}"),
         }
     }
-}
-
-#[test]
-fn trailing_bytes() {
-    let (mut b, _) = valid();
-    let len = b.len() as u64;
-    b.extend_from_slice(&[0; 3]);
-    match parse(&b) {
-        Err(FormatError::TrailingBytes {
-            expected, extra: 3, ..
-        }) => assert_eq!(expected, len),
-        other => panic!("{other:?}"),
-    }
-}
-
-#[test]
-fn offsets_pointing_outside_the_file() {
-    let (b, _) = valid();
-    let len = b.len() as u64;
-    // Offset beyond the end.
-    let mut m = b.clone();
-    put_u64(&mut m, entry(META, 8), (len + 64) / 64 * 64 + 64);
-    reseal(&mut m);
+    let mut t = b.clone();
+    t.extend_from_slice(&[0; 3]);
     assert!(matches!(
-        parse(&m),
-        Err(FormatError::SectionOutOfBounds { index: META, .. })
+        parse(&t),
+        Err(FormatError::TrailingBytes { extra: 3, .. })
     ));
-    // Length that overflows u64 when added to the offset.
-    let mut m = b.clone();
-    put_u64(&mut m, entry(TABLE, 16), u64::MAX - 10);
-    reseal(&mut m);
-    assert!(matches!(
-        parse(&m),
-        Err(FormatError::SectionOutOfBounds { index: TABLE, .. })
-    ));
-    // A declared file length of u64::MAX with the real bytes: truncated, no allocation, no panic.
-    let mut m = b.clone();
-    put_u64(&mut m, 24, u64::MAX);
-    reseal(&mut m);
-    assert!(matches!(parse(&m), Err(FormatError::Truncated { .. })));
 }
 
 #[test]
-fn overlapping_sections() {
-    let (b, s) = valid();
-    // The chunk table claims to start where the colours start.
-    let mut m = b.clone();
-    put_u64(&mut m, entry(TABLE, 8), s[COLORS].offset);
-    reseal(&mut m);
-    assert!(matches!(
-        parse(&m),
-        Err(FormatError::SectionOverlap { index: TABLE, .. })
-    ));
-    // The first section overlapping the header.
-    let mut m = b.clone();
-    put_u64(&mut m, entry(VERTS, 8), 192);
-    reseal(&mut m);
-    match parse(&m) {
-        Err(FormatError::SectionOverlap {
-            index: VERTS,
-            previous,
-            ..
-        }) => {
-            assert!(previous.contains("header"), "{previous}")
-        }
-        other => panic!("{other:?}"),
-    }
-}
-
-#[test]
-fn holes_between_and_after_sections() {
-    let (b, s) = valid();
-    // Insert 64 zero bytes before the metadata and move it there.
-    let mo = s[META].offset as usize;
-    let mut m = b[..mo].to_vec();
-    m.extend_from_slice(&[0; 64]);
-    m.extend_from_slice(&b[mo..]);
-    put_u64(&mut m, entry(META, 8), (mo + 64) as u64);
-    let l = m.len() as u64;
-    put_u64(&mut m, 24, l);
-    reseal(&mut m);
-    assert!(
-        matches!(parse(&m), Err(FormatError::Hole { .. })),
-        "{:?}",
-        parse(&m)
-    );
-    // Bytes after the last section that no section claims.
-    let mut m = b.clone();
-    m.extend_from_slice(&[0; 5]);
-    let l = m.len() as u64;
-    put_u64(&mut m, 24, l);
-    reseal(&mut m);
-    match parse(&m) {
-        Err(FormatError::Hole { start, end, .. }) => {
-            assert_eq!((start, end), (b.len() as u64, m.len() as u64))
-        }
-        other => panic!("{other:?}"),
-    }
-}
-
-#[test]
-fn misaligned_section() {
-    let (mut b, s) = valid();
-    put_u64(&mut b, entry(META, 8), s[META].offset + 8);
-    reseal(&mut b);
+fn too_many_sections() {
+    let mut b = valid();
+    put_u32(&mut b, 20, 100_000);
     assert!(matches!(
         parse(&b),
-        Err(FormatError::SectionMisaligned {
-            index: META,
-            align: 64,
+        Err(FormatError::InvalidHeader {
+            field: "section_count",
             ..
         })
     ));
 }
 
 #[test]
-fn bad_checksums() {
-    let (b, s) = valid();
-    // Header / section table bytes.
-    for at in [17, 60, 130, entry(TABLE, 8) + 1] {
-        let mut m = b.clone();
-        m[at] ^= 0x10;
+fn header_checksum() {
+    let mut b = valid();
+    b[40] ^= 1;
+    assert!(matches!(parse(&b), Err(FormatError::HeaderChecksum { .. })));
+}
+
+#[test]
+fn section_placement() {
+    let b = valid();
+    let len = b.len() as u64;
+    let meta = get_u64(&b, entry(META) + 8);
+    // Outside the file.
+    let r = header_edit(|b| put_u64(b, entry(META) + 8, (len + 64) / 64 * 64));
+    assert!(
+        matches!(r, Err(FormatError::SectionOutOfBounds { .. })),
+        "{r:?}"
+    );
+    let r = header_edit(|b| put_u64(b, entry(META) + 16, u64::MAX - 10));
+    assert!(
+        matches!(r, Err(FormatError::SectionOutOfBounds { .. })),
+        "{r:?}"
+    );
+    // Misaligned.
+    let r = header_edit(|b| put_u64(b, entry(META) + 8, meta + 8));
+    assert!(
+        matches!(r, Err(FormatError::SectionMisaligned { .. })),
+        "{r:?}"
+    );
+    // Overlapping the previous section.
+    let r = header_edit(|b| put_u64(b, entry(META) + 8, 128));
+    assert!(
+        matches!(r, Err(FormatError::SectionOverlap { .. })),
+        "{r:?}"
+    );
+    // A hole: the metadata claims fewer bytes than are there.
+    let r = header_edit(|b| {
+        let l = get_u64(b, entry(META) + 16);
+        put_u64(b, entry(META) + 16, l - 64.min(l - 1));
+    });
+    assert!(
+        matches!(
+            r,
+            Err(FormatError::Hole { .. } | FormatError::ReservedNonZero { .. })
+        ),
+        "{r:?}"
+    );
+    // Zero-length sections are refused (v1 allowed two to share an offset).
+    let r = header_edit(|b| put_u64(b, entry(ATTRS) + 16, 0));
+    assert!(r.is_err(), "{r:?}");
+}
+
+#[test]
+fn section_kinds() {
+    // Duplicate kind, known and unknown.
+    let r = header_edit(|b| put_u32(b, entry(ATTRS), 4));
+    assert!(
+        matches!(r, Err(FormatError::DuplicateSection { .. })),
+        "{r:?}"
+    );
+    let r = header_edit(|b| put_u32(b, entry(ATTRS), 9));
+    assert!(
+        matches!(r, Err(FormatError::UnknownSection { kind: 9, .. })),
+        "{r:?}"
+    );
+    let r = header_edit(|b| {
+        put_u16(b, 10, 1);
+        put_u32(b, entry(ATTRS), 9);
+        put_u32(b, entry(META), 9);
+    });
+    assert!(
+        matches!(r, Err(FormatError::DuplicateSection { .. })),
+        "{r:?}"
+    );
+    // A missing required section (node data renamed to an unknown kind of a newer minor).
+    let r = header_edit(|b| {
+        put_u16(b, 10, 1);
+        put_u32(b, entry(DATA), 9);
+    });
+    assert!(
+        matches!(r, Err(FormatError::MissingSection { .. })),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn section_checksums() {
+    // Node table.
+    let mut b = valid();
+    let o = node(&b, 0, 12);
+    b[o] ^= 0x40;
+    assert!(matches!(
+        parse(&b),
+        Err(FormatError::SectionChecksum { .. })
+    ));
+    // Metadata: found by verify.
+    let mut b = valid();
+    let m = get_u64(&b, entry(META) + 8) as usize;
+    b[m + 3] ^= 1;
+    let a = AlignedBytes::from_slice(&b);
+    let f = SplatFile::parse(a.bytes()).unwrap();
+    assert!(matches!(
+        f.verify(),
+        Err(FormatError::SectionChecksum { .. })
+    ));
+}
+
+#[test]
+fn node_checksum_names_the_node() {
+    let mut b = valid();
+    let a = AlignedBytes::from_slice(&b);
+    let f = SplatFile::parse(a.bytes()).unwrap();
+    let n = f.nodes()[5];
+    b[n.data_offset as usize + 10] ^= 4;
+    let a = AlignedBytes::from_slice(&b);
+    let f = SplatFile::parse(a.bytes()).unwrap();
+    match f.verify() {
+        Err(e @ FormatError::NodeChecksum { node: 5, .. }) => {
+            assert!(e.to_string().contains("node 5 (level 0"), "{e}")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn header_fields() {
+    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>)>)> = vec![
+        ("node_count 0", Box::new(|b| put_u32(b, 40, 0))),
+        ("node_count +1", Box::new(|b| put_u32(b, 40, 9))),
+        ("max_node_splats 0", Box::new(|b| put_u32(b, 44, 0))),
+        ("max_node_splats too big", Box::new(|b| put_u32(b, 44, 9))),
+        (
+            "max_node_splats huge",
+            Box::new(|b| put_u32(b, 44, u32::MAX)),
+        ),
+        ("splat_count", Box::new(|b| put_u64(b, 32, 41))),
+        (
+            "origin NaN",
+            Box::new(|b| put_u64(b, 48, f64::NAN.to_bits())),
+        ),
+        ("bounds", Box::new(|b| put_f32(b, 72, -1e9))),
+        ("bounds inverted", Box::new(|b| put_f32(b, 84, -1e9))),
+        ("record_bytes", Box::new(|b| put_u16(b, 96, 108))),
+        ("attribute_stride", Box::new(|b| put_u16(b, 98, 12))),
+        ("level_count 0", Box::new(|b| b[100] = 0)),
+        ("level_count", Box::new(|b| b[100] = 4)),
+        ("up_axis", Box::new(|b| b[101] = 9)),
+        ("attribute_count", Box::new(|b| put_u32(b, 104, 3))),
+        (
+            "attribute_count huge",
+            Box::new(|b| put_u32(b, 104, u32::MAX)),
+        ),
+        ("reserved", Box::new(|b| b[108] = 1)),
+        ("header_bytes", Box::new(|b| put_u32(b, 12, 136))),
+    ];
+    for (what, edit) in cases {
+        let r = header_edit(|b| edit(b));
+        assert!(r.is_err(), "{what}: accepted");
+    }
+}
+
+#[test]
+fn node_records() {
+    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>)>)> = vec![
+        (
+            "splat_count 0",
+            Box::new(|b| {
+                let o = node(b, 3, 28);
+                put_u32(b, o, 0)
+            }),
+        ),
+        (
+            "splat_count +1",
+            Box::new(|b| {
+                let o = node(b, 3, 28);
+                put_u32(b, o, 9)
+            }),
+        ),
+        (
+            "level above parent",
+            Box::new(|b| {
+                let o = node(b, 3, 44);
+                b[o] = 2
+            }),
+        ),
+        (
+            "root level",
+            Box::new(|b| {
+                let o = node(b, 0, 44);
+                b[o] = 1
+            }),
+        ),
+        (
+            "geometric error 0",
+            Box::new(|b| {
+                let o = node(b, 1, 12);
+                put_f32(b, o, 0.0)
+            }),
+        ),
+        (
+            "geometric error NaN",
+            Box::new(|b| {
+                let o = node(b, 1, 12);
+                put_f32(b, o, f32::NAN)
+            }),
+        ),
+        (
+            "bounds inverted",
+            Box::new(|b| {
+                let o = node(b, 4, 0);
+                put_f32(b, o, 1e9)
+            }),
+        ),
+        (
+            "quant box NaN",
+            Box::new(|b| {
+                let o = node(b, 4, 48);
+                put_f32(b, o, f32::NAN)
+            }),
+        ),
+        (
+            "first child",
+            Box::new(|b| {
+                let o = node(b, 0, 60);
+                put_u32(b, o, 2)
+            }),
+        ),
+        (
+            "self child",
+            Box::new(|b| {
+                let o = node(b, 0, 60);
+                put_u32(b, o, 0)
+            }),
+        ),
+        (
+            "child count",
+            Box::new(|b| {
+                let o = node(b, 0, 46);
+                put_u16(b, o, 3)
+            }),
+        ),
+        (
+            "child count huge",
+            Box::new(|b| {
+                let o = node(b, 0, 46);
+                put_u16(b, o, u16::MAX)
+            }),
+        ),
+        (
+            "leaf with first child",
+            Box::new(|b| {
+                let o = node(b, 7, 60);
+                put_u32(b, o, 5)
+            }),
+        ),
+        (
+            "first splat",
+            Box::new(|b| {
+                let o = node(b, 2, 64);
+                put_u64(b, o, 1)
+            }),
+        ),
+        (
+            "data offset",
+            Box::new(|b| {
+                let o = node(b, 2, 72);
+                let v = get_u64(b, o);
+                put_u64(b, o, v + 64)
+            }),
+        ),
+        (
+            "data offset huge",
+            Box::new(|b| {
+                let o = node(b, 2, 72);
+                put_u64(b, o, u64::MAX - 3)
+            }),
+        ),
+        (
+            "reserved",
+            Box::new(|b| {
+                let o = node(b, 2, 88);
+                b[o] = 1
+            }),
+        ),
+        (
+            "flags",
+            Box::new(|b| {
+                let o = node(b, 2, 45);
+                b[o] = 1
+            }),
+        ),
+    ];
+    for (what, edit) in cases {
+        let r = node_edit(|b| edit(b));
+        assert!(r.is_err(), "{what}: accepted");
+    }
+    // Bounds that are not the decoded vertices' min/max are caught by verify.
+    let r = node_edit(|b| {
+        let o = node(b, 4, 16);
+        let v = f32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+        put_f32(b, o, v + 0.5);
+        // Keep the header bounds the union of the node bounds.
+        let h = f32::from_le_bytes(b[84..88].try_into().unwrap());
+        put_f32(b, 84, h.max(v + 0.5));
+    });
+    assert!(
+        matches!(r, Err(FormatError::InvalidNode { node: 4, .. })),
+        "{r:?}"
+    );
+}
+
+#[test]
+fn attribute_table() {
+    let attrs = |b: &Vec<u8>| get_u64(b, entry(ATTRS) + 8) as usize;
+    let fix = |b: &mut Vec<u8>| {
+        let (o, l) = section(b, 3).unwrap();
+        let sum = xxhash_rust::xxh3::xxh3_64(&b[o..o + l]);
+        b[entry(ATTRS) + 24..entry(ATTRS) + 32].copy_from_slice(&sum.to_le_bytes());
+        fix_header_checksum(b);
+    };
+    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>, usize)>)> = vec![
+        ("uppercase name", Box::new(|b, a| b[a] = b'R')),
+        ("empty name", Box::new(|b, a| b[a..a + 16].fill(0))),
+        (
+            "duplicate name",
+            Box::new(|b, a| {
+                let n: Vec<u8> = b[a..a + 16].to_vec();
+                b[a + 32..a + 48].copy_from_slice(&n)
+            }),
+        ),
+        ("type", Box::new(|b, a| b[a + 16] = 0)),
+        ("type 200", Box::new(|b, a| b[a + 16] = 200)),
+        ("count", Box::new(|b, a| b[a + 17] = 0)),
+        ("count 255", Box::new(|b, a| b[a + 17] = 255)),
+        ("offset", Box::new(|b, a| put_u16(b, a + 32 + 18, 5))),
+        ("reserved", Box::new(|b, a| b[a + 25] = 1)),
+    ];
+    for (what, edit) in cases {
+        let mut b = valid();
+        let a = attrs(&b);
+        edit(&mut b, a);
+        fix(&mut b);
+        let r = parse(&b);
         assert!(
-            matches!(parse(&m), Err(FormatError::HeaderChecksum { .. })),
-            "byte {at}"
+            matches!(
+                r,
+                Err(FormatError::InvalidAttribute { .. })
+                    | Err(FormatError::ReservedNonZero { .. })
+            ),
+            "{what}: {r:?}"
         );
     }
-    // Chunk table: caught by parse, naming the section.
+}
+
+#[test]
+fn padding_must_be_zero() {
+    let b = tree_bytes(40, 8, false, 1);
+    let a = AlignedBytes::from_slice(&b);
+    let f = SplatFile::parse(a.bytes()).unwrap();
+    let n = f.nodes();
+    // Between two node blocks.
+    let i = (0..n.len() - 1)
+        .find(|&i| (n[i].splat_count as usize * (56 + f.attribute_stride())) % 64 != 0)
+        .expect("a node followed by padding");
+    let end = n[i].data_offset as usize + n[i].splat_count as usize * (56 + f.attribute_stride());
+    assert!(end < n[i + 1].data_offset as usize);
     let mut m = b.clone();
-    m[s[TABLE].offset as usize + 70] ^= 1;
+    m[end] = 1;
     assert!(matches!(
         parse(&m),
-        Err(FormatError::SectionChecksum { index: TABLE, .. })
+        Err(FormatError::ReservedNonZero { .. })
     ));
-    // Metadata (still valid UTF-8): parse succeeds, verify names the section.
+    // After the section table.
     let mut m = b.clone();
-    let at = s[META].offset as usize + 3;
-    m[at] = if m[at] == b'a' { b'b' } else { b'a' };
-    parse(&m).unwrap();
-    assert!(matches!(
-        parse_verify(&m),
-        Err(FormatError::SectionChecksum {
-            index: META,
-            name: "metadata",
-            ..
-        })
-    ));
-    // A vertex byte of each chunk, then a colour byte: verify names the chunk.
-    for (chunk, splat) in [(0usize, 0usize), (1, 7), (2, 11)] {
-        let mut m = b.clone();
-        m[s[VERTS].offset as usize + splat * 108 + 50] ^= 0x80;
-        parse(&m).unwrap();
-        match parse_verify(&m) {
-            Err(FormatError::ChunkChecksum { chunk: c, .. }) => assert_eq!(c, chunk),
-            other => panic!("{other:?}"),
-        }
-        let mut m = b.clone();
-        m[s[COLORS].offset as usize + splat * 36 + 2] ^= 0x01;
-        match parse_verify(&m) {
-            Err(FormatError::ChunkChecksum { chunk: c, .. }) => assert_eq!(c, chunk),
-            other => panic!("{other:?}"),
-        }
-    }
-}
-
-#[test]
-fn non_zero_reserved_fields_and_padding() {
-    let (b, s) = valid();
-    let table = s[TABLE].offset as usize;
-    let padding_before_colors = (s[VERTS].offset + s[VERTS].length) as usize;
-    assert!(
-        padding_before_colors < s[COLORS].offset as usize,
-        "the test file has padding"
-    );
-    let places = [
-        ("header 52", 52),
-        ("header 104", 104),
-        ("header 119", 119),
-        ("section reserved", entry(COLORS, 4)),
-        ("vertex section checksum", entry(VERTS, 24)),
-        ("chunk reserved0", table + 64 + 28),
-        ("chunk reserved1", table + 128 + 56),
-        ("padding between sections", padding_before_colors),
-    ];
-    for (what, at) in places {
-        let mut m = b.clone();
-        m[at] = 1;
-        reseal(&mut m);
-        assert!(
-            matches!(parse(&m), Err(FormatError::ReservedNonZero { .. })),
-            "{what}: {:?}",
-            parse(&m)
-        );
-    }
-    // Padding between the section table and the first section (3 sections: 224..256).
-    let dir = tempfile::tempdir().unwrap();
-    let mut m = small_file(dir.path(), ColorMode::None, 3, 2);
-    parse(&m).unwrap();
-    m[240] = 9;
-    reseal(&mut m);
-    assert!(
-        matches!(parse(&m), Err(FormatError::ReservedNonZero { .. })),
-        "{:?}",
-        parse(&m)
-    );
-    // An undefined flag bit.
-    let mut m = b.clone();
-    m[16] |= 0x80;
-    reseal(&mut m);
+    m[128 + 32 * f.sections().len()] = 1;
     assert!(matches!(
         parse(&m),
         Err(FormatError::ReservedNonZero { .. })
@@ -332,252 +546,12 @@ fn non_zero_reserved_fields_and_padding() {
 }
 
 #[test]
-fn inconsistent_header_and_sections() {
-    let (b, s) = valid();
-    let check = |edit: &dyn Fn(&mut Vec<u8>), ok: &dyn Fn(&FormatError) -> bool, what: &str| {
-        let mut m = b.clone();
-        edit(&mut m);
-        reseal(&mut m);
-        match parse(&m) {
-            Err(e) if ok(&e) => {}
-            other => panic!("{what}: {other:?}"),
-        }
-    };
-    check(
-        &|m| put_u32(m, 16, 3),
-        &|e| matches!(e, FormatError::InvalidHeader { field: "flags", .. }),
-        "both colour flags",
-    );
-    check(
-        &|m| put_u32(m, 16, 0),
-        &|e| matches!(e, FormatError::InvalidHeader { field: "flags", .. }),
-        "colours without flag",
-    );
-    check(
-        &|m| put_u32(m, 16, 1),
-        &|e| matches!(e, FormatError::SectionLength { index: COLORS, .. }),
-        "per-splat flag, per-vertex bytes",
-    );
-    check(
-        &|m| put_u32(m, entry(META, 0), 99),
-        &|e| matches!(e, FormatError::UnknownSection { kind: 99, .. }),
-        "unknown kind",
-    );
-    check(
-        &|m| put_u32(m, entry(COLORS, 0), 1),
-        &|e| {
-            matches!(
-                e,
-                FormatError::DuplicateSection {
-                    index: COLORS,
-                    name: "vertices"
-                }
-            )
-        },
-        "duplicate",
-    );
-    check(
-        &|m| put_u32(m, 20, 1000),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "section_count",
-                    ..
-                }
-            )
-        },
-        "section count",
-    );
-    check(
-        &|m| put_u32(m, 12, 136),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "header_bytes",
-                    ..
-                }
-            )
-        },
-        "header bytes",
-    );
-    check(
-        &|m| put_u64(m, 32, 13),
-        &|e| matches!(e, FormatError::SectionLength { index: VERTS, .. }),
-        "splat count",
-    );
-    check(
-        &|m| put_u64(m, 40, 4),
-        &|e| matches!(e, FormatError::SectionLength { index: TABLE, .. }),
-        "chunk count",
-    );
-    check(
-        &|m| put_u32(m, 48, 0),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "max_chunk_splats",
-                    ..
-                }
-            )
-        },
-        "max chunk 0",
-    );
-    check(
-        &|m| put_u32(m, 48, 4),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader { .. } | FormatError::InvalidChunk { .. }
-            )
-        },
-        "max chunk 4 < 5",
-    );
-    check(
-        &|m| m[56..64].copy_from_slice(&f64::NAN.to_le_bytes()),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "origin",
-                    ..
-                }
-            )
-        },
-        "origin NaN",
-    );
-    check(
-        &|m| m[92..96].copy_from_slice(&1e6f32.to_le_bytes()),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "bounds",
-                    ..
-                }
-            )
-        },
-        "bounds != union",
-    );
-    check(
-        &|m| m[80..84].copy_from_slice(&f32::INFINITY.to_le_bytes()),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "bounds",
-                    ..
-                }
-            )
-        },
-        "bounds inf",
-    );
-    // Chunk records.
-    let t = s[TABLE].offset as usize;
-    check(
-        &|m| put_u32(m, t + 64 + 12, 0),
-        &|e| matches!(e, FormatError::InvalidChunk { chunk: 1, .. }),
-        "empty chunk",
-    );
-    check(
-        &|m| put_u64(m, t + 64 + 32, 6),
-        &|e| matches!(e, FormatError::InvalidChunk { chunk: 1, .. }),
-        "first splat",
-    );
-    check(
-        &|m| {
-            let v = get_u64(m, t + 128 + 40);
-            put_u64(m, t + 128 + 40, v + 4)
-        },
-        &|e| matches!(e, FormatError::InvalidChunk { chunk: 2, .. }),
-        "vertex offset",
-    );
-    check(
-        &|m| m[t..t + 4].copy_from_slice(&f32::NAN.to_le_bytes()),
-        &|e| matches!(e, FormatError::InvalidChunk { chunk: 0, .. }),
-        "chunk bounds NaN",
-    );
-    check(
-        &|m| m[t + 16..t + 20].copy_from_slice(&(-1e30f32).to_le_bytes()),
-        &|e| matches!(e, FormatError::InvalidChunk { chunk: 0, .. }),
-        "chunk min > max",
-    );
-    check(
-        &|m| put_u32(m, t + 128 + 12, 1),
-        &|e| {
-            matches!(
-                e,
-                FormatError::InvalidHeader {
-                    field: "splat_count",
-                    ..
-                }
-            )
-        },
-        "chunks hold fewer splats",
-    );
-    check(
-        &|m| put_u32(m, t + 128 + 12, 3),
-        &|e| matches!(e, FormatError::InvalidChunk { chunk: 2, .. }),
-        "chunks hold more splats",
-    );
-    // Metadata that is not UTF-8.
-    let mo = s[META].offset as usize;
-    check(
-        &|m| m[mo + 1] = 0xFF,
-        &|e| matches!(e, FormatError::InvalidMetadata { .. }),
-        "metadata utf-8",
-    );
-}
-
-#[test]
-fn missing_sections() {
-    let (b, s) = valid();
-    // Drop the metadata section: one table entry fewer, everything moves up by 32 bytes... the
-    // first section is 64-aligned so it stays put; only the table shrinks.
-    let mut m = b[..(s[META].offset as usize)].to_vec();
-    let end = (s[TABLE].offset + s[TABLE].length) as usize;
-    m.truncate(end);
-    put_u32(&mut m, 20, 3);
-    m[entry(META, 0)..entry(META, 32)].fill(0);
-    put_u64(&mut m, 24, end as u64);
-    reseal(&mut m);
-    assert!(
-        matches!(
-            parse(&m),
-            Err(FormatError::MissingSection { name: "metadata" })
-        ),
-        "{:?}",
-        parse(&m)
-    );
-}
-
-#[test]
 fn misaligned_buffer() {
-    let (b, _) = valid();
-    let mut shifted = vec![0u8; 4];
-    shifted.extend_from_slice(&b);
-    let a = AlignedBytes::from_slice(&shifted);
-    assert!(matches!(
-        SplatFile::parse(&a.bytes()[4..]),
-        Err(FormatError::BufferMisaligned { align: 8, .. })
-    ));
-}
-
-#[test]
-fn errors_say_where() {
-    let (b, s) = valid();
-    let mut m = b.clone();
-    m[s[VERTS].offset as usize + 7 * 108] ^= 1;
-    let msg = parse_verify(&m).unwrap_err().to_string();
+    let b = valid();
+    let a = AlignedBytes::from_slice(&[&[0u8][..], &b].concat());
+    let r = SplatFile::parse(&a.bytes()[1..]);
     assert!(
-        msg.contains("chunk 1") && msg.contains("splats 5..10"),
-        "{msg}"
-    );
-    let msg = parse(&b[..200]).unwrap_err().to_string();
-    assert!(
-        msg.contains("section table") && msg.contains("200"),
-        "{msg}"
+        matches!(r, Err(FormatError::BufferMisaligned { .. })),
+        "{r:?}"
     );
 }

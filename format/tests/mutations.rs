@@ -2,8 +2,31 @@
 //! every single corrupted byte of a valid file is caught by parse or verify.
 
 mod common;
-use common::{Rng, reseal, small_file};
-use octasplat_format::{AlignedBytes, ColorMode, SplatFile};
+use common::{Rng, fix_header_checksum, section, tree_bytes};
+use octasplat_format::{AlignedBytes, SplatFile};
+
+/// Recompute every section checksum and the header checksum (as if a writer
+/// had produced the edited bytes), where the section table still makes sense.
+fn reseal(b: &mut [u8]) {
+    if b.len() < 128 {
+        return;
+    }
+    let count = u32::from_le_bytes(b[20..24].try_into().unwrap()) as usize;
+    if count > 16 || b.len() < 128 + 32 * count {
+        return;
+    }
+    for i in 0..count {
+        let e = 128 + 32 * i;
+        let kind = u32::from_le_bytes(b[e..e + 4].try_into().unwrap());
+        let off = u64::from_le_bytes(b[e + 8..e + 16].try_into().unwrap()) as usize;
+        let len = u64::from_le_bytes(b[e + 16..e + 24].try_into().unwrap()) as usize;
+        if kind != 2 && off.checked_add(len).is_some_and(|end| end <= b.len()) {
+            let sum = xxhash_rust::xxh3::xxh3_64(&b[off..off + len]);
+            b[e + 24..e + 32].copy_from_slice(&sum.to_le_bytes());
+        }
+    }
+    fix_header_checksum(b);
+}
 
 /// Parse (and, if that succeeds, verify and read everything through the
 /// accessors). Returns whether parse and verify both succeeded.
@@ -14,33 +37,27 @@ fn exercise(bytes: &[u8]) -> bool {
     };
     let verified = f.verify().is_ok();
     let mut sink = 0u64;
-    for i in 0..f.chunk_count() {
-        sink += f.chunk_vertices(i).len() as u64;
-        sink += f.chunk_colors(i).map_or(0, |c| c.len() as u64);
-        let c = f.chunks()[i];
-        let first = f.splat(c.first_splat);
-        let last = f.splat(c.first_splat + u64::from(c.splat_count) - 1);
-        assert!(
-            first
-                .positions
-                .iter()
-                .chain(&last.positions)
-                .flatten()
-                .all(|x| x.is_finite())
-        );
-        assert!(first.normals.iter().flatten().all(|x| x.is_finite()));
+    for i in 0..f.node_count() {
+        sink += f.node_attribute_bytes(i).len() as u64;
+        for s in f.node_splats(i) {
+            assert!(s.vertices().iter().flatten().all(|x| x.is_finite()) || !verified);
+            assert!(s.normals.iter().flatten().all(|x| x.is_finite()));
+            sink += 1;
+        }
+        for a in f.attributes() {
+            sink += f.splat_attribute(i, 0, a).len() as u64;
+        }
     }
-    sink += f.metadata().len() as u64 + f.chunk_table_bytes().len() as u64;
+    sink += f.metadata().len() as u64 + f.level_cut(0).len() as u64 + f.levels().len() as u64;
     std::hint::black_box(sink);
     verified
 }
 
 fn valid_files() -> Vec<Vec<u8>> {
-    let dir = tempfile::tempdir().unwrap();
     let files = vec![
-        small_file(dir.path(), ColorMode::PerVertex, 12, 5),
-        small_file(dir.path(), ColorMode::PerSplat, 9, 4),
-        small_file(dir.path(), ColorMode::None, 7, 3),
+        tree_bytes(30, 6, true, 1),
+        tree_bytes(9, 4, false, 2),
+        tree_bytes(3, 3, true, 3),
     ];
     for f in &files {
         assert!(exercise(f), "the base files are valid");
@@ -113,12 +130,14 @@ fn random_and_mutated_inputs_never_panic() {
                     m.drain(at..(at + n).min(m.len()));
                 }
             }
-            // Structural edits behind valid checksums: a header/table/chunk-table
+            // Structural edits behind valid checksums: a header/table/node-table
             // field overwritten with a random or boundary value, then resealed,
             // so the checks behind the checksums are exercised too.
             _ => {
-                let region = [0usize, 128, m.len() - 600][rng.below(3) as usize];
-                let at = (region + rng.below(600.min(m.len() - region) as u64) as usize) & !3;
+                let table = section(&m, 1).map_or(128, |t| t.0);
+                let region = [0usize, table, table][rng.below(3) as usize];
+                let span = 400.min(m.len() - region) as u64;
+                let at = (region + rng.below(span) as usize) & !3;
                 let v: u64 = [
                     0,
                     1,

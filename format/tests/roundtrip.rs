@@ -1,360 +1,262 @@
-//! Writer → reader round trips, determinism, writer input validation.
+//! Write → parse → verify → decode round trips, error bounds, determinism.
 
 mod common;
-use common::{Rng, angle_deg, colors_for, random_splat, write_random};
-use octasplat_format::mmap::MappedFile;
-use octasplat_format::{
-    AlignedBytes, ColorMode, FormatError, SPLAT_BYTES, Splat, SplatFile, SplatWriter, WriterOptions,
-};
+use common::*;
+use octasplat_format::{AlignedBytes, Splat, SplatFile, UpAxis, attr};
 use proptest::prelude::*;
 
-fn diag(b: ([f32; 3], [f32; 3])) -> f64 {
+fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f64 {
+    let d: f64 = (0..3).map(|i| f64::from(a[i]) * f64::from(b[i])).sum();
+    let la: f64 = (0..3).map(|i| f64::from(a[i]).powi(2)).sum::<f64>().sqrt();
+    let lb: f64 = (0..3).map(|i| f64::from(b[i]).powi(2)).sum::<f64>().sqrt();
+    (d / la / lb).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn dist(a: [f32; 3], b: [f32; 3]) -> f64 {
     (0..3)
-        .map(|a| (f64::from(b.1[a]) - f64::from(b.0[a])).powi(2))
+        .map(|i| (f64::from(a[i]) - f64::from(b[i])).powi(2))
         .sum::<f64>()
         .sqrt()
 }
 
-/// Check every splat of `file` against what was pushed; returns (max position
-/// error / model diagonal, max normal error in degrees).
-fn compare(file: &SplatFile, splats: &[Splat], colors: &[Vec<[u8; 4]>]) -> (f64, f64) {
-    assert_eq!(file.splat_count(), splats.len() as u64);
-    // Model bounds = bounds over all 9 vertices of every splat.
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for s in splats {
-        for p in s.positions {
-            for a in 0..3 {
-                lo[a] = lo[a].min(p[a]);
-                hi[a] = hi[a].max(p[a]);
-            }
-        }
-    }
-    if !splats.is_empty() {
-        assert_eq!(file.bounds(), (lo, hi));
-    }
-    let d = diag((lo, hi)).max(f64::MIN_POSITIVE);
-    let (mut pos_err, mut nrm_err) = (0.0f64, 0.0f64);
-    for (i, (s, c)) in splats.iter().zip(colors).enumerate() {
-        let got = file.splat(i as u64);
-        for v in 0..9 {
-            let e = (0..3)
-                .map(|a| (f64::from(got.positions[v][a]) - f64::from(s.positions[v][a])).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            pos_err = pos_err.max(e / d);
-            nrm_err = nrm_err.max(angle_deg(got.normals[v], s.normals[v].map(f64::from)));
-        }
-        match file.color_mode() {
-            ColorMode::None => assert_eq!(got.colors, None),
-            ColorMode::PerSplat => assert_eq!(got.colors, Some([c[0]; 9])),
-            ColorMode::PerVertex => assert_eq!(got.colors.unwrap().to_vec(), *c),
-        }
-    }
-    // Chunk structure: contiguous, bounds contain and are attained by their vertices.
-    let mut next = 0;
-    for (i, c) in file.chunks().iter().enumerate() {
-        assert_eq!(c.first_splat, next);
-        assert!(c.splat_count >= 1 && c.splat_count <= file.max_chunk_splats());
-        next += u64::from(c.splat_count);
-        let mut clo = [f32::INFINITY; 3];
-        let mut chi = [f32::NEG_INFINITY; 3];
-        for s in &splats[c.first_splat as usize..next as usize] {
-            for p in s.positions {
-                for a in 0..3 {
-                    clo[a] = clo[a].min(p[a]);
-                    chi[a] = chi[a].max(p[a]);
-                }
-            }
-        }
-        assert_eq!((c.bounds_min, c.bounds_max), (clo, chi), "chunk {i} bounds");
-        assert_eq!(
-            file.chunk_vertex_bytes(i).len(),
-            c.splat_count as usize * SPLAT_BYTES
-        );
-        assert_eq!(file.chunk_vertices(i).len(), c.splat_count as usize * 9);
-    }
-    assert_eq!(next, file.splat_count());
-    (pos_err, nrm_err)
+/// Worst errors of the decoded file against the written splats:
+/// (vertex error / model diagonal, vertex error / splat radius, normal degrees).
+/// The splat indices of file node `i`, found by level and first centre.
+fn node_indices<'h>(
+    file: &SplatFile,
+    i: usize,
+    splats: &[Splat],
+    held: &'h [(u8, Vec<usize>)],
+) -> &'h [usize] {
+    let n = file.nodes()[i];
+    let first = file.node_splats(i).next().unwrap();
+    &held
+        .iter()
+        .find(|(l, h)| {
+            *l == n.level
+                && h.len() == n.splat_count as usize
+                && dist(splats[h[0]].centre, first.centre) < 1e-3
+        })
+        .expect("node found")
+        .1
 }
 
-fn mode_strategy() -> impl Strategy<Value = ColorMode> {
-    prop_oneof![
-        Just(ColorMode::None),
-        Just(ColorMode::PerSplat),
-        Just(ColorMode::PerVertex)
-    ]
+fn errors(file: &SplatFile, splats: &[Splat], held: &[(u8, Vec<usize>)]) -> (f64, f64, f64) {
+    let (lo, hi) = file.bounds();
+    let diag = dist(lo, hi);
+    // Writer order → file order: match nodes by their first splat's bytes.
+    let mut worst = (0f64, 0f64, 0f64);
+    let mut seen = 0;
+    for i in 0..file.node_count() {
+        let decoded: Vec<Splat> = file.node_splats(i).collect();
+        let idx = node_indices(file, i, splats, held);
+        for (d, &k) in decoded.iter().zip(idx) {
+            let s = &splats[k];
+            let r = f64::from(s.radius());
+            for (a, b) in s.vertices().iter().zip(d.vertices()) {
+                let e = dist(*a, b);
+                worst.0 = worst.0.max(e / diag);
+                worst.1 = worst.1.max(e / r);
+            }
+            for (a, b) in s.normals.iter().zip(d.normals) {
+                worst.2 = worst.2.max(angle_deg(*a, b));
+            }
+            seen += 1;
+        }
+    }
+    assert_eq!(seen as u64, file.splat_count());
+    worst
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
-    #[test]
-    fn round_trip(
-        seed in any::<u64>(),
-        n in 0usize..600,
-        chunk_size in 1u32..200,
-        mode in mode_strategy(),
-        half in prop_oneof![Just(1e-3f64), Just(1.0), Just(500.0)],
-        radius_frac in 1e-4f64..0.2,
-        origin in prop::array::uniform3(-1e7f64..1e7),
-    ) {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("rt.osplat");
-        let mut rng = Rng(seed);
-        let options = WriterOptions { chunk_size, origin, color_mode: mode };
-        let mut w = SplatWriter::create(&path, options).unwrap();
-        let mut splats = Vec::new();
-        let mut colors = Vec::new();
-        for _ in 0..n {
-            let s = random_splat(&mut rng, half, half * radius_frac);
-            let c = colors_for(&mut rng, mode);
-            w.push(&s, &c).unwrap();
-            splats.push(s);
-            colors.push(c);
+#[test]
+fn decoded_splats_meet_the_error_bounds() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("e.osplat");
+    let mut rng = Rng(7);
+    // 20 000 splats of radius ~1/100 of a unit cube: like a 10⁴-point scan.
+    let splats: Vec<Splat> = (0..20_000)
+        .map(|_| random_splat(&mut rng, 0.5, 0.005))
+        .collect();
+    let (summary, held) = write_tree(&path, &splats, 2048, true, [0.0; 3]);
+    let bytes = AlignedBytes::read(&path).unwrap();
+    let file = SplatFile::parse(bytes.bytes()).unwrap();
+    file.verify().unwrap();
+    assert_eq!(summary.splat_count, file.splat_count());
+    let (vd, vr, nd) = errors(&file, &splats, &held);
+    println!(
+        "worst vertex error: {vd:.3e} of the diagonal, {vr:.3e} of the radius; normal {nd:.4}°"
+    );
+    assert!(
+        vd <= 1e-5,
+        "vertex error {vd:e} of the bounding-box diagonal"
+    );
+    assert!(vr <= 0.01, "vertex error {vr:e} of the splat radius");
+    assert!(nd <= 0.5, "normal error {nd}°");
+}
+
+#[test]
+fn attributes_and_header_fields_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("a.osplat");
+    let mut rng = Rng(3);
+    let splats: Vec<Splat> = (0..700)
+        .map(|_| random_splat(&mut rng, 1.0, 0.02))
+        .collect();
+    let origin = [515_000.25, 4_200_000.5, -12.0];
+    let (_, held) = write_tree(&path, &splats, 100, true, origin);
+    let bytes = AlignedBytes::read(&path).unwrap();
+    let file = SplatFile::parse(bytes.bytes()).unwrap();
+    file.verify().unwrap();
+    assert_eq!(file.origin(), origin);
+    assert_eq!(file.up_axis(), UpAxis::PosZ);
+    assert_eq!(file.version(), (2, 0));
+    assert_eq!(file.attribute_stride(), 8);
+    let names: Vec<&str> = file.attributes().iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["rgba8", "intensity", "classification", "return_number"]
+    );
+    assert!(file.metadata().contains("format tests"));
+    let rgba = file.attribute(attr::RGBA8).unwrap().clone();
+    let int = file.attribute(attr::INTENSITY).unwrap().clone();
+    for i in 0..file.node_count() {
+        let idx = node_indices(&file, i, &splats, &held);
+        for (j, &k) in idx.iter().enumerate() {
+            let rec = lidar_record(k);
+            assert_eq!(file.splat_attribute(i, j, &rgba), &rec[0..4]);
+            assert_eq!(file.splat_attribute(i, j, &int), &rec[4..6]);
         }
-        let meta = format!(r#"{{"seed":{seed},"n":{n}}}"#);
-        let summary = w.finish(&meta).unwrap();
-        prop_assert_eq!(summary.splat_count, n as u64);
-        prop_assert_eq!(summary.chunk_count, (n as u64).div_ceil(u64::from(chunk_size)));
-        let map = MappedFile::open(&path).unwrap();
-        prop_assert_eq!(summary.file_bytes, map.bytes().len() as u64);
-        let file = SplatFile::parse(map.bytes()).unwrap();
-        file.verify().unwrap();
-        prop_assert_eq!(file.version(), (1, 0));
-        prop_assert_eq!(file.metadata(), meta.as_str());
-        prop_assert_eq!(file.origin(), origin);
-        prop_assert_eq!(file.color_mode(), mode);
-        prop_assert_eq!(file.chunk_count() as u64, summary.chunk_count);
-        let (pos, nrm) = compare(&file, &splats, &colors);
-        prop_assert!(pos <= 1e-5, "position error {} of the diagonal", pos);
-        prop_assert!(nrm <= 0.5, "normal error {}°", nrm);
     }
 }
 
 #[test]
-fn position_error_far_below_bound_on_large_chunks() {
-    // One chunk spanning the whole model: the worst case for quantization.
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("big-chunk.osplat");
-    let options = WriterOptions {
-        chunk_size: 100_000,
-        ..Default::default()
-    };
-    let (splats, colors) = write_random(&path, 3, 20_000, options, "{}");
-    let bytes = AlignedBytes::read(&path).unwrap();
-    let file = SplatFile::parse(bytes.bytes()).unwrap();
-    assert_eq!(file.chunk_count(), 1);
-    let (pos, nrm) = compare(&file, &splats, &colors);
-    eprintln!("single chunk: position error {pos:.3e} of the diagonal, normal {nrm:.5}°");
-    // 21 bits over the model extent: half a step is 2.4e-7 of an axis extent.
-    assert!(pos <= 1e-5);
-    assert!(pos <= 5e-7, "{pos}");
-    assert!(nrm <= 0.5);
+fn tree_is_root_first_breadth_first_with_levels_and_cuts() {
+    let bytes = tree_bytes(1000, 64, false, 11);
+    let aligned = AlignedBytes::from_slice(&bytes);
+    let file = SplatFile::parse(aligned.bytes()).unwrap();
+    // 16 leaves → 4 → 1: three levels, 21 nodes.
+    assert_eq!(file.node_count(), 21);
+    assert_eq!(file.level_count(), 3);
+    let nodes = file.nodes();
+    assert_eq!(nodes[0].level, 2);
+    assert!(
+        nodes.windows(2).all(|w| w[0].level >= w[1].level),
+        "breadth first"
+    );
+    assert!(
+        nodes
+            .windows(2)
+            .all(|w| w[0].data_offset < w[1].data_offset)
+    );
+    let levels = file.levels();
+    assert_eq!(
+        levels.iter().map(|l| l.nodes).collect::<Vec<_>>(),
+        [16, 4, 1]
+    );
+    assert_eq!(levels[0].splats, 1000);
+    assert_eq!(file.level_cut(0).len(), 16);
+    assert_eq!(file.level_cut(1).len(), 4);
+    assert_eq!(file.level_cut(2), [0]);
+    assert_eq!(file.level_cut(9), [0]);
+    // Every cut covers each leaf exactly once.
+    let parents = file.parents();
+    for l in 0..3 {
+        let cut = file.level_cut(l);
+        for leaf in file.level_cut(0) {
+            let mut n = Some(leaf as u32);
+            let mut hits = 0;
+            while let Some(i) = n {
+                hits += cut.contains(&(i as usize)) as usize;
+                n = parents[i as usize];
+            }
+            assert_eq!(hits, 1, "level {l}, leaf {leaf}");
+        }
+    }
+    // The root's data come right after the node table: a prefix is the coarse model.
+    let root_end = nodes[0].data_offset as usize + nodes[0].splat_count as usize * 56;
+    assert!(root_end < bytes.len() / 2);
 }
 
 #[test]
 fn identical_input_gives_identical_bytes() {
-    let dir = tempfile::tempdir().unwrap();
-    for mode in [ColorMode::None, ColorMode::PerSplat, ColorMode::PerVertex] {
-        let a = dir.path().join("a.osplat");
-        let b = dir.path().join("b.osplat");
-        let options = WriterOptions {
-            chunk_size: 37,
-            origin: [1.0, 2.0, 3.0],
-            color_mode: mode,
-        };
-        write_random(&a, 11, 500, options.clone(), r#"{"x":1}"#);
-        write_random(&b, 11, 500, options.clone(), r#"{"x":1}"#);
-        let (ba, bb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
-        assert_eq!(ba, bb, "{mode:?}");
-        // And a different input does change them.
-        write_random(&b, 12, 500, options, r#"{"x":1}"#);
-        assert_ne!(ba, std::fs::read(&b).unwrap());
-    }
+    assert_eq!(tree_bytes(500, 50, true, 5), tree_bytes(500, 50, true, 5));
+    assert_ne!(tree_bytes(500, 50, true, 5), tree_bytes(500, 50, true, 6));
 }
 
 #[test]
-fn empty_file_round_trips() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("empty.osplat");
-    let w = SplatWriter::create(&path, WriterOptions::default()).unwrap();
-    let s = w.finish("{}").unwrap();
-    assert_eq!((s.splat_count, s.chunk_count), (0, 0));
-    let bytes = AlignedBytes::read(&path).unwrap();
-    let f = SplatFile::parse(bytes.bytes()).unwrap();
-    f.verify().unwrap();
-    assert_eq!(f.splat_count(), 0);
-    assert_eq!(f.chunk_count(), 0);
-    assert_eq!(f.bounds(), ([0.0; 3], [0.0; 3]));
-}
-
-#[test]
-fn bad_splats_are_rejected_and_never_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("bad.osplat");
-    let mut rng = Rng(5);
-    let options = WriterOptions {
-        chunk_size: 4,
-        color_mode: ColorMode::PerSplat,
-        ..Default::default()
+fn flat_splat_decodes_exactly_flat() {
+    let s = Splat {
+        centre: [0.1, 0.2, 0.3],
+        frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        omega: [0.01; 4],
+        lift: [0.0; 8],
+        normals: [[0.0, 0.0, 1.0]; 9],
     };
-    let mut w = SplatWriter::create(&path, options).unwrap();
-    let good = random_splat(&mut rng, 1.0, 0.01);
-    w.push(&good, &[[1, 2, 3, 4]]).unwrap();
-    for (v, value) in [(0, f32::NAN), (3, f32::INFINITY), (8, f32::NEG_INFINITY)] {
-        let mut s = good;
-        s.positions[v][1] = value;
-        match w.push(&s, &[[0; 4]]) {
-            Err(FormatError::NonFinite {
-                splat: 1,
-                vertex,
-                what: "position",
-                ..
-            }) => {
-                assert_eq!(vertex, v)
-            }
-            other => panic!("{other:?}"),
-        }
-        let mut s = good;
-        s.normals[v][2] = value;
-        assert!(matches!(
-            w.push(&s, &[[0; 4]]),
-            Err(FormatError::NonFinite { what: "normal", .. })
-        ));
-    }
-    let mut s = good;
-    s.normals[4] = [0.0; 3];
-    assert!(matches!(
-        w.push(&s, &[[0; 4]]),
-        Err(FormatError::ZeroNormal { vertex: 4, .. })
-    ));
-    assert!(matches!(
-        w.push(&good, &[]),
-        Err(FormatError::ColorCount {
-            expected: 1,
-            got: 0,
-            ..
-        })
-    ));
-    // Extent overflowing f32.
-    let mut far = good;
-    far.positions[0] = [3e38, 0.0, 0.0];
-    let mut w2far = far;
-    w2far.positions[1] = [-3e38, 0.0, 0.0];
-    assert!(matches!(
-        w.push(&w2far, &[[0; 4]]),
-        Err(FormatError::BoundsOverflow { .. })
-    ));
-    // Metadata must be a JSON object.
-    w.push(&good, &[[5, 6, 7, 8]]).unwrap();
-    assert_eq!(w.splat_count(), 2);
-    let err = SplatWriter::create(
-        &path,
-        WriterOptions {
-            chunk_size: 0,
-            ..Default::default()
-        },
-    );
-    assert!(matches!(err, Err(FormatError::InvalidOptions { .. })));
-    let err = SplatWriter::create(
-        &path,
-        WriterOptions {
-            origin: [f64::NAN, 0.0, 0.0],
-            ..Default::default()
-        },
-    );
-    assert!(matches!(err, Err(FormatError::InvalidOptions { .. })));
-    assert!(!path.exists());
-    // The rejected splats left no trace: only the two good ones are in the file.
-    let s = w.finish(r#"{"ok":true}"#).unwrap();
-    assert_eq!(s.splat_count, 2);
-    let bytes = AlignedBytes::read(&path).unwrap();
-    let f = SplatFile::parse(bytes.bytes()).unwrap();
-    f.verify().unwrap();
-    assert_eq!(f.splat(1).colors, Some([[5, 6, 7, 8]; 9]));
+    let r = octasplat_format::SplatRecord::encode(&s, [0.0; 3], [1.0; 3]);
+    let d = r.decode([0.0; 3], [1.0; 3]);
+    assert_eq!(d.lift, [0.0; 8]);
+    assert_eq!(d.normals, [[0.0, 0.0, 1.0]; 9]);
+    assert_eq!(d.frame, s.frame);
 }
 
 #[test]
-fn invalid_metadata_is_rejected_without_output() {
+fn writer_refuses_what_it_cannot_encode() {
+    use octasplat_format::{FormatError, SplatWriter, WriterOptions};
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("m.osplat");
-    for bad in ["", "[1,2]", "{", "\"text\""] {
-        let w = SplatWriter::create(&path, WriterOptions::default()).unwrap();
-        assert!(
-            matches!(w.finish(bad), Err(FormatError::InvalidMetadata { .. })),
-            "{bad:?}"
-        );
-        assert!(!path.exists());
-    }
-    // Nothing left behind in the directory either.
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
-}
-
-#[test]
-fn dropped_writer_leaves_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("dropped.osplat");
-    std::fs::write(&path, b"previous contents").unwrap();
-    {
-        let mut rng = Rng(1);
-        let options = WriterOptions {
-            chunk_size: 2,
-            color_mode: ColorMode::PerVertex,
-            ..Default::default()
-        };
-        let mut w = SplatWriter::create(&path, options).unwrap();
-        for _ in 0..10 {
-            w.push(&random_splat(&mut rng, 1.0, 0.1), &[[9; 4]; 9])
-                .unwrap();
-        }
-        // Dropped here, as if the bake were interrupted.
-    }
-    // The previous file is untouched and no temporary file remains.
-    assert_eq!(std::fs::read(&path).unwrap(), b"previous contents");
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
-}
-
-#[test]
-fn writer_errors_name_the_path() {
-    let err = SplatWriter::create(
-        std::path::Path::new("/nonexistent-dir/x.osplat"),
-        WriterOptions::default(),
-    )
-    .err()
-    .unwrap();
+    let path = dir.path().join("x.osplat");
+    let mut rng = Rng(1);
+    let good = random_splat(&mut rng, 1.0, 0.02);
+    let mut w = SplatWriter::create(&path, WriterOptions::default()).unwrap();
+    let mut nan = good;
+    nan.centre[1] = f32::NAN;
+    assert!(matches!(
+        w.add_node(0, 1.0, &[nan], &[], &[]),
+        Err(FormatError::InvalidSplat { .. })
+    ));
+    let mut away = good;
+    away.normals[3] = away.frame[2].map(|c| -c);
+    assert!(matches!(
+        w.add_node(0, 1.0, &[away], &[], &[]),
+        Err(FormatError::InvalidSplat { .. })
+    ));
+    assert!(w.add_node(0, 1.0, &[], &[], &[]).is_err(), "empty node");
+    let a = w.add_node(0, 1.0, &[good], &[], &[]).unwrap();
     assert!(
-        err.to_string().contains("/nonexistent-dir/x.osplat"),
+        w.add_node(0, 2.0, &[good], &[], &[a]).is_err(),
+        "child level not below"
+    );
+    let b = w.add_node(0, 1.0, &[good], &[], &[]).unwrap();
+    // Two roots.
+    let err = w.finish().unwrap_err();
+    assert!(
+        err.to_string().contains("2 nodes without a parent"),
         "{err}"
     );
+    assert!(!path.exists(), "no output after a failed write");
+    let _ = b;
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no temporary files left"
+    );
 }
 
-#[test]
-fn accessors_agree_with_the_raw_layout() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("acc.osplat");
-    let options = WriterOptions {
-        chunk_size: 10,
-        color_mode: ColorMode::PerSplat,
-        ..Default::default()
-    };
-    write_random(&path, 9, 35, options, "{}");
-    let map = MappedFile::open(&path).unwrap();
-    let f = SplatFile::parse(map.bytes()).unwrap();
-    assert_eq!(f.chunk_count(), 4);
-    assert_eq!(f.chunk_table_bytes().len(), 4 * 64);
-    assert_eq!(
-        bytemuck::cast_slice::<_, u8>(f.chunks()),
-        f.chunk_table_bytes()
-    );
-    for (i, c) in f.chunks().iter().enumerate() {
-        let off = c.vertex_offset as usize;
-        assert_eq!(
-            &map.bytes()[off..off + c.splat_count as usize * SPLAT_BYTES],
-            f.chunk_vertex_bytes(i)
-        );
-        assert_eq!(f.chunk_colors(i).unwrap().len(), c.splat_count as usize);
-        assert_eq!(f.chunk_of_splat(c.first_splat), Some(i));
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+    #[test]
+    fn round_trip(n in 1usize..400, leaf in 1usize..120, attrs: bool, seed: u64) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.osplat");
+        let mut rng = Rng(seed);
+        let splats: Vec<Splat> = (0..n).map(|_| random_splat(&mut rng, 10.0, 0.3)).collect();
+        let (summary, held) = write_tree(&path, &splats, leaf, attrs, [0.5, 0.25, 0.125]);
+        let bytes = AlignedBytes::read(&path).unwrap();
+        let file = SplatFile::parse(bytes.bytes()).unwrap();
+        file.verify().unwrap();
+        prop_assert_eq!(file.file_len(), summary.file_len);
+        prop_assert_eq!(file.node_count() as u32, summary.node_count);
+        let (_, vr, nd) = errors(&file, &splats, &held);
+        prop_assert!(vr <= 0.01, "vertex error {} of the radius", vr);
+        prop_assert!(nd <= 0.5, "normal error {}", nd);
     }
-    assert_eq!(f.chunk_of_splat(35), None);
-    assert_eq!(f.chunks()[3].splat_count, 5);
 }

@@ -1,8 +1,9 @@
 //! Shared helpers of the format integration tests.
 #![allow(dead_code)]
 
-use octasplat_format::spec::{HEADER_BYTES, SECTION_ENTRY_BYTES, header_checksum};
-use octasplat_format::{ColorMode, Splat, SplatWriter, WriterOptions};
+use octasplat_format::{
+    AttrType, AttributeDesc, NodeId, Splat, SplatWriter, UpAxis, WriteSummary, WriterOptions, attr,
+};
 use std::path::Path;
 
 /// SplitMix64: a small deterministic generator for test data.
@@ -42,20 +43,21 @@ impl Rng {
     }
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
 }
-fn normalize(a: [f64; 3]) -> [f64; 3] {
+pub fn normalize(a: [f64; 3]) -> [f64; 3] {
     let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     a.map(|c| c / l)
 }
 
-/// A plausible curved octagon: centre in `[-half, half]^3`, radius `r`,
-/// ring bent along the normal, normals tilted outwards.
+/// A plausible curved octagon: centre in `[-half, half]^3`, extents around
+/// `r` (0.25r..3r, uneven as at scan borders), ring bent along the normal by a
+/// random quadratic, vertex normals the quadratic's normals.
 pub fn random_splat(rng: &mut Rng, half: f64, r: f64) -> Splat {
     let c = [0; 3].map(|_| rng.range(-half, half));
     let n = rng.unit();
@@ -64,120 +66,185 @@ pub fn random_splat(rng: &mut Rng, half: f64, r: f64) -> Splat {
     } else {
         [0.0, 1.0, 0.0]
     };
-    let u = normalize(cross(n, helper));
-    let v = cross(n, u);
-    let mut s = Splat::default();
-    let bend = rng.range(-0.3, 0.3);
-    s.positions[0] = c.map(|x| x as f32);
-    s.normals[0] = n.map(|x| x as f32);
-    for k in 0..8 {
-        let t = k as f64 * std::f64::consts::TAU / 8.0;
-        let (ct, st) = (t.cos(), t.sin());
-        let d = [0, 1, 2].map(|a| ct * u[a] + st * v[a]);
-        let p = [0, 1, 2].map(|a| c[a] + r * d[a] + bend * r * n[a]);
-        let nn = normalize([0, 1, 2].map(|a| n[a] - 2.0 * bend * d[a]));
-        s.positions[k + 1] = p.map(|x| x as f32);
-        s.normals[k + 1] = nn.map(|x| x as f32);
-    }
-    s
-}
-
-pub fn colors_for(rng: &mut Rng, mode: ColorMode) -> Vec<[u8; 4]> {
-    (0..mode.colors_per_splat())
-        .map(|_| rng.next_u64().to_le_bytes()[..4].try_into().unwrap())
-        .collect()
-}
-
-/// Write `n` random splats to `path`; returns the splats and colours pushed.
-pub fn write_random(
-    path: &Path,
-    seed: u64,
-    n: usize,
-    options: WriterOptions,
-    metadata: &str,
-) -> (Vec<Splat>, Vec<Vec<[u8; 4]>>) {
-    let mut rng = Rng(seed);
-    let mode = options.color_mode;
-    let mut w = SplatWriter::create(path, options).unwrap();
-    let mut splats = Vec::new();
-    let mut colors = Vec::new();
-    for _ in 0..n {
-        let s = random_splat(&mut rng, 1.0, 0.01);
-        let c = colors_for(&mut rng, mode);
-        w.push(&s, &c).unwrap();
-        splats.push(s);
-        colors.push(c);
-    }
-    w.finish(metadata).unwrap();
-    (splats, colors)
-}
-
-/// A small valid file (a few chunks, per-vertex colour) as bytes.
-pub fn small_file(dir: &Path, mode: ColorMode, n: usize, chunk_size: u32) -> Vec<u8> {
-    let path = dir.join("small.osplat");
-    let options = WriterOptions {
-        chunk_size,
-        origin: [1000.5, -20.25, 3.0],
-        color_mode: mode,
+    let k1 = normalize(cross(helper, n));
+    let k2 = cross(n, k1);
+    let omega = [0; 4].map(|_| (r * rng.range(0.25, 3.0)) as f32);
+    // Height field z = a x² + b xy + c y² (curvatures up to ~1/r).
+    let (a, b, cc) = (
+        rng.range(-0.4, 0.4) / r,
+        rng.range(-0.4, 0.4) / r,
+        rng.range(-0.4, 0.4) / r,
+    );
+    let ring = octasplat_format::ring(omega);
+    let wmax = omega.iter().fold(0f32, |m, &w| m.max(w)) as f64;
+    let mut lift = [0f32; 8];
+    let mut normals = [[0f32; 3]; 9];
+    let normal_at = |x: f64, y: f64| {
+        let (gx, gy) = (2.0 * a * x + b * y, b * x + 2.0 * cc * y);
+        normalize([0, 1, 2].map(|i| -gx * k1[i] - gy * k2[i] + n[i])).map(|v| v as f32)
     };
-    write_random(&path, 7, n, options, r#"{"tool":"test","n":3}"#);
+    normals[0] = normal_at(0.0, 0.0);
+    for (i, p) in ring.iter().enumerate() {
+        let (x, y) = (f64::from(p[0]), f64::from(p[1]));
+        let z = (a * x * x + b * x * y + cc * y * y).clamp(-1.7 * wmax, 1.7 * wmax);
+        lift[i] = z as f32;
+        normals[i + 1] = normal_at(x, y);
+    }
+    Splat {
+        centre: c.map(|x| x as f32),
+        frame: [k1, k2, n].map(|v| v.map(|x| x as f32)),
+        omega,
+        lift,
+        normals,
+    }
+}
+
+/// The attributes the tests write: colour and the three lidar attributes.
+pub fn lidar_attributes() -> Vec<AttributeDesc> {
+    vec![
+        AttributeDesc {
+            name: attr::RGBA8.into(),
+            ty: AttrType::U8,
+            count: 4,
+        },
+        AttributeDesc {
+            name: attr::INTENSITY.into(),
+            ty: AttrType::U16,
+            count: 1,
+        },
+        AttributeDesc {
+            name: attr::CLASSIFICATION.into(),
+            ty: AttrType::U8,
+            count: 1,
+        },
+        AttributeDesc {
+            name: attr::RETURN_NUMBER.into(),
+            ty: AttrType::U8,
+            count: 1,
+        },
+    ]
+}
+
+/// Attribute record of splat `i` for [`lidar_attributes`] (stride 8):
+/// rgba8 at 0, intensity at 4, classification at 6, return number at 7.
+pub fn lidar_record(i: usize) -> [u8; 8] {
+    let int = (i as u16).wrapping_mul(977);
+    [
+        (i * 7) as u8,
+        (i * 13) as u8,
+        (i * 29) as u8,
+        255,
+        int.to_le_bytes()[0],
+        int.to_le_bytes()[1],
+        (i % 19) as u8,
+        1 + (i % 5) as u8,
+    ]
+}
+
+/// A test hierarchy over `splats`: leaves of `leaf` consecutive splats
+/// (level 0), parents of up to 4 children holding every 4th splat of their
+/// children (level + 1), up to one root. Returns, per written node in the
+/// writer's order, its level and the splat indices it holds.
+pub fn write_tree(
+    path: &Path,
+    splats: &[Splat],
+    leaf: usize,
+    attributes: bool,
+    origin: [f64; 3],
+) -> (WriteSummary, Vec<(u8, Vec<usize>)>) {
+    let options = WriterOptions {
+        origin,
+        up_axis: UpAxis::PosZ,
+        attributes: if attributes {
+            lidar_attributes()
+        } else {
+            vec![]
+        },
+        metadata: r#"{"tool":"format tests"}"#.into(),
+    };
+    let mut w = SplatWriter::create(path, options).unwrap();
+    let mut held = Vec::new();
+    let mut add = |w: &mut SplatWriter, level: u8, idx: Vec<usize>, children: &[NodeId]| {
+        let s: Vec<Splat> = idx.iter().map(|&i| splats[i]).collect();
+        let a: Vec<u8> = if attributes {
+            idx.iter().flat_map(|&i| lidar_record(i)).collect()
+        } else {
+            vec![]
+        };
+        let id = w
+            .add_node(level, 0.01 * (1 << level) as f32, &s, &a, children)
+            .unwrap();
+        held.push((level, idx));
+        id
+    };
+    let mut current: Vec<(NodeId, Vec<usize>)> = Vec::new();
+    for start in (0..splats.len()).step_by(leaf) {
+        let idx: Vec<usize> = (start..(start + leaf).min(splats.len())).collect();
+        let id = add(&mut w, 0, idx.clone(), &[]);
+        current.push((id, idx));
+    }
+    let mut level = 0u8;
+    while current.len() > 1 {
+        level += 1;
+        let mut next = Vec::new();
+        for group in current.chunks(4) {
+            let ids: Vec<NodeId> = group.iter().map(|g| g.0).collect();
+            let idx: Vec<usize> = group
+                .iter()
+                .flat_map(|g| g.1.iter().copied())
+                .step_by(4)
+                .collect();
+            let id = add(&mut w, level, idx.clone(), &ids);
+            next.push((id, idx));
+        }
+        current = next;
+    }
+    (w.finish().unwrap(), held)
+}
+
+/// Random splats, written as a tree; returns the file bytes.
+pub fn tree_bytes(n: usize, leaf: usize, attributes: bool, seed: u64) -> Vec<u8> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.osplat");
+    let mut rng = Rng(seed);
+    let splats: Vec<Splat> = (0..n).map(|_| random_splat(&mut rng, 1.0, 0.02)).collect();
+    write_tree(&path, &splats, leaf, attributes, [1000.0, -2000.0, 5.0]);
     std::fs::read(&path).unwrap()
 }
 
-pub fn section_count(b: &[u8]) -> usize {
-    u32::from_le_bytes(b[20..24].try_into().unwrap()) as usize
+/// Recompute the header checksum after editing header or section-table bytes.
+pub fn fix_header_checksum(b: &mut [u8]) {
+    let count = u32::from_le_bytes(b[20..24].try_into().unwrap()) as usize;
+    let end = 128 + 32 * count;
+    let sum = octasplat_format::spec::header_checksum(b, end);
+    b[120..128].copy_from_slice(&sum.to_le_bytes());
 }
 
-/// Byte offset of section entry `i`'s field at `field` (0 kind, 8 offset, 16 length, 24 checksum).
-pub fn entry(i: usize, field: usize) -> usize {
-    HEADER_BYTES + i * SECTION_ENTRY_BYTES + field
-}
-
-pub fn get_u64(b: &[u8], o: usize) -> u64 {
-    u64::from_le_bytes(b[o..o + 8].try_into().unwrap())
-}
-pub fn put_u64(b: &mut [u8], o: usize, v: u64) {
-    b[o..o + 8].copy_from_slice(&v.to_le_bytes());
-}
-pub fn put_u32(b: &mut [u8], o: usize, v: u32) {
-    b[o..o + 4].copy_from_slice(&v.to_le_bytes());
-}
-
-/// Recompute the checksums that cover structure (chunk table, metadata, header)
-/// after a deliberate edit, so a test reaches the check behind them. Chunk data
-/// checksums are left alone. Does nothing if the table does not fit.
-pub fn reseal(b: &mut [u8]) {
-    if b.len() < HEADER_BYTES {
-        return;
-    }
-    let n = section_count(b).min(256);
-    let hb = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
-    let table_end = hb.saturating_add(n * SECTION_ENTRY_BYTES);
-    if hb < HEADER_BYTES || table_end > b.len() {
-        return;
-    }
-    for i in 0..n {
-        let o = hb + i * SECTION_ENTRY_BYTES;
-        let kind = u32::from_le_bytes(b[o..o + 4].try_into().unwrap());
-        if kind == 3 || kind == 4 {
-            let off = get_u64(b, o + 8) as usize;
-            let len = get_u64(b, o + 16) as usize;
-            if let Some(end) = off.checked_add(len).filter(|&e| e <= b.len()) {
-                let sum = xxhash_rust::xxh3::xxh3_64(&b[off..end]);
-                put_u64(b, o + 24, sum);
-            }
+/// Recompute the node table's section checksum (and then the header's) after editing it.
+pub fn fix_node_table_checksum(b: &mut [u8]) {
+    let count = u32::from_le_bytes(b[20..24].try_into().unwrap()) as usize;
+    for i in 0..count {
+        let e = 128 + 32 * i;
+        if u32::from_le_bytes(b[e..e + 4].try_into().unwrap()) == 1 {
+            let off = u64::from_le_bytes(b[e + 8..e + 16].try_into().unwrap()) as usize;
+            let len = u64::from_le_bytes(b[e + 16..e + 24].try_into().unwrap()) as usize;
+            let sum = xxhash_rust::xxh3::xxh3_64(&b[off..off + len]);
+            b[e + 24..e + 32].copy_from_slice(&sum.to_le_bytes());
         }
     }
-    let sum = header_checksum(b, table_end);
-    put_u64(b, 120, sum);
+    fix_header_checksum(b);
 }
 
-pub fn angle_deg(a: [f32; 3], b: [f64; 3]) -> f64 {
-    let la = a.iter().map(|&x| f64::from(x).powi(2)).sum::<f64>().sqrt();
-    let lb = b.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let d = (0..3).map(|i| f64::from(a[i]) * b[i]).sum::<f64>() / (la * lb);
-    // acos is ill-conditioned near 1: use atan2(|a×b|, a·b).
-    let c = cross(a.map(f64::from), b);
-    let cl = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt() / (la * lb);
-    cl.atan2(d).to_degrees()
+/// Byte offset of section `kind`'s entry data: (offset, length).
+pub fn section(b: &[u8], kind: u32) -> Option<(usize, usize)> {
+    let count = u32::from_le_bytes(b[20..24].try_into().unwrap()) as usize;
+    (0..count).find_map(|i| {
+        let e = 128 + 32 * i;
+        (u32::from_le_bytes(b[e..e + 4].try_into().unwrap()) == kind).then(|| {
+            (
+                u64::from_le_bytes(b[e + 8..e + 16].try_into().unwrap()) as usize,
+                u64::from_le_bytes(b[e + 16..e + 24].try_into().unwrap()) as usize,
+            )
+        })
+    })
 }
