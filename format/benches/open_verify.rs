@@ -9,7 +9,8 @@
 
 use octasplat_format::mmap::MappedFile;
 use octasplat_format::{
-    AlignedBytes, ColorMode, SPLAT_BYTES, Splat, SplatFile, SplatWriter, WriterOptions,
+    AlignedBytes, AttrType, AttributeDesc, NodeId, RECORD_BYTES, Splat, SplatFile, SplatWriter,
+    WriterOptions, attr,
 };
 use std::io::Read;
 use std::time::{Duration, Instant};
@@ -17,6 +18,25 @@ use std::time::{Duration, Instant};
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
+}
+
+/// A gently curved octagon of extent `w` at `c`, facing +z.
+fn splat(c: [f32; 3], w: f32) -> Splat {
+    let mut s = Splat {
+        centre: c,
+        frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        omega: [w; 4],
+        lift: [0.05 * w; 8],
+        normals: [[0.0, 0.0, 1.0]; 9],
+    };
+    for (i, p) in octasplat_format::ring(s.omega).iter().enumerate() {
+        let l = (p[0] * p[0] + p[1] * p[1] + 1.0).sqrt();
+        s.normals[i + 1] = [0.1 * p[0] / w / l, 0.1 * p[1] / w / l, 1.0 / l];
+        let n = s.normals[i + 1];
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        s.normals[i + 1] = n.map(|x| x / len);
+    }
+    s
 }
 
 fn main() {
@@ -27,46 +47,78 @@ fn main() {
     let dir = std::env::var_os("OSPLAT_BENCH_DIR").map_or_else(std::env::temp_dir, Into::into);
     let tmp = tempfile::tempdir_in(&dir).expect("temporary directory");
     let path = tmp.path().join("bench.osplat");
-    let splats = mib * (1 << 20) / (SPLAT_BYTES as u64 + 4);
+    // Level 0 plus 1/3 for the coarse levels, 56 + 4 bytes per splat.
+    let splats = mib * (1 << 20) * 3 / 4 / (RECORD_BYTES as u64 + 4);
+    const NODE: usize = 16384;
 
-    // Write: a grid of flat octagons with per-splat colour.
+    // Write: a plane of curved octagons (a 2-D grid, in 64×256 tiles so that
+    // nodes are compact) with colour, and a coarse level per 4 nodes.
     let t = Instant::now();
     let options = WriterOptions {
-        chunk_size: 4096,
         origin: [1e5, 2e5, 10.0],
-        color_mode: ColorMode::PerSplat,
+        attributes: vec![AttributeDesc {
+            name: attr::RGBA8.into(),
+            ty: AttrType::U8,
+            count: 4,
+        }],
+        metadata: r#"{"tool":"open_verify bench"}"#.into(),
+        ..Default::default()
     };
     let mut w = SplatWriter::create(&path, options).expect("create");
-    let side = (splats as f64).cbrt().ceil() as u64;
-    for i in 0..splats {
-        let c = [
-            (i % side) as f32,
-            ((i / side) % side) as f32,
-            (i / side / side) as f32,
-        ];
-        let mut s = Splat::default();
-        s.positions[0] = c;
-        s.normals[0] = [0.0, 0.0, 1.0];
-        for v in 1..9 {
-            let a = (v - 1) as f32 * std::f32::consts::TAU / 8.0;
-            s.positions[v] = [c[0] + 0.4 * a.cos(), c[1] + 0.4 * a.sin(), c[2] + 0.05];
-            s.normals[v] = [0.1 * a.cos(), 0.1 * a.sin(), 1.0];
-        }
-        w.push(&s, &[[i as u8, 0, 0, 255]]).expect("push");
+    let side = (splats as f64).sqrt().ceil() as u64;
+    let at = |i: u64| -> [f32; 3] {
+        let tile = i / NODE as u64;
+        let (tx, ty) = (tile % (side / 128).max(1), tile / (side / 128).max(1));
+        let j = i % NODE as u64;
+        [
+            (tx * 128 + j % 128) as f32,
+            (ty * 128 + j / 128) as f32,
+            0.0,
+        ]
+    };
+    let mut level: Vec<(NodeId, Vec<Splat>)> = Vec::new();
+    let mut buf = Vec::with_capacity(NODE);
+    for start in (0..splats).step_by(NODE) {
+        buf.clear();
+        buf.extend((start..(start + NODE as u64).min(splats)).map(|i| splat(at(i), 0.6)));
+        let colours: Vec<u8> = (0..buf.len()).flat_map(|k| [k as u8, 0, 0, 255]).collect();
+        let id = w.add_node(0, 1.0, &buf, &colours, &[]).expect("leaf");
+        level.push((id, buf.iter().step_by(4).copied().collect()));
     }
-    let summary = w.finish(r#"{"tool":"open_verify bench"}"#).expect("finish");
+    let mut l = 0u8;
+    while level.len() > 1 {
+        l += 1;
+        let mut next = Vec::new();
+        for group in level.chunks(4) {
+            let ids: Vec<NodeId> = group.iter().map(|g| g.0).collect();
+            let mut s: Vec<Splat> = group.iter().flat_map(|g| g.1.iter().copied()).collect();
+            for x in &mut s {
+                *x = splat(x.centre, x.omega[0] * 2.0);
+            }
+            let colours: Vec<u8> = (0..s.len()).flat_map(|k| [k as u8, 0, 0, 255]).collect();
+            let id = w
+                .add_node(l, (1u32 << l) as f32, &s, &colours, &ids)
+                .expect("node");
+            next.push((id, s.iter().step_by(4).copied().collect()));
+        }
+        level = next;
+    }
+    let summary = w.finish().expect("finish");
     let write_s = t.elapsed().as_secs_f64();
-    let bytes = summary.file_bytes;
+    let bytes = summary.file_len;
     let gb = bytes as f64 / 1e9;
     println!(
-        "file: {} splats, {} chunks, {bytes} bytes ({:.3} GiB)",
+        "file: {} splats, {} nodes, {} levels, {bytes} bytes ({:.3} GiB), {:.2} bytes per splat",
         summary.splat_count,
-        summary.chunk_count,
-        bytes as f64 / (1u64 << 30) as f64
+        summary.node_count,
+        summary.level_count,
+        bytes as f64 / (1u64 << 30) as f64,
+        bytes as f64 / summary.splat_count as f64
     );
     println!(
-        "write (generate + quantize + hash + fsync): {write_s:.2} s, {:.2} GB/s",
-        gb / write_s
+        "write (generate + encode + hash + spool + assemble + fsync): {write_s:.2} s, {:.2} GB/s, {:.2} M splats/s",
+        gb / write_s,
+        summary.splat_count as f64 / write_s / 1e6
     );
 
     // Raw read bandwidth: the whole file into a buffer, 3 runs.
@@ -97,7 +149,7 @@ fn main() {
                 let t = Instant::now();
                 let map = MappedFile::open(&path).unwrap();
                 let f = SplatFile::parse(map.bytes()).unwrap();
-                std::hint::black_box(f.chunk_count());
+                std::hint::black_box(f.node_count());
                 t.elapsed()
             })
             .collect(),
@@ -108,7 +160,60 @@ fn main() {
         open.as_secs_f64() / raw.as_secs_f64()
     );
 
-    // verify over the mapped file, 3 runs.
+    // Checksums only (the integrity part of verify), over the mapped file.
+    let map0 = MappedFile::open(&path).unwrap();
+    let f0 = SplatFile::parse(map0.bytes()).unwrap();
+    let sums = median(
+        (0..3)
+            .map(|_| {
+                let t = Instant::now();
+                let mut acc = 0u64;
+                for i in 0..f0.node_count() {
+                    acc ^= xxhash_rust::xxh3::xxh3_64(f0.node_block(i));
+                }
+                std::hint::black_box(acc);
+                t.elapsed()
+            })
+            .collect(),
+    );
+    println!(
+        "node checksums only (mmap):  {:>9.3} ms  {:6.2} GB/s",
+        sums.as_secs_f64() * 1e3,
+        gb / sums.as_secs_f64()
+    );
+
+    // Full verify on all cores (what `octabake verify` does: verify_node per node in parallel).
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let par = median(
+        (0..3)
+            .map(|_| {
+                let t = Instant::now();
+                f0.verify_sections().unwrap();
+                let next = std::sync::atomic::AtomicUsize::new(0);
+                std::thread::scope(|s| {
+                    for _ in 0..threads {
+                        s.spawn(|| {
+                            loop {
+                                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                                if i >= f0.node_count() {
+                                    break;
+                                }
+                                f0.verify_node(i).unwrap();
+                            }
+                        });
+                    }
+                });
+                t.elapsed()
+            })
+            .collect(),
+    );
+    let par_gbs = gb / par.as_secs_f64();
+    println!(
+        "verify, {threads} threads (mmap):    {:>9.3} ms  {par_gbs:6.2} GB/s",
+        par.as_secs_f64() * 1e3
+    );
+
+    // verify (one thread: checksums + decoding every vertex for the bounds) over the mapped file, 3 runs.
     let map = MappedFile::open(&path).unwrap();
     let f = SplatFile::parse(map.bytes()).unwrap();
     let ver = median(
@@ -122,16 +227,21 @@ fn main() {
     );
     let ver_gbs = gb / ver.as_secs_f64();
     println!(
-        "verify (mmap):               {:>9.3} ms  {ver_gbs:6.2} GB/s ({:.2}x raw read bandwidth)",
+        "verify, 1 thread (mmap):     {:>9.3} ms  {ver_gbs:6.2} GB/s ({:.2}x raw read bandwidth)",
         ver.as_secs_f64() * 1e3,
         ver_gbs / raw_gbs
+    );
+    println!(
+        "ratios to the raw read: checksums {:.2}x, verify {threads} threads {:.2}x",
+        gb / sums.as_secs_f64() / raw_gbs,
+        par_gbs / raw_gbs
     );
 
     // verify over an in-memory copy: hashing speed without page-fault cost.
     let mem = AlignedBytes::read(&path).unwrap();
     let fm = SplatFile::parse(mem.bytes()).unwrap();
     let verm = median(
-        (0..3)
+        (0..1)
             .map(|_| {
                 let t = Instant::now();
                 fm.verify().unwrap();

@@ -195,7 +195,7 @@ const _: () = assert!(std::mem::size_of::<SplatRecord>() == RECORD_BYTES);
 
 impl SplatRecord {
     fn get(&self, bit: u32, width: u32) -> u32 {
-        debug_assert!(width >= 1 && width <= 32);
+        debug_assert!((1..=32).contains(&width));
         let (i, s) = ((bit / 32) as usize, bit % 32);
         let mut v = u64::from(self.words[i]) >> s;
         if s + width > 32 {
@@ -285,6 +285,22 @@ impl SplatRecord {
     /// Decode the record, given its node's quantization box: the splat the
     /// player draws (its [`Splat::vertices`] are the decoded vertices).
     pub fn decode(&self, qmin: [f32; 3], qmax: [f32; 3]) -> Splat {
+        let mut s = self.decode_geometry(qmin, qmax);
+        let frame = s.frame;
+        s.normals = [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|j| {
+            let bit = BIT_NORMAL + 2 * j * NORMAL_BITS;
+            let l = decode_hemi([
+                self.get_signed(bit, NORMAL_BITS),
+                self.get_signed(bit + NORMAL_BITS, NORMAL_BITS),
+            ]);
+            [0, 1, 2].map(|a| frame[0][a] * l[0] + frame[1][a] * l[1] + frame[2][a] * l[2])
+        });
+        s
+    }
+
+    /// Decode everything but the normals (left as `n`): enough for
+    /// [`Splat::vertices`], at a fraction of the cost.
+    pub fn decode_geometry(&self, qmin: [f32; 3], qmax: [f32; 3]) -> Splat {
         let q = [self.get(0, 21), self.get(21, 21), self.get(42, 22)];
         let centre = [0, 1, 2].map(|a| dequantize_axis(q[a], qmin[a], qmax[a], a));
         let idx = self.get(BIT_QUAT_IDX, 2);
@@ -300,20 +316,12 @@ impl SplatRecord {
             let q = self.get_signed(BIT_LIFT + j * LIFT_BITS, LIFT_BITS) as f32;
             (q / lmax).max(-1.0) * range
         });
-        let normals = [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|j| {
-            let bit = BIT_NORMAL + 2 * j * NORMAL_BITS;
-            let l = decode_hemi([
-                self.get_signed(bit, NORMAL_BITS),
-                self.get_signed(bit + NORMAL_BITS, NORMAL_BITS),
-            ]);
-            [0, 1, 2].map(|a| frame[0][a] * l[0] + frame[1][a] * l[1] + frame[2][a] * l[2])
-        });
         Splat {
             centre,
             frame,
             omega,
             lift,
-            normals,
+            normals: [frame[2]; VERTS_PER_SPLAT],
         }
     }
 
@@ -613,6 +621,7 @@ mod tests {
             let n = v.map(|c| c / l);
             worst = worst.max(angle(n, decode_hemi(encode_hemi(n))));
         }
+        println!("hemi-octahedral worst {worst}°");
         assert!(worst < 0.25, "worst {worst}°");
     }
 
@@ -654,6 +663,7 @@ mod tests {
                 .max(angle(f[1], k2))
                 .max(angle(f[2], n));
         }
+        println!("quaternion frame worst {worst}°");
         assert!(worst < 0.02, "worst {worst}°");
     }
 

@@ -737,7 +737,7 @@ impl<'a> SplatFile<'a> {
                 )));
             }
             let len = u64::from(n.splat_count) * block_bytes;
-            let end = n.data_offset.checked_add(len).unwrap_or(u64::MAX);
+            let end = n.data_offset.saturating_add(len);
             if end > data.offset + data.length {
                 return Err(bad(format!(
                     "data {}..{end} run past the node data section, which ends at {}",
@@ -892,7 +892,7 @@ impl<'a> SplatFile<'a> {
                     location: format!("node {i} splat {j}: bit 447 of the record"),
                 });
             }
-            for v in r.decode(n.quant_min, n.quant_max).vertices() {
+            for v in r.decode_geometry(n.quant_min, n.quant_max).vertices() {
                 for a in 0..3 {
                     bmin[a] = bmin[a].min(v[a]);
                     bmax[a] = bmax[a].max(v[a]);

@@ -292,7 +292,7 @@ impl SplatWriter {
         let mut bmax = [f32::NEG_INFINITY; 3];
         for s in splats {
             let r = SplatRecord::encode(s, qmin, qmax);
-            for v in r.decode(qmin, qmax).vertices() {
+            for v in r.decode_geometry(qmin, qmax).vertices() {
                 for a in 0..3 {
                     bmin[a] = bmin[a].min(v[a]);
                     bmax[a] = bmax[a].max(v[a]);

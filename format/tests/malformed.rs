@@ -4,6 +4,11 @@ mod common;
 use common::*;
 use octasplat_format::{AlignedBytes, FormatError, SplatFile};
 
+/// A named edit of a file's bytes.
+type Edit = Box<dyn Fn(&mut Vec<u8>)>;
+/// An edit given the attribute table's offset.
+type AttrEdit = Box<dyn Fn(&mut Vec<u8>, usize)>;
+
 fn put_u16(b: &mut [u8], o: usize, v: u16) {
     b[o..o + 2].copy_from_slice(&v.to_le_bytes());
 }
@@ -290,7 +295,7 @@ fn node_checksum_names_the_node() {
 
 #[test]
 fn header_fields() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         ("node_count 0", Box::new(|b| put_u32(b, 40, 0))),
         ("node_count +1", Box::new(|b| put_u32(b, 40, 9))),
         ("max_node_splats 0", Box::new(|b| put_u32(b, 44, 0))),
@@ -327,7 +332,7 @@ fn header_fields() {
 
 #[test]
 fn node_records() {
-    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>)>)> = vec![
+    let cases: Vec<(&str, Edit)> = vec![
         (
             "splat_count 0",
             Box::new(|b| {
@@ -484,7 +489,7 @@ fn attribute_table() {
         b[entry(ATTRS) + 24..entry(ATTRS) + 32].copy_from_slice(&sum.to_le_bytes());
         fix_header_checksum(b);
     };
-    let cases: Vec<(&str, Box<dyn Fn(&mut Vec<u8>, usize)>)> = vec![
+    let cases: Vec<(&str, AttrEdit)> = vec![
         ("uppercase name", Box::new(|b, a| b[a] = b'R')),
         ("empty name", Box::new(|b, a| b[a..a + 16].fill(0))),
         (
@@ -526,7 +531,7 @@ fn padding_must_be_zero() {
     let n = f.nodes();
     // Between two node blocks.
     let i = (0..n.len() - 1)
-        .find(|&i| (n[i].splat_count as usize * (56 + f.attribute_stride())) % 64 != 0)
+        .find(|&i| !(n[i].splat_count as usize * (56 + f.attribute_stride())).is_multiple_of(64))
         .expect("a node followed by padding");
     let end = n[i].data_offset as usize + n[i].splat_count as usize * (56 + f.attribute_stride());
     assert!(end < n[i + 1].data_offset as usize);
