@@ -1,10 +1,15 @@
-// octaplay's one shader module: splat and mesh vertex stages, one shared
-// fragment stage (headlight Blinn-Phong, two-sided, or a normal pass), and a
-// compute entry point that tests run to check the normal decode against the
-// CPU's `octasplat_format::decode_normal`.
+// octaplay's one shader module: the splat vertex stages (which decode the
+// file's 56-byte v2 splat records), a plain triangle-mesh vertex stage, one
+// shared fragment stage (headlight Blinn-Phong, two-sided, or a normal pass),
+// and a compute entry point that tests run to check the GPU decode against
+// the CPU's `octasplat_format::SplatRecord::decode`.
+//
+// The splat path is WebGL2-compatible: the records arrive as a per-instance
+// vertex buffer (no storage buffers), one instance per splat, and the shared
+// 24-entry index buffer draws vertex ids 0..8 of each splat's octagon fan.
 //
 // The vertex inputs below mirror `player/src/layout.rs` (wgpu vertex buffer
-// layouts) and `octasplat_format::Vertex` / `ChunkRecord` (the bytes on disk):
+// layouts) and `format/src/codec.rs` (the record's bit fields, `FIELDS`):
 // change all three together.
 
 struct Globals {
@@ -18,28 +23,29 @@ struct Globals {
     mode: u32,
     // 1: draw every splat halved about its centre.
     half_splats: u32,
-    // 0: none, 1: per splat (storage buffer), 2: per vertex (vertex buffer).
-    color_mode: u32,
-    _pad: u32,
+    _pad0: u32,
+    _pad1: u32,
+};
+
+// Per-node uniforms (one 256-byte slot per node, bound with a dynamic offset):
+// player/src/render.rs `NodeUniforms`.
+struct Node {
+    // xyz: minimum corner of the node's centre quantization box.
+    quant_min: vec4<f32>,
+    // xyz: maximum corner.
+    quant_max: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-// Per-splat RGBA8 colours of the current buffer segment, indexed by
-// vertex_index / 9 (vertex_index counts from the segment's first vertex).
-@group(0) @binding(1) var<storage, read> splat_colors: array<u32>;
+@group(1) @binding(0) var<uniform> node: Node;
 
-// One vertex record (12 bytes): octasplat_format::Vertex.
-struct SplatVertex {
-    // 21/21/22-bit quantized x/y/z within the chunk's bounds.
-    @location(0) pos: vec2<u32>,
-    // Octahedron-encoded normal, snorm16 x 2 (already converted to [-1, 1]).
-    @location(1) oct: vec2<f32>,
-};
-
-// One chunk record (64-byte stride, per instance): octasplat_format::ChunkRecord.
-struct ChunkInstance {
-    @location(2) bounds_min: vec3<f32>,
-    @location(3) bounds_max: vec3<f32>,
+// One 56-byte splat record (octasplat_format::SplatRecord), per instance, as
+// 14 little-endian u32 words.
+struct SplatRecord {
+    @location(0) w0: vec4<u32>,
+    @location(1) w1: vec4<u32>,
+    @location(2) w2: vec4<u32>,
+    @location(3) w3: vec2<u32>,
 };
 
 struct VertexOutput {
@@ -54,22 +60,138 @@ struct VertexOutput {
     @location(4) color: vec4<f32>,
 };
 
-// Octahedral decode, exactly octasplat_format::decode_normal (format/SPEC.md);
-// `e` is the snorm16 pair already converted as max(c / 32767, -1).
-fn decode_oct(e: vec2<f32>) -> vec3<f32> {
-    var n = vec3<f32>(e.x, e.y, 1.0 - abs(e.x) - abs(e.y));
-    let t = max(-n.z, 0.0);
-    n.x += select(t, -t, n.x >= 0.0);
-    n.y += select(t, -t, n.y >= 0.0);
-    return normalize(n);
+// ---- Record decode: exactly `SplatRecord::decode` (format/src/codec.rs), in f32.
+
+// Bit positions of the fields (codec.rs FIELDS).
+const BIT_QUAT_IDX: u32 = 64u;
+const BIT_QUAT: u32 = 66u;
+const BIT_SCALE: u32 = 111u;
+const BIT_OMEGA: u32 = 127u;
+const BIT_LIFT_EXP: u32 = 175u;
+const BIT_LIFT: u32 = 179u;
+const BIT_NORMAL: u32 = 267u;
+// tan 22.5° = √2 − 1 (codec.rs S).
+const S: f32 = 0.41421356237309515;
+const FRAC_1_SQRT_2: f32 = 0.7071067811865476;
+
+// `width` (1..=32) bits starting at bit `bit` of the 448-bit record; a field
+// may straddle two words.
+fn get_bits(w: ptr<function, array<u32, 14>>, bit: u32, width: u32) -> u32 {
+    let i = bit >> 5u;
+    let s = bit & 31u;
+    var v = (*w)[i] >> s;
+    if (s != 0u && s + width > 32u) {
+        v = v | ((*w)[i + 1u] << (32u - s));
+    }
+    if (width == 32u) {
+        return v;
+    }
+    return v & ((1u << width) - 1u);
 }
 
-fn dequantize(q: vec2<u32>, bmin: vec3<f32>, bmax: vec3<f32>) -> vec3<f32> {
-    let qx = q.x & 0x1FFFFFu;
-    let qy = (q.x >> 21u) | ((q.y & 0x3FFu) << 11u);
-    let qz = q.y >> 10u;
+// A two's complement field, sign-extended.
+fn get_signed(w: ptr<function, array<u32, 14>>, bit: u32, width: u32) -> i32 {
+    let v = get_bits(w, bit, width);
+    return bitcast<i32>(v << (32u - width)) >> (32u - width);
+}
+
+// The splat's tangent frame [κ1, κ2, n] from its smallest-three quaternion.
+fn decode_frame(w: ptr<function, array<u32, 14>>) -> mat3x3<f32> {
+    let idx = get_bits(w, BIT_QUAT_IDX, 2u);
+    let a = max(f32(get_signed(w, BIT_QUAT, 15u)) / 16383.0, -1.0) * FRAC_1_SQRT_2;
+    let b = max(f32(get_signed(w, BIT_QUAT + 15u, 15u)) / 16383.0, -1.0) * FRAC_1_SQRT_2;
+    let c = max(f32(get_signed(w, BIT_QUAT + 30u, 15u)) / 16383.0, -1.0) * FRAC_1_SQRT_2;
+    let big = sqrt(max(1.0 - a * a - b * b - c * c, 0.0));
+    var q: vec4<f32>;
+    if (idx == 0u) {
+        q = vec4<f32>(big, a, b, c);
+    } else if (idx == 1u) {
+        q = vec4<f32>(a, big, b, c);
+    } else if (idx == 2u) {
+        q = vec4<f32>(a, b, big, c);
+    } else {
+        q = vec4<f32>(a, b, c, big);
+    }
+    q = q / sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+    let x = q.x;
+    let y = q.y;
+    let z = q.z;
+    let qw = q.w;
+    return mat3x3<f32>(
+        vec3<f32>(1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + qw * z), 2.0 * (x * z - qw * y)),
+        vec3<f32>(2.0 * (x * y - qw * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + qw * x)),
+        vec3<f32>(2.0 * (x * z + qw * y), 2.0 * (y * z - qw * x), 1.0 - 2.0 * (x * x + y * y)),
+    );
+}
+
+// Vertex normal j (0 = centre, 1..8 = ring), hemi-octahedral in the frame.
+fn decode_normal(w: ptr<function, array<u32, 14>>, frame: mat3x3<f32>, j: u32) -> vec3<f32> {
+    let bit = BIT_NORMAL + 20u * j;
+    let u = max(f32(get_signed(w, bit, 10u)) / 511.0, -1.0);
+    let v = max(f32(get_signed(w, bit + 10u, 10u)) / 511.0, -1.0);
+    let px = 0.5 * (u + v);
+    let py = 0.5 * (u - v);
+    let pz = 1.0 - abs(px) - abs(py);
+    let l = sqrt(px * px + py * py + pz * pz);
+    let local = vec3<f32>(px / l, py / l, pz / l);
+    return frame[0] * local.x + frame[1] * local.y + frame[2] * local.z;
+}
+
+struct Decoded {
+    position: vec3<f32>,
+    normal: vec3<f32>,
+    centre_normal: vec3<f32>,
+};
+
+// Vertex `vi` (0 = centre, 1..8 = ring, `ring(ω)` order) of the splat whose
+// record is `w`, in a node with centre quantization box [qmin, qmax].
+fn decode_vertex(w: ptr<function, array<u32, 14>>, qmin: vec3<f32>, qmax: vec3<f32>, vi: u32) -> Decoded {
+    let q = vec3<f32>(
+        f32(get_bits(w, 0u, 21u)),
+        f32(get_bits(w, 21u, 21u)),
+        f32(get_bits(w, 42u, 22u)),
+    );
     let steps = vec3<f32>(2097151.0, 2097151.0, 4194303.0);
-    return bmin + vec3<f32>(f32(qx), f32(qy), f32(qz)) * (bmax - bmin) / steps;
+    let centre = qmin + q * (qmax - qmin) / steps;
+    let frame = decode_frame(w);
+    var out: Decoded;
+    out.centre_normal = decode_normal(w, frame, 0u);
+    out.normal = decode_normal(w, frame, vi);
+    out.position = centre;
+    if (vi == 0u) {
+        return out;
+    }
+    let scale = bitcast<f32>(get_bits(w, BIT_SCALE, 16u) << 16u);
+    let w1 = f32(get_bits(w, BIT_OMEGA, 12u)) / 4095.0 * scale;
+    let w2 = f32(get_bits(w, BIT_OMEGA + 12u, 12u)) / 4095.0 * scale;
+    let w3 = f32(get_bits(w, BIT_OMEGA + 24u, 12u)) / 4095.0 * scale;
+    let w4 = f32(get_bits(w, BIT_OMEGA + 36u, 12u)) / 4095.0 * scale;
+    // ring(ω), codec.rs.
+    var xy: vec2<f32>;
+    switch (vi) {
+        case 1u: { xy = vec2<f32>(w1, -S * w4); }
+        case 2u: { xy = vec2<f32>(w1, S * w2); }
+        case 3u: { xy = vec2<f32>(S * w1, w2); }
+        case 4u: { xy = vec2<f32>(-S * w3, w2); }
+        case 5u: { xy = vec2<f32>(-w3, S * w2); }
+        case 6u: { xy = vec2<f32>(-w3, -S * w4); }
+        case 7u: { xy = vec2<f32>(-S * w3, -w4); }
+        default: { xy = vec2<f32>(S * w1, -w4); }
+    }
+    let e = get_bits(w, BIT_LIFT_EXP, 4u);
+    let range = scale * 2.0 / f32(1u << e);
+    let lift = max(f32(get_signed(w, BIT_LIFT + 11u * (vi - 1u), 11u)) / 1023.0, -1.0) * range;
+    out.position = centre + xy.x * frame[0] + xy.y * frame[1] + lift * frame[2];
+    return out;
+}
+
+fn record_words(r: SplatRecord) -> array<u32, 14> {
+    return array<u32, 14>(
+        r.w0.x, r.w0.y, r.w0.z, r.w0.w,
+        r.w1.x, r.w1.y, r.w1.z, r.w1.w,
+        r.w2.x, r.w2.y, r.w2.z, r.w2.w,
+        r.w3.x, r.w3.y,
+    );
 }
 
 fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
@@ -85,37 +207,33 @@ fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
 }
 
 // `color` is linear RGBA.
-fn splat_common(v: SplatVertex, inst: ChunkInstance, vi: u32, color: vec4<f32>) -> VertexOutput {
-    let p = dequantize(v.pos, inst.bounds_min, inst.bounds_max);
-    let n = decode_oct(v.oct);
+fn splat_common(r: SplatRecord, vi: u32, color: vec4<f32>) -> VertexOutput {
+    var w = record_words(r);
+    let d = decode_vertex(&w, node.quant_min.xyz, node.quant_max.xyz, vi);
     var out: VertexOutput;
-    out.clip = globals.view_proj * vec4<f32>(p, 1.0);
-    out.world_pos = p;
-    out.normal = n;
-    out.centre_normal = n;
-    out.centre_weight = select(0.0, 1.0, vi % 9u == 0u);
+    out.clip = globals.view_proj * vec4<f32>(d.position, 1.0);
+    out.world_pos = d.position;
+    out.normal = d.normal;
+    out.centre_normal = d.centre_normal;
+    out.centre_weight = select(0.0, 1.0, vi == 0u);
     out.color = color;
     return out;
 }
 
+// Files without colour: the neutral material.
 @vertex
-fn vs_splat(v: SplatVertex, inst: ChunkInstance, @builtin(vertex_index) vi: u32) -> VertexOutput {
-    var color = globals.base_color;
-    if (globals.color_mode == 1u) {
-        let rgba = unpack4x8unorm(splat_colors[vi / 9u]);
-        color = vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a);
-    }
-    return splat_common(v, inst, vi, color);
+fn vs_splat(r: SplatRecord, @builtin(vertex_index) vi: u32) -> VertexOutput {
+    return splat_common(r, vi, globals.base_color);
 }
 
+// Files with the `rgba8` attribute (sRGB, straight alpha), per instance.
 @vertex
-fn vs_splat_vcolor(
-    v: SplatVertex,
-    inst: ChunkInstance,
+fn vs_splat_color(
+    r: SplatRecord,
     @location(4) rgba: vec4<f32>,
     @builtin(vertex_index) vi: u32,
 ) -> VertexOutput {
-    return splat_common(v, inst, vi, vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a));
+    return splat_common(r, vi, vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a));
 }
 
 @vertex
@@ -164,16 +282,26 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     return vec4<f32>(linear_to_srgb(clamp(lit, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
 }
 
-// Test entry point: decode packed snorm16x2 normals exactly as the vertex
-// fetch (Snorm16x2) and decode_oct do.
-@group(0) @binding(10) var<storage, read> test_oct_in: array<u32>;
-@group(0) @binding(11) var<storage, read_write> test_oct_out: array<vec4<f32>>;
+// Test entry point: decode every vertex of the records in `test_records`
+// (14 words each, node box in `test_box`) exactly as the vertex stage does.
+// Output per vertex: position (xyz), then normal (xyz), as two vec4s.
+@group(0) @binding(10) var<storage, read> test_records: array<u32>;
+@group(0) @binding(11) var<storage, read_write> test_out: array<vec4<f32>>;
+@group(0) @binding(12) var<uniform> test_box: Node;
 
 @compute @workgroup_size(64)
-fn cs_decode_normals(@builtin(global_invocation_id) id: vec3<u32>) {
+fn cs_decode_splats(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
-    if (i >= arrayLength(&test_oct_in)) {
+    let n = arrayLength(&test_records) / 14u;
+    if (i >= n * 9u) {
         return;
     }
-    test_oct_out[i] = vec4<f32>(decode_oct(unpack2x16snorm(test_oct_in[i])), 0.0);
+    let s = i / 9u;
+    var w: array<u32, 14>;
+    for (var k = 0u; k < 14u; k++) {
+        w[k] = test_records[s * 14u + k];
+    }
+    let d = decode_vertex(&w, test_box.quant_min.xyz, test_box.quant_max.xyz, i % 9u);
+    test_out[2u * i] = vec4<f32>(d.position, 0.0);
+    test_out[2u * i + 1u] = vec4<f32>(d.normal, 0.0);
 }

@@ -27,6 +27,28 @@ impl Camera {
         Self::fit_from(bounds_min, bounds_max, aspect, Vec3::Z, Vec3::Y)
     }
 
+    /// Like [`Camera::fit`], with `up` the file's up axis: a side view with
+    /// the up axis vertical on screen and +X to the right where possible
+    /// (z-up: from −Y; x-up: from −Z; y-up or unknown: from +Z, which is
+    /// [`Camera::fit`]); a negative up axis mirrors that view.
+    pub fn fit_up(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        up: octasplat_format::UpAxis,
+    ) -> Camera {
+        use octasplat_format::UpAxis as U;
+        let (dir, up) = match up {
+            U::Unknown | U::PosY => (Vec3::Z, Vec3::Y),
+            U::NegY => (-Vec3::Z, -Vec3::Y),
+            U::PosZ => (-Vec3::Y, Vec3::Z),
+            U::NegZ => (Vec3::Y, -Vec3::Z),
+            U::PosX => (-Vec3::Z, Vec3::X),
+            U::NegX => (Vec3::Z, -Vec3::X),
+        };
+        Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+    }
+
     /// Like [`Camera::fit`], looking along `-dir` (the eye sits on the `dir` side).
     pub fn fit_from(
         bounds_min: Vec3,

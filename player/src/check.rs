@@ -1,6 +1,6 @@
 //! Image checks shared by this crate's tests, the root crate's tests and the
 //! quality harness: reference comparison with ONE tolerance, and analytic
-//! sphere silhouettes with erosion / dilation.
+//! sphere silhouettes with erosion / dilation, and analytic sphere splat files.
 
 use crate::{Camera, Image};
 use glam::Vec3;
@@ -213,10 +213,14 @@ impl Mask {
 }
 
 /// Splats tiling a sphere analytically: `n` centres on a Fibonacci sphere,
-/// each a curved octagon whose 8 ring vertices lie on the sphere at angular
-/// radius `angular_radius` (radians) from the centre, counter-clockwise seen
-/// from outside; all normals radial. Dense enough `n` and an angular radius
-/// of about `2 / sqrt(n)` cover the sphere with overlap.
+/// each a curved octagon in the tangent frame of the sphere normal (any
+/// tangent), whose 8 ring vertices lie exactly on the sphere at angular
+/// radius `angular_radius` (radians) from the centre: the plane extent is
+/// `ω = R·sin(a)·cos 22.5°` (the octagon's inradius; its vertices sit at
+/// `R·sin a`), every lift is the sphere's exact sag `−(R − √(R² − d²))` at
+/// the vertex's plane distance `d`, and the normals are the exact sphere
+/// normals at the vertices. Dense enough `n` and an angular radius of about
+/// `2 / sqrt(n)` cover the sphere with overlap.
 pub fn sphere_splats(
     n: usize,
     centre: Vec3,
@@ -246,44 +250,108 @@ pub fn sphere_splat(
     } else {
         glam::DVec3::X
     };
-    let t1 = helper.cross(c).normalize();
-    let t2 = c.cross(t1);
+    // Right-handed: k1 × k2 = c.
+    let k1 = helper.cross(c).normalize();
+    let k2 = c.cross(k1);
+    let big_r = f64::from(radius);
     let a = f64::from(angular_radius);
-    let mut s = octasplat_format::Splat::default();
-    for k in 0..9 {
-        let d = if k == 0 {
-            c
-        } else {
-            let th = (k - 1) as f64 * std::f64::consts::FRAC_PI_4;
-            (c * a.cos() + (t1 * th.cos() + t2 * th.sin()) * a.sin()).normalize()
-        };
-        let p = centre.as_dvec3() + d * f64::from(radius);
-        s.positions[k] = p.as_vec3().to_array();
-        s.normals[k] = d.as_vec3().to_array();
+    let omega = (big_r * a.sin() * std::f64::consts::FRAC_PI_8.cos()) as f32;
+    let sphere_c = centre.as_dvec3();
+    let p0 = sphere_c + c * big_r;
+    let mut s = octasplat_format::Splat {
+        centre: p0.as_vec3().to_array(),
+        frame: [
+            k1.as_vec3().to_array(),
+            k2.as_vec3().to_array(),
+            c.as_vec3().to_array(),
+        ],
+        omega: [omega; 4],
+        ..Default::default()
+    };
+    s.normals[0] = s.frame[2];
+    for (k, xy) in octasplat_format::ring(s.omega).iter().enumerate() {
+        let (x, y) = (f64::from(xy[0]), f64::from(xy[1]));
+        let d2 = x * x + y * y;
+        let lift = -(big_r - (big_r * big_r - d2).max(0.0).sqrt());
+        s.lift[k] = lift as f32;
+        let v = p0 + k1 * x + k2 * y + c * lift;
+        s.normals[k + 1] = ((v - sphere_c) / big_r).normalize().as_vec3().to_array();
     }
     s
 }
 
-/// Write `splats` to `path` with the format crate's writer, colouring each
-/// splat (or each vertex) with `color(splat_index, vertex_index)`.
+/// The fine splats of [`sphere_splats`] and a coarse level over the same
+/// sphere: every 4th centre with twice the angular radius (about twice ω).
+pub fn sphere_levels(
+    n: usize,
+    centre: Vec3,
+    radius: f32,
+    angular_radius: f32,
+) -> (Vec<octasplat_format::Splat>, Vec<octasplat_format::Splat>) {
+    let fine = sphere_splats(n, centre, radius, angular_radius);
+    let coarse = (0..n)
+        .step_by(4)
+        .map(|i| sphere_splat(i, n, centre, radius, 2.0 * angular_radius))
+        .collect();
+    (fine, coarse)
+}
+
+/// Write a small two-level hierarchy to `path` with the format crate's
+/// writer: the `fine` splats in Morton order as leaves (level 0) of at most
+/// `leaf_size` splats, under one root (level 1) made of the `coarse`
+/// splats. With `coarse` empty, `fine` is written as one single node.
+/// When `options` declares the `rgba8` attribute, every splat gets
+/// `color(splat)` (sRGB, straight alpha); other attributes are zero.
 pub fn write_splat_file(
     path: &Path,
-    splats: &[octasplat_format::Splat],
+    fine: &[octasplat_format::Splat],
+    coarse: &[octasplat_format::Splat],
+    leaf_size: usize,
     options: octasplat_format::WriterOptions,
-    color: impl Fn(usize, usize) -> [u8; 4],
+    color: impl Fn(&octasplat_format::Splat) -> [u8; 4],
 ) -> Result<octasplat_format::WriteSummary, octasplat_format::FormatError> {
-    use octasplat_format::ColorMode;
-    let mode = options.color_mode;
-    let mut w = octasplat_format::SplatWriter::create(path, options)?;
-    let mut colors = Vec::with_capacity(9);
-    for (i, s) in splats.iter().enumerate() {
-        colors.clear();
-        match mode {
-            ColorMode::None => {}
-            ColorMode::PerSplat => colors.push(color(i, 0)),
-            ColorMode::PerVertex => colors.extend((0..9).map(|k| color(i, k))),
-        }
-        w.push(s, &colors)?;
+    use octasplat_format::NodeId;
+    let mut options = options;
+    if options.metadata.is_empty() {
+        options.metadata = r#"{"generator":"octasplat_player::check"}"#.into();
     }
-    w.finish(r#"{"generator":"octasplat_player::check"}"#)
+    let mut w = octasplat_format::SplatWriter::create(path, options)?;
+    let stride = w.attribute_stride();
+    let color_at = w.attribute_offset(octasplat_format::attr::RGBA8);
+    let attrs = |splats: &[octasplat_format::Splat]| {
+        let mut out = vec![0u8; stride * splats.len()];
+        if let Some(o) = color_at {
+            for (j, s) in splats.iter().enumerate() {
+                out[j * stride + o..j * stride + o + 4].copy_from_slice(&color(s));
+            }
+        }
+        out
+    };
+    let error = |splats: &[octasplat_format::Splat]| {
+        splats
+            .iter()
+            .flat_map(|s| s.omega)
+            .fold(f32::MIN_POSITIVE, f32::max)
+    };
+    if coarse.is_empty() {
+        w.add_node(0, error(fine), fine, &attrs(fine), &[])?;
+        return w.finish();
+    }
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for s in fine {
+        for a in 0..3 {
+            lo[a] = lo[a].min(s.centre[a]);
+            hi[a] = hi[a].max(s.centre[a]);
+        }
+    }
+    let mut order: Vec<usize> = (0..fine.len()).collect();
+    order.sort_by_key(|&i| octasplat_format::morton::key(fine[i].centre, lo, hi));
+    let mut leaves: Vec<NodeId> = Vec::new();
+    for ids in order.chunks(leaf_size.max(1)) {
+        let splats: Vec<_> = ids.iter().map(|&i| fine[i]).collect();
+        leaves.push(w.add_node(0, error(&splats), &splats, &attrs(&splats), &[])?);
+    }
+    w.add_node(1, error(coarse), coarse, &attrs(coarse), &leaves)?;
+    w.finish()
 }

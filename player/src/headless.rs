@@ -16,11 +16,11 @@ pub const UPLOAD_STEP_BYTES: u64 = 64 << 20;
 /// What [`Headless::load`] did.
 #[derive(Clone, Debug)]
 pub struct LoadReport {
-    /// Splats in the file.
+    /// Splats in the drawn level cut.
     pub total_splats: u64,
     /// Splats on the GPU (fewer when the file does not fit).
     pub loaded_splats: u64,
-    /// Bytes uploaded (vertices and colours).
+    /// Bytes uploaded (splat records and colours).
     pub bytes: u64,
     /// Seconds from the start of buffer creation to the upload being complete on the GPU.
     pub seconds: f64,
@@ -39,6 +39,8 @@ pub struct RenderOptions {
     pub camera: Option<Camera>,
     /// Background, half splats, MSAA, shading.
     pub style: Style,
+    /// The level whose cut is drawn (0, the default, is the finest).
+    pub level: u8,
 }
 
 impl Default for RenderOptions {
@@ -48,6 +50,7 @@ impl Default for RenderOptions {
             height: 768,
             camera: None,
             style: Style::default(),
+            level: 0,
         }
     }
 }
@@ -61,6 +64,7 @@ pub struct Headless {
     width: u32,
     height: u32,
     scene: Option<Scene>,
+    level: u8,
 }
 
 impl Headless {
@@ -88,6 +92,7 @@ impl Headless {
             width,
             height,
             scene: None,
+            level: 0,
         };
         s.gpu.take_error()?;
         s.renderer_index(1);
@@ -102,6 +107,12 @@ impl Headless {
     /// Image size.
     pub fn size(&self) -> (u32, u32) {
         (self.width, self.height)
+    }
+
+    /// Draw `level_cut(level)` in the files loaded from now on (0, the
+    /// default, is the finest level).
+    pub fn set_level(&mut self, level: u8) {
+        self.level = level;
     }
 
     /// The loaded scene, if any.
@@ -138,7 +149,14 @@ impl Headless {
     ) -> Result<LoadReport, PlayerError> {
         self.scene = None;
         let start = Instant::now();
-        let mut scene = Scene::new(&self.gpu.device, &self.shared, file, name, limits)?;
+        let mut scene = Scene::new(
+            &self.gpu.device,
+            &self.shared,
+            file,
+            name,
+            limits,
+            self.level,
+        )?;
         let mut bytes = 0;
         while !scene.is_complete() {
             bytes += scene.upload(&self.gpu.queue, file, UPLOAD_STEP_BYTES);
@@ -159,7 +177,7 @@ impl Headless {
 
     /// Start loading `file` without uploading anything: then call
     /// [`Headless::upload_step`] and render whenever you like (the loaded
-    /// prefix of chunks is drawn).
+    /// nodes are drawn).
     pub fn begin_load(&mut self, file: &SplatFile<'_>, name: &str) -> Result<(), PlayerError> {
         self.scene = None;
         self.scene = Some(Scene::new(
@@ -168,6 +186,7 @@ impl Headless {
             file,
             name,
             LoadLimits::of(&self.gpu.device),
+            self.level,
         )?);
         Ok(())
     }
@@ -184,13 +203,14 @@ impl Headless {
         Ok(scene.is_complete())
     }
 
-    /// A camera fitting the loaded scene.
+    /// A camera fitting the loaded scene ([`Camera::fit_up`] with the file's up axis).
     pub fn fit_camera(&self) -> Result<Camera, PlayerError> {
         let s = self.scene.as_ref().ok_or(PlayerError::NothingLoaded)?;
-        Ok(Camera::fit(
+        Ok(Camera::fit_up(
             s.bounds.0,
             s.bounds.1,
             self.width as f32 / self.height as f32,
+            s.up_axis,
         ))
     }
 
@@ -205,13 +225,13 @@ impl Headless {
     /// Render the loaded file.
     pub fn render(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
         let scene = self.scene.take().ok_or(PlayerError::NothingLoaded)?;
-        let color_mode = match scene.color_mode {
-            octasplat_format::ColorMode::None => 0,
-            octasplat_format::ColorMode::PerSplat => 1,
-            octasplat_format::ColorMode::PerVertex => 2,
-        };
-        let globals = Globals::new(camera, self.aspect(), scene.bounds, style, color_mode);
-        let result = self.frame(style, &globals, |r, pass| r.draw_scene(pass, &scene));
+        let globals = Globals::new(camera, self.aspect(), scene.bounds, style);
+        let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
+        let device = self.gpu.device.clone();
+        let result = self.frame(style, &globals, |r, pass| {
+            r.prepare_scene(&device, &scene);
+            r.draw_scene(pass, &scene, &vp);
+        });
         self.scene = Some(scene);
         result
     }
@@ -227,7 +247,7 @@ impl Headless {
         style: &Style,
     ) -> Result<Image, PlayerError> {
         let mesh = MeshBuffers::new(&self.gpu.device, positions, normals, indices)?;
-        let globals = Globals::new(camera, self.aspect(), mesh.bounds, style, 0);
+        let globals = Globals::new(camera, self.aspect(), mesh.bounds, style);
         self.frame(style, &globals, |r, pass| r.draw_mesh(pass, &mesh))
     }
 
@@ -360,6 +380,7 @@ pub fn render_file_to_png(
     let mapped = open_file(file)?;
     let splats = parse_file(file, mapped.bytes())?;
     let mut h = Headless::new(opts.width, opts.height)?;
+    h.set_level(opts.level);
     let report = h.load_with(
         &splats,
         &file.display().to_string(),
@@ -370,7 +391,12 @@ pub fn render_file_to_png(
     }
     let camera = match opts.camera {
         Some(c) => c,
-        None => h.fit_camera()?,
+        None => Camera::fit_up(
+            splats.bounds().0.into(),
+            splats.bounds().1.into(),
+            opts.width as f32 / opts.height as f32,
+            splats.up_axis(),
+        ),
     };
     let image = h.render(&camera, &opts.style)?;
     image.save_png(out_png)

@@ -1,80 +1,100 @@
 //! GPU vertex layouts, side by side with the bytes they describe.
 //!
 //! Three definitions must agree and sit next to each other:
-//! - the Rust records [`octasplat_format::Vertex`] (12 bytes) and
-//!   [`octasplat_format::ChunkRecord`] (64 bytes), which are the file's bytes;
+//! - the format's 56-byte [`octasplat_format::SplatRecord`] (the file's bytes,
+//!   bit fields in [`octasplat_format::FIELDS`]) and its attribute records;
 //! - the layouts below, which tell wgpu how to read those bytes;
-//! - the WGSL input structs `SplatVertex` and `ChunkInstance` in
-//!   `shaders/render.wgsl` (locations 0..=4).
+//! - the WGSL input struct `SplatRecord` and the colour input of
+//!   `vs_splat_color` in `shaders/render.wgsl` (locations 0..=4).
 //!
-//! `tests/layout.rs` checks sizes, offsets and strides.
+//! `tests/shaders.rs` checks sizes, offsets and strides against the WGSL.
 
-use octasplat_format::{ChunkRecord, Vertex};
-use std::mem::{offset_of, size_of};
+use octasplat_format::RECORD_BYTES;
 
-/// Shader location of the quantized position (`Vertex::pos`, `vec2<u32>`).
-pub const LOC_POS: u32 = 0;
-/// Shader location of the octahedral normal (`Vertex::normal`, snorm16 × 2).
-pub const LOC_OCT: u32 = 1;
-/// Shader location of the chunk's `bounds_min` (per instance).
-pub const LOC_BOUNDS_MIN: u32 = 2;
-/// Shader location of the chunk's `bounds_max` (per instance).
-pub const LOC_BOUNDS_MAX: u32 = 3;
-/// Shader location of the per-vertex colour (`vs_splat_vcolor` only).
+/// Shader location of record words 0..4 (`Uint32x4` at byte 0).
+pub const LOC_WORDS0: u32 = 0;
+/// Shader location of record words 4..8 (`Uint32x4` at byte 16).
+pub const LOC_WORDS1: u32 = 1;
+/// Shader location of record words 8..12 (`Uint32x4` at byte 32).
+pub const LOC_WORDS2: u32 = 2;
+/// Shader location of record words 12..14 (`Uint32x2` at byte 48).
+pub const LOC_WORDS3: u32 = 3;
+/// Shader location of the per-splat `rgba8` colour (`vs_splat_color` only).
 pub const LOC_COLOR: u32 = 4;
 
-const VERTEX_ATTRS: [wgpu::VertexAttribute; 2] = [
+const SPLAT_ATTRS: [wgpu::VertexAttribute; 4] = [
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Uint32x4,
+        offset: 0,
+        shader_location: LOC_WORDS0,
+    },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Uint32x4,
+        offset: 16,
+        shader_location: LOC_WORDS1,
+    },
+    wgpu::VertexAttribute {
+        format: wgpu::VertexFormat::Uint32x4,
+        offset: 32,
+        shader_location: LOC_WORDS2,
+    },
     wgpu::VertexAttribute {
         format: wgpu::VertexFormat::Uint32x2,
-        offset: offset_of!(Vertex, pos) as u64,
-        shader_location: LOC_POS,
-    },
-    wgpu::VertexAttribute {
-        format: wgpu::VertexFormat::Snorm16x2,
-        offset: offset_of!(Vertex, normal) as u64,
-        shader_location: LOC_OCT,
+        offset: 48,
+        shader_location: LOC_WORDS3,
     },
 ];
 
-/// Slot 0: the file's vertex records, copied byte for byte.
-pub const VERTEX_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: size_of::<Vertex>() as u64,
-    step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &VERTEX_ATTRS,
-};
-
-const CHUNK_ATTRS: [wgpu::VertexAttribute; 2] = [
-    wgpu::VertexAttribute {
-        format: wgpu::VertexFormat::Float32x3,
-        offset: offset_of!(ChunkRecord, bounds_min) as u64,
-        shader_location: LOC_BOUNDS_MIN,
-    },
-    wgpu::VertexAttribute {
-        format: wgpu::VertexFormat::Float32x3,
-        offset: offset_of!(ChunkRecord, bounds_max) as u64,
-        shader_location: LOC_BOUNDS_MAX,
-    },
-];
-
-/// Slot 1: the file's chunk table, one record per instance (chunk `i` is instance `i`).
-pub const CHUNK_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: size_of::<ChunkRecord>() as u64,
+/// Slot 0: a node's splat records, copied byte for byte from the file, one
+/// record per instance.
+pub const SPLAT_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: RECORD_BYTES as u64,
     step_mode: wgpu::VertexStepMode::Instance,
-    attributes: &CHUNK_ATTRS,
+    attributes: &SPLAT_ATTRS,
 };
 
-const COLOR_ATTRS: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute {
-    format: wgpu::VertexFormat::Unorm8x4,
-    offset: 0,
-    shader_location: LOC_COLOR,
-}];
+/// Where the `rgba8` attribute sits in the attribute buffer: its record
+/// stride and the colour's byte offset within a record. Both are multiples
+/// of 4 when the file's own attribute records are uploaded unchanged;
+/// otherwise the player repacks the colours to `{ stride: 4, offset: 0 }`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ColorLayout {
+    /// Bytes per splat in the attribute buffer.
+    pub stride: u64,
+    /// Byte offset of the colour within one splat's bytes.
+    pub offset: u64,
+}
 
-/// Slot 2 (files with per-vertex colour): one RGBA8 (sRGB-encoded) per vertex.
-pub const COLOR_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: 4,
-    step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &COLOR_ATTRS,
-};
+impl ColorLayout {
+    /// The attribute of slot 1 (`Unorm8x4` at location [`LOC_COLOR`]).
+    pub fn attribute(&self) -> [wgpu::VertexAttribute; 1] {
+        [wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Unorm8x4,
+            offset: self.offset,
+            shader_location: LOC_COLOR,
+        }]
+    }
+
+    /// Slot 1 over `attributes` (from [`ColorLayout::attribute`]).
+    pub fn buffer_layout<'a>(
+        &self,
+        attributes: &'a [wgpu::VertexAttribute],
+    ) -> wgpu::VertexBufferLayout<'a> {
+        wgpu::VertexBufferLayout {
+            array_stride: self.stride,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes,
+        }
+    }
+
+    /// Whether wgpu accepts this layout directly (stride and offset 4-aligned,
+    /// the colour inside the stride).
+    pub fn is_direct(&self) -> bool {
+        self.stride.is_multiple_of(4)
+            && self.offset.is_multiple_of(4)
+            && self.offset + 4 <= self.stride
+    }
+}
 
 const MESH_POS_ATTRS: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute {
     format: wgpu::VertexFormat::Float32x3,

@@ -1,14 +1,19 @@
-//! octaplay: maps an `.osplat` file, streams its chunks into wgpu vertex
-//! buffers and draws them, in a window ([`run_window`]) or headless
-//! ([`render_file_to_png`], [`Headless`]).
+//! octaplay: maps an `.osplat` v2 file, streams the nodes of one level cut
+//! into wgpu vertex buffers and draws them, in a window ([`run_window`]) or
+//! headless ([`render_file_to_png`], [`Headless`]).
+//!
+//! The splat path is WebGL2-compatible: each node's 56-byte splat records are
+//! uploaded byte for byte as a per-instance vertex buffer and decoded in the
+//! vertex shader; per-node data (the centre quantization box) comes from a
+//! uniform buffer with dynamic offsets; no storage buffers.
 //!
 //! Every pipeline comes from one WGSL module, `shaders/render.wgsl`: splats
-//! (`vs_splat`, `vs_splat_vcolor`) and plain triangle meshes (`vs_mesh`)
+//! (`vs_splat`, `vs_splat_color`) and plain triangle meshes (`vs_mesh`)
 //! share the fragment stage `fs_main`, so their images are comparable. The
 //! vertex layouts sit in [`layout`] beside the format's Rust records.
 //!
 //! Coordinates (cameras, meshes) are in the file's local frame, the frame of
-//! [`octasplat_format::SplatFile::bounds`].
+//! [`octasplat_format::SplatFile::bounds`]; world = `origin()` + local.
 
 pub mod camera;
 pub mod check;
@@ -53,16 +58,16 @@ pub enum PlayerError {
     /// The file has no splats.
     #[error("{0}: the file contains no splats")]
     Empty(String),
-    /// One chunk alone exceeds the device's buffer limit.
+    /// One node alone exceeds the device's buffer limit.
     #[error(
-        "{file}: chunk {chunk} holds {bytes} bytes, more than the device's largest buffer ({limit} bytes)"
+        "{file}: node {node} holds {bytes} bytes, more than the device's largest buffer ({limit} bytes)"
     )]
-    ChunkTooLarge {
+    NodeTooLarge {
         /// The file.
         file: String,
-        /// Chunk index.
-        chunk: usize,
-        /// Bytes of the chunk.
+        /// Node index.
+        node: usize,
+        /// Bytes of the node's records (or attributes).
         bytes: u64,
         /// Device limit.
         limit: u64,

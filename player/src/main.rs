@@ -20,15 +20,20 @@ struct Args {
     /// Image size, WxH.
     #[arg(long, value_name = "WxH", default_value = "1024x768")]
     size: String,
-    /// Eye position X,Y,Z (file's local frame).
+    /// Eye position X,Y,Z in WORLD coordinates (the scan's own coordinates:
+    /// the file's origin + local; converted in f64). Default: a fitted view
+    /// of the bounding sphere, from the side with the file's up axis up.
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     eye: Option<String>,
-    /// Point looked at X,Y,Z.
+    /// Point looked at X,Y,Z in WORLD coordinates (default: the centre of the bounds).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     target: Option<String>,
-    /// Up direction X,Y,Z.
+    /// Up direction X,Y,Z (default: the file's up axis, +Y when unknown).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     up: Option<String>,
+    /// Draw this level of detail: the nodes of `level_cut(L)` (0, the default, is the finest).
+    #[arg(long, value_name = "L", default_value_t = 0)]
+    level: u8,
     /// Vertical field of view in degrees.
     #[arg(long, value_name = "DEG")]
     fov: Option<f32>,
@@ -49,7 +54,7 @@ struct Args {
     screenshot_after_frames: Option<Vec<String>>,
 }
 
-fn floats<const N: usize>(what: &str, s: &str) -> Result<[f32; N]> {
+fn floats<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     if parts.len() != N {
         bail!("--{what} wants {N} comma-separated numbers, got `{s}`");
@@ -57,7 +62,7 @@ fn floats<const N: usize>(what: &str, s: &str) -> Result<[f32; N]> {
     let mut out = [0.0; N];
     for (o, p) in out.iter_mut().zip(parts) {
         *o = p
-            .parse::<f32>()
+            .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
             .with_context(|| format!("--{what}: `{p}` is not a finite number"))?;
@@ -107,15 +112,29 @@ fn run(args: Args) -> Result<()> {
         let mapped = headless::open_file(&args.file)?;
         let file = headless::parse_file(&args.file, mapped.bytes())?;
         let (lo, hi) = file.bounds();
-        let mut c = Camera::fit(lo.into(), hi.into(), width as f32 / height as f32);
+        let mut c = Camera::fit_up(
+            lo.into(),
+            hi.into(),
+            width as f32 / height as f32,
+            file.up_axis(),
+        );
+        // World = origin + local: subtract in f64, then round once to f32.
+        let origin = file.origin();
+        let local = |w: [f64; 3]| {
+            glam::Vec3::new(
+                (w[0] - origin[0]) as f32,
+                (w[1] - origin[1]) as f32,
+                (w[2] - origin[2]) as f32,
+            )
+        };
         if let Some(e) = &args.eye {
-            c.eye = floats::<3>("eye", e)?.into();
+            c.eye = local(floats::<3>("eye", e)?);
         }
         if let Some(t) = &args.target {
-            c.target = floats::<3>("target", t)?.into();
+            c.target = local(floats::<3>("target", t)?);
         }
         if let Some(u) = &args.up {
-            c.up = floats::<3>("up", u)?.into();
+            c.up = floats::<3>("up", u)?.map(|v| v as f32).into();
         }
         if let Some(f) = args.fov {
             if !(f > 0.0 && f < 180.0) {
@@ -140,6 +159,7 @@ fn run(args: Args) -> Result<()> {
                 height,
                 camera,
                 style,
+                level: args.level,
             };
             render_file_to_png(&args.file, out, &opts).with_context(|| {
                 format!("rendering {} to {}", args.file.display(), out.display())
@@ -161,6 +181,7 @@ fn run(args: Args) -> Result<()> {
                     height,
                     camera,
                     style,
+                    level: args.level,
                     screenshot_after_frames: screenshot,
                 },
             )
@@ -170,12 +191,32 @@ fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
+/// The error and its causes joined by `: `, each message once: a cause whose
+/// text its parent already contains (the player's file errors embed the
+/// format error, e.g. the v1 "re-bake" hint) is not repeated.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    let mut last = String::new();
+    for cause in e.chain() {
+        let msg = cause.to_string();
+        if !last.is_empty() && last.contains(&msg) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&msg);
+        last = msg;
+    }
+    out
+}
+
 fn main() -> ExitCode {
     let args = Args::parse();
     match run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("octaplay: error: {e:#}");
+            eprintln!("octaplay: error: {}", error_chain(&e));
             ExitCode::FAILURE
         }
     }

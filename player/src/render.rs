@@ -1,9 +1,10 @@
 //! Pipelines, uniforms and the draw loop shared by window and headless modes.
 
-use crate::layout;
+use crate::layout::{self, ColorLayout};
 use crate::scene::Scene;
 use bytemuck::{Pod, Zeroable};
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec3, Vec4};
+use std::collections::HashMap;
 
 /// The WGSL source of every pipeline (`shaders/render.wgsl`).
 pub const SHADER_SOURCE: &str = include_str!("../../shaders/render.wgsl");
@@ -36,9 +37,9 @@ pub fn readback_texture(
         view_formats: &[],
     })
 }
-/// Splats per run of the shared index buffer: each draw covers at most this
-/// many splats of one chunk, reusing the buffer with a base vertex.
-pub const RUN_SPLATS: u32 = 4096;
+/// Bytes of one node's slot in the per-node uniform buffer before alignment
+/// (`Node` in `shaders/render.wgsl`).
+pub const NODE_UNIFORM_BYTES: u64 = std::mem::size_of::<NodeUniforms>() as u64;
 /// Linear RGB of the neutral (clay) material.
 pub const NEUTRAL_MATERIAL: [f32; 3] = [0.62, 0.60, 0.56];
 
@@ -94,21 +95,35 @@ pub struct Globals {
     pub mode: u32,
     /// 1 to halve splats.
     pub half_splats: u32,
-    /// 0 none, 1 per splat, 2 per vertex.
-    pub color_mode: u32,
     /// Padding.
-    pub pad: u32,
+    pub pad: [u32; 2],
+}
+
+/// The per-node uniform block `Node` of `shaders/render.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct NodeUniforms {
+    /// Minimum corner of the node's centre quantization box (xyz; w unused).
+    pub quant_min: [f32; 4],
+    /// Maximum corner (xyz; w unused).
+    pub quant_max: [f32; 4],
+}
+
+impl NodeUniforms {
+    /// The uniforms of a node.
+    pub fn of(n: &octasplat_format::NodeRecord) -> Self {
+        let [a, b, c] = n.quant_min;
+        let [d, e, f] = n.quant_max;
+        Self {
+            quant_min: [a, b, c, 0.0],
+            quant_max: [d, e, f, 0.0],
+        }
+    }
 }
 
 impl Globals {
     /// Uniforms for a camera over a scene within `bounds`.
-    pub fn new(
-        camera: &crate::Camera,
-        aspect: f32,
-        bounds: (Vec3, Vec3),
-        style: &Style,
-        color_mode: u32,
-    ) -> Self {
+    pub fn new(camera: &crate::Camera, aspect: f32, bounds: (Vec3, Vec3), style: &Style) -> Self {
         let vp: Mat4 = camera.view_proj(aspect, bounds.0, bounds.1);
         let m = NEUTRAL_MATERIAL;
         Self {
@@ -122,22 +137,23 @@ impl Globals {
                 Shading::ViewNormals => 2,
             },
             half_splats: style.half_splats as u32,
-            color_mode,
-            pad: 0,
+            pad: [0; 2],
         }
     }
 }
 
 /// Resources shared by every [`Renderer`] of one device: uniforms, the
-/// shared index buffer, the bind group layout.
+/// shared index buffer, the bind group layouts.
 pub struct Shared {
     pub(crate) module: wgpu::ShaderModule,
-    pub(crate) bind_group_layout: wgpu::BindGroupLayout,
+    pub(crate) node_layout: wgpu::BindGroupLayout,
     pub(crate) pipeline_layout: wgpu::PipelineLayout,
     pub(crate) uniforms: wgpu::Buffer,
     pub(crate) index_buffer: wgpu::Buffer,
-    /// A bind group with a dummy colour buffer (meshes, files without per-splat colour).
-    pub(crate) plain_bind_group: wgpu::BindGroup,
+    /// Group 0: the globals.
+    pub(crate) globals_bind_group: wgpu::BindGroup,
+    /// Group 1 for meshes (which read no node data): a zero node.
+    pub(crate) dummy_node_bind_group: wgpu::BindGroup,
 }
 
 /// Pipelines for one colour format and sample count.
@@ -149,20 +165,9 @@ pub struct Renderer {
     /// Resources shared with other renderers of the device.
     pub shared: std::sync::Arc<Shared>,
     splat: wgpu::RenderPipeline,
-    splat_vcolor: wgpu::RenderPipeline,
+    /// `vs_splat_color` pipelines, one per colour layout seen.
+    splat_color: std::sync::Mutex<HashMap<ColorLayout, wgpu::RenderPipeline>>,
     mesh: wgpu::RenderPipeline,
-}
-
-/// The shared index buffer: [`octasplat_format::SPLAT_INDICES`] for
-/// [`RUN_SPLATS`] consecutive splats (vertex offsets `9 * s`).
-pub fn run_indices() -> Vec<u32> {
-    (0..RUN_SPLATS)
-        .flat_map(|s| {
-            octasplat_format::SPLAT_INDICES
-                .iter()
-                .map(move |&i| u32::from(i) + s * octasplat_format::VERTS_PER_SPLAT as u32)
-        })
-        .collect()
 }
 
 impl Shared {
@@ -172,34 +177,27 @@ impl Shared {
             label: Some("render.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER_SOURCE.into()),
         });
-        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        let uniform_entry = |dynamic: bool, size: u64| wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: dynamic,
+                min_binding_size: wgpu::BufferSize::new(size),
+            },
+            count: None,
+        };
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("globals"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::VERTEX,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: true },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
+            entries: &[uniform_entry(false, std::mem::size_of::<Globals>() as u64)],
+        });
+        let node_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("node"),
+            entries: &[uniform_entry(true, NODE_UNIFORM_BYTES)],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("octaplay"),
-            bind_group_layouts: &[Some(&bind_group_layout)],
+            bind_group_layouts: &[Some(&globals_layout), Some(&node_layout)],
             immediate_size: 0,
         });
         let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
@@ -208,65 +206,65 @@ impl Shared {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let indices = run_indices();
-        let index_buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("splat run indices"),
-            size: (indices.len() * 4) as u64,
+        use wgpu::util::DeviceExt;
+        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("splat indices"),
+            contents: bytemuck::cast_slice(&octasplat_format::SPLAT_INDICES),
             usage: wgpu::BufferUsages::INDEX,
-            mapped_at_creation: true,
         });
-        index_buffer
-            .slice(..)
-            .get_mapped_range_mut()
-            .expect("freshly created mapped buffer")
-            .copy_from_slice(bytemuck::cast_slice(&indices));
-        index_buffer.unmap();
+        let globals_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("globals"),
+            layout: &globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
         let dummy = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("no per-splat colour"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE,
+            label: Some("no node"),
+            size: NODE_UNIFORM_BYTES,
+            usage: wgpu::BufferUsages::UNIFORM,
             mapped_at_creation: false,
         });
-        let plain_bind_group = Self::bind_group_with(device, &bind_group_layout, &uniforms, &dummy);
+        let dummy_node_bind_group = Self::node_bind_group_with(device, &node_layout, &dummy);
         Self {
             module,
-            bind_group_layout,
+            node_layout,
             pipeline_layout,
             uniforms,
             index_buffer,
-            plain_bind_group,
+            globals_bind_group,
+            dummy_node_bind_group,
         }
     }
 
-    fn bind_group_with(
+    fn node_bind_group_with(
         device: &wgpu::Device,
         layout: &wgpu::BindGroupLayout,
-        uniforms: &wgpu::Buffer,
-        colors: &wgpu::Buffer,
+        buffer: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
         device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("globals"),
+            label: Some("node"),
             layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniforms.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: colors.as_entire_binding(),
-                },
-            ],
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(NODE_UNIFORM_BYTES),
+                }),
+            }],
         })
     }
 
-    /// A bind group whose per-splat colour buffer is `colors`.
-    pub(crate) fn bind_group(
+    /// Group 1 over a per-node uniform buffer (one slot per node, selected
+    /// with a dynamic offset).
+    pub(crate) fn node_bind_group(
         &self,
         device: &wgpu::Device,
-        colors: &wgpu::Buffer,
+        buffer: &wgpu::Buffer,
     ) -> wgpu::BindGroup {
-        Self::bind_group_with(device, &self.bind_group_layout, &self.uniforms, colors)
+        Self::node_bind_group_with(device, &self.node_layout, buffer)
     }
 }
 
@@ -278,61 +276,19 @@ impl Renderer {
         format: wgpu::TextureFormat,
         samples: u32,
     ) -> Self {
-        let module = &shared.module;
-        let pipeline_layout = &shared.pipeline_layout;
-        let make = |entry: &str, buffers: &[Option<wgpu::VertexBufferLayout<'_>>]| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry),
-                layout: Some(pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    buffers,
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let splat = make(
+        let splat = Self::pipeline(
+            device,
+            &shared,
+            format,
+            samples,
             "vs_splat",
-            &[Some(layout::VERTEX_LAYOUT), Some(layout::CHUNK_LAYOUT)],
+            &[Some(layout::SPLAT_LAYOUT)],
         );
-        let splat_vcolor = make(
-            "vs_splat_vcolor",
-            &[
-                Some(layout::VERTEX_LAYOUT),
-                Some(layout::CHUNK_LAYOUT),
-                Some(layout::COLOR_LAYOUT),
-            ],
-        );
-        let mesh = make(
+        let mesh = Self::pipeline(
+            device,
+            &shared,
+            format,
+            samples,
             "vs_mesh",
             &[
                 Some(layout::MESH_POSITION_LAYOUT),
@@ -344,50 +300,142 @@ impl Renderer {
             samples,
             shared,
             splat,
-            splat_vcolor,
+            splat_color: Default::default(),
             mesh,
         }
     }
 
-    /// Draw the loaded part of `scene`; the caller has written the uniforms.
-    pub fn draw_scene(&self, pass: &mut wgpu::RenderPass<'_>, scene: &Scene) {
-        let vcolor = scene.color_mode == octasplat_format::ColorMode::PerVertex;
-        pass.set_pipeline(if vcolor {
-            &self.splat_vcolor
-        } else {
-            &self.splat
-        });
+    fn pipeline(
+        device: &wgpu::Device,
+        shared: &Shared,
+        format: wgpu::TextureFormat,
+        samples: u32,
+        entry: &str,
+        buffers: &[Option<wgpu::VertexBufferLayout<'_>>],
+    ) -> wgpu::RenderPipeline {
+        let module = &shared.module;
+        let pipeline_layout = &shared.pipeline_layout;
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(entry),
+            layout: Some(pipeline_layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                buffers,
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    }
+
+    /// Prepare the pipeline `scene` needs (a colour layout not seen before
+    /// gets its pipeline here).
+    pub fn prepare_scene(&self, device: &wgpu::Device, scene: &Scene) {
+        if let Some(c) = scene.color_layout() {
+            let mut map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
+            map.entry(c).or_insert_with(|| {
+                let attrs = c.attribute();
+                Self::pipeline(
+                    device,
+                    &self.shared,
+                    self.format,
+                    self.samples,
+                    "vs_splat_color",
+                    &[Some(layout::SPLAT_LAYOUT), Some(c.buffer_layout(&attrs))],
+                )
+            });
+        }
+    }
+
+    /// Draw the uploaded nodes of `scene` whose bounds meet the view
+    /// frustum of `view_proj`; the caller has written the uniforms and
+    /// called [`Renderer::prepare_scene`]. Returns the nodes drawn.
+    pub fn draw_scene(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        scene: &Scene,
+        view_proj: &Mat4,
+    ) -> usize {
+        let color = scene.color_layout();
+        let (pipeline, colored) = match color {
+            Some(c) => {
+                let map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
+                match map.get(&c) {
+                    Some(p) => (p.clone(), true),
+                    // Not prepared: draw uncoloured rather than fail.
+                    None => (self.splat.clone(), false),
+                }
+            }
+            None => (self.splat.clone(), false),
+        };
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &self.shared.globals_bind_group, &[]);
         pass.set_index_buffer(
             self.shared.index_buffer.slice(..),
-            wgpu::IndexFormat::Uint32,
+            wgpu::IndexFormat::Uint16,
         );
-        pass.set_vertex_buffer(1, scene.chunk_table.slice(..));
-        let mut current_segment = usize::MAX;
-        for (i, c) in scene.placements[..scene.chunks_loaded].iter().enumerate() {
-            if c.segment != current_segment {
-                current_segment = c.segment;
-                let seg = &scene.segments[c.segment];
-                pass.set_vertex_buffer(0, seg.vertex.slice(..seg.loaded_vertex_bytes));
-                if let Some(colors) = &seg.vertex_colors {
-                    pass.set_vertex_buffer(2, colors.slice(..seg.loaded_vertex_bytes / 3));
-                }
-                pass.set_bind_group(0, &seg.bind_group, &[]);
+        let planes = frustum_planes(view_proj);
+        let mut drawn = 0;
+        for r in &scene.draw_list[..scene.nodes_loaded] {
+            if !aabb_in_frustum(&planes, r.bounds.0, r.bounds.1) {
+                continue;
             }
-            let mut start = 0u32;
-            while start < c.splat_count {
-                let n = (c.splat_count - start).min(RUN_SPLATS);
-                let base = c.base_vertex + start * octasplat_format::VERTS_PER_SPLAT as u32;
-                let i = i as u32;
-                pass.draw_indexed(0..n * 24, base as i32, i..i + 1);
-                start += n;
+            let seg = &scene.segments[r.segment];
+            let n = u64::from(r.splat_count);
+            let rec_bytes = n * octasplat_format::RECORD_BYTES as u64;
+            pass.set_vertex_buffer(
+                0,
+                seg.records
+                    .slice(r.record_offset..r.record_offset + rec_bytes),
+            );
+            if colored && let (Some(c), Some(buf)) = (color, &seg.colors) {
+                let col_bytes = (n * c.stride).next_multiple_of(4);
+                pass.set_vertex_buffer(1, buf.slice(r.color_offset..r.color_offset + col_bytes));
             }
+            let offset = (u64::from(r.slot) * scene.uniform_stride) as u32;
+            pass.set_bind_group(1, &scene.node_bind_group, &[offset]);
+            pass.draw_indexed(
+                0..octasplat_format::SPLAT_INDICES.len() as u32,
+                0,
+                0..r.splat_count,
+            );
+            drawn += 1;
         }
+        drawn
     }
 
     /// Draw a mesh; the caller has written the uniforms.
     pub fn draw_mesh(&self, pass: &mut wgpu::RenderPass<'_>, mesh: &MeshBuffers) {
         pass.set_pipeline(&self.mesh);
-        pass.set_bind_group(0, &self.shared.plain_bind_group, &[]);
+        pass.set_bind_group(0, &self.shared.globals_bind_group, &[]);
+        pass.set_bind_group(1, &self.shared.dummy_node_bind_group, &[0]);
         pass.set_vertex_buffer(0, mesh.positions.slice(..));
         pass.set_vertex_buffer(1, mesh.normals.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -554,4 +602,32 @@ impl Targets {
             multiview_mask: None,
         })
     }
+}
+
+/// The six planes (`a·x + b·y + c·z + d >= 0` inside) of the clip volume of
+/// `m` (wgpu clip space, depth 0..1).
+pub fn frustum_planes(m: &Mat4) -> [Vec4; 6] {
+    let r = [m.row(0), m.row(1), m.row(2), m.row(3)];
+    [
+        r[3] + r[0],
+        r[3] - r[0],
+        r[3] + r[1],
+        r[3] - r[1],
+        r[2],
+        r[3] - r[2],
+    ]
+}
+
+/// Whether the box `[lo, hi]` may meet the volume of `planes` (conservative:
+/// false only when the box is entirely outside one plane).
+pub fn aabb_in_frustum(planes: &[Vec4; 6], lo: Vec3, hi: Vec3) -> bool {
+    planes.iter().all(|p| {
+        // The box corner furthest along the plane normal.
+        let c = Vec3::new(
+            if p.x >= 0.0 { hi.x } else { lo.x },
+            if p.y >= 0.0 { hi.y } else { lo.y },
+            if p.z >= 0.0 { hi.z } else { lo.z },
+        );
+        p.truncate().dot(c) + p.w >= 0.0
+    })
 }

@@ -1,32 +1,36 @@
-//! A splat file's GPU buffers, filled chunk by chunk from the mapped file.
+//! A splat file's GPU buffers: the nodes of one level cut, uploaded node by
+//! node (file order, root first) straight from the mapped file, and the draw
+//! list of the nodes that are resident.
 
 use crate::PlayerError;
-use crate::render::Shared;
+use crate::layout::ColorLayout;
+use crate::render::{NODE_UNIFORM_BYTES, NodeUniforms, Shared};
 use glam::Vec3;
-use octasplat_format::{ColorMode, SPLAT_BYTES, SplatFile, VERTS_PER_SPLAT};
+use octasplat_format::{AttrType, RECORD_BYTES, SplatFile, UpAxis, attr};
 
-/// Where a chunk lives on the GPU.
+/// A node of the draw list: where its splats live on the GPU.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Placement {
-    pub segment: usize,
-    /// Index of the chunk's first vertex within its segment buffer.
-    pub base_vertex: u32,
+pub struct Resident {
+    /// Index of the node in the file.
+    pub node: usize,
+    /// Splats in the node.
     pub splat_count: u32,
-    /// Byte offset of the chunk's vertices within the segment buffer.
-    pub byte_offset: u64,
+    /// Bounds of the node's decoded vertices (local frame), for culling.
+    pub bounds: (Vec3, Vec3),
+    /// Index of the node's slot in the per-node uniform buffer.
+    pub(crate) slot: u32,
+    /// Segment holding the node's records and colours.
+    pub(crate) segment: usize,
+    /// Byte offset of the node's records in the segment's record buffer.
+    pub(crate) record_offset: u64,
+    /// Byte offset of the node's colours in the segment's colour buffer.
+    pub(crate) color_offset: u64,
 }
 
-/// One vertex buffer (plus its colour buffer) holding consecutive chunks.
+/// One record buffer (plus its colour buffer) holding consecutive nodes.
 pub(crate) struct Segment {
-    pub vertex: wgpu::Buffer,
-    /// Per-vertex colours (slot 2), for [`ColorMode::PerVertex`].
-    pub vertex_colors: Option<wgpu::Buffer>,
-    /// Per-splat colours (storage binding 1), for [`ColorMode::PerSplat`].
-    pub splat_colors: Option<wgpu::Buffer>,
-    /// Bind group: uniforms + per-splat colours (or a dummy buffer).
-    pub bind_group: wgpu::BindGroup,
-    /// Bytes of `vertex` already written (a prefix; only it is bound).
-    pub loaded_vertex_bytes: u64,
+    pub records: wgpu::Buffer,
+    pub colors: Option<wgpu::Buffer>,
 }
 
 /// Limits that decide how a file is split into GPU buffers.
@@ -34,192 +38,233 @@ pub(crate) struct Segment {
 pub struct LoadLimits {
     /// Largest buffer (the device's `max_buffer_size`).
     pub max_buffer_bytes: u64,
-    /// Largest storage binding (per-splat colours).
-    pub max_storage_binding_bytes: u64,
-    /// Stop allocating after this many bytes of GPU buffers (testing the
-    /// "does not fit" path on a small budget). `None`: until the device refuses.
+    /// Stop planning nodes once their record and attribute bytes would pass
+    /// this budget (a budget that cannot hold the whole cut draws what fits,
+    /// with [`Scene::warning`]). `None`: until the device refuses.
     pub memory_cap: Option<u64>,
 }
 
 impl LoadLimits {
     /// The device's own limits, no cap.
     pub fn of(device: &wgpu::Device) -> Self {
-        let l = device.limits();
         Self {
-            max_buffer_bytes: l.max_buffer_size,
-            max_storage_binding_bytes: l.max_storage_buffer_binding_size,
+            max_buffer_bytes: device.limits().max_buffer_size,
             memory_cap: None,
         }
     }
 }
 
-/// A file's geometry on the GPU; [`Scene::upload`] fills it progressively and
-/// only the uploaded prefix of chunks is drawn.
+/// How the `rgba8` colours of a file reach the GPU.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct ColorSource {
+    /// Layout of the colour buffer on the GPU.
+    pub layout: ColorLayout,
+    /// Byte offset of the colour within the file's attribute record.
+    pub file_offset: usize,
+    /// Whether the file's attribute bytes are uploaded unchanged (else
+    /// repacked to 4 bytes per splat).
+    pub direct: bool,
+}
+
+/// The cut's geometry on the GPU; [`Scene::upload`] fills it node by node
+/// and only uploaded nodes are drawn.
 pub struct Scene {
-    pub(crate) chunk_table: wgpu::Buffer,
-    pub(crate) placements: Vec<Placement>,
+    pub(crate) node_bind_group: wgpu::BindGroup,
+    /// Byte stride of the per-node uniform slots (dynamic offsets).
+    pub(crate) uniform_stride: u64,
     pub(crate) segments: Vec<Segment>,
-    /// Chunks uploaded so far (a prefix).
-    pub(crate) chunks_loaded: usize,
-    /// Colour stream of the file.
-    pub color_mode: ColorMode,
-    /// Bounds of all vertices (local frame).
+    /// The nodes that got GPU memory, in upload order (file order).
+    pub(crate) draw_list: Vec<Resident>,
+    /// Nodes of `draw_list` uploaded so far (a prefix).
+    pub(crate) nodes_loaded: usize,
+    pub(crate) color: Option<ColorSource>,
+    /// The level whose cut is drawn (0 is the finest).
+    pub level: u8,
+    /// Bounds of all nodes (local frame).
     pub bounds: (Vec3, Vec3),
-    /// Splats in the file.
+    /// The file's up axis.
+    pub up_axis: UpAxis,
+    /// Nodes in the cut.
+    pub cut_nodes: usize,
+    /// Splats in the cut.
     pub total_splats: u64,
-    /// Splats that got GPU memory (all of them unless the device ran out).
+    /// Splats that got GPU memory (all of the cut unless the budget or the device ran out).
     pub fitting_splats: u64,
     /// Splats uploaded so far.
     pub loaded_splats: u64,
-    /// Set when the file does not fit: what was refused and what is drawn.
+    /// Set when the cut does not fit: what was refused and what is drawn.
     pub warning: Option<String>,
 }
 
 impl Scene {
-    /// Plan buffers for `file` and allocate them (nothing is uploaded yet
-    /// except the chunk table). A device that refuses memory ends the plan:
-    /// the chunks before it are drawn and [`Scene::warning`] says so.
+    /// Plan buffers for the nodes of `file.level_cut(level)` and allocate
+    /// them (nothing is uploaded yet except the per-node uniforms). A budget
+    /// or device that refuses memory ends the plan: the nodes before it are
+    /// drawn and [`Scene::warning`] says so.
     pub fn new(
         device: &wgpu::Device,
         shared: &Shared,
         file: &SplatFile<'_>,
         name: &str,
         limits: LoadLimits,
+        level: u8,
     ) -> Result<Self, PlayerError> {
-        let chunks = file.chunks();
-        let color_mode = file.color_mode();
-        let (bmin, bmax) = file.bounds();
-        let table = file.chunk_table_bytes();
-        if chunks.is_empty() || table.is_empty() {
+        let nodes = file.nodes();
+        if nodes.is_empty() || file.splat_count() == 0 {
             return Err(PlayerError::Empty(name.to_string()));
         }
-        // A segment holds at most this many splats (vertex buffer, and the
-        // per-splat colours as one storage binding).
-        let mut max_splats = limits.max_buffer_bytes / SPLAT_BYTES as u64;
-        if color_mode == ColorMode::PerSplat {
-            max_splats = max_splats.min(limits.max_storage_binding_bytes / 4);
-        }
-        // base_vertex is an i32.
-        max_splats = max_splats.min(i32::MAX as u64 / VERTS_PER_SPLAT as u64);
-        let mut placements = Vec::with_capacity(chunks.len());
-        let mut segment_splats: Vec<u64> = Vec::new();
-        for (i, c) in chunks.iter().enumerate() {
-            let n = u64::from(c.splat_count);
-            if n > max_splats {
-                return Err(PlayerError::ChunkTooLarge {
+        let cut = file.level_cut(level);
+        let color = file
+            .attribute(attr::RGBA8)
+            .filter(|a| a.ty == AttrType::U8 && a.count == 4)
+            .map(|a| {
+                let layout = ColorLayout {
+                    stride: file.attribute_stride() as u64,
+                    offset: a.offset as u64,
+                };
+                if layout.is_direct() {
+                    ColorSource {
+                        layout,
+                        file_offset: a.offset,
+                        direct: true,
+                    }
+                } else {
+                    ColorSource {
+                        layout: ColorLayout {
+                            stride: 4,
+                            offset: 0,
+                        },
+                        file_offset: a.offset,
+                        direct: false,
+                    }
+                }
+            });
+        let color_stride = color.map_or(0, |c| c.layout.stride);
+        let (bmin, bmax) = file.bounds();
+        let total_splats: u64 = cut.iter().map(|&i| u64::from(nodes[i].splat_count)).sum();
+        let bytes_of = |n: u64| {
+            (
+                n * RECORD_BYTES as u64,
+                (n * color_stride).next_multiple_of(4),
+            )
+        };
+        let needed: u64 = cut
+            .iter()
+            .map(|&i| {
+                let (r, c) = bytes_of(u64::from(nodes[i].splat_count));
+                r + c
+            })
+            .sum();
+        // Plan: nodes in file order until the budget is spent.
+        let mut warning = None;
+        let mut planned = Vec::with_capacity(cut.len());
+        let mut spent = 0u64;
+        for &i in &cut {
+            let n = u64::from(nodes[i].splat_count);
+            let (r, c) = bytes_of(n);
+            if r.max(c) > limits.max_buffer_bytes {
+                return Err(PlayerError::NodeTooLarge {
                     file: name.to_string(),
-                    chunk: i,
-                    bytes: n * SPLAT_BYTES as u64,
+                    node: i,
+                    bytes: r.max(c),
                     limit: limits.max_buffer_bytes,
                 });
             }
-            let segs = segment_splats.len();
-            match segment_splats.last_mut() {
-                Some(s) if *s + n <= max_splats => {
-                    placements.push(Placement {
-                        segment: segs - 1,
-                        base_vertex: (*s * VERTS_PER_SPLAT as u64) as u32,
-                        splat_count: c.splat_count,
-                        byte_offset: *s * SPLAT_BYTES as u64,
-                    });
-                    *s += n;
-                }
-                _ => {
-                    placements.push(Placement {
-                        segment: segment_splats.len(),
-                        base_vertex: 0,
-                        splat_count: c.splat_count,
-                        byte_offset: 0,
-                    });
-                    segment_splats.push(n);
-                }
-            }
-        }
-        let chunk_table = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("chunk table"),
-            size: table.len() as u64,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: true,
-        });
-        chunk_table
-            .slice(..)
-            .get_mapped_range_mut()
-            .map_err(|e| PlayerError::Gpu(e.to_string()))?
-            .copy_from_slice(table);
-        chunk_table.unmap();
-
-        let total_splats: u64 = segment_splats.iter().sum();
-        let color_bytes_per_splat = match color_mode {
-            ColorMode::None => 0,
-            ColorMode::PerSplat => 4,
-            ColorMode::PerVertex => 4 * VERTS_PER_SPLAT as u64,
-        };
-        let needed_mib = (total_splats * (SPLAT_BYTES as u64 + color_bytes_per_splat)) >> 20;
-        let mut segments = Vec::with_capacity(segment_splats.len());
-        let mut allocated = 0u64;
-        let mut warning = None;
-        for (si, &splats) in segment_splats.iter().enumerate() {
-            let vbytes = splats * SPLAT_BYTES as u64;
-            let cbytes = splats * color_bytes_per_splat;
-            let refused = |why: String| {
-                let fitting: u64 = segment_splats[..si].iter().sum();
-                format!(
-                    "{name}: the file needs {needed_mib} MiB of GPU memory but {why} after {} MiB; \
-                     drawing {fitting} of {total_splats} splats",
-                    allocated >> 20,
-                )
-            };
             if let Some(cap) = limits.memory_cap
-                && allocated + vbytes + cbytes > cap
+                && spent + r + c > cap
             {
-                warning = Some(refused(format!("the memory cap is {} MiB", cap >> 20)));
+                warning = Some(format!("the memory budget is {} MiB", cap >> 20));
                 break;
             }
+            spent += r + c;
+            planned.push(i);
+        }
+        // Pack the planned nodes into segments.
+        let mut segment_sizes: Vec<(u64, u64)> = Vec::new();
+        let mut draw_list = Vec::with_capacity(planned.len());
+        for (slot, &i) in planned.iter().enumerate() {
+            let n = &nodes[i];
+            let (r, c) = bytes_of(u64::from(n.splat_count));
+            let fits = segment_sizes.last().is_some_and(|&(sr, sc)| {
+                sr + r <= limits.max_buffer_bytes && sc + c <= limits.max_buffer_bytes
+            });
+            if !fits {
+                segment_sizes.push((0, 0));
+            }
+            let seg = segment_sizes.len() - 1;
+            let (sr, sc) = segment_sizes[seg];
+            draw_list.push(Resident {
+                node: i,
+                splat_count: n.splat_count,
+                bounds: (Vec3::from(n.bounds_min), Vec3::from(n.bounds_max)),
+                slot: slot as u32,
+                segment: seg,
+                record_offset: sr,
+                color_offset: sc,
+            });
+            segment_sizes[seg] = (sr + r, sc + c);
+        }
+        let mut segments = Vec::with_capacity(segment_sizes.len());
+        for &(r, c) in &segment_sizes {
             let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-            let vertex = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("splat vertices"),
-                size: vbytes,
+            let records = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("splat records"),
+                size: r.max(4),
                 usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
                 mapped_at_creation: false,
             });
-            let colors = (cbytes > 0).then(|| {
+            let colors = color.map(|_| {
                 device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("splat colours"),
-                    size: cbytes,
-                    usage: if color_mode == ColorMode::PerSplat {
-                        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST
-                    } else {
-                        wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST
-                    },
+                    size: c.max(4),
+                    usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 })
             });
             if let Some(e) = pollster::block_on(scope.pop()) {
-                warning = Some(refused(format!("the device refused more ({e})")));
+                warning = Some(format!("the device refused more ({e})"));
                 break;
             }
-            allocated += vbytes + cbytes;
-            let (bind_group, vertex_colors, splat_colors) = match (color_mode, colors) {
-                (ColorMode::PerSplat, Some(c)) => (shared.bind_group(device, &c), None, Some(c)),
-                (_, c) => (shared.plain_bind_group.clone(), c, None),
-            };
-            segments.push(Segment {
-                vertex,
-                vertex_colors,
-                splat_colors,
-                bind_group,
-                loaded_vertex_bytes: 0,
-            });
+            segments.push(Segment { records, colors });
         }
-        let fitting_splats = segment_splats[..segments.len()].iter().sum();
-        placements.retain(|p| p.segment < segments.len());
+        draw_list.retain(|r| r.segment < segments.len());
+        let fitting_splats: u64 = draw_list.iter().map(|r| u64::from(r.splat_count)).sum();
+        let warning = warning.map(|why| {
+            format!(
+                "{name}: level {level} needs {} MiB of GPU memory but {why}; \
+                 drawing {fitting_splats} of {total_splats} splats ({} of {} nodes)",
+                needed >> 20,
+                draw_list.len(),
+                cut.len(),
+            )
+        });
+        // Per-node uniforms, one aligned slot per resident node.
+        let align = u64::from(device.limits().min_uniform_buffer_offset_alignment);
+        let uniform_stride = NODE_UNIFORM_BYTES.next_multiple_of(align.max(1));
+        let mut bytes = vec![0u8; (uniform_stride * draw_list.len().max(1) as u64) as usize];
+        for r in &draw_list {
+            let u = NodeUniforms::of(&nodes[r.node]);
+            let at = (u64::from(r.slot) * uniform_stride) as usize;
+            bytes[at..at + NODE_UNIFORM_BYTES as usize].copy_from_slice(bytemuck::bytes_of(&u));
+        }
+        use wgpu::util::DeviceExt;
+        let node_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("node uniforms"),
+            contents: &bytes,
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let node_bind_group = shared.node_bind_group(device, &node_uniforms);
         Ok(Self {
-            chunk_table,
-            placements,
+            node_bind_group,
+            uniform_stride,
             segments,
-            chunks_loaded: 0,
-            color_mode,
+            draw_list,
+            nodes_loaded: 0,
+            color,
+            level,
             bounds: (Vec3::from(bmin), Vec3::from(bmax)),
+            up_axis: file.up_axis(),
+            cut_nodes: cut.len(),
             total_splats,
             fitting_splats,
             loaded_splats: 0,
@@ -227,49 +272,63 @@ impl Scene {
         })
     }
 
-    /// Whether every chunk that fits is on the GPU.
+    /// Whether every node that fits is on the GPU.
     pub fn is_complete(&self) -> bool {
-        self.chunks_loaded == self.placements.len()
+        self.nodes_loaded == self.draw_list.len()
     }
 
-    /// Chunks uploaded so far.
-    pub fn chunks_loaded(&self) -> usize {
-        self.chunks_loaded
+    /// Nodes uploaded so far.
+    pub fn nodes_loaded(&self) -> usize {
+        self.nodes_loaded
     }
 
-    /// Queue the next chunks for upload, straight from the file's (mapped)
-    /// bytes, until at least `budget_bytes` are queued or all are; returns the
-    /// bytes queued. The caller submits (any submit flushes them).
+    /// The resident nodes (uploaded or not yet), in upload order.
+    pub fn draw_list(&self) -> &[Resident] {
+        &self.draw_list
+    }
+
+    /// The `rgba8` colour layout on the GPU, when the file has colour.
+    pub fn color_layout(&self) -> Option<ColorLayout> {
+        self.color.map(|c| c.layout)
+    }
+
+    /// Queue the next nodes for upload, straight from the file's (mapped)
+    /// bytes, until at least `budget_bytes` are queued or all are; returns
+    /// the bytes queued. The caller submits (any submit flushes them).
     /// `file` must be the file the scene was created from.
     pub fn upload(&mut self, queue: &wgpu::Queue, file: &SplatFile<'_>, budget_bytes: u64) -> u64 {
         let mut queued = 0u64;
-        while self.chunks_loaded < self.placements.len() && queued < budget_bytes.max(1) {
-            let i = self.chunks_loaded;
-            let p = self.placements[i];
-            let seg = &mut self.segments[p.segment];
-            let bytes = file.chunk_vertex_bytes(i);
-            queue.write_buffer(&seg.vertex, p.byte_offset, bytes);
-            queued += bytes.len() as u64;
-            if let Some(colors) = file.chunk_colors(i) {
-                let colors: &[u8] = bytemuck::cast_slice(colors);
-                match self.color_mode {
-                    ColorMode::PerVertex => {
-                        if let Some(buf) = &seg.vertex_colors {
-                            queue.write_buffer(buf, p.byte_offset / 3, colors);
-                        }
+        let mut repacked = Vec::new();
+        while self.nodes_loaded < self.draw_list.len() && queued < budget_bytes.max(1) {
+            let r = self.draw_list[self.nodes_loaded];
+            let seg = &self.segments[r.segment];
+            let records = file.node_record_bytes(r.node);
+            queue.write_buffer(&seg.records, r.record_offset, records);
+            queued += records.len() as u64;
+            if let (Some(c), Some(buf)) = (self.color, &seg.colors) {
+                let attrs = file.node_attribute_bytes(r.node);
+                let bytes: &[u8] = if c.direct {
+                    attrs
+                } else {
+                    let stride = file.attribute_stride();
+                    repacked.clear();
+                    for rec in attrs.chunks_exact(stride) {
+                        repacked.extend_from_slice(&rec[c.file_offset..c.file_offset + 4]);
                     }
-                    ColorMode::PerSplat => {
-                        if let Some(buf) = &seg.splat_colors {
-                            queue.write_buffer(buf, p.byte_offset / SPLAT_BYTES as u64 * 4, colors);
-                        }
-                    }
-                    ColorMode::None => {}
+                    &repacked
+                };
+                // write_buffer wants a multiple of 4 bytes.
+                let whole = bytes.len() / 4 * 4;
+                queue.write_buffer(buf, r.color_offset, &bytes[..whole]);
+                if whole < bytes.len() {
+                    let mut tail = [0u8; 4];
+                    tail[..bytes.len() - whole].copy_from_slice(&bytes[whole..]);
+                    queue.write_buffer(buf, r.color_offset + whole as u64, &tail);
                 }
-                queued += colors.len() as u64;
+                queued += bytes.len() as u64;
             }
-            seg.loaded_vertex_bytes = p.byte_offset + bytes.len() as u64;
-            self.loaded_splats += u64::from(p.splat_count);
-            self.chunks_loaded += 1;
+            self.loaded_splats += u64::from(r.splat_count);
+            self.nodes_loaded += 1;
         }
         queued
     }

@@ -31,6 +31,8 @@ pub struct WindowOptions {
     pub camera: Option<Camera>,
     /// Initial style (`H` toggles half splats).
     pub style: Style,
+    /// The level whose cut is drawn (0 is the finest).
+    pub level: u8,
     /// Testing: after this many frames save a screenshot to the path and exit.
     pub screenshot_after_frames: Option<(u32, PathBuf)>,
 }
@@ -42,6 +44,7 @@ impl Default for WindowOptions {
             height: 768,
             camera: None,
             style: Style::default(),
+            level: 0,
             screenshot_after_frames: None,
         }
     }
@@ -173,13 +176,13 @@ impl App {
             &file,
             &self.path.display().to_string(),
             LoadLimits::of(&gpu.device),
+            self.opts.level,
         )?;
         eprintln!("octaplay: {} on {}", self.path.display(), gpu.describe());
         let aspect = config.width as f32 / config.height as f32;
-        let home = self
-            .opts
-            .camera
-            .unwrap_or_else(|| Camera::fit(scene.bounds.0, scene.bounds.1, aspect));
+        let home = self.opts.camera.unwrap_or_else(|| {
+            Camera::fit_up(scene.bounds.0, scene.bounds.1, aspect, scene.up_axis)
+        });
         Ok(State {
             window,
             surface,
@@ -213,12 +216,7 @@ impl App {
 
 impl State {
     fn globals(&self, aspect: f32) -> Globals {
-        let cm = match self.scene.color_mode {
-            octasplat_format::ColorMode::None => 0,
-            octasplat_format::ColorMode::PerSplat => 1,
-            octasplat_format::ColorMode::PerVertex => 2,
-        };
-        Globals::new(&self.camera, aspect, self.scene.bounds, &self.style, cm)
+        Globals::new(&self.camera, aspect, self.scene.bounds, &self.style)
     }
 
     fn resize(&mut self, w: u32, h: u32) {
@@ -274,7 +272,9 @@ impl State {
             let mut pass = self
                 .targets
                 .begin_pass(&mut encoder, &view, self.style.background);
-            self.renderer.draw_scene(&mut pass, &self.scene);
+            let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
+            self.renderer.prepare_scene(&self.gpu.device, &self.scene);
+            self.renderer.draw_scene(&mut pass, &self.scene, &vp);
         }
         self.gpu.queue.submit([encoder.finish()]);
         self.window.pre_present_notify();
@@ -327,7 +327,9 @@ impl State {
         let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
         {
             let mut pass = targets.begin_pass(&mut encoder, &view, self.style.background);
-            renderer.draw_scene(&mut pass, &self.scene);
+            let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
+            renderer.prepare_scene(&self.gpu.device, &self.scene);
+            renderer.draw_scene(&mut pass, &self.scene, &vp);
         }
         let image = read_back(&self.gpu, encoder, &texture, w, h)?;
         image.save_png(out)?;
