@@ -67,3 +67,37 @@ fn orbit_zoom_pan_keep_their_invariants() {
     c.pan(0.1, -0.2);
     assert!((c.eye - c.target - before).length() < 1e-4);
 }
+
+#[test]
+fn fit_up_puts_the_files_up_axis_up_on_screen() {
+    use octasplat_format::UpAxis;
+    let (lo, hi) = (Vec3::new(-1.0, -2.0, 0.0), Vec3::new(3.0, 1.0, 5.0));
+    // Unknown and +Y are the plain fit.
+    assert_eq!(
+        Camera::fit_up(lo, hi, 1.5, UpAxis::Unknown),
+        Camera::fit(lo, hi, 1.5)
+    );
+    assert_eq!(
+        Camera::fit_up(lo, hi, 1.5, UpAxis::PosY),
+        Camera::fit(lo, hi, 1.5)
+    );
+    for axis in [
+        UpAxis::PosX,
+        UpAxis::PosZ,
+        UpAxis::NegX,
+        UpAxis::NegY,
+        UpAxis::NegZ,
+    ] {
+        let c = Camera::fit_up(lo, hi, 1.5, axis);
+        let up = Vec3::from(axis.vector().unwrap());
+        assert_eq!(c.up, up, "{axis:?}");
+        // A side view: the view direction is perpendicular to up, and the
+        // box centre is looked at.
+        let f = (c.target - c.eye).normalize();
+        assert!(f.dot(up).abs() < 1e-6, "{axis:?}");
+        assert!((c.target - (lo + hi) * 0.5).length() < 1e-6);
+        // Up on screen: the view matrix maps up to +y.
+        let v = c.view().transform_vector3(up);
+        assert!((v - Vec3::Y).length() < 1e-5, "{axis:?}: {v}");
+    }
+}

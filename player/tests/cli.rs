@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use octasplat_format::ColorMode;
+
 use octasplat_player::Image;
 use std::path::Path;
 use std::process::{Command, Output};
@@ -40,7 +40,7 @@ fn missing_truncated_and_corrupt_files_fail_cleanly() {
     assert_clean_failure(&out, &png, &["nope.osplat", "No such file"]);
 
     // A valid file, then damaged copies of it.
-    let good = write_sphere(dir.path(), "good.osplat", 600, ColorMode::PerSplat, 128);
+    let good = write_sphere(dir.path(), "good.osplat", 600, Colour::Rgba8, 128);
     let bytes = std::fs::read(&good).unwrap();
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("empty.osplat", vec![], "empty"),
@@ -86,7 +86,7 @@ fn missing_truncated_and_corrupt_files_fail_cleanly() {
 #[test]
 fn bad_option_values_fail_cleanly() {
     let dir = tempfile::tempdir().unwrap();
-    let good = write_sphere(dir.path(), "good.osplat", 300, ColorMode::None, 128);
+    let good = write_sphere(dir.path(), "good.osplat", 300, Colour::None, 128);
     let png = dir.path().join("out.png");
     let (g, o) = (good.to_str().unwrap(), png.to_str().unwrap());
     for (args, expect) in [
@@ -113,7 +113,7 @@ fn png_mode_writes_the_requested_image() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let file = write_sphere(dir.path(), "s.osplat", 3000, ColorMode::None, 512);
+    let file = write_sphere(dir.path(), "s.osplat", 3000, Colour::None, 512);
     let png = dir.path().join("out.png");
     let (f, o) = (file.to_str().unwrap(), png.to_str().unwrap());
     let out = octaplay(&[f, "--png", o, "--size", "80x50", "--background", "10,20,30"]);
@@ -189,4 +189,101 @@ fn png_mode_writes_the_requested_image() {
         .filter(|&(_, _, p)| p != [1, 2, 3, 255])
         .count();
     assert!(drawn > 200, "{drawn}");
+}
+
+#[test]
+fn a_v1_file_is_refused_once_with_the_rebake_hint() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    // A v1 header: the magic, then version 1.0, then the old header's bytes.
+    let mut v1 = b"\x89OSPLAT\n".to_vec();
+    v1.extend_from_slice(&1u16.to_le_bytes());
+    v1.extend_from_slice(&0u16.to_le_bytes());
+    v1.resize(256, 0);
+    let p = dir.path().join("old.osplat");
+    std::fs::write(&p, v1).unwrap();
+    for args in [
+        vec![p.to_str().unwrap(), "--png", png.to_str().unwrap()],
+        vec![p.to_str().unwrap()],
+    ] {
+        let out = octaplay(&args);
+        assert_clean_failure(&out, &png, &["old.osplat", "v1.0", "octabake bake"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            err.matches("octabake bake").count(),
+            1,
+            "hint repeated: {err}"
+        );
+        assert_eq!(err.matches("v1.0").count(), 1, "message repeated: {err}");
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+    }
+}
+
+#[test]
+fn eye_and_target_are_world_coordinates_and_level_selects_the_cut() {
+    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
+        println!("SKIPPED GPU test eye_and_target_are_world_coordinates: {SKIP_ENV}=1");
+        return;
+    }
+    // A sphere file whose local frame sits at a large world origin.
+    let dir = tempfile::tempdir().unwrap();
+    let origin = [500_000.25f64, 4_200_000.5, 120.0];
+    let (fine, coarse) = octasplat_player::check::sphere_levels(
+        3000,
+        SPHERE_CENTRE,
+        SPHERE_RADIUS,
+        3.0 / 3000f32.sqrt(),
+    );
+    let file = dir.path().join("geo.osplat");
+    octasplat_player::check::write_splat_file(
+        &file,
+        &fine,
+        &coarse,
+        512,
+        octasplat_format::WriterOptions {
+            origin,
+            up_axis: octasplat_format::UpAxis::PosZ,
+            ..Default::default()
+        },
+        |_| [0; 4],
+    )
+    .unwrap();
+    let png = dir.path().join("out.png");
+    let (f, o) = (file.to_str().unwrap(), png.to_str().unwrap());
+    let world = |d: [f64; 3]| {
+        let c = SPHERE_CENTRE;
+        format!(
+            "{},{},{}",
+            origin[0] + f64::from(c.x) + d[0],
+            origin[1] + f64::from(c.y) + d[1],
+            origin[2] + f64::from(c.z) + d[2]
+        )
+    };
+    let drawn = |extra: &[&str]| {
+        let mut a = vec![f, "--png", o, "--size", "48x48", "--background", "1,2,3"];
+        a.extend(extra);
+        let out = octaplay(&a);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let img = Image::load_png(&png).unwrap();
+        img.pixels()
+            .filter(|&(_, _, p)| p != [1, 2, 3, 255])
+            .count()
+    };
+    // World eye 4 units above the centre looking at the world centre: the sphere.
+    let (eye, target) = (world([0.0, -4.0, 0.0]), world([0.0, 0.0, 0.0]));
+    let seen = drawn(&["--eye", &eye, "--target", &target]);
+    assert!(seen > 300, "{seen}");
+    // The same numbers read as local coordinates would look at empty space.
+    let c = SPHERE_CENTRE;
+    let local_eye = format!("{},{},{}", c.x, c.y - 4.0, c.z);
+    let local_target = format!("{},{},{}", c.x, c.y, c.z);
+    assert_eq!(drawn(&["--eye", &local_eye, "--target", &local_target]), 0);
+    // The default camera (z-up file) sees it too, at either level.
+    assert!(drawn(&[]) > 300);
+    assert!(drawn(&["--level", "1"]) > 300);
+    assert!(drawn(&["--level", "7"]) > 300);
 }

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_format::{ColorMode, SplatFile, mmap::MappedFile};
+use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::check::Mask;
 use octasplat_player::scene::LoadLimits;
 use octasplat_player::{Camera, Shading, Style};
@@ -21,7 +21,7 @@ fn many_small_buffers_draw_the_same_image_as_one() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for mode in [ColorMode::None, ColorMode::PerSplat, ColorMode::PerVertex] {
+    for mode in [Colour::None, Colour::Rgba8, Colour::Unaligned] {
         let path = write_sphere(dir.path(), "s.osplat", 5000, mode, 700);
         let m = MappedFile::open(&path).unwrap();
         let f = SplatFile::parse(m.bytes()).unwrap();
@@ -29,15 +29,15 @@ fn many_small_buffers_draw_the_same_image_as_one() {
         let style = Style::default();
         h.load(&f).unwrap();
         let one = h.render(&cam, &style).unwrap();
-        // Room for two chunks per buffer (and per storage binding).
+        // Room for two leaves (of at most 700 splats) per buffer.
         let limits = LoadLimits {
-            max_buffer_bytes: 2 * 700 * 108 + 100,
-            max_storage_binding_bytes: 2 * 700 * 4 + 8,
+            max_buffer_bytes: 2 * 700 * 56 + 100,
             memory_cap: None,
         };
         let r = h.load_with(&f, "s.osplat", limits).unwrap();
         assert_eq!(r.loaded_splats, 5000);
         assert!(r.warning.is_none());
+        assert!(h.scene().unwrap().draw_list().len() >= 8);
         let many = h.render(&cam, &style).unwrap();
         assert!(Mask::not_background(&one, [255; 3]).count() > 2000);
         assert_eq!(one, many, "{mode:?}: segmented upload changed the image");
@@ -54,25 +54,27 @@ fn a_file_larger_than_the_memory_draws_what_fits_with_a_message() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "big.osplat", 8000, ColorMode::None, 1000);
+    let path = write_sphere(dir.path(), "big.osplat", 8000, Colour::None, 1000);
     let m = MappedFile::open(&path).unwrap();
     let f = SplatFile::parse(m.bytes()).unwrap();
     let limits = LoadLimits {
-        max_buffer_bytes: 3000 * 108,
-        max_storage_binding_bytes: u64::MAX,
-        // Room for two buffers of 3 chunks: 6000 of 8000 splats.
-        memory_cap: Some(2 * 3000 * 108 + 10),
+        max_buffer_bytes: 3000 * 56,
+        // Room for 6 of the 8 leaves of 1000 splats: 6000 of 8000 splats.
+        memory_cap: Some(6000 * 56 + 10),
     };
     let r = h.load_with(&f, "big.osplat", limits).unwrap();
     assert_eq!(r.total_splats, 8000);
     assert_eq!(r.loaded_splats, 6000);
     let w = r.warning.expect("a warning");
     assert!(
-        w.contains("big.osplat") && w.contains("6000 of 8000"),
+        w.contains("big.osplat") && w.contains("6000 of 8000") && w.contains("6 of 8 nodes"),
         "{w}"
     );
-    // The missing splats are the last ones of the Fibonacci order: the cap
-    // z < -0.5. Seen from +X it is a slice of the silhouette.
+    assert_eq!(h.scene().unwrap().draw_list().len(), 6);
+    // The missing splats are the last two leaves of the Morton order: the
+    // part of the sphere with the largest z (the key's top bit), then y.
+    // The sphere is hollow and drawn two-sided: seen from +X that quarter is
+    // missing front and back, a quarter of the disk.
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
     let cam = Camera::fit_from(lo, hi, 1.0, Vec3::X, Vec3::Y);
@@ -83,7 +85,6 @@ fn a_file_larger_than_the_memory_draws_what_fits_with_a_message() {
         Mask::not_background(&part, [255; 3]).count(),
         Mask::not_background(&full, [255; 3]).count(),
     );
-    // The cap is 1/4 of the sphere's width: about 1/6 of the disk's area.
     assert!(
         p > 1000 && (p as f64) < 0.9 * q as f64,
         "partial {p} full {q}"
@@ -96,7 +97,7 @@ fn frames_drawn_while_loading_show_the_loaded_prefix() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 6000, ColorMode::PerSplat, 500);
+    let path = write_sphere(dir.path(), "s.osplat", 6000, Colour::Rgba8, 500);
     let m = MappedFile::open(&path).unwrap();
     let f = SplatFile::parse(m.bytes()).unwrap();
     let cam = sphere_camera(1.0);
@@ -105,7 +106,7 @@ fn frames_drawn_while_loading_show_the_loaded_prefix() {
     let empty = h.render(&cam, &style).unwrap();
     assert_eq!(Mask::not_background(&empty, [255; 3]).count(), 0);
     let mut counts = Vec::new();
-    // One chunk (500 splats * 108 bytes) per step.
+    // One leaf (500 splats * 56 bytes) per step; 12 leaves.
     while !h.upload_step(&f, 1).unwrap() {
         let img = h.render(&cam, &style).unwrap();
         counts.push(Mask::not_background(&img, [255; 3]).count());
@@ -157,7 +158,7 @@ fn splats_and_a_mesh_of_the_same_sphere_give_the_same_normals_and_shading() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 20_000, ColorMode::None, 4096);
+    let path = write_sphere(dir.path(), "s.osplat", 20_000, Colour::None, 4096);
     let m = MappedFile::open(&path).unwrap();
     let f = SplatFile::parse(m.bytes()).unwrap();
     h.load(&f).unwrap();
@@ -244,4 +245,42 @@ fn bad_meshes_are_errors() {
         h.render(&cam, &s),
         Err(octasplat_player::PlayerError::NothingLoaded)
     ));
+}
+
+#[test]
+fn level_one_draws_the_coarse_root_without_holes() {
+    let Some(mut h) = headless("level_one_draws_the_coarse_root_without_holes", 128, 128) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_sphere(dir.path(), "s.osplat", 8000, Colour::None, 1000);
+    let m = MappedFile::open(&path).unwrap();
+    let f = SplatFile::parse(m.bytes()).unwrap();
+    let cam = sphere_camera(1.0);
+    let bg = [255, 0, 255];
+    let style = Style {
+        background: bg,
+        ..Style::default()
+    };
+    let r = h.load(&f).unwrap();
+    assert_eq!((r.total_splats, h.scene().unwrap().cut_nodes), (8000, 8));
+    let fine = h.render(&cam, &style).unwrap();
+    h.set_level(1);
+    let r = h.load(&f).unwrap();
+    assert_eq!((r.total_splats, r.loaded_splats), (2000, 2000));
+    assert_eq!(h.scene().unwrap().draw_list()[0].node, 0, "the root");
+    let coarse = h.render(&cam, &style).unwrap();
+    assert_ne!(fine, coarse);
+    let inner = Mask::sphere(&cam, 128, 128, SPHERE_CENTRE, SPHERE_RADIUS).eroded(2);
+    for (name, img) in [("fine", &fine), ("coarse", &coarse)] {
+        let drawn = Mask::not_background(img, bg);
+        let holes = (0..128u32)
+            .flat_map(|y| (0..128u32).map(move |x| (x, y)))
+            .filter(|&(x, y)| inner.get(x, y) && !drawn.get(x, y))
+            .count();
+        assert_eq!(holes, 0, "{name}: holes in the silhouette");
+    }
+    // A level above the root's is still the root.
+    h.set_level(9);
+    assert_eq!(h.load(&f).unwrap().total_splats, 2000);
 }

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_format::{ColorMode, SplatFile, mmap::MappedFile};
+use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::check::{Mask, compare_to_reference};
 use octasplat_player::{Camera, Shading, Style};
 
@@ -29,7 +29,7 @@ fn dense_sphere_fills_its_silhouette_from_every_side() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "sphere.osplat", 20_000, ColorMode::None, 4096);
+    let path = write_sphere(dir.path(), "sphere.osplat", 20_000, Colour::None, 4096);
     let _m = load(&mut h, &path);
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
@@ -91,7 +91,7 @@ fn camera_off_model_gives_pure_background() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 2000, ColorMode::PerSplat, 512);
+    let path = write_sphere(dir.path(), "s.osplat", 2000, Colour::Rgba8, 512);
     let _m = load(&mut h, &path);
     let bg = [12, 200, 77];
     let style = Style {
@@ -122,7 +122,7 @@ fn camera_off_model_gives_pure_background() {
     assert_eq!(img.pixel(0, 0), [bg[0], bg[1], bg[2], 255]);
 }
 
-fn reference(name: &str, mode: ColorMode, style: Style, dir_v: Vec3) {
+fn reference(name: &str, mode: Colour, style: Style, dir_v: Vec3) {
     let Some(mut h) = headless(name, 128, 128) else {
         return;
     };
@@ -142,27 +142,27 @@ fn reference(name: &str, mode: ColorMode, style: Style, dir_v: Vec3) {
 fn reference_sphere_neutral() {
     reference(
         "sphere_neutral",
-        ColorMode::None,
+        Colour::None,
         Style::default(),
         Vec3::new(0.3, 0.4, 1.0),
     );
 }
 
 #[test]
-fn reference_sphere_per_splat_colour() {
+fn reference_sphere_rgba8_colour() {
     reference(
-        "sphere_per_splat",
-        ColorMode::PerSplat,
+        "sphere_rgba8",
+        Colour::Rgba8,
         Style::default(),
         Vec3::new(-0.5, 0.2, 1.0),
     );
 }
 
 #[test]
-fn reference_sphere_per_vertex_colour_half_splats() {
+fn reference_sphere_unaligned_rgba8_half_splats() {
     reference(
-        "sphere_per_vertex_half",
-        ColorMode::PerVertex,
+        "sphere_unaligned_rgba8_half",
+        Colour::Unaligned,
         Style {
             half_splats: true,
             background: [30, 30, 40],
@@ -176,7 +176,7 @@ fn reference_sphere_per_vertex_colour_half_splats() {
 fn reference_sphere_view_normals() {
     reference(
         "sphere_view_normals",
-        ColorMode::None,
+        Colour::None,
         Style {
             shading: Shading::ViewNormals,
             msaa: false,
@@ -185,4 +185,104 @@ fn reference_sphere_view_normals() {
         },
         Vec3::new(1.0, 1.0, 1.0),
     );
+}
+
+/// PSNR (dB) over the RGB channels of two images of one size.
+fn psnr(a: &octasplat_player::Image, b: &octasplat_player::Image) -> f64 {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let (mut sum, mut n) = (0f64, 0usize);
+    for (pa, pb) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
+        for k in 0..3 {
+            let d = f64::from(pa[k]) - f64::from(pb[k]);
+            sum += d * d;
+            n += 1;
+        }
+    }
+    let mse = sum / n as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0 * 255.0 / mse).log10()
+    }
+}
+
+#[test]
+fn a_v2_file_renders_like_its_unquantized_octagons_drawn_as_a_mesh() {
+    let (w, hgt) = (192, 144);
+    let Some(mut h) = headless("a_v2_file_renders_like_its_unquantized_octagons", w, hgt) else {
+        return;
+    };
+    let n = 6000;
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_sphere(dir.path(), "s.osplat", n, Colour::None, 1024);
+    let _m = load(&mut h, &path);
+    // The same fine splats, unquantized, as a plain triangle mesh.
+    let fine = octasplat_player::check::sphere_splats(
+        n,
+        SPHERE_CENTRE,
+        SPHERE_RADIUS,
+        3.0 / (n as f32).sqrt(),
+    );
+    let (mut p, mut nrm, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for (s, splat) in fine.iter().enumerate() {
+        p.extend(splat.vertices());
+        nrm.extend(splat.normals);
+        idx.extend(
+            octasplat_format::SPLAT_INDICES
+                .iter()
+                .map(|&i| u32::from(i) + 9 * s as u32),
+        );
+    }
+    let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
+    let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
+    let views = [
+        (Vec3::new(0.3, 0.4, 1.0), Vec3::Y, Shading::Lit, true),
+        (Vec3::new(-1.0, 0.2, -0.3), Vec3::Y, Shading::Lit, false),
+        (
+            Vec3::new(0.2, -1.0, 0.1),
+            Vec3::Z,
+            Shading::WorldNormals,
+            false,
+        ),
+        (
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::Y,
+            Shading::ViewNormals,
+            true,
+        ),
+    ];
+    for (i, (d, up, shading, msaa)) in views.into_iter().enumerate() {
+        let style = Style {
+            background: MAGENTA,
+            shading,
+            msaa,
+            ..Style::default()
+        };
+        let mut cam = Camera::fit_from(lo, hi, w as f32 / hgt as f32, d, up);
+        cam.zoom(0.8);
+        let a = h.render(&cam, &style).unwrap();
+        let b = h.render_mesh(&p, &nrm, &idx, &cam, &style).unwrap();
+        let inner = Mask::sphere(&cam, w, hgt, SPHERE_CENTRE, SPHERE_RADIUS).eroded(1);
+        assert!(inner.count() > 5000, "view {i}: {}", inner.count());
+        let holes = |img: &octasplat_player::Image| {
+            let drawn = Mask::not_background(img, MAGENTA);
+            img.pixels()
+                .filter(|&(x, y, _)| inner.get(x, y) && !drawn.get(x, y))
+                .count()
+        };
+        let (ha, hb) = (holes(&a), holes(&b));
+        let db = psnr(&a, &b);
+        println!("view {i} ({shading:?}, msaa {msaa}): PSNR {db:.2} dB, holes file {ha} mesh {hb}");
+        if db < 45.0 || ha != hb {
+            let pa = std::env::temp_dir().join(format!("octasplat-v2-file-{i}.png"));
+            let pb = std::env::temp_dir().join(format!("octasplat-v2-mesh-{i}.png"));
+            a.save_png(&pa).unwrap();
+            b.save_png(&pb).unwrap();
+            panic!(
+                "view {i}: PSNR {db:.2} dB (need 45), holes {ha} vs {hb}; images {} and {}",
+                pa.display(),
+                pb.display()
+            );
+        }
+    }
 }

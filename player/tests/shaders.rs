@@ -1,12 +1,12 @@
 //! Shaders: every WGSL file validates; the vertex inputs match the layouts;
-//! the GPU normal decode equals the CPU's.
+//! the GPU record decode equals the CPU's `SplatRecord::decode`.
 
 mod common;
 
-use octasplat_format::{ChunkRecord, Vertex, decode_normal, encode_normal};
+use octasplat_format::{RECORD_BYTES, RECORD_WORDS, SplatRecord};
 use octasplat_player::layout::*;
 use std::collections::BTreeMap;
-use std::mem::{offset_of, size_of};
+use std::mem::size_of;
 use std::path::Path;
 
 fn shader_dir() -> std::path::PathBuf {
@@ -40,28 +40,57 @@ fn every_shader_parses_and_validates() {
 }
 
 #[test]
-fn vertex_struct_size_equals_pipeline_stride() {
-    assert_eq!(size_of::<Vertex>() as u64, VERTEX_LAYOUT.array_stride);
-    assert_eq!(size_of::<Vertex>(), octasplat_format::VERTEX_BYTES);
-    assert_eq!(size_of::<ChunkRecord>() as u64, CHUNK_LAYOUT.array_stride);
-    // The chunk attributes read bounds_min at 0 and bounds_max at 16.
-    assert_eq!(CHUNK_LAYOUT.attributes[0].offset, 0);
-    assert_eq!(CHUNK_LAYOUT.attributes[1].offset, 16);
-    assert_eq!(offset_of!(ChunkRecord, bounds_max), 16);
-    assert_eq!(VERTEX_LAYOUT.attributes[1].offset, 8);
-    assert_eq!(COLOR_LAYOUT.array_stride, 4);
+fn splat_record_layout_covers_the_record_exactly() {
+    assert_eq!(size_of::<SplatRecord>(), RECORD_BYTES);
+    assert_eq!(RECORD_BYTES, 56);
+    assert_eq!(SPLAT_LAYOUT.array_stride, RECORD_BYTES as u64);
+    assert_eq!(SPLAT_LAYOUT.step_mode, wgpu::VertexStepMode::Instance);
+    // Four attributes, in order, tiling the 56 bytes without gap or overlap.
+    let a = SPLAT_LAYOUT.attributes;
+    assert_eq!(a.len(), 4);
+    let mut end = 0;
+    for (k, attr) in a.iter().enumerate() {
+        assert_eq!(attr.shader_location, k as u32);
+        assert_eq!(attr.offset, end, "{attr:?}");
+        end += attr.format.size();
+    }
+    assert_eq!(end, RECORD_BYTES as u64);
+    assert_eq!(
+        a.iter().map(|x| x.format).collect::<Vec<_>>(),
+        [
+            wgpu::VertexFormat::Uint32x4,
+            wgpu::VertexFormat::Uint32x4,
+            wgpu::VertexFormat::Uint32x4,
+            wgpu::VertexFormat::Uint32x2,
+        ]
+    );
+    // The colour layout reads 4 bytes at its offset inside its stride.
+    let c = ColorLayout {
+        stride: 8,
+        offset: 4,
+    };
+    assert!(c.is_direct());
+    assert!(
+        !ColorLayout {
+            stride: 8,
+            offset: 1
+        }
+        .is_direct()
+    );
+    let attrs = c.attribute();
+    let l = c.buffer_layout(&attrs);
+    assert_eq!((l.array_stride, l.attributes[0].offset), (8, 4));
+    assert_eq!(l.step_mode, wgpu::VertexStepMode::Instance);
+    assert_eq!(l.attributes[0].shader_location, LOC_COLOR);
     // Every attribute fits inside its stride.
-    for l in [
-        VERTEX_LAYOUT,
-        CHUNK_LAYOUT,
-        COLOR_LAYOUT,
-        MESH_POSITION_LAYOUT,
-        MESH_NORMAL_LAYOUT,
-    ] {
+    for l in [SPLAT_LAYOUT, l, MESH_POSITION_LAYOUT, MESH_NORMAL_LAYOUT] {
         for a in l.attributes {
             assert!(a.offset + a.format.size() <= l.array_stride, "{a:?}");
         }
     }
+    // WebGL2 budget: at most 16 vertex attributes in the splat path.
+    // (records + colour) ≤ 16 vertex attributes.
+    assert!(SPLAT_LAYOUT.attributes.len() < 16);
 }
 
 /// (scalar kind, component count) a vertex format presents to the shader.
@@ -70,7 +99,7 @@ fn shader_view(f: wgpu::VertexFormat) -> (naga::ScalarKind, u32) {
     use wgpu::VertexFormat as V;
     match f {
         V::Uint32x2 => (Uint, 2),
-        V::Snorm16x2 => (Float, 2),
+        V::Uint32x4 => (Uint, 4),
         V::Float32x3 => (Float, 3),
         V::Unorm8x4 => (Float, 4),
         other => panic!("add {other:?} to the test"),
@@ -124,59 +153,101 @@ fn layout_inputs(
 #[test]
 fn wgsl_vertex_inputs_match_the_rust_layouts() {
     let module = validate(octasplat_player::render::SHADER_SOURCE, "render.wgsl");
+    assert_eq!(inputs(&module, "vs_splat"), layout_inputs(&[SPLAT_LAYOUT]));
+    let c = ColorLayout {
+        stride: 4,
+        offset: 0,
+    };
+    let attrs = c.attribute();
     assert_eq!(
-        inputs(&module, "vs_splat"),
-        layout_inputs(&[VERTEX_LAYOUT, CHUNK_LAYOUT])
+        inputs(&module, "vs_splat_color"),
+        layout_inputs(&[SPLAT_LAYOUT, c.buffer_layout(&attrs)])
     );
-    assert_eq!(
-        inputs(&module, "vs_splat_vcolor"),
-        layout_inputs(&[VERTEX_LAYOUT, CHUNK_LAYOUT, COLOR_LAYOUT])
-    );
+    // No storage buffers in the render path: every global the splat and
+    // mesh entry points can reach is a uniform.
+    for g in module.global_variables.iter() {
+        let space = g.1.space;
+        let test_only = g.1.name.as_deref().is_some_and(|n| n.starts_with("test_"));
+        assert!(
+            test_only || matches!(space, naga::AddressSpace::Uniform),
+            "{:?} is {space:?}",
+            g.1.name
+        );
+    }
     assert_eq!(
         inputs(&module, "vs_mesh"),
         layout_inputs(&[MESH_POSITION_LAYOUT, MESH_NORMAL_LAYOUT])
     );
 }
 
-#[test]
-fn gpu_normal_decode_equals_cpu_decode() {
-    let Some(h) = common::headless("gpu_normal_decode_equals_cpu_decode", 8, 8) else {
-        return;
-    };
-    // Edge codes, every sign/extreme combination, encodings of many unit
-    // vectors, and pseudo-random raw codes.
-    let edges = [i16::MIN, -32767, -16384, -1, 0, 1, 16384, 32766, 32767];
-    let mut codes: Vec<[i16; 2]> = edges
-        .iter()
-        .flat_map(|&a| edges.iter().map(move |&b| [a, b]))
-        .collect();
+/// Records to decode: encodings of sphere splats (many frames, lifts and
+/// normals), extreme and random-but-valid splats, in one node box.
+fn test_records() -> (Vec<SplatRecord>, [f32; 3], [f32; 3]) {
+    let centre = glam::Vec3::new(0.5, -0.25, 2.0);
+    let mut splats = octasplat_player::check::sphere_splats(2000, centre, 1.0, 0.07);
+    splats.extend(octasplat_player::check::sphere_splats(
+        300, centre, 1.0, 0.5,
+    ));
+    // Flat, anisotropic, tiny and large ones.
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut next = || {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
-        state
+        (state >> 40) as f32 / (1u64 << 24) as f32
     };
-    for _ in 0..20_000 {
-        let r = next();
-        codes.push([r as i16, (r >> 16) as i16]);
-        let u = |x: u64| (x & 0xFFFF) as f32 / 32767.5 - 1.0;
-        let n = [u(r >> 20), u(r >> 36), u(r >> 48)];
-        codes.push(encode_normal(n));
+    for k in 0..500 {
+        let mut s = splats[k];
+        s.omega = [
+            next() * 0.2,
+            next() * 0.05,
+            next() * 0.3 + 1e-3,
+            next() * 0.01,
+        ];
+        let m = s.omega.iter().fold(0f32, |a, &b| a.max(b));
+        s.lift = [0, 1, 2, 3, 4, 5, 6, 7].map(|_| (next() * 2.0 - 1.0) * m * 0.5);
+        splats.push(s);
     }
-    let gpu = h.gpu();
-    let packed: Vec<u32> = codes
+    let mut qmin = [f32::INFINITY; 3];
+    let mut qmax = [f32::NEG_INFINITY; 3];
+    for s in &splats {
+        for a in 0..3 {
+            qmin[a] = qmin[a].min(s.centre[a]);
+            qmax[a] = qmax[a].max(s.centre[a]);
+        }
+    }
+    let records = splats
         .iter()
-        .map(|c| u32::from(c[0] as u16) | (u32::from(c[1] as u16) << 16))
+        .map(|s| SplatRecord::encode(s, qmin, qmax))
         .collect();
+    (records, qmin, qmax)
+}
+
+#[test]
+fn gpu_record_decode_equals_cpu_decode() {
+    let Some(h) = common::headless("gpu_record_decode_equals_cpu_decode", 8, 8) else {
+        return;
+    };
+    let (records, qmin, qmax) = test_records();
+    let gpu = h.gpu();
     use wgpu::util::DeviceExt;
     let d = &gpu.device;
     let input = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: None,
-        contents: bytemuck::cast_slice(&packed),
+        contents: bytemuck::cast_slice(&records),
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let out_size = (codes.len() * 16) as u64;
+    let node = octasplat_player::render::NodeUniforms {
+        quant_min: [qmin[0], qmin[1], qmin[2], 0.0],
+        quant_max: [qmax[0], qmax[1], qmax[2], 0.0],
+    };
+    let node_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: None,
+        contents: bytemuck::bytes_of(&node),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let verts = records.len() * 9;
+    let out_size = (verts * 32) as u64;
     let output = d.create_buffer(&wgpu::BufferDescriptor {
         label: None,
         size: out_size,
@@ -197,7 +268,7 @@ fn gpu_normal_decode_equals_cpu_decode() {
         label: None,
         layout: None,
         module: &module,
-        entry_point: Some("cs_decode_normals"),
+        entry_point: Some("cs_decode_splats"),
         compilation_options: Default::default(),
         cache: None,
     });
@@ -213,6 +284,10 @@ fn gpu_normal_decode_equals_cpu_decode() {
                 binding: 11,
                 resource: output.as_entire_binding(),
             },
+            wgpu::BindGroupEntry {
+                binding: 12,
+                resource: node_buf.as_entire_binding(),
+            },
         ],
     });
     let mut enc = d.create_command_encoder(&Default::default());
@@ -220,7 +295,7 @@ fn gpu_normal_decode_equals_cpu_decode() {
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bg, &[]);
-        pass.dispatch_workgroups((codes.len() as u32).div_ceil(64), 1, 1);
+        pass.dispatch_workgroups((verts as u32).div_ceil(64), 1, 1);
     }
     enc.copy_buffer_to_buffer(&output, 0, &read, 0, out_size);
     gpu.queue.submit([enc.finish()]);
@@ -228,17 +303,38 @@ fn gpu_normal_decode_equals_cpu_decode() {
         .map_async(wgpu::MapMode::Read, |r| r.unwrap());
     d.poll(wgpu::PollType::wait_indefinitely()).unwrap();
     let data = read.slice(..).get_mapped_range().unwrap();
-    let gpu_normals: &[[f32; 4]] = bytemuck::cast_slice(&data);
-    let mut worst = 0f32;
-    for (c, g) in codes.iter().zip(gpu_normals) {
-        let cpu = decode_normal(*c);
-        let err = (0..3).map(|k| (cpu[k] - g[k]).abs()).fold(0.0, f32::max);
-        assert!(err < 1e-5, "code {c:?}: cpu {cpu:?} gpu {g:?}");
-        worst = worst.max(err);
+    let out: &[[f32; 4]] = bytemuck::cast_slice(&data);
+    let (mut worst_p, mut worst_n) = (0f32, 0f32);
+    for (s, r) in records.iter().enumerate() {
+        let cpu = r.decode(qmin, qmax);
+        let pos = cpu.vertices();
+        // The CPU's vertices are f64-exact; the shader's f32 sum may differ
+        // by a few ulps of the coordinates (|p| ≤ 3.5 here: ulp ≈ 2.4e-7).
+        for k in 0..9 {
+            let g = out[2 * (9 * s + k)];
+            let n = out[2 * (9 * s + k) + 1];
+            let ep = (0..3).map(|a| (pos[k][a] - g[a]).abs()).fold(0.0, f32::max);
+            let en = (0..3)
+                .map(|a| (cpu.normals[k][a] - n[a]).abs())
+                .fold(0.0, f32::max);
+            assert!(
+                ep < 2e-6,
+                "splat {s} vertex {k}: cpu {:?} gpu {g:?}",
+                pos[k]
+            );
+            assert!(
+                en < 1e-5,
+                "splat {s} normal {k}: cpu {:?} gpu {n:?}",
+                cpu.normals[k]
+            );
+            worst_p = worst_p.max(ep);
+            worst_n = worst_n.max(en);
+        }
     }
+    assert_eq!(RECORD_WORDS, 14);
     gpu.take_error().unwrap();
     println!(
-        "{} codes, worst component difference {worst:e}",
-        codes.len()
+        "{} records, worst position difference {worst_p:e}, worst normal difference {worst_n:e}",
+        records.len()
     );
 }

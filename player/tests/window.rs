@@ -7,7 +7,7 @@
 mod common;
 
 use common::*;
-use octasplat_format::ColorMode;
+
 use octasplat_player::Image;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -57,7 +57,7 @@ fn window_mode_draws_the_model_and_saves_a_screenshot() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let file = write_sphere(dir.path(), "sphere.osplat", 5_000, ColorMode::None, 1024);
+    let file = write_sphere(dir.path(), "sphere.osplat", 5_000, Colour::None, 1024);
     let shot = dir.path().join("shot.png");
     let (_x, display) = start_xvfb();
     let out = Command::new(env!("CARGO_BIN_EXE_octaplay"))

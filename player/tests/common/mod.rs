@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use glam::Vec3;
-use octasplat_format::{ColorMode, WriterOptions};
+use octasplat_format::{AttrType, AttributeDesc, WriterOptions};
 use octasplat_player::{GpuOptions, Headless, check};
 use std::path::{Path, PathBuf};
 
@@ -30,9 +30,9 @@ pub fn sphere(n: usize, centre: Vec3, radius: f32) -> Vec<octasplat_format::Spla
     check::sphere_splats(n, centre, radius, 3.0 / (n as f32).sqrt())
 }
 
-/// A colour that depends on the direction from the sphere centre (sRGB).
-pub fn direction_color(s: &octasplat_format::Splat, k: usize, centre: Vec3) -> [u8; 4] {
-    let d = (Vec3::from(s.positions[k]) - centre).normalize();
+/// A colour that depends on the direction from the sphere centre to the splat centre (sRGB).
+pub fn direction_color(s: &octasplat_format::Splat, centre: Vec3) -> [u8; 4] {
+    let d = (Vec3::from(s.centre) - centre).normalize();
     let c = d * 0.5 + 0.5;
     [
         (c.x * 255.0) as u8,
@@ -42,20 +42,52 @@ pub fn direction_color(s: &octasplat_format::Splat, k: usize, centre: Vec3) -> [
     ]
 }
 
-/// Write a sphere file into `dir`.
-pub fn write_sphere(dir: &Path, name: &str, n: usize, mode: ColorMode, chunk_size: u32) -> PathBuf {
-    let centre = Vec3::new(0.5, -0.25, 2.0);
-    let splats = sphere(n, centre, 1.0);
+/// Whether a test sphere file carries the `rgba8` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Colour {
+    /// No attributes.
+    None,
+    /// `rgba8` ([`direction_color`]), 4-byte records.
+    Rgba8,
+    /// `classification` (u8) then `rgba8`: a 5-byte record with the colour at
+    /// offset 1, which the player cannot bind directly and repacks.
+    Unaligned,
+}
+
+/// Write a sphere file into `dir`: `n` fine splats in leaves of at most
+/// `leaf_size` (Morton order) under one coarse root (every 4th splat, twice
+/// the angular radius; see `check::write_splat_file`).
+pub fn write_sphere(dir: &Path, name: &str, n: usize, colour: Colour, leaf_size: usize) -> PathBuf {
+    let centre = SPHERE_CENTRE;
+    let (fine, coarse) = check::sphere_levels(n, centre, SPHERE_RADIUS, 3.0 / (n as f32).sqrt());
     let path = dir.join(name);
+    let rgba = AttributeDesc {
+        name: octasplat_format::attr::RGBA8.into(),
+        ty: AttrType::U8,
+        count: 4,
+    };
+    let attributes = match colour {
+        Colour::None => vec![],
+        Colour::Rgba8 => vec![rgba],
+        Colour::Unaligned => vec![
+            AttributeDesc {
+                name: octasplat_format::attr::CLASSIFICATION.into(),
+                ty: AttrType::U8,
+                count: 1,
+            },
+            rgba,
+        ],
+    };
     check::write_splat_file(
         &path,
-        &splats,
+        &fine,
+        &coarse,
+        leaf_size,
         WriterOptions {
-            chunk_size,
-            color_mode: mode,
+            attributes,
             ..Default::default()
         },
-        |i, k| direction_color(&splats[i], k, centre),
+        |s| direction_color(s, centre),
     )
     .expect("write sphere file");
     path
