@@ -26,19 +26,46 @@ fn write_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
         return path;
     }
     let t = Instant::now();
-    // octasplat_player::check::sphere_splats, streamed to bound memory.
+    // octasplat_player::check::sphere_splats, streamed to bound memory:
+    // leaves of LEAF consecutive (Fibonacci order, so banded) splats under a
+    // root of every 16th centre with 4x the angular radius.
+    const LEAF: usize = 65536;
     let mut w = octasplat_format::SplatWriter::create(&path, WriterOptions::default()).unwrap();
     let a = 3.0 / (n as f32).sqrt();
-    for i in 0..n {
-        let s = octasplat_player::check::sphere_splat(i, n, glam::Vec3::ZERO, 1.0, a);
-        w.push(&s, &[]).unwrap();
+    let mut leaves = Vec::new();
+    let mut coarse = Vec::new();
+    let mut leaf = Vec::with_capacity(LEAF);
+    for start in (0..n).step_by(LEAF) {
+        leaf.clear();
+        for i in start..(start + LEAF).min(n) {
+            leaf.push(octasplat_player::check::sphere_splat(
+                i,
+                n,
+                Vec3::ZERO,
+                1.0,
+                a,
+            ));
+            if i % 16 == 0 {
+                coarse.push(octasplat_player::check::sphere_splat(
+                    i,
+                    n,
+                    Vec3::ZERO,
+                    1.0,
+                    4.0 * a,
+                ));
+            }
+        }
+        leaves.push(w.add_node(0, a, &leaf, &[], &[]).unwrap());
     }
-    let sum = w.finish("{}").unwrap();
+    if leaves.len() > 1 {
+        w.add_node(1, 4.0 * a, &coarse, &[], &leaves).unwrap();
+    }
+    let sum = w.finish().unwrap();
     eprintln!(
         "  wrote {} ({} splats, {:.0} MiB) in {:.1} s",
         path.display(),
         sum.splat_count,
-        sum.file_bytes as f64 / (1 << 20) as f64,
+        sum.file_len as f64 / (1 << 20) as f64,
         t.elapsed().as_secs_f64()
     );
     path
@@ -56,8 +83,11 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn upload_throughput(h: &Headless, path: &Path) {
     let m = MappedFile::open(path).unwrap();
     let f = SplatFile::parse(m.bytes()).unwrap();
-    let n = f.chunks().len();
-    let total: u64 = (0..n).map(|i| f.chunk_vertex_bytes(i).len() as u64).sum();
+    let cut = f.level_cut(0);
+    let total: u64 = cut
+        .iter()
+        .map(|&i| f.node_record_bytes(i).len() as u64)
+        .sum();
     let gpu = h.gpu();
     // Warm the page cache so every variant reads resident pages.
     let mut sink = vec![0u8; total as usize];
@@ -65,8 +95,8 @@ fn upload_throughput(h: &Headless, path: &Path) {
     for _ in 0..4 {
         let t = Instant::now();
         let mut o = 0;
-        for i in 0..n {
-            let b = f.chunk_vertex_bytes(i);
+        for &i in &cut {
+            let b = f.node_record_bytes(i);
             sink[o..o + b.len()].copy_from_slice(b);
             o += b.len();
         }
@@ -84,7 +114,7 @@ fn upload_throughput(h: &Headless, path: &Path) {
     let mut player = Vec::new();
     let shared = octasplat_player::render::Shared::new(&gpu.device);
     for _ in 0..3 {
-        // Bare loop: one buffer, write_buffer per chunk, submit every UPLOAD_STEP_BYTES.
+        // Bare loop: one buffer, write_buffer per node, submit every UPLOAD_STEP_BYTES.
         let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: None,
             size: total,
@@ -94,8 +124,8 @@ fn upload_throughput(h: &Headless, path: &Path) {
         wait();
         let t = Instant::now();
         let (mut o, mut since) = (0u64, 0u64);
-        for i in 0..n {
-            let b = f.chunk_vertex_bytes(i);
+        for &i in &cut {
+            let b = f.node_record_bytes(i);
             gpu.queue.write_buffer(&buf, o, b);
             o += b.len() as u64;
             since += b.len() as u64;
@@ -118,6 +148,7 @@ fn upload_throughput(h: &Headless, path: &Path) {
             &f,
             "bench",
             LoadLimits::of(&gpu.device),
+            0,
         )
         .unwrap();
         while !s.is_complete() {
