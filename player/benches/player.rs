@@ -256,10 +256,10 @@ fn main() {
         "cpus: {}",
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    let f1m = write_sphere(&dir, "sphere-1m.osplat", 1_000_000);
-    let big_n = if quick { 2_000_000 } else { 10_000_000 }; // 10M splats = 1.0 GiB
-    let f5m = (!quick).then(|| write_sphere(&dir, "sphere-5m.osplat", 5_000_000));
-    let fbig = write_sphere(&dir, &format!("sphere-{big_n}.osplat"), big_n);
+    let f1m = write_sphere(&dir, "sphere-v2-1m.osplat", 1_000_000);
+    let big_n = if quick { 2_000_000 } else { 10_000_000 }; // 10M splats ≈ 0.56 GiB (56 B/splat + a 1/16 root)
+    let f5m = (!quick).then(|| write_sphere(&dir, "sphere-v2-5m.osplat", 5_000_000));
+    let fbig = write_sphere(&dir, &format!("sphere-v2-{big_n}.osplat"), big_n);
 
     upload_throughput(&h, &f1m);
     upload_throughput(&h, &fbig);
