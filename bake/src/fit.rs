@@ -334,11 +334,14 @@ pub fn splat_of(
         frame.n
     };
     let (k1, k2) = (frame.k1, cross(n, frame.k1));
-    let (k1, k2) = if p.curvature_axes && !p.flat && frame.kind == Kind::Surface {
-        curvature_frame(pos, nb, i, h, n, k1, k2).unwrap_or((k1, k2))
+    let k1 = if p.curvature_axes && !p.flat && frame.kind == Kind::Surface {
+        curvature_frame(pos, nb, i, h, n, k1, k2).map_or(k1, |f| f.0)
     } else {
-        (k1, k2)
+        k1
     };
+    // The frame the splat is fitted in and stored with: orthonormal and right-handed
+    // to f32 precision (κ1 re-projected off n in f64, κ2 = n × κ1).
+    let (n, k1, k2) = orthonormal(n, k1);
     let r64 = [r[0] as f64, r[1] as f64, r[2] as f64];
     // Local samples: (x, y) in the tangent plane, f the height, w the weight (unscaled).
     let mut samples = [[0f64; 4]; 65];
@@ -438,13 +441,6 @@ pub fn splat_of(
         }
     }
     let c0 = poly.eval(0.0, 0.0);
-    let to_world = |x: f64, y: f64, z: f64| {
-        [
-            (r64[0] + x * k1[0] as f64 + y * k2[0] as f64 + z * n[0] as f64) as f32,
-            (r64[1] + x * k1[1] as f64 + y * k2[1] as f64 + z * n[1] as f64) as f32,
-            (r64[2] + x * k1[2] as f64 + y * k2[2] as f64 + z * n[2] as f64) as f32,
-        ]
-    };
     let normal_at = |u: f64, v: f64| {
         let (pu, pv) = poly.grad(u, v);
         normalize([
@@ -453,31 +449,41 @@ pub fn splat_of(
             -pu * k1[2] as f64 - pv * k2[2] as f64 + n[2] as f64,
         ])
     };
-    let mut s = Splat::default();
-    s.positions[0] = if p.project_center {
-        to_world(0.0, 0.0, h * c0)
+    // Centre: on the MLS surface (`r + h·p(0)·n`) or through `r` (the paper). The ring
+    // vertex at (x, y) is `r + x·κ1 + y·κ2 + h·(p(x/h, y/h) − base)·n` with base 0
+    // (projected) or p(0) (through r): either way its lift above the centre is
+    // `h·(p(u, v) − p(0))`.
+    let centre = if p.project_center {
+        let z = h * c0;
+        [0, 1, 2].map(|a| (r64[a] + z * n[a] as f64) as f32)
     } else {
         r
+    };
+    let mut s = Splat {
+        centre,
+        frame: [k1, k2, n],
+        omega,
+        ..Splat::default()
     };
     s.normals[0] = normal_at(0.0, 0.0);
     for (t, x) in ring2.iter().enumerate() {
         let (u, v) = (x[0] as f64 / h, x[1] as f64 / h);
-        // Through r (the paper), or the whole splat on the MLS surface (projected).
-        let base = if p.project_center { 0.0 } else { c0 };
-        let lift = h * (poly.eval(u, v) - base);
-        s.positions[t + 1] = to_world(x[0] as f64, x[1] as f64, lift);
+        s.lift[t] = (h * (poly.eval(u, v) - c0)) as f32;
         s.normals[t + 1] = normal_at(u, v);
     }
     let finite = s
-        .positions
+        .centre
         .iter()
-        .chain(&s.normals)
-        .all(|v| v.iter().all(|c| c.is_finite()));
+        .chain(s.frame.iter().flatten())
+        .chain(&s.omega)
+        .chain(&s.lift)
+        .chain(s.normals.iter().flatten())
+        .all(|c| c.is_finite());
     if !finite {
         // Never NaN in the output: a flat octagon of half-h extents in a valid frame.
         info.repaired = true;
         info.degree = 0;
-        let (n, k1, k2) = if n.iter().chain(&k1).all(|c| c.is_finite()) {
+        let (n, k1, k2) = if n.iter().chain(&k1).chain(&k2).all(|c| c.is_finite()) {
             (n, k1, k2)
         } else {
             ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
@@ -487,13 +493,48 @@ pub fn splat_of(
         } else {
             1e-6
         };
-        s.positions[0] = r;
-        s.normals = [n; 9];
-        for (t, x) in ring([w; 4]).iter().enumerate() {
-            for a in 0..3 {
-                s.positions[t + 1][a] = r[a] + x[0] * k1[a] + x[1] * k2[a];
-            }
-        }
+        s = Splat {
+            centre: r,
+            frame: [k1, k2, n],
+            omega: [w; 4],
+            lift: [0.0; 8],
+            normals: [n; 9],
+        };
     }
+    debug_assert!(s.invalid().is_none(), "{:?}: {s:?}", s.invalid());
     (s, info)
+}
+
+/// `(n, κ1, κ2)`: `n` normalized, `κ1` made perpendicular to it and normalized,
+/// `κ2 = n × κ1` (so `κ1 × κ2 = n`), computed in f64. A `κ1` (nearly) parallel to
+/// `n` is replaced by any perpendicular axis. Non-finite input stays non-finite.
+pub fn orthonormal(n: [f32; 3], k1: [f32; 3]) -> ([f32; 3], [f32; 3], [f32; 3]) {
+    let n64 = n.map(f64::from);
+    let ln = (n64[0] * n64[0] + n64[1] * n64[1] + n64[2] * n64[2]).sqrt();
+    let n64 = n64.map(|c| c / ln);
+    let proj = |t: [f64; 3]| {
+        let d = t[0] * n64[0] + t[1] * n64[1] + t[2] * n64[2];
+        let v = [t[0] - d * n64[0], t[1] - d * n64[1], t[2] - d * n64[2]];
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        (v.map(|c| c / l), l)
+    };
+    let (mut t, l) = proj(k1.map(f64::from));
+    if !(l > 1e-6) && l.is_finite() {
+        let alt = if n64[0].abs() < 0.9 {
+            [1.0, 0.0, 0.0]
+        } else {
+            [0.0, 1.0, 0.0]
+        };
+        t = proj(alt).0;
+    }
+    let k2 = [
+        n64[1] * t[2] - n64[2] * t[1],
+        n64[2] * t[0] - n64[0] * t[2],
+        n64[0] * t[1] - n64[1] * t[0],
+    ];
+    (
+        n64.map(|c| c as f32),
+        t.map(|c| c as f32),
+        k2.map(|c| c as f32),
+    )
 }

@@ -36,7 +36,7 @@ fn mean_axis_angle(axes: Axes) -> f64 {
     let baked = bake_cloud(&cloud, &opts).unwrap();
     let (mut sum, mut count) = (0.0, 0);
     for sp in &baked.splats {
-        let w = [0, 1, 2].map(|i| baked.origin[i] + sp.positions[0][i] as f64);
+        let w = [0, 1, 2].map(|i| baked.origin[i] + sp.vertices()[0][i] as f64);
         let t = w[0] * a[0] + w[1] * a[1];
         let across = w[0] * b[0] + w[1] * b[1];
         // Interior only: away from the patch's borders.
@@ -45,7 +45,7 @@ fn mean_axis_angle(axes: Axes) -> f64 {
         }
         // v1 − v6 = (ω1 + ω3) κ1 + (lift difference) n: project out the centre normal.
         let n = sp.normals[0].map(f64::from);
-        let mut d = [0, 1, 2].map(|i| (sp.positions[1][i] - sp.positions[6][i]) as f64);
+        let mut d = [0, 1, 2].map(|i| (sp.vertices()[1][i] - sp.vertices()[6][i]) as f64);
         let dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2];
         d = [0, 1, 2].map(|i| d[i] - dn * n[i]);
         let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();

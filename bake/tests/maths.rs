@@ -34,7 +34,7 @@ fn normal_stats(surface: Surface, s: Sampling, o: &BakeOptions) -> NormalStats {
     let mut sum = 0.0;
     let mut inward = 0;
     for sp in &baked.splats {
-        let c = world(baked.origin, sp.positions[0]);
+        let c = world(baked.origin, sp.vertices()[0]);
         let t = syn.surface.normal(c);
         let d = dot(t, sp.normals[0]);
         if d <= 0.0 {
@@ -114,7 +114,7 @@ fn curved_octagons_follow_a_sphere_far_closer_than_flat_ones() {
         let mut s = 0.0;
         let mut m = 0usize;
         for sp in &b.splats {
-            for v in &sp.positions[1..] {
+            for v in &sp.vertices()[1..] {
                 s += syn.surface.distance(world(b.origin, *v)).abs();
                 m += 1;
             }
@@ -157,7 +157,7 @@ fn a_plane_gives_flat_octagons_with_the_plane_normal() {
     let mut max_dev = 0f64;
     let mut max_z = 0f64;
     for sp in &b.splats {
-        for (p, nrm) in sp.positions.iter().zip(&sp.normals) {
+        for (p, nrm) in sp.vertices().iter().zip(&sp.normals) {
             // The seed orients +z, the tree keeps every normal on that side.
             max_dev = max_dev.max(1.0 - nrm[2] as f64);
             max_z = max_z.max(world(b.origin, *p)[2].abs());
@@ -212,10 +212,10 @@ fn check_reach(surface: Surface, density_ratio: f64) {
     );
     let b = bake_cloud(&syn.cloud, &o).unwrap();
     println!("{:?}", b.summary.fit);
-    let centres: Vec<[f32; 3]> = b.splats.iter().map(|s| s.positions[0]).collect();
+    let centres: Vec<[f32; 3]> = b.splats.iter().map(|s| s.vertices()[0]).collect();
     let mut checked = 0;
     for (i, sp) in b.splats.iter().enumerate() {
-        let c = sp.positions[0];
+        let c = sp.vertices()[0];
         let mut nn: Vec<(f64, usize)> = centres
             .iter()
             .enumerate()
@@ -229,13 +229,13 @@ fn check_reach(surface: Surface, density_ratio: f64) {
             sp.normals[0][1] as f64,
             sp.normals[0][2] as f64,
         ]);
-        let k2 = unit(sub(sp.positions[2], sp.positions[1]));
+        let k2 = unit(sub(sp.vertices()[2], sp.vertices()[1]));
         let k1 = cross(k2, n);
         let omega = [
-            d3(sub(sp.positions[1], c), k1),
-            d3(sub(sp.positions[3], c), k2),
-            -d3(sub(sp.positions[5], c), k1),
-            -d3(sub(sp.positions[7], c), k2),
+            d3(sub(sp.vertices()[1], c), k1),
+            d3(sub(sp.vertices()[3], c), k2),
+            -d3(sub(sp.vertices()[5], c), k1),
+            -d3(sub(sp.vertices()[7], c), k2),
         ];
         let mut seen = [false; 4];
         for &(_, j) in &nn {
@@ -301,10 +301,11 @@ fn thread_count_does_not_change_the_result() {
     let bits = |b: &octasplat_bake::Baked| {
         b.splats
             .iter()
+            .chain(&b.coarse)
             .flat_map(|s| {
-                s.positions
-                    .iter()
-                    .chain(&s.normals)
+                s.vertices()
+                    .into_iter()
+                    .chain(s.normals)
                     .flatten()
                     .map(|v| v.to_bits())
             })
@@ -357,7 +358,7 @@ fn degenerate_neighbourhoods_are_counted_and_never_nan() {
         p.degenerate_collinear
     );
     for sp in &b.splats {
-        for v in sp.positions.iter().chain(&sp.normals) {
+        for v in sp.vertices().iter().chain(&sp.normals) {
             assert!(
                 v.iter().all(|c| c.is_finite()),
                 "non-finite value in {sp:?}"
@@ -401,11 +402,11 @@ fn isolated_outliers_make_no_giant_splats() {
     );
     let mut max_r = 0f64;
     for sp in &b.splats {
-        for v in &sp.positions[1..] {
-            let d = sub(*v, sp.positions[0]);
+        for v in &sp.vertices()[1..] {
+            let d = sub(*v, sp.vertices()[0]);
             max_r = max_r.max(d3(d, d).sqrt());
         }
-        let c = world(b.origin, sp.positions[0]);
+        let c = world(b.origin, sp.vertices()[0]);
         assert!(
             syn.surface.distance(c).abs() < 1e-5,
             "an outlier was baked at {c:?}"
@@ -553,8 +554,11 @@ fn measure_center_projection() {
             .unwrap();
             let (mut dc, mut dv) = (0.0, 0.0);
             for sp in &b.splats {
-                dc += syn.surface.distance(world(b.origin, sp.positions[0])).abs();
-                for v in &sp.positions[1..] {
+                dc += syn
+                    .surface
+                    .distance(world(b.origin, sp.vertices()[0]))
+                    .abs();
+                for v in &sp.vertices()[1..] {
                     dv += syn.surface.distance(world(b.origin, *v)).abs() / 8.0;
                 }
             }
