@@ -16,7 +16,12 @@
 //! 5. **fit** ([`fit`]): cubic MLS with h-scaling, conditioning check and
 //!    lower-degree fallback, ω1…ω4 with bounds, the eight curved vertices and
 //!    their normals (eqs. 4 and 5).
-//! 6. **write**: streamed block by block through [`octasplat_format::SplatWriter`].
+//! 6. **hierarchy** ([`lod`]): leaves are octree cells of at most
+//!    [`BakeOptions::node_splats`] splats; each coarser node re-runs stages 2–5 on
+//!    every 4th point of its children (twice the spacing), so every level alone
+//!    covers the surface (replacement refinement).
+//! 7. **write**: node by node through [`octasplat_format::SplatWriter`], colour as
+//!    the `rgba8` attribute.
 //!
 //! Every stage is a deterministic parallel map (rayon) or a sequential step, so
 //! the output is byte-identical for any number of threads.
@@ -37,9 +42,13 @@ mod progress;
 mod summary;
 pub mod synth;
 
+pub mod lod;
 mod pipeline;
 
-pub use pipeline::{Baked, bake_cloud, bake_cloud_to_file, bake_files};
+pub use pipeline::{
+    Baked, BakedNode, MAX_NODE_SPLATS, MIN_NODE_SPLATS, bake_cloud, bake_cloud_to_file, bake_files,
+    up_axis_of,
+};
 pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
 
 use std::path::PathBuf;
@@ -88,8 +97,9 @@ pub struct BakeOptions {
     pub flat: bool,
     /// No progress bars.
     pub quiet: bool,
-    /// Splats per chunk of the output file.
-    pub chunk_size: u32,
+    /// Most splats per node of the hierarchy (256..=1 048 576): leaves are octree
+    /// cells of at most this many points, and so is every coarser node.
+    pub node_splats: u32,
     /// Input format override (`None`: from each file's extension).
     pub format: Option<io::InputFormat>,
     /// Centre the covariance at the weighted centroid instead of at the point (paper).
@@ -119,7 +129,7 @@ impl Default for BakeOptions {
             threads: None,
             flat: false,
             quiet: false,
-            chunk_size: 4096,
+            node_splats: 16_384,
             format: None,
             centroid: normals::DEFAULT_CENTROID,
             axes: Axes::default(),

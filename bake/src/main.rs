@@ -56,9 +56,9 @@ enum Cmd {
         /// principal curvature directions.
         #[arg(long, value_enum, default_value_t = BakeOptions::default().axes)]
         axes: Axes,
-        /// Splats per chunk.
-        #[arg(long, default_value_t = BakeOptions::default().chunk_size)]
-        chunk_size: u32,
+        /// Most splats per node of the level-of-detail hierarchy (256..=1048576).
+        #[arg(long, default_value_t = BakeOptions::default().node_splats)]
+        node_splats: u32,
         /// Input format (default: from each file's extension).
         #[arg(long, value_enum)]
         format: Option<FormatArg>,
@@ -92,6 +92,9 @@ enum Cmd {
         /// Write the 8 triangles of every splat instead of the centres.
         #[arg(long)]
         mesh: bool,
+        /// Which level of detail to export (0: the finest; above the root's: the root).
+        #[arg(long, default_value_t = 0)]
+        level: u8,
     },
 }
 
@@ -140,7 +143,7 @@ fn run() -> Result<()> {
             threads,
             flat,
             axes,
-            chunk_size,
+            node_splats,
             format,
             json,
             quiet,
@@ -158,7 +161,7 @@ fn run() -> Result<()> {
                 flat,
                 axes,
                 quiet,
-                chunk_size,
+                node_splats,
                 format: format.map(|f| match f {
                     FormatArg::Ply => InputFormat::Ply,
                     FormatArg::Xyz => InputFormat::Xyz,
@@ -178,7 +181,12 @@ fn run() -> Result<()> {
         }
         Cmd::Info { file, json } => inspect::info(&file, json)?,
         Cmd::Verify { file } => inspect::verify(&file)?,
-        Cmd::Export { file, ply, mesh } => inspect::export_ply(&file, &ply, mesh)?,
+        Cmd::Export {
+            file,
+            ply,
+            mesh,
+            level,
+        } => inspect::export_ply(&file, &ply, mesh, level)?,
     };
     let text = text.trim_end();
     if !text.is_empty() {

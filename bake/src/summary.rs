@@ -35,8 +35,8 @@ pub struct BakeParams {
     pub threads: usize,
     /// Flat splats.
     pub flat: bool,
-    /// Splats per chunk.
-    pub chunk_size: u32,
+    /// Most splats per node.
+    pub node_splats: u32,
     /// Covariance centred at the weighted centroid.
     pub centroid: bool,
     /// The point itself enters the MLS fit.
@@ -135,8 +135,12 @@ pub struct BakeSummary {
     pub peak_bytes: Option<u64>,
     /// Output file size.
     pub output_bytes: Option<u64>,
-    /// Output chunks.
-    pub chunks: Option<u64>,
+    /// Output nodes (all levels).
+    pub nodes: Option<u64>,
+    /// Levels of the hierarchy (the root's level + 1).
+    pub levels: Option<u32>,
+    /// Splats written over all levels.
+    pub splats_written: Option<u64>,
     /// Output bytes per splat.
     pub bytes_per_splat: Option<f64>,
 }
@@ -207,8 +211,10 @@ impl BakeSummary {
         if let (Some(out), Some(b)) = (&self.output, self.output_bytes) {
             let _ = writeln!(
                 s,
-                "wrote {out}: {b} bytes, {} chunks, {:.1} bytes/splat",
-                self.chunks.unwrap_or(0),
+                "wrote {out}: {b} bytes, {} splats in {} nodes over {} levels, {:.1} bytes/splat",
+                self.splats_written.unwrap_or(0),
+                self.nodes.unwrap_or(0),
+                self.levels.unwrap_or(0),
                 self.bytes_per_splat.unwrap_or(0.0)
             );
         }

@@ -77,7 +77,10 @@ fn output_is_byte_identical_for_one_and_two_threads() {
     );
     let f = SplatFile::parse(outs[0].bytes()).unwrap();
     f.verify().unwrap();
-    assert_eq!(f.splat_count(), 20_000);
+    // 20 000 points over leaves of at most 16 384: at least two leaves under a root.
+    assert_eq!(f.levels()[0].splats, 20_000);
+    assert!(f.level_count() >= 2, "{} levels", f.level_count());
+    assert_eq!(f.nodes()[0].level as u32 + 1, f.level_count());
     let o = f.origin();
     assert!(
         (o[0] - 500_000.0).abs() < 2.0 && (o[1] - 4_000_000.0).abs() < 2.0,
@@ -183,6 +186,104 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
     assert!(!out2.exists());
 }
 
+fn octabake(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_octabake"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn cli_info_verify_and_export_levels_of_a_hierarchy() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = write_xyz(dir.path(), "h.xyz", 6000);
+    let out = dir.path().join("h.osplat");
+    let (i, o) = (input.to_str().unwrap(), out.to_str().unwrap());
+    // --node-splats is validated.
+    let r = octabake(&["bake", i, "-o", o, "-q", "--node-splats", "100"]);
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("--node-splats 100"), "{err}");
+    assert!(!out.exists());
+    let r = octabake(&["bake", i, "-o", o, "-q", "--node-splats", "256"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+
+    let r = octabake(&["info", o, "--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["version"], "2.0");
+    assert_eq!(v["levels"][0]["splats"], 6000);
+    assert_eq!(v["up_axis"], "unknown");
+    assert_eq!(v["metadata"]["up_axis"], "unknown");
+    assert_eq!(v["metadata"]["params"]["node_splats"], 256);
+    let levels = v["levels"].as_array().unwrap();
+    // 6000 points, at most 256 per node, a quarter kept per level: 4 levels or more.
+    assert!(levels.len() >= 4, "{levels:?}");
+    let mut prev_err = 0.0;
+    for (l, lv) in levels.iter().enumerate() {
+        let splats = lv["splats"].as_u64().unwrap();
+        assert!(lv["nodes"].as_u64().unwrap() * 256 >= splats, "level {l}");
+        if l > 0 {
+            let below = levels[l - 1]["splats"].as_u64().unwrap();
+            assert!(
+                splats * 3 <= below && splats * 5 >= below,
+                "level {l}: {splats} of {below}"
+            );
+        }
+        // Each level about twice the spacing of the one below.
+        let e = lv["geometric_error_min"].as_f64().unwrap();
+        assert!(e > prev_err, "level {l}: error {e} after {prev_err}");
+        prev_err = lv["geometric_error_max"].as_f64().unwrap();
+    }
+    assert_eq!(levels.last().unwrap()["nodes"], 1);
+    let text = octabake(&["info", o]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("node table:"));
+
+    let r = octabake(&["verify", o]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("OK"));
+
+    for (level, want) in [("0", 6000), ("1", levels[1]["splats"].as_u64().unwrap())] {
+        let ply = dir.path().join(format!("l{level}.ply"));
+        let r = octabake(&[
+            "export",
+            o,
+            "--ply",
+            ply.to_str().unwrap(),
+            "--level",
+            level,
+        ]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let cloud = octasplat_bake::io::read(&ply, None, &|_, _| {}).unwrap();
+        assert_eq!(cloud.positions.len() as u64, want, "level {level}");
+        // World coordinates: the georeferenced offset is back.
+        assert!(
+            cloud
+                .positions
+                .iter()
+                .all(|p| (p[0] - 500_000.0).abs() < 2.0)
+        );
+    }
+
+    // A flipped byte in a node's data: verify exits non-zero naming the node.
+    let mut b = std::fs::read(&out).unwrap();
+    let node = {
+        let bytes = AlignedBytes::read(&out).unwrap();
+        let f = SplatFile::parse(bytes.bytes()).unwrap();
+        let k = f.node_count() - 1;
+        (k, f.nodes()[k].data_offset as usize, f.nodes()[k].level)
+    };
+    b[node.1 + 20] ^= 1;
+    std::fs::write(&out, &b).unwrap();
+    let r = octabake(&["verify", o]);
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!("node {} (level {}", node.0, node.2)) && err.contains("h.osplat"),
+        "{err}"
+    );
+}
+
 #[cfg(feature = "shared-data")]
 #[test]
 fn every_ply_in_the_shared_data_bakes() {
@@ -223,16 +324,18 @@ fn every_ply_in_the_shared_data_bakes() {
             s.components,
             s.fit
         );
-        assert_eq!(f.splat_count(), s.points.used);
+        assert_eq!(f.levels()[0].splats, s.points.used);
         assert!(
             s.points.used as f64 > 0.95 * s.points.read as f64,
             "{}: too many points dropped",
             p.display()
         );
-        for i in (0..f.splat_count()).step_by(97) {
-            let sp = f.splat(i);
+        for sp in (0..f.node_count())
+            .flat_map(|i| f.node_splats(i))
+            .step_by(97)
+        {
             assert!(
-                sp.positions
+                sp.vertices()
                     .iter()
                     .chain(&sp.normals)
                     .flatten()
