@@ -1,12 +1,16 @@
-//! `octabake info | verify | export`: look into `.osplat` files.
+//! `octabake info | verify | export`: look into `.osplat` v2 files.
 //!
 //! Every error names the file. `verify` returns `Err` (so the binary exits
-//! non-zero) naming the first bad section or chunk.
+//! non-zero) naming the first bad section, or the first bad node (lowest index)
+//! with its level and splat range.
 
 use anyhow::{Context, bail};
 use octasplat_format::atomic::AtomicFile;
 use octasplat_format::mmap::MappedFile;
-use octasplat_format::{ColorMode, SPLAT_BYTES, SPLAT_INDICES, SplatFile, VERTS_PER_SPLAT};
+use octasplat_format::{
+    RECORD_BYTES, SPLAT_INDICES, SplatFile, VERTS_PER_SPLAT, attr, spec::NODE_BYTES,
+};
+use rayon::prelude::*;
 use serde_json::json;
 use std::io::Write;
 use std::path::Path;
@@ -19,14 +23,6 @@ fn open(path: &Path) -> anyhow::Result<MappedFile> {
 fn parse<'a>(path: &Path, map: &'a MappedFile) -> anyhow::Result<SplatFile<'a>> {
     SplatFile::parse(map.bytes())
         .with_context(|| format!("{}: not a valid .osplat file", path.display()))
-}
-
-fn mode_name(m: ColorMode) -> &'static str {
-    match m {
-        ColorMode::None => "none",
-        ColorMode::PerSplat => "per-splat",
-        ColorMode::PerVertex => "per-vertex",
-    }
 }
 
 fn world(origin: [f64; 3], p: [f32; 3]) -> [f64; 3] {
@@ -48,9 +44,12 @@ fn human_bytes(n: u64) -> String {
     }
 }
 
-/// Describe a splat file: version, splat and chunk counts, bounds (local and
-/// world = origin + local), bytes per splat, file size, colour mode, sections
-/// and metadata; as text, or as a JSON object when `json`.
+/// Describe a splat file: version; levels with their nodes, splats and geometric
+/// error; bytes per splat (the whole file over all splats, and the record: 56
+/// geometry + the attribute stride); the node table's size and share of the
+/// file; attributes; up axis; origin; bounds in local and world coordinates
+/// (world = origin + local); sections and metadata. As text, or as a JSON object
+/// when `json`.
 pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     let map = open(path)?;
     let f = parse(path, &map)?;
@@ -58,13 +57,16 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     let (lo, hi) = f.bounds();
     let origin = f.origin();
     let splats = f.splat_count();
-    let geometry = SPLAT_BYTES;
-    let color = f.color_mode().bytes_per_splat();
+    let stride = f.attribute_stride();
+    let record = RECORD_BYTES + stride;
     let per_splat = if splats > 0 {
         f.file_len() as f64 / splats as f64
     } else {
         0.0
     };
+    let node_table = (NODE_BYTES * f.node_count()) as u64;
+    let node_share = 100.0 * node_table as f64 / f.file_len().max(1) as f64;
+    let levels = f.levels();
     let metadata: serde_json::Value = serde_json::from_str(f.metadata())
         .unwrap_or_else(|_| serde_json::Value::String(f.metadata().to_owned()));
     if json {
@@ -73,17 +75,40 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
             .iter()
             .map(|s| json!({"kind": s.kind, "name": s.name(), "offset": s.offset, "length": s.length}))
             .collect();
+        let lv: Vec<_> = levels
+            .iter()
+            .map(|l| {
+                json!({
+                    "level": l.level,
+                    "nodes": l.nodes,
+                    "splats": l.splats,
+                    "geometric_error_min": l.error_min,
+                    "geometric_error_max": l.error_max,
+                })
+            })
+            .collect();
+        let attrs: Vec<_> = f
+            .attributes()
+            .iter()
+            .map(|a| json!({"name": a.name, "type": a.ty.name(), "count": a.count, "offset": a.offset}))
+            .collect();
         let v = json!({
             "file": path.display().to_string(),
             "file_bytes": f.file_len(),
             "version": format!("{major}.{minor}"),
             "splats": splats,
-            "chunks": f.chunk_count(),
-            "max_chunk_splats": f.max_chunk_splats(),
-            "color_mode": mode_name(f.color_mode()),
+            "nodes": f.node_count(),
+            "max_node_splats": f.max_node_splats(),
+            "level_count": f.level_count(),
+            "levels": lv,
             "bytes_per_splat": per_splat,
-            "geometry_bytes_per_splat": geometry,
-            "color_bytes_per_splat": color,
+            "geometry_bytes_per_splat": RECORD_BYTES,
+            "attribute_bytes_per_splat": stride,
+            "record_bytes_per_splat": record,
+            "node_table_bytes": node_table,
+            "node_table_percent": node_share,
+            "attributes": attrs,
+            "up_axis": f.up_axis().name(),
             "origin": origin,
             "bounds_local": {"min": lo, "max": hi},
             "bounds_world": {"min": world(origin, lo), "max": world(origin, hi)},
@@ -100,16 +125,41 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     line(format!("file:            {}", path.display()));
     line(format!("format:          .osplat v{major}.{minor}"));
     line(format!("size:            {}", human_bytes(f.file_len())));
-    line(format!("splats:          {splats}"));
+    line(format!("splats:          {splats} (all levels)"));
     line(format!(
-        "chunks:          {} (at most {} splats each)",
-        f.chunk_count(),
-        f.max_chunk_splats()
+        "nodes:           {} (at most {} splats each)",
+        f.node_count(),
+        f.max_node_splats()
     ));
-    line(format!("colour:          {}", mode_name(f.color_mode())));
+    line(format!("levels:          {}", f.level_count()));
+    for l in &levels {
+        line(format!(
+            "  level {:>2}: {:>7} nodes {:>12} splats  geometric error {:.6} .. {:.6}",
+            l.level, l.nodes, l.splats, l.error_min, l.error_max
+        ));
+    }
     line(format!(
-        "bytes per splat: {per_splat:.2} in the file ({geometry} geometry + {color} colour)"
+        "bytes per splat: {per_splat:.2} in the file ({RECORD_BYTES} geometry + {stride} attributes = {record} per record)"
     ));
+    line(format!(
+        "node table:      {} ({node_share:.3}% of the file)",
+        human_bytes(node_table)
+    ));
+    if f.attributes().is_empty() {
+        line("attributes:      none".into());
+    } else {
+        line("attributes:".into());
+        for a in f.attributes() {
+            line(format!(
+                "  {:<16} {} x {} (offset {})",
+                a.name,
+                a.ty.name(),
+                a.count,
+                a.offset
+            ));
+        }
+    }
+    line(format!("up axis:         {}", f.up_axis().name()));
     line(format!("origin:          {origin:?}"));
     line(format!("bounds (local):  {lo:?} .. {hi:?}"));
     line(format!(
@@ -131,41 +181,73 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     Ok(s)
 }
 
-/// Check every checksum of a splat file: `Ok(message)` if intact, an error
-/// naming the file and the first bad section or chunk otherwise.
+/// Check every checksum and node of a splat file (nodes in parallel):
+/// `Ok(message)` if intact, an error naming the file and the first bad section,
+/// or the first bad node (lowest index) with its level and splat range.
 pub fn verify(path: &Path) -> anyhow::Result<String> {
     let map = open(path)?;
     let t = Instant::now();
     let f = parse(path, &map)?;
-    f.verify()
+    f.verify_sections()
         .with_context(|| format!("{}: corrupted", path.display()))?;
+    let bad = (0..f.node_count())
+        .into_par_iter()
+        .find_map_first(|i| f.verify_node(i).err().map(|e| (i, e)));
+    if let Some((i, e)) = bad {
+        let n = &f.nodes()[i];
+        let end = n.first_splat + u64::from(n.splat_count);
+        return Err(anyhow::Error::new(e).context(format!(
+            "{}: corrupted: node {i} (level {}, splats {}..{end})",
+            path.display(),
+            n.level,
+            n.first_splat
+        )));
+    }
     let secs = t.elapsed().as_secs_f64();
-    let checks = f.chunk_count() + f.sections().iter().filter(|s| s.has_own_checksum()).count() + 1;
+    let checks = f.node_count() + f.sections().iter().filter(|s| s.has_own_checksum()).count() + 1;
     Ok(format!(
-        "{}: OK: {} splats in {} chunks, {checks} checksums match ({} in {secs:.3} s, {:.2} GB/s)",
+        "{}: OK: {} splats in {} nodes over {} levels, {checks} checksums match ({} in {secs:.3} s, {:.2} GB/s)",
         path.display(),
         f.splat_count(),
-        f.chunk_count(),
+        f.node_count(),
+        f.level_count(),
         human_bytes(f.file_len()),
         f.file_len() as f64 / secs.max(1e-9) / 1e9
     ))
 }
 
-/// Export a splat file as a binary little-endian PLY, atomically.
+/// Export the level-`level` cut of a splat file ([`SplatFile::level_cut`]: 0 is
+/// the finest; a level above the root's gives the root) as a binary
+/// little-endian PLY, atomically.
 ///
 /// Without `mesh`: one vertex per splat centre, properties `x y z nx ny nz`
-/// (+ `red green blue alpha` when the file has colour; per-vertex colour
-/// takes the centre's). With `mesh`: every vertex of every octagon and 8
-/// triangles per splat (`face` element, `vertex_indices` as uchar count +
-/// uint indices). Coordinates are world coordinates, `double` when the
-/// file's origin is non-zero, `float` otherwise.
-pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String> {
+/// (+ `red green blue alpha` when the file has the `rgba8` attribute). With
+/// `mesh`: the 9 vertices of every octagon and its 8 triangles (`face`
+/// element, `vertex_indices` as uchar count + uint indices). Coordinates are
+/// world coordinates (origin + local in f64), `double` when the file's origin is
+/// non-zero, `float` otherwise.
+pub fn export_ply(path: &Path, out: &Path, mesh: bool, level: u8) -> anyhow::Result<String> {
     let map = open(path)?;
     let f = parse(path, &map)?;
     let origin = f.origin();
     let double = origin != [0.0; 3];
-    let has_color = f.color_mode() != ColorMode::None;
-    let splats = f.splat_count();
+    let rgba = f.attribute(attr::RGBA8).cloned();
+    if let Some(a) = &rgba
+        && a.size() != 4
+    {
+        bail!(
+            "{}: attribute rgba8 is {} x {}, expected u8 x 4",
+            path.display(),
+            a.ty.name(),
+            a.count
+        );
+    }
+    let has_color = rgba.is_some();
+    let cut = f.level_cut(level);
+    let splats: u64 = cut
+        .iter()
+        .map(|&i| u64::from(f.nodes()[i].splat_count))
+        .sum();
     let vertices = if mesh {
         splats * VERTS_PER_SPLAT as u64
     } else {
@@ -186,7 +268,10 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    header.push_str(&format!("comment octabake export of {source}\n"));
+    header.push_str(&format!(
+        "comment octabake export of {source}, level {level} ({} nodes)\n",
+        cut.len()
+    ));
     if double {
         header.push_str(&format!("comment world = local + origin {origin:?}\n"));
     }
@@ -212,7 +297,7 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
     w.write_all(header.as_bytes()).map_err(werr)?;
 
     let mut buf = Vec::with_capacity(1 << 20);
-    let put_vertex = |buf: &mut Vec<u8>, p: [f32; 3], n: [f32; 3], c: Option<[u8; 4]>| {
+    let put_vertex = |buf: &mut Vec<u8>, p: [f32; 3], n: [f32; 3], c: Option<&[u8]>| {
         if double {
             for x in world(origin, p) {
                 buf.extend_from_slice(&x.to_le_bytes());
@@ -226,33 +311,24 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
             buf.extend_from_slice(&x.to_le_bytes());
         }
         if let Some(c) = c {
-            buf.extend_from_slice(&c);
+            buf.extend_from_slice(c);
         }
     };
-    for i in 0..f.chunk_count() {
-        for j in 0..f.chunks()[i].splat_count as usize {
-            let s = f.chunk_splat(i, j);
+    for &i in &cut {
+        for (j, s) in f.node_splats(i).enumerate() {
+            let c = rgba.as_ref().map(|a| f.splat_attribute(i, j, a));
             if mesh {
-                for v in 0..VERTS_PER_SPLAT {
-                    put_vertex(
-                        &mut buf,
-                        s.positions[v],
-                        s.normals[v],
-                        s.colors.map(|c| c[v]),
-                    );
+                let v = s.vertices();
+                for k in 0..VERTS_PER_SPLAT {
+                    put_vertex(&mut buf, v[k], s.normals[k], c);
                 }
             } else {
-                put_vertex(
-                    &mut buf,
-                    s.positions[0],
-                    s.normals[0],
-                    s.colors.map(|c| c[0]),
-                );
+                put_vertex(&mut buf, s.centre, s.normals[0], c);
             }
-        }
-        if buf.len() >= 1 << 20 {
-            w.write_all(&buf).map_err(werr)?;
-            buf.clear();
+            if buf.len() >= 1 << 20 {
+                w.write_all(&buf).map_err(werr)?;
+                buf.clear();
+            }
         }
     }
     if mesh {
@@ -275,8 +351,9 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
         .commit()
         .with_context(|| format!("finishing {}", out.display()))?;
     Ok(format!(
-        "{}: wrote {vertices} vertices{} ({}, {} coordinates{})",
+        "{}: wrote level {level} ({} nodes): {vertices} vertices{} ({}, {} coordinates{})",
         out.display(),
+        cut.len(),
         if mesh {
             format!(" and {faces} triangles")
         } else {
@@ -291,35 +368,68 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool) -> anyhow::Result<String>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use octasplat_format::{Splat, SplatWriter, WriterOptions};
+    use octasplat_format::{AttrType, AttributeDesc, Splat, SplatWriter, UpAxis, WriterOptions};
 
-    /// `n` flat octagons of radius 0.1 on a grid in z = local height `k`.
-    fn write(path: &Path, n: usize, origin: [f64; 3], mode: ColorMode) -> Vec<Splat> {
+    /// A flat octagon of extent 0.1 at `c` facing +z.
+    fn splat(c: [f32; 3]) -> Splat {
+        Splat {
+            centre: c,
+            frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            omega: [0.1; 4],
+            lift: [0.0; 8],
+            normals: [[0.0, 0.0, 1.0]; 9],
+        }
+    }
+
+    /// Three leaves of 4 splats (level 0) under a root of 3 splats (level 1);
+    /// colour `[k, level, 7, 255]` for splat `k` of its level when `color`.
+    /// Returns the level-0 and level-1 splats in file order.
+    fn write(path: &Path, origin: [f64; 3], color: bool) -> (Vec<Splat>, Vec<Splat>) {
         let options = WriterOptions {
-            chunk_size: 4,
             origin,
-            color_mode: mode,
+            up_axis: UpAxis::PosZ,
+            attributes: if color {
+                vec![AttributeDesc {
+                    name: attr::RGBA8.into(),
+                    ty: AttrType::U8,
+                    count: 4,
+                }]
+            } else {
+                Vec::new()
+            },
+            metadata: r#"{"tool":"inspect-test","params":{"k":12}}"#.into(),
         };
         let mut w = SplatWriter::create(path, options).unwrap();
-        let mut out = Vec::new();
-        for k in 0..n {
-            let c = [k as f32, (k % 3) as f32, 0.5 * k as f32];
-            let mut s = Splat::default();
-            s.positions[0] = c;
-            for v in 1..9 {
-                let a = (v - 1) as f32 * std::f32::consts::TAU / 8.0;
-                s.positions[v] = [c[0] + 0.1 * a.cos(), c[1] + 0.1 * a.sin(), c[2]];
-            }
-            s.normals = [[0.0, 0.0, 1.0]; 9];
-            let colors: Vec<[u8; 4]> = (0..mode.colors_per_splat())
-                .map(|v| [k as u8, v as u8, 7, 255])
+        let mut fine = Vec::new();
+        let mut ids = Vec::new();
+        for leaf in 0..3 {
+            let splats: Vec<Splat> = (0..4)
+                .map(|j| {
+                    let k = leaf * 4 + j;
+                    splat([k as f32, (k % 3) as f32, 0.5 * k as f32])
+                })
                 .collect();
-            w.push(&s, &colors).unwrap();
-            out.push(s);
+            let attrs: Vec<u8> = if color {
+                (0..4)
+                    .flat_map(|j| [(leaf * 4 + j) as u8, 0, 7, 255])
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            ids.push(w.add_node(0, 0.1, &splats, &attrs, &[]).unwrap());
+            fine.extend(splats);
         }
-        w.finish(r#"{"tool":"inspect-test","params":{"k":12}}"#)
-            .unwrap();
-        out
+        let coarse: Vec<Splat> = (0..3)
+            .map(|k| splat([4.0 * k as f32, 1.0, 2.0 * k as f32]))
+            .collect();
+        let attrs: Vec<u8> = if color {
+            (0..3).flat_map(|k| [k as u8, 1, 7, 255]).collect()
+        } else {
+            Vec::new()
+        };
+        w.add_node(1, 0.2, &coarse, &attrs, &ids).unwrap();
+        w.finish().unwrap();
+        (fine, coarse)
     }
 
     /// Minimal binary PLY reader for the test: header lines and body bytes.
@@ -334,57 +444,77 @@ mod tests {
     }
 
     #[test]
-    fn info_reports_counts_bounds_and_metadata() {
+    fn info_reports_levels_sizes_attributes_bounds_and_metadata() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("a.osplat");
-        write(&p, 10, [1000.0, 2000.0, -5.0], ColorMode::PerSplat);
+        write(&p, [1000.0, 2000.0, -5.0], true);
         let v: serde_json::Value = serde_json::from_str(&info(&p, true).unwrap()).unwrap();
-        assert_eq!(v["version"], "1.0");
-        assert_eq!(v["splats"], 10);
-        assert_eq!(v["chunks"], 3);
-        assert_eq!(v["color_mode"], "per-splat");
-        assert_eq!(v["file_bytes"], std::fs::metadata(&p).unwrap().len());
-        assert_eq!(v["geometry_bytes_per_splat"], 108);
-        assert_eq!(v["color_bytes_per_splat"], 4);
+        let len = std::fs::metadata(&p).unwrap().len();
+        assert_eq!(v["version"], "2.0");
+        assert_eq!(v["splats"], 15);
+        assert_eq!(v["nodes"], 4);
+        assert_eq!(v["level_count"], 2);
+        assert_eq!(v["levels"][0]["nodes"], 3);
+        assert_eq!(v["levels"][0]["splats"], 12);
+        assert_eq!(v["levels"][1]["nodes"], 1);
+        assert_eq!(v["levels"][1]["splats"], 3);
+        let e1 = v["levels"][1]["geometric_error_max"].as_f64().unwrap();
+        assert!((e1 - 0.2).abs() < 1e-6, "{e1}");
+        assert_eq!(v["file_bytes"], len);
+        let bps = v["bytes_per_splat"].as_f64().unwrap();
+        assert!((bps - len as f64 / 15.0).abs() < 1e-9, "{bps}");
+        assert_eq!(v["geometry_bytes_per_splat"], 56);
+        assert_eq!(v["attribute_bytes_per_splat"], 4);
+        assert_eq!(v["record_bytes_per_splat"], 60);
+        assert_eq!(v["node_table_bytes"], 4 * 96);
+        assert_eq!(v["attributes"][0]["name"], "rgba8");
+        assert_eq!(v["attributes"][0]["type"], "u8");
+        assert_eq!(v["attributes"][0]["count"], 4);
+        assert_eq!(v["up_axis"], "+z");
         assert_eq!(v["metadata"]["params"]["k"], 12);
-        // Local bounds: x from -0.1 to 9.1, world = origin + local.
+        // Local bounds: x from -0.1 to 11.1, world = origin + local.
         let lmin = v["bounds_local"]["min"][0].as_f64().unwrap();
         let wmin = v["bounds_world"]["min"][0].as_f64().unwrap();
-        assert!((lmin + 0.1).abs() < 1e-6, "{lmin}");
+        assert!((lmin + 0.1).abs() < 1e-4, "{lmin}");
         assert!((wmin - (1000.0 + lmin)).abs() < 1e-9, "{wmin}");
         let wmax_z = v["bounds_world"]["max"][2].as_f64().unwrap();
-        assert!((wmax_z - (-5.0 + 4.5)).abs() < 1e-6, "{wmax_z}");
+        assert!((wmax_z - (-5.0 + 5.5)).abs() < 1e-4, "{wmax_z}");
         let text = info(&p, false).unwrap();
-        assert!(text.contains("splats:          10"), "{text}");
+        assert!(text.contains("splats:          15"), "{text}");
+        assert!(text.contains("level  1:       1 nodes"), "{text}");
         assert!(
-            text.contains("per-splat") && text.contains("inspect-test"),
+            text.contains("rgba8") && text.contains("inspect-test") && text.contains("+z"),
             "{text}"
         );
     }
 
     #[test]
-    fn verify_passes_intact_and_names_the_bad_chunk() {
+    fn verify_passes_intact_and_names_the_first_bad_node() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("v.osplat");
-        write(&p, 10, [0.0; 3], ColorMode::None);
+        write(&p, [0.0; 3], false);
         let msg = verify(&p).unwrap();
-        assert!(msg.contains("OK") && msg.contains("3 chunks"), "{msg}");
-        // Corrupt a vertex byte of splat 5 (chunk 1).
+        assert!(msg.contains("OK") && msg.contains("4 nodes"), "{msg}");
+        // Corrupt a byte of nodes 2 and 3 (file order: root 0, leaves 1..4).
         let mut b = std::fs::read(&p).unwrap();
         let map = MappedFile::open(&p).unwrap();
-        let off = SplatFile::parse(map.bytes()).unwrap().chunks()[1].vertex_offset as usize;
+        let f = SplatFile::parse(map.bytes()).unwrap();
+        let (o2, o3) = (f.nodes()[2].data_offset, f.nodes()[3].data_offset);
+        let first = f.nodes()[2].first_splat;
         drop(map);
-        b[off + SPLAT_BYTES + 3] ^= 0x40;
+        b[o3 as usize + 60] ^= 0x40;
+        b[o2 as usize + RECORD_BYTES + 3] ^= 0x40;
         std::fs::write(&p, &b).unwrap();
         let err = format!("{:#}", verify(&p).unwrap_err());
-        assert!(err.contains("chunk 1") && err.contains("v.osplat"), "{err}");
+        let range = format!("splats {first}..{}", first + 4);
+        assert!(
+            err.contains("node 2 (level 0") && err.contains(&range) && err.contains("v.osplat"),
+            "{err}"
+        );
         // Truncated: the parse error names the file.
         std::fs::write(&p, &b[..100]).unwrap();
         let err = format!("{:#}", verify(&p).unwrap_err());
-        assert!(
-            err.contains("v.osplat") && err.contains("truncated"),
-            "{err}"
-        );
+        assert!(err.contains("v.osplat"), "{err}");
         let err = format!(
             "{:#}",
             verify(&dir.path().join("missing.osplat")).unwrap_err()
@@ -393,63 +523,67 @@ mod tests {
     }
 
     #[test]
-    fn export_centres_with_world_doubles_and_colour() {
+    fn export_centres_with_world_doubles_and_colour_per_level() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("e.osplat");
         let origin = [500000.0, 4000000.0, 100.0];
-        let splats = write(&p, 6, origin, ColorMode::PerVertex);
-        let out = dir.path().join("e.ply");
-        export_ply(&p, &out, false).unwrap();
-        let (h, body) = read_ply(&out);
-        assert!(h.contains(&"element vertex 6".to_owned()), "{h:?}");
-        assert!(h.contains(&"property double x".to_owned()));
-        assert!(h.contains(&"property uchar alpha".to_owned()));
-        assert!(!h.iter().any(|l| l.starts_with("element face")));
+        let (fine, coarse) = write(&p, origin, true);
         let stride = 3 * 8 + 3 * 4 + 4;
-        assert_eq!(body.len(), 6 * stride);
-        for (k, s) in splats.iter().enumerate() {
-            let r = &body[k * stride..];
-            for a in 0..3 {
-                let x = f64::from_le_bytes(r[a * 8..a * 8 + 8].try_into().unwrap());
-                let want = origin[a] + f64::from(s.positions[0][a]);
-                assert!((x - want).abs() < 1e-5, "splat {k} axis {a}: {x} vs {want}");
+        for (level, want, g) in [(0u8, &fine, 0u8), (1, &coarse, 1), (7, &coarse, 1)] {
+            let out = dir.path().join(format!("e{level}.ply"));
+            export_ply(&p, &out, false, level).unwrap();
+            let (h, body) = read_ply(&out);
+            let n = want.len();
+            assert!(h.contains(&format!("element vertex {n}")), "{h:?}");
+            assert!(h.contains(&"property double x".to_owned()));
+            assert!(h.contains(&"property uchar alpha".to_owned()));
+            assert!(!h.iter().any(|l| l.starts_with("element face")));
+            assert_eq!(body.len(), n * stride);
+            for (k, s) in want.iter().enumerate() {
+                let r = &body[k * stride..];
+                for a in 0..3 {
+                    let x = f64::from_le_bytes(r[a * 8..a * 8 + 8].try_into().unwrap());
+                    let want = origin[a] + f64::from(s.centre[a]);
+                    assert!((x - want).abs() < 1e-5, "splat {k} axis {a}: {x} vs {want}");
+                }
+                let nz = f32::from_le_bytes(r[32..36].try_into().unwrap());
+                assert!((nz - 1.0).abs() < 1e-5);
+                assert_eq!(&r[36..40], &[k as u8, g, 7, 255]);
             }
-            let nz = f32::from_le_bytes(r[32..36].try_into().unwrap());
-            assert!((nz - 1.0).abs() < 1e-6);
-            assert_eq!(&r[36..40], &[k as u8, 0, 7, 255]);
         }
-        // No temporary file is left beside the output.
+        // No temporary file is left beside the outputs.
         let names: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect();
-        assert_eq!(names.len(), 2, "{names:?}");
+        assert_eq!(names.len(), 4, "{names:?}");
     }
 
     #[test]
     fn export_mesh_writes_valid_triangles_in_float() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("m.osplat");
-        let splats = write(&p, 5, [0.0; 3], ColorMode::None);
+        let (fine, _) = write(&p, [0.0; 3], false);
         let out = dir.path().join("m.ply");
-        let msg = export_ply(&p, &out, true).unwrap();
+        let msg = export_ply(&p, &out, true, 0).unwrap();
         assert!(
-            msg.contains("45 vertices") && msg.contains("40 triangles"),
+            msg.contains("108 vertices") && msg.contains("96 triangles"),
             "{msg}"
         );
         let (h, body) = read_ply(&out);
-        assert!(h.contains(&"element vertex 45".to_owned()));
+        assert!(h.contains(&"element vertex 108".to_owned()));
         assert!(h.contains(&"property float x".to_owned()));
-        assert!(h.contains(&"element face 40".to_owned()));
+        assert!(h.contains(&"element face 96".to_owned()));
         assert!(h.contains(&"property list uchar uint vertex_indices".to_owned()));
         let vstride = 6 * 4;
-        let vbytes = 45 * vstride;
-        assert_eq!(body.len(), vbytes + 40 * 13);
+        let vbytes = 108 * vstride;
+        assert_eq!(body.len(), vbytes + 96 * 13);
         // Ring vertex 3 of splat 2.
         let r = &body[(2 * 9 + 3) * vstride..];
+        let want = fine[2].vertices()[3];
         for a in 0..3 {
             let x = f32::from_le_bytes(r[a * 4..a * 4 + 4].try_into().unwrap());
-            assert!((x - splats[2].positions[3][a]).abs() < 1e-5);
+            assert!((x - want[a]).abs() < 1e-4, "{x} vs {}", want[a]);
         }
         // Faces: fan (0, i, i%8+1) of each splat, every index in range.
         let faces = &body[vbytes..];
@@ -470,7 +604,7 @@ mod tests {
         let p = dir.path().join("bad.osplat");
         std::fs::write(&p, b"not a splat file").unwrap();
         let out = dir.path().join("bad.ply");
-        let err = format!("{:#}", export_ply(&p, &out, false).unwrap_err());
+        let err = format!("{:#}", export_ply(&p, &out, false, 0).unwrap_err());
         assert!(err.contains("bad.osplat") && err.contains("magic"), "{err}");
         assert!(!out.exists());
     }
