@@ -39,9 +39,12 @@ fn load_average() -> String {
 
 fn report(name: &str, s: &BakeSummary, cpu: f64) {
     println!(
-        "\n== {name}: {} points -> {} splats, {:.3} s total ({cpu:.2} CPU s, load {}), {:.0} points/s, peak {}, {:.1} B/splat",
+        "\n== {name}: {} points -> {} level-0 splats ({} over {} levels in {} nodes), {:.3} s total ({cpu:.2} CPU s, load {}), {:.0} points/s, peak {}, {:.1} B/splat",
         s.points.read,
         s.points.used,
+        s.splats_written.unwrap_or(0),
+        s.levels.unwrap_or(0),
+        s.nodes.unwrap_or(0),
         s.total_seconds,
         load_average(),
         s.points.read as f64 / s.total_seconds,
