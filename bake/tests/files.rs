@@ -344,3 +344,22 @@ fn every_ply_in_the_shared_data_bakes() {
         }
     }
 }
+
+#[test]
+fn up_axis_is_z_for_lidar_and_e57_only() {
+    use octasplat_bake::io::InputFormat;
+    use octasplat_bake::up_axis_of;
+    use octasplat_format::UpAxis;
+    let p = |s: &str| PathBuf::from(s);
+    assert_eq!(up_axis_of(&[p("a.las"), p("b.LAZ")], None), UpAxis::PosZ);
+    assert_eq!(up_axis_of(&[p("scan.e57")], None), UpAxis::PosZ);
+    assert_eq!(up_axis_of(&[p("a.las"), p("b.ply")], None), UpAxis::Unknown);
+    for f in ["a.ply", "a.xyz", "a.pcd"] {
+        assert_eq!(up_axis_of(&[p(f)], None), UpAxis::Unknown, "{f}");
+    }
+    assert_eq!(
+        up_axis_of(&[p("a.bin")], Some(InputFormat::Las)),
+        UpAxis::PosZ
+    );
+    assert_eq!(up_axis_of(&[], None), UpAxis::Unknown);
+}
