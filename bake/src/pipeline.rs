@@ -98,6 +98,8 @@ struct NodeOut {
     geometric_error: f32,
     splats: Vec<Splat>,
     colors: Option<Vec<[u8; 4]>>,
+    /// Intensity, classification and return number per splat, when the cloud has them.
+    lidar: Option<Vec<(u16, u8, u8)>>,
     /// Sink ids (the order nodes were handed over) of the children.
     children: Vec<u32>,
 }
@@ -109,6 +111,7 @@ type NodeSink<'a> = dyn FnMut(NodeOut) -> Result<(), BakeError> + Send + 'a;
 struct Ready {
     pos: Vec<[f32; 3]>,
     colors: Option<Vec<[u8; 4]>>,
+    lidar: Option<crate::io::LidarAttributes>,
     nb: Neighbours,
     frames: Vec<Frame>,
     flip: Vec<bool>,
@@ -326,6 +329,7 @@ fn prepare_all(
     Ok(Ready {
         pos: prep.positions,
         colors: prep.colors,
+        lidar: prep.lidar,
         nb,
         frames,
         flip,
@@ -422,6 +426,7 @@ impl Ready {
         let nb = &mut self.nb;
         let vps = self.viewpoints.as_deref();
         let colors = self.colors.as_deref();
+        let lidar = self.lidar.as_ref();
         let summary = &mut self.summary;
         let k = opts.k;
         let (outlier_ratio, centroid) = (opts.outlier_ratio, opts.centroid);
@@ -493,6 +498,7 @@ impl Ready {
                     level: 0,
                     geometric_error: err,
                     colors: colors.map(|c| pts.iter().map(|&i| c[i as usize]).collect()),
+                    lidar: lidar.map(|l| pts.iter().map(|&i| l.get(i as usize)).collect()),
                     splats,
                     children: Vec::new(),
                 };
@@ -555,6 +561,8 @@ impl Ready {
                         geometric_error: err,
                         colors: colors
                             .map(|c| range.clone().map(|j| c[npts[j] as usize]).collect()),
+                        lidar: lidar
+                            .map(|l| range.clone().map(|j| l.get(npts[j] as usize)).collect()),
                         splats,
                         children: ids[children.clone()].to_vec(),
                     };
@@ -700,22 +708,29 @@ fn to_file(
     // The reader's cloud is no longer needed: free it before the fit (peak memory).
     drop(cloud);
     let has_color = ready.colors.is_some();
+    let has_lidar = ready.lidar.is_some();
     // The writer takes the metadata when it is created, before the fit: it holds what
     // is known then (the fit statistics are in the `--json` summary only).
     let mut pre = ready.summary.clone();
     pre.points.used = ready.nb.outlier.iter().filter(|&&o| !o).count() as u64;
+    let desc = |name: &str, ty, count| AttributeDesc {
+        name: name.into(),
+        ty,
+        count,
+    };
+    let mut attributes = Vec::new();
+    if has_color {
+        attributes.push(desc(attr::RGBA8, AttrType::U8, 4));
+    }
+    if has_lidar {
+        attributes.push(desc(attr::INTENSITY, AttrType::U16, 1));
+        attributes.push(desc(attr::CLASSIFICATION, AttrType::U8, 1));
+        attributes.push(desc(attr::RETURN_NUMBER, AttrType::U8, 1));
+    }
     let wopts = WriterOptions {
         origin: ready.summary.origin,
         up_axis,
-        attributes: if has_color {
-            vec![AttributeDesc {
-                name: attr::RGBA8.into(),
-                ty: AttrType::U8,
-                count: 4,
-            }]
-        } else {
-            Vec::new()
-        },
+        attributes,
         metadata: metadata_json(&pre, up_axis),
     };
     let out_err = |source| BakeError::Output {
@@ -723,11 +738,29 @@ fn to_file(
         source,
     };
     let mut writer = SplatWriter::create(output, wopts).map_err(out_err)?;
+    let stride = writer.attribute_stride();
+    let offset = |name: &str| writer.attribute_offset(name).unwrap_or(0);
+    let (o_rgba, o_int, o_class, o_ret) = (
+        offset(attr::RGBA8),
+        offset(attr::INTENSITY),
+        offset(attr::CLASSIFICATION),
+        offset(attr::RETURN_NUMBER),
+    );
     let mut attrs = Vec::new();
     ready.emit(opts, &mut stages, &mut |n| {
         attrs.clear();
+        attrs.resize(stride * n.splats.len(), 0);
         if let Some(c) = &n.colors {
-            attrs.extend(c.iter().flatten());
+            for (rec, c) in attrs.chunks_exact_mut(stride).zip(c) {
+                rec[o_rgba..o_rgba + 4].copy_from_slice(c);
+            }
+        }
+        if let Some(l) = &n.lidar {
+            for (rec, &(i, c, r)) in attrs.chunks_exact_mut(stride).zip(l) {
+                rec[o_int..o_int + 2].copy_from_slice(&i.to_le_bytes());
+                rec[o_class] = c;
+                rec[o_ret] = r;
+            }
         }
         let children: Vec<NodeId> = n.children.iter().map(|&c| NodeId(c)).collect();
         writer

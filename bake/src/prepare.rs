@@ -10,6 +10,8 @@ pub struct Prepared {
     pub positions: Vec<[f32; 3]>,
     /// Per-point colour, same order.
     pub colors: Option<Vec<[u8; 4]>>,
+    /// Per-point lidar attributes, same order.
+    pub lidar: Option<crate::io::LidarAttributes>,
     /// Per-point viewpoint in the local frame (f64: a scanner may stand far away), when known.
     /// `None` entries are points whose file gave no scanner position.
     pub viewpoints: Option<Vec<Option<[f64; 3]>>>,
@@ -109,6 +111,18 @@ pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
                 .collect()
         })
     });
+    let lidar = cloud.lidar.as_ref().and_then(|l| {
+        (l.intensity.len() == n && l.classification.len() == n && l.return_number.len() == n).then(
+            || {
+                let src = |o: &u32| finite[*o as usize] as usize;
+                crate::io::LidarAttributes {
+                    intensity: kept.iter().map(|o| l.intensity[src(o)]).collect(),
+                    classification: kept.iter().map(|o| l.classification[src(o)]).collect(),
+                    return_number: kept.iter().map(|o| l.return_number[src(o)]).collect(),
+                }
+            },
+        )
+    });
     let to_local = |v: [f64; 3]| [v[0] - origin[0], v[1] - origin[1], v[2] - origin[2]];
     // Each point keeps its own scanner position; `viewpoint` fills in the points whose
     // file has none (so `a.e57 b.ply --viewpoint V` orients the E57 scans towards their
@@ -132,6 +146,7 @@ pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
     Prepared {
         positions,
         colors,
+        lidar,
         viewpoints,
         origin,
         skipped_nonfinite,

@@ -162,3 +162,111 @@ fn truncated_and_garbage_files_are_errors() {
     std::fs::write(&path, b"LASFgarbage").unwrap();
     assert!(read_err(&path).contains("not a valid LAS/LAZ file"));
 }
+
+/// Intensity, classification and return number survive the reader and the bake:
+/// every level-0 splat carries its point's values, and every coarse splat the
+/// values of the point it was made from (checked through the point's position).
+#[test]
+fn lidar_attributes_reach_every_level_of_the_bake() {
+    use octasplat_format::{AlignedBytes, SplatFile, UpAxis, attr};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("attrs.las");
+    // A gently curved 48 × 48 grid, 1 mm quantized, with a per-point signature.
+    let mut pts = Vec::new();
+    for i in 0..48 {
+        for j in 0..48 {
+            let (x, y) = (i as f64 * 0.05, j as f64 * 0.05);
+            let z = ((x * x + y * y) * 0.02 * 1000.0).round() / 1000.0;
+            pts.push([1_000_000.0 + x, 5_000_000.0 + y, z]);
+        }
+    }
+    let sig = |k: usize| {
+        (
+            (k * 37 % 60_000) as u16,
+            (k % 7 + 1) as u8,
+            (k % 3 + 1) as u8,
+        )
+    };
+    let mut b = las::Builder::from((1, 2));
+    b.point_format = las::point::Format::new(1).unwrap();
+    b.transforms = las::Vector {
+        x: las::Transform {
+            scale: 0.001,
+            offset: 1_000_000.0,
+        },
+        y: las::Transform {
+            scale: 0.001,
+            offset: 5_000_000.0,
+        },
+        z: las::Transform {
+            scale: 0.001,
+            offset: 0.0,
+        },
+    };
+    let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
+    for (k, p) in pts.iter().enumerate() {
+        let (i, c, r) = sig(k);
+        w.write_point(las::Point {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+            intensity: i,
+            classification: las::point::Classification::new(c).unwrap(),
+            return_number: r,
+            number_of_returns: 3,
+            gps_time: Some(k as f64),
+            ..Default::default()
+        })
+        .unwrap();
+    }
+    w.close().unwrap();
+
+    let cloud = io::read(&path, None, &quiet()).unwrap();
+    let l = cloud.lidar.as_ref().expect("LAS gives lidar attributes");
+    for k in 0..pts.len() {
+        assert_eq!(l.get(k), sig(k), "point {k}");
+    }
+
+    let out = dir.path().join("attrs.osplat");
+    let opts = octasplat_bake::BakeOptions {
+        quiet: true,
+        node_splats: 256,
+        ..Default::default()
+    };
+    octasplat_bake::bake_files(std::slice::from_ref(&path), &out, &opts).unwrap();
+    let bytes = AlignedBytes::read(&out).unwrap();
+    let f = SplatFile::parse(bytes.bytes()).unwrap();
+    f.verify().unwrap();
+    assert_eq!(f.up_axis(), UpAxis::PosZ);
+    assert!(f.attribute(attr::RGBA8).is_none());
+    let ai = f.attribute(attr::INTENSITY).unwrap().clone();
+    let ac = f.attribute(attr::CLASSIFICATION).unwrap().clone();
+    let ar = f.attribute(attr::RETURN_NUMBER).unwrap().clone();
+    assert_eq!((ai.ty.name(), ai.count), ("u16", 1));
+    assert_eq!((ac.ty.name(), ac.count), ("u8", 1));
+    assert_eq!((ar.ty.name(), ar.count), ("u8", 1));
+    assert!(f.level_count() >= 3, "{} levels", f.level_count());
+    let origin = f.origin();
+    let mut checked = vec![0usize; f.level_count() as usize];
+    for i in 0..f.node_count() {
+        let level = f.nodes()[i].level;
+        for (j, s) in f.node_splats(i).enumerate() {
+            let got = (
+                u16::from_le_bytes(f.splat_attribute(i, j, &ai).try_into().unwrap()),
+                f.splat_attribute(i, j, &ac)[0],
+                f.splat_attribute(i, j, &ar)[0],
+            );
+            // The point nearest the splat centre in x, y (the grid is 5 cm, the
+            // centre moves onto the fitted surface by far less).
+            let w = [0, 1].map(|a| origin[a] + f64::from(s.centre[a]));
+            let (gi, gj) = (
+                ((w[0] - 1_000_000.0) / 0.05).round() as usize,
+                ((w[1] - 5_000_000.0) / 0.05).round() as usize,
+            );
+            assert_eq!(got, sig(gi * 48 + gj), "node {i} (level {level}) splat {j}");
+            checked[level as usize] += 1;
+        }
+    }
+    assert_eq!(checked[0], pts.len());
+    assert!(checked.iter().all(|&c| c > 0), "{checked:?}");
+}

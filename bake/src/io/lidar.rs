@@ -31,6 +31,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     if has_color {
         rgb16.reserve(reserve);
     }
+    let mut lidar = super::LidarAttributes::default();
     let mut batch = las::PointDataBuilder::new().for_header(header).build();
     let mut done = 0u64;
     while done < total {
@@ -49,7 +50,17 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
             ));
         }
         let before = points.positions.len();
-        for ((x, y), z) in batch.x().zip(batch.y()).zip(batch.z()) {
+        let attrs = batch
+            .intensity()
+            .zip(batch.classification())
+            .zip(batch.return_number());
+        for (((x, y), z), ((i, c), r)) in batch.x().zip(batch.y()).zip(batch.z()).zip(attrs) {
+            // Kept with the kept (finite) positions, as the colours below.
+            if x.is_finite() && y.is_finite() && z.is_finite() {
+                lidar.intensity.push(i);
+                lidar.classification.push(c);
+                lidar.return_number.push(r);
+            }
             points.push([x, y, z], None);
         }
         if has_color && let Some(rgb) = batch.rgb() {
@@ -73,6 +84,8 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     if has_color {
         cloud.colors = Some(rgb16_to_rgba8(&rgb16));
     }
+    debug_assert_eq!(lidar.intensity.len(), cloud.positions.len());
+    cloud.lidar = Some(lidar);
     Ok(cloud)
 }
 

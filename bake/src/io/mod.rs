@@ -70,6 +70,37 @@ pub struct PointCloud {
     pub skipped_invalid: u64,
     /// The files read, in order.
     pub sources: Vec<PathBuf>,
+    /// Per-point lidar attributes, when every source has them (LAS/LAZ).
+    pub lidar: Option<LidarAttributes>,
+}
+
+/// Per-point lidar attributes (LAS/LAZ), each the same length as the positions.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LidarAttributes {
+    /// Return intensity.
+    pub intensity: Vec<u16>,
+    /// ASPRS classification code.
+    pub classification: Vec<u8>,
+    /// Return number (1-based).
+    pub return_number: Vec<u8>,
+}
+
+impl LidarAttributes {
+    /// Append `other`'s values.
+    pub fn extend(&mut self, other: &Self) {
+        self.intensity.extend_from_slice(&other.intensity);
+        self.classification.extend_from_slice(&other.classification);
+        self.return_number.extend_from_slice(&other.return_number);
+    }
+    /// The values of point `i`, in the order of the `.osplat` attributes
+    /// (intensity, classification, return number).
+    pub fn get(&self, i: usize) -> (u16, u8, u8) {
+        (
+            self.intensity[i],
+            self.classification[i],
+            self.return_number[i],
+        )
+    }
 }
 
 /// An input file that could not be read. Every variant names the file.
@@ -318,6 +349,7 @@ impl Points {
             viewpoints: Vec::new(),
             skipped_invalid: self.skipped,
             sources: Vec::new(),
+            lidar: None,
         }
     }
 }
@@ -420,11 +452,16 @@ pub fn read_all(
         }
         return Ok(c);
     }
+    let all_lidar = clouds.iter().all(|c| c.lidar.is_some());
     let n: usize = clouds.iter().map(|c| c.positions.len()).sum();
     merged.positions.reserve_exact(n);
     let mut colors = all_color.then(|| Vec::with_capacity(n));
     let mut vindex = any_viewpoint.then(|| Vec::with_capacity(n));
+    let mut lidar = all_lidar.then(LidarAttributes::default);
     for c in clouds {
+        if let (Some(out), Some(l)) = (lidar.as_mut(), &c.lidar) {
+            out.extend(l);
+        }
         let base = u32::try_from(merged.viewpoints.len()).unwrap_or(u32::MAX);
         if let Some(vi) = vindex.as_mut() {
             match &c.viewpoint_index {
@@ -448,5 +485,6 @@ pub fn read_all(
     }
     merged.colors = colors;
     merged.viewpoint_index = vindex;
+    merged.lidar = lidar;
     Ok(merged)
 }
