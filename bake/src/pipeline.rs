@@ -705,6 +705,7 @@ fn to_file(
 ) -> Result<BakeSummary, BakeError> {
     let mut ready = prepare_all(&cloud, opts, &mut stages)?;
     let up_axis = up_axis_of(&cloud.sources, opts.format);
+    let crs = cloud.crs.clone();
     // The reader's cloud is no longer needed: free it before the fit (peak memory).
     drop(cloud);
     let has_color = ready.colors.is_some();
@@ -731,7 +732,7 @@ fn to_file(
         origin: ready.summary.origin,
         up_axis,
         attributes,
-        metadata: metadata_json(&pre, up_axis),
+        metadata: metadata_json(&pre, up_axis, &crs),
     };
     let out_err = |source| BakeError::Output {
         path: output.to_path_buf(),
@@ -805,7 +806,7 @@ fn overall_peak(stages: &[crate::summary::StageStat]) -> Option<u64> {
 
 /// The metadata JSON stored in the file. Deterministic: no timings, no memory figures,
 /// no thread count (so `--threads 1` and `--threads 2` give byte-identical files).
-fn metadata_json(s: &BakeSummary, up_axis: UpAxis) -> String {
+fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord]) -> String {
     #[derive(serde::Serialize)]
     struct Meta<'a> {
         tool: &'a str,
@@ -813,10 +814,31 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis) -> String {
         sources: Vec<String>,
         origin: [f64; 3],
         up_axis: &'a str,
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        crs: Vec<Crs<'a>>,
         params: BakeParams,
         points: &'a crate::summary::PointCounts,
         components: u64,
     }
+    #[derive(serde::Serialize)]
+    struct Crs<'a> {
+        source: String,
+        kind: &'a str,
+        value: &'a str,
+    }
+    let name = |p: &Path| {
+        p.file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_else(|| p.display().to_string())
+    };
+    let crs = crs
+        .iter()
+        .map(|c| Crs {
+            source: name(&c.source),
+            kind: &c.kind,
+            value: &c.value,
+        })
+        .collect();
     let mut params = s.params.clone();
     params.threads = 0;
     let sources = s
@@ -835,6 +857,7 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis) -> String {
         sources,
         origin: s.origin,
         up_axis: up_axis.name(),
+        crs,
         params,
         points: &s.points,
         components: s.components,

@@ -189,6 +189,7 @@ fn write_three_scans(path: &Path) -> Expected {
         }
         pc.finalize().unwrap();
     }
+    w.set_coordinate_metadata(Some("EPSG:25832".into()));
     w.finalize().unwrap();
     e
 }
@@ -217,6 +218,11 @@ fn every_scan_posed_with_viewpoints_and_colour() {
             None => assert_eq!(vi[i], u32::MAX, "point {i}"),
         }
     }
+    // The coordinate metadata is kept for the baked file's metadata.
+    assert_eq!(c.crs.len(), 1);
+    assert_eq!(c.crs[0].kind, "e57_coordinate_metadata");
+    assert_eq!(c.crs[0].value, "EPSG:25832");
+    assert_eq!(c.crs[0].source, path);
 }
 
 #[test]

@@ -203,6 +203,14 @@ fn lidar_attributes_reach_every_level_of_the_bake() {
             offset: 0.0,
         },
     };
+    let wkt = r#"PROJCS["ETRS89 / UTM zone 32N",GEOGCS["ETRS89"],UNIT["metre",1]]"#;
+    b.has_wkt_crs = true;
+    b.vlrs.push(las::Vlr {
+        user_id: "LASF_Projection".into(),
+        record_id: 2112,
+        description: "OGC WKT".into(),
+        data: wkt.as_bytes().to_vec(),
+    });
     let mut w = las::Writer::from_path(&path, b.into_header().unwrap()).unwrap();
     for (k, p) in pts.iter().enumerate() {
         let (i, c, r) = sig(k);
@@ -238,6 +246,12 @@ fn lidar_attributes_reach_every_level_of_the_bake() {
     let f = SplatFile::parse(bytes.bytes()).unwrap();
     f.verify().unwrap();
     assert_eq!(f.up_axis(), UpAxis::PosZ);
+    assert_eq!(cloud.crs.len(), 1);
+    let meta: serde_json::Value = serde_json::from_str(f.metadata()).unwrap();
+    assert_eq!(meta["up_axis"], "+z");
+    assert_eq!(meta["crs"][0]["source"], "attrs.las");
+    assert_eq!(meta["crs"][0]["kind"], "ogc_wkt");
+    assert_eq!(meta["crs"][0]["value"], wkt);
     assert!(f.attribute(attr::RGBA8).is_none());
     let ai = f.attribute(attr::INTENSITY).unwrap().clone();
     let ac = f.attribute(attr::CLASSIFICATION).unwrap().clone();

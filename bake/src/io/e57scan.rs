@@ -28,6 +28,16 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     let e57_err = |what: &str, e: e57::Error| malformed(path, format!("E57 {what}: {e}"));
     let mut reader = E57Reader::new(std::io::BufReader::with_capacity(1 << 20, file))
         .map_err(|e| e57_err("file", e))?;
+    let crs: Vec<super::CrsRecord> = reader
+        .coordinate_metadata()
+        .filter(|m| !m.trim().is_empty())
+        .map(|m| super::CrsRecord {
+            source: path.to_path_buf(),
+            kind: "e57_coordinate_metadata".into(),
+            value: m.to_owned(),
+        })
+        .into_iter()
+        .collect();
     let scans = reader.pointclouds();
     let all_color = !scans.is_empty() && scans.iter().all(|s| s.has_color());
     let total: u64 = scans.iter().map(|s| s.records).sum();
@@ -83,6 +93,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
         cloud.viewpoints = viewpoints;
         cloud.viewpoint_index = Some(vindex);
     }
+    cloud.crs = crs;
     Ok(cloud)
 }
 

@@ -23,6 +23,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     let mut reader =
         las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(las_err)?;
     let header = reader.header();
+    let crs = crs_records(path, header);
     let total = header.number_of_points();
     let has_color = header.point_format().has_color;
     let reserve = total.min(file_len) as usize;
@@ -86,7 +87,34 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     }
     debug_assert_eq!(lidar.intensity.len(), cloud.positions.len());
     cloud.lidar = Some(lidar);
+    cloud.crs = crs;
     Ok(cloud)
+}
+
+/// The `LASF_Projection` records of the header (VLRs and EVLRs): OGC WKT (2112)
+/// and GeoTIFF keys, doubles and ASCII parameters (34735–34737), kept verbatim.
+fn crs_records(path: &Path, header: &las::Header) -> Vec<super::CrsRecord> {
+    let text = |d: &[u8]| String::from_utf8_lossy(d).trim_end_matches('\0').to_owned();
+    let hex = |d: &[u8]| d.iter().map(|b| format!("{b:02x}")).collect::<String>();
+    header
+        .vlrs()
+        .iter()
+        .chain(header.evlrs())
+        .filter(|v| v.user_id.trim_end_matches('\0') == "LASF_Projection")
+        .filter_map(|v| {
+            let (kind, value) = match v.record_id {
+                2112 => ("ogc_wkt".to_owned(), text(&v.data)),
+                34735 | 34736 => (format!("geotiff_{}", v.record_id), hex(&v.data)),
+                34737 => ("geotiff_34737".to_owned(), text(&v.data)),
+                _ => return None,
+            };
+            Some(super::CrsRecord {
+                source: path.to_path_buf(),
+                kind,
+                value,
+            })
+        })
+        .collect()
 }
 
 /// Reject a truncated file up front with a message saying so: the `las` crate only

@@ -72,6 +72,22 @@ pub struct PointCloud {
     pub sources: Vec<PathBuf>,
     /// Per-point lidar attributes, when every source has them (LAS/LAZ).
     pub lidar: Option<LidarAttributes>,
+    /// Coordinate reference system records found in the sources, in file order.
+    pub crs: Vec<CrsRecord>,
+}
+
+/// One coordinate reference system record of an input file, kept verbatim.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct CrsRecord {
+    /// The file it came from (its name, in the metadata).
+    pub source: PathBuf,
+    /// `ogc_wkt` (LAS `LASF_Projection` record 2112), `geotiff_34735`,
+    /// `geotiff_34736`, `geotiff_34737` (LAS GeoTIFF key, double and ASCII
+    /// parameter records) or `e57_coordinate_metadata`.
+    pub kind: String,
+    /// The record: text as is (trailing NULs removed) for WKT, the GeoTIFF ASCII
+    /// parameters and E57; lowercase hex of the bytes for the binary GeoTIFF records.
+    pub value: String,
 }
 
 /// Per-point lidar attributes (LAS/LAZ), each the same length as the positions.
@@ -350,6 +366,7 @@ impl Points {
             skipped_invalid: self.skipped,
             sources: Vec::new(),
             lidar: None,
+            crs: Vec::new(),
         }
     }
 }
@@ -482,6 +499,7 @@ pub fn read_all(
         merged.positions.extend_from_slice(&c.positions);
         merged.skipped_invalid += c.skipped_invalid;
         merged.sources.extend(c.sources);
+        merged.crs.extend(c.crs);
     }
     merged.colors = colors;
     merged.viewpoint_index = vindex;
