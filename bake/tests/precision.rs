@@ -161,9 +161,13 @@ fn bunny_bake_keeps_the_v2_precision_promises() {
 
 /// Every level shown alone covers the surface: nearly every level-0 point lies on
 /// (within the extent of, and close to the plane of) some splat of the level's cut.
+/// And every splat of every level is encodable (`Splat::invalid` is `None`).
 #[test]
 fn every_bunny_level_alone_covers_the_scan() {
     let baked = bake_cloud(&bunny(), &opts()).unwrap();
+    for (k, s) in all_splats(&baked).enumerate() {
+        assert!(s.invalid().is_none(), "splat {k}: {:?}", s.invalid());
+    }
     let top = baked.nodes.last().unwrap().level;
     assert!(top >= 2, "{top}");
     for level in 0..=top {
