@@ -23,6 +23,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     let mut reader =
         las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(las_err)?;
     let header = reader.header();
+    let crs = crs_records(path, header);
     let total = header.number_of_points();
     let has_color = header.point_format().has_color;
     let reserve = total.min(file_len) as usize;
@@ -31,6 +32,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     if has_color {
         rgb16.reserve(reserve);
     }
+    let mut lidar = super::LidarAttributes::default();
     let mut batch = las::PointDataBuilder::new().for_header(header).build();
     let mut done = 0u64;
     while done < total {
@@ -49,7 +51,17 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
             ));
         }
         let before = points.positions.len();
-        for ((x, y), z) in batch.x().zip(batch.y()).zip(batch.z()) {
+        let attrs = batch
+            .intensity()
+            .zip(batch.classification())
+            .zip(batch.return_number());
+        for (((x, y), z), ((i, c), r)) in batch.x().zip(batch.y()).zip(batch.z()).zip(attrs) {
+            // Kept with the kept (finite) positions, as the colours below.
+            if x.is_finite() && y.is_finite() && z.is_finite() {
+                lidar.intensity.push(i);
+                lidar.classification.push(c);
+                lidar.return_number.push(r);
+            }
             points.push([x, y, z], None);
         }
         if has_color && let Some(rgb) = batch.rgb() {
@@ -73,7 +85,36 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     if has_color {
         cloud.colors = Some(rgb16_to_rgba8(&rgb16));
     }
+    debug_assert_eq!(lidar.intensity.len(), cloud.positions.len());
+    cloud.lidar = Some(lidar);
+    cloud.crs = crs;
     Ok(cloud)
+}
+
+/// The `LASF_Projection` records of the header (VLRs and EVLRs): OGC WKT (2112)
+/// and GeoTIFF keys, doubles and ASCII parameters (34735–34737), kept verbatim.
+fn crs_records(path: &Path, header: &las::Header) -> Vec<super::CrsRecord> {
+    let text = |d: &[u8]| String::from_utf8_lossy(d).trim_end_matches('\0').to_owned();
+    let hex = |d: &[u8]| d.iter().map(|b| format!("{b:02x}")).collect::<String>();
+    header
+        .vlrs()
+        .iter()
+        .chain(header.evlrs())
+        .filter(|v| v.user_id.trim_end_matches('\0') == "LASF_Projection")
+        .filter_map(|v| {
+            let (kind, value) = match v.record_id {
+                2112 => ("ogc_wkt".to_owned(), text(&v.data)),
+                34735 | 34736 => (format!("geotiff_{}", v.record_id), hex(&v.data)),
+                34737 => ("geotiff_34737".to_owned(), text(&v.data)),
+                _ => return None,
+            };
+            Some(super::CrsRecord {
+                source: path.to_path_buf(),
+                kind,
+                value,
+            })
+        })
+        .collect()
 }
 
 /// Reject a truncated file up front with a message saying so: the `las` crate only
