@@ -65,11 +65,16 @@ struct VertexOutput {
 // Bit positions of the fields (codec.rs FIELDS).
 const BIT_QUAT_IDX: u32 = 64u;
 const BIT_QUAT: u32 = 66u;
-const BIT_SCALE: u32 = 111u;
-const BIT_OMEGA: u32 = 127u;
-const BIT_LIFT_EXP: u32 = 175u;
-const BIT_LIFT: u32 = 179u;
-const BIT_NORMAL: u32 = 267u;
+const BIT_SCALE: u32 = 114u;
+const BIT_OMEGA: u32 = 126u;
+const BIT_LIFT_RANGE: u32 = 178u;
+const BIT_LIFT: u32 = 182u;
+const BIT_NORMAL: u32 = 286u;
+// Lift range per code, a multiple of the scale: 2 · 2^(−m/3) (codec.rs LIFT_RANGE).
+const LIFT_RANGE = array<f32, 16>(
+    2.0, 1.5874011, 1.259921, 1.0, 0.7937005, 0.6299605, 0.5, 0.39685026,
+    0.31498026, 0.25, 0.19842513, 0.15749013, 0.125, 0.099212565, 0.07874506, 0.0625,
+);
 // tan 22.5° = √2 − 1 (codec.rs S).
 const S: f32 = 0.41421356237309515;
 const FRAC_1_SQRT_2: f32 = 0.7071067811865476;
@@ -98,9 +103,9 @@ fn get_signed(w: ptr<function, array<u32, 14>>, bit: u32, width: u32) -> i32 {
 // The splat's tangent frame [κ1, κ2, n] from its smallest-three quaternion.
 fn decode_frame(w: ptr<function, array<u32, 14>>) -> mat3x3<f32> {
     let idx = get_bits(w, BIT_QUAT_IDX, 2u);
-    let a = max(f32(get_signed(w, BIT_QUAT, 15u)) / 16383.0, -1.0) * FRAC_1_SQRT_2;
-    let b = max(f32(get_signed(w, BIT_QUAT + 15u, 15u)) / 16383.0, -1.0) * FRAC_1_SQRT_2;
-    let c = max(f32(get_signed(w, BIT_QUAT + 30u, 15u)) / 16383.0, -1.0) * FRAC_1_SQRT_2;
+    let a = max(f32(get_signed(w, BIT_QUAT, 16u)) / 32767.0, -1.0) * FRAC_1_SQRT_2;
+    let b = max(f32(get_signed(w, BIT_QUAT + 16u, 16u)) / 32767.0, -1.0) * FRAC_1_SQRT_2;
+    let c = max(f32(get_signed(w, BIT_QUAT + 32u, 16u)) / 32767.0, -1.0) * FRAC_1_SQRT_2;
     let big = sqrt(max(1.0 - a * a - b * b - c * c, 0.0));
     var q: vec4<f32>;
     if (idx == 0u) {
@@ -126,9 +131,9 @@ fn decode_frame(w: ptr<function, array<u32, 14>>) -> mat3x3<f32> {
 
 // Vertex normal j (0 = centre, 1..8 = ring), hemi-octahedral in the frame.
 fn decode_normal(w: ptr<function, array<u32, 14>>, frame: mat3x3<f32>, j: u32) -> vec3<f32> {
-    let bit = BIT_NORMAL + 20u * j;
-    let u = max(f32(get_signed(w, bit, 10u)) / 511.0, -1.0);
-    let v = max(f32(get_signed(w, bit + 10u, 10u)) / 511.0, -1.0);
+    let bit = BIT_NORMAL + 18u * j;
+    let u = max(f32(get_signed(w, bit, 9u)) / 255.0, -1.0);
+    let v = max(f32(get_signed(w, bit + 9u, 9u)) / 255.0, -1.0);
     let px = 0.5 * (u + v);
     let py = 0.5 * (u - v);
     let pz = 1.0 - abs(px) - abs(py);
@@ -161,11 +166,11 @@ fn decode_vertex(w: ptr<function, array<u32, 14>>, qmin: vec3<f32>, qmax: vec3<f
     if (vi == 0u) {
         return out;
     }
-    let scale = bitcast<f32>(get_bits(w, BIT_SCALE, 16u) << 16u);
-    let w1 = f32(get_bits(w, BIT_OMEGA, 12u)) / 4095.0 * scale;
-    let w2 = f32(get_bits(w, BIT_OMEGA + 12u, 12u)) / 4095.0 * scale;
-    let w3 = f32(get_bits(w, BIT_OMEGA + 24u, 12u)) / 4095.0 * scale;
-    let w4 = f32(get_bits(w, BIT_OMEGA + 36u, 12u)) / 4095.0 * scale;
+    let scale = bitcast<f32>(get_bits(w, BIT_SCALE, 12u) << 19u);
+    let w1 = f32(get_bits(w, BIT_OMEGA, 13u)) / 8191.0 * scale;
+    let w2 = f32(get_bits(w, BIT_OMEGA + 13u, 13u)) / 8191.0 * scale;
+    let w3 = f32(get_bits(w, BIT_OMEGA + 26u, 13u)) / 8191.0 * scale;
+    let w4 = f32(get_bits(w, BIT_OMEGA + 39u, 13u)) / 8191.0 * scale;
     // ring(ω), codec.rs.
     var xy: vec2<f32>;
     switch (vi) {
@@ -178,9 +183,9 @@ fn decode_vertex(w: ptr<function, array<u32, 14>>, qmin: vec3<f32>, qmax: vec3<f
         case 7u: { xy = vec2<f32>(-S * w3, -w4); }
         default: { xy = vec2<f32>(S * w1, -w4); }
     }
-    let e = get_bits(w, BIT_LIFT_EXP, 4u);
-    let range = scale * 2.0 / f32(1u << e);
-    let lift = max(f32(get_signed(w, BIT_LIFT + 11u * (vi - 1u), 11u)) / 1023.0, -1.0) * range;
+    var ranges = LIFT_RANGE;
+    let range = ranges[get_bits(w, BIT_LIFT_RANGE, 4u)] * scale;
+    let lift = max(f32(get_signed(w, BIT_LIFT + 13u * (vi - 1u), 13u)) / 4095.0, -1.0) * range;
     out.position = centre + xy.x * frame[0] + xy.y * frame[1] + lift * frame[2];
     return out;
 }

@@ -28,45 +28,69 @@ pub const POSITION_BITS: [u32; 3] = [21, 21, 22];
 /// Largest quantized centre coordinate per axis, `2^bits − 1`.
 pub const POSITION_MAX: [u32; 3] = [(1 << 21) - 1, (1 << 21) - 1, (1 << 22) - 1];
 /// Bits of each of the three stored quaternion components.
-pub const QUAT_BITS: u32 = 15;
+pub const QUAT_BITS: u32 = 16;
+/// Bits of the splat scale: the upper 12 bits of a non-negative f32 (8
+/// exponent bits, 4 mantissa bits).
+pub const SCALE_BITS: u32 = 12;
 /// Bits of each ω, a fraction of the splat scale.
-pub const OMEGA_BITS: u32 = 12;
-/// Bits of the lift range exponent.
-pub const LIFT_EXP_BITS: u32 = 4;
+pub const OMEGA_BITS: u32 = 13;
+/// Bits of the lift range code.
+pub const LIFT_RANGE_BITS: u32 = 4;
 /// Bits of each ring lift (two's complement snorm).
-pub const LIFT_BITS: u32 = 11;
+pub const LIFT_BITS: u32 = 13;
 /// Bits of each hemi-octahedral normal coordinate (two's complement snorm).
-pub const NORMAL_BITS: u32 = 10;
+pub const NORMAL_BITS: u32 = 9;
+/// Lift range per code `m`, as a multiple of the scale: `2 · 2^(−m/3)`,
+/// rounded to f32 (the same constants in the shader).
+pub const LIFT_RANGE: [f32; 16] = [
+    2.0,
+    1.587_401_1,
+    1.259_921,
+    1.0,
+    0.793_700_5,
+    0.629_960_5,
+    0.5,
+    0.396_850_26,
+    0.314_980_26,
+    0.25,
+    0.198_425_13,
+    0.157_490_13,
+    0.125,
+    0.099_212_565,
+    0.078_745_06,
+    0.0625,
+];
 
 /// One bit field of the record: `(name, first bit, width)`.
 pub type Field = (&'static str, u32, u32);
 
 /// The record's bit fields in order (bit 0 is the lowest bit of word 0).
 /// `ring lift i`, `normal i u/v` repeat for i = 0..8 (lifts) and 0..9 (normals).
-pub const FIELDS: [Field; 11] = [
+pub const FIELDS: [Field; 10] = [
     ("centre qx", 0, 21),
     ("centre qy", 21, 21),
     ("centre qz", 42, 22),
     ("quaternion largest index", 64, 2),
     ("quaternion a, b, c", 66, 3 * QUAT_BITS),
-    ("scale (bfloat16 bits)", 111, 16),
-    ("omega 0..4", 127, 4 * OMEGA_BITS),
-    ("lift exponent", 175, LIFT_EXP_BITS),
-    ("ring lifts 0..8", 179, 8 * LIFT_BITS),
-    ("normals 0..9 (u, v)", 267, 9 * 2 * NORMAL_BITS),
-    ("zero", 447, 1),
+    ("scale (upper f32 bits)", 114, SCALE_BITS),
+    ("omega 0..4", 126, 4 * OMEGA_BITS),
+    ("lift range code", 178, LIFT_RANGE_BITS),
+    ("ring lifts 0..8", 182, 8 * LIFT_BITS),
+    ("normals 0..9 (u, v)", 286, 9 * 2 * NORMAL_BITS),
 ];
 const BIT_QUAT_IDX: u32 = 64;
 const BIT_QUAT: u32 = 66;
-const BIT_SCALE: u32 = 111;
-const BIT_OMEGA: u32 = 127;
-const BIT_LIFT_EXP: u32 = 175;
-const BIT_LIFT: u32 = 179;
-const BIT_NORMAL: u32 = 267;
-/// The one bit that must be zero.
-pub const BIT_ZERO: u32 = 447;
-const _: () = assert!(BIT_NORMAL + 18 * NORMAL_BITS == BIT_ZERO);
-const _: () = assert!(BIT_ZERO + 1 == RECORD_BYTES as u32 * 8);
+const BIT_SCALE: u32 = 114;
+const BIT_OMEGA: u32 = 126;
+const BIT_LIFT_RANGE: u32 = 178;
+const BIT_LIFT: u32 = 182;
+const BIT_NORMAL: u32 = 286;
+const _: () = assert!(BIT_QUAT + 3 * QUAT_BITS == BIT_SCALE);
+const _: () = assert!(BIT_SCALE + SCALE_BITS == BIT_OMEGA);
+const _: () = assert!(BIT_OMEGA + 4 * OMEGA_BITS == BIT_LIFT_RANGE);
+const _: () = assert!(BIT_LIFT_RANGE + LIFT_RANGE_BITS == BIT_LIFT);
+const _: () = assert!(BIT_LIFT + 8 * LIFT_BITS == BIT_NORMAL);
+const _: () = assert!(BIT_NORMAL + 18 * NORMAL_BITS == RECORD_BYTES as u32 * 8);
 
 /// A curved octagonal splat in the local (f32) frame, unquantized: what the
 /// baker computes and the writer encodes.
@@ -229,6 +253,7 @@ impl SplatRecord {
         r.set(0, 21, q[0]);
         r.set(21, 21, q[1]);
         r.set(42, 22, q[2]);
+        let centre = [0, 1, 2].map(|a| dequantize_axis(q[a], qmin[a], qmax[a], a));
         // Frame.
         let (idx, abc) = encode_quat(frame_to_quat(s.frame));
         r.set(BIT_QUAT_IDX, 2, idx);
@@ -238,9 +263,9 @@ impl SplatRecord {
         let frame = quat_to_frame(decode_quat(idx, abc));
         // Scale and ω.
         let wmax = s.omega.iter().fold(0f32, |a, &b| a.max(b));
-        let scale_bits = bf16_ceil(wmax);
-        r.set(BIT_SCALE, 16, scale_bits);
-        let scale = bf16(scale_bits);
+        let scale_bits = scale_ceil(wmax);
+        r.set(BIT_SCALE, SCALE_BITS, scale_bits);
+        let scale = scale_of(scale_bits);
         let omax = (1u32 << OMEGA_BITS) - 1;
         for (j, &w) in s.omega.iter().enumerate() {
             let q = if scale > 0.0 {
@@ -252,18 +277,28 @@ impl SplatRecord {
             };
             r.set(BIT_OMEGA + j as u32 * OMEGA_BITS, OMEGA_BITS, q);
         }
-        // Lifts: the smallest power-of-two range 2·scale / 2^e that holds them all.
-        let zmax = s.lift.iter().fold(0f32, |a, &b| a.max(b.abs()));
-        let mut e = 0u32;
-        while e + 1 < (1 << LIFT_EXP_BITS) && lift_range(scale, e + 1) >= zmax {
-            e += 1;
+        // Lifts: the heights of the true ring vertices above the *decoded*
+        // centre along the *decoded* normal, so that the frame's tilt error
+        // and the centre's error along n cost nothing. The range is the
+        // smallest tabled multiple of the scale that holds them all.
+        let verts = s.vertices();
+        let n = frame[2];
+        let lifts: [f64; 8] = [0, 1, 2, 3, 4, 5, 6, 7].map(|i| {
+            (0..3)
+                .map(|a| (f64::from(verts[i + 1][a]) - f64::from(centre[a])) * f64::from(n[a]))
+                .sum::<f64>()
+        });
+        let zmax = lifts.iter().fold(0f64, |a, &b| a.max(b.abs()));
+        let mut m = 0usize;
+        while m + 1 < LIFT_RANGE.len() && f64::from(LIFT_RANGE[m + 1] * scale) >= zmax {
+            m += 1;
         }
-        r.set(BIT_LIFT_EXP, LIFT_EXP_BITS, e);
-        let range = lift_range(scale, e);
+        r.set(BIT_LIFT_RANGE, LIFT_RANGE_BITS, m as u32);
+        let range = f64::from(LIFT_RANGE[m] * scale);
         let lmax = (1i32 << (LIFT_BITS - 1)) - 1;
-        for (j, &z) in s.lift.iter().enumerate() {
+        for (j, &z) in lifts.iter().enumerate() {
             let q = if range > 0.0 {
-                (f64::from(z) / f64::from(range) * f64::from(lmax))
+                (z / range * f64::from(lmax))
                     .round()
                     .clamp(-f64::from(lmax), f64::from(lmax)) as i32
             } else {
@@ -306,11 +341,11 @@ impl SplatRecord {
         let idx = self.get(BIT_QUAT_IDX, 2);
         let abc = [0, 1, 2].map(|j| self.get_signed(BIT_QUAT + j * QUAT_BITS, QUAT_BITS));
         let frame = quat_to_frame(decode_quat(idx, abc));
-        let scale = bf16(self.get(BIT_SCALE, 16));
+        let scale = scale_of(self.get(BIT_SCALE, SCALE_BITS));
         let omax = ((1u32 << OMEGA_BITS) - 1) as f32;
         let omega = [0, 1, 2, 3]
             .map(|j| self.get(BIT_OMEGA + j * OMEGA_BITS, OMEGA_BITS) as f32 / omax * scale);
-        let range = lift_range(scale, self.get(BIT_LIFT_EXP, LIFT_EXP_BITS));
+        let range = LIFT_RANGE[self.get(BIT_LIFT_RANGE, LIFT_RANGE_BITS) as usize] * scale;
         let lmax = ((1i32 << (LIFT_BITS - 1)) - 1) as f32;
         let lift = [0, 1, 2, 3, 4, 5, 6, 7].map(|j| {
             let q = self.get_signed(BIT_LIFT + j * LIFT_BITS, LIFT_BITS) as f32;
@@ -324,28 +359,23 @@ impl SplatRecord {
             normals: [frame[2]; VERTS_PER_SPLAT],
         }
     }
-
-    /// The bit that must be zero is zero.
-    pub fn zero_bits_ok(&self) -> bool {
-        self.get(BIT_ZERO, 1) == 0
-    }
 }
 
-/// The lift range `2 · scale / 2^e` (exact: a power-of-two factor).
-fn lift_range(scale: f32, e: u32) -> f32 {
-    scale * 2.0 / (1u32 << e) as f32
+/// The scale encoded by `bits`: the f32 whose upper 12 bits (below the sign) they are.
+pub fn scale_of(bits: u32) -> f32 {
+    f32::from_bits((bits & ((1 << SCALE_BITS) - 1)) << (31 - SCALE_BITS))
 }
 
-/// A bfloat16 bit pattern as f32 (the upper 16 bits of an f32).
-pub fn bf16(bits: u32) -> f32 {
-    f32::from_bits((bits & 0xFFFF) << 16)
-}
-
-/// The smallest non-negative bfloat16 that is `>= x` (`x` finite, `>= 0`).
-fn bf16_ceil(x: f32) -> u32 {
+/// The smallest encodable scale `>= x` (`x` finite, `>= 0`).
+fn scale_ceil(x: f32) -> u32 {
+    let shift = 31 - SCALE_BITS;
     let b = x.max(0.0).to_bits();
-    let hi = b >> 16;
-    if b & 0xFFFF == 0 { hi } else { hi + 1 }
+    let hi = b >> shift;
+    if b & ((1 << shift) - 1) == 0 {
+        hi
+    } else {
+        hi + 1
+    }
 }
 
 /// Dequantize one centre axis, in f32 exactly as the shader does:
@@ -603,7 +633,7 @@ mod tests {
     }
 
     #[test]
-    fn hemi_octahedral_normals_within_a_quarter_degree() {
+    fn hemi_octahedral_normals_within_a_third_of_a_degree() {
         let mut worst = 0f64;
         let mut state = 12345u64;
         let mut rnd = || {
@@ -622,11 +652,11 @@ mod tests {
             worst = worst.max(angle(n, decode_hemi(encode_hemi(n))));
         }
         println!("hemi-octahedral worst {worst}°");
-        assert!(worst < 0.25, "worst {worst}°");
+        assert!(worst < 0.35, "worst {worst}°");
     }
 
     #[test]
-    fn quaternion_frames_within_two_hundredths_degree() {
+    fn quaternion_frames_within_a_hundredth_degree() {
         let mut state = 99u64;
         let mut rnd = || {
             state = state
@@ -664,15 +694,15 @@ mod tests {
                 .max(angle(f[2], n));
         }
         println!("quaternion frame worst {worst}°");
-        assert!(worst < 0.02, "worst {worst}°");
+        assert!(worst < 0.01, "worst {worst}°");
     }
 
     #[test]
-    fn bf16_ceil_is_the_smallest_upper_bound() {
+    fn scale_ceil_is_the_smallest_upper_bound() {
         for x in [0.0f32, 1e-30, 0.001, 0.0123, 1.0, 3.7, 12345.678, 1e30] {
-            let c = bf16(bf16_ceil(x));
+            let c = scale_of(scale_ceil(x));
             assert!(c >= x, "{x}");
-            assert!(c <= x * (1.0 + 1.0 / 128.0) || x == 0.0, "{x} -> {c}");
+            assert!(c <= x * (1.0 + 1.0 / 16.0) || x == 0.0, "{x} -> {c}");
         }
     }
 }

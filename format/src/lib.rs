@@ -32,9 +32,9 @@ pub mod spec;
 mod writer;
 
 pub use codec::{
-    FIELDS, Field, LIFT_BITS, NORMAL_BITS, OMEGA_BITS, POSITION_BITS, POSITION_MAX, QUAT_BITS,
-    RECORD_BYTES, RECORD_WORDS, S, SPLAT_INDICES, Splat, SplatRecord, VERTS_PER_SPLAT, bf16,
-    dequantize_axis, quantize_axis, ring,
+    FIELDS, Field, LIFT_BITS, LIFT_RANGE, LIFT_RANGE_BITS, NORMAL_BITS, OMEGA_BITS, POSITION_BITS,
+    POSITION_MAX, QUAT_BITS, RECORD_BYTES, RECORD_WORDS, S, SCALE_BITS, SPLAT_INDICES, Splat,
+    SplatRecord, VERTS_PER_SPLAT, dequantize_axis, quantize_axis, ring, scale_of,
 };
 pub use error::FormatError;
 pub use reader::{AlignedBytes, Attribute, LevelSummary, SectionInfo, SplatFile};

@@ -1,4 +1,4 @@
-//! Morton (Z-order) keys that give the spatially coherent chunk order.
+//! Morton (Z-order) keys that give the spatially coherent node order.
 
 /// Spread the low 21 bits of `v` so that bit `i` lands on bit `3i`.
 fn spread3(v: u64) -> u64 {

@@ -867,8 +867,7 @@ impl<'a> SplatFile<'a> {
         }
     }
 
-    /// Verify node `i`: its checksum, the zero bit of every record, and that
-    /// its bounds are exactly the min/max over its decoded vertices.
+    /// Verify node `i`: its checksum, and that its bounds are exactly the min/max over its decoded vertices.
     pub fn verify_node(&self, i: usize) -> Result<(), FormatError> {
         let n = &self.nodes[i];
         let block = self.node_block(i);
@@ -886,12 +885,7 @@ impl<'a> SplatFile<'a> {
         }
         let mut bmin = [f32::INFINITY; 3];
         let mut bmax = [f32::NEG_INFINITY; 3];
-        for (j, r) in self.node_records(i).iter().enumerate() {
-            if !r.zero_bits_ok() {
-                return Err(FormatError::ReservedNonZero {
-                    location: format!("node {i} splat {j}: bit 447 of the record"),
-                });
-            }
+        for r in self.node_records(i) {
             for v in r.decode_geometry(n.quant_min, n.quant_max).vertices() {
                 for a in 0..3 {
                     bmin[a] = bmin[a].min(v[a]);

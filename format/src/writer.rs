@@ -136,6 +136,19 @@ fn layout(descs: &[AttributeDesc]) -> Result<(Vec<AttributeRecord>, usize), Form
     Ok((out, stride))
 }
 
+/// The metadata must be a JSON object.
+fn check_metadata(json: &str) -> Result<(), FormatError> {
+    match serde_json::from_str::<serde_json::Value>(json) {
+        Ok(serde_json::Value::Object(_)) => Ok(()),
+        Ok(_) => Err(FormatError::InvalidMetadata {
+            reason: "not a JSON object".into(),
+        }),
+        Err(e) => Err(FormatError::InvalidMetadata {
+            reason: format!("not JSON: {e}"),
+        }),
+    }
+}
+
 impl SplatWriter {
     /// Start writing `path` (it appears only when [`finish`](Self::finish) succeeds).
     pub fn create(path: &Path, options: WriterOptions) -> Result<Self, FormatError> {
@@ -145,19 +158,7 @@ impl SplatWriter {
         } else {
             options.metadata.clone()
         };
-        match serde_json::from_str::<serde_json::Value>(&meta) {
-            Ok(serde_json::Value::Object(_)) => {}
-            Ok(_) => {
-                return Err(FormatError::InvalidMetadata {
-                    reason: "not a JSON object".into(),
-                });
-            }
-            Err(e) => {
-                return Err(FormatError::InvalidMetadata {
-                    reason: format!("not JSON: {e}"),
-                });
-            }
-        }
+        check_metadata(&meta)?;
         if !options.origin.iter().all(|c| c.is_finite()) {
             return Err(FormatError::InvalidOptions {
                 reason: format!("origin {:?} is not finite", options.origin),
@@ -184,6 +185,14 @@ impl SplatWriter {
             nodes: Vec::new(),
             buf: Vec::new(),
         })
+    }
+
+    /// Replace the metadata given to [`create`](Self::create) (a JSON object),
+    /// for what a bake only knows at its end (its statistics).
+    pub fn set_metadata(&mut self, json: &str) -> Result<(), FormatError> {
+        check_metadata(json)?;
+        self.metadata = json.as_bytes().to_vec();
+        Ok(())
     }
 
     /// Bytes of one splat's attribute record (0 without attributes).
