@@ -9,7 +9,6 @@ mod common;
 use common::*;
 use octasplat_bake::io::InputFormat;
 use octasplat_bake::{BakeOptions, Orient, bake_files, inspect};
-use octasplat_format::ColorMode;
 use std::path::{Path, PathBuf};
 
 /// A 40 × 40 grid, 1 mm apart (in `unit` units per metre), on the tilted plane
@@ -387,7 +386,7 @@ fn merged_scans_orient_each_point_towards_its_own_scanner() {
 
 /// Every splat's colour, in the exported PLY and in the splat file, is that of its nearest input point.
 fn assert_colours(b: &Baked, pts: &[[f64; 3]], rgb: &[[u8; 3]], what: &str) {
-    assert_eq!(b.color_mode, ColorMode::PerSplat, "{what}");
+    assert!(b.has_color, "{what}");
     assert!(
         b.readback.colors.is_some(),
         "{what}: the exported PLY has no colour"
@@ -460,12 +459,12 @@ fn colour_survives_from_ply_pcd_las_and_e57_to_the_export_and_the_splat_file() {
     // No colour in, no colour out; merging a coloured and an uncoloured file drops it.
     write_ply(&f("plain.ply"), &pts, None, true, false);
     let b = bake_verify_export(&[f("plain.ply")], d, "plain", &opts());
-    assert_eq!(b.color_mode, ColorMode::None);
+    assert!(!b.has_color);
     assert!(b.readback.colors.is_none() && b.export.iter().all(|v| v.c.is_none()));
     let shifted: Vec<[f64; 3]> = pts.iter().map(|p| [p[0] + 5.0, p[1], p[2]]).collect();
     write_pcd(&f("plain.pcd"), &shifted, None, true);
     let b = bake_verify_export(&[f("c-bin.ply"), f("plain.pcd")], d, "mixed", &opts());
-    assert_eq!(b.color_mode, ColorMode::None);
+    assert!(!b.has_color);
     assert!(b.readback.colors.is_none());
 }
 

@@ -35,7 +35,11 @@ fn main_job_bakes_the_embedded_bunny_and_renders_a_png() {
     let map = MappedFile::open(&osplat).unwrap();
     let file = SplatFile::parse(map.bytes()).unwrap();
     file.verify().unwrap();
-    assert_eq!(file.splat_count(), 34_834);
+    // Level 0 holds one splat per input point; coarser levels add about a quarter.
+    let levels = file.levels();
+    assert_eq!(levels[0].splats, 34_834);
+    assert!(levels.len() >= 2, "a coarse level: {levels:?}");
+    assert!(file.splat_count() < 34_834 * 3 / 2);
 
     // The picture shows a bunny-sized object: a good part of the frame is not background.
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));

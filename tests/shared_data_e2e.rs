@@ -11,7 +11,6 @@ mod common;
 
 use common::*;
 use octasplat_bake::BakeOptions;
-use octasplat_format::ColorMode;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -74,7 +73,7 @@ fn check_colours(
         }
     }
     let diag = dist2(lo, hi).sqrt();
-    // Positions are quantized to 2^-21 of a chunk's extent (at most the whole cloud's).
+    // Centres are quantized to 2^-21 of a node's box (at most the whole cloud's).
     let tol = 1e-6 * diag;
     let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
     let grid = Grid::new(input, (extent / 200.0).max(tol));
@@ -145,11 +144,7 @@ fn every_shared_file_bakes_verifies_exports_and_round_trips_its_count() {
             p.read
         );
         let has = input.colors.is_some();
-        assert_eq!(
-            b.color_mode != ColorMode::None,
-            has,
-            "{rel}: splat-file colour"
-        );
+        assert_eq!(b.has_color, has, "{rel}: splat-file colour");
         assert_eq!(b.readback.colors.is_some(), has, "{rel}: exported colour");
         let mut note = String::new();
         if let Some(c) = &input.colors {

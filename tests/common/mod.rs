@@ -5,7 +5,7 @@
 
 use octasplat_bake::io::{self, PointCloud};
 use octasplat_bake::{BakeOptions, BakeSummary, bake_files, inspect};
-use octasplat_format::{AlignedBytes, ColorMode, SplatFile};
+use octasplat_format::{AlignedBytes, SplatFile, attr};
 use std::path::{Path, PathBuf};
 
 /// Default options, no progress bars.
@@ -62,8 +62,8 @@ pub struct Baked {
     pub readback: PointCloud,
     /// The splats decoded from the `.osplat` file by the format crate.
     pub splats: Vec<FileSplat>,
-    /// The file's colour mode.
-    pub color_mode: ColorMode,
+    /// Whether the file carries colour (the `rgba8` attribute).
+    pub has_color: bool,
     /// The file's origin.
     pub origin: [f64; 3],
     /// The file's local bounds.
@@ -80,7 +80,7 @@ pub fn bake_verify_export(inputs: &[PathBuf], dir: &Path, stem: &str, o: &BakeOp
         bake_files(inputs, &splat_path, o).unwrap_or_else(|e| panic!("bake {inputs:?}: {e}"));
     let v = inspect::verify(&splat_path).unwrap_or_else(|e| panic!("verify {stem}: {e:#}"));
     assert!(v.contains("OK"), "{v}");
-    inspect::export_ply(&splat_path, &ply_path, false)
+    inspect::export_ply(&splat_path, &ply_path, false, 0)
         .unwrap_or_else(|e| panic!("export {stem}: {e:#}"));
     let export = parse_export(&ply_path);
     let readback = read(&ply_path);
@@ -104,14 +104,23 @@ pub fn bake_verify_export(inputs: &[PathBuf], dir: &Path, stem: &str, o: &BakeOp
     let bytes = AlignedBytes::read(&splat_path).unwrap();
     let f = SplatFile::parse(bytes.bytes()).unwrap();
     let origin = f.origin();
-    let splats = (0..f.splat_count())
-        .map(|i| {
-            let s = f.splat(i);
-            FileSplat {
-                p: [0, 1, 2].map(|a| origin[a] + f64::from(s.positions[0][a])),
+    // Level 0 alone: one splat per input point, in file order.
+    let rgba = f.attribute(attr::RGBA8).cloned();
+    let splats = f
+        .level_cut(0)
+        .into_iter()
+        .flat_map(|i| {
+            let f = &f;
+            let rgba = rgba.clone();
+            f.node_splats(i).enumerate().map(move |(j, s)| FileSplat {
+                p: [0, 1, 2].map(|a| origin[a] + f64::from(s.centre[a])),
                 n: s.normals[0],
-                c: s.colors.map(|c| c[0]),
-            }
+                c: rgba.as_ref().map(|a| {
+                    f.splat_attribute(i, j, a)
+                        .try_into()
+                        .expect("rgba8 is 4 bytes")
+                }),
+            })
         })
         .collect();
     Baked {
@@ -121,7 +130,7 @@ pub fn bake_verify_export(inputs: &[PathBuf], dir: &Path, stem: &str, o: &BakeOp
         export,
         readback,
         splats,
-        color_mode: f.color_mode(),
+        has_color: f.attribute(attr::RGBA8).is_some(),
         origin,
         bounds: f.bounds(),
     }
