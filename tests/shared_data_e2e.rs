@@ -185,9 +185,10 @@ fn raw_bunny_scan_with_viewpoint_at_the_origin_faces_the_origin() {
     let b = bake_verify_export(&[path], out.path(), "bun000", &o);
     b.assert_count("bun000");
     assert_eq!(b.summary.params.orient_used, "viewpoint");
-    // cos(normal, direction to the origin) of every splat. The file stores normals to
-    // about 0.003° (octahedral snorm16), so a splat seen exactly edge-on may read as
-    // cos ≈ −5e-5: the bound below is that precision, not slack.
+    // cos(normal, direction to the origin) of every splat. The v2 file stores normals
+    // to 0.28° (hemi-octahedral 9+9 bits in the splat frame, SPEC.md), so a splat seen
+    // exactly edge-on may read as cos ≈ −sin(0.28°) = −4.9e-3: the bound below is that
+    // precision, not slack.
     let cos: Vec<f64> = b
         .export
         .iter()
@@ -196,7 +197,7 @@ fn raw_bunny_scan_with_viewpoint_at_the_origin_faces_the_origin() {
     let away: Vec<f64> = cos
         .iter()
         .copied()
-        .filter(|&c| c.is_nan() || c <= -1e-4)
+        .filter(|&c| c.is_nan() || c <= -0.28f64.to_radians().sin())
         .collect();
     let grazing = cos.iter().filter(|&&c| c <= 0.0).count();
     eprintln!(
