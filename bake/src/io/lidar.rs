@@ -13,13 +13,38 @@ use super::{InputError, PointCloud, Points, ReadProgress, malformed};
 /// Points decoded per `fill_points` call.
 const BATCH: u64 = 1 << 20;
 
+/// Raw record bytes decoded per `fill_points` call, at most.
+const BATCH_BYTES: u64 = 64 << 20;
+
 pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+    // The crates have panicked on corrupt input (see `check_layout`); what the checks do
+    // not foresee must still become an error naming the file, not a crash. rayon
+    // re-raises a panic of the parallel LAZ decoder on this thread, so one guard covers it.
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        read_checked(path, progress)
+    })) {
+        Ok(r) => r,
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(malformed(
+                path,
+                format!("corrupt LAS/LAZ file: the las/laz decoder failed ({what})"),
+            ))
+        }
+    }
+}
+
+fn read_checked(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
     let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
     // Reserve by the declared count, but never more than the file could hold
     // (a corrupt header must not drive a huge allocation).
     let file_len = file.metadata().map_err(|e| super::io_error(path, e))?.len();
     let las_err = |e: las::Error| malformed(path, format!("not a valid LAS/LAZ file: {e}"));
-    check_length(path, &file, file_len)?;
+    check_layout(path, &file, file_len)?;
     let mut reader =
         las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(las_err)?;
     let header = reader.header();
@@ -31,15 +56,31 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     if has_color {
         rgb16.reserve(reserve);
     }
+    // At most BATCH_BYTES of raw records per call, whatever the record length says.
+    let record = u64::from(header.point_format().len()).max(1);
+    let batch_points = BATCH.min((BATCH_BYTES / record).max(1));
+    let compressed = header.point_format().is_compressed;
     let mut batch = las::PointDataBuilder::new().for_header(header).build();
     let mut done = 0u64;
     while done < total {
-        let n = reader
-            .fill_points(BATCH.min(total - done), &mut batch)
-            .map_err(|e| {
-                let upto = done + BATCH.min(total - done);
+        let want = batch_points.min(total - done);
+        let n = reader.fill_points(want, &mut batch).map_err(|e| {
+            let upto = done + want;
+            let eof = matches!(&e, las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof)
+                || e.to_string().contains("no chunks available")
+                || e.to_string().contains("failed to fill whole buffer");
+            if compressed && eof {
+                malformed(
+                    path,
+                    format!(
+                        "LAZ point data ends before point {upto}: the header declares {total} \
+                         points (point count wrong, or the file is truncated)"
+                    ),
+                )
+            } else {
                 malformed(path, format!("LAS/LAZ points {done}..{upto}: {e}"))
-            })?;
+            }
+        })?;
         if n == 0 {
             return Err(malformed(
                 path,
@@ -76,19 +117,30 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     Ok(cloud)
 }
 
-/// Reject a truncated file up front with a message saying so: the `las` crate only
-/// reports the end of the data as an I/O error ("failed to fill whole buffer").
+/// Largest decoded buffer one LAZ chunk may need (points × record bytes). Real files
+/// use 50 000-point chunks of a few dozen bytes each (a few MB); a header asking for
+/// more is corrupt, and must not drive the crates into a huge allocation.
+const MAX_CHUNK_BYTES: u64 = 256 << 20;
+
+/// Check the header's layout against the file before the `las`/`laz` crates see it,
+/// so that a few lying bytes give an error naming the field instead of a panic, an
+/// abort on a huge allocation, or an I/O error without context ("failed to fill
+/// whole buffer", "Invalid argument"):
 ///
-/// An uncompressed file must hold `offset_to_point_data + points × record_length`
-/// bytes. A LAZ file starts its point data with the byte offset of its chunk table
-/// (written at the end): that table must lie inside the file. A header that does
-/// not even parse is left to `las::Reader` to describe.
-fn check_length(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), InputError> {
+/// - the header, every VLR and the point data start lie inside the file, in order;
+/// - an uncompressed file holds `offset_to_point_data + points × record_length` bytes;
+/// - the first EVLR (the crate reads it whole into memory) lies inside the file;
+/// - a LAZ file has its `laszip encoded` VLR, a sane chunk size, and a chunk table
+///   inside the file whose chunk count, chunk sizes and byte counts fit the file.
+///
+/// A header that does not even parse is left to `las::Reader` to describe.
+fn check_layout(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), InputError> {
     use std::io::{Read, Seek, SeekFrom};
     let mut f = file;
-    let Ok(raw) = las::raw::Header::read_from(&mut f) else {
-        f.seek(SeekFrom::Start(0))
-            .map_err(|e| super::io_error(path, e))?;
+    let io = |e| super::io_error(path, e);
+    let raw = las::raw::Header::read_from(&mut f);
+    f.seek(SeekFrom::Start(0)).map_err(io)?;
+    let Ok(raw) = raw else {
         return Ok(());
     };
     let points = raw
@@ -96,6 +148,7 @@ fn check_length(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), 
         .map(|l| l.number_of_point_records)
         .unwrap_or(u64::from(raw.number_of_point_records));
     let start = u64::from(raw.offset_to_point_data);
+    let record = u64::from(raw.point_data_record_length);
     let compressed = las::point::Format::new(raw.point_data_record_format)
         .map(|f| f.is_compressed)
         .unwrap_or(false);
@@ -104,39 +157,188 @@ fn check_length(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), 
     } else {
         "LAS"
     };
+    let bad = |what: String| Err(malformed(path, format!("{kind} header: {what}")));
     let truncated = |what: String| Err(malformed(path, format!("truncated {kind} file: {what}")));
+    let header_size = u64::from(raw.header_size);
+    if start < header_size || start > file_len {
+        return bad(format!(
+            "offset_to_point_data is {start}, expected between the header size {header_size} \
+             and the file size {file_len}"
+        ));
+    }
+    // Walk the VLRs (54-byte header each, u16 payload length) up to the point data.
+    let mut at = header_size;
+    let mut laszip: Option<Vec<u8>> = None;
+    for i in 0..raw.number_of_variable_length_records {
+        if at + 54 > start {
+            return bad(format!(
+                "number_of_variable_length_records is {}, but VLR {i} at byte {at} would run \
+                 past the point data start {start}",
+                raw.number_of_variable_length_records
+            ));
+        }
+        f.seek(SeekFrom::Start(at)).map_err(io)?;
+        let mut h = [0u8; 54];
+        f.read_exact(&mut h).map_err(io)?;
+        let len = u64::from(u16::from_le_bytes([h[20], h[21]]));
+        if at + 54 + len > start {
+            return bad(format!(
+                "VLR {i} at byte {at} has a record length of {len}, running past the point data \
+                 start {start}"
+            ));
+        }
+        let user = &h[2..18];
+        let id = u16::from_le_bytes([h[18], h[19]]);
+        if user.starts_with(b"laszip encoded") && id == 22204 {
+            let mut d = vec![0u8; len as usize];
+            f.read_exact(&mut d).map_err(io)?;
+            laszip = Some(d);
+        }
+        at += 54 + len;
+    }
+    let Some(data_bytes) = points.checked_mul(record) else {
+        return bad(format!(
+            "{points} points of {record} bytes overflow a 64-bit size (the point count is wrong)"
+        ));
+    };
     if !compressed {
-        let need =
-            start.saturating_add(points.saturating_mul(u64::from(raw.point_data_record_length)));
+        let need = start.saturating_add(data_bytes);
         if file_len < need {
-            let whole =
-                file_len.saturating_sub(start) / u64::from(raw.point_data_record_length.max(1));
+            let whole = file_len.saturating_sub(start) / record.max(1);
             return truncated(format!(
-                "the header declares {points} points of {} bytes from byte {start} ({need} bytes in all), \
-                 but the file has {file_len} bytes ({whole} whole points)",
-                raw.point_data_record_length
-            ));
-        }
-    } else if points > 0 {
-        if file_len < start + 8 {
-            return truncated(format!(
-                "the point data should start at byte {start}, but the file has {file_len} bytes"
-            ));
-        }
-        f.seek(SeekFrom::Start(start))
-            .map_err(|e| super::io_error(path, e))?;
-        let mut b = [0u8; 8];
-        f.read_exact(&mut b).map_err(|e| super::io_error(path, e))?;
-        let table = i64::from_le_bytes(b);
-        // -1 (or 0): no chunk table offset written (a streamed file); nothing to check.
-        if table > 0 && (table as u64).saturating_add(8) > file_len {
-            return truncated(format!(
-                "the chunk table should be at byte {table}, past the end of the file ({file_len} bytes)"
+                "the header declares {points} points of {record} bytes from byte {start} \
+                 ({need} bytes in all), but the file has {file_len} bytes ({whole} whole points)"
             ));
         }
     }
-    f.seek(SeekFrom::Start(0))
-        .map_err(|e| super::io_error(path, e))?;
+    if let Some(evlr) = raw.evlr {
+        let s = evlr.start_of_first_evlr;
+        if s.checked_add(60).is_none_or(|e| e > file_len) {
+            return bad(format!(
+                "start_of_first_evlr is {s} ({} EVLRs), but the file has {file_len} bytes",
+                evlr.number_of_evlrs
+            ));
+        }
+        f.seek(SeekFrom::Start(s + 20)).map_err(io)?;
+        let mut b = [0u8; 8];
+        f.read_exact(&mut b).map_err(io)?;
+        let len = u64::from_le_bytes(b);
+        if len > file_len - s - 60 {
+            return bad(format!(
+                "the EVLR at byte {s} declares {len} bytes of data, but only {} bytes follow it \
+                 in the file",
+                file_len - s - 60
+            ));
+        }
+    }
+    if compressed {
+        check_laz(path, f, file_len, start, points, laszip.as_deref())?;
+    }
+    f.seek(SeekFrom::Start(0)).map_err(io)?;
+    Ok(())
+}
+
+/// The LAZ part of [`check_layout`]: the `laszip encoded` VLR and the chunk table.
+fn check_laz(
+    path: &Path,
+    mut f: &std::fs::File,
+    file_len: u64,
+    start: u64,
+    points: u64,
+    laszip: Option<&[u8]>,
+) -> Result<(), InputError> {
+    use std::io::{Read, Seek, SeekFrom};
+    let io = |e| super::io_error(path, e);
+    let bad = |what: String| {
+        Err(malformed(
+            path,
+            format!("LAZ (compressed LAS) file: {what}"),
+        ))
+    };
+    let Some(vlr) = laszip else {
+        return bad(
+            "the point format says compressed, but there is no `laszip encoded` VLR \
+                    (user id \"laszip encoded\", record id 22204)"
+                .into(),
+        );
+    };
+    let vlr = match laz::LazVlr::from_buffer(vlr) {
+        Ok(v) => v,
+        Err(e) => return bad(format!("the `laszip encoded` VLR is corrupt: {e}")),
+    };
+    let item_bytes = vlr.items_size().max(1);
+    let variable = vlr.uses_variable_size_chunks();
+    if !variable && u64::from(vlr.chunk_size()).saturating_mul(item_bytes) > MAX_CHUNK_BYTES {
+        return bad(format!(
+            "the `laszip encoded` VLR's chunk size is {} points of {item_bytes} bytes, more than \
+             the {MAX_CHUNK_BYTES}-byte limit (corrupt VLR)",
+            vlr.chunk_size()
+        ));
+    }
+    if points == 0 {
+        return Ok(());
+    }
+    if file_len < start + 8 {
+        return bad(format!(
+            "truncated: the point data should start at byte {start}, but the file has {file_len} bytes"
+        ));
+    }
+    let mut b = [0u8; 8];
+    f.seek(SeekFrom::Start(start)).map_err(io)?;
+    f.read_exact(&mut b).map_err(io)?;
+    let mut table = i64::from_le_bytes(b);
+    if table <= start as i64 {
+        // Not updated by a streaming writer: laz then looks in the file's last 8 bytes.
+        f.seek(SeekFrom::Start(file_len - 8)).map_err(io)?;
+        f.read_exact(&mut b).map_err(io)?;
+        table = i64::from_le_bytes(b);
+        if table <= start as i64 {
+            return bad(format!(
+                "no chunk table: its offset at byte {start} (and in the last 8 bytes) is {table}"
+            ));
+        }
+    }
+    let table = table as u64;
+    if table.saturating_add(8) > file_len {
+        return bad(format!(
+            "truncated or corrupt: the chunk table should be at byte {table}, past the end of \
+             the file ({file_len} bytes)"
+        ));
+    }
+    f.seek(SeekFrom::Start(table + 4)).map_err(io)?;
+    let mut c = [0u8; 4];
+    f.read_exact(&mut c).map_err(io)?;
+    let chunks = u64::from(u32::from_le_bytes(c));
+    // Every chunk holds at least one point and one byte of the data before the table.
+    let room = table - start - 8;
+    if chunks > points || chunks > room {
+        return bad(format!(
+            "the chunk table at byte {table} declares {chunks} chunks, but the file has \
+             {points} points and {room} bytes of compressed data"
+        ));
+    }
+    f.seek(SeekFrom::Start(table)).map_err(io)?;
+    let entries = match laz::laszip::ChunkTable::read(&mut std::io::BufReader::new(f), variable) {
+        Ok(t) => t,
+        Err(e) => return bad(format!("the chunk table at byte {table} is corrupt: {e}")),
+    };
+    let mut bytes = 0u64;
+    for (i, e) in entries.as_ref().iter().enumerate() {
+        bytes = bytes.saturating_add(e.byte_count);
+        if variable && e.point_count.saturating_mul(item_bytes) > MAX_CHUNK_BYTES {
+            return bad(format!(
+                "chunk {i} declares {} points of {item_bytes} bytes, more than the \
+                 {MAX_CHUNK_BYTES}-byte limit (corrupt chunk table)",
+                e.point_count
+            ));
+        }
+    }
+    if bytes > room {
+        return bad(format!(
+            "the chunk table declares {bytes} bytes of compressed chunks, but only {room} bytes \
+             lie between the point data start and the chunk table"
+        ));
+    }
     Ok(())
 }
 

@@ -156,6 +156,13 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                 if v.len() != 7 {
                     return Err(bad("expected 7 numbers (tx ty tz qw qx qy qz)"));
                 }
+                if let Some(k) = v.iter().position(|c| !c.is_finite()) {
+                    let name = ["tx", "ty", "tz", "qw", "qx", "qy", "qz"][k];
+                    return Err(bad(&format!(
+                        "VIEWPOINT {name} is {}, expected a finite number",
+                        v[k]
+                    )));
+                }
                 if v != [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0] {
                     viewpoint = Some([v[0], v[1], v[2]]);
                 }
@@ -190,6 +197,10 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                         ),
                     ));
                 }
+                // A point record much larger than the whole file cannot be present even
+                // once: this caps every size computed from the header by the file length
+                // (with slack, so a header-only file with wide fields stays valid).
+                let limit = data.len().saturating_add(1 << 20);
                 let mut fields = Vec::with_capacity(n);
                 let mut offset = 0usize;
                 for i in 0..n {
@@ -197,7 +208,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                         Ty::F => matches!(sizes[i], 4 | 8),
                         _ => matches!(sizes[i], 1 | 2 | 4 | 8),
                     };
-                    if !ok || counts[i] == 0 {
+                    if !ok || counts[i] == 0 || counts[i] > limit {
                         return Err(malformed(
                             path,
                             format!(
@@ -213,7 +224,21 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                         count: counts[i],
                         offset,
                     });
-                    offset += sizes[i] * counts[i];
+                    offset = sizes[i]
+                        .checked_mul(counts[i])
+                        .and_then(|b| offset.checked_add(b))
+                        .filter(|&o| o <= limit)
+                        .ok_or_else(|| {
+                            malformed(
+                                path,
+                                format!(
+                                    "PCD header: SIZE x COUNT of the fields up to {:?} exceeds \
+                                     the file's {} bytes (one point cannot be that large)",
+                                    names[i],
+                                    data.len()
+                                ),
+                            )
+                        })?;
                 }
                 let find = |name: &str| fields.iter().position(|f| f.name == name);
                 let mut xyz = [0; 3];
@@ -375,6 +400,7 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
     let n = h.points;
     let col = |fi: usize| {
         let f = &h.fields[fi];
+        // n * point_size == raw.len() (checked above), so these cannot overflow.
         let start = n * f.offset;
         (&raw[start..start + n * f.size * f.count], f.size * f.count)
     };
@@ -406,10 +432,12 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
 fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError> {
     // Token index of each field's first value.
     let mut tok_index = Vec::with_capacity(h.fields.len());
-    let mut t = 0;
+    // Counts are each <= the file length and their byte sum fits the file (checked by
+    // `parse_header`), so this sum cannot overflow.
+    let mut t = 0usize;
     for f in &h.fields {
         tok_index.push(t);
-        t += f.count;
+        t = t.saturating_add(f.count);
     }
     let ntok = t;
     let body = &data[h.data_start..];
@@ -423,7 +451,7 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
         .map(|range| {
             let block = &body[range.clone()];
             let mut out = Points::with_capacity(block.len() / 24, has_color);
-            let mut toks: Vec<&[u8]> = Vec::with_capacity(ntok);
+            let mut toks: Vec<&[u8]> = Vec::with_capacity(ntok.min(256));
             for (off, line) in text_util::lines(block) {
                 if text_util::is_blank(line) {
                     continue;
