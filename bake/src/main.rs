@@ -128,8 +128,28 @@ fn main() -> std::process::ExitCode {
     }
 }
 
+/// Most worker threads `--threads` accepts: far above any core count this runs on, far
+/// below what would spend minutes creating threads before failing.
+const MAX_THREADS: usize = 1024;
+
+/// On SIGINT, SIGTERM or SIGHUP: delete the temporary files of unfinished outputs
+/// (an interrupted bake or export leaves nothing behind), then exit with 128 + signal.
+fn install_signal_cleanup() -> Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
+        .context("installing the signal handlers")?;
+    std::thread::spawn(move || {
+        if let Some(sig) = signals.forever().next() {
+            octasplat_format::atomic::remove_temp_files();
+            std::process::exit(128 + sig);
+        }
+    });
+    Ok(())
+}
+
 fn run() -> Result<()> {
     let cli = Cli::parse();
+    install_signal_cleanup()?;
     let text = match cli.cmd {
         Cmd::Bake {
             inputs,
@@ -150,6 +170,13 @@ fn run() -> Result<()> {
             {
                 bail!("{}: the output directory does not exist", dir.display());
             }
+            if let Some(t) = threads
+                && !(1..=MAX_THREADS).contains(&t)
+            {
+                bail!("--threads {t}: expected 1 to {MAX_THREADS} worker threads");
+            }
+            let ins: Vec<&std::path::Path> = inputs.iter().map(|p| p.as_path()).collect();
+            octasplat_format::atomic::refuse_overwrite(&output, &ins)?;
             let opts = BakeOptions {
                 k,
                 orient,
@@ -178,7 +205,10 @@ fn run() -> Result<()> {
         }
         Cmd::Info { file, json } => inspect::info(&file, json)?,
         Cmd::Verify { file } => inspect::verify(&file)?,
-        Cmd::Export { file, ply, mesh } => inspect::export_ply(&file, &ply, mesh)?,
+        Cmd::Export { file, ply, mesh } => {
+            octasplat_format::atomic::refuse_overwrite(&ply, &[&file])?;
+            inspect::export_ply(&file, &ply, mesh)?
+        }
     };
     let text = text.trim_end();
     if !text.is_empty() {

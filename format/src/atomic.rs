@@ -3,20 +3,124 @@
 //! An interrupted write never leaves a file at the target path: until
 //! [`AtomicFile::commit`] the bytes live in a hidden temporary file in the
 //! same directory, removed when the [`AtomicFile`] is dropped.
+//!
+//! A process killed by a signal runs no destructors: the binaries install a
+//! handler that calls [`remove_temp_files`], which deletes every temporary file
+//! still registered here (registered on [`AtomicFile::create`], unregistered on
+//! commit or drop). [`refuse_overwrite`] is the one check, shared by the
+//! binaries, that an output is neither one of the inputs nor a non-regular file.
 
 use crate::FormatError;
 use std::io::{self, BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// The temporary files of the live [`AtomicFile`]s of this process.
+static LIVE_TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live_temps() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE_TEMPS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Delete every temporary file of a still-uncommitted [`AtomicFile`] of this process
+/// and return how many were removed. For signal handlers (run on an ordinary thread,
+/// as `signal-hook`'s iterator does), just before the process exits.
+pub fn remove_temp_files() -> usize {
+    let mut live = live_temps();
+    let n = live
+        .drain(..)
+        .filter(|p| std::fs::remove_file(p).is_ok())
+        .count();
+    n
+}
+
+/// Unregisters a temporary file when its [`AtomicFile`] is committed or dropped.
+struct Registered(PathBuf);
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        let mut live = live_temps();
+        if let Some(i) = live.iter().position(|p| *p == self.0) {
+            live.swap_remove(i);
+        }
+    }
+}
+
+/// Refuse to write `output` when it exists and is one of `inputs` (the same device
+/// and inode, so every spelling counts: `./x`, symlinks, hard links), or when it
+/// exists and is not a regular file (a character device such as `/dev/null`, a
+/// FIFO, a directory): an atomic write renames over the path, which would replace
+/// the device node or the input instead of writing into it.
+///
+/// Inputs that do not exist are ignored (their readers report them).
+pub fn refuse_overwrite(output: &Path, inputs: &[&Path]) -> Result<(), FormatError> {
+    let refused = |why: String| FormatError::RefusedOutput {
+        path: output.to_path_buf(),
+        why,
+    };
+    let out = match std::fs::metadata(output) {
+        Ok(m) => m,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => {
+            return Err(FormatError::Io {
+                path: output.to_path_buf(),
+                source: e,
+            });
+        }
+    };
+    if !out.is_file() {
+        let kind = if out.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a device, FIFO or socket)"
+        };
+        return Err(refused(format!(
+            "it is {kind}; outputs are written to a temporary file and renamed into \
+             place, which would replace it; name a regular file"
+        )));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        for input in inputs {
+            if let Ok(m) = std::fs::metadata(input)
+                && m.dev() == out.dev()
+                && m.ino() == out.ino()
+            {
+                return Err(refused(format!(
+                    "it is the input {} (same file); choose another output path",
+                    input.display()
+                )));
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    for input in inputs {
+        if let (Ok(a), Ok(b)) = (std::fs::canonicalize(input), std::fs::canonicalize(output))
+            && a == b
+        {
+            return Err(refused(format!(
+                "it is the input {} (same file); choose another output path",
+                input.display()
+            )));
+        }
+    }
+    Ok(())
+}
 
 /// A file being written atomically. Implements [`Write`] and [`Seek`] (buffered).
 pub struct AtomicFile {
     path: PathBuf,
     file: BufWriter<tempfile::NamedTempFile>,
+    _registered: Registered,
 }
 
 impl AtomicFile {
-    /// Start writing `path` (created on [`commit`](Self::commit), replacing any existing file).
+    /// Start writing `path` (created on [`commit`](Self::commit), replacing any existing
+    /// regular file). An existing non-regular `path` (a device, a directory) is refused
+    /// (see [`refuse_overwrite`]).
     pub fn create(path: &Path) -> Result<Self, FormatError> {
+        refuse_overwrite(path, &[])?;
         let io_err = |source| FormatError::Io {
             path: path.to_path_buf(),
             source,
@@ -42,10 +146,16 @@ impl AtomicFile {
             // Like any ordinary output file (the umask still applies), not 0600.
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
+        // Registered before it exists on disk, so a signal cannot slip in between.
+        let mut live = live_temps();
         let tmp = builder.tempfile_in(dir).map_err(io_err)?;
+        let registered = Registered(tmp.path().to_path_buf());
+        live.push(registered.0.clone());
+        drop(live);
         Ok(Self {
             path: path.to_path_buf(),
             file: BufWriter::with_capacity(1 << 20, tmp),
+            _registered: registered,
         })
     }
 

@@ -17,6 +17,16 @@ pub enum FormatError {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// An output path that must not be written: it is an input of the same run (by
+    /// device and inode, through any spelling), or not a regular file (a device, a
+    /// directory, a FIFO), which the rename of an atomic write would replace.
+    #[error("{path}: refusing to write the output here: {why}")]
+    RefusedOutput {
+        /// The output path as given.
+        path: PathBuf,
+        /// Why (names the input it would overwrite, or the kind of file it is).
+        why: String,
+    },
     /// The input has no bytes at all.
     #[error("empty file (0 bytes): not an .osplat file")]
     Empty,

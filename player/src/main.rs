@@ -135,6 +135,7 @@ fn run(args: Args) -> Result<()> {
     };
     match &args.png {
         Some(out) => {
+            octasplat_format::atomic::refuse_overwrite(out, &[&args.file])?;
             let opts = RenderOptions {
                 width,
                 height,
@@ -175,7 +176,18 @@ fn main() -> ExitCode {
     match run(args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("octaplay: error: {e:#}");
+            // The chain, each cause once: the typed errors already quote their source
+            // in their own message, so a cause that its parent contains is not repeated.
+            let mut msg = format!("octaplay: error: {e}");
+            let mut last = e.to_string();
+            for cause in e.chain().skip(1) {
+                let c = cause.to_string();
+                if !last.contains(&c) {
+                    msg += &format!(": {c}");
+                }
+                last = c;
+            }
+            eprintln!("{msg}");
             ExitCode::FAILURE
         }
     }

@@ -337,6 +337,23 @@ pub fn read(
         Some(f) => f,
         None => InputFormat::from_path(path)?,
     };
+    // A pipe or device (`/dev/stdin`) cannot be re-read after the format sniffing
+    // below, and LAS/E57 seek: refuse it rather than silently lose its first bytes.
+    let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
+    if !meta.is_file() {
+        let kind = if meta.is_dir() {
+            "a directory"
+        } else {
+            "not a regular file (a pipe, FIFO or device)"
+        };
+        return Err(malformed(
+            path,
+            format!(
+                "it is {kind}; the readers need a regular, seekable file \
+                 (save piped data to a file first)"
+            ),
+        ));
+    }
     let head = read_head(path, 4096)?;
     if format.is_none()
         && let Some(actual) = InputFormat::sniff(&head)
