@@ -169,6 +169,33 @@ pub enum BakeError {
         /// Points without a viewpoint.
         missing: usize,
     },
+    /// Input coordinates too far from the cloud's centre for the f32 local frame.
+    #[error(
+        "{sources}: {count} points lie beyond the f32 range (±3.4e38) from the cloud's centre \
+         {origin:?} (coordinates too large: check the file's scale, offset, byte order)"
+    )]
+    OutOfRange {
+        /// The input file(s).
+        sources: String,
+        /// Points out of range.
+        count: usize,
+        /// The local origin (f64 world).
+        origin: [f64; 3],
+    },
+    /// The bake produced no splat at all (every point an outlier or degenerate).
+    #[error(
+        "{sources}: no splats: of {points} points read, {outliers} were removed as outliers \
+         and none gave a splat (is the cloud's extent far too small, or are all points one \
+         spot?); nothing was written"
+    )]
+    NoSplats {
+        /// The input file(s).
+        sources: String,
+        /// Points read.
+        points: u64,
+        /// Points removed as outliers.
+        outliers: u64,
+    },
     /// An option is out of range.
     #[error("invalid option: {0}")]
     InvalidOption(String),

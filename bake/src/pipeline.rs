@@ -164,6 +164,18 @@ fn prepare_all(
     pts.duplicates_merged = prep.duplicates_merged;
     summary.origin = prep.origin;
     let n = prep.positions.len();
+    let far = prep
+        .positions
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    if far > 0 {
+        return Err(BakeError::OutOfRange {
+            sources,
+            count: far,
+            origin: prep.origin,
+        });
+    }
     let needed = H_NEIGHBOUR + 2;
     if n < needed {
         return Err(BakeError::TooFewPoints {
@@ -475,7 +487,9 @@ fn to_file(
         source,
     };
     let mut writer = SplatWriter::create(output, wopts).map_err(out_err)?;
+    let mut written = 0usize;
     ready.emit(opts, &mut stages, &mut |s, c| {
+        written += 1;
         let cs: &[[u8; 4]] = match &c {
             Some(c) => std::slice::from_ref(c),
             None => &[],
@@ -483,6 +497,14 @@ fn to_file(
         writer.push(s, cs).map_err(out_err)
     })?;
     let Ready { summary, .. } = ready;
+    if written == 0 {
+        // Dropping the writer removes its temporary file: no empty output is left.
+        return Err(BakeError::NoSplats {
+            sources: summary.inputs.join(", "),
+            points: summary.points.read,
+            outliers: summary.points.outliers_removed,
+        });
+    }
     let mut summary = summary;
     summary.stages = stages.stats;
     let meta = metadata_json(&summary);

@@ -195,3 +195,67 @@ fn signals_leave_no_temporary_file_and_no_output() {
         assert!(left.is_empty(), "SIG{sig} left {left:?}");
     }
 }
+
+#[test]
+fn coordinates_beyond_f32_name_the_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = xyz(dir.path(), "in.xyz", 500);
+    let mut s = std::fs::read_to_string(&input).unwrap();
+    s += "1e300 0 0\n";
+    std::fs::write(&input, s).unwrap();
+    let out = dir.path().join("o.osplat");
+    let err = run_err(octabake().args(["bake", "-q", "-o"]).arg(&out).arg(&input));
+    assert!(
+        err.contains(&input.display().to_string()) && err.contains("f32 range"),
+        "{err}"
+    );
+    assert!(!err.contains("cannot write"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_bake_without_splats_is_an_error_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = String::new();
+    for i in 0..3000 {
+        let t = i as f64;
+        s += &format!(
+            "{:e} {:e} {:e}\n",
+            t.cos() * 1e-30,
+            t.sin() * 1e-30,
+            (t * 0.1).sin() * 1e-30
+        );
+    }
+    let input = dir.path().join("tiny.xyz");
+    std::fs::write(&input, s).unwrap();
+    let out = dir.path().join("o.osplat");
+    let err = run_err(octabake().args(["bake", "-q", "-o"]).arg(&out).arg(&input));
+    assert!(
+        err.contains("tiny.xyz") && err.contains("no splats"),
+        "{err}"
+    );
+    assert!(!out.exists());
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "a temporary file was left");
+}
+
+#[test]
+fn pcd_viewpoint_nan_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = String::from(
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 100\nHEIGHT 1\n\
+         VIEWPOINT nan 0 0 1 0 0 0\nPOINTS 100\nDATA ascii\n",
+    );
+    for i in 0..100 {
+        s += &format!("{} {} 0\n", i % 10, i / 10);
+    }
+    let input = dir.path().join("v.pcd");
+    std::fs::write(&input, s).unwrap();
+    let err = octasplat_bake::io::read(&input, None, &|_, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("v.pcd") && err.contains("VIEWPOINT tx"),
+        "{err}"
+    );
+}

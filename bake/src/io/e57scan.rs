@@ -38,6 +38,24 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     let mut done = 0u64;
     for (si, scan) in scans.iter().enumerate() {
         let name = scan.name.clone().unwrap_or_else(|| format!("#{si}"));
+        if let Some(t) = &scan.transform {
+            let (q, v) = (&t.rotation, &t.translation);
+            let fields = [
+                ("rotation.w", q.w),
+                ("rotation.x", q.x),
+                ("rotation.y", q.y),
+                ("rotation.z", q.z),
+                ("translation.x", v.x),
+                ("translation.y", v.y),
+                ("translation.z", v.z),
+            ];
+            if let Some((field, value)) = fields.iter().find(|(_, v)| !v.is_finite()) {
+                return Err(malformed(
+                    path,
+                    format!("E57 scan {name}: pose {field} is {value}, expected a finite number"),
+                ));
+            }
+        }
         let viewpoint = (scan.transform.is_some() || scan.has_spherical()).then(|| {
             let t = scan.transform.clone().unwrap_or_default().translation;
             [t.x, t.y, t.z]
