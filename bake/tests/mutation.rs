@@ -115,7 +115,10 @@ fn worker(format: &str, dir: &Path) {
     let status = dir.join("current");
     let ext = name.rsplit('.').next().unwrap();
     let path = dir.join(format!("mutant.{ext}"));
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ format.len() as u64 * 0x1000_0001);
+    let seed_of = format.bytes().fold(0x9E37_79B9_7F4A_7C15u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100_0000_01B3)
+    });
+    let mut rng = Rng(seed_of | 1);
     let (mut ok, mut err, mut contained) = (0usize, 0usize, 0usize);
     // A panic that escapes `read` names its case; the hook runs before unwinding.
     for case in 0..CASES {
@@ -457,7 +460,7 @@ fn write_seed(format: &str, dir: &Path) -> (String, Vec<u8>, usize) {
             let h = b.len();
             let packed = |i: usize| {
                 let c = rgb(i);
-                u32::from(c[0]) << 16 | u32::from(c[1]) << 8 | u32::from(c[2])
+                (u32::from(c[0]) << 16) | (u32::from(c[1]) << 8) | u32::from(c[2])
             };
             match data {
                 "ascii" => {

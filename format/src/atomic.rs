@@ -26,12 +26,10 @@ fn live_temps() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
 /// and return how many were removed. For signal handlers (run on an ordinary thread,
 /// as `signal-hook`'s iterator does), just before the process exits.
 pub fn remove_temp_files() -> usize {
-    let mut live = live_temps();
-    let n = live
+    live_temps()
         .drain(..)
         .filter(|p| std::fs::remove_file(p).is_ok())
-        .count();
-    n
+        .count()
 }
 
 /// Unregisters a temporary file when its [`AtomicFile`] is committed or dropped.
