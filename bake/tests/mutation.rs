@@ -3,14 +3,15 @@
 //! [`CASES`] seeded mutants of it are read: truncations, bit flips, and header lies
 //! (numbers in the header replaced by huge, zero or negative values; for binary
 //! headers, fields overwritten with such values). Every mutant must read as a cloud
-//! or an error: no panic, no abort, no out-of-memory.
+//! or an error naming the file: no panic, no abort, no out-of-memory.
 //!
 //! Each format runs in a child process (this binary re-executed with
 //! `OSPLAT_MUTATION_WORKER=<format>`) under `prlimit --as` ([`MEMORY_CAP`] of address
 //! space), so a huge allocation fails there (an abort) instead of swapping the
-//! machine, and the parent reports which mutant did it. A panic that a reader
-//! catches and turns into an error is counted and reported but allowed (the readers
-//! contain dependency panics on purpose); any other panic fails.
+//! machine, and the parent reports which mutant did it. The LAS/LAZ reader contains
+//! a panic of the `las`/`laz` crates as an error (a safety net for what its checks do
+//! not foresee), so a contained panic does not crash the worker; it still fails the
+//! test, since the checks before the crates should have refused every mutant here.
 //!
 //! `harness = false`: `main` is the parent, or a worker when the variable is set.
 
@@ -140,6 +141,11 @@ fn worker(format: &str, dir: &Path) {
             }
         }
     }
+    assert_eq!(
+        contained, 0,
+        "{format}: {contained} mutants made a dependency panic (contained, but the checks \
+         before the crates should have refused them): see the panic messages above"
+    );
     println!(
         "{format}: {CASES} mutants of a {}-byte seed: {ok} read, {err} errors ({contained} of \
          them contained dependency panics)",

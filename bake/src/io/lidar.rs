@@ -232,7 +232,7 @@ fn check_layout(path: &Path, file: &std::fs::File, file_len: u64) -> Result<(), 
         }
     }
     if compressed {
-        check_laz(path, f, file_len, start, points, laszip.as_deref())?;
+        check_laz(path, f, file_len, start, points, record, laszip.as_deref())?;
     }
     f.seek(SeekFrom::Start(0)).map_err(io)?;
     Ok(())
@@ -245,6 +245,7 @@ fn check_laz(
     file_len: u64,
     start: u64,
     points: u64,
+    record: u64,
     laszip: Option<&[u8]>,
 ) -> Result<(), InputError> {
     use std::io::{Read, Seek, SeekFrom};
@@ -266,7 +267,15 @@ fn check_laz(
         Ok(v) => v,
         Err(e) => return bad(format!("the `laszip encoded` VLR is corrupt: {e}")),
     };
-    let item_bytes = vlr.items_size().max(1);
+    // The decoder writes records of the VLR's item sizes into buffers of the header's
+    // record length: they must agree (laz asserts it, and divides by the item size).
+    let item_bytes = vlr.items_size();
+    if item_bytes == 0 || item_bytes != record {
+        return bad(format!(
+            "the `laszip encoded` VLR's items make {item_bytes}-byte records, but the header's \
+             point_data_record_length is {record}"
+        ));
+    }
     let variable = vlr.uses_variable_size_chunks();
     if !variable && u64::from(vlr.chunk_size()).saturating_mul(item_bytes) > MAX_CHUNK_BYTES {
         return bad(format!(
@@ -332,6 +341,23 @@ fn check_laz(
                 e.point_count
             ));
         }
+    }
+    // The points the chunks can hold; fewer than the header declares would make laz
+    // decode past its table (a wrapping size, then "capacity overflow").
+    let capacity = if variable {
+        entries
+            .as_ref()
+            .iter()
+            .fold(0u64, |a, e| a.saturating_add(e.point_count))
+    } else {
+        chunks.saturating_mul(u64::from(vlr.chunk_size()))
+    };
+    if capacity < points {
+        return bad(format!(
+            "the header declares {points} points, but its chunk table ({chunks} chunks at byte \
+             {table}) holds at most {capacity} (point count or chunk table wrong, or the file \
+             is truncated)"
+        ));
     }
     if bytes > room {
         return bad(format!(

@@ -208,7 +208,19 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                         Ty::F => matches!(sizes[i], 4 | 8),
                         _ => matches!(sizes[i], 1 | 2 | 4 | 8),
                     };
-                    if !ok || counts[i] == 0 || counts[i] > limit {
+                    if counts[i] > limit {
+                        return Err(malformed(
+                            path,
+                            format!(
+                                "PCD header: field {:?} has COUNT {}, which exceeds what the \
+                                 file's {} bytes could hold",
+                                names[i],
+                                counts[i],
+                                data.len()
+                            ),
+                        ));
+                    }
+                    if !ok || counts[i] == 0 {
                         return Err(malformed(
                             path,
                             format!(
