@@ -163,6 +163,7 @@ fn prepare_all(
     pts.skipped_invalid = cloud.skipped_invalid + prep.skipped_nonfinite;
     pts.duplicates_merged = prep.duplicates_merged;
     summary.origin = prep.origin;
+    let far_outliers = prep.far_outliers;
     let n = prep.positions.len();
     let far = prep
         .positions
@@ -222,7 +223,8 @@ fn prepare_all(
             nb.outliers += 1;
         }
     }
-    summary.points.outliers_removed = nb.outliers;
+    // The far outliers `prepare` removed before choosing the local frame count too.
+    summary.points.outliers_removed = nb.outliers + far_outliers;
 
     stages.begin("normals");
     let bar = stages.bar("normals", n as u64, "points");

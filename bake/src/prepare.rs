@@ -19,9 +19,49 @@ pub struct Prepared {
     pub skipped_nonfinite: u64,
     /// Exact duplicates merged (same f32 local position; the first in Morton order is kept).
     pub duplicates_merged: u64,
+    /// Far outliers removed before choosing the local frame (see [`far_outlier_limit`]).
+    pub far_outliers: u64,
 }
 
-/// Prepare `cloud`: skip non-finite points, choose the origin (bounding-box centre, f64),
+/// How far from the median, in multiples of the cloud's largest interquartile range,
+/// a point may lie before [`prepare`] removes it as a far outlier. A point much further
+/// would stretch the bounding box, put the local origin (its centre) far from the
+/// cloud and so collapse the real points onto a coarse f32 grid (one point at 1e30
+/// among 1 000 made them all duplicates). 1e5 IQRs keeps every point of any real scan
+/// (the far points of a terrestrial scan lie within a few hundred IQRs) while the
+/// f32 grid around such an origin stays finer than 1e-2 IQR.
+pub const FAR_OUTLIER_IQRS: f64 = 1e5;
+
+/// Per axis, the median of the finite points, and the distance from it beyond which a
+/// point is a far outlier; `None` when the cloud has no spread to measure by (then
+/// nothing is removed). Quantiles come from an evenly strided sample of at most
+/// 2^20 points, so memory stays small for any cloud.
+fn far_outlier_limit(cloud: &PointCloud, finite: &[u32]) -> Option<([f64; 3], f64)> {
+    let step = finite.len().div_ceil(1 << 20).max(1);
+    let mut median = [0.0; 3];
+    let mut iqr = 0.0f64;
+    let mut v: Vec<f64> = Vec::with_capacity(finite.len() / step + 1);
+    for (a, m) in median.iter_mut().enumerate() {
+        v.clear();
+        v.extend(
+            finite
+                .iter()
+                .step_by(step)
+                .map(|&i| cloud.positions[i as usize][a]),
+        );
+        let q = |v: &mut Vec<f64>, f: f64| {
+            let k = ((v.len() - 1) as f64 * f).round() as usize;
+            *v.select_nth_unstable_by(k, f64::total_cmp).1
+        };
+        let (q1, q2, q3) = (q(&mut v, 0.25), q(&mut v, 0.5), q(&mut v, 0.75));
+        *m = q2;
+        iqr = iqr.max(q3 - q1);
+    }
+    (iqr > 0.0 && iqr.is_finite()).then_some((median, iqr * FAR_OUTLIER_IQRS))
+}
+
+/// Prepare `cloud`: skip non-finite points, remove far outliers (more than
+/// [`FAR_OUTLIER_IQRS`] interquartile ranges from the median), choose the origin (bounding-box centre, f64),
 /// convert to f32 local coordinates, sort by Morton key and merge exact duplicates.
 /// `viewpoint` (world) is the scanner position of every point whose file gives none;
 /// points with a known scanner position keep it.
@@ -31,6 +71,25 @@ pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
         .filter(|&i| cloud.positions[i as usize].iter().all(|c| c.is_finite()))
         .collect();
     let skipped_nonfinite = (n - finite.len()) as u64;
+    let mut far_outliers = 0;
+    let finite = match (!finite.is_empty())
+        .then(|| far_outlier_limit(cloud, &finite))
+        .flatten()
+    {
+        Some((median, limit)) => {
+            let near: Vec<u32> = finite
+                .iter()
+                .copied()
+                .filter(|&i| {
+                    let p = cloud.positions[i as usize];
+                    (0..3).all(|a| (p[a] - median[a]).abs() <= limit)
+                })
+                .collect();
+            far_outliers = (finite.len() - near.len()) as u64;
+            near
+        }
+        None => finite,
+    };
     if finite.is_empty() {
         return Prepared {
             skipped_nonfinite,
@@ -136,5 +195,6 @@ pub fn prepare(cloud: &PointCloud, viewpoint: Option<[f64; 3]>) -> Prepared {
         origin,
         skipped_nonfinite,
         duplicates_merged,
+        far_outliers,
     }
 }

@@ -226,3 +226,43 @@ fn a_laszip_vlr_disagreeing_with_the_record_length_is_an_error() {
     let e = read_err(&p);
     assert!(e.contains("point_data_record_length"), "{e}");
 }
+
+#[test]
+fn e57_pose_nan_is_an_error_naming_the_field() {
+    use e57::{E57Writer, Quaternion, Record, RecordValue, Transform, Translation};
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("pose.e57");
+    let mut w = E57Writer::from_file(&p, "octasplat-test").unwrap();
+    let proto = vec![
+        Record::CARTESIAN_X_F64,
+        Record::CARTESIAN_Y_F64,
+        Record::CARTESIAN_Z_F64,
+    ];
+    let mut pc = w.add_pointcloud("station", proto).unwrap();
+    pc.set_transform(Some(Transform {
+        rotation: Quaternion {
+            w: 1.0,
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+        },
+        translation: Translation {
+            x: f64::NAN,
+            y: 0.0,
+            z: 0.0,
+        },
+    }));
+    for i in 0..100 {
+        let t = f64::from(i);
+        pc.add_point(vec![
+            RecordValue::Double(t.cos()),
+            RecordValue::Double(t.sin()),
+            RecordValue::Double(t * 0.01),
+        ])
+        .unwrap();
+    }
+    pc.finalize().unwrap();
+    w.finalize().unwrap();
+    let e = read_err(&p);
+    assert!(e.contains("translation.x") && e.contains("finite"), "{e}");
+}

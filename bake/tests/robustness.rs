@@ -199,9 +199,19 @@ fn signals_leave_no_temporary_file_and_no_output() {
 #[test]
 fn coordinates_beyond_f32_name_the_input() {
     let dir = tempfile::tempdir().unwrap();
-    let input = xyz(dir.path(), "in.xyz", 500);
-    let mut s = std::fs::read_to_string(&input).unwrap();
-    s += "1e300 0 0\n";
+    // Every coordinate × 1e300 (as a LAS scale of 1e300 gives): beyond f32 even
+    // relative to the cloud's centre.
+    let input = dir.path().join("in.xyz");
+    let mut s = String::new();
+    for i in 0..500 {
+        let t = f64::from(i) * 0.37;
+        s += &format!(
+            "{:e} {:e} {:e}\n",
+            t.cos() * 1e300,
+            t.sin() * 1e300,
+            t * 1e297
+        );
+    }
     std::fs::write(&input, s).unwrap();
     let out = dir.path().join("o.osplat");
     let err = run_err(octabake().args(["bake", "-q", "-o"]).arg(&out).arg(&input));
@@ -257,5 +267,30 @@ fn pcd_viewpoint_nan_is_refused() {
     assert!(
         err.contains("v.pcd") && err.contains("VIEWPOINT tx"),
         "{err}"
+    );
+}
+
+#[test]
+fn one_far_outlier_does_not_collapse_the_cloud() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = xyz(dir.path(), "in.xyz", 1000);
+    let mut s = std::fs::read_to_string(&input).unwrap();
+    s += "1e30 1e30 1e30\n";
+    std::fs::write(&input, s).unwrap();
+    let out = dir.path().join("o.osplat");
+    let res = octabake()
+        .args(["bake", "-q", "--json", "-o"])
+        .arg(&out)
+        .arg(&input)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(res.status.success(), "{err}");
+    let j: serde_json::Value = serde_json::from_slice(&res.stdout).unwrap();
+    let used = j["points"]["used"].as_u64().unwrap();
+    assert!(used >= 990, "only {used} of 1000 points used: {j}");
+    assert!(
+        j["points"]["outliers_removed"].as_u64().unwrap() >= 1,
+        "{j}"
     );
 }
