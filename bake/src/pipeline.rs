@@ -426,7 +426,8 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
 }
 
 /// Read `inputs` (merged into one cloud), bake, and stream the splats to `output`
-/// (written atomically: on any error no output file is left behind).
+/// (written atomically: on any error no output file is left behind). An `output` that
+/// is one of the `inputs` (same file through any path) or not a regular file is refused.
 pub fn bake_files(
     inputs: &[PathBuf],
     output: &Path,
@@ -436,6 +437,13 @@ pub fn bake_files(
     if inputs.is_empty() {
         return Err(BakeError::InvalidOption("no input files".into()));
     }
+    let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    octasplat_format::atomic::refuse_overwrite(output, &ins).map_err(|source| {
+        BakeError::Output {
+            path: output.to_path_buf(),
+            source,
+        }
+    })?;
     let t0 = Instant::now();
     with_pool(opts.threads, || {
         let mut stages = Stages::new(opts.quiet);

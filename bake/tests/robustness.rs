@@ -294,3 +294,29 @@ fn one_far_outlier_does_not_collapse_the_cloud() {
         "{j}"
     );
 }
+
+#[test]
+fn a_refused_memory_map_is_explained_once() {
+    let dir = tempfile::tempdir().unwrap();
+    // A sparse 4 GiB file: mapping it needs more address space than the 1 GiB cap.
+    let big = dir.path().join("big.osplat");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(4 << 30)
+        .unwrap();
+    let out = Command::new("prlimit")
+        .arg(format!("--as={}", 1u64 << 30))
+        .arg("--")
+        .arg(env!("CARGO_BIN_EXE_octabake"))
+        .arg("info")
+        .arg(&big)
+        .output()
+        .expect("prlimit (util-linux)");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("big.osplat") && err.contains("cannot memory-map"),
+        "{err}"
+    );
+    assert_eq!(err.matches("Cannot allocate memory").count(), 1, "{err}");
+}
