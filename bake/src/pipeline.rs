@@ -240,7 +240,20 @@ fn prepare_all(
     pts.skipped_invalid = cloud.skipped_invalid + prep.skipped_nonfinite;
     pts.duplicates_merged = prep.duplicates_merged;
     summary.origin = prep.origin;
+    let far_outliers = prep.far_outliers;
     let n = prep.positions.len();
+    let far = prep
+        .positions
+        .iter()
+        .filter(|p| !p.iter().all(|c| c.is_finite()))
+        .count();
+    if far > 0 {
+        return Err(BakeError::OutOfRange {
+            sources,
+            count: far,
+            origin: prep.origin,
+        });
+    }
     let needed = H_NEIGHBOUR + 2;
     if n < needed {
         return Err(BakeError::TooFewPoints {
@@ -287,7 +300,8 @@ fn prepare_all(
             nb.outliers += 1;
         }
     }
-    summary.points.outliers_removed = nb.outliers;
+    // The far outliers `prepare` removed before choosing the local frame count too.
+    summary.points.outliers_removed = nb.outliers + far_outliers;
 
     stages.begin("normals");
     let bar = stages.bar("normals", n as u64, "points");
@@ -643,7 +657,8 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
 }
 
 /// Read `inputs` (merged into one cloud), bake, and stream the nodes to `output`
-/// (written atomically: on any error no output file is left behind).
+/// (written atomically: on any error no output file is left behind). An `output` that
+/// is one of the `inputs` (same file through any path) or not a regular file is refused.
 pub fn bake_files(
     inputs: &[PathBuf],
     output: &Path,
@@ -653,6 +668,13 @@ pub fn bake_files(
     if inputs.is_empty() {
         return Err(BakeError::InvalidOption("no input files".into()));
     }
+    let ins: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    octasplat_format::atomic::refuse_overwrite(output, &ins).map_err(|source| {
+        BakeError::Output {
+            path: output.to_path_buf(),
+            source,
+        }
+    })?;
     let t0 = Instant::now();
     with_pool(opts.threads, || {
         let mut stages = Stages::new(opts.quiet);
@@ -770,6 +792,14 @@ fn to_file(
             .map_err(out_err)
     })?;
     let Ready { summary, .. } = ready;
+    if writer.node_count() == 0 {
+        // Dropping the writer removes its temporary file: no empty output is left.
+        return Err(BakeError::NoSplats {
+            sources: summary.inputs.join(", "),
+            points: summary.points.read,
+            outliers: summary.points.outliers_removed,
+        });
+    }
     let mut summary = summary;
     summary.stages = stages.stats;
     let t = Instant::now();

@@ -154,6 +154,7 @@ fn run(args: Args) -> Result<()> {
     };
     match &args.png {
         Some(out) => {
+            octasplat_format::atomic::refuse_overwrite(out, &[&args.file])?;
             let opts = RenderOptions {
                 width,
                 height,
