@@ -15,6 +15,14 @@ use octasplat_format::{
 use std::io::Read;
 use std::time::{Duration, Instant};
 
+/// VmHWM (peak resident set) of this process in bytes, where /proc has it.
+fn peak_rss() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
     v[v.len() / 2]
@@ -76,35 +84,66 @@ fn main() {
             0.0,
         ]
     };
-    let mut level: Vec<(NodeId, Vec<Splat>)> = Vec::new();
+    // Streaming: per level, the nodes waiting for their 3 siblings (with the every-4th
+    // subsample their parent is made from); a parent is written as soon as 4 wait, so
+    // the bench holds at most 4 nodes' subsamples per level, not a whole level.
+    let hwm_before = peak_rss();
+    let mut pending: Vec<Vec<(NodeId, Vec<Splat>)>> = Vec::new();
+    fn parent(
+        w: &mut SplatWriter,
+        l: usize,
+        group: Vec<(NodeId, Vec<Splat>)>,
+    ) -> (NodeId, Vec<Splat>) {
+        let ids: Vec<NodeId> = group.iter().map(|g| g.0).collect();
+        let s: Vec<Splat> = group
+            .into_iter()
+            .flat_map(|g| g.1)
+            .map(|x| splat(x.centre, x.omega[0] * 2.0))
+            .collect();
+        let colours: Vec<u8> = (0..s.len()).flat_map(|k| [k as u8, 0, 0, 255]).collect();
+        let id = w
+            .add_node(l as u8, (1u32 << l) as f32, &s, &colours, &ids)
+            .expect("node");
+        (id, s.iter().step_by(4).copied().collect())
+    }
     let mut buf = Vec::with_capacity(NODE);
     for start in (0..splats).step_by(NODE) {
         buf.clear();
         buf.extend((start..(start + NODE as u64).min(splats)).map(|i| splat(at(i), 0.6)));
         let colours: Vec<u8> = (0..buf.len()).flat_map(|k| [k as u8, 0, 0, 255]).collect();
         let id = w.add_node(0, 1.0, &buf, &colours, &[]).expect("leaf");
-        level.push((id, buf.iter().step_by(4).copied().collect()));
-    }
-    let mut l = 0u8;
-    while level.len() > 1 {
-        l += 1;
-        let mut next = Vec::new();
-        for group in level.chunks(4) {
-            let ids: Vec<NodeId> = group.iter().map(|g| g.0).collect();
-            let mut s: Vec<Splat> = group.iter().flat_map(|g| g.1.iter().copied()).collect();
-            for x in &mut s {
-                *x = splat(x.centre, x.omega[0] * 2.0);
+        let mut node = (id, buf.iter().step_by(4).copied().collect::<Vec<_>>());
+        let mut l = 0;
+        loop {
+            if pending.len() <= l {
+                pending.push(Vec::new());
             }
-            let colours: Vec<u8> = (0..s.len()).flat_map(|k| [k as u8, 0, 0, 255]).collect();
-            let id = w
-                .add_node(l, (1u32 << l) as f32, &s, &colours, &ids)
-                .expect("node");
-            next.push((id, s.iter().step_by(4).copied().collect()));
+            pending[l].push(node);
+            if pending[l].len() < 4 {
+                break;
+            }
+            let group = std::mem::take(&mut pending[l]);
+            node = parent(&mut w, l + 1, group);
+            l += 1;
         }
-        level = next;
+    }
+    // Flush the partial groups upwards until one root remains.
+    let mut l = 0;
+    while l < pending.len() {
+        let group = std::mem::take(&mut pending[l]);
+        let top = l + 1 == pending.len() && group.len() == 1;
+        if !group.is_empty() && !top {
+            let node = parent(&mut w, l + 1, group);
+            if pending.len() <= l + 1 {
+                pending.push(Vec::new());
+            }
+            pending[l + 1].push(node);
+        }
+        l += 1;
     }
     let summary = w.finish().expect("finish");
     let write_s = t.elapsed().as_secs_f64();
+    let hwm_after = peak_rss();
     let bytes = summary.file_len;
     let gb = bytes as f64 / 1e9;
     println!(
@@ -120,6 +159,16 @@ fn main() {
         gb / write_s,
         summary.splat_count as f64 / write_s / 1e6
     );
+    if let (Some(a), Some(b)) = (hwm_before, hwm_after) {
+        println!(
+            "writer + streaming generator: peak resident memory {:.1} MiB before writing, {:.1} MiB after ({:.1} MiB more for {} splats; the file is {:.0} MiB)",
+            a as f64 / 1048576.0,
+            b as f64 / 1048576.0,
+            (b - a) as f64 / 1048576.0,
+            summary.splat_count,
+            bytes as f64 / 1048576.0
+        );
+    }
 
     // Raw read bandwidth: the whole file into a buffer, 3 runs.
     let mut buf = vec![0u8; bytes as usize];
