@@ -129,7 +129,7 @@ impl Default for BakeOptions {
             threads: None,
             flat: false,
             quiet: false,
-            node_splats: 16_384,
+            node_splats: 8_192,
             format: None,
             centroid: normals::DEFAULT_CENTROID,
             axes: Axes::default(),

@@ -57,7 +57,7 @@ fn main() {
     let path = tmp.path().join("bench.osplat");
     // Level 0 plus 1/3 for the coarse levels, 56 + 4 bytes per splat.
     let splats = mib * (1 << 20) * 3 / 4 / (RECORD_BYTES as u64 + 4);
-    const NODE: usize = 16384;
+    const NODE: usize = 8192;
 
     // Write: a plane of curved octagons (a 2-D grid, in 64×256 tiles so that
     // nodes are compact) with colour, and a coarse level per 4 nodes.
