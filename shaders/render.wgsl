@@ -23,8 +23,15 @@ struct Globals {
     mode: u32,
     // 1: draw every splat halved about its centre.
     half_splats: u32,
-    _pad0: u32,
-    _pad1: u32,
+    // Colour (player/src/render.rs ColorMode::code): 0 rgb, 1 intensity,
+    // 2 classification, 3 elevation, 4 normal, 5 none (neutral material).
+    color_mode: u32,
+    // Attributes present in slot 1: 1 rgba8, 2 intensity, 4 classification.
+    attr_mask: u32,
+    // xyz: unit up axis of the elevation ramp.
+    up: vec4<f32>,
+    // x, y: elevation range along `up`; z: intensity scale (1 / 65535).
+    ramp: vec4<f32>,
 };
 
 // Per-node uniforms (one 256-byte slot per node, bound with a dynamic offset):
@@ -206,8 +213,77 @@ fn linear_to_srgb(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.0031308));
 }
 
-// `color` is linear RGBA.
-fn splat_common(r: SplatRecord, vi: u32, color: vec4<f32>) -> VertexOutput {
+// Viridis, a perceptual ramp (polynomial fit of matplotlib's table), sRGB
+// in, linear out; t in 0..1.
+fn viridis(t_in: f32) -> vec3<f32> {
+    let t = clamp(t_in, 0.0, 1.0);
+    let c0 = vec3<f32>(0.2777273272234177, 0.005407344544966578, 0.3340998053353061);
+    let c1 = vec3<f32>(0.1050930431085774, 1.404613529898575, 1.384590162594685);
+    let c2 = vec3<f32>(-0.3308618287255563, 0.214847559468213, 0.09509516302823659);
+    let c3 = vec3<f32>(-4.634230498983486, -5.799100973351585, -19.33244095627987);
+    let c4 = vec3<f32>(6.228269936347081, 14.17993336680509, 56.69055260068105);
+    let c5 = vec3<f32>(4.776384997670288, -13.74514537774601, -65.35303263337234);
+    let c6 = vec3<f32>(-5.435455855934631, 4.645852612178535, 26.3124352495832);
+    let srgb = c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
+    return srgb_to_linear(clamp(srgb, vec3<f32>(0.0), vec3<f32>(1.0)));
+}
+
+// ASPRS LAS 1.4 standard classes 0..18 (sRGB), the usual viewer palette;
+// other classes: teal.
+fn class_color(c: u32) -> vec3<f32> {
+    var lut = array<vec3<f32>, 19>(
+        vec3<f32>(0.75, 0.75, 0.75), // 0 created, never classified
+        vec3<f32>(0.60, 0.60, 0.60), // 1 unclassified
+        vec3<f32>(0.63, 0.42, 0.22), // 2 ground
+        vec3<f32>(0.55, 0.85, 0.35), // 3 low vegetation
+        vec3<f32>(0.20, 0.70, 0.20), // 4 medium vegetation
+        vec3<f32>(0.05, 0.45, 0.10), // 5 high vegetation
+        vec3<f32>(0.90, 0.30, 0.20), // 6 building
+        vec3<f32>(1.00, 0.00, 1.00), // 7 low point (noise)
+        vec3<f32>(1.00, 0.00, 0.00), // 8 reserved (model key point)
+        vec3<f32>(0.15, 0.40, 0.95), // 9 water
+        vec3<f32>(0.45, 0.30, 0.45), // 10 rail
+        vec3<f32>(0.30, 0.30, 0.30), // 11 road surface
+        vec3<f32>(1.00, 1.00, 0.00), // 12 reserved (overlap)
+        vec3<f32>(0.95, 0.80, 0.40), // 13 wire guard (shield)
+        vec3<f32>(1.00, 0.60, 0.00), // 14 wire conductor (phase)
+        vec3<f32>(0.80, 0.60, 0.90), // 15 transmission tower
+        vec3<f32>(0.95, 0.90, 0.60), // 16 wire-structure connector
+        vec3<f32>(0.50, 0.35, 0.25), // 17 bridge deck
+        vec3<f32>(0.85, 0.10, 0.55), // 18 high noise
+    );
+    if (c < 19u) {
+        return srgb_to_linear(lut[c]);
+    }
+    return srgb_to_linear(vec3<f32>(0.30, 0.60, 0.60));
+}
+
+// The linear colour of a splat vertex at `pos` with `normal` for the
+// current colour mode; `rgba` (linear), `intensity` and `class` are valid
+// where `globals.attr_mask` says so.
+fn splat_color(pos: vec3<f32>, normal: vec3<f32>, rgba: vec4<f32>, intensity: u32, classification: u32) -> vec4<f32> {
+    let m = globals.color_mode;
+    if (m == 0u && (globals.attr_mask & 1u) != 0u) {
+        return rgba;
+    }
+    if (m == 1u && (globals.attr_mask & 2u) != 0u) {
+        return vec4<f32>(viridis(f32(intensity) * globals.ramp.z), 1.0);
+    }
+    if (m == 2u && (globals.attr_mask & 4u) != 0u) {
+        return vec4<f32>(class_color(classification), 1.0);
+    }
+    if (m == 3u) {
+        let e = dot(pos, globals.up.xyz);
+        return vec4<f32>(viridis((e - globals.ramp.x) / (globals.ramp.y - globals.ramp.x)), 1.0);
+    }
+    if (m == 4u) {
+        return vec4<f32>(srgb_to_linear(normal * 0.5 + 0.5), 1.0);
+    }
+    return globals.base_color;
+}
+
+// `color` is linear RGBA; `intensity` and `class` as in `splat_color`.
+fn splat_common(r: SplatRecord, vi: u32, color: vec4<f32>, intensity: u32, classification: u32) -> VertexOutput {
     var w = record_words(r);
     let d = decode_vertex(&w, node.quant_min.xyz, node.quant_max.xyz, vi);
     var out: VertexOutput;
@@ -216,14 +292,14 @@ fn splat_common(r: SplatRecord, vi: u32, color: vec4<f32>) -> VertexOutput {
     out.normal = d.normal;
     out.centre_normal = d.centre_normal;
     out.centre_weight = select(0.0, 1.0, vi == 0u);
-    out.color = color;
+    out.color = splat_color(d.position, d.normal, color, intensity, classification);
     return out;
 }
 
-// Files without colour: the neutral material.
+// Files without colour: the neutral material (or elevation, normal colour).
 @vertex
 fn vs_splat(r: SplatRecord, @builtin(vertex_index) vi: u32) -> VertexOutput {
-    return splat_common(r, vi, globals.base_color);
+    return splat_common(r, vi, globals.base_color, 0u, 0u);
 }
 
 // Files with the `rgba8` attribute (sRGB, straight alpha), per instance.
@@ -233,7 +309,20 @@ fn vs_splat_color(
     @location(4) rgba: vec4<f32>,
     @builtin(vertex_index) vi: u32,
 ) -> VertexOutput {
-    return splat_common(r, vi, vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a));
+    return splat_common(r, vi, vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a), 0u, 0u);
+}
+
+// Files with any of `rgba8`, `intensity`, `classification` (level-of-detail
+// path, player/src/layout.rs AttrLayout): per instance.
+@vertex
+fn vs_splat_attrs(
+    r: SplatRecord,
+    @location(4) rgba: vec4<f32>,
+    @location(5) intensity: u32,
+    @location(6) classification: u32,
+    @builtin(vertex_index) vi: u32,
+) -> VertexOutput {
+    return splat_common(r, vi, vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a), intensity, classification);
 }
 
 @vertex

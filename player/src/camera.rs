@@ -18,6 +18,10 @@ pub struct Camera {
 
 /// Default vertical field of view of fitted cameras, degrees.
 pub const DEFAULT_FOV_Y_DEG: f32 = 40.0;
+/// Elevation of the [`Camera::home`] view above the horizon, degrees.
+pub const HOME_ELEVATION_DEG: f32 = 30.0;
+/// Azimuth of the [`Camera::home`] view from the side view, degrees.
+pub const HOME_AZIMUTH_DEG: f32 = -35.0;
 
 impl Camera {
     /// A camera looking at the centre of the box from +Z with +Y up, far
@@ -47,6 +51,51 @@ impl Camera {
             U::NegX => (Vec3::Z, -Vec3::X),
         };
         Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+    }
+
+    /// The side direction (eye side) and screen-up of [`Camera::fit_up`].
+    fn side_and_up(up: octasplat_format::UpAxis) -> (Vec3, Vec3) {
+        use octasplat_format::UpAxis as U;
+        match up {
+            U::Unknown | U::PosY => (Vec3::Z, Vec3::Y),
+            U::NegY => (-Vec3::Z, -Vec3::Y),
+            U::PosZ => (-Vec3::Y, Vec3::Z),
+            U::NegZ => (Vec3::Y, -Vec3::Z),
+            U::PosX => (-Vec3::Z, Vec3::X),
+            U::NegX => (Vec3::Z, -Vec3::X),
+        }
+    }
+
+    /// The default view: the bounding sphere fills the view, seen from
+    /// [`HOME_ELEVATION_DEG`] above the horizon of the file's up axis and
+    /// [`HOME_AZIMUTH_DEG`] round from the [`Camera::fit_up`] side view.
+    pub fn home(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        up: octasplat_format::UpAxis,
+    ) -> Camera {
+        let (side, up) = Self::side_and_up(up);
+        let right = up.cross(side);
+        let (el, az) = (
+            HOME_ELEVATION_DEG.to_radians(),
+            HOME_AZIMUTH_DEG.to_radians(),
+        );
+        let dir = (side * az.cos() + right * az.sin()) * el.cos() + up * el.sin();
+        Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+    }
+
+    /// Looking straight down the file's up axis at the bounding sphere, the
+    /// far side of the [`Camera::fit_up`] view at the top of the screen
+    /// (z-up: north up).
+    pub fn top(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        up: octasplat_format::UpAxis,
+    ) -> Camera {
+        let (side, up) = Self::side_and_up(up);
+        Self::fit_from(bounds_min, bounds_max, aspect, up, -side)
     }
 
     /// Like [`Camera::fit`], looking along `-dir` (the eye sits on the `dir` side).

@@ -355,3 +355,118 @@ pub fn write_splat_file(
     w.add_node(1, error(coarse), coarse, &attrs(coarse), &leaves)?;
     w.finish()
 }
+
+/// Write a multi-level analytic sphere hierarchy to `path`: level 0 is `n`
+/// splats of [`sphere_splats`] (angular radius `3 / sqrt(n)`) in Morton
+/// order, in leaves of at most `leaf_size`; each coarser level `l` is a fresh
+/// Fibonacci sphere of `n / 4^l` splats resized for its spacing (angular
+/// radius `2^l × 3 / sqrt(n)`), split among parents of up to 4 consecutive
+/// nodes of the level below: a parent holds the coarse splats whose centres
+/// lie in its children's box grown by one coarse splat radius (so parents
+/// cover their children's surface; neighbours may share a splat). Levels are
+/// added until one node (the root) remains. Returns the write summary and
+/// the number of splats at each level (finest first). `fill(splat, record)`
+/// writes each splat's attribute record (`attribute_stride` bytes, zeroed).
+pub fn write_sphere_hierarchy(
+    path: &Path,
+    n: usize,
+    centre: Vec3,
+    radius: f32,
+    leaf_size: usize,
+    options: octasplat_format::WriterOptions,
+    fill: impl Fn(&octasplat_format::Splat, &mut [u8]),
+) -> Result<(octasplat_format::WriteSummary, Vec<u64>), octasplat_format::FormatError> {
+    use octasplat_format::{NodeId, Splat};
+    let mut options = options;
+    if options.metadata.is_empty() {
+        options.metadata =
+            r#"{"generator":"octasplat_player::check::write_sphere_hierarchy"}"#.into();
+    }
+    let mut w = octasplat_format::SplatWriter::create(path, options)?;
+    let stride = w.attribute_stride();
+    let attrs = |splats: &[Splat]| {
+        let mut out = vec![0u8; stride * splats.len()];
+        if stride > 0 {
+            for (s, rec) in splats.iter().zip(out.chunks_exact_mut(stride)) {
+                fill(s, rec);
+            }
+        }
+        out
+    };
+    let error = |splats: &[Splat]| {
+        splats
+            .iter()
+            .flat_map(|s| s.omega)
+            .fold(f32::MIN_POSITIVE, f32::max)
+    };
+    let bbox = |splats: &[Splat]| {
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for s in splats {
+            lo = lo.min(Vec3::from(s.centre));
+            hi = hi.max(Vec3::from(s.centre));
+        }
+        (lo, hi)
+    };
+    let a0 = 3.0 / (n as f32).sqrt();
+    let fine = sphere_splats(n, centre, radius, a0);
+    let (lo, hi) = bbox(&fine);
+    let mut order: Vec<usize> = (0..fine.len()).collect();
+    order.sort_by_key(|&i| octasplat_format::morton::key(fine[i].centre, lo.into(), hi.into()));
+    let mut per_level = vec![fine.len() as u64];
+    // (id, box of the centres it covers)
+    let mut prev: Vec<(NodeId, Vec3, Vec3)> = Vec::new();
+    for ids in order.chunks(leaf_size.max(1)) {
+        let splats: Vec<Splat> = ids.iter().map(|&i| fine[i]).collect();
+        let (l, h) = bbox(&splats);
+        let id = w.add_node(0, error(&splats), &splats, &attrs(&splats), &[])?;
+        prev.push((id, l, h));
+    }
+    let mut level = 0u8;
+    while prev.len() > 1 {
+        level += 1;
+        let nl = (n >> (2 * u32::from(level))).max(16);
+        let a = a0 * f32::from(1u16 << level.min(15));
+        let coarse = sphere_splats(nl, centre, radius, a.min(1.0));
+        let margin = radius * a.min(1.0);
+        let mut next = Vec::new();
+        let mut total = 0u64;
+        for group in prev.chunks(4) {
+            let mut l = Vec3::splat(f32::INFINITY);
+            let mut h = Vec3::splat(f32::NEG_INFINITY);
+            for &(_, gl, gh) in group {
+                l = l.min(gl);
+                h = h.max(gh);
+            }
+            let (gl, gh) = (l - Vec3::splat(margin), h + Vec3::splat(margin));
+            let mut splats: Vec<Splat> = coarse
+                .iter()
+                .filter(|s| {
+                    let c = Vec3::from(s.centre);
+                    c.cmpge(gl).all() && c.cmple(gh).all()
+                })
+                .copied()
+                .collect();
+            if splats.is_empty() {
+                let mid = (l + h) * 0.5;
+                let nearest = coarse
+                    .iter()
+                    .min_by(|p, q| {
+                        let dp = (Vec3::from(p.centre) - mid).length_squared();
+                        let dq = (Vec3::from(q.centre) - mid).length_squared();
+                        dp.total_cmp(&dq)
+                    })
+                    .copied()
+                    .into_iter();
+                splats.extend(nearest);
+            }
+            total += splats.len() as u64;
+            let children: Vec<NodeId> = group.iter().map(|g| g.0).collect();
+            let id = w.add_node(level, error(&splats), &splats, &attrs(&splats), &children)?;
+            next.push((id, l, h));
+        }
+        per_level.push(total);
+        prev = next;
+    }
+    Ok((w.finish()?, per_level))
+}

@@ -1,5 +1,7 @@
 //! Offscreen rendering: one reusable renderer for many frames, files and meshes.
 
+use crate::lod::{Lod, LodOptions};
+use crate::render::ColorMode;
 use crate::render::{
     Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets, readback_texture,
 };
@@ -39,8 +41,14 @@ pub struct RenderOptions {
     pub camera: Option<Camera>,
     /// Background, half splats, MSAA, shading.
     pub style: Style,
-    /// The level whose cut is drawn (0, the default, is the finest).
-    pub level: u8,
+    /// Draw this level's cut (`level_cut(L)`, 0 is the finest) instead of
+    /// choosing the level of detail per node (`None`, the default).
+    pub level: Option<u8>,
+    /// Budgets and threshold of the level of detail (when `level` is `None`).
+    pub lod: LodOptions,
+    /// Colour mode (`None`: the file's default, see
+    /// [`crate::lod::default_color_mode`]); level-of-detail mode only.
+    pub color: Option<ColorMode>,
 }
 
 impl Default for RenderOptions {
@@ -50,7 +58,9 @@ impl Default for RenderOptions {
             height: 768,
             camera: None,
             style: Style::default(),
-            level: 0,
+            level: None,
+            lod: LodOptions::default(),
+            color: None,
         }
     }
 }
@@ -64,6 +74,7 @@ pub struct Headless {
     width: u32,
     height: u32,
     scene: Option<Scene>,
+    lod: Option<Lod>,
     level: u8,
 }
 
@@ -92,6 +103,7 @@ impl Headless {
             width,
             height,
             scene: None,
+            lod: None,
             level: 0,
         };
         s.gpu.take_error()?;
@@ -148,6 +160,7 @@ impl Headless {
         limits: LoadLimits,
     ) -> Result<LoadReport, PlayerError> {
         self.scene = None;
+        self.lod = None;
         let start = Instant::now();
         let mut scene = Scene::new(
             &self.gpu.device,
@@ -179,7 +192,7 @@ impl Headless {
     /// [`Headless::upload_step`] and render whenever you like (the loaded
     /// nodes are drawn).
     pub fn begin_load(&mut self, file: &SplatFile<'_>, name: &str) -> Result<(), PlayerError> {
-        self.scene = None;
+        self.lod = None;
         self.scene = Some(Scene::new(
             &self.gpu.device,
             &self.shared,
@@ -201,6 +214,82 @@ impl Headless {
         let scene = self.scene.as_mut().ok_or(PlayerError::NothingLoaded)?;
         scene.upload(&self.gpu.queue, file, budget_bytes);
         Ok(scene.is_complete())
+    }
+
+    /// Stream the file at `path` with level of detail within budgets
+    /// (replacing any previous file): the file is mapped and parsed once;
+    /// nothing is uploaded until [`Headless::render_lod`] or
+    /// [`Headless::render_lod_frame`].
+    pub fn load_lod(&mut self, path: &Path, opts: LodOptions) -> Result<(), PlayerError> {
+        self.scene = None;
+        self.lod = None;
+        let mapped = Arc::new(open_file(path)?);
+        self.lod = Some(Lod::new(
+            &self.gpu,
+            self.shared.clone(),
+            mapped,
+            &path.display().to_string(),
+            opts,
+        )?);
+        Ok(())
+    }
+
+    /// The streamed file of [`Headless::load_lod`], if any.
+    pub fn lod(&self) -> Option<&Lod> {
+        self.lod.as_ref()
+    }
+
+    /// The streamed file, to change its colour mode or threshold.
+    pub fn lod_mut(&mut self) -> Option<&mut Lod> {
+        self.lod.as_mut()
+    }
+
+    /// Render the streamed file after loading converges (every node the view
+    /// wants is resident): deterministic for a camera and budgets.
+    pub fn render_lod(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
+        let mut lod = self.lod.take().ok_or(PlayerError::NothingLoaded)?;
+        let result = lod
+            .converge(&self.gpu, camera, self.aspect(), self.height)
+            .and_then(|()| self.draw_lod(&lod, camera, style));
+        self.lod = Some(lod);
+        result
+    }
+
+    /// One streaming frame: select, upload at most about `upload_bytes` of
+    /// what the loader has read (without waiting for it), then draw what is
+    /// resident, as the window does each frame.
+    pub fn render_lod_frame(
+        &mut self,
+        camera: &Camera,
+        style: &Style,
+        upload_bytes: u64,
+    ) -> Result<Image, PlayerError> {
+        let mut lod = self.lod.take().ok_or(PlayerError::NothingLoaded)?;
+        lod.select(camera, self.aspect(), self.height);
+        let result = lod
+            .pump(&self.gpu, upload_bytes, false)
+            .and_then(|_| self.draw_lod(&lod, camera, style));
+        self.lod = Some(lod);
+        result
+    }
+
+    fn draw_lod(
+        &mut self,
+        lod: &Lod,
+        camera: &Camera,
+        style: &Style,
+    ) -> Result<Image, PlayerError> {
+        let mask = lod.attr_layout().map_or(0, |a| a.mask);
+        let globals = Globals::new(camera, self.aspect(), lod.bounds, style).with_color(
+            lod.color_mode,
+            mask,
+            lod.up_vector(),
+            lod.bounds,
+        );
+        let device = self.gpu.device.clone();
+        self.frame(style, &globals, |r, pass| {
+            r.draw_lod(&device, pass, lod);
+        })
     }
 
     /// A camera fitting the loaded scene ([`Camera::fit_up`] with the file's up axis).
@@ -377,10 +466,38 @@ pub fn render_file_to_png(
     out_png: &Path,
     opts: &RenderOptions,
 ) -> Result<(), PlayerError> {
+    if opts.level.is_none() {
+        // Map and validate before touching the GPU.
+        let mapped = Arc::new(open_file(file)?);
+        let parsed = parse_file(file, mapped.bytes())?;
+        let mut h = Headless::new(opts.width, opts.height)?;
+        h.lod = Some(Lod::from_file(
+            &h.gpu,
+            h.shared.clone(),
+            &parsed,
+            mapped.clone(),
+            &file.display().to_string(),
+            opts.lod,
+        )?);
+        let lod = h.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        if let Some(c) = opts.color {
+            lod.color_mode = c;
+        }
+        let camera = opts.camera.unwrap_or_else(|| {
+            Camera::home(
+                lod.bounds.0,
+                lod.bounds.1,
+                opts.width as f32 / opts.height as f32,
+                lod.up_axis,
+            )
+        });
+        let image = h.render_lod(&camera, &opts.style)?;
+        return image.save_png(out_png);
+    }
     let mapped = open_file(file)?;
     let splats = parse_file(file, mapped.bytes())?;
     let mut h = Headless::new(opts.width, opts.height)?;
-    h.set_level(opts.level);
+    h.set_level(opts.level.unwrap_or(0));
     let report = h.load_with(
         &splats,
         &file.display().to_string(),

@@ -120,3 +120,93 @@ pub const MESH_NORMAL_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBu
     step_mode: wgpu::VertexStepMode::Vertex,
     attributes: &MESH_NORMAL_ATTRS,
 };
+
+/// Shader location of the per-splat `intensity` (`Uint16`, `vs_splat_attrs`).
+pub const LOC_INTENSITY: u32 = 5;
+/// Shader location of the per-splat `classification` (`Uint8`, `vs_splat_attrs`).
+pub const LOC_CLASSIFICATION: u32 = 6;
+
+/// Bit of [`AttrLayout::mask`] (and of the shader's `attr_mask`): `rgba8` present.
+pub const ATTR_RGBA: u32 = 1;
+/// Bit: `intensity` present.
+pub const ATTR_INTENSITY: u32 = 2;
+/// Bit: `classification` present.
+pub const ATTR_CLASSIFICATION: u32 = 4;
+
+/// The attribute buffer of `vs_splat_attrs` (slot 1): `rgba8` as
+/// `Unorm8x4`, `intensity` as `Uint16`, `classification` as `Uint8`, each at
+/// its offset in a record of `stride` bytes. Either the file's own attribute
+/// records uploaded unchanged (when wgpu accepts their stride and offsets),
+/// or [`AttrLayout::REPACKED`]. Attributes the file lacks read offset 0 and
+/// are flagged absent in `mask`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct AttrLayout {
+    /// Bytes per splat in the attribute buffer.
+    pub stride: u64,
+    /// Offset of the `rgba8` colour.
+    pub rgba: u64,
+    /// Offset of the `u16` intensity.
+    pub intensity: u64,
+    /// Offset of the `u8` classification.
+    pub classification: u64,
+    /// Which attributes are present ([`ATTR_RGBA`] | ...).
+    pub mask: u32,
+}
+
+impl AttrLayout {
+    /// The repacked layout: 8 bytes per splat, colour at 0, intensity at 4,
+    /// classification at 6.
+    pub const REPACKED: AttrLayout = AttrLayout {
+        stride: 8,
+        rgba: 0,
+        intensity: 4,
+        classification: 6,
+        mask: 0,
+    };
+
+    /// The three attributes of slot 1.
+    pub fn attributes(&self) -> [wgpu::VertexAttribute; 3] {
+        [
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Unorm8x4,
+                offset: self.rgba,
+                shader_location: LOC_COLOR,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Uint16,
+                offset: self.intensity,
+                shader_location: LOC_INTENSITY,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Uint8,
+                offset: self.classification,
+                shader_location: LOC_CLASSIFICATION,
+            },
+        ]
+    }
+
+    /// Slot 1 over `attributes` (from [`AttrLayout::attributes`]).
+    pub fn buffer_layout<'a>(
+        &self,
+        attributes: &'a [wgpu::VertexAttribute],
+    ) -> wgpu::VertexBufferLayout<'a> {
+        wgpu::VertexBufferLayout {
+            array_stride: self.stride,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes,
+        }
+    }
+
+    /// Whether wgpu accepts this layout over the file's own records: stride
+    /// a multiple of 4, each attribute aligned to its size (at most 4) and
+    /// inside the stride.
+    pub fn is_direct(&self) -> bool {
+        self.stride > 0
+            && self.stride.is_multiple_of(4)
+            && self.rgba.is_multiple_of(4)
+            && self.rgba + 4 <= self.stride
+            && self.intensity.is_multiple_of(2)
+            && self.intensity + 2 <= self.stride
+            && self.classification < self.stride
+    }
+}

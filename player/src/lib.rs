@@ -16,11 +16,13 @@
 //! [`octasplat_format::SplatFile::bounds`]; world = `origin()` + local.
 
 pub mod camera;
+#[doc(hidden)]
 pub mod check;
 pub mod gpu;
 pub mod headless;
 pub mod image;
 pub mod layout;
+pub mod lod;
 pub mod render;
 pub mod scene;
 pub mod window;
@@ -29,7 +31,8 @@ pub use camera::Camera;
 pub use gpu::{Gpu, GpuOptions};
 pub use headless::{Headless, LoadReport, RenderOptions, render_file_to_png};
 pub use image::Image;
-pub use render::{Shading, Style};
+pub use lod::{AdapterClass, Lod, LodOptions, LodStats};
+pub use render::{ColorMode, Shading, Style};
 pub use window::run_window;
 
 use std::path::PathBuf;

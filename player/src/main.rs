@@ -3,43 +3,71 @@
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use octasplat_player::{
-    Camera, RenderOptions, Shading, Style, headless, render_file_to_png, window,
+    Camera, ColorMode, LodOptions, RenderOptions, Shading, Style, headless, render_file_to_png,
+    window,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Show a baked .osplat file (window), or render one frame to a PNG (--png).
+///
+/// Level of detail: each frame draws the nodes whose geometric error projects
+/// to more than --sse pixels refined, within --budget splats and --vram bytes
+/// of GPU memory, streaming nodes from the file as the view needs them.
+/// Default budgets by adapter class: CPU (lavapipe) 1M splats, integrated
+/// GPU 4M, discrete GPU 16M; --vram defaults to 3 x the budget's bytes
+/// (at least 64 MiB).
 #[derive(Parser, Debug)]
 #[command(name = "octaplay", version)]
 struct Args {
     /// The .osplat file.
     file: PathBuf,
-    /// Render one frame to this PNG instead of opening a window.
+    /// Render one frame to this PNG instead of opening a window (after
+    /// streaming converges, so the image is deterministic).
     #[arg(long, value_name = "OUT.png")]
     png: Option<PathBuf>,
     /// Image size, WxH.
-    #[arg(long, value_name = "WxH", default_value = "1024x768")]
-    size: String,
+    #[arg(long, value_name = "WxH", default_value = "1024x768", value_parser = parse_size)]
+    size: (u32, u32),
     /// Eye position X,Y,Z in WORLD coordinates (the scan's own coordinates:
-    /// the file's origin + local; converted in f64). Default: a fitted view
-    /// of the bounding sphere, from the side with the file's up axis up.
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    eye: Option<String>,
+    /// the file's origin + local; converted in f64). Default: the bounding
+    /// sphere fills the view, seen obliquely from above with the file's up axis up.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
+    eye: Option<[f64; 3]>,
     /// Point looked at X,Y,Z in WORLD coordinates (default: the centre of the bounds).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    target: Option<String>,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
+    target: Option<[f64; 3]>,
     /// Up direction X,Y,Z (default: the file's up axis, +Y when unknown).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    up: Option<String>,
-    /// Draw this level of detail: the nodes of `level_cut(L)` (0, the default, is the finest).
-    #[arg(long, value_name = "L", default_value_t = 0)]
-    level: u8,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
+    up: Option<[f64; 3]>,
+    /// Draw this level's cut (`level_cut(L)`, 0 is the finest) whole,
+    /// instead of the per-node level of detail.
+    #[arg(long, value_name = "L")]
+    level: Option<u8>,
+    /// Most splats drawn per frame (default by adapter class: CPU 1M,
+    /// integrated 4M, discrete 16M). The root is drawn even if it alone exceeds it.
+    #[arg(long, value_name = "N", value_parser = parse_count)]
+    budget: Option<u64>,
+    /// GPU memory for resident nodes, e.g. 512M or 2G (default: 3 x the bytes
+    /// of the splat budget, at least 64 MiB).
+    #[arg(long, value_name = "SIZE", value_parser = parse_bytes)]
+    vram: Option<u64>,
+    /// Refine nodes whose geometric error projects to more than PX pixels.
+    #[arg(long, value_name = "PX", default_value_t = octasplat_player::lod::DEFAULT_SSE_PX,
+          value_parser = parse_positive)]
+    sse: f32,
+    /// Colour: rgb, intensity, classification, elevation, normal or none
+    /// (C cycles in the window). Default: rgb when the file has rgba8, else
+    /// elevation for georeferenced lidar (z-up with a far origin or a crs),
+    /// else none (lit grey).
+    #[arg(long, value_name = "MODE", value_parser = parse_color)]
+    color: Option<ColorMode>,
     /// Vertical field of view in degrees.
-    #[arg(long, value_name = "DEG")]
+    #[arg(long, value_name = "DEG", value_parser = parse_fov)]
     fov: Option<f32>,
     /// Background colour R,G,B (0-255), written exactly.
-    #[arg(long, value_name = "R,G,B", default_value = "255,255,255")]
-    background: String,
+    #[arg(long, value_name = "R,G,B", default_value = "255,255,255", value_parser = parse_rgb)]
+    background: [u8; 3],
     /// Draw every splat halved about its centre.
     #[arg(long)]
     half: bool,
@@ -47,64 +75,123 @@ struct Args {
     #[arg(long)]
     no_msaa: bool,
     /// Write normals as RGB instead of shading: `world` or `view`.
-    #[arg(long, value_name = "SPACE")]
+    #[arg(long, value_name = "SPACE", value_parser = ["world", "view"])]
     normals: Option<String>,
     /// Testing: in window mode, save a screenshot after N frames and exit.
     #[arg(long, hide = true, num_args = 2, value_names = ["N", "OUT.png"])]
     screenshot_after_frames: Option<Vec<String>>,
 }
 
-fn floats<const N: usize>(what: &str, s: &str) -> Result<[f64; N]> {
+fn parse_color(s: &str) -> Result<ColorMode, String> {
+    ColorMode::from_name(s).ok_or_else(|| {
+        format!("wants rgb, intensity, classification, elevation, normal or none, got `{s}`")
+    })
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    s.split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+        .filter(|&(w, h)| w > 0 && h > 0)
+        .ok_or_else(|| format!("wants WxH with positive integers, got `{s}`"))
+}
+
+fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    if parts.len() != N {
-        bail!("--{what} wants {N} comma-separated numbers, got `{s}`");
+    if parts.len() != 3 {
+        return Err(format!("wants 3 comma-separated numbers, got `{s}`"));
     }
-    let mut out = [0.0; N];
+    let mut out = [0.0; 3];
     for (o, p) in out.iter_mut().zip(parts) {
         *o = p
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite())
-            .with_context(|| format!("--{what}: `{p}` is not a finite number"))?;
+            .ok_or_else(|| format!("`{p}` is not a finite number"))?;
     }
     Ok(out)
 }
 
-fn run(args: Args) -> Result<()> {
-    let (width, height) = args
-        .size
-        .split_once(['x', 'X'])
-        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
-        .filter(|&(w, h)| w > 0 && h > 0)
-        .with_context(|| {
-            format!(
-                "--size wants WxH with positive integers, got `{}`",
-                args.size
-            )
-        })?;
-    let background = {
-        let parts: Vec<&str> = args.background.split(',').map(str::trim).collect();
-        let vals: Option<Vec<u8>> = parts.iter().map(|p| p.parse::<u8>().ok()).collect();
-        match vals.as_deref() {
-            Some(&[r, g, b]) => [r, g, b],
-            _ => bail!(
-                "--background wants R,G,B with integers 0-255, got `{}`",
-                args.background
-            ),
-        }
+fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
+    let vals: Option<Vec<u8>> = s.split(',').map(|p| p.trim().parse::<u8>().ok()).collect();
+    match vals.as_deref() {
+        Some(&[r, g, b]) => Ok([r, g, b]),
+        _ => Err(format!("wants R,G,B with integers 0-255, got `{s}`")),
+    }
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|f| *f > 0.0 && *f < 180.0)
+        .ok_or_else(|| format!("wants degrees strictly between 0 and 180, got `{s}`"))
+}
+
+fn parse_positive(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|f| f.is_finite() && *f > 0.0)
+        .ok_or_else(|| format!("wants a positive number, got `{s}`"))
+}
+
+/// A count with an optional k/M/G suffix (powers of 1000).
+fn parse_count(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (num, mul) = match t.char_indices().last() {
+        Some((i, 'k' | 'K')) => (&t[..i], 1e3),
+        Some((i, 'm' | 'M')) => (&t[..i], 1e6),
+        Some((i, 'g' | 'G')) => (&t[..i], 1e9),
+        _ => (t, 1.0),
     };
+    num.parse::<f64>()
+        .ok()
+        .map(|v| v * mul)
+        .filter(|v| v.is_finite() && *v >= 1.0)
+        .map(|v| v as u64)
+        .ok_or_else(|| format!("wants a positive count like 500000 or 2M, got `{s}`"))
+}
+
+/// Bytes with an optional K/M/G (KiB/MiB/GiB, powers of 1024) suffix.
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s
+        .trim()
+        .trim_end_matches(['B', 'b'])
+        .trim_end_matches(['i', 'I']);
+    let (num, mul) = match t.char_indices().last() {
+        Some((i, 'k' | 'K')) => (&t[..i], 1u64 << 10),
+        Some((i, 'm' | 'M')) => (&t[..i], 1 << 20),
+        Some((i, 'g' | 'G')) => (&t[..i], 1 << 30),
+        _ => (t, 1),
+    };
+    num.trim()
+        .parse::<f64>()
+        .ok()
+        .map(|v| v * mul as f64)
+        .filter(|v| v.is_finite() && *v >= 1.0)
+        .map(|v| v as u64)
+        .ok_or_else(|| format!("wants a size like 512M or 2G, got `{s}`"))
+}
+
+fn run(args: Args) -> Result<()> {
+    let (width, height) = args.size;
     let shading = match args.normals.as_deref() {
-        None => Shading::Lit,
         Some("world") => Shading::WorldNormals,
         Some("view") => Shading::ViewNormals,
-        Some(o) => bail!("--normals wants `world` or `view`, got `{o}`"),
+        _ => Shading::Lit,
     };
     let style = Style {
-        background,
+        background: args.background,
         half_splats: args.half,
         msaa: !args.no_msaa,
         shading,
     };
+    if let Some(out) = &args.png
+        && same_file(out, &args.file)
+    {
+        bail!(
+            "--png {} is the input file; refusing to overwrite it",
+            out.display()
+        );
+    }
     let any_camera =
         args.eye.is_some() || args.target.is_some() || args.up.is_some() || args.fov.is_some();
     let camera = if any_camera {
@@ -112,7 +199,7 @@ fn run(args: Args) -> Result<()> {
         let mapped = headless::open_file(&args.file)?;
         let file = headless::parse_file(&args.file, mapped.bytes())?;
         let (lo, hi) = file.bounds();
-        let mut c = Camera::fit_up(
+        let mut c = Camera::home(
             lo.into(),
             hi.into(),
             width as f32 / height as f32,
@@ -127,19 +214,16 @@ fn run(args: Args) -> Result<()> {
                 (w[2] - origin[2]) as f32,
             )
         };
-        if let Some(e) = &args.eye {
-            c.eye = local(floats::<3>("eye", e)?);
+        if let Some(e) = args.eye {
+            c.eye = local(e);
         }
-        if let Some(t) = &args.target {
-            c.target = local(floats::<3>("target", t)?);
+        if let Some(t) = args.target {
+            c.target = local(t);
         }
-        if let Some(u) = &args.up {
-            c.up = floats::<3>("up", u)?.map(|v| v as f32).into();
+        if let Some(u) = args.up {
+            c.up = u.map(|v| v as f32).into();
         }
         if let Some(f) = args.fov {
-            if !(f > 0.0 && f < 180.0) {
-                bail!("--fov wants degrees strictly between 0 and 180, got {f}");
-            }
             c.fov_y_deg = f;
         }
         let dir = c.target - c.eye;
@@ -152,6 +236,12 @@ fn run(args: Args) -> Result<()> {
     } else {
         None
     };
+    let lod = LodOptions {
+        budget: args.budget,
+        vram: args.vram,
+        sse_px: args.sse,
+        ..Default::default()
+    };
     match &args.png {
         Some(out) => {
             let opts = RenderOptions {
@@ -160,6 +250,8 @@ fn run(args: Args) -> Result<()> {
                 camera,
                 style,
                 level: args.level,
+                lod,
+                color: args.color,
             };
             render_file_to_png(&args.file, out, &opts).with_context(|| {
                 format!("rendering {} to {}", args.file.display(), out.display())
@@ -182,6 +274,8 @@ fn run(args: Args) -> Result<()> {
                     camera,
                     style,
                     level: args.level,
+                    lod,
+                    color: args.color,
                     screenshot_after_frames: screenshot,
                 },
             )
@@ -189,6 +283,14 @@ fn run(args: Args) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Whether `a` and `b` name the same existing file.
+fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
 }
 
 /// The error and its causes joined by `: `, each message once: a cause whose

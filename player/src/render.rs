@@ -1,6 +1,7 @@
 //! Pipelines, uniforms and the draw loop shared by window and headless modes.
 
-use crate::layout::{self, ColorLayout};
+use crate::layout::{self, AttrLayout, ColorLayout};
+use crate::lod::Lod;
 use crate::scene::Scene;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
@@ -95,8 +96,79 @@ pub struct Globals {
     pub mode: u32,
     /// 1 to halve splats.
     pub half_splats: u32,
-    /// Padding.
-    pub pad: [u32; 2],
+    /// Colour mode ([`ColorMode::code`]).
+    pub color_mode: u32,
+    /// Attributes present in slot 1 (`layout::ATTR_*` bits).
+    pub attr_mask: u32,
+    /// Unit up axis of the elevation ramp (xyz; w unused).
+    pub up: [f32; 4],
+    /// Elevation ramp range along `up` (x min, y max, local frame); z: intensity scale.
+    pub ramp: [f32; 4],
+}
+
+/// How splats are coloured (`--color`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ColorMode {
+    /// The file's `rgba8` colours (the neutral material without them).
+    #[default]
+    Rgb,
+    /// `intensity` through the viridis ramp (0..65535).
+    Intensity,
+    /// `classification` in the ASPRS standard class colours.
+    Classification,
+    /// Height along the up axis through the viridis ramp, over the bounds.
+    Elevation,
+    /// The splat normal as colour, `(n + 1) / 2`, lit.
+    Normal,
+    /// The neutral (lit grey) material.
+    None,
+}
+
+impl ColorMode {
+    /// Every mode, in the order the C key cycles through them.
+    pub const ALL: [ColorMode; 6] = [
+        ColorMode::Rgb,
+        ColorMode::Intensity,
+        ColorMode::Classification,
+        ColorMode::Elevation,
+        ColorMode::Normal,
+        ColorMode::None,
+    ];
+
+    /// The shader's code.
+    pub fn code(self) -> u32 {
+        match self {
+            ColorMode::Rgb => 0,
+            ColorMode::Intensity => 1,
+            ColorMode::Classification => 2,
+            ColorMode::Elevation => 3,
+            ColorMode::Normal => 4,
+            ColorMode::None => 5,
+        }
+    }
+
+    /// The `--color` name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ColorMode::Rgb => "rgb",
+            ColorMode::Intensity => "intensity",
+            ColorMode::Classification => "classification",
+            ColorMode::Elevation => "elevation",
+            ColorMode::Normal => "normal",
+            ColorMode::None => "none",
+        }
+    }
+
+    /// The mode named `s` (`rgb`, `intensity`, ...).
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// The next mode (wrapping), for the C key.
+    pub fn next(self) -> Self {
+        let i = Self::ALL.iter().position(|&m| m == self).unwrap_or(0);
+        Self::ALL[(i + 1) % Self::ALL.len()]
+    }
 }
 
 /// The per-node uniform block `Node` of `shaders/render.wgsl`.
@@ -137,8 +209,42 @@ impl Globals {
                 Shading::ViewNormals => 2,
             },
             half_splats: style.half_splats as u32,
-            pad: [0; 2],
+            color_mode: 0,
+            // Colour where a colour buffer is bound (vs_splat_color);
+            // vs_splat passes the neutral material as its "colour".
+            attr_mask: layout::ATTR_RGBA,
+            up: [0.0, 1.0, 0.0, 0.0],
+            ramp: [0.0, 1.0, 1.0 / 65535.0, 0.0],
         }
+    }
+
+    /// Colour by `mode` with the attributes of `mask` present, elevation
+    /// along `up` over the box `bounds`.
+    pub fn with_color(
+        mut self,
+        mode: ColorMode,
+        mask: u32,
+        up: Vec3,
+        bounds: (Vec3, Vec3),
+    ) -> Self {
+        let up = up.try_normalize().unwrap_or(Vec3::Y);
+        // The box's extent along `up`.
+        let corners = (0..8).map(|k| {
+            Vec3::new(
+                if k & 1 == 0 { bounds.0.x } else { bounds.1.x },
+                if k & 2 == 0 { bounds.0.y } else { bounds.1.y },
+                if k & 4 == 0 { bounds.0.z } else { bounds.1.z },
+            )
+            .dot(up)
+        });
+        let (lo, hi) = corners.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), e| {
+            (a.min(e), b.max(e))
+        });
+        self.color_mode = mode.code();
+        self.attr_mask = mask;
+        self.up = up.extend(0.0).to_array();
+        self.ramp = [lo, hi.max(lo + 1e-6), 1.0 / 65535.0, 0.0];
+        self
     }
 }
 
@@ -167,6 +273,8 @@ pub struct Renderer {
     splat: wgpu::RenderPipeline,
     /// `vs_splat_color` pipelines, one per colour layout seen.
     splat_color: std::sync::Mutex<HashMap<ColorLayout, wgpu::RenderPipeline>>,
+    /// `vs_splat_attrs` pipelines, one per attribute layout seen.
+    splat_attrs: std::sync::Mutex<HashMap<AttrLayout, wgpu::RenderPipeline>>,
     mesh: wgpu::RenderPipeline,
 }
 
@@ -301,6 +409,7 @@ impl Renderer {
             shared,
             splat,
             splat_color: Default::default(),
+            splat_attrs: Default::default(),
             mesh,
         }
     }
@@ -358,7 +467,12 @@ impl Renderer {
     /// Prepare the pipeline `scene` needs (a colour layout not seen before
     /// gets its pipeline here).
     pub fn prepare_scene(&self, device: &wgpu::Device, scene: &Scene) {
-        if let Some(c) = scene.color_layout() {
+        self.prepare_color(device, scene.color_layout());
+    }
+
+    /// Prepare the pipeline for a colour layout (none: nothing to do).
+    pub fn prepare_color(&self, device: &wgpu::Device, color: Option<ColorLayout>) {
+        if let Some(c) = color {
             let mut map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
             map.entry(c).or_insert_with(|| {
                 let attrs = c.attribute();
@@ -374,16 +488,10 @@ impl Renderer {
         }
     }
 
-    /// Draw the uploaded nodes of `scene` whose bounds meet the view
-    /// frustum of `view_proj`; the caller has written the uniforms and
-    /// called [`Renderer::prepare_scene`]. Returns the nodes drawn.
-    pub fn draw_scene(
-        &self,
-        pass: &mut wgpu::RenderPass<'_>,
-        scene: &Scene,
-        view_proj: &Mat4,
-    ) -> usize {
-        let color = scene.color_layout();
+    /// Set the splat pipeline for `color` (prepared with
+    /// [`Renderer::prepare_color`], else uncoloured), group 0 and the index
+    /// buffer; returns whether slot 1 (colour) is to be bound.
+    fn begin_splats(&self, pass: &mut wgpu::RenderPass<'_>, color: Option<ColorLayout>) -> bool {
         let (pipeline, colored) = match color {
             Some(c) => {
                 let map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
@@ -401,6 +509,55 @@ impl Renderer {
             self.shared.index_buffer.slice(..),
             wgpu::IndexFormat::Uint16,
         );
+        colored
+    }
+
+    /// Draw the nodes the last [`Lod::select`] chose (preparing the
+    /// attribute pipeline the file needs); returns the nodes drawn.
+    pub fn draw_lod(
+        &self,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+        lod: &Lod,
+    ) -> usize {
+        let colored = match lod.attr_layout() {
+            Some(a) => {
+                let pipeline = {
+                    let mut map = self.splat_attrs.lock().unwrap_or_else(|e| e.into_inner());
+                    map.entry(a)
+                        .or_insert_with(|| {
+                            let attrs = a.attributes();
+                            Self::pipeline(
+                                device,
+                                &self.shared,
+                                self.format,
+                                self.samples,
+                                "vs_splat_attrs",
+                                &[Some(layout::SPLAT_LAYOUT), Some(a.buffer_layout(&attrs))],
+                            )
+                        })
+                        .clone()
+                };
+                self.begin_splats(pass, None);
+                pass.set_pipeline(&pipeline);
+                true
+            }
+            None => self.begin_splats(pass, None),
+        };
+        lod.draw(pass, colored)
+    }
+
+    /// Draw the uploaded nodes of `scene` whose bounds meet the view
+    /// frustum of `view_proj`; the caller has written the uniforms and
+    /// called [`Renderer::prepare_scene`]. Returns the nodes drawn.
+    pub fn draw_scene(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        scene: &Scene,
+        view_proj: &Mat4,
+    ) -> usize {
+        let color = scene.color_layout();
+        let colored = self.begin_splats(pass, color);
         let planes = frustum_planes(view_proj);
         let mut drawn = 0;
         for r in &scene.draw_list[..scene.nodes_loaded] {

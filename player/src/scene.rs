@@ -66,6 +66,66 @@ pub(crate) struct ColorSource {
     pub direct: bool,
 }
 
+/// How `file`'s `rgba8` colours reach the GPU, when it has them.
+pub(crate) fn color_source(file: &SplatFile<'_>) -> Option<ColorSource> {
+    file.attribute(attr::RGBA8)
+        .filter(|a| a.ty == AttrType::U8 && a.count == 4)
+        .map(|a| {
+            let layout = ColorLayout {
+                stride: file.attribute_stride() as u64,
+                offset: a.offset as u64,
+            };
+            if layout.is_direct() {
+                ColorSource {
+                    layout,
+                    file_offset: a.offset,
+                    direct: true,
+                }
+            } else {
+                ColorSource {
+                    layout: ColorLayout {
+                        stride: 4,
+                        offset: 0,
+                    },
+                    file_offset: a.offset,
+                    direct: false,
+                }
+            }
+        })
+}
+
+/// Queue a node's colours (`attrs`: its attribute records of `stride`
+/// bytes) into `buf` at `offset`, repacking when the layout is not direct and
+/// padding the tail to 4 bytes; returns the bytes queued.
+pub(crate) fn write_colors(
+    queue: &wgpu::Queue,
+    buf: &wgpu::Buffer,
+    offset: u64,
+    c: ColorSource,
+    attrs: &[u8],
+    stride: usize,
+    repacked: &mut Vec<u8>,
+) -> u64 {
+    let bytes: &[u8] = if c.direct {
+        attrs
+    } else {
+        repacked.clear();
+        for rec in attrs.chunks_exact(stride) {
+            repacked.extend_from_slice(&rec[c.file_offset..c.file_offset + 4]);
+        }
+        repacked
+    };
+    // write_buffer wants a multiple of 4 bytes.
+    let whole = bytes.len() / 4 * 4;
+    queue.write_buffer(buf, offset, &bytes[..whole]);
+    if whole < bytes.len() {
+        let mut tail = [0u8; 4];
+        tail[..bytes.len() - whole].copy_from_slice(&bytes[whole..]);
+        queue.write_buffer(buf, offset + whole as u64, &tail);
+    }
+    bytes.len() as u64
+}
+
 /// The cut's geometry on the GPU; [`Scene::upload`] fills it node by node
 /// and only uploaded nodes are drawn.
 pub struct Scene {
@@ -114,31 +174,7 @@ impl Scene {
             return Err(PlayerError::Empty(name.to_string()));
         }
         let cut = file.level_cut(level);
-        let color = file
-            .attribute(attr::RGBA8)
-            .filter(|a| a.ty == AttrType::U8 && a.count == 4)
-            .map(|a| {
-                let layout = ColorLayout {
-                    stride: file.attribute_stride() as u64,
-                    offset: a.offset as u64,
-                };
-                if layout.is_direct() {
-                    ColorSource {
-                        layout,
-                        file_offset: a.offset,
-                        direct: true,
-                    }
-                } else {
-                    ColorSource {
-                        layout: ColorLayout {
-                            stride: 4,
-                            offset: 0,
-                        },
-                        file_offset: a.offset,
-                        direct: false,
-                    }
-                }
-            });
+        let color = color_source(file);
         let color_stride = color.map_or(0, |c| c.layout.stride);
         let (bmin, bmax) = file.bounds();
         let total_splats: u64 = cut.iter().map(|&i| u64::from(nodes[i].splat_count)).sum();
@@ -307,25 +343,15 @@ impl Scene {
             queued += records.len() as u64;
             if let (Some(c), Some(buf)) = (self.color, &seg.colors) {
                 let attrs = file.node_attribute_bytes(r.node);
-                let bytes: &[u8] = if c.direct {
-                    attrs
-                } else {
-                    let stride = file.attribute_stride();
-                    repacked.clear();
-                    for rec in attrs.chunks_exact(stride) {
-                        repacked.extend_from_slice(&rec[c.file_offset..c.file_offset + 4]);
-                    }
-                    &repacked
-                };
-                // write_buffer wants a multiple of 4 bytes.
-                let whole = bytes.len() / 4 * 4;
-                queue.write_buffer(buf, r.color_offset, &bytes[..whole]);
-                if whole < bytes.len() {
-                    let mut tail = [0u8; 4];
-                    tail[..bytes.len() - whole].copy_from_slice(&bytes[whole..]);
-                    queue.write_buffer(buf, r.color_offset + whole as u64, &tail);
-                }
-                queued += bytes.len() as u64;
+                queued += write_colors(
+                    queue,
+                    buf,
+                    r.color_offset,
+                    c,
+                    attrs,
+                    file.attribute_stride(),
+                    &mut repacked,
+                );
             }
             self.loaded_splats += u64::from(r.splat_count);
             self.nodes_loaded += 1;

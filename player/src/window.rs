@@ -1,7 +1,8 @@
-//! Window mode (winit 0.30): orbit / zoom / pan, R reset, P screenshot,
-//! H half splats; the file streams in while frames are drawn.
+//! Window mode (winit 0.30): orbit / zoom / pan, R reset, T top view, P
+//! screenshot, H half splats; the file streams in while frames are drawn.
 
 use crate::headless::{open_file, parse_file, read_back};
+use crate::lod::{DEFAULT_UPLOAD_BYTES_PER_FRAME, Lod, LodOptions};
 use crate::render::{Globals, HEADLESS_FORMAT, Renderer, Shared, Targets, readback_texture};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
@@ -14,6 +15,10 @@ use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::keyboard::{KeyCode, PhysicalKey};
 use winit::window::{Window, WindowId};
+
+/// The keys, printed once at start.
+pub const KEYS_HELP: &str = "keys: drag orbit, right-drag or shift-drag pan, wheel zoom, \
+R reset view, T top view, C cycle colour, H half splats, P screenshot, Q/Esc quit";
 
 /// Upload time per frame while loading (the rest of the frame draws).
 pub const UPLOAD_TIME_PER_FRAME: Duration = Duration::from_millis(12);
@@ -31,8 +36,12 @@ pub struct WindowOptions {
     pub camera: Option<Camera>,
     /// Initial style (`H` toggles half splats).
     pub style: Style,
-    /// The level whose cut is drawn (0 is the finest).
-    pub level: u8,
+    /// Draw this level's cut whole (`None`: level of detail within budgets).
+    pub level: Option<u8>,
+    /// Budgets and threshold of the level of detail.
+    pub lod: LodOptions,
+    /// Colour mode (`None`: the file's default); level-of-detail mode only.
+    pub color: Option<crate::render::ColorMode>,
     /// Testing: after this many frames save a screenshot to the path and exit.
     pub screenshot_after_frames: Option<(u32, PathBuf)>,
 }
@@ -44,7 +53,9 @@ impl Default for WindowOptions {
             height: 768,
             camera: None,
             style: Style::default(),
-            level: 0,
+            level: None,
+            lod: LodOptions::default(),
+            color: None,
             screenshot_after_frames: None,
         }
     }
@@ -69,7 +80,7 @@ pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerErr
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         path: file.to_path_buf(),
-        mapped,
+        mapped: Arc::new(mapped),
         opts,
         state: None,
         error: None,
@@ -85,7 +96,7 @@ pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerErr
 
 struct App {
     path: PathBuf,
-    mapped: MappedFile,
+    mapped: Arc<MappedFile>,
     opts: WindowOptions,
     state: Option<State>,
     error: Option<PlayerError>,
@@ -99,7 +110,10 @@ struct State {
     shared: Arc<Shared>,
     renderer: Renderer,
     targets: Targets,
-    scene: Scene,
+    scene: Option<Scene>,
+    lod: Option<Lod>,
+    bounds: (glam::Vec3, glam::Vec3),
+    up_axis: octasplat_format::UpAxis,
     camera: Camera,
     home: Camera,
     style: Style,
@@ -170,19 +184,52 @@ impl App {
             samples,
         );
         let file = parse_file(&self.path, self.mapped.bytes())?;
-        let scene = Scene::new(
-            &gpu.device,
-            &shared,
-            &file,
-            &self.path.display().to_string(),
-            LoadLimits::of(&gpu.device),
-            self.opts.level,
-        )?;
+        let name = self.path.display().to_string();
+        let (scene, lod) = match self.opts.level {
+            Some(level) => {
+                let scene = Scene::new(
+                    &gpu.device,
+                    &shared,
+                    &file,
+                    &name,
+                    LoadLimits::of(&gpu.device),
+                    level,
+                )?;
+                (Some(scene), None)
+            }
+            None => {
+                let mut lod = Lod::from_file(
+                    &gpu,
+                    shared.clone(),
+                    &file,
+                    self.mapped.clone(),
+                    &name,
+                    self.opts.lod,
+                )?;
+                if let Some(c) = self.opts.color {
+                    lod.color_mode = c;
+                }
+                (None, Some(lod))
+            }
+        };
+        let (lo, hi) = file.bounds();
+        let bounds = (glam::Vec3::from(lo), glam::Vec3::from(hi));
+        let up_axis = file.up_axis();
         eprintln!("octaplay: {} on {}", self.path.display(), gpu.describe());
+        if let Some(l) = &lod {
+            eprintln!(
+                "octaplay: budget {} splats, {} MiB GPU memory, refine above {} px",
+                l.budget,
+                l.vram >> 20,
+                l.sse_px
+            );
+        }
+        eprintln!("{KEYS_HELP}");
         let aspect = config.width as f32 / config.height as f32;
-        let home = self.opts.camera.unwrap_or_else(|| {
-            Camera::fit_up(scene.bounds.0, scene.bounds.1, aspect, scene.up_axis)
-        });
+        let home = self
+            .opts
+            .camera
+            .unwrap_or_else(|| Camera::home(bounds.0, bounds.1, aspect, up_axis));
         Ok(State {
             window,
             surface,
@@ -192,6 +239,9 @@ impl App {
             renderer,
             targets,
             scene,
+            lod,
+            bounds,
+            up_axis,
             camera: home,
             home,
             style: self.opts.style,
@@ -216,7 +266,16 @@ impl App {
 
 impl State {
     fn globals(&self, aspect: f32) -> Globals {
-        Globals::new(&self.camera, aspect, self.scene.bounds, &self.style)
+        let g = Globals::new(&self.camera, aspect, self.bounds, &self.style);
+        match &self.lod {
+            Some(l) => g.with_color(
+                l.color_mode,
+                l.attr_layout().map_or(0, |a| a.mask),
+                l.up_vector(),
+                l.bounds,
+            ),
+            None => g,
+        }
     }
 
     fn resize(&mut self, w: u32, h: u32) {
@@ -236,16 +295,51 @@ impl State {
     }
 
     fn upload(&mut self, mapped: &MappedFile, path: &Path) -> Result<(), PlayerError> {
-        if self.scene.is_complete() {
+        if let Some(lod) = &mut self.lod {
+            let aspect = self.config.width as f32 / self.config.height as f32;
+            lod.select(&self.camera, aspect, self.config.height);
+            lod.pump(&self.gpu, DEFAULT_UPLOAD_BYTES_PER_FRAME, false)?;
+            return Ok(());
+        }
+        let Some(scene) = &mut self.scene else {
+            return Ok(());
+        };
+        if scene.is_complete() {
             return Ok(());
         }
         let file = parse_file(path, mapped.bytes())?;
         let start = Instant::now();
-        while !self.scene.is_complete() && start.elapsed() < UPLOAD_TIME_PER_FRAME {
-            self.scene
-                .upload(&self.gpu.queue, &file, UPLOAD_SLICE_BYTES);
+        while !scene.is_complete() && start.elapsed() < UPLOAD_TIME_PER_FRAME {
+            scene.upload(&self.gpu.queue, &file, UPLOAD_SLICE_BYTES);
         }
         Ok(())
+    }
+
+    /// Whether the image is complete: the level cut uploaded, or streaming converged.
+    fn complete(&self) -> bool {
+        self.lod.as_ref().is_some_and(Lod::converged)
+            || self.scene.as_ref().is_some_and(Scene::is_complete)
+    }
+
+    fn draw_content(&self, renderer: &Renderer, pass: &mut wgpu::RenderPass<'_>, vp: &glam::Mat4) {
+        if let Some(lod) = &self.lod {
+            renderer.draw_lod(&self.gpu.device, pass, lod);
+        }
+        if let Some(scene) = &self.scene {
+            renderer.prepare_scene(&self.gpu.device, scene);
+            renderer.draw_scene(pass, scene, vp);
+        }
+    }
+
+    fn title_counts(&self) -> (u64, u64, bool) {
+        if let Some(l) = &self.lod {
+            let s = l.stats();
+            (s.drawn_splats, l.budget, l.warning.is_some())
+        } else if let Some(s) = &self.scene {
+            (s.loaded_splats, s.total_splats, s.warning.is_some())
+        } else {
+            (0, 0, false)
+        }
     }
 
     fn draw(&mut self) -> Result<(), PlayerError> {
@@ -273,8 +367,7 @@ impl State {
                 .targets
                 .begin_pass(&mut encoder, &view, self.style.background);
             let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
-            self.renderer.prepare_scene(&self.gpu.device, &self.scene);
-            self.renderer.draw_scene(&mut pass, &self.scene, &vp);
+            self.draw_content(&self.renderer, &mut pass, &vp);
         }
         self.gpu.queue.submit([encoder.finish()]);
         self.window.pre_present_notify();
@@ -287,17 +380,18 @@ impl State {
             self.fps = f64::from(self.fps_frames) / dt.max(1e-9);
             self.fps_frames = 0;
             self.fps_start = Instant::now();
+            let (shown, of, warned) = self.title_counts();
             self.window.set_title(&format!(
                 "octaplay — {:.0} fps — {} / {} splats{}{}",
                 self.fps,
-                self.scene.loaded_splats,
-                self.scene.total_splats,
+                shown,
+                of,
                 if self.style.half_splats {
                     " — half"
                 } else {
                     ""
                 },
-                if self.scene.warning.is_some() {
+                if warned {
                     " — too large for GPU memory, see terminal"
                 } else {
                     ""
@@ -328,8 +422,7 @@ impl State {
         {
             let mut pass = targets.begin_pass(&mut encoder, &view, self.style.background);
             let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
-            renderer.prepare_scene(&self.gpu.device, &self.scene);
-            renderer.draw_scene(&mut pass, &self.scene, &vp);
+            self.draw_content(&renderer, &mut pass, &vp);
         }
         let image = read_back(&self.gpu, encoder, &texture, w, h)?;
         image.save_png(out)?;
@@ -340,6 +433,16 @@ impl State {
     fn key(&mut self, code: KeyCode) -> Result<(), PlayerError> {
         match code {
             KeyCode::KeyR => self.camera = self.home,
+            KeyCode::KeyT => {
+                let aspect = self.config.width as f32 / self.config.height.max(1) as f32;
+                self.camera = Camera::top(self.bounds.0, self.bounds.1, aspect, self.up_axis);
+            }
+            KeyCode::KeyC => {
+                if let Some(l) = &mut self.lod {
+                    l.color_mode = l.color_mode.next();
+                    eprintln!("octaplay: colour {}", l.color_mode.name());
+                }
+            }
             KeyCode::KeyH => self.style.half_splats = !self.style.half_splats,
             KeyCode::KeyP => self.screenshot_requested = true,
             _ => {}
@@ -426,9 +529,11 @@ impl ApplicationHandler for App {
             }
             WindowEvent::RedrawRequested => {
                 let r = st.upload(&self.mapped, &self.path).and_then(|()| st.draw());
-                if r.is_ok() && st.scene.is_complete() && !st.warned {
+                if r.is_ok() && st.complete() && !st.warned {
                     st.warned = true;
-                    if let Some(w) = &st.scene.warning {
+                    let w = st.scene.as_ref().and_then(|s| s.warning.as_ref());
+                    let w = w.or(st.lod.as_ref().and_then(|l| l.warning.as_ref()));
+                    if let Some(w) = w {
                         eprintln!("warning: {w}");
                     }
                 }
@@ -443,7 +548,7 @@ impl ApplicationHandler for App {
                     }
                     if let Some((n, out)) = &self.opts.screenshot_after_frames
                         && st.frames >= *n
-                        && st.scene.is_complete()
+                        && st.complete()
                     {
                         st.screenshot(out)?;
                         event_loop.exit();

@@ -1,0 +1,839 @@
+//! Level of detail within budgets: each frame [`Lod::select`] chooses the
+//! nodes to draw by their projected geometric error, under a splat budget and
+//! a GPU memory budget, culling nodes outside the frustum; a loader thread
+//! reads the wanted nodes' bytes from the mapped file (off the render thread,
+//! by priority) and [`Lod::pump`] uploads them where the queue is, evicting
+//! the least recently used nodes that are not drawn.
+//!
+//! Refinement is by replacement: a node's visible children replace it only
+//! once all of them are resident, so streaming never opens holes; the
+//! resident nodes always form a tree hanging from the root (a node is
+//! evicted only when none of its children is resident).
+
+use crate::PlayerError;
+use crate::layout::{ATTR_CLASSIFICATION, ATTR_INTENSITY, ATTR_RGBA, AttrLayout};
+use crate::render::{
+    ColorMode, NODE_UNIFORM_BYTES, NodeUniforms, Shared, aabb_in_frustum, frustum_planes,
+};
+use crate::{Camera, Gpu};
+use glam::Vec3;
+use octasplat_format::{
+    AttrType, NodeRecord, RECORD_BYTES, SplatFile, UpAxis, attr, mmap::MappedFile,
+};
+use std::collections::{BinaryHeap, VecDeque};
+use std::sync::Arc;
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// Default screen-space error threshold in pixels: a node is refined while its
+/// geometric error projects to more than this.
+pub const DEFAULT_SSE_PX: f32 = 1.5;
+/// Default bytes uploaded per window frame while streaming.
+pub const DEFAULT_UPLOAD_BYTES_PER_FRAME: u64 = 32 << 20;
+/// Default number of node reads queued on the loader thread at once.
+pub const DEFAULT_MAX_IN_FLIGHT: usize = 16;
+
+/// The kind of adapter, which sets the default budgets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdapterClass {
+    /// A CPU rasterizer (lavapipe, llvmpipe, WARP).
+    Cpu,
+    /// An integrated GPU.
+    Integrated,
+    /// A discrete GPU.
+    Discrete,
+    /// Virtual or unknown.
+    Other,
+}
+
+impl AdapterClass {
+    /// The class of an adapter.
+    pub fn of(info: &wgpu::AdapterInfo) -> Self {
+        match info.device_type {
+            wgpu::DeviceType::Cpu => Self::Cpu,
+            wgpu::DeviceType::IntegratedGpu => Self::Integrated,
+            wgpu::DeviceType::DiscreteGpu => Self::Discrete,
+            _ => Self::Other,
+        }
+    }
+
+    /// Default splat budget: CPU 1 M, integrated 4 M, discrete 16 M, other 1 M.
+    pub fn default_budget(self) -> u64 {
+        match self {
+            Self::Cpu | Self::Other => 1_000_000,
+            Self::Integrated => 4_000_000,
+            Self::Discrete => 16_000_000,
+        }
+    }
+}
+
+/// Default GPU memory budget for a splat budget: three times the bytes of
+/// `budget` splats (the drawn nodes, their resident ancestors, about 1/3
+/// more, and room for the LRU cache), at least 64 MiB, at most half of
+/// `max_buffer_size` × 16.
+pub fn default_vram(budget: u64, bytes_per_splat: u64, max_buffer_size: u64) -> u64 {
+    (budget.saturating_mul(bytes_per_splat).saturating_mul(3))
+        .max(64 << 20)
+        .min(max_buffer_size.saturating_mul(8))
+}
+
+/// Options of a [`Lod`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LodOptions {
+    /// Most splats drawn per frame (`None`: [`AdapterClass::default_budget`]).
+    /// The root is drawn even when it alone exceeds the budget.
+    pub budget: Option<u64>,
+    /// GPU memory for resident nodes, bytes (`None`: [`default_vram`]).
+    pub vram: Option<u64>,
+    /// Screen-space error threshold, pixels.
+    pub sse_px: f32,
+    /// Node reads queued on the loader thread at once.
+    pub max_in_flight: usize,
+    /// Testing: the loader thread sleeps this long per node (a slow disk).
+    pub loader_delay: Duration,
+}
+
+impl Default for LodOptions {
+    fn default() -> Self {
+        Self {
+            budget: None,
+            vram: None,
+            sse_px: DEFAULT_SSE_PX,
+            max_in_flight: DEFAULT_MAX_IN_FLIGHT,
+            loader_delay: Duration::ZERO,
+        }
+    }
+}
+
+/// What the last [`Lod::select`] and the uploads so far did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LodStats {
+    /// Nodes drawn.
+    pub drawn_nodes: usize,
+    /// Splats drawn.
+    pub drawn_splats: u64,
+    /// Nodes skipped because they lie outside the frustum (children of
+    /// refined nodes, or the root).
+    pub culled_nodes: usize,
+    /// Nodes the selection wants that are not resident yet.
+    pub wanted_missing: usize,
+    /// Resident nodes.
+    pub resident_nodes: usize,
+    /// Bytes of the resident nodes' GPU buffers.
+    pub resident_bytes: u64,
+    /// Bytes of the nodes the selection wants (drawn, ancestors, loading).
+    pub working_set_bytes: u64,
+    /// Node reads queued on the loader thread or waiting for upload.
+    pub in_flight: usize,
+    /// Bytes uploaded since the start.
+    pub uploaded_bytes: u64,
+    /// Nodes uploaded since the start.
+    pub uploaded_nodes: u64,
+    /// Nodes evicted since the start.
+    pub evicted_nodes: u64,
+}
+
+struct GpuNode {
+    records: wgpu::Buffer,
+    colors: Option<wgpu::Buffer>,
+    bind_group: wgpu::BindGroup,
+    bytes: u64,
+    last_used: u64,
+    resident_children: u32,
+}
+
+/// A file streamed within budgets; see the module docs.
+pub struct Lod {
+    mapped: Arc<MappedFile>,
+    nodes: Vec<NodeRecord>,
+    parent: Vec<u32>,
+    stride: usize,
+    attrs: Option<AttrSource>,
+    shared: Arc<Shared>,
+    /// How splats are coloured (the C key cycles; default [`default_color_mode`]).
+    pub color_mode: ColorMode,
+    /// Splat budget in force.
+    pub budget: u64,
+    /// GPU memory budget in force, bytes.
+    pub vram: u64,
+    /// Screen-space error threshold in force, pixels.
+    pub sse_px: f32,
+    max_in_flight: usize,
+    gpu_nodes: Vec<Option<GpuNode>>,
+    requested: Vec<bool>,
+    wanted_frame: Vec<u64>,
+    resident_list: Vec<u32>,
+    frame: u64,
+    draw: Vec<u32>,
+    requests: Vec<(f32, f32, u32)>,
+    to_loader: Option<mpsc::Sender<u32>>,
+    from_loader: mpsc::Receiver<u32>,
+    loader: Option<std::thread::JoinHandle<()>>,
+    loading: usize,
+    ready: VecDeque<u32>,
+    stats: LodStats,
+    repacked: Vec<u8>,
+    /// Bounds of all nodes (local frame).
+    pub bounds: (Vec3, Vec3),
+    /// The file's up axis.
+    pub up_axis: UpAxis,
+    /// World = origin + local.
+    pub origin: [f64; 3],
+    /// Set when the device refused memory and the budget was lowered.
+    pub warning: Option<String>,
+}
+
+const NO_PARENT: u32 = u32::MAX;
+
+/// How a file's attributes reach the GPU.
+#[derive(Clone, Copy, Debug)]
+struct AttrSource {
+    /// The layout of the buffer on the GPU.
+    gpu: AttrLayout,
+    /// The attributes' offsets in the file's records (stride = the file's).
+    file: AttrLayout,
+    /// Upload the file's bytes unchanged (else repack to [`AttrLayout::REPACKED`]).
+    direct: bool,
+}
+
+fn attr_source(file: &SplatFile<'_>) -> Option<AttrSource> {
+    let find = |name: &str, ty: AttrType, count: u8| {
+        file.attribute(name)
+            .filter(|a| a.ty == ty && a.count == count)
+            .map(|a| a.offset as u64)
+    };
+    let rgba = find(attr::RGBA8, AttrType::U8, 4);
+    let intensity = find(attr::INTENSITY, AttrType::U16, 1);
+    let class = find(attr::CLASSIFICATION, AttrType::U8, 1);
+    let mask = rgba.map_or(0, |_| ATTR_RGBA)
+        | intensity.map_or(0, |_| ATTR_INTENSITY)
+        | class.map_or(0, |_| ATTR_CLASSIFICATION);
+    if mask == 0 {
+        return None;
+    }
+    let file_layout = AttrLayout {
+        stride: file.attribute_stride() as u64,
+        rgba: rgba.unwrap_or(0),
+        intensity: intensity.unwrap_or(0),
+        classification: class.unwrap_or(0),
+        mask,
+    };
+    let direct = file_layout.is_direct();
+    Some(AttrSource {
+        gpu: if direct {
+            file_layout
+        } else {
+            AttrLayout {
+                mask,
+                ..AttrLayout::REPACKED
+            }
+        },
+        file: file_layout,
+        direct,
+    })
+}
+
+/// The default colour: `rgb` when the file has `rgba8`; else `elevation` for
+/// georeferenced lidar (z-up, and an origin more than 10 km from zero or a
+/// `crs` in the metadata); else `none` (lit grey).
+pub fn default_color_mode(file: &SplatFile<'_>) -> ColorMode {
+    if file.attribute(attr::RGBA8).is_some() {
+        return ColorMode::Rgb;
+    }
+    let o = file.origin();
+    let far = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt() > 1e4;
+    let crs = file.metadata().contains("\"crs\"");
+    if file.up_axis() == UpAxis::PosZ && (far || crs) {
+        ColorMode::Elevation
+    } else {
+        ColorMode::None
+    }
+}
+
+fn touch_pages(bytes: &[u8]) -> u8 {
+    let mut acc = 0u8;
+    for b in bytes.iter().step_by(4096) {
+        acc ^= *b;
+    }
+    acc ^ bytes.last().copied().unwrap_or(0)
+}
+
+/// Distance from `p` to the box (0 inside).
+fn box_distance(p: Vec3, lo: Vec3, hi: Vec3) -> f32 {
+    (lo - p).max(p - hi).max(Vec3::ZERO).length()
+}
+
+/// Heap key: screen-space error (total order), then the lower node index first.
+struct Key(f32, u32);
+impl PartialEq for Key {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Key {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0).then(o.1.cmp(&self.1))
+    }
+}
+
+impl Lod {
+    /// Stream the file mapped in `mapped` (parsed and validated here, once)
+    /// on `gpu`. `name` names the file in messages.
+    pub fn new(
+        gpu: &Gpu,
+        shared: Arc<Shared>,
+        mapped: Arc<MappedFile>,
+        name: &str,
+        opts: LodOptions,
+    ) -> Result<Self, PlayerError> {
+        let file = SplatFile::parse(mapped.bytes()).map_err(|source| PlayerError::File {
+            path: mapped.path().to_path_buf(),
+            source,
+        })?;
+        if file.nodes().is_empty() || file.splat_count() == 0 {
+            return Err(PlayerError::Empty(name.to_string()));
+        }
+        Self::from_file(gpu, shared, &file, mapped.clone(), name, opts)
+    }
+
+    /// Like [`Lod::new`] for a file already parsed from `mapped.bytes()`.
+    pub fn from_file(
+        gpu: &Gpu,
+        shared: Arc<Shared>,
+        file: &SplatFile<'_>,
+        mapped: Arc<MappedFile>,
+        name: &str,
+        opts: LodOptions,
+    ) -> Result<Self, PlayerError> {
+        let nodes = file.nodes().to_vec();
+        if nodes.is_empty() {
+            return Err(PlayerError::Empty(name.to_string()));
+        }
+        let limits = gpu.device.limits();
+        let attrs = attr_source(file);
+        let stride = file.attribute_stride();
+        let bytes_per_splat = RECORD_BYTES as u64 + attrs.map_or(0, |a| a.gpu.stride);
+        for (i, n) in nodes.iter().enumerate() {
+            let b = u64::from(n.splat_count) * RECORD_BYTES as u64;
+            if b > limits.max_buffer_size {
+                return Err(PlayerError::NodeTooLarge {
+                    file: name.to_string(),
+                    node: i,
+                    bytes: b,
+                    limit: limits.max_buffer_size,
+                });
+            }
+        }
+        let class = AdapterClass::of(&gpu.adapter.get_info());
+        let budget = opts.budget.unwrap_or(class.default_budget()).max(1);
+        let vram = opts
+            .vram
+            .unwrap_or_else(|| default_vram(budget, bytes_per_splat, limits.max_buffer_size));
+        let parent = file
+            .parents()
+            .into_iter()
+            .map(|p| p.unwrap_or(NO_PARENT))
+            .collect();
+        let blocks: Vec<(usize, usize)> = (0..nodes.len())
+            .map(|i| {
+                let b = file.node_block(i);
+                let start = b.as_ptr() as usize - mapped.bytes().as_ptr() as usize;
+                (start, b.len())
+            })
+            .collect();
+        let (req_tx, req_rx) = mpsc::channel::<u32>();
+        let (done_tx, done_rx) = mpsc::channel::<u32>();
+        let m = mapped.clone();
+        let delay = opts.loader_delay;
+        let loader = std::thread::Builder::new()
+            .name("octaplay-loader".into())
+            .spawn(move || {
+                for i in req_rx {
+                    let (start, len) = blocks[i as usize];
+                    // Fault the node's pages in here, not on the render thread.
+                    std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
+                    if !delay.is_zero() {
+                        std::thread::sleep(delay);
+                    }
+                    if done_tx.send(i).is_err() {
+                        break;
+                    }
+                }
+            })
+            .map_err(|e| PlayerError::Device(format!("cannot start the loader thread: {e}")))?;
+        let (bmin, bmax) = file.bounds();
+        let n = nodes.len();
+        Ok(Self {
+            mapped,
+            nodes,
+            parent,
+            stride,
+            attrs,
+            shared,
+            color_mode: default_color_mode(file),
+            budget,
+            vram,
+            sse_px: opts.sse_px,
+            max_in_flight: opts.max_in_flight.max(1),
+            gpu_nodes: (0..n).map(|_| None).collect(),
+            requested: vec![false; n],
+            wanted_frame: vec![0; n],
+            resident_list: Vec::new(),
+            frame: 0,
+            draw: Vec::new(),
+            requests: Vec::new(),
+            to_loader: Some(req_tx),
+            from_loader: done_rx,
+            loader: Some(loader),
+            loading: 0,
+            ready: VecDeque::new(),
+            stats: LodStats::default(),
+            repacked: Vec::new(),
+            bounds: (Vec3::from(bmin), Vec3::from(bmax)),
+            up_axis: file.up_axis(),
+            origin: file.origin(),
+            warning: None,
+        })
+    }
+
+    /// Statistics of the last selection and uploads.
+    pub fn stats(&self) -> LodStats {
+        let mut s = self.stats;
+        s.resident_nodes = self.resident_list.len();
+        s.in_flight = self.loading + self.ready.len();
+        s
+    }
+
+    /// The nodes the last [`Lod::select`] chose to draw.
+    pub fn draw_list(&self) -> &[u32] {
+        &self.draw
+    }
+
+    /// The file's node table.
+    pub fn nodes(&self) -> &[NodeRecord] {
+        &self.nodes
+    }
+
+    /// Whether node `i` is on the GPU.
+    pub fn is_resident(&self, i: usize) -> bool {
+        self.gpu_nodes.get(i).is_some_and(Option::is_some)
+    }
+
+    /// The attribute buffer layout on the GPU, when the file has any of
+    /// `rgba8`, `intensity`, `classification`.
+    pub fn attr_layout(&self) -> Option<AttrLayout> {
+        self.attrs.map(|a| a.gpu)
+    }
+
+    /// The unit up vector for elevation (the file's up axis, +Y when unknown).
+    pub fn up_vector(&self) -> Vec3 {
+        self.up_axis.vector().map_or(Vec3::Y, Vec3::from)
+    }
+
+    /// Whether everything the last selection wanted is resident and nothing
+    /// is loading: the image will not change until the camera moves.
+    pub fn converged(&self) -> bool {
+        self.stats.wanted_missing == 0 && self.loading == 0 && self.ready.is_empty()
+    }
+
+    fn node_bytes(&self, i: usize) -> (u64, u64) {
+        let n = u64::from(self.nodes[i].splat_count);
+        let c = self
+            .attrs
+            .map_or(0, |a| (n * a.gpu.stride).next_multiple_of(4));
+        (n * RECORD_BYTES as u64, c)
+    }
+
+    fn bytes(&self, i: usize) -> u64 {
+        let (r, c) = self.node_bytes(i);
+        r + c + NODE_UNIFORM_BYTES
+    }
+
+    fn in_frustum(&self, planes: &[glam::Vec4; 6], i: usize) -> bool {
+        let n = &self.nodes[i];
+        aabb_in_frustum(planes, n.bounds_min.into(), n.bounds_max.into())
+    }
+
+    fn touch(&mut self, i: usize) {
+        let f = self.frame;
+        if let Some(g) = &mut self.gpu_nodes[i] {
+            g.last_used = f;
+        }
+    }
+
+    fn want(&mut self, i: usize, sse: f32, dist: f32) {
+        self.stats.wanted_missing += 1;
+        self.wanted_frame[i] = self.frame;
+        if !self.requested[i] {
+            self.requests.push((sse, dist, i as u32));
+        }
+    }
+
+    /// Choose the nodes to draw from `camera` for a viewport `height_px`
+    /// pixels high at `aspect` (width / height), and queue reads of the
+    /// wanted nodes that are not resident, highest screen-space error
+    /// (then nearest) first.
+    pub fn select(&mut self, camera: &Camera, aspect: f32, height_px: u32) {
+        self.frame += 1;
+        self.draw.clear();
+        self.requests.clear();
+        let (uploaded_bytes, uploaded_nodes, evicted_nodes) = (
+            self.stats.uploaded_bytes,
+            self.stats.uploaded_nodes,
+            self.stats.evicted_nodes,
+        );
+        self.stats = LodStats {
+            uploaded_bytes,
+            uploaded_nodes,
+            evicted_nodes,
+            ..Default::default()
+        };
+        let vp = camera.view_proj(aspect, self.bounds.0, self.bounds.1);
+        let planes = frustum_planes(&vp);
+        let k = height_px as f32 / (2.0 * (camera.fov_y_deg.to_radians() * 0.5).tan());
+        let eye = camera.eye;
+        let sse_of = |n: &NodeRecord| {
+            let d = box_distance(eye, n.bounds_min.into(), n.bounds_max.into());
+            let s = if d <= 0.0 {
+                f32::INFINITY
+            } else {
+                n.geometric_error * k / d
+            };
+            (s, d)
+        };
+        let root_dist = sse_of(&self.nodes[0]);
+        if !self.in_frustum(&planes, 0) {
+            self.stats.culled_nodes = 1;
+        } else if !self.is_resident(0) {
+            self.want(0, root_dist.0, root_dist.1);
+        } else {
+            self.touch(0);
+            let mut splats = u64::from(self.nodes[0].splat_count);
+            let mut working = self.bytes(0);
+            let mut heap = BinaryHeap::new();
+            if self.nodes[0].child_count > 0 {
+                heap.push(Key(root_dist.0, 0));
+            } else {
+                self.draw.push(0);
+            }
+            let mut visible = Vec::new();
+            while let Some(Key(sse, i)) = heap.pop() {
+                let i = i as usize;
+                let n = self.nodes[i];
+                if sse <= self.sse_px {
+                    self.draw.push(i as u32);
+                    continue;
+                }
+                visible.clear();
+                for c in n.children() {
+                    if self.in_frustum(&planes, c) {
+                        visible.push(c);
+                    }
+                }
+                let kid_splats: u64 = visible
+                    .iter()
+                    .map(|&c| u64::from(self.nodes[c].splat_count))
+                    .sum();
+                let kid_bytes: u64 = visible.iter().map(|&c| self.bytes(c)).sum();
+                let own = u64::from(n.splat_count);
+                let all_resident = visible.iter().all(|&c| self.is_resident(c));
+                // While the children load the parent is drawn: reserve the larger.
+                let cost = if all_resident {
+                    kid_splats
+                } else {
+                    kid_splats.max(own)
+                };
+                if splats - own + cost > self.budget || working + kid_bytes > self.vram {
+                    self.draw.push(i as u32);
+                    continue;
+                }
+                splats = splats - own + cost;
+                working += kid_bytes;
+                self.stats.culled_nodes += n.child_count as usize - visible.len();
+                for &c in &visible {
+                    if self.is_resident(c) {
+                        self.touch(c);
+                    } else {
+                        let (s, d) = sse_of(&self.nodes[c]);
+                        self.want(c, s.max(sse), d);
+                    }
+                }
+                if all_resident {
+                    for &c in &visible {
+                        if self.nodes[c].child_count > 0 {
+                            heap.push(Key(sse_of(&self.nodes[c]).0, c as u32));
+                        } else {
+                            self.draw.push(c as u32);
+                        }
+                    }
+                } else {
+                    self.draw.push(i as u32);
+                }
+            }
+            self.stats.working_set_bytes = working;
+        }
+        self.stats.drawn_nodes = self.draw.len();
+        self.stats.drawn_splats = self
+            .draw
+            .iter()
+            .map(|&i| u64::from(self.nodes[i as usize].splat_count))
+            .sum();
+        // Queue reads: highest error first, then nearest.
+        self.requests
+            .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+        let free = self
+            .max_in_flight
+            .saturating_sub(self.loading + self.ready.len());
+        let reqs: Vec<u32> = self.requests.iter().take(free).map(|r| r.2).collect();
+        for i in reqs {
+            if let Some(tx) = &self.to_loader
+                && tx.send(i).is_ok()
+            {
+                self.requested[i as usize] = true;
+                self.loading += 1;
+            }
+        }
+        self.stats.resident_bytes = self.resident_bytes();
+    }
+
+    fn resident_bytes(&self) -> u64 {
+        self.resident_list
+            .iter()
+            .filter_map(|&i| self.gpu_nodes[i as usize].as_ref())
+            .map(|g| g.bytes)
+            .sum()
+    }
+
+    /// Evict least recently used resident nodes that this frame neither
+    /// draws nor wants and that have no resident children, until `extra`
+    /// more bytes fit in the budget (or nothing more can go).
+    fn make_room(&mut self, extra: u64, resident: &mut u64) {
+        while *resident + extra > self.vram {
+            let victim = self
+                .resident_list
+                .iter()
+                .enumerate()
+                .filter(|&(_, &i)| i != 0)
+                .filter_map(|(k, &i)| {
+                    let g = self.gpu_nodes[i as usize].as_ref()?;
+                    (g.resident_children == 0 && g.last_used < self.frame).then_some((
+                        g.last_used,
+                        std::cmp::Reverse(i),
+                        k,
+                    ))
+                })
+                .min();
+            let Some((_, std::cmp::Reverse(i), k)) = victim else {
+                return;
+            };
+            self.resident_list.swap_remove(k);
+            if let Some(g) = self.gpu_nodes[i as usize].take() {
+                *resident -= g.bytes;
+            }
+            let p = self.parent[i as usize];
+            if p != NO_PARENT
+                && let Some(pg) = &mut self.gpu_nodes[p as usize]
+            {
+                pg.resident_children -= 1;
+            }
+            self.stats.evicted_nodes += 1;
+        }
+    }
+
+    /// Take the nodes the loader has read and upload them, at most about
+    /// `upload_bytes` this call (at least one node). With `wait`, block until
+    /// at least one read is done when some are pending. The caller submits.
+    pub fn pump(&mut self, gpu: &Gpu, upload_bytes: u64, wait: bool) -> Result<u64, PlayerError> {
+        loop {
+            let got = if wait && self.ready.is_empty() && self.loading > 0 {
+                self.from_loader
+                    .recv_timeout(Duration::from_secs(30))
+                    .map_err(|e| PlayerError::Gpu(format!("the loader thread stopped: {e}")))
+                    .map(Some)?
+            } else {
+                self.from_loader.try_recv().ok()
+            };
+            match got {
+                Some(i) => {
+                    self.loading -= 1;
+                    self.ready.push_back(i);
+                }
+                None => break,
+            }
+        }
+        let mut uploaded = 0u64;
+        let mut resident = self.resident_bytes();
+        while uploaded < upload_bytes.max(1) {
+            let Some(i) = self.ready.pop_front() else {
+                break;
+            };
+            let i = i as usize;
+            self.requested[i] = false;
+            let p = self.parent[i];
+            if self.is_resident(i) || (p != NO_PARENT && !self.is_resident(p as usize)) {
+                continue;
+            }
+            let bytes = self.bytes(i);
+            self.make_room(bytes, &mut resident);
+            if resident + bytes > self.vram && i != 0 && self.wanted_frame[i] < self.frame {
+                // Stale (not wanted now) and no room: drop it.
+                continue;
+            }
+            let g = self.upload_node(gpu, i)?;
+            resident += g.bytes;
+            uploaded += g.bytes;
+            self.gpu_nodes[i] = Some(g);
+            self.resident_list.push(i as u32);
+            if p != NO_PARENT
+                && let Some(pg) = &mut self.gpu_nodes[p as usize]
+            {
+                pg.resident_children += 1;
+            }
+            self.stats.uploaded_bytes += bytes;
+            self.stats.uploaded_nodes += 1;
+        }
+        self.stats.resident_bytes = resident;
+        Ok(uploaded)
+    }
+
+    fn upload_node(&mut self, gpu: &Gpu, i: usize) -> Result<GpuNode, PlayerError> {
+        let device = &gpu.device;
+        let (r, c) = self.node_bytes(i);
+        let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let records = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("node records"),
+            size: r.max(4),
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let colors = self.attrs.map(|_| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("node colours"),
+                size: c.max(4),
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        });
+        use wgpu::util::DeviceExt;
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("node uniforms"),
+            contents: bytemuck::bytes_of(&NodeUniforms::of(&self.nodes[i])),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(PlayerError::Gpu(format!(
+                "the device ran out of memory with {} MiB resident (use a smaller --vram): {e}",
+                self.resident_bytes() >> 20
+            )));
+        }
+        let bind_group = self.shared.node_bind_group(device, &uniforms);
+        let n = &self.nodes[i];
+        let start = n.data_offset as usize;
+        let count = n.splat_count as usize;
+        let bytes = self.mapped.bytes();
+        let rec = &bytes[start..start + count * RECORD_BYTES];
+        gpu.queue.write_buffer(&records, 0, rec);
+        if let (Some(a), Some(buf)) = (self.attrs, &colors) {
+            let a0 = start + count * RECORD_BYTES;
+            let src = &bytes[a0..a0 + count * self.stride];
+            let data: &[u8] = if a.direct {
+                src
+            } else {
+                let f = a.file;
+                self.repacked.clear();
+                self.repacked.resize(count * 8, 0);
+                for (rec, out) in src
+                    .chunks_exact(self.stride)
+                    .zip(self.repacked.chunks_exact_mut(8))
+                {
+                    if f.mask & ATTR_RGBA != 0 {
+                        let o = f.rgba as usize;
+                        out[0..4].copy_from_slice(&rec[o..o + 4]);
+                    }
+                    if f.mask & ATTR_INTENSITY != 0 {
+                        let o = f.intensity as usize;
+                        out[4..6].copy_from_slice(&rec[o..o + 2]);
+                    }
+                    if f.mask & ATTR_CLASSIFICATION != 0 {
+                        out[6] = rec[f.classification as usize];
+                    }
+                }
+                &self.repacked
+            };
+            // write_buffer wants a multiple of 4 bytes.
+            let whole = data.len() / 4 * 4;
+            gpu.queue.write_buffer(buf, 0, &data[..whole]);
+            if whole < data.len() {
+                let mut tail = [0u8; 4];
+                tail[..data.len() - whole].copy_from_slice(&data[whole..]);
+                gpu.queue.write_buffer(buf, whole as u64, &tail);
+            }
+        }
+        Ok(GpuNode {
+            records,
+            colors,
+            bind_group,
+            bytes: r + c + NODE_UNIFORM_BYTES,
+            last_used: self.wanted_frame[i],
+            resident_children: 0,
+        })
+    }
+
+    /// Select, then load until converged ([`Lod::converged`]), waiting for
+    /// the loader: what a deterministic still image needs.
+    pub fn converge(
+        &mut self,
+        gpu: &Gpu,
+        camera: &Camera,
+        aspect: f32,
+        height_px: u32,
+    ) -> Result<(), PlayerError> {
+        for _ in 0..1_000_000 {
+            self.select(camera, aspect, height_px);
+            if self.converged() {
+                return Ok(());
+            }
+            self.pump(gpu, u64::MAX, true)?;
+            gpu.queue.submit([]);
+        }
+        Err(PlayerError::Gpu("level of detail did not converge".into()))
+    }
+
+    /// Draw the nodes of the last selection; the caller has set the pipeline,
+    /// group 0 and the index buffer; `colored` binds slot 1.
+    pub(crate) fn draw(&self, pass: &mut wgpu::RenderPass<'_>, colored: bool) -> usize {
+        let mut drawn = 0;
+        for &i in &self.draw {
+            let Some(g) = &self.gpu_nodes[i as usize] else {
+                continue;
+            };
+            pass.set_vertex_buffer(0, g.records.slice(..));
+            if colored && let Some(c) = &g.colors {
+                pass.set_vertex_buffer(1, c.slice(..));
+            }
+            pass.set_bind_group(1, &g.bind_group, &[0]);
+            pass.draw_indexed(
+                0..octasplat_format::SPLAT_INDICES.len() as u32,
+                0,
+                0..self.nodes[i as usize].splat_count,
+            );
+            drawn += 1;
+        }
+        drawn
+    }
+}
+
+impl Drop for Lod {
+    fn drop(&mut self) {
+        self.to_loader = None;
+        if let Some(t) = self.loader.take() {
+            let _ = t.join();
+        }
+    }
+}
