@@ -102,6 +102,7 @@ fn shader_view(f: wgpu::VertexFormat) -> (naga::ScalarKind, u32) {
         V::Uint32x4 => (Uint, 4),
         V::Float32x3 => (Float, 3),
         V::Unorm8x4 => (Float, 4),
+        V::Uint16 | V::Uint8 => (Uint, 1),
         other => panic!("add {other:?} to the test"),
     }
 }
@@ -163,6 +164,22 @@ fn wgsl_vertex_inputs_match_the_rust_layouts() {
         inputs(&module, "vs_splat_color"),
         layout_inputs(&[SPLAT_LAYOUT, c.buffer_layout(&attrs)])
     );
+    for a in [
+        octasplat_player::layout::AttrLayout::REPACKED,
+        octasplat_player::layout::AttrLayout {
+            stride: 12,
+            rgba: 4,
+            intensity: 2,
+            classification: 9,
+            mask: 7,
+        },
+    ] {
+        let attrs = a.attributes();
+        assert_eq!(
+            inputs(&module, "vs_splat_attrs"),
+            layout_inputs(&[SPLAT_LAYOUT, a.buffer_layout(&attrs)])
+        );
+    }
     // No storage buffers in the render path: every global the splat and
     // mesh entry points can reach is a uniform.
     for g in module.global_variables.iter() {
