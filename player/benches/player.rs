@@ -3,73 +3,28 @@
 //! ```text
 //! cargo bench -p octasplat-player --bench player            # CPU adapter (lavapipe) if present
 //! cargo bench -p octasplat-player --bench player -- --gpu   # the real GPU
-//! cargo bench -p octasplat-player --bench player -- --quick # small files only
+//! cargo bench -p octasplat-player --bench player -- --quick # 20 MB and 200 MB files
+//! cargo bench -p octasplat-player --bench player -- --big   # also a 10 GB file
 //! ```
 //!
-//! Measures, in one run: upload throughput of the player's loader from the
-//! mapped file beside a bare `queue.write_buffer` loop over the same bytes and
-//! a plain memcpy; time to first frame for files of ~100 MiB and ~1 GiB; frame
-//! time at 1M and 5M splats. Files are generated (analytic spheres) under
-//! `$OCTASPLAT_BENCH_DIR` or the system temp dir and deleted afterwards.
+//! Measures, in one run, on level-of-detail hierarchies of an analytic
+//! sphere (leaves of 16 384 splats, each coarser level a quarter of the
+//! splats, up to one root) of about 100 MB and 1 GB (10 GB with `--big`):
+//! time to first frame (file open to pixels, device and pipelines ready)
+//! against file size; frame time against the splat budget and against file
+//! size at the same view and budget; upload throughput of the streaming
+//! loader and of the whole-cut loader beside a bare `queue.write_buffer`
+//! loop over the same bytes and a plain memcpy; resident GPU memory against
+//! the budgets. Files are generated under `$OCTASPLAT_BENCH_DIR` or the
+//! system temp dir and deleted afterwards (`OCTASPLAT_BENCH_KEEP=1` keeps them).
 
 use glam::Vec3;
 use octasplat_format::{SplatFile, WriterOptions, mmap::MappedFile};
 use octasplat_player::headless::UPLOAD_STEP_BYTES;
 use octasplat_player::scene::{LoadLimits, Scene};
-use octasplat_player::{Camera, GpuOptions, Headless, Style};
+use octasplat_player::{Camera, GpuOptions, Headless, LodOptions, Style};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-fn write_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
-    let path = dir.join(name);
-    if path.exists() {
-        return path;
-    }
-    let t = Instant::now();
-    // octasplat_player::check::sphere_splats, streamed to bound memory:
-    // leaves of LEAF consecutive (Fibonacci order, so banded) splats under a
-    // root of every 16th centre with 4x the angular radius.
-    const LEAF: usize = 65536;
-    let mut w = octasplat_format::SplatWriter::create(&path, WriterOptions::default()).unwrap();
-    let a = 3.0 / (n as f32).sqrt();
-    let mut leaves = Vec::new();
-    let mut coarse = Vec::new();
-    let mut leaf = Vec::with_capacity(LEAF);
-    for start in (0..n).step_by(LEAF) {
-        leaf.clear();
-        for i in start..(start + LEAF).min(n) {
-            leaf.push(octasplat_player::check::sphere_splat(
-                i,
-                n,
-                Vec3::ZERO,
-                1.0,
-                a,
-            ));
-            if i % 16 == 0 {
-                coarse.push(octasplat_player::check::sphere_splat(
-                    i,
-                    n,
-                    Vec3::ZERO,
-                    1.0,
-                    4.0 * a,
-                ));
-            }
-        }
-        leaves.push(w.add_node(0, a, &leaf, &[], &[]).unwrap());
-    }
-    if leaves.len() > 1 {
-        w.add_node(1, 4.0 * a, &coarse, &[], &leaves).unwrap();
-    }
-    let sum = w.finish().unwrap();
-    eprintln!(
-        "  wrote {} ({} splats, {:.0} MiB) in {:.1} s",
-        path.display(),
-        sum.splat_count,
-        sum.file_len as f64 / (1 << 20) as f64,
-        t.elapsed().as_secs_f64()
-    );
-    path
-}
 
 fn gib_s(bytes: u64, secs: f64) -> f64 {
     bytes as f64 / secs / (1u64 << 30) as f64
@@ -171,70 +126,135 @@ fn upload_throughput(h: &Headless, path: &Path) {
     );
 }
 
-fn first_frame(opts: GpuOptions, path: &Path, size: (u32, u32)) -> f64 {
-    // Time from "open the file" to the first frame's pixels in memory, on a
-    // warm device (adapter creation is not part of it).
-    let mut h = Headless::with_options(size.0, size.1, opts).unwrap();
-    // Compile the pipelines first (an application does so before it opens a file).
-    let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    let cam = Camera::fit(Vec3::ZERO, Vec3::ONE, 1.0);
-    h.render_mesh(
-        &tri,
-        &[[0.0, 0.0, 1.0]; 3],
-        &[0, 1, 2],
-        &cam,
-        &Style::default(),
+/// A level-of-detail sphere of `n` leaf splats, streamed to bound memory:
+/// leaves of `LEAF` consecutive Fibonacci indices (latitude bands, since the
+/// Fibonacci z is monotonic in the index); each parent groups 4 consecutive
+/// nodes and holds the coarse level's splats (n / 4^l, twice the angular
+/// radius per level) whose z falls in its children's band grown by one
+/// coarse splat radius.
+fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
+    const LEAF: usize = 16_384;
+    let path = dir.join(name);
+    if path.exists() {
+        return path;
+    }
+    let t = Instant::now();
+    let mut w = octasplat_format::SplatWriter::create(&path, WriterOptions::default()).unwrap();
+    let a0 = 3.0 / (n as f32).sqrt();
+    let z_of = |i: usize, m: usize| 1.0 - (2.0 * i as f64 + 1.0) / m as f64;
+    // (id, z max, z min) per node of the previous level.
+    let mut prev = Vec::new();
+    let mut buf = Vec::with_capacity(LEAF);
+    for start in (0..n).step_by(LEAF) {
+        let end = (start + LEAF).min(n);
+        buf.clear();
+        buf.extend(
+            (start..end).map(|i| octasplat_player::check::sphere_splat(i, n, Vec3::ZERO, 1.0, a0)),
+        );
+        let id = w.add_node(0, a0, &buf, &[], &[]).unwrap();
+        prev.push((id, z_of(start, n), z_of(end - 1, n)));
+    }
+    let mut level = 0u8;
+    while prev.len() > 1 {
+        level += 1;
+        let m = (n >> (2 * u32::from(level))).max(64);
+        let a = (a0 * f32::from(1u16 << level)).min(1.0);
+        let mut next = Vec::new();
+        for g in prev.chunks(4) {
+            let zhi = (g[0].1 + f64::from(a)).min(1.0);
+            let zlo = (g[g.len() - 1].2 - f64::from(a)).max(-1.0);
+            // z_i = 1 - (2i + 1) / m  =>  i = ((1 - z) m - 1) / 2
+            let i0 = (((1.0 - zhi) * m as f64 - 1.0) / 2.0).floor().max(0.0) as usize;
+            let i1 = ((((1.0 - zlo) * m as f64 - 1.0) / 2.0).ceil() as usize).min(m - 1);
+            buf.clear();
+            buf.extend(
+                (i0..=i1.max(i0))
+                    .map(|i| octasplat_player::check::sphere_splat(i, m, Vec3::ZERO, 1.0, a)),
+            );
+            let kids: Vec<_> = g.iter().map(|x| x.0).collect();
+            let id = w.add_node(level, a, &buf, &[], &kids).unwrap();
+            next.push((id, g[0].1, g[g.len() - 1].2));
+        }
+        prev = next;
+    }
+    let sum = w.finish().unwrap();
+    eprintln!(
+        "  wrote {} ({} splats, {} nodes, {} levels, {:.0} MiB) in {:.1} s",
+        path.display(),
+        sum.splat_count,
+        sum.node_count,
+        sum.level_count,
+        sum.file_len as f64 / (1 << 20) as f64,
+        t.elapsed().as_secs_f64()
+    );
+    path
+}
+
+/// The bench's view: the sphere fitted, from an oblique direction.
+fn bench_camera(size: (u32, u32)) -> Camera {
+    Camera::fit_from(
+        Vec3::splat(-1.0),
+        Vec3::splat(1.0),
+        size.0 as f32 / size.1 as f32,
+        Vec3::new(0.3, 0.4, 1.0),
+        Vec3::Y,
+    )
+}
+
+/// Time from opening the file to the root being resident, and to the first
+/// frame's pixels in memory (the root drawn), on a warm device with compiled
+/// pipelines; and the root's splats.
+fn lod_first_frame(h: &mut Headless, path: &Path) -> (f64, f64, u64) {
+    let cam = bench_camera(h.size());
+    let t = Instant::now();
+    h.load_lod(path, LodOptions::default()).unwrap();
+    // Frames before the root arrives would be blank; wait for the loader.
+    while h.lod_step(&cam, u64::MAX).unwrap().resident_nodes == 0 {
+        std::thread::sleep(std::time::Duration::from_micros(100));
+    }
+    let ready = t.elapsed().as_secs_f64();
+    let img = h
+        .render_lod_frame(&cam, &Style::default(), u64::MAX)
+        .unwrap();
+    std::hint::black_box(img);
+    (
+        ready,
+        t.elapsed().as_secs_f64(),
+        h.lod().unwrap().stats().drawn_splats,
+    )
+}
+
+/// Converge at `budget` and time frames (draw + readback), median of 3.
+fn lod_frame_time(
+    h: &mut Headless,
+    path: &Path,
+    budget: u64,
+) -> (f64, octasplat_player::LodStats, f64) {
+    let cam = bench_camera(h.size());
+    h.load_lod(
+        path,
+        LodOptions {
+            budget: Some(budget),
+            sse_px: 0.25,
+            ..Default::default()
+        },
     )
     .unwrap();
     let t = Instant::now();
-    let m = MappedFile::open(path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
-    h.begin_load(&f, "bench").unwrap();
-    // One frame's upload budget, as the window does.
-    h.upload_step(&f, 16 << 20).unwrap();
-    let (lo, hi) = f.bounds();
-    let cam = Camera::fit(
-        Vec3::from(lo),
-        Vec3::from(hi),
-        size.0 as f32 / size.1 as f32,
-    );
-    let img = h.render(&cam, &Style::default()).unwrap();
-    std::hint::black_box(img);
-    t.elapsed().as_secs_f64()
+    h.render_lod(&cam, &Style::default()).unwrap();
+    let converge = t.elapsed().as_secs_f64();
+    let times = (0..3)
+        .map(|_| {
+            let t = Instant::now();
+            h.render_lod(&cam, &Style::default()).unwrap();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    (median(times), h.lod().unwrap().stats(), converge)
 }
 
-fn frame_time(h: &mut Headless, path: &Path, label: &str) {
-    let m = MappedFile::open(path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
-    let r = h.load(&f).unwrap();
-    let (w, hh) = h.size();
-    let (lo, hi) = f.bounds();
-    let cam = Camera::fit_from(
-        Vec3::from(lo),
-        Vec3::from(hi),
-        w as f32 / hh as f32,
-        Vec3::new(0.3, 0.4, 1.0),
-        Vec3::Y,
-    );
-    let mut times = Vec::new();
-    for msaa in [true, false] {
-        let style = Style {
-            msaa,
-            ..Style::default()
-        };
-        h.render(&cam, &style).unwrap();
-        times.clear();
-        for _ in 0..2 {
-            let t = Instant::now();
-            h.render(&cam, &style).unwrap();
-            times.push(t.elapsed().as_secs_f64());
-        }
-        println!(
-            "frame {label} ({} splats) at {w}x{hh}, msaa {msaa}: median {:.1} ms (incl. readback)",
-            r.loaded_splats,
-            median(times.clone()) * 1e3
-        );
-    }
+fn mib(b: u64) -> f64 {
+    b as f64 / (1 << 20) as f64
 }
 
 fn main() {
@@ -244,38 +264,184 @@ fn main() {
         validation: false,
     };
     let quick = args.iter().any(|a| a == "--quick");
+    let big = args.iter().any(|a| a == "--big");
     let dir = std::env::var_os("OCTASPLAT_BENCH_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(std::env::temp_dir)
         .join("octasplat-bench");
     std::fs::create_dir_all(&dir).unwrap();
-    let size = (1280, 720);
+    // 640x360: on a 2-core CPU adapter a 1280x720 frame of 100k splats takes ~0.9 s.
+    let size = (640, 360);
     let mut h = Headless::with_options(size.0, size.1, opts).unwrap();
     println!("adapter: {}", h.gpu().describe());
     println!(
         "cpus: {}",
         std::thread::available_parallelism().map_or(0, |n| n.get())
     );
-    let f1m = write_sphere(&dir, "sphere-v2-1m.osplat", 1_000_000);
-    let big_n = if quick { 2_000_000 } else { 10_000_000 }; // 10M splats ≈ 0.56 GiB (56 B/splat + a 1/16 root)
-    let f5m = (!quick).then(|| write_sphere(&dir, "sphere-v2-5m.osplat", 5_000_000));
-    let fbig = write_sphere(&dir, &format!("sphere-v2-{big_n}.osplat"), big_n);
+    // 56 B per splat, 4/3 of the leaves in all: 100 MB ≈ 1.34M leaf splats.
+    let leaves_per_mb = 1e6 / 56.0 * 0.75;
+    let mut sizes: Vec<(f64, &str)> = if quick {
+        vec![(20.0, "20MB"), (200.0, "200MB")]
+    } else {
+        vec![(100.0, "100MB"), (1000.0, "1GB")]
+    };
+    if big {
+        sizes.push((10_000.0, "10GB"));
+    }
+    let files: Vec<(PathBuf, &str, u64)> = sizes
+        .iter()
+        .map(|&(mb, label)| {
+            let n = (mb * leaves_per_mb) as usize;
+            let p = write_lod_sphere(&dir, &format!("sphere-lod-{label}.osplat"), n);
+            let bytes = std::fs::metadata(&p).unwrap().len();
+            (p, label, bytes)
+        })
+        .collect();
+    // Compile the pipelines first (an application does so before it opens a file).
+    let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    h.render_mesh(
+        &tri,
+        &[[0.0, 0.0, 1.0]; 3],
+        &[0, 1, 2],
+        &Camera::fit(Vec3::ZERO, Vec3::ONE, 1.0),
+        &Style::default(),
+    )
+    .unwrap();
+    lod_first_frame(&mut h, &files[0].0);
 
-    upload_throughput(&h, &f1m);
-    upload_throughput(&h, &fbig);
-    for (p, label) in [(&f1m, "1M"), (&fbig, "big")] {
-        let bytes = std::fs::metadata(p).unwrap().len();
-        let t = median((0..3).map(|_| first_frame(opts, p, size)).collect());
+    println!("\n## time to first frame (open to pixels; root drawn)");
+    let mut ttff = Vec::new();
+    for (p, label, bytes) in &files {
+        let runs: Vec<(f64, f64, u64)> = (0..3).map(|_| lod_first_frame(&mut h, p)).collect();
+        let ready = median(runs.iter().map(|r| r.0).collect());
+        let t = median(runs.iter().map(|r| r.1).collect());
+        ttff.push((ready, t));
         println!(
-            "time to first frame, {} file ({:.0} MiB): {:.1} ms",
-            label,
-            bytes as f64 / (1 << 20) as f64,
-            t * 1e3
+            "first frame {label} ({:.0} MiB): root resident after {:.1} ms ({:.2}x the smallest file), \
+             first frame {:.1} ms ({:.2}x; drawing the {} root splats dominates on a CPU adapter)",
+            mib(*bytes),
+            ready * 1e3,
+            ready / ttff[0].0,
+            t * 1e3,
+            t / ttff[0].1,
+            runs[0].2,
         );
     }
-    frame_time(&mut h, &f1m, "1M");
-    if let Some(f5m) = &f5m {
-        frame_time(&mut h, f5m, "5M");
+
+    println!(
+        "\n## frame time against the splat budget ({}x{}, sse 0.25 px)",
+        size.0, size.1
+    );
+    let (largest, llabel, _) = files.last().unwrap();
+    let budgets: &[u64] = if quick {
+        &[50_000, 100_000, 200_000]
+    } else {
+        &[100_000, 250_000, 500_000, 1_000_000]
+    };
+    let same_budget = if quick { 100_000 } else { 500_000 };
+    let mut base = None;
+    for &b in budgets {
+        let (t, s, conv) = lod_frame_time(&mut h, largest, b);
+        let t0 = *base.get_or_insert(t);
+        println!(
+            "frame {llabel} budget {b}: {:.1} ms, {} splats in {} nodes, {:.2}x budget {}; \
+             resident {:.0} MiB (vram budget {:.0} MiB), converged in {:.2} s",
+            t * 1e3,
+            s.drawn_splats,
+            s.drawn_nodes,
+            t / t0,
+            budgets[0],
+            mib(s.resident_bytes),
+            mib(h.lod().unwrap().vram),
+            conv
+        );
+    }
+
+    println!("\n## frame time against file size (same view, budget {same_budget})");
+    let mut first = None;
+    for (p, label, bytes) in &files {
+        let (t, s, _) = lod_frame_time(&mut h, p, same_budget);
+        let t0 = *first.get_or_insert(t);
+        println!(
+            "frame {label} ({:.0} MiB) budget {same_budget}: {:.1} ms, {} splats drawn ({:.2} ms per 1k), {:.2}x the smallest file",
+            mib(*bytes),
+            t * 1e3,
+            s.drawn_splats,
+            t * 1e6 / s.drawn_splats.max(1) as f64,
+            t / t0
+        );
+    }
+
+    println!("\n## GPU memory against the vram budget (largest file, 4 close-ups, twice)");
+    for vram in [16u64 << 20, 64 << 20] {
+        h.load_lod(
+            largest,
+            LodOptions {
+                vram: Some(vram),
+                budget: Some(same_budget),
+                sse_px: 0.25,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let mut worst = 0;
+        for k in 0..8 {
+            // Close-ups of the north pole, the equator and the south pole:
+            // each wants its own nodes.
+            let d = [Vec3::Z, Vec3::X, -Vec3::Z, -Vec3::X][k % 4];
+            let up = Vec3::X.cross(d).try_normalize().unwrap_or(Vec3::Y);
+            let mut cam = Camera::fit_from(Vec3::splat(-1.0), Vec3::splat(1.0), 16.0 / 9.0, d, up);
+            cam.zoom(0.45);
+            h.render_lod(&cam, &Style::default()).unwrap();
+            worst = worst.max(h.lod().unwrap().stats().resident_bytes);
+        }
+        let s = h.lod().unwrap().stats();
+        println!(
+            "vram {:.0} MiB: max resident {:.1} MiB, {} nodes uploaded ({:.0} MiB), {} evicted",
+            mib(vram),
+            mib(worst),
+            s.uploaded_nodes,
+            mib(s.uploaded_bytes),
+            s.evicted_nodes
+        );
+    }
+
+    println!("\n## upload throughput (smallest file)");
+    upload_throughput(&h, &files[0].0);
+    // The streaming loader: everything at level 0 (huge budget, tiny threshold).
+    {
+        let p = &files[0].0;
+        let cam = Camera::fit_from(
+            Vec3::splat(-1.0),
+            Vec3::splat(1.0),
+            16.0 / 9.0,
+            Vec3::Z,
+            Vec3::Y,
+        );
+        let mut rates = Vec::new();
+        let mut bytes = 0;
+        for _ in 0..3 {
+            h.load_lod(
+                p,
+                LodOptions {
+                    budget: Some(u64::MAX / 2),
+                    vram: Some(u64::MAX / 2),
+                    sse_px: 1e-6,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let t = Instant::now();
+            h.lod_converge(&cam).unwrap();
+            let secs = t.elapsed().as_secs_f64();
+            bytes = h.lod().unwrap().stats().uploaded_bytes;
+            rates.push(gib_s(bytes, secs));
+        }
+        println!(
+            "streaming loader (selection, loader thread, per-node buffers): {:.0} MiB at {:.2} GiB/s",
+            mib(bytes),
+            median(rates)
+        );
     }
     if std::env::var_os("OCTASPLAT_BENCH_KEEP").is_none() {
         let _ = std::fs::remove_dir_all(&dir);

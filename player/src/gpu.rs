@@ -124,9 +124,27 @@ impl Gpu {
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
             if slot.is_none() {
-                *slot = Some(e.to_string());
+                *slot = Some(match &e {
+                    wgpu::Error::OutOfMemory { .. } => {
+                        format!("the GPU ran out of memory ({e}); try a smaller --vram or --budget")
+                    }
+                    _ => e.to_string(),
+                });
             }
         }));
+        let lost = errors.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if reason == wgpu::DeviceLostReason::Destroyed {
+                return;
+            }
+            let mut slot = lost.lock().unwrap_or_else(|p| p.into_inner());
+            if slot.is_none() {
+                *slot = Some(format!(
+                    "the GPU device was lost ({reason:?}: {message}); the driver may have run \
+                     out of memory or reset: try a smaller --vram or --budget"
+                ));
+            }
+        });
         Ok(Self {
             instance,
             adapter,

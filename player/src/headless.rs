@@ -255,6 +255,29 @@ impl Headless {
         result
     }
 
+    /// Load until streaming converges for `camera`, without drawing.
+    pub fn lod_converge(&mut self, camera: &Camera) -> Result<(), PlayerError> {
+        let aspect = self.aspect();
+        let lod = self.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        lod.converge(&self.gpu, camera, aspect, self.height)?;
+        self.gpu.queue.submit([]);
+        self.wait()
+    }
+
+    /// Select for `camera` and upload at most about `upload_bytes` of what the
+    /// loader has read, without drawing; returns the statistics.
+    pub fn lod_step(
+        &mut self,
+        camera: &Camera,
+        upload_bytes: u64,
+    ) -> Result<crate::LodStats, PlayerError> {
+        let aspect = self.aspect();
+        let lod = self.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        lod.select(camera, aspect, self.height);
+        lod.pump(&self.gpu, upload_bytes, false)?;
+        Ok(lod.stats())
+    }
+
     /// One streaming frame: select, upload at most about `upload_bytes` of
     /// what the loader has read (without waiting for it), then draw what is
     /// resident, as the window does each frame.

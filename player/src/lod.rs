@@ -12,9 +12,7 @@
 
 use crate::PlayerError;
 use crate::layout::{ATTR_CLASSIFICATION, ATTR_INTENSITY, ATTR_RGBA, AttrLayout};
-use crate::render::{
-    ColorMode, NODE_UNIFORM_BYTES, NodeUniforms, Shared, aabb_in_frustum, frustum_planes,
-};
+use crate::render::{ColorMode, NodeUniforms, Shared, aabb_in_frustum, frustum_planes};
 use crate::{Camera, Gpu};
 use glam::Vec3;
 use octasplat_format::{
@@ -184,6 +182,12 @@ pub struct Lod {
 }
 
 const NO_PARENT: u32 = u32::MAX;
+
+/// GPU memory charged per resident node beyond its vertex data: its uniform
+/// buffer, bind group and the driver's per-buffer overhead. It bounds the
+/// number of resident nodes (a file of millions of one-splat nodes cannot
+/// create millions of buffers).
+pub const NODE_OVERHEAD_BYTES: u64 = 4096;
 
 /// How a file's attributes reach the GPU.
 #[derive(Clone, Copy, Debug)]
@@ -452,7 +456,7 @@ impl Lod {
 
     fn bytes(&self, i: usize) -> u64 {
         let (r, c) = self.node_bytes(i);
-        r + c + NODE_UNIFORM_BYTES
+        r + c + NODE_OVERHEAD_BYTES
     }
 
     fn in_frustum(&self, planes: &[glam::Vec4; 6], i: usize) -> bool {
@@ -779,7 +783,7 @@ impl Lod {
             records,
             colors,
             bind_group,
-            bytes: r + c + NODE_UNIFORM_BYTES,
+            bytes: r + c + NODE_OVERHEAD_BYTES,
             last_used: self.wanted_frame[i],
             resident_children: 0,
         })

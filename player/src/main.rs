@@ -54,7 +54,7 @@ struct Args {
     vram: Option<u64>,
     /// Refine nodes whose geometric error projects to more than PX pixels.
     #[arg(long, value_name = "PX", default_value_t = octasplat_player::lod::DEFAULT_SSE_PX,
-          value_parser = parse_positive)]
+          allow_hyphen_values = true, value_parser = parse_positive)]
     sse: f32,
     /// Colour: rgb, intensity, classification, elevation, normal or none
     /// (C cycles in the window). Default: rgb when the file has rgba8, else

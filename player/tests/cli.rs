@@ -98,6 +98,11 @@ fn bad_option_values_fail_cleanly() {
         (vec!["--eye", "1,2"], "--eye"),
         (vec!["--eye", "0,0,0", "--target", "0,0,0"], "eye"),
         (vec!["--normals", "sideways"], "--normals"),
+        (vec!["--budget", "0"], "--budget"),
+        (vec!["--budget", "lots"], "--budget"),
+        (vec!["--vram", "12Q"], "--vram"),
+        (vec!["--sse", "-1"], "--sse"),
+        (vec!["--color", "purple"], "--color"),
     ] {
         let mut a = vec![g, "--png", o];
         a.extend(args);
@@ -286,4 +291,55 @@ fn eye_and_target_are_world_coordinates_and_level_selects_the_cut() {
     assert!(drawn(&[]) > 300);
     assert!(drawn(&["--level", "1"]) > 300);
     assert!(drawn(&["--level", "7"]) > 300);
+}
+
+#[test]
+fn png_refuses_to_overwrite_its_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = write_sphere(dir.path(), "in.osplat", 300, Colour::None, 128);
+    let before = std::fs::read(&f).unwrap();
+    // The same file, named two ways.
+    let other = dir.path().join(".").join("in.osplat");
+    for out_path in [&f, &other] {
+        let out = octaplay(&[f.to_str().unwrap(), "--png", out_path.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{err}");
+        assert!(err.contains("refusing to overwrite"), "{err}");
+        assert_eq!(std::fs::read(&f).unwrap(), before, "the input changed");
+    }
+}
+
+#[test]
+fn budgets_and_colour_flags_render() {
+    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
+        println!("SKIPPED GPU test budgets_and_colour_flags_render: {SKIP_ENV}=1");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let f = write_sphere(dir.path(), "s.osplat", 3000, Colour::Rgba8, 512);
+    let png = dir.path().join("out.png");
+    let (fs, o) = (f.to_str().unwrap(), png.to_str().unwrap());
+    let mut counts = Vec::new();
+    for extra in [
+        vec!["--budget", "1", "--vram", "64M"],
+        vec!["--budget", "1M", "--sse", "0.5", "--color", "normal"],
+        vec!["--color", "elevation"],
+        vec!["--color", "none"],
+    ] {
+        let mut a = vec![fs, "--png", o, "--size", "48x48", "--background", "1,2,3"];
+        a.extend(extra.iter().copied());
+        let out = octaplay(&a);
+        assert!(
+            out.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let img = Image::load_png(&png).unwrap();
+        counts.push(
+            img.pixels()
+                .filter(|&(_, _, p)| p != [1, 2, 3, 255])
+                .count(),
+        );
+    }
+    assert!(counts.iter().all(|&c| c > 300), "{counts:?}");
 }
