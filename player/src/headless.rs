@@ -65,12 +65,76 @@ impl Default for RenderOptions {
     }
 }
 
+/// The offscreen path shared by headless rendering and window screenshots:
+/// pipelines and attachments per sample count, and a readback texture, of
+/// one size.
+pub(crate) struct Offscreen {
+    renderers: Vec<(Renderer, Targets)>,
+    output: wgpu::Texture,
+    width: u32,
+    height: u32,
+}
+
+impl Offscreen {
+    /// Offscreen targets of `width` × `height` on `gpu`.
+    pub(crate) fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
+        Self {
+            renderers: Vec::new(),
+            output: readback_texture(&gpu.device, width, height, "offscreen output"),
+            width,
+            height,
+        }
+    }
+
+    fn renderer_index(&mut self, gpu: &Gpu, shared: &Arc<Shared>, samples: u32) -> usize {
+        if let Some(i) = self
+            .renderers
+            .iter()
+            .position(|(r, _)| r.samples == samples)
+        {
+            return i;
+        }
+        let d = &gpu.device;
+        let r = Renderer::new(d, shared.clone(), HEADLESS_FORMAT, samples);
+        let t = Targets::new(d, self.width, self.height, HEADLESS_FORMAT, samples);
+        self.renderers.push((r, t));
+        self.renderers.len() - 1
+    }
+
+    /// Write `globals`, run `draw` in a pass that clears to the style's
+    /// background (multisampled per `style.msaa`), and read the image back.
+    pub(crate) fn frame(
+        &mut self,
+        gpu: &Gpu,
+        shared: &Arc<Shared>,
+        style: &Style,
+        globals: &Globals,
+        draw: impl FnOnce(&Renderer, &mut wgpu::RenderPass<'_>),
+    ) -> Result<Image, PlayerError> {
+        let samples = if style.msaa {
+            gpu.msaa_samples(HEADLESS_FORMAT)
+        } else {
+            1
+        };
+        let ri = self.renderer_index(gpu, shared, samples);
+        let (renderer, targets) = &self.renderers[ri];
+        gpu.queue
+            .write_buffer(&shared.uniforms, 0, bytemuck::bytes_of(globals));
+        let view = self.output.create_view(&Default::default());
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = targets.begin_pass(&mut encoder, &view, style.background);
+            draw(renderer, &mut pass);
+        }
+        read_back(gpu, encoder, &self.output, self.width, self.height)
+    }
+}
+
 /// A headless renderer of one image size, reusable for many frames.
 pub struct Headless {
     gpu: Gpu,
     shared: Arc<Shared>,
-    renderers: Vec<(Renderer, Targets)>,
-    output: wgpu::Texture,
+    offscreen: Offscreen,
     width: u32,
     height: u32,
     scene: Option<Scene>,
@@ -94,12 +158,11 @@ impl Headless {
             )));
         }
         let shared = Arc::new(Shared::new(&gpu.device));
-        let output = readback_texture(&gpu.device, width, height, "headless output");
+        let offscreen = Offscreen::new(&gpu, width, height);
         let mut s = Self {
             gpu,
             shared,
-            renderers: Vec::new(),
-            output,
+            offscreen,
             width,
             height,
             scene: None,
@@ -107,7 +170,7 @@ impl Headless {
             level: 0,
         };
         s.gpu.take_error()?;
-        s.renderer_index(1);
+        s.offscreen.renderer_index(&s.gpu, &s.shared, 1);
         Ok(s)
     }
 
@@ -130,21 +193,6 @@ impl Headless {
     /// The loaded scene, if any.
     pub fn scene(&self) -> Option<&Scene> {
         self.scene.as_ref()
-    }
-
-    fn renderer_index(&mut self, samples: u32) -> usize {
-        if let Some(i) = self
-            .renderers
-            .iter()
-            .position(|(r, _)| r.samples == samples)
-        {
-            return i;
-        }
-        let d = &self.gpu.device;
-        let r = Renderer::new(d, self.shared.clone(), HEADLESS_FORMAT, samples);
-        let t = Targets::new(d, self.width, self.height, HEADLESS_FORMAT, samples);
-        self.renderers.push((r, t));
-        self.renderers.len() - 1
     }
 
     /// Upload a whole file (replacing any previous one) and wait for it to be on the GPU.
@@ -373,23 +421,8 @@ impl Headless {
         globals: &Globals,
         draw: impl FnOnce(&Renderer, &mut wgpu::RenderPass<'_>),
     ) -> Result<Image, PlayerError> {
-        let samples = if style.msaa {
-            self.gpu.msaa_samples(HEADLESS_FORMAT)
-        } else {
-            1
-        };
-        let ri = self.renderer_index(samples);
-        let (renderer, targets) = &self.renderers[ri];
-        let device = &self.gpu.device;
-        let queue = &self.gpu.queue;
-        queue.write_buffer(&self.shared.uniforms, 0, bytemuck::bytes_of(globals));
-        let view = self.output.create_view(&Default::default());
-        let mut encoder = device.create_command_encoder(&Default::default());
-        {
-            let mut pass = targets.begin_pass(&mut encoder, &view, style.background);
-            draw(renderer, &mut pass);
-        }
-        read_back(&self.gpu, encoder, &self.output, self.width, self.height)
+        self.offscreen
+            .frame(&self.gpu, &self.shared, style, globals, draw)
     }
 }
 

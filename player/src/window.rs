@@ -1,9 +1,9 @@
 //! Window mode (winit 0.30): orbit / zoom / pan, R reset, T top view, P
 //! screenshot, H half splats; the file streams in while frames are drawn.
 
-use crate::headless::{open_file, parse_file, read_back};
+use crate::headless::{Offscreen, open_file, parse_file};
 use crate::lod::{DEFAULT_UPLOAD_BYTES_PER_FRAME, Lod, LodOptions};
-use crate::render::{Globals, HEADLESS_FORMAT, Renderer, Shared, Targets, readback_texture};
+use crate::render::{Globals, Renderer, Shared, Targets};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
 use octasplat_format::mmap::MappedFile;
@@ -401,30 +401,17 @@ impl State {
         Ok(())
     }
 
-    /// Render the current view offscreen at window size and write a PNG.
+    /// Render the current view offscreen at window size (the headless
+    /// path) and write a PNG.
     fn screenshot(&mut self, out: &Path) -> Result<(), PlayerError> {
         let (w, h) = (self.config.width, self.config.height);
-        let samples = self.renderer.samples;
-        let renderer = Renderer::new(
-            &self.gpu.device,
-            self.shared.clone(),
-            HEADLESS_FORMAT,
-            samples,
-        );
-        let targets = Targets::new(&self.gpu.device, w, h, HEADLESS_FORMAT, samples);
-        let texture = readback_texture(&self.gpu.device, w, h, "screenshot");
+        let mut offscreen = Offscreen::new(&self.gpu, w, h);
         let globals = self.globals(w as f32 / h as f32);
-        self.gpu
-            .queue
-            .write_buffer(&self.shared.uniforms, 0, bytemuck::bytes_of(&globals));
-        let view = texture.create_view(&Default::default());
-        let mut encoder = self.gpu.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = targets.begin_pass(&mut encoder, &view, self.style.background);
-            let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
-            self.draw_content(&renderer, &mut pass, &vp);
-        }
-        let image = read_back(&self.gpu, encoder, &texture, w, h)?;
+        let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
+        let style = self.style;
+        let image = offscreen.frame(&self.gpu, &self.shared, &style, &globals, |r, pass| {
+            self.draw_content(r, pass, &vp)
+        })?;
         image.save_png(out)?;
         println!("{}", out.display());
         Ok(())

@@ -72,6 +72,12 @@ fn window_mode_draws_the_model_and_saves_a_screenshot() {
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "octaplay window mode failed: {err}");
+    // The keys are printed once at start.
+    assert_eq!(err.matches("keys:").count(), 1, "{err}");
+    assert!(
+        err.contains("T top view") && err.contains("C cycle colour"),
+        "{err}"
+    );
     let img = Image::load_png(&shot).unwrap();
     // The sphere fitted to the view covers the centre of the window and leaves the corners as background.
     let bg = img.pixel(0, 0);
