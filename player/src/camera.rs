@@ -189,3 +189,16 @@ impl Camera {
         self.target += delta;
     }
 }
+
+/// Whether the bounding sphere of the box lies within the view of `camera`
+/// at `aspect` and touches its edge (it fills the view), within 1%.
+pub fn fit_check(camera: &Camera, bounds_min: Vec3, bounds_max: Vec3, aspect: f32) -> bool {
+    let centre = (bounds_min + bounds_max) * 0.5;
+    let radius = (bounds_max - bounds_min).length() * 0.5;
+    let d = (centre - camera.eye).length();
+    let angular = (radius / d).asin();
+    let half_y = (camera.fov_y_deg.to_radians() * 0.5).min(std::f32::consts::FRAC_PI_2);
+    let half_x = ((half_y.tan()) * aspect).atan();
+    let half = half_y.min(half_x);
+    angular <= half * 1.01 && angular >= half * 0.99
+}

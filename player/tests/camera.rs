@@ -101,3 +101,34 @@ fn fit_up_puts_the_files_up_axis_up_on_screen() {
         assert!((v - Vec3::Y).length() < 1e-5, "{axis:?}: {v}");
     }
 }
+
+#[test]
+fn home_is_oblique_from_above_and_top_looks_down_the_up_axis() {
+    use octasplat_format::UpAxis;
+    use octasplat_player::camera::{HOME_ELEVATION_DEG, fit_check};
+    let (lo, hi) = (Vec3::new(-1.0, -2.0, 0.0), Vec3::new(3.0, 1.0, 5.0));
+    let centre = (lo + hi) * 0.5;
+    for axis in [UpAxis::PosZ, UpAxis::PosY, UpAxis::NegX, UpAxis::Unknown] {
+        let up = axis.vector().map_or(Vec3::Y, Vec3::from);
+        for aspect in [0.75, 16.0 / 9.0] {
+            let h = Camera::home(lo, hi, aspect, axis);
+            assert!((h.target - centre).length() < 1e-5);
+            // The eye is HOME_ELEVATION_DEG above the horizon, up is up on screen.
+            let d = (h.eye - h.target).normalize();
+            let elevation = d.dot(up).asin().to_degrees();
+            assert!((elevation - HOME_ELEVATION_DEG).abs() < 1e-3, "{axis:?}: {elevation}");
+            let v = h.view().transform_vector3(up);
+            assert!(v.y > 0.8 && v.x.abs() < 1e-4, "{axis:?}: {v}");
+            // Not a side view along an axis: oblique in azimuth too.
+            let side = Camera::fit_up(lo, hi, aspect, axis);
+            let s = (side.eye - side.target).normalize();
+            let flat = (d - up * d.dot(up)).normalize();
+            assert!(flat.dot(s) < 0.9, "{axis:?}: azimuth equals the side view");
+            assert!(fit_check(&h, lo, hi, aspect), "{axis:?}: sphere not in view");
+            let t = Camera::top(lo, hi, aspect, axis);
+            let down = (t.target - t.eye).normalize();
+            assert!((down + up).length() < 1e-5, "{axis:?}: top looks along {down}");
+            assert!(fit_check(&t, lo, hi, aspect));
+        }
+    }
+}
