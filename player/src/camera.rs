@@ -202,3 +202,71 @@ pub fn fit_check(camera: &Camera, bounds_min: Vec3, bounds_max: Vec3, aspect: f3
     let half = half_y.min(half_x);
     angular <= half * 1.01 && angular >= half * 0.99
 }
+
+/// A camera given on the command line: eye and target in WORLD coordinates
+/// (the file's origin + local, f64), up and field of view; what is not given
+/// comes from [`Camera::home`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraSpec {
+    /// Eye, world coordinates.
+    pub eye: Option<[f64; 3]>,
+    /// Point looked at, world coordinates.
+    pub target: Option<[f64; 3]>,
+    /// Up direction.
+    pub up: Option<[f64; 3]>,
+    /// Vertical field of view, degrees.
+    pub fov_y_deg: Option<f32>,
+}
+
+impl CameraSpec {
+    /// Whether nothing is given (the home view).
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The camera in the local frame of a file with these `bounds` (local),
+    /// `origin` and up axis, at `aspect`: world minus origin in f64, rounded
+    /// once to f32.
+    pub fn resolve(
+        &self,
+        bounds: (Vec3, Vec3),
+        origin: [f64; 3],
+        up_axis: octasplat_format::UpAxis,
+        aspect: f32,
+    ) -> Result<Camera, crate::PlayerError> {
+        let mut c = Camera::home(bounds.0, bounds.1, aspect, up_axis);
+        let local = |w: [f64; 3]| {
+            Vec3::new(
+                (w[0] - origin[0]) as f32,
+                (w[1] - origin[1]) as f32,
+                (w[2] - origin[2]) as f32,
+            )
+        };
+        if let Some(e) = self.eye {
+            c.eye = local(e);
+        }
+        if let Some(t) = self.target {
+            c.target = local(t);
+        }
+        if let Some(u) = self.up {
+            c.up = u.map(|v| v as f32).into();
+        }
+        if let Some(f) = self.fov_y_deg {
+            if !(f > 0.0 && f < 180.0) {
+                return Err(crate::PlayerError::BadOption(format!(
+                    "--fov wants degrees strictly between 0 and 180, got {f}"
+                )));
+            }
+            c.fov_y_deg = f;
+        }
+        let dir = c.target - c.eye;
+        if dir.length() < 1e-12 || dir.cross(c.up).length() < 1e-12 * dir.length() {
+            return Err(crate::PlayerError::BadOption(
+                "--eye, --target and --up: the eye must differ from the target and --up must \
+                 not be parallel to the view direction"
+                    .into(),
+            ));
+        }
+        Ok(c)
+    }
+}

@@ -1,6 +1,7 @@
 //! Offscreen rendering: one reusable renderer for many frames, files and meshes.
 
-use crate::lod::{Lod, LodOptions};
+use crate::camera::CameraSpec;
+use crate::lod::{FileIndex, Lod, LodOptions};
 use crate::render::ColorMode;
 use crate::render::{
     Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets, readback_texture,
@@ -37,8 +38,11 @@ pub struct RenderOptions {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// Camera; `None` fits the model to the view.
+    /// Camera in the local frame; `None`: [`RenderOptions::world_camera`].
     pub camera: Option<Camera>,
+    /// Camera in world coordinates, resolved against the file (empty: the
+    /// [`Camera::home`] view); used when `camera` is `None`.
+    pub world_camera: CameraSpec,
     /// Background, half splats, MSAA, shading.
     pub style: Style,
     /// Draw this level's cut (`level_cut(L)`, 0 is the finest) instead of
@@ -57,6 +61,7 @@ impl Default for RenderOptions {
             width: 1024,
             height: 768,
             camera: None,
+            world_camera: CameraSpec::default(),
             style: Style::default(),
             level: None,
             lod: LodOptions::default(),
@@ -522,36 +527,38 @@ pub fn render_file_to_png(
     out_png: &Path,
     opts: &RenderOptions,
 ) -> Result<(), PlayerError> {
+    let aspect = opts.width as f32 / opts.height as f32;
     if opts.level.is_none() {
-        // Map and validate before touching the GPU.
-        let mapped = Arc::new(open_file(file)?);
-        let parsed = parse_file(file, mapped.bytes())?;
+        // Map, parse and validate once, and resolve the camera, before touching the GPU.
+        let index = FileIndex::open(file)?;
+        let camera = match opts.camera {
+            Some(c) => c,
+            None => opts
+                .world_camera
+                .resolve(index.bounds, index.origin, index.up_axis, aspect)?,
+        };
         let mut h = Headless::new(opts.width, opts.height)?;
-        h.lod = Some(Lod::from_file(
-            &h.gpu,
-            h.shared.clone(),
-            &parsed,
-            mapped.clone(),
-            &file.display().to_string(),
-            opts.lod,
-        )?);
-        let lod = h.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        let mut lod = Lod::with_index(&h.gpu, h.shared.clone(), index, opts.lod)?;
         if let Some(c) = opts.color {
             lod.color_mode = c;
         }
-        let camera = opts.camera.unwrap_or_else(|| {
-            Camera::home(
-                lod.bounds.0,
-                lod.bounds.1,
-                opts.width as f32 / opts.height as f32,
-                lod.up_axis,
-            )
-        });
+        h.scene = None;
+        h.lod = Some(lod);
         let image = h.render_lod(&camera, &opts.style)?;
         return image.save_png(out_png);
     }
     let mapped = open_file(file)?;
     let splats = parse_file(file, mapped.bytes())?;
+    let (lo, hi) = splats.bounds();
+    let camera = match opts.camera {
+        Some(c) => c,
+        None => opts.world_camera.resolve(
+            (lo.into(), hi.into()),
+            splats.origin(),
+            splats.up_axis(),
+            aspect,
+        )?,
+    };
     let mut h = Headless::new(opts.width, opts.height)?;
     h.set_level(opts.level.unwrap_or(0));
     let report = h.load_with(
@@ -562,15 +569,6 @@ pub fn render_file_to_png(
     if let Some(w) = &report.warning {
         eprintln!("warning: {w}");
     }
-    let camera = match opts.camera {
-        Some(c) => c,
-        None => Camera::fit_up(
-            splats.bounds().0.into(),
-            splats.bounds().1.into(),
-            opts.width as f32 / opts.height as f32,
-            splats.up_axis(),
-        ),
-    };
     let image = h.render(&camera, &opts.style)?;
     image.save_png(out_png)
 }

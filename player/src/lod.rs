@@ -286,6 +286,80 @@ impl Ord for Key {
     }
 }
 
+/// What a session needs of a file, parsed and validated once: the mapping
+/// and a copy of the validated node table, parents, block ranges and
+/// attribute layout.
+pub struct FileIndex {
+    mapped: Arc<MappedFile>,
+    nodes: Vec<NodeRecord>,
+    parent: Vec<u32>,
+    blocks: Vec<(usize, usize)>,
+    stride: usize,
+    attrs: Option<AttrSource>,
+    /// Bounds of all nodes (local frame).
+    pub bounds: (Vec3, Vec3),
+    /// The file's up axis.
+    pub up_axis: UpAxis,
+    /// World = origin + local.
+    pub origin: [f64; 3],
+    /// The default colour mode ([`default_color_mode`]).
+    pub color_mode: ColorMode,
+    /// The file's name in messages.
+    pub name: String,
+}
+
+impl FileIndex {
+    /// The mapping.
+    pub fn mapping(&self) -> Arc<MappedFile> {
+        self.mapped.clone()
+    }
+
+    /// Map, parse and validate `path` (once).
+    pub fn open(path: &std::path::Path) -> Result<Self, PlayerError> {
+        let mapped = Arc::new(crate::headless::open_file(path)?);
+        let file = crate::headless::parse_file(path, mapped.bytes())?;
+        Self::from_file(&file, mapped.clone(), &path.display().to_string())
+    }
+
+    /// The index of `file`, parsed from `mapped.bytes()`.
+    pub fn from_file(
+        file: &SplatFile<'_>,
+        mapped: Arc<MappedFile>,
+        name: &str,
+    ) -> Result<Self, PlayerError> {
+        let nodes = file.nodes().to_vec();
+        if nodes.is_empty() || file.splat_count() == 0 {
+            return Err(PlayerError::Empty(name.to_string()));
+        }
+        let parent = file
+            .parents()
+            .into_iter()
+            .map(|p| p.unwrap_or(NO_PARENT))
+            .collect();
+        let base = mapped.bytes().as_ptr() as usize;
+        let blocks = (0..nodes.len())
+            .map(|i| {
+                let b = file.node_block(i);
+                (b.as_ptr() as usize - base, b.len())
+            })
+            .collect();
+        let (bmin, bmax) = file.bounds();
+        Ok(Self {
+            nodes,
+            parent,
+            blocks,
+            stride: file.attribute_stride(),
+            attrs: attr_source(file),
+            bounds: (Vec3::from(bmin), Vec3::from(bmax)),
+            up_axis: file.up_axis(),
+            origin: file.origin(),
+            color_mode: default_color_mode(file),
+            name: name.to_string(),
+            mapped,
+        })
+    }
+}
+
 impl Lod {
     /// Stream the file mapped in `mapped` (parsed and validated here, once)
     /// on `gpu`. `name` names the file in messages.
@@ -315,19 +389,37 @@ impl Lod {
         name: &str,
         opts: LodOptions,
     ) -> Result<Self, PlayerError> {
-        let nodes = file.nodes().to_vec();
-        if nodes.is_empty() {
-            return Err(PlayerError::Empty(name.to_string()));
-        }
+        let index = FileIndex::from_file(file, mapped, name)?;
+        Self::with_index(gpu, shared, index, opts)
+    }
+
+    /// Stream the file of `index` (parsed once, see [`FileIndex`]) on `gpu`.
+    pub fn with_index(
+        gpu: &Gpu,
+        shared: Arc<Shared>,
+        index: FileIndex,
+        opts: LodOptions,
+    ) -> Result<Self, PlayerError> {
+        let FileIndex {
+            mapped,
+            nodes,
+            parent,
+            blocks,
+            stride,
+            attrs,
+            bounds,
+            up_axis,
+            origin,
+            color_mode,
+            name,
+        } = index;
         let limits = gpu.device.limits();
-        let attrs = attr_source(file);
-        let stride = file.attribute_stride();
         let bytes_per_splat = RECORD_BYTES as u64 + attrs.map_or(0, |a| a.gpu.stride);
         for (i, n) in nodes.iter().enumerate() {
             let b = u64::from(n.splat_count) * RECORD_BYTES as u64;
             if b > limits.max_buffer_size {
                 return Err(PlayerError::NodeTooLarge {
-                    file: name.to_string(),
+                    file: name,
                     node: i,
                     bytes: b,
                     limit: limits.max_buffer_size,
@@ -339,18 +431,6 @@ impl Lod {
         let vram = opts
             .vram
             .unwrap_or_else(|| default_vram(budget, bytes_per_splat, limits.max_buffer_size));
-        let parent = file
-            .parents()
-            .into_iter()
-            .map(|p| p.unwrap_or(NO_PARENT))
-            .collect();
-        let blocks: Vec<(usize, usize)> = (0..nodes.len())
-            .map(|i| {
-                let b = file.node_block(i);
-                let start = b.as_ptr() as usize - mapped.bytes().as_ptr() as usize;
-                (start, b.len())
-            })
-            .collect();
         let (req_tx, req_rx) = mpsc::channel::<u32>();
         let (done_tx, done_rx) = mpsc::channel::<u32>();
         let m = mapped.clone();
@@ -371,7 +451,6 @@ impl Lod {
                 }
             })
             .map_err(|e| PlayerError::Device(format!("cannot start the loader thread: {e}")))?;
-        let (bmin, bmax) = file.bounds();
         let n = nodes.len();
         Ok(Self {
             mapped,
@@ -380,7 +459,7 @@ impl Lod {
             stride,
             attrs,
             shared,
-            color_mode: default_color_mode(file),
+            color_mode,
             budget,
             vram,
             sse_px: opts.sse_px,
@@ -399,9 +478,9 @@ impl Lod {
             ready: VecDeque::new(),
             stats: LodStats::default(),
             repacked: Vec::new(),
-            bounds: (Vec3::from(bmin), Vec3::from(bmax)),
-            up_axis: file.up_axis(),
-            origin: file.origin(),
+            bounds,
+            up_axis,
+            origin,
             warning: None,
         })
     }

@@ -3,7 +3,7 @@
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use octasplat_player::{
-    Camera, ColorMode, LodOptions, RenderOptions, Shading, Style, headless, render_file_to_png,
+    ColorMode, LodOptions, RenderOptions, Shading, Style, camera::CameraSpec, render_file_to_png,
     window,
 };
 use std::path::PathBuf;
@@ -192,49 +192,11 @@ fn run(args: Args) -> Result<()> {
             out.display()
         );
     }
-    let any_camera =
-        args.eye.is_some() || args.target.is_some() || args.up.is_some() || args.fov.is_some();
-    let camera = if any_camera {
-        // Start from the fitted view and override what was given.
-        let mapped = headless::open_file(&args.file)?;
-        let file = headless::parse_file(&args.file, mapped.bytes())?;
-        let (lo, hi) = file.bounds();
-        let mut c = Camera::home(
-            lo.into(),
-            hi.into(),
-            width as f32 / height as f32,
-            file.up_axis(),
-        );
-        // World = origin + local: subtract in f64, then round once to f32.
-        let origin = file.origin();
-        let local = |w: [f64; 3]| {
-            glam::Vec3::new(
-                (w[0] - origin[0]) as f32,
-                (w[1] - origin[1]) as f32,
-                (w[2] - origin[2]) as f32,
-            )
-        };
-        if let Some(e) = args.eye {
-            c.eye = local(e);
-        }
-        if let Some(t) = args.target {
-            c.target = local(t);
-        }
-        if let Some(u) = args.up {
-            c.up = u.map(|v| v as f32).into();
-        }
-        if let Some(f) = args.fov {
-            c.fov_y_deg = f;
-        }
-        let dir = c.target - c.eye;
-        if dir.length() < 1e-12 || dir.cross(c.up).length() < 1e-12 * dir.length() {
-            bail!(
-                "--eye, --target and --up: the eye must differ from the target and --up must not be parallel to the view direction"
-            );
-        }
-        Some(c)
-    } else {
-        None
+    let world_camera = CameraSpec {
+        eye: args.eye,
+        target: args.target,
+        up: args.up,
+        fov_y_deg: args.fov,
     };
     let lod = LodOptions {
         budget: args.budget,
@@ -247,7 +209,8 @@ fn run(args: Args) -> Result<()> {
             let opts = RenderOptions {
                 width,
                 height,
-                camera,
+                camera: None,
+                world_camera,
                 style,
                 level: args.level,
                 lod,
@@ -271,7 +234,8 @@ fn run(args: Args) -> Result<()> {
                 window::WindowOptions {
                     width,
                     height,
-                    camera,
+                    camera: None,
+                    world_camera,
                     style,
                     level: args.level,
                     lod,

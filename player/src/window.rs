@@ -1,8 +1,8 @@
 //! Window mode (winit 0.30): orbit / zoom / pan, R reset, T top view, P
 //! screenshot, H half splats; the file streams in while frames are drawn.
 
-use crate::headless::{Offscreen, open_file, parse_file};
-use crate::lod::{DEFAULT_UPLOAD_BYTES_PER_FRAME, Lod, LodOptions};
+use crate::headless::{Offscreen, parse_file};
+use crate::lod::{DEFAULT_UPLOAD_BYTES_PER_FRAME, FileIndex, Lod, LodOptions};
 use crate::render::{Globals, Renderer, Shared, Targets};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
@@ -32,8 +32,10 @@ pub struct WindowOptions {
     pub width: u32,
     /// Initial inner height.
     pub height: u32,
-    /// Initial camera (`None`: fitted; `R` returns to it).
+    /// Initial camera in the local frame (`None`: `world_camera`; `R` returns to it).
     pub camera: Option<Camera>,
+    /// Initial camera in world coordinates (empty: [`Camera::home`]).
+    pub world_camera: crate::camera::CameraSpec,
     /// Initial style (`H` toggles half splats).
     pub style: Style,
     /// Draw this level's cut whole (`None`: level of detail within budgets).
@@ -52,6 +54,7 @@ impl Default for WindowOptions {
             width: 1024,
             height: 768,
             camera: None,
+            world_camera: Default::default(),
             style: Style::default(),
             level: None,
             lod: LodOptions::default(),
@@ -68,9 +71,13 @@ pub fn run_window(file: &Path) -> Result<(), PlayerError> {
 
 /// [`run_window`] with options.
 pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerError> {
-    let mapped = open_file(file)?;
-    // Validate before opening a window.
-    parse_file(file, mapped.bytes())?;
+    // Map, parse and validate before opening a window (once: the level of
+    // detail keeps this index; a whole level cut parses again for its Scene).
+    let index = FileIndex::open(file)?;
+    let mapped = index.mapping();
+    let aspect = opts.width as f32 / opts.height.max(1) as f32;
+    opts.world_camera
+        .resolve(index.bounds, index.origin, index.up_axis, aspect)?;
     let event_loop = EventLoop::new().map_err(|e| {
         PlayerError::Window(format!(
             "cannot open a window ({e}); is a display available (DISPLAY / WAYLAND_DISPLAY)? \
@@ -80,7 +87,8 @@ pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerErr
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         path: file.to_path_buf(),
-        mapped: Arc::new(mapped),
+        mapped,
+        index: Some(index),
         opts,
         state: None,
         error: None,
@@ -97,6 +105,7 @@ pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerErr
 struct App {
     path: PathBuf,
     mapped: Arc<MappedFile>,
+    index: Option<FileIndex>,
     opts: WindowOptions,
     state: Option<State>,
     error: Option<PlayerError>,
@@ -183,10 +192,10 @@ impl App {
             config.format,
             samples,
         );
-        let file = parse_file(&self.path, self.mapped.bytes())?;
         let name = self.path.display().to_string();
-        let (scene, lod) = match self.opts.level {
+        let (scene, lod, bounds, up_axis, origin) = match self.opts.level {
             Some(level) => {
+                let file = parse_file(&self.path, self.mapped.bytes())?;
                 let scene = Scene::new(
                     &gpu.device,
                     &shared,
@@ -195,26 +204,20 @@ impl App {
                     LoadLimits::of(&gpu.device),
                     level,
                 )?;
-                (Some(scene), None)
+                let (lo, hi) = file.bounds();
+                let b = (glam::Vec3::from(lo), glam::Vec3::from(hi));
+                (Some(scene), None, b, file.up_axis(), file.origin())
             }
             None => {
-                let mut lod = Lod::from_file(
-                    &gpu,
-                    shared.clone(),
-                    &file,
-                    self.mapped.clone(),
-                    &name,
-                    self.opts.lod,
-                )?;
+                let index = self.index.take().ok_or(PlayerError::NothingLoaded)?;
+                let (b, u, o) = (index.bounds, index.up_axis, index.origin);
+                let mut lod = Lod::with_index(&gpu, shared.clone(), index, self.opts.lod)?;
                 if let Some(c) = self.opts.color {
                     lod.color_mode = c;
                 }
-                (None, Some(lod))
+                (None, Some(lod), b, u, o)
             }
         };
-        let (lo, hi) = file.bounds();
-        let bounds = (glam::Vec3::from(lo), glam::Vec3::from(hi));
-        let up_axis = file.up_axis();
         eprintln!("octaplay: {} on {}", self.path.display(), gpu.describe());
         if let Some(l) = &lod {
             eprintln!(
@@ -226,10 +229,13 @@ impl App {
         }
         eprintln!("{KEYS_HELP}");
         let aspect = config.width as f32 / config.height as f32;
-        let home = self
-            .opts
-            .camera
-            .unwrap_or_else(|| Camera::home(bounds.0, bounds.1, aspect, up_axis));
+        let home = match self.opts.camera {
+            Some(c) => c,
+            None => self
+                .opts
+                .world_camera
+                .resolve(bounds, origin, up_axis, aspect)?,
+        };
         Ok(State {
             window,
             surface,

@@ -116,7 +116,10 @@ fn home_is_oblique_from_above_and_top_looks_down_the_up_axis() {
             // The eye is HOME_ELEVATION_DEG above the horizon, up is up on screen.
             let d = (h.eye - h.target).normalize();
             let elevation = d.dot(up).asin().to_degrees();
-            assert!((elevation - HOME_ELEVATION_DEG).abs() < 1e-3, "{axis:?}: {elevation}");
+            assert!(
+                (elevation - HOME_ELEVATION_DEG).abs() < 1e-3,
+                "{axis:?}: {elevation}"
+            );
             let v = h.view().transform_vector3(up);
             assert!(v.y > 0.8 && v.x.abs() < 1e-4, "{axis:?}: {v}");
             // Not a side view along an axis: oblique in azimuth too.
@@ -124,10 +127,16 @@ fn home_is_oblique_from_above_and_top_looks_down_the_up_axis() {
             let s = (side.eye - side.target).normalize();
             let flat = (d - up * d.dot(up)).normalize();
             assert!(flat.dot(s) < 0.9, "{axis:?}: azimuth equals the side view");
-            assert!(fit_check(&h, lo, hi, aspect), "{axis:?}: sphere not in view");
+            assert!(
+                fit_check(&h, lo, hi, aspect),
+                "{axis:?}: sphere not in view"
+            );
             let t = Camera::top(lo, hi, aspect, axis);
             let down = (t.target - t.eye).normalize();
-            assert!((down + up).length() < 1e-5, "{axis:?}: top looks along {down}");
+            assert!(
+                (down + up).length() < 1e-5,
+                "{axis:?}: top looks along {down}"
+            );
             assert!(fit_check(&t, lo, hi, aspect));
         }
     }
