@@ -293,3 +293,44 @@ fn gpu_memory_budget_evicts_least_recently_used_nodes() {
     let s = h.lod().unwrap().stats();
     assert!(s.evicted_nodes > 0, "{s:?}");
 }
+
+#[test]
+fn a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets() {
+    let test = "a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets";
+    let Some(mut h) = headless(test, 96, 96) else {
+        return;
+    };
+    // A root of 2000 splats over 60 000 one-splat leaves: the per-node cost
+    // (buffers, bind groups) is charged to the GPU memory budget, so the
+    // player does not create tens of thousands of buffers.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.osplat");
+    let fine = octasplat_player::check::sphere_splats(60_000, SPHERE_CENTRE, SPHERE_RADIUS, 0.012);
+    let coarse = octasplat_player::check::sphere_splats(2000, SPHERE_CENTRE, SPHERE_RADIUS, 0.07);
+    octasplat_player::check::write_splat_file(&path, &fine, &coarse, 1, Default::default(), |_| {
+        [0; 4]
+    })
+    .unwrap();
+    let vram = 32u64 << 20;
+    h.load_lod(
+        &path,
+        LodOptions {
+            vram: Some(vram),
+            sse_px: 0.1,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let cam = views()[0];
+    let img = h.render_lod(&cam, &style()).unwrap();
+    let s = h.lod().unwrap().stats();
+    assert!(s.resident_bytes <= vram, "{s:?}");
+    assert!(
+        (s.resident_nodes as u64) <= vram / octasplat_player::lod::NODE_OVERHEAD_BYTES,
+        "{s:?}"
+    );
+    // 60 000 leaves do not fit: the root is drawn, whole.
+    assert_eq!(h.lod().unwrap().draw_list(), &[0]);
+    let (frac, _) = holes(&img, &cam);
+    assert!(frac <= MAX_HOLES, "holes {frac}");
+}
