@@ -364,7 +364,7 @@ impl Headless {
         );
         let device = self.gpu.device.clone();
         self.frame(style, &globals, |r, pass| {
-            r.draw_lod(&device, pass, lod);
+            lod.draw(r, &device, pass);
         })
     }
 
@@ -394,8 +394,7 @@ impl Headless {
         let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
         let device = self.gpu.device.clone();
         let result = self.frame(style, &globals, |r, pass| {
-            r.prepare_scene(&device, &scene);
-            r.draw_scene(pass, &scene, &vp);
+            scene.draw(r, &device, pass, &vp);
         });
         self.scene = Some(scene);
         result

@@ -888,9 +888,22 @@ impl Lod {
         Err(PlayerError::Gpu("level of detail did not converge".into()))
     }
 
-    /// Draw the nodes of the last selection; the caller has set the pipeline,
-    /// group 0 and the index buffer; `colored` binds slot 1.
-    pub(crate) fn draw(&self, pass: &mut wgpu::RenderPass<'_>, colored: bool) -> usize {
+    /// Draw the nodes the last [`Lod::select`] chose with `renderer`
+    /// (preparing the attribute pipeline the file needs); the caller has
+    /// written the uniforms. Returns the nodes drawn.
+    pub fn draw(
+        &self,
+        renderer: &crate::render::Renderer,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+    ) -> usize {
+        let colored = match self.attr_layout() {
+            Some(a) => {
+                renderer.begin_splats_attrs(device, pass, a);
+                true
+            }
+            None => renderer.begin_splats(pass, None),
+        };
         let mut drawn = 0;
         for &i in &self.draw {
             let Some(g) = &self.gpu_nodes[i as usize] else {

@@ -1,8 +1,6 @@
 //! Pipelines, uniforms and the draw loop shared by window and headless modes.
 
 use crate::layout::{self, AttrLayout, ColorLayout};
-use crate::lod::Lod;
-use crate::scene::Scene;
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
@@ -464,12 +462,6 @@ impl Renderer {
         })
     }
 
-    /// Prepare the pipeline `scene` needs (a colour layout not seen before
-    /// gets its pipeline here).
-    pub fn prepare_scene(&self, device: &wgpu::Device, scene: &Scene) {
-        self.prepare_color(device, scene.color_layout());
-    }
-
     /// Prepare the pipeline for a colour layout (none: nothing to do).
     pub fn prepare_color(&self, device: &wgpu::Device, color: Option<ColorLayout>) {
         if let Some(c) = color {
@@ -491,7 +483,11 @@ impl Renderer {
     /// Set the splat pipeline for `color` (prepared with
     /// [`Renderer::prepare_color`], else uncoloured), group 0 and the index
     /// buffer; returns whether slot 1 (colour) is to be bound.
-    fn begin_splats(&self, pass: &mut wgpu::RenderPass<'_>, color: Option<ColorLayout>) -> bool {
+    pub(crate) fn begin_splats(
+        &self,
+        pass: &mut wgpu::RenderPass<'_>,
+        color: Option<ColorLayout>,
+    ) -> bool {
         let (pipeline, colored) = match color {
             Some(c) => {
                 let map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
@@ -512,80 +508,32 @@ impl Renderer {
         colored
     }
 
-    /// Draw the nodes the last [`Lod::select`] chose (preparing the
-    /// attribute pipeline the file needs); returns the nodes drawn.
-    pub fn draw_lod(
+    /// Set the `vs_splat_attrs` pipeline for attribute layout `a` (built
+    /// the first time it is seen), group 0 and the index buffer.
+    pub(crate) fn begin_splats_attrs(
         &self,
         device: &wgpu::Device,
         pass: &mut wgpu::RenderPass<'_>,
-        lod: &Lod,
-    ) -> usize {
-        let colored = match lod.attr_layout() {
-            Some(a) => {
-                let pipeline = {
-                    let mut map = self.splat_attrs.lock().unwrap_or_else(|e| e.into_inner());
-                    map.entry(a)
-                        .or_insert_with(|| {
-                            let attrs = a.attributes();
-                            Self::pipeline(
-                                device,
-                                &self.shared,
-                                self.format,
-                                self.samples,
-                                "vs_splat_attrs",
-                                &[Some(layout::SPLAT_LAYOUT), Some(a.buffer_layout(&attrs))],
-                            )
-                        })
-                        .clone()
-                };
-                self.begin_splats(pass, None);
-                pass.set_pipeline(&pipeline);
-                true
-            }
-            None => self.begin_splats(pass, None),
+        a: AttrLayout,
+    ) {
+        let pipeline = {
+            let mut map = self.splat_attrs.lock().unwrap_or_else(|e| e.into_inner());
+            map.entry(a)
+                .or_insert_with(|| {
+                    let attrs = a.attributes();
+                    Self::pipeline(
+                        device,
+                        &self.shared,
+                        self.format,
+                        self.samples,
+                        "vs_splat_attrs",
+                        &[Some(layout::SPLAT_LAYOUT), Some(a.buffer_layout(&attrs))],
+                    )
+                })
+                .clone()
         };
-        lod.draw(pass, colored)
-    }
-
-    /// Draw the uploaded nodes of `scene` whose bounds meet the view
-    /// frustum of `view_proj`; the caller has written the uniforms and
-    /// called [`Renderer::prepare_scene`]. Returns the nodes drawn.
-    pub fn draw_scene(
-        &self,
-        pass: &mut wgpu::RenderPass<'_>,
-        scene: &Scene,
-        view_proj: &Mat4,
-    ) -> usize {
-        let color = scene.color_layout();
-        let colored = self.begin_splats(pass, color);
-        let planes = frustum_planes(view_proj);
-        let mut drawn = 0;
-        for r in &scene.draw_list[..scene.nodes_loaded] {
-            if !aabb_in_frustum(&planes, r.bounds.0, r.bounds.1) {
-                continue;
-            }
-            let seg = &scene.segments[r.segment];
-            let n = u64::from(r.splat_count);
-            let rec_bytes = n * octasplat_format::RECORD_BYTES as u64;
-            pass.set_vertex_buffer(
-                0,
-                seg.records
-                    .slice(r.record_offset..r.record_offset + rec_bytes),
-            );
-            if colored && let (Some(c), Some(buf)) = (color, &seg.colors) {
-                let col_bytes = (n * c.stride).next_multiple_of(4);
-                pass.set_vertex_buffer(1, buf.slice(r.color_offset..r.color_offset + col_bytes));
-            }
-            let offset = (u64::from(r.slot) * scene.uniform_stride) as u32;
-            pass.set_bind_group(1, &scene.node_bind_group, &[offset]);
-            pass.draw_indexed(
-                0..octasplat_format::SPLAT_INDICES.len() as u32,
-                0,
-                0..r.splat_count,
-            );
-            drawn += 1;
-        }
-        drawn
+        self.begin_splats(pass, None);
+        pass.set_pipeline(&pipeline);
     }
 
     /// Draw a mesh; the caller has written the uniforms.

@@ -4,7 +4,9 @@
 
 use crate::PlayerError;
 use crate::layout::ColorLayout;
-use crate::render::{NODE_UNIFORM_BYTES, NodeUniforms, Shared};
+use crate::render::{
+    NODE_UNIFORM_BYTES, NodeUniforms, Renderer, Shared, aabb_in_frustum, frustum_planes,
+};
 use glam::Vec3;
 use octasplat_format::{AttrType, RECORD_BYTES, SplatFile, UpAxis, attr};
 
@@ -321,6 +323,49 @@ impl Scene {
     /// The resident nodes (uploaded or not yet), in upload order.
     pub fn draw_list(&self) -> &[Resident] {
         &self.draw_list
+    }
+
+    /// Draw the uploaded nodes whose bounds meet the view frustum of
+    /// `view_proj` with `renderer` (preparing the colour pipeline); the
+    /// caller has written the uniforms. Returns the nodes drawn.
+    pub fn draw(
+        &self,
+        renderer: &Renderer,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+        view_proj: &glam::Mat4,
+    ) -> usize {
+        let color = self.color_layout();
+        renderer.prepare_color(device, color);
+        let colored = renderer.begin_splats(pass, color);
+        let planes = frustum_planes(view_proj);
+        let mut drawn = 0;
+        for r in &self.draw_list[..self.nodes_loaded] {
+            if !aabb_in_frustum(&planes, r.bounds.0, r.bounds.1) {
+                continue;
+            }
+            let seg = &self.segments[r.segment];
+            let n = u64::from(r.splat_count);
+            let rec_bytes = n * RECORD_BYTES as u64;
+            pass.set_vertex_buffer(
+                0,
+                seg.records
+                    .slice(r.record_offset..r.record_offset + rec_bytes),
+            );
+            if colored && let (Some(c), Some(buf)) = (color, &seg.colors) {
+                let col_bytes = (n * c.stride).next_multiple_of(4);
+                pass.set_vertex_buffer(1, buf.slice(r.color_offset..r.color_offset + col_bytes));
+            }
+            let offset = (u64::from(r.slot) * self.uniform_stride) as u32;
+            pass.set_bind_group(1, &self.node_bind_group, &[offset]);
+            pass.draw_indexed(
+                0..octasplat_format::SPLAT_INDICES.len() as u32,
+                0,
+                0..r.splat_count,
+            );
+            drawn += 1;
+        }
+        drawn
     }
 
     /// The `rgba8` colour layout on the GPU, when the file has colour.

@@ -329,11 +329,10 @@ impl State {
 
     fn draw_content(&self, renderer: &Renderer, pass: &mut wgpu::RenderPass<'_>, vp: &glam::Mat4) {
         if let Some(lod) = &self.lod {
-            renderer.draw_lod(&self.gpu.device, pass, lod);
+            lod.draw(renderer, &self.gpu.device, pass);
         }
         if let Some(scene) = &self.scene {
-            renderer.prepare_scene(&self.gpu.device, scene);
-            renderer.draw_scene(pass, scene, vp);
+            scene.draw(renderer, &self.gpu.device, pass, vp);
         }
     }
 
