@@ -18,6 +18,10 @@ pub struct Camera {
 
 /// Default vertical field of view of fitted cameras, degrees.
 pub const DEFAULT_FOV_Y_DEG: f32 = 40.0;
+/// Elevation of the [`Camera::home`] view above the horizon, degrees.
+pub const HOME_ELEVATION_DEG: f32 = 30.0;
+/// Azimuth of the [`Camera::home`] view from the side view, degrees.
+pub const HOME_AZIMUTH_DEG: f32 = -35.0;
 
 impl Camera {
     /// A camera looking at the centre of the box from +Z with +Y up, far
@@ -47,6 +51,51 @@ impl Camera {
             U::NegX => (Vec3::Z, -Vec3::X),
         };
         Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+    }
+
+    /// The side direction (eye side) and screen-up of [`Camera::fit_up`].
+    fn side_and_up(up: octasplat_format::UpAxis) -> (Vec3, Vec3) {
+        use octasplat_format::UpAxis as U;
+        match up {
+            U::Unknown | U::PosY => (Vec3::Z, Vec3::Y),
+            U::NegY => (-Vec3::Z, -Vec3::Y),
+            U::PosZ => (-Vec3::Y, Vec3::Z),
+            U::NegZ => (Vec3::Y, -Vec3::Z),
+            U::PosX => (-Vec3::Z, Vec3::X),
+            U::NegX => (Vec3::Z, -Vec3::X),
+        }
+    }
+
+    /// The default view: the bounding sphere fills the view, seen from
+    /// [`HOME_ELEVATION_DEG`] above the horizon of the file's up axis and
+    /// [`HOME_AZIMUTH_DEG`] round from the [`Camera::fit_up`] side view.
+    pub fn home(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        up: octasplat_format::UpAxis,
+    ) -> Camera {
+        let (side, up) = Self::side_and_up(up);
+        let right = up.cross(side);
+        let (el, az) = (
+            HOME_ELEVATION_DEG.to_radians(),
+            HOME_AZIMUTH_DEG.to_radians(),
+        );
+        let dir = (side * az.cos() + right * az.sin()) * el.cos() + up * el.sin();
+        Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+    }
+
+    /// Looking straight down the file's up axis at the bounding sphere, the
+    /// far side of the [`Camera::fit_up`] view at the top of the screen
+    /// (z-up: north up).
+    pub fn top(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        up: octasplat_format::UpAxis,
+    ) -> Camera {
+        let (side, up) = Self::side_and_up(up);
+        Self::fit_from(bounds_min, bounds_max, aspect, up, -side)
     }
 
     /// Like [`Camera::fit`], looking along `-dir` (the eye sits on the `dir` side).
@@ -138,5 +187,86 @@ impl Camera {
         let delta = (-right * dx + up * dy) * scale;
         self.eye += delta;
         self.target += delta;
+    }
+}
+
+/// Whether the bounding sphere of the box lies within the view of `camera`
+/// at `aspect` and touches its edge (it fills the view), within 1%.
+pub fn fit_check(camera: &Camera, bounds_min: Vec3, bounds_max: Vec3, aspect: f32) -> bool {
+    let centre = (bounds_min + bounds_max) * 0.5;
+    let radius = (bounds_max - bounds_min).length() * 0.5;
+    let d = (centre - camera.eye).length();
+    let angular = (radius / d).asin();
+    let half_y = (camera.fov_y_deg.to_radians() * 0.5).min(std::f32::consts::FRAC_PI_2);
+    let half_x = ((half_y.tan()) * aspect).atan();
+    let half = half_y.min(half_x);
+    angular <= half * 1.01 && angular >= half * 0.99
+}
+
+/// A camera given on the command line: eye and target in WORLD coordinates
+/// (the file's origin + local, f64), up and field of view; what is not given
+/// comes from [`Camera::home`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraSpec {
+    /// Eye, world coordinates.
+    pub eye: Option<[f64; 3]>,
+    /// Point looked at, world coordinates.
+    pub target: Option<[f64; 3]>,
+    /// Up direction.
+    pub up: Option<[f64; 3]>,
+    /// Vertical field of view, degrees.
+    pub fov_y_deg: Option<f32>,
+}
+
+impl CameraSpec {
+    /// Whether nothing is given (the home view).
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The camera in the local frame of a file with these `bounds` (local),
+    /// `origin` and up axis, at `aspect`: world minus origin in f64, rounded
+    /// once to f32.
+    pub fn resolve(
+        &self,
+        bounds: (Vec3, Vec3),
+        origin: [f64; 3],
+        up_axis: octasplat_format::UpAxis,
+        aspect: f32,
+    ) -> Result<Camera, crate::PlayerError> {
+        let mut c = Camera::home(bounds.0, bounds.1, aspect, up_axis);
+        let local = |w: [f64; 3]| {
+            Vec3::new(
+                (w[0] - origin[0]) as f32,
+                (w[1] - origin[1]) as f32,
+                (w[2] - origin[2]) as f32,
+            )
+        };
+        if let Some(e) = self.eye {
+            c.eye = local(e);
+        }
+        if let Some(t) = self.target {
+            c.target = local(t);
+        }
+        if let Some(u) = self.up {
+            c.up = u.map(|v| v as f32).into();
+        }
+        if let Some(f) = self.fov_y_deg {
+            if !(f > 0.0 && f < 180.0) {
+                return Err(crate::PlayerError::BadOption(format!(
+                    "--fov wants degrees strictly between 0 and 180, got {f}"
+                )));
+            }
+            c.fov_y_deg = f;
+        }
+        let dir = c.target - c.eye;
+        if dir.length() < 1e-12 || dir.cross(c.up).length() < 1e-12 * dir.length() {
+            return Err(crate::PlayerError::BadOption(
+                "--eye, --target and --up: the eye must differ from the target and --up must \
+                 not be parallel to the view direction"
+                    .into(),
+            ));
+        }
+        Ok(c)
     }
 }

@@ -1,5 +1,8 @@
 //! Offscreen rendering: one reusable renderer for many frames, files and meshes.
 
+use crate::camera::CameraSpec;
+use crate::lod::{FileIndex, Lod, LodOptions};
+use crate::render::ColorMode;
 use crate::render::{
     Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets, readback_texture,
 };
@@ -35,12 +38,21 @@ pub struct RenderOptions {
     pub width: u32,
     /// Image height.
     pub height: u32,
-    /// Camera; `None` fits the model to the view.
+    /// Camera in the local frame; `None`: [`RenderOptions::world_camera`].
     pub camera: Option<Camera>,
+    /// Camera in world coordinates, resolved against the file (empty: the
+    /// [`Camera::home`] view); used when `camera` is `None`.
+    pub world_camera: CameraSpec,
     /// Background, half splats, MSAA, shading.
     pub style: Style,
-    /// The level whose cut is drawn (0, the default, is the finest).
-    pub level: u8,
+    /// Draw this level's cut (`level_cut(L)`, 0 is the finest) instead of
+    /// choosing the level of detail per node (`None`, the default).
+    pub level: Option<u8>,
+    /// Budgets and threshold of the level of detail (when `level` is `None`).
+    pub lod: LodOptions,
+    /// Colour mode (`None`: the file's default, see
+    /// [`crate::lod::default_color_mode`]); level-of-detail mode only.
+    pub color: Option<ColorMode>,
 }
 
 impl Default for RenderOptions {
@@ -49,9 +61,77 @@ impl Default for RenderOptions {
             width: 1024,
             height: 768,
             camera: None,
+            world_camera: CameraSpec::default(),
             style: Style::default(),
-            level: 0,
+            level: None,
+            lod: LodOptions::default(),
+            color: None,
         }
+    }
+}
+
+/// The offscreen path shared by headless rendering and window screenshots:
+/// pipelines and attachments per sample count, and a readback texture, of
+/// one size.
+pub(crate) struct Offscreen {
+    renderers: Vec<(Renderer, Targets)>,
+    output: wgpu::Texture,
+    width: u32,
+    height: u32,
+}
+
+impl Offscreen {
+    /// Offscreen targets of `width` × `height` on `gpu`.
+    pub(crate) fn new(gpu: &Gpu, width: u32, height: u32) -> Self {
+        Self {
+            renderers: Vec::new(),
+            output: readback_texture(&gpu.device, width, height, "offscreen output"),
+            width,
+            height,
+        }
+    }
+
+    fn renderer_index(&mut self, gpu: &Gpu, shared: &Arc<Shared>, samples: u32) -> usize {
+        if let Some(i) = self
+            .renderers
+            .iter()
+            .position(|(r, _)| r.samples == samples)
+        {
+            return i;
+        }
+        let d = &gpu.device;
+        let r = Renderer::new(d, shared.clone(), HEADLESS_FORMAT, samples);
+        let t = Targets::new(d, self.width, self.height, HEADLESS_FORMAT, samples);
+        self.renderers.push((r, t));
+        self.renderers.len() - 1
+    }
+
+    /// Write `globals`, run `draw` in a pass that clears to the style's
+    /// background (multisampled per `style.msaa`), and read the image back.
+    pub(crate) fn frame(
+        &mut self,
+        gpu: &Gpu,
+        shared: &Arc<Shared>,
+        style: &Style,
+        globals: &Globals,
+        draw: impl FnOnce(&Renderer, &mut wgpu::RenderPass<'_>),
+    ) -> Result<Image, PlayerError> {
+        let samples = if style.msaa {
+            gpu.msaa_samples(HEADLESS_FORMAT)
+        } else {
+            1
+        };
+        let ri = self.renderer_index(gpu, shared, samples);
+        let (renderer, targets) = &self.renderers[ri];
+        gpu.queue
+            .write_buffer(&shared.uniforms, 0, bytemuck::bytes_of(globals));
+        let view = self.output.create_view(&Default::default());
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = targets.begin_pass(&mut encoder, &view, style.background);
+            draw(renderer, &mut pass);
+        }
+        read_back(gpu, encoder, &self.output, self.width, self.height)
     }
 }
 
@@ -59,11 +139,11 @@ impl Default for RenderOptions {
 pub struct Headless {
     gpu: Gpu,
     shared: Arc<Shared>,
-    renderers: Vec<(Renderer, Targets)>,
-    output: wgpu::Texture,
+    offscreen: Offscreen,
     width: u32,
     height: u32,
     scene: Option<Scene>,
+    lod: Option<Lod>,
     level: u8,
 }
 
@@ -83,19 +163,19 @@ impl Headless {
             )));
         }
         let shared = Arc::new(Shared::new(&gpu.device));
-        let output = readback_texture(&gpu.device, width, height, "headless output");
+        let offscreen = Offscreen::new(&gpu, width, height);
         let mut s = Self {
             gpu,
             shared,
-            renderers: Vec::new(),
-            output,
+            offscreen,
             width,
             height,
             scene: None,
+            lod: None,
             level: 0,
         };
         s.gpu.take_error()?;
-        s.renderer_index(1);
+        s.offscreen.renderer_index(&s.gpu, &s.shared, 1);
         Ok(s)
     }
 
@@ -120,21 +200,6 @@ impl Headless {
         self.scene.as_ref()
     }
 
-    fn renderer_index(&mut self, samples: u32) -> usize {
-        if let Some(i) = self
-            .renderers
-            .iter()
-            .position(|(r, _)| r.samples == samples)
-        {
-            return i;
-        }
-        let d = &self.gpu.device;
-        let r = Renderer::new(d, self.shared.clone(), HEADLESS_FORMAT, samples);
-        let t = Targets::new(d, self.width, self.height, HEADLESS_FORMAT, samples);
-        self.renderers.push((r, t));
-        self.renderers.len() - 1
-    }
-
     /// Upload a whole file (replacing any previous one) and wait for it to be on the GPU.
     pub fn load(&mut self, file: &SplatFile<'_>) -> Result<LoadReport, PlayerError> {
         self.load_with(file, "splat file", LoadLimits::of(&self.gpu.device))
@@ -148,6 +213,7 @@ impl Headless {
         limits: LoadLimits,
     ) -> Result<LoadReport, PlayerError> {
         self.scene = None;
+        self.lod = None;
         let start = Instant::now();
         let mut scene = Scene::new(
             &self.gpu.device,
@@ -179,7 +245,7 @@ impl Headless {
     /// [`Headless::upload_step`] and render whenever you like (the loaded
     /// nodes are drawn).
     pub fn begin_load(&mut self, file: &SplatFile<'_>, name: &str) -> Result<(), PlayerError> {
-        self.scene = None;
+        self.lod = None;
         self.scene = Some(Scene::new(
             &self.gpu.device,
             &self.shared,
@@ -201,6 +267,105 @@ impl Headless {
         let scene = self.scene.as_mut().ok_or(PlayerError::NothingLoaded)?;
         scene.upload(&self.gpu.queue, file, budget_bytes);
         Ok(scene.is_complete())
+    }
+
+    /// Stream the file at `path` with level of detail within budgets
+    /// (replacing any previous file): the file is mapped and parsed once;
+    /// nothing is uploaded until [`Headless::render_lod`] or
+    /// [`Headless::render_lod_frame`].
+    pub fn load_lod(&mut self, path: &Path, opts: LodOptions) -> Result<(), PlayerError> {
+        self.scene = None;
+        self.lod = None;
+        let mapped = Arc::new(open_file(path)?);
+        self.lod = Some(Lod::new(
+            &self.gpu,
+            self.shared.clone(),
+            mapped,
+            &path.display().to_string(),
+            opts,
+        )?);
+        Ok(())
+    }
+
+    /// The streamed file of [`Headless::load_lod`], if any.
+    pub fn lod(&self) -> Option<&Lod> {
+        self.lod.as_ref()
+    }
+
+    /// The streamed file, to change its colour mode or threshold.
+    pub fn lod_mut(&mut self) -> Option<&mut Lod> {
+        self.lod.as_mut()
+    }
+
+    /// Render the streamed file after loading converges (every node the view
+    /// wants is resident): deterministic for a camera and budgets.
+    pub fn render_lod(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
+        let mut lod = self.lod.take().ok_or(PlayerError::NothingLoaded)?;
+        let result = lod
+            .converge(&self.gpu, camera, self.aspect(), self.height)
+            .and_then(|()| self.draw_lod(&lod, camera, style));
+        self.lod = Some(lod);
+        result
+    }
+
+    /// Load until streaming converges for `camera`, without drawing.
+    pub fn lod_converge(&mut self, camera: &Camera) -> Result<(), PlayerError> {
+        let aspect = self.aspect();
+        let lod = self.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        lod.converge(&self.gpu, camera, aspect, self.height)?;
+        self.gpu.queue.submit([]);
+        self.wait()
+    }
+
+    /// Select for `camera` and upload at most about `upload_bytes` of what the
+    /// loader has read, without drawing; returns the statistics.
+    pub fn lod_step(
+        &mut self,
+        camera: &Camera,
+        upload_bytes: u64,
+    ) -> Result<crate::LodStats, PlayerError> {
+        let aspect = self.aspect();
+        let lod = self.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
+        lod.select(camera, aspect, self.height);
+        lod.pump(&self.gpu, upload_bytes, false)?;
+        Ok(lod.stats())
+    }
+
+    /// One streaming frame: select, upload at most about `upload_bytes` of
+    /// what the loader has read (without waiting for it), then draw what is
+    /// resident, as the window does each frame.
+    pub fn render_lod_frame(
+        &mut self,
+        camera: &Camera,
+        style: &Style,
+        upload_bytes: u64,
+    ) -> Result<Image, PlayerError> {
+        let mut lod = self.lod.take().ok_or(PlayerError::NothingLoaded)?;
+        lod.select(camera, self.aspect(), self.height);
+        let result = lod
+            .pump(&self.gpu, upload_bytes, false)
+            .and_then(|_| self.draw_lod(&lod, camera, style));
+        self.lod = Some(lod);
+        result
+    }
+
+    fn draw_lod(
+        &mut self,
+        lod: &Lod,
+        camera: &Camera,
+        style: &Style,
+    ) -> Result<Image, PlayerError> {
+        let mask = lod.attr_layout().map_or(0, |a| a.mask);
+        let globals = Globals::new(camera, self.aspect(), lod.bounds, style).with_color(
+            lod.color_mode,
+            mask,
+            lod.up_vector(),
+            lod.bounds,
+        );
+        let device = self.gpu.device.clone();
+        self.frame(style, &globals, |r, pass| {
+            lod.draw(r, &device, pass);
+        })
     }
 
     /// A camera fitting the loaded scene ([`Camera::fit_up`] with the file's up axis).
@@ -229,8 +394,7 @@ impl Headless {
         let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
         let device = self.gpu.device.clone();
         let result = self.frame(style, &globals, |r, pass| {
-            r.prepare_scene(&device, &scene);
-            r.draw_scene(pass, &scene, &vp);
+            scene.draw(r, &device, pass, &vp);
         });
         self.scene = Some(scene);
         result
@@ -261,23 +425,8 @@ impl Headless {
         globals: &Globals,
         draw: impl FnOnce(&Renderer, &mut wgpu::RenderPass<'_>),
     ) -> Result<Image, PlayerError> {
-        let samples = if style.msaa {
-            self.gpu.msaa_samples(HEADLESS_FORMAT)
-        } else {
-            1
-        };
-        let ri = self.renderer_index(samples);
-        let (renderer, targets) = &self.renderers[ri];
-        let device = &self.gpu.device;
-        let queue = &self.gpu.queue;
-        queue.write_buffer(&self.shared.uniforms, 0, bytemuck::bytes_of(globals));
-        let view = self.output.create_view(&Default::default());
-        let mut encoder = device.create_command_encoder(&Default::default());
-        {
-            let mut pass = targets.begin_pass(&mut encoder, &view, style.background);
-            draw(renderer, &mut pass);
-        }
-        read_back(&self.gpu, encoder, &self.output, self.width, self.height)
+        self.offscreen
+            .frame(&self.gpu, &self.shared, style, globals, draw)
     }
 }
 
@@ -377,10 +526,40 @@ pub fn render_file_to_png(
     out_png: &Path,
     opts: &RenderOptions,
 ) -> Result<(), PlayerError> {
+    let aspect = opts.width as f32 / opts.height as f32;
+    if opts.level.is_none() {
+        // Map, parse and validate once, and resolve the camera, before touching the GPU.
+        let index = FileIndex::open(file)?;
+        let camera = match opts.camera {
+            Some(c) => c,
+            None => opts
+                .world_camera
+                .resolve(index.bounds, index.origin, index.up_axis, aspect)?,
+        };
+        let mut h = Headless::new(opts.width, opts.height)?;
+        let mut lod = Lod::with_index(&h.gpu, h.shared.clone(), index, opts.lod)?;
+        if let Some(c) = opts.color {
+            lod.color_mode = c;
+        }
+        h.scene = None;
+        h.lod = Some(lod);
+        let image = h.render_lod(&camera, &opts.style)?;
+        return image.save_png(out_png);
+    }
     let mapped = open_file(file)?;
     let splats = parse_file(file, mapped.bytes())?;
+    let (lo, hi) = splats.bounds();
+    let camera = match opts.camera {
+        Some(c) => c,
+        None => opts.world_camera.resolve(
+            (lo.into(), hi.into()),
+            splats.origin(),
+            splats.up_axis(),
+            aspect,
+        )?,
+    };
     let mut h = Headless::new(opts.width, opts.height)?;
-    h.set_level(opts.level);
+    h.set_level(opts.level.unwrap_or(0));
     let report = h.load_with(
         &splats,
         &file.display().to_string(),
@@ -389,15 +568,6 @@ pub fn render_file_to_png(
     if let Some(w) = &report.warning {
         eprintln!("warning: {w}");
     }
-    let camera = match opts.camera {
-        Some(c) => c,
-        None => Camera::fit_up(
-            splats.bounds().0.into(),
-            splats.bounds().1.into(),
-            opts.width as f32 / opts.height as f32,
-            splats.up_axis(),
-        ),
-    };
     let image = h.render(&camera, &opts.style)?;
     image.save_png(out_png)
 }

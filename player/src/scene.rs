@@ -4,7 +4,9 @@
 
 use crate::PlayerError;
 use crate::layout::ColorLayout;
-use crate::render::{NODE_UNIFORM_BYTES, NodeUniforms, Shared};
+use crate::render::{
+    NODE_UNIFORM_BYTES, NodeUniforms, Renderer, Shared, aabb_in_frustum, frustum_planes,
+};
 use glam::Vec3;
 use octasplat_format::{AttrType, RECORD_BYTES, SplatFile, UpAxis, attr};
 
@@ -66,6 +68,66 @@ pub(crate) struct ColorSource {
     pub direct: bool,
 }
 
+/// How `file`'s `rgba8` colours reach the GPU, when it has them.
+pub(crate) fn color_source(file: &SplatFile<'_>) -> Option<ColorSource> {
+    file.attribute(attr::RGBA8)
+        .filter(|a| a.ty == AttrType::U8 && a.count == 4)
+        .map(|a| {
+            let layout = ColorLayout {
+                stride: file.attribute_stride() as u64,
+                offset: a.offset as u64,
+            };
+            if layout.is_direct() {
+                ColorSource {
+                    layout,
+                    file_offset: a.offset,
+                    direct: true,
+                }
+            } else {
+                ColorSource {
+                    layout: ColorLayout {
+                        stride: 4,
+                        offset: 0,
+                    },
+                    file_offset: a.offset,
+                    direct: false,
+                }
+            }
+        })
+}
+
+/// Queue a node's colours (`attrs`: its attribute records of `stride`
+/// bytes) into `buf` at `offset`, repacking when the layout is not direct and
+/// padding the tail to 4 bytes; returns the bytes queued.
+pub(crate) fn write_colors(
+    queue: &wgpu::Queue,
+    buf: &wgpu::Buffer,
+    offset: u64,
+    c: ColorSource,
+    attrs: &[u8],
+    stride: usize,
+    repacked: &mut Vec<u8>,
+) -> u64 {
+    let bytes: &[u8] = if c.direct {
+        attrs
+    } else {
+        repacked.clear();
+        for rec in attrs.chunks_exact(stride) {
+            repacked.extend_from_slice(&rec[c.file_offset..c.file_offset + 4]);
+        }
+        repacked
+    };
+    // write_buffer wants a multiple of 4 bytes.
+    let whole = bytes.len() / 4 * 4;
+    queue.write_buffer(buf, offset, &bytes[..whole]);
+    if whole < bytes.len() {
+        let mut tail = [0u8; 4];
+        tail[..bytes.len() - whole].copy_from_slice(&bytes[whole..]);
+        queue.write_buffer(buf, offset + whole as u64, &tail);
+    }
+    bytes.len() as u64
+}
+
 /// The cut's geometry on the GPU; [`Scene::upload`] fills it node by node
 /// and only uploaded nodes are drawn.
 pub struct Scene {
@@ -114,31 +176,7 @@ impl Scene {
             return Err(PlayerError::Empty(name.to_string()));
         }
         let cut = file.level_cut(level);
-        let color = file
-            .attribute(attr::RGBA8)
-            .filter(|a| a.ty == AttrType::U8 && a.count == 4)
-            .map(|a| {
-                let layout = ColorLayout {
-                    stride: file.attribute_stride() as u64,
-                    offset: a.offset as u64,
-                };
-                if layout.is_direct() {
-                    ColorSource {
-                        layout,
-                        file_offset: a.offset,
-                        direct: true,
-                    }
-                } else {
-                    ColorSource {
-                        layout: ColorLayout {
-                            stride: 4,
-                            offset: 0,
-                        },
-                        file_offset: a.offset,
-                        direct: false,
-                    }
-                }
-            });
+        let color = color_source(file);
         let color_stride = color.map_or(0, |c| c.layout.stride);
         let (bmin, bmax) = file.bounds();
         let total_splats: u64 = cut.iter().map(|&i| u64::from(nodes[i].splat_count)).sum();
@@ -287,6 +325,49 @@ impl Scene {
         &self.draw_list
     }
 
+    /// Draw the uploaded nodes whose bounds meet the view frustum of
+    /// `view_proj` with `renderer` (preparing the colour pipeline); the
+    /// caller has written the uniforms. Returns the nodes drawn.
+    pub fn draw(
+        &self,
+        renderer: &Renderer,
+        device: &wgpu::Device,
+        pass: &mut wgpu::RenderPass<'_>,
+        view_proj: &glam::Mat4,
+    ) -> usize {
+        let color = self.color_layout();
+        renderer.prepare_color(device, color);
+        let colored = renderer.begin_splats(pass, color);
+        let planes = frustum_planes(view_proj);
+        let mut drawn = 0;
+        for r in &self.draw_list[..self.nodes_loaded] {
+            if !aabb_in_frustum(&planes, r.bounds.0, r.bounds.1) {
+                continue;
+            }
+            let seg = &self.segments[r.segment];
+            let n = u64::from(r.splat_count);
+            let rec_bytes = n * RECORD_BYTES as u64;
+            pass.set_vertex_buffer(
+                0,
+                seg.records
+                    .slice(r.record_offset..r.record_offset + rec_bytes),
+            );
+            if colored && let (Some(c), Some(buf)) = (color, &seg.colors) {
+                let col_bytes = (n * c.stride).next_multiple_of(4);
+                pass.set_vertex_buffer(1, buf.slice(r.color_offset..r.color_offset + col_bytes));
+            }
+            let offset = (u64::from(r.slot) * self.uniform_stride) as u32;
+            pass.set_bind_group(1, &self.node_bind_group, &[offset]);
+            pass.draw_indexed(
+                0..octasplat_format::SPLAT_INDICES.len() as u32,
+                0,
+                0..r.splat_count,
+            );
+            drawn += 1;
+        }
+        drawn
+    }
+
     /// The `rgba8` colour layout on the GPU, when the file has colour.
     pub fn color_layout(&self) -> Option<ColorLayout> {
         self.color.map(|c| c.layout)
@@ -307,25 +388,15 @@ impl Scene {
             queued += records.len() as u64;
             if let (Some(c), Some(buf)) = (self.color, &seg.colors) {
                 let attrs = file.node_attribute_bytes(r.node);
-                let bytes: &[u8] = if c.direct {
-                    attrs
-                } else {
-                    let stride = file.attribute_stride();
-                    repacked.clear();
-                    for rec in attrs.chunks_exact(stride) {
-                        repacked.extend_from_slice(&rec[c.file_offset..c.file_offset + 4]);
-                    }
-                    &repacked
-                };
-                // write_buffer wants a multiple of 4 bytes.
-                let whole = bytes.len() / 4 * 4;
-                queue.write_buffer(buf, r.color_offset, &bytes[..whole]);
-                if whole < bytes.len() {
-                    let mut tail = [0u8; 4];
-                    tail[..bytes.len() - whole].copy_from_slice(&bytes[whole..]);
-                    queue.write_buffer(buf, r.color_offset + whole as u64, &tail);
-                }
-                queued += bytes.len() as u64;
+                queued += write_colors(
+                    queue,
+                    buf,
+                    r.color_offset,
+                    c,
+                    attrs,
+                    file.attribute_stride(),
+                    &mut repacked,
+                );
             }
             self.loaded_splats += u64::from(r.splat_count);
             self.nodes_loaded += 1;
