@@ -356,12 +356,9 @@ impl Headless {
         style: &Style,
     ) -> Result<Image, PlayerError> {
         let mask = lod.attr_layout().map_or(0, |a| a.mask);
-        let globals = Globals::new(camera, self.aspect(), lod.bounds, style).with_color(
-            lod.color_mode,
-            mask,
-            lod.up_vector(),
-            lod.bounds,
-        );
+        let globals = Globals::new(camera, self.aspect(), lod.bounds, style)
+            .with_color(lod.color_mode, mask, lod.up_vector(), lod.bounds)
+            .with_intensity_max(lod.intensity_max);
         let device = self.gpu.device.clone();
         self.frame(style, &globals, |r, pass| {
             lod.draw(r, &device, pass);

@@ -179,6 +179,8 @@ pub struct Lod {
     pub origin: [f64; 3],
     /// Set when the device refused memory and the budget was lowered.
     pub warning: Option<String>,
+    /// Top of the `intensity` ramp ([`intensity_max`]).
+    pub intensity_max: f32,
 }
 
 const NO_PARENT: u32 = u32::MAX;
@@ -304,8 +306,32 @@ pub struct FileIndex {
     pub origin: [f64; 3],
     /// The default colour mode ([`default_color_mode`]).
     pub color_mode: ColorMode,
+    /// Top of the `intensity` ramp ([`intensity_max`]).
+    pub intensity_max: f32,
     /// The file's name in messages.
     pub name: String,
+}
+
+/// The top of the intensity ramp: the 99th percentile of the root node's
+/// `intensity` values (the root is a spread sample of the whole model), at
+/// least 1; 65 535 without intensities. Lidar intensities rarely use the
+/// u16 range (Autzen: 0..~700), so a fixed 0..65 535 ramp shows black.
+pub fn intensity_max(file: &SplatFile<'_>) -> f32 {
+    let Some(a) = file
+        .attribute(attr::INTENSITY)
+        .filter(|a| a.ty == AttrType::U16 && a.count == 1)
+    else {
+        return 65535.0;
+    };
+    let n = file.nodes()[0].splat_count as usize;
+    let mut v: Vec<u16> = (0..n)
+        .map(|j| {
+            let b = file.splat_attribute(0, j, a);
+            u16::from_le_bytes([b[0], b[1]])
+        })
+        .collect();
+    v.sort_unstable();
+    f32::from(v[(n - 1) * 99 / 100]).max(1.0)
 }
 
 impl FileIndex {
@@ -354,6 +380,7 @@ impl FileIndex {
             up_axis: file.up_axis(),
             origin: file.origin(),
             color_mode: default_color_mode(file),
+            intensity_max: intensity_max(file),
             name: name.to_string(),
             mapped,
         })
@@ -411,6 +438,7 @@ impl Lod {
             up_axis,
             origin,
             color_mode,
+            intensity_max,
             name,
         } = index;
         let limits = gpu.device.limits();
@@ -482,6 +510,7 @@ impl Lod {
             up_axis,
             origin,
             warning: None,
+            intensity_max,
         })
     }
 

@@ -244,6 +244,12 @@ impl Globals {
         self.ramp = [lo, hi.max(lo + 1e-6), 1.0 / 65535.0, 0.0];
         self
     }
+
+    /// Map intensities `0..=max` onto the ramp (clamped above).
+    pub fn with_intensity_max(mut self, max: f32) -> Self {
+        self.ramp[2] = 1.0 / max.max(1.0);
+        self
+    }
 }
 
 /// Resources shared by every [`Renderer`] of one device: uniforms, the

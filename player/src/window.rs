@@ -274,12 +274,14 @@ impl State {
     fn globals(&self, aspect: f32) -> Globals {
         let g = Globals::new(&self.camera, aspect, self.bounds, &self.style);
         match &self.lod {
-            Some(l) => g.with_color(
-                l.color_mode,
-                l.attr_layout().map_or(0, |a| a.mask),
-                l.up_vector(),
-                l.bounds,
-            ),
+            Some(l) => g
+                .with_color(
+                    l.color_mode,
+                    l.attr_layout().map_or(0, |a| a.mask),
+                    l.up_vector(),
+                    l.bounds,
+                )
+                .with_intensity_max(l.intensity_max),
             None => g,
         }
     }
