@@ -1,6 +1,9 @@
-//! The v2 precision promises on a real bake (the embedded bunny scan): every
-//! decoded vertex and normal of every node against the baker's own unquantized
-//! splats, and every level of the hierarchy alone covering the surface.
+//! The v2 precision promises on real bakes (the embedded bunny scan; Igea and
+//! the Autzen lidar tile in the `shared-data` suite): every decoded vertex and
+//! normal of every node against the baker's own unquantized splats, and every
+//! level of the hierarchy alone covering the surface.
+
+mod io_common;
 
 use octasplat_bake::{BakeOptions, Baked, bake_cloud, bake_cloud_to_file};
 use octasplat_format::{AlignedBytes, Splat, SplatFile, attr};
@@ -16,6 +19,14 @@ fn opts() -> BakeOptions {
         quiet: true,
         // Small nodes, so the bunny gets several levels.
         node_splats: 4096,
+        ..BakeOptions::default()
+    }
+}
+
+/// The default bake (the larger scans get several levels at the default node size).
+fn default_opts() -> BakeOptions {
+    BakeOptions {
+        quiet: true,
         ..BakeOptions::default()
     }
 }
@@ -40,20 +51,41 @@ fn all_splats(b: &Baked) -> impl Iterator<Item = &Splat> {
 
 #[test]
 fn bunny_bake_keeps_the_v2_precision_promises() {
-    let cloud = bunny();
-    let baked = bake_cloud(&cloud, &opts()).unwrap();
+    precision("bunny", &bunny(), &opts(), 3);
+}
+
+#[cfg(feature = "shared-data")]
+#[test]
+fn igea_bake_keeps_the_v2_precision_promises() {
+    let path = io_common::shared_data_dir().join("igea/igea.ply");
+    let cloud = octasplat_bake::io::read(&path, None, &|_, _| {}).expect("igea.ply");
+    precision("Igea", &cloud, &default_opts(), 3);
+}
+
+#[cfg(feature = "shared-data")]
+#[test]
+fn lidar_bake_keeps_the_v2_precision_promises() {
+    let path = io_common::shared_data_dir().join("lidar/autzen_trim.laz");
+    let cloud = octasplat_bake::io::read(&path, None, &|_, _| {}).expect("autzen_trim.laz");
+    precision("Autzen lidar", &cloud, &default_opts(), 3);
+}
+
+/// Bake `cloud` in memory and to a file, and hold every decoded vertex and
+/// normal of the file to the v2 bounds against the in-memory splats.
+fn precision(name: &str, cloud: &octasplat_bake::io::PointCloud, o: &BakeOptions, min_levels: u32) {
+    let baked = bake_cloud(cloud, o).unwrap();
     for (k, s) in all_splats(&baked).enumerate() {
         assert!(s.invalid().is_none(), "splat {k}: {:?}", s.invalid());
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bunny.osplat");
-    let summary = bake_cloud_to_file(&cloud, &out, &opts()).unwrap();
+    let summary = bake_cloud_to_file(cloud, &out, o).unwrap();
     let bytes = AlignedBytes::read(&out).unwrap();
     let f = SplatFile::parse(bytes.bytes()).unwrap();
     f.verify().unwrap();
     let order = baked.file_order();
     assert_eq!(order.len(), f.node_count());
-    assert!(f.level_count() >= 3, "{} levels", f.level_count());
+    assert!(f.level_count() >= min_levels, "{} levels", f.level_count());
     let (lo, hi) = f.bounds();
     let diag = dist(lo, hi);
     let rgba = f.attribute(attr::RGBA8).cloned();
@@ -128,7 +160,7 @@ fn bunny_bake_keeps_the_v2_precision_promises() {
         }
     }
     println!(
-        "bunny, {} splats in {} nodes over {} levels, {} bytes ({:.2} bytes/splat): \
+        "{name}, {} splats in {} nodes over {} levels, {} bytes ({:.2} bytes/splat): \
          vertex error max {max_abs:.3e} of the diagonal (centre {max_centre:.3e}, ring \
          {max_ring:.3e}), {:.4}% of the splat radius (node {}, splat {}), normal {max_deg:.4}°",
         f.splat_count(),
