@@ -1,0 +1,145 @@
+//! A real bake (the embedded bunny), written as a v2 file and drawn by the
+//! player, against the same level-0 octagons unquantized (the baker's own
+//! splats) drawn as a plain triangle mesh: PSNR ≥ 45 dB and the same number of
+//! holes, from six views, lit and with normals shown as colours.
+
+use glam::Vec3;
+use octasplat_bake::{BakeOptions, bake_cloud, bake_cloud_to_file};
+use octasplat_format::{SPLAT_INDICES, SplatFile, mmap::MappedFile};
+use octasplat_player::{Camera, GpuOptions, Headless, Image, Shading, Style};
+use std::collections::VecDeque;
+use std::path::Path;
+
+const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
+const MAGENTA: [u8; 3] = [255, 0, 255];
+
+fn psnr(a: &Image, b: &Image) -> f64 {
+    let (mut sum, mut n) = (0f64, 0usize);
+    for (pa, pb) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
+        for k in 0..3 {
+            let d = f64::from(pa[k]) - f64::from(pb[k]);
+            sum += d * d;
+            n += 1;
+        }
+    }
+    let mse = sum / n as f64;
+    if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0 * 255.0 / mse).log10()
+    }
+}
+
+/// Background pixels that the image border cannot reach through background:
+/// holes enclosed by the drawn surface.
+fn holes(img: &Image) -> usize {
+    let (w, h) = (img.width as usize, img.height as usize);
+    let bg = |i: usize| img.rgba[4 * i..4 * i + 3] == MAGENTA;
+    let mut seen = vec![false; w * h];
+    let mut queue = VecDeque::new();
+    for i in 0..w * h {
+        let (x, y) = (i % w, i / w);
+        if (x == 0 || y == 0 || x == w - 1 || y == h - 1) && bg(i) {
+            seen[i] = true;
+            queue.push_back(i);
+        }
+    }
+    while let Some(i) = queue.pop_front() {
+        let (x, y) = (i % w, i / w);
+        let mut visit = |j: usize| {
+            if !seen[j] && bg(j) {
+                seen[j] = true;
+                queue.push_back(j);
+            }
+        };
+        if x > 0 {
+            visit(i - 1);
+        }
+        if x + 1 < w {
+            visit(i + 1);
+        }
+        if y > 0 {
+            visit(i - w);
+        }
+        if y + 1 < h {
+            visit(i + w);
+        }
+    }
+    (0..w * h).filter(|&i| bg(i) && !seen[i]).count()
+}
+
+#[test]
+fn baked_bunny_file_renders_like_its_unquantized_octagons() {
+    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
+        println!("SKIPPED GPU test: {SKIP_ENV}=1");
+        return;
+    }
+    let (w, hgt) = (256, 256);
+    let mut h = Headless::with_options(w, hgt, GpuOptions::testing()).unwrap_or_else(|e| {
+        panic!("no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests")
+    });
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bunny.ply");
+    let cloud = octasplat_bake::io::read(&input, None, &|_, _| {}).unwrap();
+    let opts = BakeOptions {
+        quiet: true,
+        ..BakeOptions::default()
+    };
+    let baked = bake_cloud(&cloud, &opts).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bunny.osplat");
+    bake_cloud_to_file(&cloud, &path, &opts).unwrap();
+    let map = MappedFile::open(&path).unwrap();
+    let file = SplatFile::parse(map.bytes()).unwrap();
+    let report = h.load(&file).unwrap();
+    assert_eq!(
+        report.loaded_splats,
+        baked.splats.len() as u64,
+        "level 0 drawn"
+    );
+    // The baker's level-0 splats, unquantized, as a triangle mesh.
+    let (mut p, mut nrm, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for (s, splat) in baked.splats.iter().enumerate() {
+        p.extend(splat.vertices());
+        nrm.extend(splat.normals);
+        idx.extend(SPLAT_INDICES.iter().map(|&i| u32::from(i) + 9 * s as u32));
+    }
+    let (lo, hi) = file.bounds();
+    let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
+    let views = [
+        (Vec3::Z, Shading::Lit),
+        (-Vec3::Z, Shading::Lit),
+        (Vec3::X, Shading::WorldNormals),
+        (-Vec3::X, Shading::Lit),
+        (Vec3::new(0.5, 1.0, 0.3), Shading::ViewNormals),
+        (Vec3::new(-0.4, -0.3, 1.0), Shading::Lit),
+    ];
+    let mut worst = f64::INFINITY;
+    for (i, (d, shading)) in views.into_iter().enumerate() {
+        let style = Style {
+            background: MAGENTA,
+            shading,
+            msaa: false,
+            ..Style::default()
+        };
+        let up = if d.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
+        let cam = Camera::fit_from(lo, hi, 1.0, d, up);
+        let a = h.render(&cam, &style).unwrap();
+        let b = h.render_mesh(&p, &nrm, &idx, &cam, &style).unwrap();
+        let db = psnr(&a, &b);
+        let (ha, hb) = (holes(&a), holes(&b));
+        worst = worst.min(db);
+        println!("view {i} ({shading:?}): PSNR {db:.2} dB, holes file {ha} mesh {hb}");
+        if db < 45.0 || ha != hb {
+            let pa = std::env::temp_dir().join(format!("octasplat-bunny-v2-file-{i}.png"));
+            let pb = std::env::temp_dir().join(format!("octasplat-bunny-v2-mesh-{i}.png"));
+            a.save_png(&pa).unwrap();
+            b.save_png(&pb).unwrap();
+            panic!(
+                "view {i}: PSNR {db:.2} dB (need 45), holes {ha} vs {hb}; images {} and {}",
+                pa.display(),
+                pb.display()
+            );
+        }
+    }
+    println!("worst PSNR {worst:.2} dB");
+}
