@@ -37,10 +37,10 @@ fn holes(img: &Image) -> usize {
     let bg = |i: usize| img.rgba[4 * i..4 * i + 3] == MAGENTA;
     let mut seen = vec![false; w * h];
     let mut queue = VecDeque::new();
-    for i in 0..w * h {
+    for (i, s) in seen.iter_mut().enumerate() {
         let (x, y) = (i % w, i / w);
         if (x == 0 || y == 0 || x == w - 1 || y == h - 1) && bg(i) {
-            seen[i] = true;
+            *s = true;
             queue.push_back(i);
         }
     }
