@@ -3,6 +3,7 @@
 //! normal of every node against the baker's own unquantized splats, and every
 //! level of the hierarchy alone covering the surface.
 
+#[cfg(feature = "shared-data")]
 mod io_common;
 
 use octasplat_bake::{BakeOptions, Baked, bake_cloud, bake_cloud_to_file};
@@ -24,6 +25,7 @@ fn opts() -> BakeOptions {
 }
 
 /// The default bake (the larger scans get several levels at the default node size).
+#[cfg(feature = "shared-data")]
 fn default_opts() -> BakeOptions {
     BakeOptions {
         quiet: true,
