@@ -9,7 +9,8 @@
 //!
 //! Measures, in one run, on level-of-detail hierarchies of an analytic
 //! sphere (leaves of 16 384 splats, each coarser level a quarter of the
-//! splats, up to one root) of about 100 MB and 1 GB (10 GB with `--big`):
+//! splats, up to one root of 4096 splats in every file) of about 100 MB and
+//! 1 GB (10 GB with `--big`):
 //! time to first frame (file open to pixels, device and pipelines ready)
 //! against file size; frame time against the splat budget and against file
 //! size at the same view and budget; upload throughput of the streaming
@@ -126,12 +127,19 @@ fn upload_throughput(h: &Headless, path: &Path) {
     );
 }
 
+/// Splats of the root of every bench file, whatever its size, so that time
+/// to first frame measures what the file's size does, not its root's.
+const ROOT_SPLATS: usize = 4096;
+
 /// A level-of-detail sphere of `n` leaf splats, streamed to bound memory:
 /// leaves of `LEAF` consecutive Fibonacci indices (latitude bands, since the
 /// Fibonacci z is monotonic in the index); each parent groups 4 consecutive
-/// nodes and holds the coarse level's splats (n / 4^l, twice the angular
-/// radius per level) whose z falls in its children's band grown by one
-/// coarse splat radius.
+/// nodes and holds the coarse level's splats (`max(n / 4^l, ROOT_SPLATS)`,
+/// angular radius `3 / sqrt(m)` for `m` splats on the sphere) whose z falls
+/// in its children's band grown by one coarse splat radius. Levels are
+/// added until one node of exactly [`ROOT_SPLATS`] remains (a level of one
+/// node over one child where the grouping alone would stop with a larger
+/// root).
 fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
     const LEAF: usize = 16_384;
     let path = dir.join(name);
@@ -155,10 +163,12 @@ fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
         prev.push((id, z_of(start, n), z_of(end - 1, n)));
     }
     let mut level = 0u8;
-    while prev.len() > 1 {
+    let mut top = n;
+    while prev.len() > 1 || top > ROOT_SPLATS {
         level += 1;
-        let m = (n >> (2 * u32::from(level))).max(64);
-        let a = (a0 * f32::from(1u16 << level)).min(1.0);
+        let m = (n >> (2 * u32::from(level))).max(ROOT_SPLATS);
+        top = m;
+        let a = (3.0 / (m as f32).sqrt()).min(1.0);
         let mut next = Vec::new();
         for g in prev.chunks(4) {
             let zhi = (g[0].1 + f64::from(a)).min(1.0);
@@ -178,6 +188,7 @@ fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
         prev = next;
     }
     let sum = w.finish().unwrap();
+    assert_eq!(top, ROOT_SPLATS.min(n), "root of {}", path.display());
     eprintln!(
         "  wrote {} ({} splats, {} nodes, {} levels, {:.0} MiB) in {:.1} s",
         path.display(),
@@ -288,13 +299,13 @@ fn main() {
     if big {
         sizes.push((10_000.0, "10GB"));
     }
-    let files: Vec<(PathBuf, &str, u64)> = sizes
+    let files: Vec<(PathBuf, &str, u64, usize)> = sizes
         .iter()
         .map(|&(mb, label)| {
             let n = (mb * leaves_per_mb) as usize;
             let p = write_lod_sphere(&dir, &format!("sphere-lod-{label}.osplat"), n);
             let bytes = std::fs::metadata(&p).unwrap().len();
-            (p, label, bytes)
+            (p, label, bytes, n)
         })
         .collect();
     // Compile the pipelines first (an application does so before it opens a file).
@@ -311,7 +322,7 @@ fn main() {
 
     println!("\n## time to first frame (open to pixels; root drawn)");
     let mut ttff = Vec::new();
-    for (p, label, bytes) in &files {
+    for (p, label, bytes, _) in &files {
         let runs: Vec<(f64, f64, u64)> = (0..3).map(|_| lod_first_frame(&mut h, p)).collect();
         let ready = median(runs.iter().map(|r| r.0).collect());
         let t = median(runs.iter().map(|r| r.1).collect());
@@ -332,7 +343,7 @@ fn main() {
         "\n## frame time against the splat budget ({}x{}, sse 0.25 px)",
         size.0, size.1
     );
-    let (largest, llabel, _) = files.last().unwrap();
+    let (largest, llabel, _, _) = files.last().unwrap();
     let budgets: &[u64] = if quick {
         &[50_000, 100_000, 200_000]
     } else {
@@ -359,16 +370,21 @@ fn main() {
 
     println!("\n## frame time against file size (same view, budget {same_budget})");
     let mut first = None;
-    for (p, label, bytes) in &files {
+    let mut previous = None;
+    for (p, label, bytes, n) in &files {
         let (t, s, _) = lod_frame_time(&mut h, p, same_budget);
         let t0 = *first.get_or_insert(t);
+        let tp = previous.replace(t).unwrap_or(t);
         println!(
-            "frame {label} ({:.0} MiB) budget {same_budget}: {:.1} ms, {} splats drawn ({:.2} ms per 1k), {:.2}x the smallest file",
+            "frame {label} ({:.0} MiB, {:.1} M leaf splats) budget {same_budget}: {:.1} ms, {} splats drawn in {} nodes ({:.3} ms per 1k), {:.2}x the smallest file, {:.2}x the previous (10x smaller) file",
             mib(*bytes),
+            *n as f64 / 1e6,
             t * 1e3,
             s.drawn_splats,
+            s.drawn_nodes,
             t * 1e6 / s.drawn_splats.max(1) as f64,
-            t / t0
+            t / t0,
+            t / tp
         );
     }
 
