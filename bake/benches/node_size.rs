@@ -130,7 +130,7 @@ fn main() {
                 quiet: true,
                 ..Default::default()
             };
-            let s = bake_files(&[input.clone()], &out, &o).unwrap();
+            let s = bake_files(std::slice::from_ref(&input), &out, &o).unwrap();
             measure(name, &out, node, s.points.used);
         }
     }
