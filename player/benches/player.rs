@@ -323,14 +323,29 @@ fn main() {
     println!("\n## time to first frame (open to pixels; root drawn)");
     let mut ttff = Vec::new();
     for (p, label, bytes, _) in &files {
+        let nodes = SplatFile::parse(MappedFile::open(p).unwrap().bytes())
+            .unwrap()
+            .nodes()
+            .len();
         let runs: Vec<(f64, f64, u64)> = (0..3).map(|_| lod_first_frame(&mut h, p)).collect();
+        // Apart: mapping, parsing and indexing the file (no device work).
+        let open = median(
+            (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    std::hint::black_box(octasplat_player::lod::FileIndex::open(p).unwrap());
+                    t.elapsed().as_secs_f64()
+                })
+                .collect(),
+        );
         let ready = median(runs.iter().map(|r| r.0).collect());
         let t = median(runs.iter().map(|r| r.1).collect());
         ttff.push((ready, t));
         println!(
-            "first frame {label} ({:.0} MiB): root resident after {:.1} ms ({:.2}x the smallest file), \
+            "first frame {label} ({:.0} MiB, {nodes} nodes): open + parse + index {:.1} ms; root resident after {:.1} ms ({:.2}x the smallest file), \
              first frame {:.1} ms ({:.2}x; drawing the {} root splats dominates on a CPU adapter)",
             mib(*bytes),
+            open * 1e3,
             ready * 1e3,
             ready / ttff[0].0,
             t * 1e3,
