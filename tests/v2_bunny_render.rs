@@ -6,6 +6,7 @@
 use glam::Vec3;
 use octasplat_bake::{BakeOptions, bake_cloud, bake_cloud_to_file};
 use octasplat_format::{SPLAT_INDICES, SplatFile, mmap::MappedFile};
+use octasplat_player::check::Mask;
 use octasplat_player::{Camera, GpuOptions, Headless, Image, Shading, Style};
 use std::collections::VecDeque;
 use std::path::Path;
@@ -13,21 +14,14 @@ use std::path::Path;
 const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 
+/// PSNR over the whole image (the harness's metric with an all-pixels mask).
 fn psnr(a: &Image, b: &Image) -> f64 {
-    let (mut sum, mut n) = (0f64, 0usize);
-    for (pa, pb) in a.rgba.chunks_exact(4).zip(b.rgba.chunks_exact(4)) {
-        for k in 0..3 {
-            let d = f64::from(pa[k]) - f64::from(pb[k]);
-            sum += d * d;
-            n += 1;
-        }
-    }
-    let mse = sum / n as f64;
-    if mse == 0.0 {
-        f64::INFINITY
-    } else {
-        10.0 * (255.0 * 255.0 / mse).log10()
-    }
+    let all = Mask {
+        width: a.width,
+        height: a.height,
+        bits: vec![true; (a.width * a.height) as usize],
+    };
+    octasplat::quality::metrics::psnr(a, b, &all)
 }
 
 /// Background pixels that the image border cannot reach through background:

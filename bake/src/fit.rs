@@ -3,7 +3,7 @@
 
 use crate::knn::Neighbours;
 use crate::normals::{Frame, Kind, theta};
-use octasplat_format::Splat;
+use octasplat_format::{Splat, ring};
 
 /// Default neighbour count (see `bake/README.md`, "Measured choices", and
 /// QUALITY.md): 24, not 16. At k 16 about a sixth of the bunny's points can only
@@ -31,9 +31,6 @@ pub const RCOND_MIN: f64 = 1e-8;
 /// A fit whose lift at an octagon vertex exceeds this multiple of the largest ω is
 /// rejected (a surface steeper than 60° against its own tangent plane is a bad fit).
 pub const MAX_LIFT_RATIO: f64 = 1.7;
-
-/// `tan 22.5° = √2 − 1`.
-pub const S: f32 = std::f32::consts::SQRT_2 - 1.0;
 
 /// Parameters of the fit stage.
 #[derive(Clone, Copy, Debug)]
@@ -286,21 +283,6 @@ pub fn aicc(samples: &[[f64; 4]], c: &Poly, deg: usize) -> f64 {
     }
     let mse = (rss / ws).max(1e-14);
     n * mse.ln() + 2.0 * p + 2.0 * p * (p + 1.0) / (n - p - 1.0)
-}
-
-/// The octagon ring in local plane coordinates (paper eq. 4, corrected), CCW seen from +n.
-pub fn ring(w: [f32; 4]) -> [[f32; 2]; 8] {
-    let [w1, w2, w3, w4] = w;
-    [
-        [w1, -S * w4],
-        [w1, S * w2],
-        [S * w1, w2],
-        [-S * w3, w2],
-        [-w3, S * w2],
-        [-w3, -S * w4],
-        [-S * w3, -w4],
-        [S * w1, -w4],
-    ]
 }
 
 fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
