@@ -9,15 +9,9 @@ use std::path::Path;
 use io_common::{quiet, read_err, truncations_never_panic};
 use octasplat_bake::io;
 
-/// Write `pts` (already multiples of the 1 mm scale) with the given point
-/// format and colours (16-bit values).
-fn write_las(
-    path: &Path,
-    version: (u8, u8),
-    format: u8,
-    pts: &[[f64; 3]],
-    rgb: Option<&[[u16; 3]]>,
-) {
+/// A LAS builder of `version` and point `format` with millimetre scales and a
+/// georeferenced offset (x 1e6, y 5e6), as the tests' files use.
+fn builder(version: (u8, u8), format: u8) -> las::Builder {
     let mut b = las::Builder::from(version);
     b.point_format = las::point::Format::new(format).unwrap();
     b.transforms = las::Vector {
@@ -34,6 +28,19 @@ fn write_las(
             offset: 0.0,
         },
     };
+    b
+}
+
+/// Write `pts` (already multiples of the 1 mm scale) with the given point
+/// format and colours (16-bit values).
+fn write_las(
+    path: &Path,
+    version: (u8, u8),
+    format: u8,
+    pts: &[[f64; 3]],
+    rgb: Option<&[[u16; 3]]>,
+) {
+    let b = builder(version, format);
     let header = b.into_header().unwrap();
     let mut w = las::Writer::from_path(path, header).unwrap();
     for (i, p) in pts.iter().enumerate() {
@@ -187,22 +194,7 @@ fn lidar_attributes_reach_every_level_of_the_bake() {
             (k % 3 + 1) as u8,
         )
     };
-    let mut b = las::Builder::from((1, 2));
-    b.point_format = las::point::Format::new(1).unwrap();
-    b.transforms = las::Vector {
-        x: las::Transform {
-            scale: 0.001,
-            offset: 1_000_000.0,
-        },
-        y: las::Transform {
-            scale: 0.001,
-            offset: 5_000_000.0,
-        },
-        z: las::Transform {
-            scale: 0.001,
-            offset: 0.0,
-        },
-    };
+    let mut b = builder((1, 2), 1);
     let wkt = r#"PROJCS["ETRS89 / UTM zone 32N",GEOGCS["ETRS89"],UNIT["metre",1]]"#;
     b.has_wkt_crs = true;
     b.vlrs.push(las::Vlr {
