@@ -520,3 +520,26 @@ pub fn orthonormal(n: [f32; 3], k1: [f32; 3]) -> ([f32; 3], [f32; 3], [f32; 3]) 
         k2.map(|c| c as f32),
     )
 }
+
+/// The same octagon seen from the other side: the frame `[κ1, −κ2, −n]`, so ω2 and ω4
+/// swap, ring vertex `j` becomes `(1 − j) mod 8` with its lift negated, and every
+/// normal is negated. Exact: [`splat_of`] with the opposite `flip` gives these very
+/// bits (every step of the fit is odd or even in `y` and `n`), which the tiled bake
+/// relies on to flip whole pieces of surface after the fit.
+pub fn flipped(s: &Splat) -> Splat {
+    let [k1, k2, n] = s.frame;
+    let neg = |v: [f32; 3]| [-v[0], -v[1], -v[2]];
+    let sigma = |j: usize| (9 - j) % 8;
+    let mut out = Splat {
+        centre: s.centre,
+        frame: [k1, neg(k2), neg(n)],
+        omega: [s.omega[0], s.omega[3], s.omega[2], s.omega[1]],
+        ..*s
+    };
+    out.normals[0] = neg(s.normals[0]);
+    for j in 0..8 {
+        out.lift[j] = -s.lift[sigma(j)];
+        out.normals[j + 1] = neg(s.normals[sigma(j) + 1]);
+    }
+    out
+}

@@ -56,7 +56,7 @@ fn kernel_width(idx: &[u32], dist: &[f32]) -> f32 {
     }
 }
 
-/// k-NN of every point (self excluded), then outlier removal.
+/// k-NN of every point (self excluded), then outlier removal ([`remove_outliers`]).
 /// `progress(done)` is called now and then with the number of points done.
 pub fn neighbours(
     pos: &[[f32; 3]],
@@ -64,8 +64,22 @@ pub fn neighbours(
     outlier_ratio: f32,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Neighbours {
+    let mut nb = neighbours_raw(pos, k, progress);
+    remove_outliers(&mut nb, outlier_ratio);
+    nb
+}
+
+/// k-NN of every point (self excluded), no outlier removal: every list full (up to
+/// `k`, or every other point when there are fewer), nearest first.
+pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync)) -> Neighbours {
     let n = pos.len();
     let k = k.min(n.saturating_sub(1)).max(1);
+    if n == 0 {
+        return Neighbours {
+            k,
+            ..Default::default()
+        };
+    }
     // Built sequentially: a parallel build might lay the tree out differently and
     // break ties between equidistant neighbours differently for other thread counts.
     let tree: ImmutableKdTree<f32, 3> =
@@ -102,7 +116,26 @@ pub fn neighbours(
         .zip(dist.par_chunks(k))
         .map(|(i, d)| kernel_width(i, d))
         .collect();
-    // Isolated outliers: h far above the median h of the point's own neighbours.
+    Neighbours {
+        k,
+        idx,
+        dist,
+        h,
+        outlier: vec![false; n],
+        outliers: 0,
+    }
+}
+
+/// Isolated outliers: a point whose `h` exceeds `outlier_ratio` times the median `h`
+/// of its own neighbours, or left without any neighbour. They are flagged, removed
+/// from every list (compacted, padded with [`NONE`]) and `h` is recomputed. A ratio
+/// of infinity removes none (the coarse levels).
+pub fn remove_outliers(nb: &mut Neighbours, outlier_ratio: f32) {
+    let (k, n) = (nb.k, nb.h.len());
+    if outlier_ratio.is_infinite() {
+        return;
+    }
+    let (idx, h) = (&nb.idx, &nb.h);
     let outlier: Vec<bool> = (0..n)
         .into_par_iter()
         .map(|i| {
@@ -119,17 +152,9 @@ pub fn neighbours(
             h[i] > outlier_ratio * *med
         })
         .collect();
-    let outliers = outlier.iter().filter(|&&o| o).count() as u64;
-    let mut nb = Neighbours {
-        k,
-        idx,
-        dist,
-        h,
-        outlier,
-        outliers,
-    };
-    if outliers > 0 {
-        // Remove outliers from every list (compact, pad with NONE) and recompute h.
+    nb.outlier = outlier;
+    nb.outliers = nb.outlier.iter().filter(|&&o| o).count() as u64;
+    if nb.outliers > 0 {
         let outlier = &nb.outlier;
         nb.idx
             .par_chunks_mut(k)
@@ -155,5 +180,11 @@ pub fn neighbours(
                 *h = kernel_width(il, dl);
             });
     }
-    nb
+    // A point left without neighbours (all of them outliers) is isolated too.
+    for i in 0..n {
+        if !nb.outlier[i] && !(nb.h[i] > 0.0) {
+            nb.outlier[i] = true;
+            nb.outliers += 1;
+        }
+    }
 }

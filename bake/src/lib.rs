@@ -44,17 +44,20 @@ pub mod synth;
 
 pub mod lod;
 mod pipeline;
+pub mod tiled;
 
 pub use pipeline::{
     Baked, BakedNode, MAX_NODE_SPLATS, MIN_NODE_SPLATS, bake_cloud, bake_cloud_to_file, bake_files,
-    up_axis_of,
+    default_work, up_axis_of,
 };
 pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
 
 use std::path::PathBuf;
 
 /// How normals get a consistent sign.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Orient {
     /// Viewpoint when every point has a known scanner position (or `--viewpoint`
@@ -71,7 +74,9 @@ pub enum Orient {
 }
 
 /// Where a splat's tangent axes κ1, κ2 (and so its octagon's orientation) come from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Axes {
     /// The covariance's two largest eigenvectors (the paper).
@@ -118,6 +123,12 @@ pub struct BakeOptions {
     pub omega_max: f32,
     /// A point whose `h` exceeds this multiple of its neighbours' median `h` is an isolated outlier.
     pub outlier_ratio: f32,
+    /// The memory a bake may use, bytes (`None`: [`tiled::default_memory`]): it sets
+    /// the tile size.
+    pub memory: Option<u64>,
+    /// The tiled bake's work directory (`None`: a temporary one, removed at the end).
+    /// A given one is kept, so a failed or killed bake resumes from it.
+    pub work: Option<PathBuf>,
 }
 
 impl Default for BakeOptions {
@@ -139,6 +150,8 @@ impl Default for BakeOptions {
             omega_min: fit::DEFAULT_OMEGA_MIN,
             omega_max: fit::DEFAULT_OMEGA_MAX,
             outlier_ratio: knn::DEFAULT_OUTLIER_RATIO,
+            memory: None,
+            work: None,
         }
     }
 }
@@ -206,6 +219,9 @@ pub enum BakeError {
         /// Points removed as outliers.
         outliers: u64,
     },
+    /// The tiled bake's work directory.
+    #[error(transparent)]
+    Tiled(#[from] tiled::TiledError),
     /// An option is out of range.
     #[error("invalid option: {0}")]
     InvalidOption(String),

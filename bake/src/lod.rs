@@ -91,16 +91,24 @@ pub fn kept(n: usize) -> usize {
 }
 
 /// Group the nodes of one level (`cells`, in Morton order, disjoint cells) under
-/// parents whose kept points number at most `max`: each parent is a range of
-/// consecutive child nodes inside one octree cell, returned with that cell (its
-/// `points` are the range of the parent level's point list, children's kept points
-/// concatenated in order). Every child gets exactly one parent.
+/// parents whose kept points number at most `max`, each node keeping [`kept`] of its
+/// points (see [`parents_counted`]).
 pub fn parents(cells: &[Cell], max: usize) -> Vec<(Cell, Range<usize>)> {
+    let counts: Vec<usize> = cells.iter().map(|c| kept(c.points.len())).collect();
+    parents_counted(cells, &counts, max)
+}
+
+/// Group the nodes of one level (`cells`, in Morton order, disjoint cells), node `i`
+/// handing `counts[i]` points to its parent, under parents of at most `max` points:
+/// each parent is a range of consecutive child nodes inside one octree cell, returned
+/// with that cell (its `points` are the range of the parent level's point list,
+/// children's points concatenated in order). Every child gets exactly one parent.
+pub fn parents_counted(cells: &[Cell], counts: &[usize], max: usize) -> Vec<(Cell, Range<usize>)> {
     let mut starts = Vec::with_capacity(cells.len() + 1);
     let mut acc = 0;
-    for c in cells {
+    for &c in counts {
         starts.push(acc);
-        acc += kept(c.points.len());
+        acc += c;
     }
     starts.push(acc);
     let mut out = Vec::new();

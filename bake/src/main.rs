@@ -26,9 +26,67 @@ enum FormatArg {
     Pcd,
 }
 
+/// The options of a bake (shared by `bake` and `plan`).
+#[derive(clap::Args)]
+struct BakeArgs {
+    /// Neighbours per point (10..=64).
+    #[arg(long, default_value_t = BakeOptions::default().k)]
+    k: usize,
+    /// Normal orientation (auto: viewpoint when every point has a scanner position, else mst).
+    #[arg(long, value_enum, default_value_t = Orient::Auto)]
+    orient: Orient,
+    /// Viewpoint X,Y,Z (world coordinates) of the points whose file gives no scanner position
+    /// (E57 scans keep their poses); with it every point has one, so auto orients by viewpoint.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    viewpoint: Option<[f64; 3]>,
+    /// Flat splats (no polynomial lift, one normal per splat), for comparison.
+    #[arg(long)]
+    flat: bool,
+    /// Splat axes: the covariance's eigenvectors (the paper) or the fitted surface's
+    /// principal curvature directions.
+    #[arg(long, value_enum, default_value_t = BakeOptions::default().axes)]
+    axes: Axes,
+    /// Most splats per node of the level-of-detail hierarchy (256..=1048576).
+    #[arg(long, default_value_t = BakeOptions::default().node_splats)]
+    node_splats: u32,
+    /// Input format (default: from each file's extension).
+    #[arg(long, value_enum)]
+    format: Option<FormatArg>,
+    /// Memory the bake may use (e.g. 8G, 512M; default: a quarter of the RAM). It sets
+    /// the tile size: the peak stays under it for any input size.
+    #[arg(long, value_parser = octasplat_bake::tiled::parse_memory)]
+    memory: Option<u64>,
+}
+
+impl BakeArgs {
+    fn options(&self, threads: Option<usize>, quiet: bool, work: Option<PathBuf>) -> BakeOptions {
+        BakeOptions {
+            k: self.k,
+            orient: self.orient,
+            viewpoint: self.viewpoint,
+            threads,
+            flat: self.flat,
+            axes: self.axes,
+            quiet,
+            node_splats: self.node_splats,
+            format: self.format.map(|f| match f {
+                FormatArg::Ply => InputFormat::Ply,
+                FormatArg::Xyz => InputFormat::Xyz,
+                FormatArg::Las => InputFormat::Las,
+                FormatArg::E57 => InputFormat::E57,
+                FormatArg::Pcd => InputFormat::Pcd,
+            }),
+            memory: self.memory,
+            work,
+            ..BakeOptions::default()
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Cmd {
-    /// Bake one or more scans (merged into one cloud) into a splat file.
+    /// Bake one or more scans (merged into one cloud) into a splat file: plan, every
+    /// tile and merge in one process.
     Bake {
         /// Input files (.ply .xyz .pts .txt .las .laz .e57 .pcd).
         #[arg(required = true)]
@@ -36,32 +94,66 @@ enum Cmd {
         /// Output .osplat file.
         #[arg(short, long)]
         output: PathBuf,
-        /// Neighbours per point (10..=64).
-        #[arg(long, default_value_t = BakeOptions::default().k)]
-        k: usize,
-        /// Normal orientation (auto: viewpoint when every point has a scanner position, else mst).
-        #[arg(long, value_enum, default_value_t = Orient::Auto)]
-        orient: Orient,
-        /// Viewpoint X,Y,Z (world coordinates) of the points whose file gives no scanner position
-        /// (E57 scans keep their poses); with it every point has one, so auto orients by viewpoint.
-        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-        viewpoint: Option<[f64; 3]>,
+        #[command(flatten)]
+        bake: BakeArgs,
+        /// Keep the tiles in DIR (default: `.OUTPUT.work` beside the output, removed at
+        /// the end; a killed bake leaves it and the same command resumes from it).
+        #[arg(long)]
+        work: Option<PathBuf>,
         /// Worker threads (default: all cores). The output does not depend on it.
         #[arg(long)]
         threads: Option<usize>,
-        /// Flat splats (no polynomial lift, one normal per splat), for comparison.
+        /// Print the summary as JSON on stdout.
         #[arg(long)]
-        flat: bool,
-        /// Splat axes: the covariance's eigenvectors (the paper) or the fitted surface's
-        /// principal curvature directions.
-        #[arg(long, value_enum, default_value_t = BakeOptions::default().axes)]
-        axes: Axes,
-        /// Most splats per node of the level-of-detail hierarchy (256..=1048576).
-        #[arg(long, default_value_t = BakeOptions::default().node_splats)]
-        node_splats: u32,
-        /// Input format (default: from each file's extension).
-        #[arg(long, value_enum)]
-        format: Option<FormatArg>,
+        json: bool,
+        /// No progress bars.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// The counting pass of a split bake: spool the inputs into tiles under --work and
+    /// write its manifest; prints `tiles N`.
+    Plan {
+        /// Input files.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// The work directory (on a file system every tile job sees).
+        #[arg(long)]
+        work: PathBuf,
+        #[command(flatten)]
+        bake: BakeArgs,
+        /// Worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bars.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Bake tile I of the plan in --work (idempotent: a finished tile is skipped).
+    Tile {
+        /// The work directory of `octabake plan`.
+        #[arg(long)]
+        work: PathBuf,
+        /// The tile (0-based).
+        #[arg(long)]
+        index: usize,
+        /// Worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bars.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Merge the baked tiles in --work into the splat file (refuses while any is missing).
+    Merge {
+        /// The work directory.
+        #[arg(long)]
+        work: PathBuf,
+        /// Output .osplat file.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Worker threads.
+        #[arg(long)]
+        threads: Option<usize>,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -144,9 +236,37 @@ fn install_signal_cleanup() -> Result<()> {
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
             octasplat_format::atomic::remove_temp_files();
+            octasplat_bake::tiled::on_signal();
+            if let Some(w) = KEPT_WORK.get() {
+                eprintln!(
+                    "octabake: stopped; the work directory {} is kept: run the same command again to resume",
+                    w.display()
+                );
+            }
             std::process::exit(128 + sig);
         }
     });
+    Ok(())
+}
+
+/// A `--work` directory the user asked for: kept (and named) when a signal stops the bake.
+static KEPT_WORK: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+fn check_threads(threads: Option<usize>) -> Result<()> {
+    if let Some(t) = threads
+        && !(1..=MAX_THREADS).contains(&t)
+    {
+        bail!("--threads {t}: expected 1 to {MAX_THREADS} worker threads");
+    }
+    Ok(())
+}
+
+fn check_output_dir(output: &std::path::Path) -> Result<()> {
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
+        && !dir.is_dir()
+    {
+        bail!("{}: the output directory does not exist", dir.display());
+    }
     Ok(())
 }
 
@@ -157,49 +277,98 @@ fn run() -> Result<()> {
         Cmd::Bake {
             inputs,
             output,
-            k,
-            orient,
-            viewpoint,
+            bake,
+            work,
             threads,
-            flat,
-            axes,
-            node_splats,
-            format,
             json,
             quiet,
         } => {
-            if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
-                && !dir.is_dir()
-            {
-                bail!("{}: the output directory does not exist", dir.display());
-            }
-            if let Some(t) = threads
-                && !(1..=MAX_THREADS).contains(&t)
-            {
-                bail!("--threads {t}: expected 1 to {MAX_THREADS} worker threads");
-            }
+            check_output_dir(&output)?;
+            check_threads(threads)?;
             let ins: Vec<&std::path::Path> = inputs.iter().map(|p| p.as_path()).collect();
             octasplat_format::atomic::refuse_overwrite(&output, &ins)?;
-            let opts = BakeOptions {
-                k,
-                orient,
-                viewpoint,
-                threads,
-                flat,
-                axes,
-                quiet,
-                node_splats,
-                format: format.map(|f| match f {
-                    FormatArg::Ply => InputFormat::Ply,
-                    FormatArg::Xyz => InputFormat::Xyz,
-                    FormatArg::Las => InputFormat::Las,
-                    FormatArg::E57 => InputFormat::E57,
-                    FormatArg::Pcd => InputFormat::Pcd,
-                }),
-                ..BakeOptions::default()
-            };
+            if let Some(w) = &work {
+                let _ = KEPT_WORK.set(w.clone());
+            }
+            let opts = bake.options(threads, quiet, work);
             let summary = bake_files(&inputs, &output, &opts)
                 .with_context(|| format!("baking {}", output.display()))?;
+            if json {
+                serde_json::to_string_pretty(&summary)?
+            } else {
+                summary.to_text()
+            }
+        }
+        Cmd::Plan {
+            inputs,
+            work,
+            bake,
+            threads,
+            quiet,
+        } => {
+            check_threads(threads)?;
+            let _ = KEPT_WORK.set(work.clone());
+            let opts = bake.options(threads, quiet, Some(work.clone()));
+            let memory = opts.memory.unwrap_or_else(octasplat_bake::tiled::default_memory);
+            let source = octasplat_bake::tiled::Source::Files(&inputs, opts.format);
+            let (m, reused) = octasplat_bake::tiled::plan(source, &work, &opts, memory, &|_, _| {})
+                .with_context(|| format!("planning in {}", work.display()))?;
+            format!(
+                "{} {} points in {} tiles of at most {} (memory {:.2} GiB), levels below {} in the tiles\ntiles {}",
+                if reused { "plan already there:" } else { "planned:" },
+                m.points,
+                m.tiles.len(),
+                m.tile_capacity,
+                m.memory as f64 / (1u64 << 30) as f64,
+                m.merge_level,
+                m.tiles.len()
+            )
+        }
+        Cmd::Tile {
+            work,
+            index,
+            threads,
+            quiet,
+        } => {
+            check_threads(threads)?;
+            let opts = BakeOptions {
+                threads,
+                quiet,
+                ..BakeOptions::default()
+            };
+            match octasplat_bake::tiled::bake_tile(&work, index, &opts, &|_| {})
+                .with_context(|| format!("baking tile {index} of {}", work.display()))?
+            {
+                octasplat_bake::tiled::TileOutcome::Skipped => {
+                    format!("tile {index}: already baked")
+                }
+                octasplat_bake::tiled::TileOutcome::Baked {
+                    points,
+                    halo,
+                    halo_width,
+                    seconds,
+                } => format!(
+                    "tile {index}: {points} points, halo {halo} points ({:.2} % of the tile's size), {seconds:.2} s",
+                    100.0 * halo_width
+                ),
+            }
+        }
+        Cmd::Merge {
+            work,
+            output,
+            threads,
+            json,
+            quiet,
+        } => {
+            check_output_dir(&output)?;
+            check_threads(threads)?;
+            let opts = BakeOptions {
+                threads,
+                quiet,
+                ..BakeOptions::default()
+            };
+            let summary = octasplat_bake::tiled::merge_to_file(&work, &output, &opts)
+                .with_context(|| format!("merging {} into {}", work.display(), output.display()))?;
             if json {
                 serde_json::to_string_pretty(&summary)?
             } else {

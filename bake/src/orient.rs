@@ -17,6 +17,9 @@ pub struct Orientation {
     pub flip: Vec<bool>,
     /// Connected components of the k-NN graph among the baked points.
     pub components: u64,
+    /// Per point, its component's label (the index of the component's seed, its
+    /// highest point); [`NONE`] for outliers.
+    pub component: Vec<u32>,
 }
 
 struct Dsu {
@@ -72,6 +75,34 @@ pub fn components(nb: &Neighbours) -> u64 {
     (0..n)
         .filter(|&i| !nb.outlier[i] && dsu.find(i as u32) == i as u32)
         .count() as u64
+}
+
+/// Per point, a label of its connected component of the symmetric k-NN graph (the
+/// component's lowest point index); [`NONE`] for outliers.
+pub fn labels(nb: &Neighbours) -> Vec<u32> {
+    let n = nb.h.len();
+    let mut dsu = Dsu::new(n);
+    for i in 0..n {
+        if nb.outlier[i] {
+            continue;
+        }
+        for (j, _) in nb.of(i) {
+            dsu.union(i as u32, j as u32);
+        }
+    }
+    let mut low = vec![NONE; n];
+    let mut out = vec![NONE; n];
+    for i in 0..n {
+        if nb.outlier[i] {
+            continue;
+        }
+        let r = dsu.find(i as u32) as usize;
+        if low[r] == NONE {
+            low[r] = i as u32;
+        }
+        out[i] = low[r];
+    }
+    out
 }
 
 /// MST orientation. `progress(done)` reports edges processed.
@@ -211,9 +242,19 @@ pub fn mst(
             }
         }
     }
+    let component = (0..n)
+        .map(|i| {
+            if nb.outlier[i] {
+                NONE
+            } else {
+                seed[dsu.find(i as u32) as usize]
+            }
+        })
+        .collect();
     Orientation {
         flip,
         components: comps,
+        component,
     }
 }
 

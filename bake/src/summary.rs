@@ -81,7 +81,7 @@ pub struct PointCounts {
 }
 
 /// Fit statistics.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
 pub struct FitCounts {
     /// Splats with a cubic lift.
     pub cubic: u64,
@@ -143,6 +143,8 @@ pub struct BakeSummary {
     pub splats_written: Option<u64>,
     /// Output bytes per splat.
     pub bytes_per_splat: Option<f64>,
+    /// Tiles of the bake.
+    pub tiles: Option<u64>,
 }
 
 fn mib(b: Option<u64>) -> String {

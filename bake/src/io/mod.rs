@@ -77,7 +77,7 @@ pub struct PointCloud {
 }
 
 /// One coordinate reference system record of an input file, kept verbatim.
-#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct CrsRecord {
     /// The file it came from (its name, in the metadata).
     pub source: PathBuf,
@@ -522,4 +522,76 @@ pub fn read_all(
     merged.viewpoint_index = vindex;
     merged.lidar = lidar;
     Ok(merged)
+}
+
+/// At most this many points per batch handed to a streaming sink.
+pub const BATCH_POINTS: usize = 1 << 20;
+
+/// One batch of points from a streaming reader (at most [`BATCH_POINTS`]).
+#[derive(Clone, Debug, Default)]
+pub struct Batch {
+    /// f64 world positions (finite points only).
+    pub positions: Vec<[f64; 3]>,
+    /// Per-point RGBA8 when the file has colour.
+    pub colors: Option<Vec<[u8; 4]>>,
+    /// Per-point lidar attributes (LAS/LAZ).
+    pub lidar: Option<LidarAttributes>,
+    /// The scanner position (world) of every point of this batch, when known.
+    pub viewpoint: Option<[f64; 3]>,
+}
+
+/// What a streaming read found, returned after the last batch.
+#[derive(Clone, Debug, Default)]
+pub struct FileSummary {
+    /// Points passed to the sink.
+    pub points: u64,
+    /// Points skipped as invalid.
+    pub skipped_invalid: u64,
+    /// Whether the batches carried colour.
+    pub has_color: bool,
+    /// Whether the batches carried lidar attributes.
+    pub has_lidar: bool,
+    /// CRS records.
+    pub crs: Vec<CrsRecord>,
+}
+
+/// Stream one file in batches to `sink`, in file order.
+pub fn stream(
+    path: &Path,
+    format: Option<InputFormat>,
+    progress: ReadProgress<'_>,
+    sink: &mut dyn FnMut(Batch) -> Result<(), InputError>,
+) -> Result<FileSummary, InputError> {
+    let cloud = read(path, format, progress)?;
+    let n = cloud.positions.len();
+    let mut a = 0;
+    let summary = FileSummary {
+        points: n as u64,
+        skipped_invalid: cloud.skipped_invalid,
+        has_color: cloud.colors.is_some(),
+        has_lidar: cloud.lidar.is_some(),
+        crs: cloud.crs.clone(),
+    };
+    while a < n {
+        // A batch never spans two viewpoints.
+        let vp_at = |i: usize| cloud.viewpoint_index.as_ref().map(|v| v[i]);
+        let mut b = (a + BATCH_POINTS).min(n);
+        if let Some(v) = vp_at(a) {
+            b = a + cloud.viewpoint_index.as_ref().map_or(b - a, |idx| {
+                idx[a..b].iter().take_while(|&&x| x == v).count()
+            });
+        }
+        sink(Batch {
+            positions: cloud.positions[a..b].to_vec(),
+            colors: cloud.colors.as_ref().map(|c| c[a..b].to_vec()),
+            lidar: cloud.lidar.as_ref().map(|l| LidarAttributes {
+                intensity: l.intensity[a..b].to_vec(),
+                classification: l.classification[a..b].to_vec(),
+                return_number: l.return_number[a..b].to_vec(),
+            }),
+            viewpoint: vp_at(a).and_then(|v| cloud.viewpoints.get(v as usize).copied()),
+        })?;
+        a = b;
+    }
+    Ok(summary)
 }

@@ -1,0 +1,505 @@
+//! The tiled bake: `plan` (the counting pass), `tile` (one tile, with its halo) and
+//! `merge` (orientation agreed across tiles, the upper levels, the file). `octabake
+//! bake` runs the three in one process, so there is one implementation; the cluster
+//! scripts (`deploy/`) run them as separate jobs. See `docs/scale-bake-design.md`.
+//!
+//! - **Tiles** are octree cells (of the 21-bit Morton grid over the cloud's box) of
+//!   at most [`tile_capacity`] points, chosen from a histogram of the points.
+//! - **Halos**: a tile is baked with every point within a width `W` of its cell, `W`
+//!   grown until the neighbourhoods its splats depend on are complete (k-NN of every
+//!   point within three neighbour hops of a tile point lie inside the halo box), so a
+//!   tile's splats are those of an in-core bake of the same points.
+//! - **Orientation**: each tile orients by MST over its points and halo; the merge
+//!   compares the normals of halo points with their owners' and flips whole
+//!   (tile, component) pieces so that every connected surface agrees, seeded at its
+//!   highest point as the in-core MST is.
+//! - **Levels**: a point's coarsest level comes from a hash of its position
+//!   ([`point_level`]: a quarter of the points reach each next level), so every
+//!   level's point set is defined independently of the tiling; tiles bake the levels
+//!   below the manifest's `merge_level`, the merge the ones above in memory.
+
+pub(crate) mod merge;
+mod plan;
+pub mod spool;
+mod tile;
+
+pub use merge::{merge_to_file, merge_to_memory};
+pub use plan::{HIST_DEPTH, Source};
+pub use tile::{TileOutcome, bake_tile};
+
+use crate::io::CrsRecord;
+use crate::{Axes, BakeError, BakeOptions, Orient};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// `kind` of a manifest.
+pub const MANIFEST_KIND: &str = "octabake-work";
+
+/// Memory a tile needs per point (own and halo), measured as VmHWM over 1 M-point
+/// tiles (BENCHMARKS.md, "tile memory"), rounded up.
+pub const BYTES_PER_POINT: u64 = 640;
+
+/// Memory not available to a tile's points: the process, thread stacks, buffers.
+pub const BASE_BYTES: u64 = 48 << 20;
+
+/// Smallest tile capacity (points), whatever `--memory` says.
+pub const MIN_TILE_POINTS: u64 = 4096;
+
+/// The points per tile that keep a bake under `memory` bytes: 3/4 of what is left
+/// after [`BASE_BYTES`] at [`BYTES_PER_POINT`] (the rest is for the halo).
+pub fn tile_capacity(memory: u64) -> u64 {
+    (memory.saturating_sub(BASE_BYTES) / BYTES_PER_POINT * 3 / 4).max(MIN_TILE_POINTS)
+}
+
+/// The first level the merge bakes: the smallest `L ≥ 1` whose point count
+/// (`points / 4^L`) fits one tile.
+pub fn merge_level(points: u64, capacity: u64) -> u8 {
+    let mut l = 1u8;
+    while l < 20 && points >> (2 * u32::from(l)) > capacity {
+        l += 1;
+    }
+    l
+}
+
+/// The coarsest level a point belongs to: the number of trailing zero bit pairs of
+/// a hash of its local f32 position (so duplicates share it), at most 30. Level
+/// `L` holds about `4^-L` of the points, spread evenly, whatever the tiling.
+pub fn point_level(p: [f32; 3]) -> u8 {
+    let mut x = u64::from(p[0].to_bits())
+        ^ (u64::from(p[1].to_bits()) << 21)
+        ^ (u64::from(p[2].to_bits()) << 42)
+        ^ (u64::from(p[2].to_bits()) >> 22);
+    // splitmix64 finaliser.
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^= x >> 31;
+    ((x.trailing_zeros() / 2) as u8).min(30)
+}
+
+/// The local-frame box (f64) of the Morton cell `prefix` at `depth` in `[lmin, lmax]`.
+pub fn cell_box(prefix: u64, depth: u8, lmin: [f32; 3], lmax: [f32; 3]) -> ([f64; 3], [f64; 3]) {
+    let (mut lo, mut hi) = ([0.0; 3], [0.0; 3]);
+    for a in 0..3 {
+        let mut c = 0u64;
+        for d in 0..depth {
+            let bit = (prefix >> (3 * u32::from(depth - 1 - d) + a as u32)) & 1;
+            c = (c << 1) | bit;
+        }
+        let (mn, ext) = (f64::from(lmin[a]), f64::from(lmax[a]) - f64::from(lmin[a]));
+        let size = ext / (1u64 << depth) as f64;
+        lo[a] = mn + c as f64 * size;
+        hi[a] = mn + (c + 1) as f64 * size;
+    }
+    (lo, hi)
+}
+
+/// The bake options a manifest records (everything that changes the output).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OptionsRecord {
+    /// `--k`.
+    pub k: usize,
+    /// `--orient`.
+    pub orient: Orient,
+    /// `--viewpoint`.
+    pub viewpoint: Option<[f64; 3]>,
+    /// `--flat`.
+    pub flat: bool,
+    /// `--node-splats`.
+    pub node_splats: u32,
+    /// `--format`, by name.
+    pub format: Option<String>,
+    /// Covariance at the weighted centroid.
+    pub centroid: bool,
+    /// `--axes`.
+    pub axes: Axes,
+    /// The point enters its own fit.
+    pub fit_includes_center: bool,
+    /// Centre projected onto the fit.
+    pub project_center: bool,
+    /// Degree chosen by AICc.
+    pub select_degree: bool,
+    /// ω bounds (units of h).
+    pub omega_min: f32,
+    /// ω bounds (units of h).
+    pub omega_max: f32,
+    /// Outlier ratio.
+    pub outlier_ratio: f32,
+}
+
+impl OptionsRecord {
+    /// The record of `o`.
+    pub fn of(o: &BakeOptions) -> Self {
+        Self {
+            k: o.k,
+            orient: o.orient,
+            viewpoint: o.viewpoint,
+            flat: o.flat,
+            node_splats: o.node_splats,
+            format: o.format.map(|f| f.name().to_string()),
+            centroid: o.centroid,
+            axes: o.axes,
+            fit_includes_center: o.fit_includes_center,
+            project_center: o.project_center,
+            select_degree: o.select_degree,
+            omega_min: o.omega_min,
+            omega_max: o.omega_max,
+            outlier_ratio: o.outlier_ratio,
+        }
+    }
+
+    /// Back to options (threads and quiet from `base`).
+    pub fn to_options(&self, base: &BakeOptions) -> BakeOptions {
+        BakeOptions {
+            k: self.k,
+            orient: self.orient,
+            viewpoint: self.viewpoint,
+            flat: self.flat,
+            node_splats: self.node_splats,
+            format: self.format.as_deref().and_then(|f| f.parse().ok()),
+            centroid: self.centroid,
+            axes: self.axes,
+            fit_includes_center: self.fit_includes_center,
+            project_center: self.project_center,
+            select_degree: self.select_degree,
+            omega_min: self.omega_min,
+            omega_max: self.omega_max,
+            outlier_ratio: self.outlier_ratio,
+            threads: base.threads,
+            quiet: base.quiet,
+            memory: base.memory,
+            work: base.work.clone(),
+        }
+    }
+}
+
+/// One input file as the manifest records it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ManifestInput {
+    /// The path as given.
+    pub path: PathBuf,
+    /// Size in bytes.
+    pub size: u64,
+    /// Modification time, ns since the epoch.
+    pub mtime_ns: u64,
+    /// xxh3-64 of the whole file, hex.
+    pub xxh3: String,
+}
+
+/// One tile: a Morton cell and its point count.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TileDesc {
+    /// The cell's key prefix.
+    pub prefix: u64,
+    /// Its octree depth.
+    pub depth: u8,
+    /// Points in it (after far-outlier removal, before duplicates are merged).
+    pub points: u64,
+    /// Its box in the local frame.
+    pub lo: [f64; 3],
+    /// Its box in the local frame.
+    pub hi: [f64; 3],
+}
+
+impl TileDesc {
+    /// The first 63-bit Morton key inside the cell.
+    pub fn key_start(&self) -> u64 {
+        self.prefix << (3 * u32::from(crate::lod::DEPTH - self.depth))
+    }
+}
+
+/// The plan of a tiled bake (`DIR/manifest.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// [`MANIFEST_KIND`].
+    pub kind: String,
+    /// The octabake version that wrote it; other versions refuse it.
+    pub version: String,
+    /// The bake options.
+    pub options: OptionsRecord,
+    /// `--memory`, bytes.
+    pub memory: u64,
+    /// The input files (none for an in-memory cloud).
+    pub inputs: Vec<ManifestInput>,
+    /// Source names for messages and metadata.
+    pub sources: Vec<String>,
+    /// CRS records of the inputs.
+    pub crs: Vec<CrsRecord>,
+    /// Points the readers delivered, invalid ones included.
+    pub points_read: u64,
+    /// Invalid points skipped.
+    pub skipped_invalid: u64,
+    /// Far outliers removed.
+    pub far_outliers: u64,
+    /// Points without a known viewpoint.
+    pub no_viewpoint: u64,
+    /// Points in the tiles.
+    pub points: u64,
+    /// World origin of the local frame.
+    pub origin: [f64; 3],
+    /// Local box of the points (the Morton grid's box).
+    pub lmin: [f32; 3],
+    /// Local box of the points.
+    pub lmax: [f32; 3],
+    /// Every input has colour.
+    pub has_color: bool,
+    /// Every input has lidar attributes.
+    pub has_lidar: bool,
+    /// Known scanner positions, world.
+    pub viewpoints: Vec<[f64; 3]>,
+    /// Most points per tile.
+    pub tile_capacity: u64,
+    /// Levels `0..merge_level` are baked in the tiles, the rest in the merge.
+    pub merge_level: u8,
+    /// The tiles, in Morton order.
+    pub tiles: Vec<TileDesc>,
+}
+
+impl Manifest {
+    /// The xxh3-64 of the manifest's JSON: tile results carry it.
+    pub fn hash(&self) -> u64 {
+        xxhash_rust::xxh3::xxh3_64(serde_json::to_string(self).unwrap_or_default().as_bytes())
+    }
+}
+
+/// Errors of the tiled bake's work directory.
+#[derive(Debug, thiserror::Error)]
+pub enum TiledError {
+    /// I/O on a work file.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The manifest is unreadable or from another version.
+    #[error("{path}: {reason}")]
+    Manifest {
+        /// The manifest.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Tiles not baked yet.
+    #[error(
+        "{work}: {} of {total} tiles are not baked: {list}; run `octabake tile --work {work} --index I` for each (nothing was written)",
+        missing.len(),
+        list = tile_list(missing)
+    )]
+    MissingTiles {
+        /// The work directory.
+        work: PathBuf,
+        /// The missing tile indices.
+        missing: Vec<usize>,
+        /// Tiles in the plan.
+        total: usize,
+    },
+    /// A tile result is damaged.
+    #[error("{path}: damaged tile result ({reason}); delete it and bake the tile again")]
+    BadResult {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+fn tile_list(m: &[usize]) -> String {
+    let mut s: Vec<String> = m.iter().take(20).map(|i| i.to_string()).collect();
+    if m.len() > 20 {
+        s.push(format!("… ({} more)", m.len() - 20));
+    }
+    s.join(", ")
+}
+
+/// The files of a work directory.
+#[derive(Clone, Debug)]
+pub struct WorkDir {
+    /// The directory.
+    pub root: PathBuf,
+}
+
+impl WorkDir {
+    /// `root` as a work directory.
+    pub fn new(root: &Path) -> Self {
+        Self {
+            root: root.to_path_buf(),
+        }
+    }
+    /// `manifest.json`.
+    pub fn manifest(&self) -> PathBuf {
+        self.root.join("manifest.json")
+    }
+    /// The plan's spool (removed once the tiles are written).
+    pub fn spool(&self) -> PathBuf {
+        self.root.join("spool.bin")
+    }
+    /// `tiles/`.
+    pub fn tiles_dir(&self) -> PathBuf {
+        self.root.join("tiles")
+    }
+    /// The points of tile `i`.
+    pub fn tile_points(&self, i: usize) -> PathBuf {
+        self.tiles_dir().join(format!("{i:06}.pts"))
+    }
+    /// The result of tile `i`.
+    pub fn tile_result(&self, i: usize) -> PathBuf {
+        self.tiles_dir().join(format!("{i:06}.tile"))
+    }
+
+    /// Read and check the manifest: the right kind and this octabake's version.
+    pub fn load(&self) -> Result<Manifest, TiledError> {
+        let path = self.manifest();
+        let text = std::fs::read_to_string(&path).map_err(|e| TiledError::Io {
+            path: path.clone(),
+            source: e,
+        })?;
+        let bad = |reason: String| TiledError::Manifest {
+            path: path.clone(),
+            reason,
+        };
+        let v: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not a manifest: {e}")))?;
+        if v.get("kind").and_then(|k| k.as_str()) != Some(MANIFEST_KIND) {
+            return Err(bad("not an octabake work manifest".into()));
+        }
+        let version = v.get("version").and_then(|k| k.as_str()).unwrap_or("?");
+        if version != env!("CARGO_PKG_VERSION") {
+            return Err(bad(format!(
+                "written by octabake {version}, this is {}: tiles from another version may \
+                 differ; plan again with this version (or use octabake {version})",
+                env!("CARGO_PKG_VERSION")
+            )));
+        }
+        serde_json::from_value(v).map_err(|e| bad(format!("damaged manifest: {e}")))
+    }
+
+    /// Write the manifest atomically.
+    pub fn store(&self, m: &Manifest) -> Result<(), TiledError> {
+        let path = self.manifest();
+        let io = |e| TiledError::Io {
+            path: path.clone(),
+            source: e,
+        };
+        let tmp = spool::temp_name(&path);
+        let text = serde_json::to_string_pretty(m).expect("a manifest serializes");
+        std::fs::write(&tmp, text).map_err(io)?;
+        std::fs::rename(&tmp, &path).map_err(io)
+    }
+}
+
+/// Work directories and temporary files to remove if the process is stopped by a
+/// signal (see [`on_signal`]).
+static CLEANUP: Mutex<Vec<(PathBuf, bool)>> = Mutex::new(Vec::new());
+
+/// Remove `dir` (a work directory, `true`) or a file (`false`) if a signal stops the process.
+pub fn remove_on_signal(path: &Path, dir: bool) {
+    CLEANUP
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .push((path.to_path_buf(), dir));
+}
+
+/// Forget `path` (it was committed or removed).
+pub fn keep_on_signal(path: &Path) {
+    CLEANUP
+        .lock()
+        .unwrap_or_else(|e| e.into_inner())
+        .retain(|(p, _)| p != path);
+}
+
+/// For the binaries' signal handler: remove every registered work directory and file.
+pub fn on_signal() {
+    for (p, dir) in CLEANUP.lock().unwrap_or_else(|e| e.into_inner()).drain(..) {
+        let _ = if dir {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+    }
+}
+
+/// Plan a bake into `work` (created if needed): spool the inputs into tile files and
+/// write the manifest. A work directory holding a finished plan of the same inputs
+/// (size, time, xxh3) and options is reused as is; one holding another plan is refused.
+pub fn plan(
+    source: Source<'_>,
+    work: &Path,
+    opts: &BakeOptions,
+    memory: u64,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(Manifest, bool), BakeError> {
+    crate::pipeline::validate(opts)?;
+    let wd = WorkDir::new(work);
+    std::fs::create_dir_all(work).map_err(|e| TiledError::Io {
+        path: work.to_path_buf(),
+        source: e,
+    })?;
+    if wd.manifest().exists() {
+        let m = wd.load()?;
+        let same_inputs = match &source {
+            Source::Files(paths, _) => {
+                m.inputs.len() == paths.len()
+                    && m.inputs.iter().zip(paths.iter()).all(|(a, p)| {
+                        a.path == *p && plan::fingerprint(p).is_ok_and(|f| f == *a)
+                    })
+            }
+            Source::Memory(_) => false,
+        };
+        if same_inputs && m.options == OptionsRecord::of(opts) && m.memory == memory {
+            return Ok((m, true));
+        }
+        return Err(TiledError::Manifest {
+            path: wd.manifest(),
+            reason: "this work directory holds the plan of another bake (other inputs, \
+                     input contents or options); remove it or choose another --work"
+                .into(),
+        }
+        .into());
+    }
+    let m = plan::plan(source, &wd, opts, memory, progress)?;
+    wd.store(&m)?;
+    Ok((m, false))
+}
+
+/// The default `--memory`: a quarter of the physical memory (the page cache, the
+/// tile files and other programs need the rest), at least 256 MiB.
+pub fn default_memory() -> u64 {
+    let total = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("MemTotal:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+        })
+        .map_or(8 << 30, |kb| kb * 1024);
+    (total / 4).max(256 << 20)
+}
+
+/// Parse a memory size: `512M`, `8G`, `1.5GiB`, `2000000000`.
+pub fn parse_memory(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let v: f64 = num
+        .parse()
+        .map_err(|_| format!("{s:?}: not a size (try 512M, 8G)"))?;
+    let mul = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kb" | "kib" => 1024.0,
+        "m" | "mb" | "mib" => 1024.0 * 1024.0,
+        "g" | "gb" | "gib" => 1024.0 * 1024.0 * 1024.0,
+        "t" | "tb" | "tib" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
+        u => return Err(format!("{s:?}: unknown unit {u:?} (use K, M, G or T)")),
+    };
+    let b = v * mul;
+    if !(b.is_finite() && b >= (1u64 << 20) as f64) {
+        return Err(format!("{s:?}: at least 1M"));
+    }
+    Ok(b as u64)
+}

@@ -1,0 +1,888 @@
+//! `octabake tile`: bake one tile with its halo into a tile result.
+
+use super::spool::{NO_VIEWPOINT, PointRec, for_each_chunk, read_all, temp_name};
+use super::{Manifest, TiledError, WorkDir, point_level};
+use crate::fit::{FitInfo, FitParams, flipped, splat_of};
+use crate::knn::{self, Neighbours};
+use crate::lod::{self, Cell};
+use crate::normals::{Frame, Kind};
+use crate::summary::FitCounts;
+use crate::{BakeError, BakeOptions, Orient};
+use bytemuck::{Pod, Zeroable};
+use octasplat_format::Splat;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::io::{BufWriter, Read, Seek, SeekFrom, Write};
+use std::ops::Range;
+use std::path::Path;
+use std::time::Instant;
+
+/// `kind` of a tile result's footer.
+const TILE_KIND: &str = "octabake-tile";
+/// The last 8 bytes of a tile result.
+const MAGIC: &[u8; 8] = b"OCTATILE";
+
+/// A splat as stored in a tile result: the unquantized octagon and its point.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct SplatRow {
+    /// [`Splat`] as 51 floats (centre, frame, ω, lifts, normals).
+    pub s: [f32; 51],
+    /// The tile-local component of the point (dense index).
+    pub comp: u32,
+    /// Colour.
+    pub rgba: [u8; 4],
+    /// Intensity.
+    pub intensity: u16,
+    /// Classification.
+    pub class: u8,
+    /// Return number.
+    pub ret: u8,
+    /// Global point id.
+    pub id: u64,
+}
+const _: () = assert!(std::mem::size_of::<SplatRow>() == 224);
+
+/// A halo point whose frame this tile computed exactly: its oriented normal here.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct VoteRow {
+    /// Global point id.
+    pub id: u64,
+    /// Oriented normal in this tile.
+    pub n: [f32; 3],
+    /// Tile-local component (dense index).
+    pub comp: u32,
+}
+
+/// A point of the levels the merge bakes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct TopRow {
+    /// Local position.
+    pub pos: [f32; 3],
+    /// Its level-0 splat's normal (tile orientation).
+    pub refn: [f32; 3],
+    /// Tile-local component.
+    pub comp: u32,
+    /// Colour.
+    pub rgba: [u8; 4],
+    /// Intensity.
+    pub intensity: u16,
+    /// Classification.
+    pub class: u8,
+    /// Return number.
+    pub ret: u8,
+    /// Zero.
+    pub pad: u32,
+    /// Global point id.
+    pub id: u64,
+}
+const _: () = assert!(std::mem::size_of::<TopRow>() == 48);
+
+pub(crate) fn splat_to_row(s: &Splat) -> [f32; 51] {
+    let mut o = [0f32; 51];
+    o[0..3].copy_from_slice(&s.centre);
+    for a in 0..3 {
+        o[3 + 3 * a..6 + 3 * a].copy_from_slice(&s.frame[a]);
+    }
+    o[12..16].copy_from_slice(&s.omega);
+    o[16..24].copy_from_slice(&s.lift);
+    for v in 0..9 {
+        o[24 + 3 * v..27 + 3 * v].copy_from_slice(&s.normals[v]);
+    }
+    o
+}
+
+pub(crate) fn row_to_splat(o: &[f32; 51]) -> Splat {
+    let v3 = |i: usize| [o[i], o[i + 1], o[i + 2]];
+    let mut s = Splat {
+        centre: v3(0),
+        frame: [v3(3), v3(6), v3(9)],
+        ..Splat::default()
+    };
+    s.omega.copy_from_slice(&o[12..16]);
+    s.lift.copy_from_slice(&o[16..24]);
+    for v in 0..9 {
+        s.normals[v] = v3(24 + 3 * v);
+    }
+    s
+}
+
+/// A node of a tile's hierarchy.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct NodeRec {
+    pub level: u8,
+    pub geometric_error: f32,
+    /// Its splats: rows `start..start + len` of the splat section.
+    pub start: u64,
+    pub len: u64,
+    /// Children: indices into the tile's node list.
+    pub children: Vec<u32>,
+}
+
+/// A node of the tile's top level (`merge_level − 1`), with the points it hands up.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct TopNode {
+    pub node: u32,
+    pub prefix: u64,
+    pub depth: u8,
+    /// Its points for the merge: rows `start..start + len` of the top section.
+    pub start: u64,
+    pub len: u64,
+}
+
+/// The highest point of a tile-local component.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub(crate) struct Seed {
+    pub z: f32,
+    pub id: u64,
+    /// z of its oriented normal in this tile.
+    pub nz: f32,
+}
+
+/// Counts of one tile's own points.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub(crate) struct TileCounts {
+    pub points: u64,
+    pub duplicates_merged: u64,
+    pub outliers: u64,
+    pub degenerate_collinear: u64,
+    pub degenerate_coincident: u64,
+    pub nonfinite_repaired: u64,
+    pub used: u64,
+    pub coarse_splats: u64,
+}
+
+/// The footer of a tile result (JSON), followed by its length (u64 LE) and [`MAGIC`].
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub(crate) struct Footer {
+    pub kind: String,
+    pub manifest: u64,
+    pub index: usize,
+    pub nodes: Vec<NodeRec>,
+    pub top_nodes: Vec<TopNode>,
+    /// Per tile-local component: its highest own point (`None` for halo-only ones).
+    pub seeds: Vec<Option<Seed>>,
+    /// Section byte offsets and row counts.
+    pub splats_at: u64,
+    pub splats: u64,
+    pub votes_at: u64,
+    pub votes: u64,
+    pub top_at: u64,
+    pub top: u64,
+    pub counts: TileCounts,
+    pub fit: FitCounts,
+    /// Halo width used per level (local units), and halo points per level.
+    pub widths: Vec<f64>,
+    pub halo: Vec<u64>,
+    pub seconds: f64,
+}
+
+/// What `bake_tile` did.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TileOutcome {
+    /// The tile was baked now.
+    Baked {
+        /// Its points.
+        points: u64,
+        /// Its halo points at level 0.
+        halo: u64,
+        /// Level-0 halo width as a fraction of the tile's size.
+        halo_width: f64,
+        /// Wall time.
+        seconds: f64,
+    },
+    /// A finished result of this plan was already there.
+    Skipped,
+}
+
+/// Read and check a tile result's footer.
+pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
+    let bad = |reason: String| TiledError::BadResult {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let io = |e| TiledError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let len = f.metadata().map_err(io)?.len();
+    if len < 16 {
+        return Err(bad("too short".into()));
+    }
+    let mut tail = [0u8; 16];
+    f.seek(SeekFrom::Start(len - 16)).map_err(io)?;
+    f.read_exact(&mut tail).map_err(io)?;
+    if &tail[8..] != MAGIC {
+        return Err(bad("no end marker (an interrupted write?)".into()));
+    }
+    let flen = u64::from_le_bytes(tail[..8].try_into().expect("8 bytes"));
+    if flen > len - 16 {
+        return Err(bad("footer length out of range".into()));
+    }
+    let mut text = vec![0u8; flen as usize];
+    f.seek(SeekFrom::Start(len - 16 - flen)).map_err(io)?;
+    f.read_exact(&mut text).map_err(io)?;
+    let footer: Footer =
+        serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
+    if footer.kind != TILE_KIND {
+        return Err(bad("not a tile result".into()));
+    }
+    let end = |at: u64, n: u64, size: u64| at.checked_add(n.checked_mul(size)?);
+    let body = len - 16 - flen;
+    for (at, n, size) in [
+        (footer.splats_at, footer.splats, 224),
+        (footer.votes_at, footer.votes, 24),
+        (footer.top_at, footer.top, 48),
+    ] {
+        if end(at, n, size).is_none_or(|e| e > body) {
+            return Err(bad("a section lies outside the file".into()));
+        }
+    }
+    Ok(footer)
+}
+
+/// Read `n` rows of type `T` at byte `at` of `path`.
+pub(crate) fn read_rows<T: Pod>(path: &Path, at: u64, n: u64) -> Result<Vec<T>, TiledError> {
+    let io = |e| TiledError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    f.seek(SeekFrom::Start(at)).map_err(io)?;
+    let mut v = vec![T::zeroed(); n as usize];
+    f.read_exact(bytemuck::cast_slice_mut(&mut v)).map_err(io)?;
+    Ok(v)
+}
+
+/// The points a tile bakes at one level: its own and its halo, Morton-sorted, deduplicated.
+struct PointSet {
+    pos: Vec<[f32; 3]>,
+    id: Vec<u64>,
+    /// The own points: a contiguous range (the tile is a Morton range).
+    own: Range<usize>,
+    /// Per own point (in `own` order), its index into the caller's own list.
+    own_src: Vec<u32>,
+    /// The halo box (local) and whether it covers the whole cloud.
+    lo: [f64; 3],
+    hi: [f64; 3],
+    covered: bool,
+    duplicates_own: u64,
+}
+
+impl PointSet {
+    fn halo(&self) -> usize {
+        self.pos.len() - self.own.len()
+    }
+}
+
+/// Gather the set: `own` (local position, id; already Morton-ordered when `sorted`)
+/// plus every point of the other tiles of level ≥ `level` inside the tile's box
+/// grown by `w`.
+fn gather(
+    wd: &WorkDir,
+    m: &Manifest,
+    index: usize,
+    own: &[([f32; 3], u64)],
+    w: f64,
+    level: u8,
+) -> Result<PointSet, BakeError> {
+    let t = &m.tiles[index];
+    let lo = [0, 1, 2].map(|a| t.lo[a] - w);
+    let hi = [0, 1, 2].map(|a| t.hi[a] + w);
+    let covered = (0..3).all(|a| lo[a] <= f64::from(m.lmin[a]) && hi[a] >= f64::from(m.lmax[a]));
+    let key = |p: [f32; 3]| octasplat_format::morton::key(p, m.lmin, m.lmax);
+    // (key, position, id, own index or u32::MAX)
+    let mut all: Vec<(u64, [f32; 3], u64, u32)> = own
+        .iter()
+        .enumerate()
+        .map(|(i, &(p, id))| (key(p), p, id, i as u32))
+        .collect();
+    let inside = |p: [f32; 3]| (0..3).all(|a| f64::from(p[a]) >= lo[a] && f64::from(p[a]) <= hi[a]);
+    for (j, o) in m.tiles.iter().enumerate() {
+        if j == index || (0..3).any(|a| o.hi[a] < lo[a] || o.lo[a] > hi[a]) {
+            continue;
+        }
+        let path = wd.tile_points(j);
+        for_each_chunk(&path, |c| {
+            for r in c {
+                let p = local(m, r.pos);
+                if inside(p) && (level == 0 || point_level(p) >= level) {
+                    all.push((key(p), p, r.id, u32::MAX));
+                }
+            }
+            Ok(())
+        })
+        .map_err(|e| TiledError::Io { path, source: e })?;
+    }
+    all.par_sort_unstable_by(|a, b| {
+        a.0.cmp(&b.0)
+            .then_with(|| a.1[0].total_cmp(&b.1[0]))
+            .then_with(|| a.1[1].total_cmp(&b.1[1]))
+            .then_with(|| a.1[2].total_cmp(&b.1[2]))
+            .then_with(|| a.2.cmp(&b.2))
+    });
+    let mut set = PointSet {
+        pos: Vec::with_capacity(all.len()),
+        id: Vec::with_capacity(all.len()),
+        own: 0..0,
+        own_src: Vec::with_capacity(own.len()),
+        lo,
+        hi,
+        covered,
+        duplicates_own: 0,
+    };
+    let (mut first, mut last) = (usize::MAX, 0);
+    for e in &all {
+        if set.pos.last() == Some(&e.1) {
+            if e.3 != u32::MAX {
+                set.duplicates_own += 1;
+            }
+            continue;
+        }
+        if e.3 != u32::MAX {
+            first = first.min(set.pos.len());
+            last = set.pos.len() + 1;
+            set.own_src.push(e.3);
+        }
+        set.pos.push(e.1);
+        set.id.push(e.2);
+    }
+    set.own = if first == usize::MAX { 0..0 } else { first..last };
+    debug_assert_eq!(set.own.len(), set.own_src.len(), "own points are contiguous");
+    Ok(set)
+}
+
+fn local(m: &Manifest, p: [f64; 3]) -> [f32; 3] {
+    [0, 1, 2].map(|a| (p[a] - m.origin[a]) as f32)
+}
+
+/// Per point: its k-NN within the set is the k-NN within the whole cloud (its k-th
+/// neighbour ball lies inside the halo box, or the box covers the cloud).
+fn exact_knn(set: &PointSet, nb: &Neighbours, k: usize, tol: f64) -> Vec<bool> {
+    if set.covered {
+        return vec![true; set.pos.len()];
+    }
+    (0..set.pos.len())
+        .into_par_iter()
+        .map(|i| {
+            if nb.k < k {
+                return false;
+            }
+            let s = i * nb.k;
+            let last = nb.idx[s + nb.k - 1];
+            if last == knn::NONE {
+                return false;
+            }
+            let r = f64::from(nb.dist[s + nb.k - 1]) * (1.0 + 1e-6) + tol;
+            let p = set.pos[i];
+            (0..3).all(|a| {
+                f64::from(p[a]) - set.lo[a] >= r && set.hi[a] - f64::from(p[a]) >= r
+            })
+        })
+        .collect()
+}
+
+/// `e[i]` and every raw neighbour of `i` satisfies `e`.
+fn spread(e: &[bool], nb: &Neighbours) -> Vec<bool> {
+    (0..e.len())
+        .into_par_iter()
+        .map(|i| {
+            e[i] && nb.idx[i * nb.k..(i + 1) * nb.k]
+                .iter()
+                .all(|&j| j == knn::NONE || e[j as usize])
+        })
+        .collect()
+}
+
+fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// The orientation the manifest asks for, `Auto` resolved.
+pub(crate) fn orient_used(m: &Manifest) -> Orient {
+    let missing = if m.options.viewpoint.is_some() {
+        0
+    } else {
+        m.no_viewpoint
+    };
+    match m.options.orient {
+        Orient::Auto if missing == 0 && m.points > 0 => Orient::Viewpoint,
+        Orient::Auto => Orient::Mst,
+        o => o,
+    }
+}
+
+pub(crate) fn fit_params(o: &BakeOptions) -> FitParams {
+    FitParams {
+        flat: o.flat,
+        include_center: o.fit_includes_center,
+        project_center: o.project_center,
+        omega_min: o.omega_min,
+        omega_max: o.omega_max,
+        select_degree: o.select_degree,
+        curvature_axes: o.axes == crate::Axes::Curvature,
+    }
+}
+
+pub(crate) fn tally(f: &mut FitCounts, info: &FitInfo) {
+    match info.degree {
+        3 => f.cubic += 1,
+        2 => f.quadratic += 1,
+        1 => f.linear += 1,
+        _ => f.flat += 1,
+    }
+    f.ill_conditioned += info.ill_conditioned as u64;
+    f.lift_rejected += info.lift_rejected as u64;
+    f.empty_sectors += info.empty_sectors as u64;
+    f.omega_clamped_min += info.clamped_min as u64;
+    f.omega_clamped_max += info.clamped_max as u64;
+    f.viewpoint_flipped += info.viewpoint_flipped as u64;
+}
+
+/// A coarse splat of point `j` of `p`, oriented to agree with `r` (the level-0 normal
+/// of the same point).
+pub(crate) fn coarse_splat(
+    p: &[[f32; 3]],
+    nb: &Neighbours,
+    frame: &Frame,
+    j: usize,
+    r: [f32; 3],
+    params: &FitParams,
+) -> Splat {
+    let fl = dot(frame.n, r) < 0.0;
+    let (s, _) = splat_of(p, nb, frame, fl, j, params);
+    if dot(s.normals[0], r) < 0.0 {
+        let t = flipped(&s);
+        if dot(t.normals[0], r) > dot(s.normals[0], r) {
+            return t;
+        }
+    }
+    s
+}
+
+/// For each node (`cells`, ranges into `list`), the points it hands to the next
+/// level: those of `list` whose level is at least `level`, or its first point when
+/// none is (so every node is covered by its parent).
+pub(crate) fn hand_up(
+    cells: &[Cell],
+    list: &[u32],
+    pos_of: impl Fn(u32) -> [f32; 3],
+    level: u8,
+) -> (Vec<u32>, Vec<usize>) {
+    let mut out = Vec::new();
+    let mut counts = Vec::with_capacity(cells.len());
+    for c in cells {
+        let before = out.len();
+        out.extend(
+            list[c.points.clone()]
+                .iter()
+                .copied()
+                .filter(|&i| point_level(pos_of(i)) >= level),
+        );
+        if out.len() == before && !c.points.is_empty() {
+            out.push(list[c.points.start]);
+        }
+        counts.push(out.len() - before);
+    }
+    (out, counts)
+}
+
+/// Bake tile `index` of the plan in `work` into its result (atomically). A finished
+/// result of the same plan is kept as is (`Skipped`); running two copies at once
+/// gives the same bytes. `progress(points)` reports level-0 points fitted.
+pub fn bake_tile(
+    work: &Path,
+    index: usize,
+    base: &BakeOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<TileOutcome, BakeError> {
+    let wd = WorkDir::new(work);
+    let m = wd.load()?;
+    if index >= m.tiles.len() {
+        return Err(BakeError::InvalidOption(format!(
+            "--index {index}: the plan in {} has {} tiles (0..{})",
+            work.display(),
+            m.tiles.len(),
+            m.tiles.len().saturating_sub(1)
+        )));
+    }
+    let res = wd.tile_result(index);
+    let hash = m.hash();
+    if let Ok(f) = read_footer(&res)
+        && f.manifest == hash
+        && f.index == index
+    {
+        return Ok(TileOutcome::Skipped);
+    }
+    let opts = m.options.to_options(base);
+    crate::pipeline::with_pool(opts.threads, || {
+        bake_tile_inner(&wd, &m, hash, index, &opts, &res, progress)
+    })
+}
+
+#[allow(clippy::too_many_arguments)]
+fn bake_tile_inner(
+    wd: &WorkDir,
+    m: &Manifest,
+    hash: u64,
+    index: usize,
+    opts: &BakeOptions,
+    res: &Path,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<TileOutcome, BakeError> {
+    let t0 = Instant::now();
+    let tile = &m.tiles[index];
+    let pts_path = wd.tile_points(index);
+    let recs: Vec<PointRec> = read_all(&pts_path).map_err(|e| TiledError::Io {
+        path: pts_path.clone(),
+        source: e,
+    })?;
+    let own_in: Vec<([f32; 3], u64)> = recs.iter().map(|r| (local(m, r.pos), r.id)).collect();
+    let ext = (0..3)
+        .map(|a| f64::from(m.lmax[a]) - f64::from(m.lmin[a]))
+        .fold(0.0, f64::max);
+    let side = (0..3).map(|a| tile.hi[a] - tile.lo[a]).fold(0.0, f64::max);
+    let tol = 1e-7 * ext.max(1e-30);
+    let k = opts.k;
+    // Level 0: grow the halo until every own point's splat inputs are complete.
+    let mut w = (6.0 * side / (recs.len().max(1) as f64).sqrt()).max(tol);
+    let (set, mut nb, e2) = loop {
+        let set = gather(wd, m, index, &own_in, w, 0)?;
+        let nb = knn::neighbours_raw(&set.pos, k, &|_| {});
+        let e0 = exact_knn(&set, &nb, k, tol);
+        let e1 = spread(&e0, &nb);
+        let e2 = spread(&e1, &nb);
+        if set.own.clone().all(|i| e2[i]) {
+            break (set, nb, e2);
+        }
+        w *= 2.0;
+    };
+    let mut widths = vec![w];
+    let mut halo = vec![set.halo() as u64];
+    knn::remove_outliers(&mut nb, opts.outlier_ratio);
+    let frames = crate::normals::frames(&set.pos, &nb, opts.centroid, &|_| {});
+    let orient = orient_used(m);
+    let n = set.pos.len();
+    // Each own point's viewpoint (local), for viewpoint orientation.
+    let user_vp = opts.viewpoint.map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]));
+    let vp_of = |src: u32| {
+        let r = &recs[src as usize];
+        if r.vp == NO_VIEWPOINT {
+            user_vp
+        } else {
+            m.viewpoints
+                .get(r.vp as usize)
+                .map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]))
+                .or(user_vp)
+        }
+    };
+    let (flip, label) = match orient {
+        Orient::Mst => {
+            let o = crate::orient::mst(&set.pos, &nb, &frames, &|_| {});
+            (o.flip, o.component)
+        }
+        Orient::Viewpoint => {
+            let mut vps: Vec<Option<[f64; 3]>> = vec![None; n];
+            for (t, i) in set.own.clone().enumerate() {
+                vps[i] = vp_of(set.own_src[t]);
+            }
+            (
+                crate::orient::towards(&set.pos, &frames, &vps),
+                crate::orient::labels(&nb),
+            )
+        }
+        Orient::None | Orient::Auto => (vec![false; n], crate::orient::labels(&nb)),
+    };
+    // Dense component ids, in order of first appearance.
+    let mut dense: HashMap<u32, u32> = HashMap::new();
+    let mut comp = vec![u32::MAX; n];
+    for i in 0..n {
+        if label[i] != knn::NONE {
+            let d = dense.len() as u32;
+            comp[i] = *dense.entry(label[i]).or_insert(d);
+        }
+    }
+    let mut seeds: Vec<Option<Seed>> = vec![None; dense.len()];
+    let oriented = |i: usize| {
+        let f = frames[i].n;
+        if flip[i] { [-f[0], -f[1], -f[2]] } else { f }
+    };
+    let mut counts = TileCounts {
+        points: recs.len() as u64,
+        duplicates_merged: set.duplicates_own,
+        ..Default::default()
+    };
+    for i in set.own.clone() {
+        if nb.outlier[i] {
+            counts.outliers += 1;
+            continue;
+        }
+        match frames[i].kind {
+            Kind::Collinear => counts.degenerate_collinear += 1,
+            Kind::Coincident => counts.degenerate_coincident += 1,
+            Kind::Surface => {}
+        }
+        let c = comp[i] as usize;
+        let z = set.pos[i][2];
+        let better = seeds[c].is_none_or(|s| z > s.z || (z == s.z && set.id[i] < s.id));
+        if better {
+            seeds[c] = Some(Seed {
+                z,
+                id: set.id[i],
+                nz: oriented(i)[2],
+            });
+        }
+    }
+    // Votes: halo points whose frame is exact here.
+    let votes: Vec<VoteRow> = (0..n)
+        .filter(|&i| !set.own.contains(&i) && e2[i] && !nb.outlier[i])
+        .map(|i| VoteRow {
+            id: set.id[i],
+            n: oriented(i),
+            comp: comp[i],
+        })
+        .collect();
+    drop(e2);
+    let io_res = |e| TiledError::Io {
+        path: res.to_path_buf(),
+        source: e,
+    };
+    let tmp = temp_name(res);
+    super::remove_on_signal(&tmp, false);
+    let file = std::fs::File::create(&tmp).map_err(io_res)?;
+    let mut out = BufWriter::with_capacity(1 << 20, file);
+    let mut rows_written = 0u64;
+    let write_rows = |out: &mut BufWriter<std::fs::File>, rows: &[SplatRow], n: &mut u64| {
+        *n += rows.len() as u64;
+        out.write_all(bytemuck::cast_slice(rows))
+    };
+    let params = fit_params(opts);
+    let max = opts.node_splats as usize;
+    // The used own points (indices into the set), in Morton order.
+    let used: Vec<u32> = set
+        .own
+        .clone()
+        .filter(|&i| !nb.outlier[i])
+        .map(|i| i as u32)
+        .collect();
+    counts.used = used.len() as u64;
+    let keys: Vec<u64> = used
+        .iter()
+        .map(|&i| octasplat_format::morton::key(set.pos[i as usize], m.lmin, m.lmax))
+        .collect();
+    let leaves = lod::leaves(&keys, max);
+    drop(keys);
+    let mut fit = FitCounts::default();
+    let mut nodes: Vec<NodeRec> = Vec::new();
+    // Per used own point (index into `used`): its level-0 normal.
+    let mut refn: Vec<[f32; 3]> = vec![[0.0; 3]; used.len()];
+    let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
+    for leaf in &leaves {
+        let pts = &used[leaf.points.clone()];
+        let fitted: Vec<(Splat, FitInfo)> = pts
+            .par_iter()
+            .map(|&i| {
+                let i = i as usize;
+                let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], flip[i], i, &params);
+                let src = set.own_src[i - set.own.start];
+                if orient == Orient::Viewpoint
+                    && let Some(v) = vp_of(src)
+                    && crate::pipeline::faces_away(&s, v)
+                {
+                    info.viewpoint_flipped = true;
+                    return (flipped(&s), info);
+                }
+                (s, info)
+            })
+            .collect();
+        let mut rows = Vec::with_capacity(pts.len());
+        for ((s, info), (&i, r)) in fitted
+            .iter()
+            .zip(pts.iter().zip(&mut refn[leaf.points.clone()]))
+        {
+            tally(&mut fit, info);
+            counts.nonfinite_repaired += info.repaired as u64;
+            *r = s.frame[2];
+            let rec = rec_of(i);
+            rows.push(SplatRow {
+                s: splat_to_row(s),
+                comp: comp[i as usize],
+                rgba: rec.rgba,
+                intensity: rec.intensity,
+                class: rec.class,
+                ret: rec.ret,
+                id: set.id[i as usize],
+            });
+        }
+        let err = crate::pipeline::geometric_error(
+            pts.iter().map(|&i| nb.h[i as usize]),
+            &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
+        );
+        nodes.push(NodeRec {
+            level: 0,
+            geometric_error: err,
+            start: rows_written,
+            len: rows.len() as u64,
+            children: Vec::new(),
+        });
+        write_rows(&mut out, &rows, &mut rows_written).map_err(io_res)?;
+        progress(pts.len() as u64);
+    }
+    let halo0 = set.halo() as u64;
+    // The level-0 neighbours are no longer needed.
+    drop(nb);
+    drop(frames);
+    // Coarse levels inside the tile: 1 .. merge_level.
+    // `list`: the current level's points, as indices into `used`.
+    let mut cells: Vec<Cell> = leaves;
+    let mut list: Vec<u32> = (0..used.len() as u32).collect();
+    let mut ids: Vec<u32> = (0..nodes.len() as u32).collect();
+    let upos = |j: u32| set.pos[used[j as usize] as usize];
+    for level in 1..m.merge_level {
+        let (next, per_node) = hand_up(&cells, &list, upos, level);
+        let groups = lod::parents_counted(&cells, &per_node, max);
+        let own_l: Vec<([f32; 3], u64)> = next
+            .iter()
+            .map(|&j| (upos(j), set.id[used[j as usize] as usize]))
+            .collect();
+        let mut wl = w * f64::from(1u32 << level);
+        let (cset, cnb) = loop {
+            let cset = gather(wd, m, index, &own_l, wl, level)?;
+            let cnb = knn::neighbours_raw(&cset.pos, k, &|_| {});
+            let e0 = exact_knn(&cset, &cnb, k, tol);
+            if cset.own.clone().all(|i| e0[i]) {
+                break (cset, cnb);
+            }
+            wl *= 2.0;
+        };
+        widths.push(wl);
+        halo.push(cset.halo() as u64);
+        let cframes = crate::normals::frames(&cset.pos, &cnb, opts.centroid, &|_| {});
+        // Own coarse point t (index into `next`) sits at set index cset.own.start + its rank.
+        // `own_src` maps set order back to `own_l` order (both are Morton order: identity).
+        let mut nids = Vec::with_capacity(groups.len());
+        for (cell, children) in &groups {
+            let range = cell.points.clone();
+            let splats: Vec<Splat> = range
+                .clone()
+                .into_par_iter()
+                .map(|t| {
+                    let ci = cset.own.start + t;
+                    debug_assert_eq!(cset.own_src[t] as usize, t);
+                    let r = refn[next[t] as usize];
+                    coarse_splat(&cset.pos, &cnb, &cframes[ci], ci, r, &params)
+                })
+                .collect();
+            let err = crate::pipeline::geometric_error(
+                range.clone().map(|t| cnb.h[cset.own.start + t]),
+                &splats,
+            );
+            let rows: Vec<SplatRow> = range
+                .clone()
+                .zip(&splats)
+                .map(|(t, s)| {
+                    let i = used[next[t] as usize];
+                    let rec = rec_of(i);
+                    SplatRow {
+                        s: splat_to_row(s),
+                        comp: comp[i as usize],
+                        rgba: rec.rgba,
+                        intensity: rec.intensity,
+                        class: rec.class,
+                        ret: rec.ret,
+                        id: set.id[i as usize],
+                    }
+                })
+                .collect();
+            counts.coarse_splats += rows.len() as u64;
+            nodes.push(NodeRec {
+                level,
+                geometric_error: err,
+                start: rows_written,
+                len: rows.len() as u64,
+                children: ids[children.clone()].to_vec(),
+            });
+            write_rows(&mut out, &rows, &mut rows_written).map_err(io_res)?;
+            nids.push((nodes.len() - 1) as u32);
+        }
+        ids = nids;
+        cells = groups.into_iter().map(|(c, _)| c).collect();
+        list = next;
+    }
+    // The points handed to the merge.
+    let (top_pts, per_node) = hand_up(&cells, &list, upos, m.merge_level);
+    let mut top_nodes = Vec::with_capacity(cells.len());
+    let mut at = 0u64;
+    for ((c, &cnt), &node) in cells.iter().zip(&per_node).zip(&ids) {
+        top_nodes.push(TopNode {
+            node,
+            prefix: c.prefix,
+            depth: c.depth,
+            start: at,
+            len: cnt as u64,
+        });
+        at += cnt as u64;
+    }
+    let top: Vec<TopRow> = top_pts
+        .iter()
+        .map(|&j| {
+            let i = used[j as usize];
+            let rec = rec_of(i);
+            TopRow {
+                pos: set.pos[i as usize],
+                refn: refn[j as usize],
+                comp: comp[i as usize],
+                rgba: rec.rgba,
+                intensity: rec.intensity,
+                class: rec.class,
+                ret: rec.ret,
+                pad: 0,
+                id: set.id[i as usize],
+            }
+        })
+        .collect();
+    let splats_total = rows_written;
+    let votes_at = splats_total * 224;
+    out.write_all(bytemuck::cast_slice(&votes)).map_err(io_res)?;
+    let top_at = votes_at + votes.len() as u64 * 24;
+    out.write_all(bytemuck::cast_slice(&top)).map_err(io_res)?;
+    let footer = Footer {
+        kind: TILE_KIND.into(),
+        manifest: hash,
+        index,
+        nodes,
+        top_nodes,
+        seeds,
+        splats_at: 0,
+        splats: splats_total,
+        votes_at,
+        votes: votes.len() as u64,
+        top_at,
+        top: top.len() as u64,
+        counts,
+        fit,
+        widths,
+        halo,
+        seconds: 0.0,
+    };
+    let text = serde_json::to_vec(&footer).expect("a footer serializes");
+    out.write_all(&text).map_err(io_res)?;
+    out.write_all(&(text.len() as u64).to_le_bytes())
+        .map_err(io_res)?;
+    out.write_all(MAGIC).map_err(io_res)?;
+    let file = out.into_inner().map_err(|e| io_res(e.into_error()))?;
+    file.sync_all().map_err(io_res)?;
+    drop(file);
+    std::fs::rename(&tmp, res).map_err(io_res)?;
+    super::keep_on_signal(&tmp);
+    Ok(TileOutcome::Baked {
+        points: recs.len() as u64,
+        halo: halo0,
+        halo_width: w / side.max(1e-30),
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
