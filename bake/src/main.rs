@@ -309,13 +309,19 @@ fn run() -> Result<()> {
             check_threads(threads)?;
             let _ = KEPT_WORK.set(work.clone());
             let opts = bake.options(threads, quiet, Some(work.clone()));
-            let memory = opts.memory.unwrap_or_else(octasplat_bake::tiled::default_memory);
+            let memory = opts
+                .memory
+                .unwrap_or_else(octasplat_bake::tiled::default_memory);
             let source = octasplat_bake::tiled::Source::Files(&inputs, opts.format);
             let (m, reused) = octasplat_bake::tiled::plan(source, &work, &opts, memory, &|_, _| {})
                 .with_context(|| format!("planning in {}", work.display()))?;
             format!(
                 "{} {} points in {} tiles of at most {} (memory {:.2} GiB), levels below {} in the tiles\ntiles {}",
-                if reused { "plan already there:" } else { "planned:" },
+                if reused {
+                    "plan already there:"
+                } else {
+                    "planned:"
+                },
                 m.points,
                 m.tiles.len(),
                 m.tile_capacity,

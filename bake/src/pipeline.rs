@@ -291,7 +291,9 @@ fn plan_and_tiles(
                 skipped += 1;
                 bar.inc(m.tiles[i].points);
             }
-            TileOutcome::Baked { points, halo: h, .. } => {
+            TileOutcome::Baked {
+                points, halo: h, ..
+            } => {
                 own += points;
                 halo += h;
             }
@@ -302,7 +304,11 @@ fn plan_and_tiles(
     if !opts.quiet && n > 1 {
         eprintln!(
             "octabake: {n} tiles ({skipped} already baked), halo {:.1} % of the points baked now",
-            if own > 0 { 100.0 * halo as f64 / own as f64 } else { 0.0 }
+            if own > 0 {
+                100.0 * halo as f64 / own as f64
+            } else {
+                0.0
+            }
         );
     }
     Ok(m)
@@ -321,11 +327,20 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
     }
     let r = with_pool(opts.threads, || {
         let mut stages = Stages::new(opts.quiet);
-        plan_and_tiles(Source::Memory(cloud), Source::Memory(cloud), &work, own, opts, &mut stages)?;
+        plan_and_tiles(
+            Source::Memory(cloud),
+            Source::Memory(cloud),
+            &work,
+            own,
+            opts,
+            &mut stages,
+        )?;
         let t = Instant::now();
         let mut baked = merge_memory(&work, opts)?;
         stages.record("merge", t.elapsed().as_secs_f64(), 0, peak_rss(), false);
+        let inner = std::mem::take(&mut baked.summary.stages);
         baked.summary.stages = stages.stats;
+        baked.summary.stages.extend(inner);
         baked.summary.total_seconds = t0.elapsed().as_secs_f64();
         baked.summary.peak_bytes = overall_peak(&baked.summary.stages);
         Ok(baked)
@@ -371,7 +386,15 @@ pub fn bake_files(
         stages.begin("merge");
         let mut summary = merge_file(&work, output, opts)?;
         stages.end(summary.splats_written.unwrap_or(0));
+        let inner = std::mem::take(&mut summary.stages);
         summary.stages = stages.stats;
+        // The tile stages, summed over the tiles, after the tiles line.
+        let at = summary
+            .stages
+            .iter()
+            .position(|s| s.name == "tiles")
+            .map_or(0, |i| i + 1);
+        summary.stages.splice(at..at, inner);
         summary.total_seconds = t0.elapsed().as_secs_f64();
         summary.peak_bytes = overall_peak(&summary.stages);
         Ok(summary)
@@ -400,11 +423,26 @@ pub fn bake_cloud_to_file(
     let own = opts.work.is_none();
     let r = with_pool(opts.threads, || {
         let mut stages = Stages::new(opts.quiet);
-        plan_and_tiles(Source::Memory(cloud), Source::Memory(cloud), &work, own, opts, &mut stages)?;
+        plan_and_tiles(
+            Source::Memory(cloud),
+            Source::Memory(cloud),
+            &work,
+            own,
+            opts,
+            &mut stages,
+        )?;
         stages.begin("merge");
         let mut summary = merge_file(&work, output, opts)?;
         stages.end(summary.splats_written.unwrap_or(0));
+        let inner = std::mem::take(&mut summary.stages);
         summary.stages = stages.stats;
+        // The tile stages, summed over the tiles, after the tiles line.
+        let at = summary
+            .stages
+            .iter()
+            .position(|s| s.name == "tiles")
+            .map_or(0, |i| i + 1);
+        summary.stages.splice(at..at, inner);
         summary.total_seconds = t0.elapsed().as_secs_f64();
         summary.peak_bytes = overall_peak(&summary.stages);
         Ok(summary)

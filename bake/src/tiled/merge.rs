@@ -2,8 +2,8 @@
 //! write the file.
 
 use super::tile::{
-    Footer, SplatRow, TopRow, VoteRow, coarse_splat, fit_params, hand_up, orient_used,
-    read_footer, read_rows, row_to_splat,
+    Footer, SplatRow, TopRow, VoteRow, coarse_splat, fit_params, hand_up, orient_used, read_footer,
+    read_rows, row_to_splat,
 };
 use super::{Manifest, TiledError, WorkDir};
 use crate::fit::flipped;
@@ -47,7 +47,14 @@ impl ParityDsu {
             self.parity[p as usize] = acc;
             self.parent[p as usize] = r;
         }
-        (r, if path.is_empty() { false } else { self.parity[x as usize] })
+        (
+            r,
+            if path.is_empty() {
+                false
+            } else {
+                self.parity[x as usize]
+            },
+        )
     }
     /// Join with `a ⊕ b = rel`; false when already joined.
     fn union(&mut self, a: u32, b: u32, rel: bool) -> bool {
@@ -71,9 +78,7 @@ fn load_footers(wd: &WorkDir, m: &Manifest) -> Result<Vec<Footer>, BakeError> {
         match read_footer(&wd.tile_result(i)) {
             Ok(f) if f.manifest == hash && f.index == i => footers.push(f),
             Ok(_) => missing.push(i),
-            Err(TiledError::Io { source, .. })
-                if source.kind() == std::io::ErrorKind::NotFound =>
-            {
+            Err(TiledError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
                 missing.push(i)
             }
             Err(e) => return Err(e.into()),
@@ -116,12 +121,7 @@ fn resolve(
     }
     let mut edges: HashMap<(u32, u32), (u64, u64)> = HashMap::new();
     for (u, f) in footers.iter().enumerate() {
-        let level0: u64 = f
-            .nodes
-            .iter()
-            .filter(|n| n.level == 0)
-            .map(|n| n.len)
-            .sum();
+        let level0: u64 = f.nodes.iter().filter(|n| n.level == 0).map(|n| n.len).sum();
         let path = wd.tile_result(u);
         let mut at = 0u64;
         while at < level0 {
@@ -240,14 +240,26 @@ pub(crate) fn merge(
     let mut ids: Vec<u32> = Vec::new();
     let mut fit = FitCounts::default();
     let mut counts = super::tile::TileCounts::default();
+    let mut secs = [0f64; 6];
+    let mut halo_pts = 0u64;
     for (t, f) in footers.iter().enumerate() {
         let path = wd.tile_result(t);
         let mut sink_ids = Vec::with_capacity(f.nodes.len());
         for node in &f.nodes {
-            let rows: Vec<SplatRow> =
-                read_rows(&path, f.splats_at + node.start * 224, node.len)?;
-            let children = node.children.iter().map(|&c| sink_ids[c as usize]).collect();
-            let out = node_out(&m, node.level, node.geometric_error, &rows, &flips[t], children);
+            let rows: Vec<SplatRow> = read_rows(&path, f.splats_at + node.start * 224, node.len)?;
+            let children = node
+                .children
+                .iter()
+                .map(|&c| sink_ids[c as usize])
+                .collect();
+            let out = node_out(
+                &m,
+                node.level,
+                node.geometric_error,
+                &rows,
+                &flips[t],
+                children,
+            );
             if node.level == 0 {
                 progress(rows.len() as u64);
             }
@@ -281,6 +293,10 @@ pub(crate) fn merge(
         counts.used += c.used;
         counts.coarse_splats += c.coarse_splats;
         add_fit(&mut fit, &f.fit);
+        for (a, b) in secs.iter_mut().zip(&f.seconds) {
+            *a += b;
+        }
+        halo_pts += f.halo.first().copied().unwrap_or(0);
     }
     // The upper levels, in memory: the top points are at most about one tile.
     let params = fit_params(&opts);
@@ -355,6 +371,38 @@ pub(crate) fn merge(
         fit,
         nodes: Some(u64::from(next_id)),
         tiles: Some(m.tiles.len() as u64),
+        stages: [
+            "tile read",
+            "neighbours",
+            "normals",
+            "orientation",
+            "fit",
+            "coarse",
+        ]
+        .iter()
+        .zip(secs)
+        .map(|(name, seconds)| {
+            let items = if *name == "tile read" {
+                counts.points + halo_pts
+            } else if *name == "coarse" {
+                counts.coarse_splats
+            } else {
+                counts.points
+            };
+            crate::summary::StageStat {
+                name: format!("  {name}"),
+                seconds,
+                items,
+                items_per_second: if seconds > 0.0 {
+                    items as f64 / seconds
+                } else {
+                    0.0
+                },
+                peak_bytes: None,
+                peak_is_per_stage: false,
+            }
+        })
+        .collect(),
         ..Default::default()
     };
     Ok(Merged { summary })
@@ -401,10 +449,12 @@ pub fn merge_to_file(
     output: &Path,
     base: &BakeOptions,
 ) -> Result<BakeSummary, BakeError> {
-    crate::pipeline::merge_file(work, output, base)
+    crate::pipeline::with_pool(base.threads, || {
+        crate::pipeline::merge_file(work, output, base)
+    })
 }
 
 /// Merge the finished tiles in `work` into memory.
 pub fn merge_to_memory(work: &Path, base: &BakeOptions) -> Result<crate::Baked, BakeError> {
-    crate::pipeline::merge_memory(work, base)
+    crate::pipeline::with_pool(base.threads, || crate::pipeline::merge_memory(work, base))
 }

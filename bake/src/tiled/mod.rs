@@ -413,11 +413,18 @@ pub fn keep_on_signal(path: &Path) {
 /// For the binaries' signal handler: remove every registered work directory and file.
 pub fn on_signal() {
     for (p, dir) in CLEANUP.lock().unwrap_or_else(|e| e.into_inner()).drain(..) {
-        let _ = if dir {
-            std::fs::remove_dir_all(&p)
-        } else {
-            std::fs::remove_file(&p)
-        };
+        if !dir {
+            let _ = std::fs::remove_file(&p);
+            continue;
+        }
+        // The workers still run while this thread removes: a file they create in the
+        // meantime makes one pass fail, so try again.
+        for _ in 0..50 {
+            if std::fs::remove_dir_all(&p).is_ok() || !p.exists() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
     }
 }
 
@@ -442,9 +449,10 @@ pub fn plan(
         let same_inputs = match &source {
             Source::Files(paths, _) => {
                 m.inputs.len() == paths.len()
-                    && m.inputs.iter().zip(paths.iter()).all(|(a, p)| {
-                        a.path == *p && plan::fingerprint(p).is_ok_and(|f| f == *a)
-                    })
+                    && m.inputs
+                        .iter()
+                        .zip(paths.iter())
+                        .all(|(a, p)| a.path == *p && plan::fingerprint(p).is_ok_and(|f| f == *a))
             }
             Source::Memory(_) => false,
         };

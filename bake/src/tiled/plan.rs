@@ -138,42 +138,40 @@ pub(crate) fn plan(
     let mut crs = Vec::new();
     let mut next_id = 0u64;
     let mut reader_skipped = 0u64;
-    let mut push_block = |b: Block<'_>,
-                          vp_base: u32,
-                          spool: &mut RecWriter|
-     -> Result<(), BakeError> {
-        for (i, &p) in b.positions.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                skipped_invalid += 1;
-                continue;
+    let mut push_block =
+        |b: Block<'_>, vp_base: u32, spool: &mut RecWriter| -> Result<(), BakeError> {
+            for (i, &p) in b.positions.iter().enumerate() {
+                if !p.iter().all(|c| c.is_finite()) {
+                    skipped_invalid += 1;
+                    continue;
+                }
+                let vp = match b.vp_index {
+                    Some(idx) => match idx.get(i).copied() {
+                        Some(v) if (v as usize) < b.viewpoints.len() => vp_base + v,
+                        _ => NO_VIEWPOINT,
+                    },
+                    None => NO_VIEWPOINT,
+                };
+                if vp == NO_VIEWPOINT {
+                    no_viewpoint += 1;
+                }
+                let (intensity, class, ret) = b.lidar.map_or((0, 0, 0), |l| l.get(i));
+                let rec = PointRec {
+                    pos: p,
+                    id: next_id,
+                    rgba: b.colors.map_or([0; 4], |c| c[i]),
+                    intensity,
+                    class,
+                    ret,
+                    vp,
+                    pad: 0,
+                };
+                sample.push(next_id, p);
+                next_id += 1;
+                spool.push(&rec).map_err(werr(&spool_tmp))?;
             }
-            let vp = match b.vp_index {
-                Some(idx) => match idx.get(i).copied() {
-                    Some(v) if (v as usize) < b.viewpoints.len() => vp_base + v,
-                    _ => NO_VIEWPOINT,
-                },
-                None => NO_VIEWPOINT,
-            };
-            if vp == NO_VIEWPOINT {
-                no_viewpoint += 1;
-            }
-            let (intensity, class, ret) = b.lidar.map_or((0, 0, 0), |l| l.get(i));
-            let rec = PointRec {
-                pos: p,
-                id: next_id,
-                rgba: b.colors.map_or([0; 4], |c| c[i]),
-                intensity,
-                class,
-                ret,
-                vp,
-                pad: 0,
-            };
-            sample.push(next_id, p);
-            next_id += 1;
-            spool.push(&rec).map_err(werr(&spool_tmp))?;
-        }
-        Ok(())
-    };
+            Ok(())
+        };
     match source {
         Source::Memory(cloud) => {
             let n = cloud.positions.len();
@@ -243,11 +241,9 @@ pub(crate) fn plan(
                     } else {
                         base
                     };
-                    push_block(block, base, &mut spool).map_err(|e| {
-                        crate::io::InputError::Io {
-                            path: path.clone(),
-                            source: std::io::Error::other(e.to_string()),
-                        }
+                    push_block(block, base, &mut spool).map_err(|e| crate::io::InputError::Io {
+                        path: path.clone(),
+                        source: std::io::Error::other(e.to_string()),
                     })
                 })?;
                 all_color &= fc && summary.has_color;
@@ -271,9 +267,8 @@ pub(crate) fn plan(
         sources.iter().map(|p| p.display().to_string()).collect()
     };
     let far = sample.far_limit();
-    let is_near = |p: &[f64; 3]| {
-        far.is_none_or(|(m, lim)| (0..3).all(|a| (p[a] - m[a]).abs() <= lim))
-    };
+    let is_near =
+        |p: &[f64; 3]| far.is_none_or(|(m, lim)| (0..3).all(|a| (p[a] - m[a]).abs() <= lim));
     // Pass 2: the bounds of the kept points.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let mut near = 0u64;

@@ -177,7 +177,9 @@ pub(crate) struct Footer {
     /// Halo width used per level (local units), and halo points per level.
     pub widths: Vec<f64>,
     pub halo: Vec<u64>,
-    pub seconds: f64,
+    /// Seconds in: gather (reading the tile and its halo), neighbours, normals,
+    /// orientation, fit, coarse levels.
+    pub seconds: [f64; 6],
 }
 
 /// What `bake_tile` did.
@@ -226,8 +228,7 @@ pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
     let mut text = vec![0u8; flen as usize];
     f.seek(SeekFrom::Start(len - 16 - flen)).map_err(io)?;
     f.read_exact(&mut text).map_err(io)?;
-    let footer: Footer =
-        serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
+    let footer: Footer = serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
     if footer.kind != TILE_KIND {
         return Err(bad("not a tile result".into()));
     }
@@ -351,8 +352,16 @@ fn gather(
         set.pos.push(e.1);
         set.id.push(e.2);
     }
-    set.own = if first == usize::MAX { 0..0 } else { first..last };
-    debug_assert_eq!(set.own.len(), set.own_src.len(), "own points are contiguous");
+    set.own = if first == usize::MAX {
+        0..0
+    } else {
+        first..last
+    };
+    debug_assert_eq!(
+        set.own.len(),
+        set.own_src.len(),
+        "own points are contiguous"
+    );
     Ok(set)
 }
 
@@ -379,9 +388,7 @@ fn exact_knn(set: &PointSet, nb: &Neighbours, k: usize, tol: f64) -> Vec<bool> {
             }
             let r = f64::from(nb.dist[s + nb.k - 1]) * (1.0 + 1e-6) + tol;
             let p = set.pos[i];
-            (0..3).all(|a| {
-                f64::from(p[a]) - set.lo[a] >= r && set.hi[a] - f64::from(p[a]) >= r
-            })
+            (0..3).all(|a| f64::from(p[a]) - set.lo[a] >= r && set.hi[a] - f64::from(p[a]) >= r)
         })
         .collect()
 }
@@ -550,8 +557,15 @@ fn bake_tile_inner(
     let k = opts.k;
     // Level 0: grow the halo until every own point's splat inputs are complete.
     let mut w = (6.0 * side / (recs.len().max(1) as f64).sqrt()).max(tol);
+    let mut secs = [0f64; 6];
+    let mut clock = Instant::now();
+    let mut lap = |i: usize, secs: &mut [f64; 6]| {
+        secs[i] += clock.elapsed().as_secs_f64();
+        clock = Instant::now();
+    };
     let (set, mut nb, e2) = loop {
         let set = gather(wd, m, index, &own_in, w, 0)?;
+        lap(0, &mut secs);
         let nb = knn::neighbours_raw(&set.pos, k, &|_| {});
         let e0 = exact_knn(&set, &nb, k, tol);
         let e1 = spread(&e0, &nb);
@@ -564,11 +578,15 @@ fn bake_tile_inner(
     let mut widths = vec![w];
     let mut halo = vec![set.halo() as u64];
     knn::remove_outliers(&mut nb, opts.outlier_ratio);
+    lap(1, &mut secs);
     let frames = crate::normals::frames(&set.pos, &nb, opts.centroid, &|_| {});
+    lap(2, &mut secs);
     let orient = orient_used(m);
     let n = set.pos.len();
     // Each own point's viewpoint (local), for viewpoint orientation.
-    let user_vp = opts.viewpoint.map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]));
+    let user_vp = opts
+        .viewpoint
+        .map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]));
     let vp_of = |src: u32| {
         let r = &recs[src as usize];
         if r.vp == NO_VIEWPOINT {
@@ -597,6 +615,7 @@ fn bake_tile_inner(
         }
         Orient::None | Orient::Auto => (vec![false; n], crate::orient::labels(&nb)),
     };
+    lap(3, &mut secs);
     // Dense component ids, in order of first appearance.
     let mut dense: HashMap<u32, u32> = HashMap::new();
     let mut comp = vec![u32::MAX; n];
@@ -733,6 +752,7 @@ fn bake_tile_inner(
         progress(pts.len() as u64);
     }
     let halo0 = set.halo() as u64;
+    lap(4, &mut secs);
     // The level-0 neighbours are no longer needed.
     drop(nb);
     drop(frames);
@@ -813,6 +833,7 @@ fn bake_tile_inner(
         cells = groups.into_iter().map(|(c, _)| c).collect();
         list = next;
     }
+    lap(5, &mut secs);
     // The points handed to the merge.
     let (top_pts, per_node) = hand_up(&cells, &list, upos, m.merge_level);
     let mut top_nodes = Vec::with_capacity(cells.len());
@@ -847,7 +868,8 @@ fn bake_tile_inner(
         .collect();
     let splats_total = rows_written;
     let votes_at = splats_total * 224;
-    out.write_all(bytemuck::cast_slice(&votes)).map_err(io_res)?;
+    out.write_all(bytemuck::cast_slice(&votes))
+        .map_err(io_res)?;
     let top_at = votes_at + votes.len() as u64 * 24;
     out.write_all(bytemuck::cast_slice(&top)).map_err(io_res)?;
     let footer = Footer {
@@ -867,7 +889,7 @@ fn bake_tile_inner(
         fit,
         widths,
         halo,
-        seconds: 0.0,
+        seconds: secs,
     };
     let text = serde_json::to_vec(&footer).expect("a footer serializes");
     out.write_all(&text).map_err(io_res)?;

@@ -1,0 +1,495 @@
+//! The tiled bake against the in-core one, per point; its determinism, resume and
+//! refusals. "In-core" is the same bake with enough memory for one tile; "tiled"
+//! forces dozens of tiles with a tiny `--memory`.
+
+use octasplat_bake::io::PointCloud;
+use octasplat_bake::synth::{Sampling, Surface, sample};
+use octasplat_bake::{BakeOptions, Baked, bake_cloud, bake_files, tiled};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIG: u64 = 8 << 30;
+const TINY: u64 = 1 << 20;
+
+fn opts(memory: u64) -> BakeOptions {
+    BakeOptions {
+        quiet: true,
+        memory: Some(memory),
+        ..BakeOptions::default()
+    }
+}
+
+fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f64 {
+    let d: f64 = (0..3).map(|i| f64::from(a[i]) * f64::from(b[i])).sum();
+    d.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// Compare the level-0 splats of two bakes of the same cloud, point by point.
+/// Returns (fraction within 0.1°, flipped count, points).
+fn compare(name: &str, a: &Baked, b: &Baked) -> (f64, usize, usize) {
+    assert_eq!(a.splats.len(), b.splats.len(), "{name}: same points used");
+    let mut within = 0;
+    let mut flipped = 0;
+    let mut worst = 0f64;
+    for (s, t) in a.splats.iter().zip(&b.splats) {
+        assert_eq!(
+            s.centre, t.centre,
+            "{name}: the same point at the same place"
+        );
+        let ang = angle_deg(s.normals[0], t.normals[0]);
+        worst = worst.max(ang);
+        if ang <= 0.1 {
+            within += 1;
+        }
+        if ang > 90.0 {
+            flipped += 1;
+        }
+    }
+    let n = a.splats.len();
+    let f = within as f64 / n as f64;
+    println!(
+        "{name}: {n} points, {:.4} % within 0.1°, {flipped} flipped, worst {worst:.3}°",
+        100.0 * f
+    );
+    (f, flipped, n)
+}
+
+fn tiles_of(cloud: &PointCloud, memory: u64) -> usize {
+    let dir = tempfile::tempdir().unwrap();
+    let (m, _) = tiled::plan(
+        tiled::Source::Memory(cloud),
+        dir.path(),
+        &opts(memory),
+        memory,
+        &|_, _| {},
+    )
+    .unwrap();
+    m.tiles.len()
+}
+
+fn torus(n: usize, seed: u64, noise: f64) -> PointCloud {
+    sample(
+        Surface::Torus {
+            major: 1.0,
+            minor: 0.35,
+        },
+        Sampling {
+            n,
+            density_ratio: 4.0,
+            noise,
+            seed,
+        },
+    )
+    .cloud
+}
+
+/// Three overlapping noisy "scans" of a torus, slightly misregistered, merged: the
+/// layered, uneven overlaps of a raw merged range scan.
+fn merged_scans() -> PointCloud {
+    let mut out = PointCloud::default();
+    for (i, off) in [
+        [0.0, 0.0, 0.0],
+        [0.002, -0.001, 0.001],
+        [-0.001, 0.002, -0.002],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let c = torus(20_000, 11 + i as u64, 0.3);
+        out.positions.extend(
+            c.positions
+                .iter()
+                .map(|p| [p[0] + off[0], p[1] + off[1], p[2] + off[2]]),
+        );
+    }
+    out
+}
+
+fn bunny() -> PointCloud {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/bunny.ply");
+    octasplat_bake::io::read(&p, None, &|_, _| {}).unwrap()
+}
+
+#[test]
+fn tiled_equals_in_core_per_point() {
+    for (name, cloud) in [
+        ("torus", torus(60_000, 5, 0.0)),
+        ("bunny", bunny()),
+        ("merged scans", merged_scans()),
+    ] {
+        let tiles = tiles_of(&cloud, TINY);
+        assert!(tiles >= 8, "{name}: only {tiles} tiles");
+        assert_eq!(tiles_of(&cloud, BIG), 1);
+        let a = bake_cloud(&cloud, &opts(BIG)).unwrap();
+        let b = bake_cloud(&cloud, &opts(TINY)).unwrap();
+        println!("{name}: {tiles} tiles");
+        let (f, flipped, _) = compare(name, &a, &b);
+        assert!(f >= 0.999, "{name}: {:.4} % within 0.1°", 100.0 * f);
+        assert_eq!(
+            flipped, 0,
+            "{name}: splats flipped against the in-core bake"
+        );
+        assert_eq!(
+            a.summary.components, b.summary.components,
+            "{name}: components"
+        );
+    }
+}
+
+#[test]
+fn flipping_a_splat_equals_fitting_it_the_other_way() {
+    use octasplat_bake::fit::{FitParams, flipped, splat_of};
+    let cloud = torus(20_000, 9, 0.2);
+    let pos: Vec<[f32; 3]> = cloud
+        .positions
+        .iter()
+        .map(|p| [p[0] as f32, p[1] as f32, p[2] as f32])
+        .collect();
+    let nb = octasplat_bake::knn::neighbours(&pos, 24, 4.0, &|_| {});
+    let frames = octasplat_bake::normals::frames(&pos, &nb, true, &|_| {});
+    use octasplat_bake::fit::*;
+    let params = FitParams {
+        flat: false,
+        include_center: DEFAULT_FIT_INCLUDES_CENTER,
+        project_center: DEFAULT_PROJECT_CENTER,
+        omega_min: DEFAULT_OMEGA_MIN,
+        omega_max: DEFAULT_OMEGA_MAX,
+        select_degree: DEFAULT_SELECT_DEGREE,
+        curvature_axes: false,
+    };
+    let mut same = 0;
+    for i in 0..pos.len() {
+        let (a, _) = splat_of(&pos, &nb, &frames[i], false, i, &params);
+        let (b, _) = splat_of(&pos, &nb, &frames[i], true, i, &params);
+        if flipped(&a) == b {
+            same += 1;
+        }
+    }
+    println!("{same} of {} bit-identical", pos.len());
+    assert!(
+        same as f64 >= 0.9999 * pos.len() as f64,
+        "{same} of {}",
+        pos.len()
+    );
+}
+
+fn write_xyz(path: &Path, cloud: &PointCloud) {
+    let mut s = String::new();
+    for p in &cloud.positions {
+        s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn octabake() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_octabake"))
+}
+
+fn run(args: &[&str]) -> std::process::Output {
+    let out = Command::new(octabake()).args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "octabake {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+#[test]
+fn same_bytes_for_any_tile_order_threads_and_reruns() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(40_000, 3, 0.1));
+    let inp = input.to_str().unwrap();
+    let single = dir.path().join("single.osplat");
+    run(&[
+        "bake",
+        inp,
+        "-o",
+        single.to_str().unwrap(),
+        "--memory",
+        "1M",
+        "-q",
+    ]);
+    // The split run: plan, tiles shuffled, one killed mid-way and re-run, one twice, 1 and 2 threads.
+    let work = dir.path().join("work");
+    let w = work.to_str().unwrap();
+    let out = run(&["plan", inp, "--work", w, "--memory", "1M", "-q"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let n: usize = text
+        .lines()
+        .last()
+        .and_then(|l| l.strip_prefix("tiles "))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no `tiles N` line in {text}"));
+    assert!(n >= 8, "{n} tiles");
+    let mut order: Vec<usize> = (0..n).collect();
+    // A fixed shuffle.
+    let mut s = 12345u64;
+    for i in (1..n).rev() {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        order.swap(i, (s >> 33) as usize % (i + 1));
+    }
+    // A tile killed while it runs leaves nothing that looks finished.
+    let mut child = Command::new(octabake())
+        .args(["tile", "--work", w, "--index", &order[0].to_string(), "-q"])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(30));
+    let _ = child.kill();
+    let _ = child.wait();
+    // Merge refuses while tiles are missing and names them.
+    let partial = dir.path().join("partial.osplat");
+    let m = Command::new(octabake())
+        .args(["merge", "--work", w, "-o", partial.to_str().unwrap(), "-q"])
+        .output()
+        .unwrap();
+    assert!(!m.status.success());
+    let err = String::from_utf8_lossy(&m.stderr);
+    assert!(err.contains("tiles are not baked"), "{err}");
+    assert!(!partial.exists(), "no partial output");
+    for (t, &i) in order.iter().enumerate() {
+        let threads = if t % 2 == 0 { "1" } else { "2" };
+        run(&[
+            "tile",
+            "--work",
+            w,
+            "--index",
+            &i.to_string(),
+            "--threads",
+            threads,
+            "-q",
+        ]);
+    }
+    // Run one again: skipped, same result.
+    let again = run(&["tile", "--work", w, "--index", &order[1].to_string(), "-q"]);
+    assert!(String::from_utf8_lossy(&again.stdout).contains("already baked"));
+    // Two copies of one tile at once, after deleting its result.
+    let res = work.join("tiles").join(format!("{:06}.tile", order[2]));
+    std::fs::remove_file(&res).unwrap();
+    let a = Command::new(octabake())
+        .args(["tile", "--work", w, "--index", &order[2].to_string(), "-q"])
+        .spawn()
+        .unwrap();
+    let b = Command::new(octabake())
+        .args(["tile", "--work", w, "--index", &order[2].to_string(), "-q"])
+        .spawn()
+        .unwrap();
+    for mut c in [a, b] {
+        assert!(c.wait().unwrap().success());
+    }
+    let split = dir.path().join("split.osplat");
+    run(&["merge", "--work", w, "-o", split.to_str().unwrap(), "-q"]);
+    let (x, y) = (
+        std::fs::read(&single).unwrap(),
+        std::fs::read(&split).unwrap(),
+    );
+    assert!(x == y, "split bake differs from the single-process bake");
+    // No temporary files anywhere in the work directory.
+    for e in std::fs::read_dir(work.join("tiles")).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        assert!(!name.ends_with(".tmp"), "left over: {name}");
+    }
+}
+
+#[test]
+fn a_killed_bake_resumes_to_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(60_000, 4, 0.1));
+    let inp = input.to_str().unwrap();
+    let reference = dir.path().join("ref.osplat");
+    run(&[
+        "bake",
+        inp,
+        "-o",
+        reference.to_str().unwrap(),
+        "--memory",
+        "1M",
+        "-q",
+    ]);
+    let want = std::fs::read(&reference).unwrap();
+    let out = dir.path().join("out.osplat");
+    let work = octasplat_bake::default_work(&out);
+    let tiles_done = |w: &Path| {
+        std::fs::read_dir(w.join("tiles"))
+            .map(|d| {
+                d.filter(|e| {
+                    e.as_ref()
+                        .is_ok_and(|e| e.file_name().to_string_lossy().ends_with(".tile"))
+                })
+                .count()
+            })
+            .unwrap_or(0)
+    };
+    // Kill with SIGKILL at several points: during the plan, after 1 tile, after 5, ...
+    let mut killed_at = Vec::new();
+    for target in [0usize, 1, 5, 12] {
+        let mut child = Command::new(octabake())
+            .args([
+                "bake",
+                inp,
+                "-o",
+                out.to_str().unwrap(),
+                "--memory",
+                "1M",
+                "-q",
+            ])
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        loop {
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            let done = tiles_done(&work);
+            if (target == 0 && work.exists()) || (target > 0 && done >= target) {
+                let _ = child.kill();
+                let _ = child.wait();
+                killed_at.push(done);
+                break;
+            }
+            assert!(t0.elapsed().as_secs() < 120);
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        assert!(!out.exists() || std::fs::read(&out).unwrap() == want);
+    }
+    println!("killed with {killed_at:?} tiles done");
+    assert!(work.exists(), "a killed bake leaves its work directory");
+    let r = run(&["bake", inp, "-o", out.to_str().unwrap(), "--memory", "1M"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(err.contains("resuming"), "{err}");
+    assert!(std::fs::read(&out).unwrap() == want, "resumed bake differs");
+    assert!(
+        !work.exists(),
+        "the default work directory is removed at the end"
+    );
+}
+
+#[test]
+fn sigint_and_sigterm_leave_no_temporary_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(60_000, 6, 0.1));
+    let inp = input.to_str().unwrap();
+    for (sig, keep) in [("INT", false), ("TERM", false), ("INT", true)] {
+        let out = dir.path().join("out.osplat");
+        let kept = dir.path().join("kept");
+        let mut args = vec![
+            "bake",
+            inp,
+            "-o",
+            out.to_str().unwrap(),
+            "--memory",
+            "1M",
+            "-q",
+        ];
+        if keep {
+            args.extend(["--work", kept.to_str().unwrap()]);
+        }
+        let child = Command::new(octabake())
+            .args(&args)
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let work = if keep {
+            kept.clone()
+        } else {
+            octasplat_bake::default_work(&out)
+        };
+        let t0 = std::time::Instant::now();
+        while !work.join("manifest.json").exists() {
+            assert!(t0.elapsed().as_secs() < 60);
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(150));
+        Command::new("kill")
+            .args([&format!("-{sig}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        let o = child.wait_with_output().unwrap();
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        let left: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".tmp") || n.ends_with(".work") || n == "out.osplat")
+            .collect();
+        assert!(left.is_empty(), "SIG{sig}: left {left:?}");
+        if keep {
+            assert!(kept.join("manifest.json").exists(), "--work is kept");
+            assert!(err.contains("is kept"), "{err}");
+            std::fs::remove_dir_all(&kept).unwrap();
+        }
+    }
+}
+
+#[test]
+fn another_versions_manifest_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(5_000, 2, 0.0));
+    let work = dir.path().join("work");
+    run(&[
+        "plan",
+        input.to_str().unwrap(),
+        "--work",
+        work.to_str().unwrap(),
+        "-q",
+    ]);
+    let mpath = work.join("manifest.json");
+    let text = std::fs::read_to_string(&mpath).unwrap();
+    let v = format!("\"version\": \"{}\"", env!("CARGO_PKG_VERSION"));
+    assert!(text.contains(&v));
+    std::fs::write(&mpath, text.replace(&v, "\"version\": \"0.0.1\"")).unwrap();
+    let o = Command::new(octabake())
+        .args(["tile", "--work", work.to_str().unwrap(), "--index", "0"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("written by octabake 0.0.1"), "{err}");
+    // A changed input is another bake: plan refuses the work directory.
+    write_xyz(&input, &torus(5_000, 3, 0.0));
+    std::fs::write(
+        &mpath,
+        std::fs::read_to_string(&mpath)
+            .unwrap()
+            .replace("\"0.0.1\"", &format!("\"{}\"", env!("CARGO_PKG_VERSION"))),
+    )
+    .unwrap();
+    let o = Command::new(octabake())
+        .args([
+            "plan",
+            input.to_str().unwrap(),
+            "--work",
+            work.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("another bake"));
+}
+
+#[test]
+fn in_memory_bake_uses_a_private_work_directory() {
+    // bake_files with an explicit work dir keeps it; the same call again resumes.
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("t.xyz");
+    write_xyz(&input, &torus(8_000, 8, 0.0));
+    let work = dir.path().join("w");
+    let o = BakeOptions {
+        work: Some(work.clone()),
+        ..opts(TINY)
+    };
+    let out = dir.path().join("o.osplat");
+    let a = bake_files(std::slice::from_ref(&input), &out, &o).unwrap();
+    assert!(work.join("manifest.json").exists());
+    let bytes = std::fs::read(&out).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    let b = bake_files(std::slice::from_ref(&input), &out, &o).unwrap();
+    assert_eq!(bytes, std::fs::read(&out).unwrap());
+    assert_eq!(a.tiles, b.tiles);
+}
