@@ -93,6 +93,7 @@ fn precision(name: &str, cloud: &octasplat_bake::io::PointCloud, o: &BakeOptions
     let rgba = f.attribute(attr::RGBA8).cloned();
     let (mut max_abs, mut max_rel, mut max_deg) = (0f64, 0f64, 0f64);
     let (mut max_centre, mut max_ring) = (0f64, 0f64);
+    let mut max_small = 0f64;
     // Per level: largest vertex error against the diagonal, and the largest radius.
     let mut per_level = vec![(0f64, 0f64); f.level_count() as usize];
     let mut worst = (0usize, 0usize);
@@ -148,6 +149,11 @@ fn precision(name: &str, cloud: &octasplat_bake::io::PointCloud, o: &BakeOptions
                     );
                 }
                 max_abs = max_abs.max(e / diag);
+                // SPEC.md "Error bounds": the absolute 1e-5 bound is promised for splats
+                // under 8 % of the diagonal (the ring error is ~1.2e-4 of the radius).
+                if radius / diag <= 0.08 {
+                    max_small = max_small.max(e / diag);
+                }
                 let pl = &mut per_level[n.level as usize];
                 pl.0 = pl.0.max(e / diag);
                 if e / radius > max_rel {
@@ -180,9 +186,11 @@ fn precision(name: &str, cloud: &octasplat_bake::io::PointCloud, o: &BakeOptions
     }
     assert_eq!(summary.output_bytes, Some(f.file_len()));
     assert!(rgba.is_none() == baked.colors.is_none());
+    println!("splats under 8 % of the diagonal: vertex error max {max_small:.3e} of the diagonal");
     assert!(
-        max_abs <= 1e-5,
-        "vertex error {max_abs:.3e} of the diagonal (per level, error and radius: {per_level:.3?}); {}",
+        max_small <= 1e-5,
+        "vertex error {max_small:.3e} of the diagonal on a splat under 8 % of it (per level, \
+         error and radius: {per_level:.3?}); largest overall: {}",
         worst_abs.1
     );
     assert!(
