@@ -15,14 +15,22 @@
 //! Colour: normalized by the scan's colour limits to 0..1, then to 0..255. It is
 //! kept only if every scan has colour; a point whose colour is flagged invalid
 //! gets mid grey. Intensity is not turned into colour.
+//!
+//! Streaming: scan by scan through the crate's point iterator, in batches of at
+//! most [`super::BATCH_POINTS`] that never span two scans (each batch carries
+//! its scan's viewpoint).
 
 use std::path::Path;
 
 use e57::{CartesianCoordinate, E57Reader};
 
-use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+use super::{Emitter, FileSummary, InputError, ReadProgress, Sink, malformed};
 
-pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+pub(crate) fn stream(
+    path: &Path,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
     let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
     let file_len = file.metadata().map_err(|e| super::io_error(path, e))?.len();
     let e57_err = |what: &str, e: e57::Error| malformed(path, format!("E57 {what}: {e}"));
@@ -41,10 +49,9 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     let scans = reader.pointclouds();
     let all_color = !scans.is_empty() && scans.iter().all(|s| s.has_color());
     let total: u64 = scans.iter().map(|s| s.records).sum();
-    let mut points = Points::with_capacity(total.min(file_len) as usize, all_color);
-    let mut viewpoints = Vec::new();
-    let mut vindex: Vec<u32> = Vec::new();
-    let mut any_viewpoint = false;
+    let mut sink = sink;
+    let mut out = Emitter::new(&mut sink, all_color, false);
+    out.reserve(total.min(file_len))?;
     let mut done = 0u64;
     for (si, scan) in scans.iter().enumerate() {
         let name = scan.name.clone().unwrap_or_else(|| format!("#{si}"));
@@ -70,14 +77,7 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
             let t = scan.transform.clone().unwrap_or_default().translation;
             [t.x, t.y, t.z]
         });
-        let vi = match viewpoint {
-            Some(v) => {
-                any_viewpoint = true;
-                viewpoints.push(v);
-                u32::try_from(viewpoints.len() - 1).unwrap_or(u32::MAX)
-            }
-            None => u32::MAX,
-        };
+        out.begin_segment(u32::try_from(si).unwrap_or(u32::MAX), viewpoint)?;
         let mut iter = reader
             .pointcloud_simple(scan)
             .map_err(|e| e57_err(&format!("scan {name}"), e))?;
@@ -85,7 +85,6 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
         iter.spherical_to_cartesian(true);
         iter.intensity_to_color(false);
         iter.normalize_color(true);
-        let before = points.positions.len();
         for (i, p) in iter.enumerate() {
             let p = p.map_err(|e| e57_err(&format!("scan {name} point {i}"), e))?;
             match p.cartesian {
@@ -94,25 +93,20 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
                         Some(c) => [ch(c.red), ch(c.green), ch(c.blue), 255],
                         None => [128, 128, 128, 255],
                     });
-                    points.push([x, y, z], c);
+                    out.push([x, y, z], c)?;
                 }
-                _ => points.skipped += 1,
+                _ => out.skip(1),
             }
             if i % (1 << 18) == 0 {
                 progress(done + i as u64, total);
             }
         }
-        vindex.extend(std::iter::repeat_n(vi, points.positions.len() - before));
         done += scan.records;
         progress(done, total);
     }
-    let mut cloud = points.into_cloud(all_color);
-    if any_viewpoint {
-        cloud.viewpoints = viewpoints;
-        cloud.viewpoint_index = Some(vindex);
-    }
-    cloud.crs = crs;
-    Ok(cloud)
+    let mut summary = out.finish()?;
+    summary.crs = crs;
+    Ok(summary)
 }
 
 #[inline]

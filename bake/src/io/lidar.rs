@@ -5,10 +5,17 @@
 //! Colour: LAS stores 16-bit RGB. It is mapped to 8 bits with `>> 8`, except
 //! when every value in the file is <= 255 (software that writes 8-bit colour
 //! into the 16-bit fields), in which case the values are kept as they are.
+//!
+//! Streaming: `fill_points` batches of at most [`super::BATCH_POINTS`] points
+//! (64 MiB of records); with laz-parallel the chunks of a batch decompress in
+//! parallel. A file with colour is read twice when needed for the colour rule:
+//! a first pass looks for a value above 255 and stops at the first one (in the
+//! first batch for real 16-bit colour), so only 8-bit-in-16-bit files are
+//! decoded twice in full.
 
 use std::path::Path;
 
-use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+use super::{Emitter, FileSummary, InputError, ReadProgress, Sink, malformed};
 
 /// Points decoded per `fill_points` call.
 const BATCH: u64 = 1 << 20;
@@ -16,12 +23,16 @@ const BATCH: u64 = 1 << 20;
 /// Raw record bytes decoded per `fill_points` call, at most.
 const BATCH_BYTES: u64 = 64 << 20;
 
-pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+pub(crate) fn stream(
+    path: &Path,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
     // The crates have panicked on corrupt input (see `check_layout`); what the checks do
     // not foresee must still become an error naming the file, not a crash. rayon
     // re-raises a panic of the parallel LAZ decoder on this thread, so one guard covers it.
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        read_checked(path, progress)
+        stream_checked(path, progress, sink)
     })) {
         Ok(r) => r,
         Err(panic) => {
@@ -38,35 +49,52 @@ pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud
     }
 }
 
-fn read_checked(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
+/// An open LAS/LAZ file: the reader and what its header says.
+struct Opened {
+    reader: las::Reader,
+    total: u64,
+    has_color: bool,
+    compressed: bool,
+    batch_points: u64,
+    batch: las::PointData,
+}
+
+fn open(path: &Path) -> Result<(Opened, u64, Vec<super::CrsRecord>), InputError> {
     let file = std::fs::File::open(path).map_err(|e| super::io_error(path, e))?;
-    // Reserve by the declared count, but never more than the file could hold
-    // (a corrupt header must not drive a huge allocation).
     let file_len = file.metadata().map_err(|e| super::io_error(path, e))?.len();
     let las_err = |e: las::Error| malformed(path, format!("not a valid LAS/LAZ file: {e}"));
     check_layout(path, &file, file_len)?;
-    let mut reader =
+    let reader =
         las::Reader::new(std::io::BufReader::with_capacity(1 << 20, file)).map_err(las_err)?;
     let header = reader.header();
     let crs = crs_records(path, header);
     let total = header.number_of_points();
     let has_color = header.point_format().has_color;
-    let reserve = total.min(file_len) as usize;
-    let mut points = Points::with_capacity(reserve, false);
-    let mut rgb16: Vec<[u16; 3]> = Vec::new();
-    if has_color {
-        rgb16.reserve(reserve);
-    }
-    let mut lidar = super::LidarAttributes::default();
     // At most BATCH_BYTES of raw records per call, whatever the record length says.
     let record = u64::from(header.point_format().len()).max(1);
     let batch_points = BATCH.min((BATCH_BYTES / record).max(1));
     let compressed = header.point_format().is_compressed;
-    let mut batch = las::PointDataBuilder::new().for_header(header).build();
-    let mut done = 0u64;
-    while done < total {
-        let want = batch_points.min(total - done);
-        let n = reader.fill_points(want, &mut batch).map_err(|e| {
+    let batch = las::PointDataBuilder::new().for_header(header).build();
+    Ok((
+        Opened {
+            reader,
+            total,
+            has_color,
+            compressed,
+            batch_points,
+            batch,
+        },
+        file_len,
+        crs,
+    ))
+}
+
+impl Opened {
+    /// Decode the next batch (`done` points decoded so far); the number decoded.
+    fn fill(&mut self, path: &Path, done: u64) -> Result<u64, InputError> {
+        let (total, compressed) = (self.total, self.compressed);
+        let want = self.batch_points.min(total - done);
+        let n = self.reader.fill_points(want, &mut self.batch).map_err(|e| {
             let upto = done + want;
             let eof = matches!(&e, las::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof)
                 || e.to_string().contains("no chunks available")
@@ -91,45 +119,81 @@ fn read_checked(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, I
                 ),
             ));
         }
-        let before = points.positions.len();
-        let attrs = batch
-            .intensity()
-            .zip(batch.classification())
-            .zip(batch.return_number());
-        for (((x, y), z), ((i, c), r)) in batch.x().zip(batch.y()).zip(batch.z()).zip(attrs) {
-            // Kept with the kept (finite) positions, as the colours below.
-            if x.is_finite() && y.is_finite() && z.is_finite() {
-                lidar.intensity.push(i);
-                lidar.classification.push(c);
-                lidar.return_number.push(r);
+        Ok(n)
+    }
+}
+
+/// Whether every RGB value of the kept (finite) points is <= 255: a first pass
+/// over the file, which stops at the first larger value (usually in the first
+/// batch: real 16-bit colour). `None` when the pass meets an error (the second
+/// pass reports it at the same point).
+fn colour_is_eight_bit(path: &Path) -> Option<bool> {
+    let (mut f, _, _) = open(path).ok()?;
+    let mut done = 0u64;
+    while done < f.total {
+        let n = f.fill(path, done).ok()?;
+        if let Some(rgb) = f.batch.rgb() {
+            let b = &f.batch;
+            for (((x, y), z), (r, g, bl)) in b.x().zip(b.y()).zip(b.z()).zip(rgb) {
+                if x.is_finite() && y.is_finite() && z.is_finite() && r.max(g).max(bl) > 255 {
+                    return Some(false);
+                }
             }
-            points.push([x, y, z], None);
         }
-        if has_color && let Some(rgb) = batch.rgb() {
-            // Keep colours aligned with the kept (finite) positions. LAS coordinates
-            // are scaled integers, so they are always finite unless the header's
-            // scale/offset are not; then drop colours of the skipped points too.
-            if points.positions.len() - before == n as usize {
-                rgb16.extend(rgb.map(|(r, g, b)| [r, g, b]));
-            } else {
-                for (((x, y), z), (r, g, b)) in batch.x().zip(batch.y()).zip(batch.z()).zip(rgb) {
-                    if x.is_finite() && y.is_finite() && z.is_finite() {
-                        rgb16.push([r, g, b]);
-                    }
+        done += n;
+    }
+    Some(true)
+}
+
+fn stream_checked(
+    path: &Path,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
+    let (mut f, file_len, crs) = open(path)?;
+    let total = f.total;
+    let has_color = f.has_color;
+    // 16-bit colour is mapped with `>> 8` unless every value is <= 255.
+    let shift = if has_color && total > 0 && colour_is_eight_bit(path) == Some(false) {
+        8
+    } else {
+        0
+    };
+    let mut sink = sink;
+    let mut out = Emitter::new(&mut sink, has_color, true);
+    // Reserve by the declared count, but never more than the file could hold
+    // (a corrupt header must not drive a huge allocation).
+    out.reserve(total.min(file_len))?;
+    let mut done = 0u64;
+    while done < total {
+        let n = f.fill(path, done)?;
+        let b = &f.batch;
+        let attrs = b.intensity().zip(b.classification()).zip(b.return_number());
+        let xyz = b.x().zip(b.y()).zip(b.z());
+        match b.rgb().filter(|_| has_color) {
+            Some(rgb) => {
+                for ((((x, y), z), ((i, c), r)), (cr, cg, cb)) in xyz.zip(attrs).zip(rgb) {
+                    let col = [
+                        (cr >> shift) as u8,
+                        (cg >> shift) as u8,
+                        (cb >> shift) as u8,
+                        255,
+                    ];
+                    out.push_lidar([x, y, z], Some(col), (i, c, r))?;
+                }
+            }
+            None => {
+                for (((x, y), z), ((i, c), r)) in xyz.zip(attrs) {
+                    out.push_lidar([x, y, z], None, (i, c, r))?;
                 }
             }
         }
         done += n;
         progress(done, total);
     }
-    let mut cloud = points.into_cloud(false);
-    if has_color {
-        cloud.colors = Some(rgb16_to_rgba8(&rgb16));
-    }
-    debug_assert_eq!(lidar.intensity.len(), cloud.positions.len());
-    cloud.lidar = Some(lidar);
-    cloud.crs = crs;
-    Ok(cloud)
+    let mut summary = out.finish()?;
+    summary.crs = crs;
+    Ok(summary)
 }
 
 /// The `LASF_Projection` records of the header (VLRs and EVLRs): OGC WKT (2112)
@@ -407,35 +471,4 @@ fn check_laz(
         ));
     }
     Ok(())
-}
-
-/// 16-bit LAS RGB to RGBA8: `>> 8`, unless every channel is <= 255 (8-bit data
-/// stored in the 16-bit fields), then kept as is.
-pub(crate) fn rgb16_to_rgba8(rgb: &[[u16; 3]]) -> Vec<[u8; 4]> {
-    let eight_bit = rgb.iter().all(|c| c.iter().all(|&v| v <= 255));
-    let shift = if eight_bit { 0 } else { 8 };
-    rgb.iter()
-        .map(|c| {
-            [
-                (c[0] >> shift) as u8,
-                (c[1] >> shift) as u8,
-                (c[2] >> shift) as u8,
-                255,
-            ]
-        })
-        .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn colour_depth_detection() {
-        assert_eq!(rgb16_to_rgba8(&[[255, 0, 17]]), vec![[255, 0, 17, 255]]);
-        assert_eq!(
-            rgb16_to_rgba8(&[[65535, 256, 17], [0, 0, 0]]),
-            vec![[255, 1, 0, 255], [0, 0, 0, 255]]
-        );
-    }
 }

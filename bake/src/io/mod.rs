@@ -25,12 +25,38 @@
 //!   `rgb`/`rgba`; `VIEWPOINT` recorded only when not the default identity.
 //! - Without a `format` override, a file whose magic says another format than
 //!   its extension is an error naming both.
-//! - Text parsing runs in parallel over 4 MiB newline-aligned blocks with no
-//!   per-line allocation; binary fixed-stride records decode in parallel
-//!   straight into the output vectors. Files are read whole into memory (no
-//!   `unsafe` mmap); LAS/LAZ and E57 stream through their crates.
+//!
+//! # Streaming
+//! Every reader streams: [`stream`] hands the points of one file to a sink in
+//! batches of at most [`BATCH_POINTS`], in file order, and never holds the file
+//! in memory; [`read`] (and so [`read_all`]) is [`stream`] collecting the
+//! batches. What each reader holds at a time (no `unsafe` mmap anywhere):
+//! - **PLY**: the header (up to 64 MiB); binary: one block of at most
+//!   `BATCH_POINTS` records (64 MiB at most) decoded in parallel; ASCII: a few
+//!   4 MiB newline-aligned blocks parsed in parallel.
+//! - **XYZ/PTS/TXT/CSV**: read twice when the first data line has colour
+//!   columns: a first pass checks that they are integers 0..=255 on every line
+//!   (it stops at the first line where they are not), the second parses; each
+//!   pass holds a few 4 MiB blocks.
+//! - **LAS/LAZ**: one `fill_points` batch (at most `BATCH_POINTS` points, 64 MiB
+//!   of records); laz-parallel decompresses the chunks of a batch in parallel.
+//!   A file with RGB is read twice unless its first batch already shows 16-bit
+//!   colour: the `>> 8` decision needs every colour value.
+//! - **E57**: scan by scan, each through the crate's point iterator, one batch
+//!   at a time (a batch never spans two scans).
+//! - **PCD**: ascii a few 4 MiB blocks, binary one block of records; the one
+//!   exception is `binary_compressed`, a single LZF block for the whole data
+//!   section in field-major order: it is read and decompressed whole, so that
+//!   variant needs memory for its compressed and decompressed data block.
+//!
+//! A line of a text format (ASCII PLY, XYZ, ASCII PCD) longer than 64 MiB is an
+//! error (it would have to be held whole).
 
 use std::path::{Path, PathBuf};
+
+mod stream;
+pub use stream::{BATCH_POINTS, Batch, FileSummary, stream};
+pub(crate) use stream::{Emitter, Sink};
 
 mod e57scan;
 mod lidar;
@@ -265,12 +291,6 @@ pub(crate) fn io_error(path: &Path, source: std::io::Error) -> InputError {
     }
 }
 
-/// Read a whole file. The readers parse an in-memory buffer (a page-cache
-/// copy runs at several GB/s, far ahead of parsing); no `unsafe` mmap needed.
-pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, InputError> {
-    std::fs::read(path).map_err(|e| io_error(path, e))
-}
-
 /// Points decoded by one reader or one parallel block of it.
 #[derive(Default)]
 pub(crate) struct Points {
@@ -337,38 +357,6 @@ impl Points {
             skipped: bad as u64,
         }
     }
-
-    /// Concatenate blocks in order.
-    pub(crate) fn concat(blocks: Vec<Points>) -> Points {
-        let n: usize = blocks.iter().map(|b| b.positions.len()).sum();
-        let nc: usize = blocks.iter().map(|b| b.colors.len()).sum();
-        let mut out = Points {
-            positions: Vec::with_capacity(n),
-            colors: Vec::with_capacity(nc),
-            skipped: 0,
-        };
-        for b in blocks {
-            out.positions.extend_from_slice(&b.positions);
-            out.colors.extend_from_slice(&b.colors);
-            out.skipped += b.skipped;
-        }
-        out
-    }
-
-    /// Into a single-source cloud (no viewpoint).
-    pub(crate) fn into_cloud(self, has_color: bool) -> PointCloud {
-        debug_assert!(!has_color || self.colors.len() == self.positions.len());
-        PointCloud {
-            positions: self.positions,
-            colors: has_color.then_some(self.colors),
-            viewpoint_index: None,
-            viewpoints: Vec::new(),
-            skipped_invalid: self.skipped,
-            sources: Vec::new(),
-            lidar: None,
-            crs: Vec::new(),
-        }
-    }
 }
 
 /// Read one file; `format` overrides the guess from the extension.
@@ -382,12 +370,23 @@ pub fn read(
     format: Option<InputFormat>,
     progress: ReadProgress<'_>,
 ) -> Result<PointCloud, InputError> {
+    stream::read_via_stream(path, format, progress)
+}
+
+/// The checks before any reader runs (format, regular file, sniffing), then the reader.
+pub(crate) fn stream_events(
+    path: &Path,
+    format: Option<InputFormat>,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
     let fmt = match format {
         Some(f) => f,
         None => InputFormat::from_path(path)?,
     };
     // A pipe or device (`/dev/stdin`) cannot be re-read after the format sniffing
-    // below, and LAS/E57 seek: refuse it rather than silently lose its first bytes.
+    // below, and the readers seek or read twice: refuse it rather than silently
+    // lose its first bytes.
     let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
     if !meta.is_file() {
         let kind = if meta.is_dir() {
@@ -417,18 +416,16 @@ pub fn read(
             ),
         ));
     }
-    let mut cloud = match fmt {
-        InputFormat::Ply => ply::read(path, progress)?,
-        InputFormat::Xyz => text::read(path, progress)?,
-        InputFormat::Las => lidar::read(path, progress)?,
-        InputFormat::E57 => e57scan::read(path, progress)?,
-        InputFormat::Pcd => pcd::read(path, progress)?,
-    };
-    cloud.sources = vec![path.to_path_buf()];
-    Ok(cloud)
+    match fmt {
+        InputFormat::Ply => ply::stream(path, progress, sink),
+        InputFormat::Xyz => text::stream(path, progress, sink),
+        InputFormat::Las => lidar::stream(path, progress, sink),
+        InputFormat::E57 => e57scan::stream(path, progress, sink),
+        InputFormat::Pcd => pcd::stream(path, progress, sink),
+    }
 }
 
-fn read_head(path: &Path, n: usize) -> Result<Vec<u8>, InputError> {
+pub(crate) fn read_head(path: &Path, n: usize) -> Result<Vec<u8>, InputError> {
     use std::io::Read;
     let mut f = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
     let mut head = Vec::with_capacity(n);

@@ -17,13 +17,23 @@
 //! - `VIEWPOINT` is recorded as the cloud's scanner position only when it is
 //!   not the default `0 0 0 1 0 0 0` (PCL writes that default for every
 //!   cloud, registered or not, so it carries no information).
+//!
+//! Streaming: `ascii` is parsed in 4 MiB newline-aligned blocks, a few at a time
+//! in parallel; `binary` in blocks of at most [`BATCH_POINTS`] records (64 MiB).
+//! **`binary_compressed` is the exception**: its data section is one LZF block
+//! (field-major), which must be decompressed whole, so this variant needs memory
+//! for its compressed and its decompressed data block (the points are then
+//! handed on in batches). The other variants need a few batches, whatever the
+//! file size.
 
 use std::path::Path;
 
 use rayon::prelude::*;
 
-use super::text_util::{self, BLOCK_BYTES};
-use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+use super::text_util::{self, BLOCK_BYTES, TextBlocks};
+use super::{
+    BATCH_POINTS, Emitter, FileSummary, InputError, Points, ReadProgress, Sink, io_error, malformed,
+};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Ty {
@@ -87,7 +97,7 @@ struct Header {
     color: Option<(usize, bool)>,
 }
 
-fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
+fn parse_header(path: &Path, data: &[u8], file_len: u64) -> Result<Header, InputError> {
     let mut names: Vec<String> = Vec::new();
     let mut sizes: Vec<usize> = Vec::new();
     let mut types: Vec<Ty> = Vec::new();
@@ -200,7 +210,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                 // A point record much larger than the whole file cannot be present even
                 // once: this caps every size computed from the header by the file length
                 // (with slack, so a header-only file with wide fields stays valid).
-                let limit = data.len().saturating_add(1 << 20);
+                let limit = (file_len as usize).saturating_add(1 << 20);
                 let mut fields = Vec::with_capacity(n);
                 let mut offset = 0usize;
                 for i in 0..n {
@@ -214,9 +224,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                             format!(
                                 "PCD header: field {:?} has COUNT {}, which exceeds what the \
                                  file's {} bytes could hold",
-                                names[i],
-                                counts[i],
-                                data.len()
+                                names[i], counts[i], file_len
                             ),
                         ));
                     }
@@ -246,8 +254,7 @@ fn parse_header(path: &Path, data: &[u8]) -> Result<Header, InputError> {
                                 format!(
                                     "PCD header: SIZE x COUNT of the fields up to {:?} exceeds \
                                      the file's {} bytes (one point cannot be that large)",
-                                    names[i],
-                                    data.len()
+                                    names[i], file_len
                                 ),
                             )
                         })?;
@@ -302,64 +309,144 @@ fn unpack(word: u32, rgba: bool) -> [u8; 4] {
     [r, g, b, if rgba { a } else { 255 }]
 }
 
-pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
-    let data = super::read_bytes(path)?;
-    let h = parse_header(path, &data)?;
-    let total = data.len() as u64;
-    let body = &data[h.data_start..];
-    let has_color = h.color.is_some();
-    let points = match h.data {
-        Data::Ascii => read_ascii(path, &data, &h)?,
+pub(crate) fn stream(
+    path: &Path,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| io_error(path, e))?
+        .len();
+    let head = super::stream::read_header(path, file_len, b"DATA")?;
+    let h = parse_header(path, &head, file_len)?;
+    let first_line = memchr::memchr_iter(b'\n', &head[..h.data_start]).count() as u64 + 1;
+    drop(head);
+    let body_len = file_len - h.data_start as u64;
+    let mut sink = sink;
+    let mut out = Emitter::new(&mut sink, h.color.is_some(), false);
+    out.begin_segment(0, h.viewpoint)?;
+    match h.data {
+        Data::Ascii => {
+            out.reserve((h.points as u64).min(body_len / 6 + 1))?;
+            stream_ascii(path, &h, first_line, file_len, progress, &mut out)?
+        }
         Data::Binary => {
             let need = h.points as u128 * h.point_size as u128;
-            if (body.len() as u128) < need {
+            if u128::from(body_len) < need {
                 return Err(malformed(
                     path,
                     format!(
                         "truncated: DATA binary declares {} points of {} bytes but the data ends in point {}",
                         h.points,
                         h.point_size,
-                        body.len() / h.point_size.max(1)
+                        body_len / h.point_size.max(1) as u64
                     ),
                 ));
             }
-            let rows = &body[..need as usize];
-            let ps = h.point_size;
-            let positions: Vec<[f64; 3]> = rows
-                .par_chunks_exact(ps)
-                .with_min_len(4096)
-                .map(|rec| h.xyz.map(|i| h.fields[i].read(&rec[h.fields[i].offset..])))
-                .collect();
-            let colors: Vec<[u8; 4]> = match h.color {
-                Some((i, rgba)) => rows
-                    .par_chunks_exact(ps)
-                    .with_min_len(4096)
-                    .map(|rec| unpack(h.fields[i].read_packed(&rec[h.fields[i].offset..]), rgba))
-                    .collect(),
-                None => Vec::new(),
-            };
-            Points::from_unfiltered(positions, colors)
+            out.reserve(h.points as u64)?;
+            stream_binary(path, &h, file_len, progress, &mut out)?
         }
-        Data::Compressed => read_compressed(path, body, &h)?,
-    };
-    progress(total, total);
-    let mut cloud = points.into_cloud(has_color);
-    if let Some(v) = h.viewpoint {
-        cloud.viewpoint_index = Some(vec![0; cloud.positions.len()]);
-        cloud.viewpoints = vec![v];
+        Data::Compressed => stream_compressed(path, &h, body_len, &mut out)?,
     }
-    Ok(cloud)
+    progress(file_len, file_len);
+    out.finish()
 }
 
-fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, InputError> {
-    if body.len() < 8 {
+/// Rows of binary data decoded per block, at most this many bytes.
+const BLOCK_ROW_BYTES: usize = 64 << 20;
+
+/// A point record larger than this is read field by field (only x, y, z and
+/// colour), not whole.
+const WIDE_ROW: usize = 1 << 20;
+
+fn stream_binary(
+    path: &Path,
+    h: &Header,
+    file_len: u64,
+    progress: ReadProgress<'_>,
+    out: &mut Emitter<'_, '_>,
+) -> Result<(), InputError> {
+    use std::io::{Read, Seek, SeekFrom};
+    let io = |e| io_error(path, e);
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    let ps = h.point_size;
+    let start = h.data_start as u64;
+    if ps > WIDE_ROW {
+        // Few points, each huge (a field with a large COUNT): read the fields needed.
+        let mut need: Vec<usize> = h.xyz.to_vec();
+        if let Some((ci, _)) = h.color {
+            need.push(ci);
+        }
+        for i in 0..h.points as u64 {
+            let row = start + i * ps as u64;
+            let mut vals = [0u8; 32];
+            for (k, &fi) in need.iter().enumerate() {
+                let fl = &h.fields[fi];
+                f.seek(SeekFrom::Start(row + fl.offset as u64))
+                    .map_err(io)?;
+                f.read_exact(&mut vals[k * 8..k * 8 + fl.size])
+                    .map_err(io)?;
+            }
+            let p = [0, 1, 2].map(|k| h.fields[h.xyz[k]].read(&vals[k * 8..]));
+            let c = h
+                .color
+                .map(|(ci, rgba)| unpack(h.fields[ci].read_packed(&vals[24..]), rgba));
+            out.push(p, c)?;
+        }
+        return Ok(());
+    }
+    f.seek(SeekFrom::Start(start)).map_err(io)?;
+    let mut r = std::io::BufReader::with_capacity(1 << 20, f);
+    let per_block = (BLOCK_ROW_BYTES / ps.max(1)).clamp(1, BATCH_POINTS);
+    let mut buf = Vec::new();
+    let mut left = h.points;
+    while left > 0 {
+        let n = per_block.min(left);
+        left -= n;
+        buf.resize(n * ps, 0);
+        r.read_exact(&mut buf).map_err(io)?;
+        let positions: Vec<[f64; 3]> = buf
+            .par_chunks_exact(ps)
+            .with_min_len(4096)
+            .map(|rec| h.xyz.map(|i| h.fields[i].read(&rec[h.fields[i].offset..])))
+            .collect();
+        let colors: Vec<[u8; 4]> = match h.color {
+            Some((i, rgba)) => buf
+                .par_chunks_exact(ps)
+                .with_min_len(4096)
+                .map(|rec| unpack(h.fields[i].read_packed(&rec[h.fields[i].offset..]), rgba))
+                .collect(),
+            None => Vec::new(),
+        };
+        out.extend(Points::from_unfiltered(positions, colors))?;
+        progress(start + ((h.points - left) * ps) as u64, file_len);
+    }
+    Ok(())
+}
+
+/// `binary_compressed`: one LZF block for the whole data section, so the one
+/// variant read whole (its compressed and decompressed block); the points are
+/// then handed on in batches.
+fn stream_compressed(
+    path: &Path,
+    h: &Header,
+    body_len: u64,
+    out: &mut Emitter<'_, '_>,
+) -> Result<(), InputError> {
+    use std::io::{Read, Seek, SeekFrom};
+    let io = |e| io_error(path, e);
+    if body_len < 8 {
         return Err(malformed(
             path,
             "truncated: DATA binary_compressed needs an 8-byte size prefix",
         ));
     }
-    let csize = u32::from_le_bytes([body[0], body[1], body[2], body[3]]) as usize;
-    let usize_ = u32::from_le_bytes([body[4], body[5], body[6], body[7]]) as usize;
+    let mut f = std::fs::File::open(path).map_err(io)?;
+    f.seek(SeekFrom::Start(h.data_start as u64)).map_err(io)?;
+    let mut sizes = [0u8; 8];
+    f.read_exact(&mut sizes).map_err(io)?;
+    let csize = u32::from_le_bytes([sizes[0], sizes[1], sizes[2], sizes[3]]) as usize;
+    let usize_ = u32::from_le_bytes([sizes[4], sizes[5], sizes[6], sizes[7]]) as usize;
     let expect = h.points as u128 * h.point_size as u128;
     if usize_ as u128 != expect {
         return Err(malformed(
@@ -370,17 +457,17 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
             ),
         ));
     }
-    if body.len() - 8 < csize {
+    if body_len - 8 < csize as u64 {
         return Err(malformed(
             path,
             format!(
                 "truncated: DATA binary_compressed declares {csize} compressed bytes, only {} present",
-                body.len() - 8
+                body_len - 8
             ),
         ));
     }
     if h.points == 0 {
-        return Ok(Points::default());
+        return Ok(());
     }
     // LZF expands at most 264 bytes from a 3-byte back reference (< 89x): a
     // larger declared size is corrupt, and must not drive a huge allocation.
@@ -393,12 +480,15 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
             ),
         ));
     }
-    let raw = lzf::decompress(&body[8..8 + csize], usize_).map_err(|e| {
+    let mut compressed = vec![0u8; csize];
+    f.read_exact(&mut compressed).map_err(io)?;
+    let raw = lzf::decompress(&compressed, usize_).map_err(|e| {
         malformed(
             path,
             format!("DATA binary_compressed: corrupt LZF data: {e}"),
         )
     })?;
+    drop(compressed);
     if raw.len() != usize_ {
         return Err(malformed(
             path,
@@ -417,31 +507,98 @@ fn read_compressed(path: &Path, body: &[u8], h: &Header) -> Result<Points, Input
         (&raw[start..start + n * f.size * f.count], f.size * f.count)
     };
     let xyz = h.xyz.map(col);
-    let positions: Vec<[f64; 3]> = (0..n)
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(|i| {
-            [0, 1, 2].map(|k| {
-                let (bytes, stride) = xyz[k];
-                h.fields[h.xyz[k]].read(&bytes[i * stride..])
+    let color = h.color.map(|(ci, rgba)| (ci, rgba, col(ci)));
+    let mut at = 0;
+    while at < n {
+        let end = (at + BATCH_POINTS).min(n);
+        let positions: Vec<[f64; 3]> = (at..end)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|i| {
+                [0, 1, 2].map(|k| {
+                    let (bytes, stride) = xyz[k];
+                    h.fields[h.xyz[k]].read(&bytes[i * stride..])
+                })
             })
-        })
-        .collect();
-    let colors: Vec<[u8; 4]> = match h.color {
-        Some((ci, rgba)) => {
-            let (bytes, stride) = col(ci);
-            (0..n)
+            .collect();
+        let colors: Vec<[u8; 4]> = match color {
+            Some((ci, rgba, (bytes, stride))) => (at..end)
                 .into_par_iter()
                 .with_min_len(4096)
                 .map(|i| unpack(h.fields[ci].read_packed(&bytes[i * stride..]), rgba))
-                .collect()
-        }
-        None => Vec::new(),
-    };
-    Ok(Points::from_unfiltered(positions, colors))
+                .collect(),
+            None => Vec::new(),
+        };
+        out.extend(Points::from_unfiltered(positions, colors))?;
+        at = end;
+    }
+    Ok(())
 }
 
-fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError> {
+fn parse_ascii_block(
+    h: &Header,
+    ntok: usize,
+    wanted: &[usize],
+    color_tok: Option<(usize, Ty, bool)>,
+    block: &[u8],
+) -> Result<Points, (usize, String)> {
+    let mut out = Points::with_capacity(block.len() / 24, h.color.is_some());
+    let mut toks: Vec<&[u8]> = Vec::with_capacity(ntok.min(256));
+    for (at, line) in text_util::lines(block) {
+        if text_util::is_blank(line) {
+            continue;
+        }
+        toks.clear();
+        toks.extend(text_util::ws_tokens(line).take(ntok));
+        if toks.len() < ntok {
+            return Err((at, format!("expected {ntok} values, found {}", toks.len())));
+        }
+        let mut p = [0.0; 3];
+        for k in 0..3 {
+            p[k] = text_util::parse_f64(toks[wanted[k]]).ok_or_else(|| {
+                (
+                    at,
+                    format!(
+                        "field {:?}: not a number: {:?}",
+                        ["x", "y", "z"][k],
+                        text_util::show(toks[wanted[k]])
+                    ),
+                )
+            })?;
+        }
+        let c = match color_tok {
+            None => None,
+            Some((ti, ty, rgba)) => {
+                let tok = toks[ti];
+                let word = match text_util::parse_uint(tok) {
+                    Some(v) => u32::try_from(v).ok(),
+                    None => text_util::parse_f64(tok).map(|v| match ty {
+                        Ty::F => (v as f32).to_bits(),
+                        _ => v as i64 as u32,
+                    }),
+                };
+                let word = word.ok_or_else(|| {
+                    (
+                        at,
+                        format!("colour field: bad value {:?}", text_util::show(tok)),
+                    )
+                })?;
+                Some(unpack(word, rgba))
+            }
+        };
+        out.push(p, c);
+    }
+    Ok(out)
+}
+
+fn stream_ascii(
+    path: &Path,
+    h: &Header,
+    first_line: u64,
+    file_len: u64,
+    progress: ReadProgress<'_>,
+    out: &mut Emitter<'_, '_>,
+) -> Result<(), InputError> {
     // Token index of each field's first value.
     let mut tok_index = Vec::with_capacity(h.fields.len());
     // Counts are each <= the file length and their byte sum fits the file (checked by
@@ -452,80 +609,36 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
         t = t.saturating_add(f.count);
     }
     let ntok = t;
-    let body = &data[h.data_start..];
-    let has_color = h.color.is_some();
     let wanted: Vec<usize> = h.xyz.iter().map(|&i| tok_index[i]).collect();
     let color_tok = h
         .color
         .map(|(i, rgba)| (tok_index[i], h.fields[i].ty, rgba));
-    let blocks: Vec<Result<Points, (usize, String)>> = text_util::newline_blocks(body, BLOCK_BYTES)
-        .into_par_iter()
-        .map(|range| {
-            let block = &body[range.clone()];
-            let mut out = Points::with_capacity(block.len() / 24, has_color);
-            let mut toks: Vec<&[u8]> = Vec::with_capacity(ntok.min(256));
-            for (off, line) in text_util::lines(block) {
-                if text_util::is_blank(line) {
-                    continue;
+    let mut blocks = TextBlocks::open(path, h.data_start as u64, first_line, BLOCK_BYTES)?;
+    let mut seen = 0u64;
+    loop {
+        let wave = blocks.wave(path, text_util::wave_len())?;
+        if wave.is_empty() {
+            break;
+        }
+        let parsed: Vec<Result<Points, (usize, String)>> = wave
+            .par_iter()
+            .map(|b| parse_ascii_block(h, ntok, &wanted, color_tok, &b.data))
+            .collect();
+        for (b, r) in wave.iter().zip(parsed) {
+            match r {
+                Ok(p) => {
+                    seen += p.positions.len() as u64 + p.skipped;
+                    out.extend(p)?;
                 }
-                let at = h.data_start + range.start + off;
-                toks.clear();
-                toks.extend(text_util::ws_tokens(line).take(ntok));
-                if toks.len() < ntok {
-                    return Err((at, format!("expected {ntok} values, found {}", toks.len())));
+                Err((at, what)) => {
+                    return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
                 }
-                let mut p = [0.0; 3];
-                for k in 0..3 {
-                    p[k] = text_util::parse_f64(toks[wanted[k]]).ok_or_else(|| {
-                        (
-                            at,
-                            format!(
-                                "field {:?}: not a number: {:?}",
-                                ["x", "y", "z"][k],
-                                text_util::show(toks[wanted[k]])
-                            ),
-                        )
-                    })?;
-                }
-                let c = match color_tok {
-                    None => None,
-                    Some((ti, ty, rgba)) => {
-                        let tok = toks[ti];
-                        let word = match text_util::parse_uint(tok) {
-                            Some(v) => u32::try_from(v).ok(),
-                            None => text_util::parse_f64(tok).map(|v| match ty {
-                                Ty::F => (v as f32).to_bits(),
-                                _ => v as i64 as u32,
-                            }),
-                        };
-                        let word = word.ok_or_else(|| {
-                            (
-                                at,
-                                format!("colour field: bad value {:?}", text_util::show(tok)),
-                            )
-                        })?;
-                        Some(unpack(word, rgba))
-                    }
-                };
-                out.push(p, c);
-            }
-            Ok(out)
-        })
-        .collect();
-    let mut ok = Vec::with_capacity(blocks.len());
-    for b in blocks {
-        match b {
-            Ok(p) => ok.push(p),
-            Err((at, what)) => {
-                return Err(malformed(
-                    path,
-                    format!("line {}: {what}", text_util::line_number(data, at)),
-                ));
             }
         }
+        if let Some(b) = wave.last() {
+            progress(b.offset + b.data.len() as u64, file_len);
+        }
     }
-    let points = Points::concat(ok);
-    let seen = points.positions.len() as u64 + points.skipped;
     if seen < h.points as u64 {
         return Err(malformed(
             path,
@@ -544,7 +657,7 @@ fn read_ascii(path: &Path, data: &[u8], h: &Header) -> Result<Points, InputError
             ),
         ));
     }
-    Ok(points)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -25,12 +25,13 @@
 //! file is an error naming the element and the instance where the data ends.
 
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
-use super::text_util::{self, BLOCK_BYTES};
-use super::{InputError, PointCloud, Points, ReadProgress, malformed};
+use super::text_util::{self, BLOCK_BYTES, TextBlock, TextBlocks};
+use super::{
+    BATCH_POINTS, Emitter, FileSummary, InputError, Points, ReadProgress, Sink, io_error, malformed,
+};
 
 /// A PLY scalar property type (also used by the quality harness's mesh reader).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -341,39 +342,53 @@ impl VertexLayout {
     }
 
     #[inline]
-    fn emit(&self, vals: &[f64; 7], out: &mut Points) {
+    fn emit(&self, vals: &[f64; 7], out: &mut Emitter<'_, '_>) -> Result<(), InputError> {
         let p = [vals[X], vals[X + 1], vals[X + 2]];
-        out.push(p, self.has_color.then(|| self.color(vals)));
+        out.push(p, self.has_color.then(|| self.color(vals)))
     }
 }
 
-pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
-    let data = super::read_bytes(path)?;
-    let header = parse_header(path, &data)?;
+pub(crate) fn stream(
+    path: &Path,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| io_error(path, e))?
+        .len();
+    let head = super::stream::read_header(path, file_len, b"end_header")?;
+    let header = parse_header(path, &head)?;
+    drop(head);
     let vi = header
         .elements
         .iter()
         .position(|e| e.name == "vertex")
         .ok_or_else(|| malformed(path, "the PLY header declares no `vertex` element"))?;
     let layout = vertex_layout(path, &header.elements[vi])?;
-    let total = data.len() as u64;
-    let points = match header.encoding {
-        Encoding::Ascii => read_ascii(path, &data, &header, vi, &layout, progress)?,
-        e => read_binary(
-            path,
-            &data,
-            &header,
-            vi,
-            &layout,
-            e == Encoding::BinaryBe,
-            progress,
-        )?,
-    };
-    progress(total, total);
-    Ok(points.into_cloud(layout.has_color))
+    let mut sink = sink;
+    let mut out = Emitter::new(&mut sink, layout.has_color, false);
+    let el = &header.elements[vi];
+    out.reserve(el.count.min(file_len / 4 + 1))?;
+    match header.encoding {
+        Encoding::Ascii => stream_ascii(path, file_len, &header, vi, &layout, progress, &mut out)?,
+        e => {
+            let mut src = Src::open(path, header.data_start as u64, file_len)?;
+            stream_binary(
+                &mut src,
+                &header,
+                vi,
+                &layout,
+                e == Encoding::BinaryBe,
+                progress,
+                &mut out,
+            )?
+        }
+    }
+    progress(file_len, file_len);
+    out.finish()
 }
 
-fn truncated(path: &Path, el: &Element, index: u64, offset: usize) -> InputError {
+fn truncated(path: &Path, el: &Element, index: u64, offset: u64) -> InputError {
     malformed(
         path,
         format!(
@@ -384,59 +399,117 @@ fn truncated(path: &Path, el: &Element, index: u64, offset: usize) -> InputError
     )
 }
 
+/// A binary PLY body read sequentially: the position and the file length are
+/// known, so every bounds check is arithmetic, as on a whole buffer.
+struct Src<'p> {
+    path: &'p Path,
+    r: std::io::BufReader<std::fs::File>,
+    pos: u64,
+    len: u64,
+}
+
+impl<'p> Src<'p> {
+    fn open(path: &'p Path, pos: u64, len: u64) -> Result<Self, InputError> {
+        use std::io::{Seek, SeekFrom};
+        let mut f = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
+        f.seek(SeekFrom::Start(pos))
+            .map_err(|e| io_error(path, e))?;
+        Ok(Src {
+            path,
+            r: std::io::BufReader::with_capacity(1 << 20, f),
+            pos,
+            len,
+        })
+    }
+
+    /// Move to `pos` (forward or back).
+    fn goto(&mut self, pos: u64) -> Result<(), InputError> {
+        let delta = pos as i128 - self.pos as i128;
+        if delta != 0 {
+            self.r
+                .seek_relative(delta as i64)
+                .map_err(|e| io_error(self.path, e))?;
+            self.pos = pos;
+        }
+        Ok(())
+    }
+
+    /// Read `buf.len()` bytes at the current position (the caller checked they exist).
+    fn read(&mut self, buf: &mut [u8]) -> Result<(), InputError> {
+        use std::io::Read;
+        self.r.read_exact(buf).map_err(|e| io_error(self.path, e))?;
+        self.pos += buf.len() as u64;
+        Ok(())
+    }
+
+    /// One value of type `s` at `pos`, `None` when the data ends inside it.
+    fn scalar(&mut self, pos: u64, s: Scalar, be: bool) -> Result<Option<f64>, InputError> {
+        let n = s.size() as u64;
+        if pos + n > self.len {
+            return Ok(None);
+        }
+        self.goto(pos)?;
+        let mut b = [0u8; 8];
+        self.read(&mut b[..n as usize])?;
+        Ok(Some(s.read(&b, be)))
+    }
+}
+
 /// Skip one binary instance of `el` at `pos`; `None` when the data ends inside it.
 fn skip_binary(
+    src: &mut Src<'_>,
     el: &Element,
-    data: &[u8],
-    mut pos: usize,
+    mut pos: u64,
     be: bool,
-) -> Option<Result<usize, String>> {
+) -> Result<Option<Result<u64, String>>, InputError> {
     for p in &el.props {
         match p.kind {
-            Kind::Scalar(s) => pos += s.size(),
+            Kind::Scalar(s) => pos += s.size() as u64,
             Kind::List { count, item } => {
-                let b = data.get(pos..pos + count.size())?;
-                let n = count.read(b, be);
+                let Some(n) = src.scalar(pos, count, be)? else {
+                    return Ok(None);
+                };
                 if n < 0.0 {
-                    return Some(Err(format!(
+                    return Ok(Some(Err(format!(
                         "negative list length {n} in property {:?}",
                         p.name
-                    )));
+                    ))));
                 }
-                pos += count.size() + n as usize * item.size();
+                pos += count.size() as u64 + n as u64 * item.size() as u64;
             }
         }
-        if pos > data.len() {
-            return None;
+        if pos > src.len {
+            return Ok(None);
         }
     }
-    Some(Ok(pos))
+    Ok(Some(Ok(pos)))
 }
 
 fn skip_binary_element(
-    path: &Path,
+    src: &mut Src<'_>,
     el: &Element,
-    data: &[u8],
-    pos: usize,
+    pos: u64,
     be: bool,
-) -> Result<usize, InputError> {
+) -> Result<u64, InputError> {
+    let path = src.path;
+    let len = src.len;
     if let Some(stride) = el.fixed_stride() {
         let need = (stride as u128) * u128::from(el.count);
-        let have = (data.len() - pos) as u128;
+        let have = u128::from(len - pos.min(len));
         if need > have {
             let index = if stride == 0 {
                 0
             } else {
                 (have / stride as u128) as u64
             };
-            return Err(truncated(path, el, index, data.len()));
+            return Err(truncated(path, el, index, len));
         }
-        return Ok(pos + need as usize);
+        return Ok(pos + need as u64);
     }
     let mut pos = pos;
     for i in 0..el.count {
-        match skip_binary(el, data, pos, be) {
-            None => return Err(truncated(path, el, i, data.len())),
+        match skip_binary(src, el, pos, be)? {
+            None => return Err(truncated(path, el, i, len)),
             Some(Err(what)) => {
                 return Err(malformed(
                     path,
@@ -452,23 +525,27 @@ fn skip_binary_element(
     Ok(pos)
 }
 
-fn read_binary(
-    path: &Path,
-    data: &[u8],
+/// Bytes of fixed-stride records decoded per block, at most.
+const BLOCK_RECORD_BYTES: usize = 64 << 20;
+
+fn stream_binary(
+    src: &mut Src<'_>,
     header: &Header,
     vi: usize,
     layout: &VertexLayout,
     be: bool,
     progress: ReadProgress<'_>,
-) -> Result<Points, InputError> {
-    let mut pos = header.data_start;
+    out: &mut Emitter<'_, '_>,
+) -> Result<(), InputError> {
+    let path = src.path;
+    let mut pos = header.data_start as u64;
     for el in &header.elements[..vi] {
-        pos = skip_binary_element(path, el, data, pos, be)?;
+        pos = skip_binary_element(src, el, pos, be)?;
     }
     let el = &header.elements[vi];
-    let total = data.len() as u64;
-    let points = if let Some(stride) = el.fixed_stride() {
-        let end = skip_binary_element(path, el, data, pos, be)?;
+    let total = src.len;
+    if let Some(stride) = el.fixed_stride() {
+        let end = skip_binary_element(src, el, pos, be)?;
         // Byte offset of each slot's property within an instance.
         let mut offsets: Vec<(usize, usize, Scalar)> = Vec::new();
         let mut off = 0;
@@ -480,9 +557,6 @@ fn read_binary(
                 off += s.size();
             }
         }
-        // Fixed stride: decode straight into the final vectors in parallel
-        // (rayon's indexed collect writes each instance in place, no merging).
-        let body = &data[pos..end];
         let decode = |inst: &[u8]| {
             let mut vals = [0.0f64; 7];
             for &(slot, off, s) in &offsets {
@@ -490,44 +564,52 @@ fn read_binary(
             }
             vals
         };
-        let positions: Vec<[f64; 3]> = body
-            .par_chunks_exact(stride)
-            .with_min_len(4096)
-            .map(|inst| {
-                let v = decode(inst);
-                [v[X], v[X + 1], v[X + 2]]
-            })
-            .collect();
-        progress(end as u64 / 2, total);
-        let colors: Vec<[u8; 4]> = if layout.has_color {
-            body.par_chunks_exact(stride)
+        // Fixed stride: blocks of records decoded in parallel straight into the
+        // batch's vectors (rayon's indexed collect writes each instance in place).
+        let per_block = (BLOCK_RECORD_BYTES / stride.max(1)).clamp(1, BATCH_POINTS) as u64;
+        let mut buf = Vec::new();
+        src.goto(pos)?;
+        let mut left = el.count;
+        while left > 0 {
+            let n = per_block.min(left);
+            buf.resize(n as usize * stride, 0);
+            src.read(&mut buf)?;
+            left -= n;
+            let positions: Vec<[f64; 3]> = buf
+                .par_chunks_exact(stride)
                 .with_min_len(4096)
-                .map(|inst| layout.color(&decode(inst)))
-                .collect()
-        } else {
-            Vec::new()
-        };
+                .map(|inst| {
+                    let v = decode(inst);
+                    [v[X], v[X + 1], v[X + 2]]
+                })
+                .collect();
+            let colors: Vec<[u8; 4]> = if layout.has_color {
+                buf.par_chunks_exact(stride)
+                    .with_min_len(4096)
+                    .map(|inst| layout.color(&decode(inst)))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            out.extend(Points::from_unfiltered(positions, colors))?;
+            progress(src.pos, total);
+        }
         pos = end;
-        Points::from_unfiltered(positions, colors)
     } else {
         // Lists inside the vertex element: variable stride, walk sequentially.
-        let mut out = Points::with_capacity(
-            (el.count as usize).min((data.len() - pos) / 4 + 1),
-            layout.has_color,
-        );
         let mut vals = [0.0f64; 7];
         for i in 0..el.count {
             let start = pos;
             for (pi, p) in el.props.iter().enumerate() {
                 match p.kind {
                     Kind::Scalar(s) => {
-                        let Some(b) = data.get(pos..pos + s.size()) else {
-                            return Err(truncated(path, el, i, data.len()));
+                        let Some(v) = src.scalar(pos, s, be)? else {
+                            return Err(truncated(path, el, i, total));
                         };
                         if let Some(slot) = layout.slot[pi] {
-                            vals[slot] = s.read(b, be);
+                            vals[slot] = v;
                         }
-                        pos += s.size();
+                        pos += s.size() as u64;
                     }
                     Kind::List { .. } => {
                         let single = Element {
@@ -535,8 +617,8 @@ fn read_binary(
                             count: 1,
                             props: vec![p.clone()],
                         };
-                        match skip_binary(&single, data, pos, be) {
-                            None => return Err(truncated(path, el, i, data.len())),
+                        match skip_binary(src, &single, pos, be)? {
+                            None => return Err(truncated(path, el, i, total)),
                             Some(Err(what)) => {
                                 return Err(malformed(
                                     path,
@@ -548,133 +630,157 @@ fn read_binary(
                     }
                 }
             }
-            layout.emit(&vals, &mut out);
+            layout.emit(&vals, out)?;
             if i % (1 << 20) == 0 {
-                progress(pos as u64, total);
+                progress(pos, total);
             }
         }
-        out
-    };
-    for el in &header.elements[vi + 1..] {
-        pos = skip_binary_element(path, el, data, pos, be)?;
     }
-    Ok(points)
+    for el in &header.elements[vi + 1..] {
+        pos = skip_binary_element(src, el, pos, be)?;
+    }
+    Ok(())
 }
 
-/// Advance over `el.count` non-blank lines starting at `pos`; the offset after them.
+/// Pass over the `el.count` non-blank lines of `el`.
 fn skip_ascii_element(
     path: &Path,
     el: &Element,
-    data: &[u8],
-    pos: usize,
-) -> Result<usize, InputError> {
-    text_util::skip_nonblank_lines(&data[pos..], el.count)
-        .map(|n| pos + n)
-        .map_err(|found| truncated(path, el, found, data.len()))
+    blocks: &mut TextBlocks,
+    file_len: u64,
+) -> Result<(), InputError> {
+    blocks
+        .skip_nonblank(path, el.count)?
+        .map_err(|found| truncated(path, el, found, file_len))
 }
 
-fn read_ascii(
+/// Parse the vertex lines of one block.
+fn parse_ascii_block(
+    el: &Element,
+    layout: &VertexLayout,
+    block: &TextBlock,
+) -> Result<Points, (usize, String)> {
+    let data = &block.data;
+    let mut out = Points::with_capacity(data.len() / 24, layout.has_color);
+    let mut vals = [0.0f64; 7];
+    for (at, line) in text_util::lines(data) {
+        if text_util::is_blank(line) {
+            continue;
+        }
+        let mut toks = text_util::ws_tokens(line);
+        for (pi, p) in el.props.iter().enumerate() {
+            let Some(tok) = toks.next() else {
+                return Err((at, format!("vertex line ends before property {:?}", p.name)));
+            };
+            match p.kind {
+                Kind::Scalar(_) => {
+                    if let Some(slot) = layout.slot[pi] {
+                        vals[slot] = text_util::parse_f64(tok).ok_or_else(|| {
+                            (
+                                at,
+                                format!(
+                                    "property {:?}: not a number: {:?}",
+                                    p.name,
+                                    text_util::show(tok)
+                                ),
+                            )
+                        })?;
+                    }
+                }
+                Kind::List { .. } => {
+                    let n = text_util::parse_uint(tok).ok_or_else(|| {
+                        (
+                            at,
+                            format!("list {:?}: bad length {:?}", p.name, text_util::show(tok)),
+                        )
+                    })?;
+                    for _ in 0..n {
+                        if toks.next().is_none() {
+                            return Err((
+                                at,
+                                format!("list {:?} shorter than its length {n}", p.name),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        let p = [vals[X], vals[X + 1], vals[X + 2]];
+        out.push(p, layout.has_color.then(|| layout.color(&vals)));
+    }
+    Ok(out)
+}
+
+fn stream_ascii(
     path: &Path,
-    data: &[u8],
+    file_len: u64,
     header: &Header,
     vi: usize,
     layout: &VertexLayout,
     progress: ReadProgress<'_>,
-) -> Result<Points, InputError> {
-    let mut pos = header.data_start;
+    out: &mut Emitter<'_, '_>,
+) -> Result<(), InputError> {
+    // The header ends with a line end, so the data starts on the line after it
+    // (the header is ASCII text: its lines are counted in the bytes before).
+    let head = super::read_head(path, header.data_start)?;
+    let first_line = memchr::memchr_iter(b'\n', &head).count() as u64 + 1;
+    drop(head);
+    let mut blocks = TextBlocks::open(path, header.data_start as u64, first_line, BLOCK_BYTES)?;
     for el in &header.elements[..vi] {
-        pos = skip_ascii_element(path, el, data, pos)?;
+        skip_ascii_element(path, el, &mut blocks, file_len)?;
     }
     let el = &header.elements[vi];
-    let start = pos;
-    let end = skip_ascii_element(path, el, data, pos)?;
-    let section = &data[start..end];
-    let total = data.len() as u64;
-    let done = AtomicU64::new(start as u64);
-    let blocks: Vec<Result<Points, (usize, String)>> =
-        text_util::newline_blocks(section, BLOCK_BYTES)
-            .into_par_iter()
-            .map(|range| {
-                let block = &section[range.clone()];
-                let mut out = Points::with_capacity(block.len() / 24, layout.has_color);
-                let mut vals = [0.0f64; 7];
-                for (off, line) in text_util::lines(block) {
-                    if text_util::is_blank(line) {
-                        continue;
-                    }
-                    let at = start + range.start + off;
-                    let mut toks = text_util::ws_tokens(line);
-                    for (pi, p) in el.props.iter().enumerate() {
-                        let Some(tok) = toks.next() else {
-                            return Err((
-                                at,
-                                format!("vertex line ends before property {:?}", p.name),
-                            ));
-                        };
-                        match p.kind {
-                            Kind::Scalar(_) => {
-                                if let Some(slot) = layout.slot[pi] {
-                                    vals[slot] = text_util::parse_f64(tok).ok_or_else(|| {
-                                        (
-                                            at,
-                                            format!(
-                                                "property {:?}: not a number: {:?}",
-                                                p.name,
-                                                text_util::show(tok)
-                                            ),
-                                        )
-                                    })?;
-                                }
-                            }
-                            Kind::List { .. } => {
-                                let n = text_util::parse_uint(tok).ok_or_else(|| {
-                                    (
-                                        at,
-                                        format!(
-                                            "list {:?}: bad length {:?}",
-                                            p.name,
-                                            text_util::show(tok)
-                                        ),
-                                    )
-                                })?;
-                                for _ in 0..n {
-                                    if toks.next().is_none() {
-                                        return Err((
-                                            at,
-                                            format!(
-                                                "list {:?} shorter than its length {n}",
-                                                p.name
-                                            ),
-                                        ));
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    layout.emit(&vals, &mut out);
-                }
-                let d = done.fetch_add(block.len() as u64, Ordering::Relaxed);
-                progress(d + block.len() as u64, total);
-                Ok(out)
-            })
+    let mut left = el.count;
+    while left > 0 {
+        // A wave of blocks, the last one cut after the element's last line.
+        let mut wave = Vec::new();
+        let mut eof = false;
+        for _ in 0..text_util::wave_len() {
+            let Some(mut b) = blocks.next(path)? else {
+                eof = true;
+                break;
+            };
+            let c = text_util::count_nonblank(&b.data);
+            if c >= left {
+                let end = text_util::nth_nonblank_end(&b.data, left).unwrap_or(b.data.len());
+                let rest = TextBlock {
+                    data: b.data[end..].to_vec(),
+                    offset: b.offset + end as u64,
+                    line: b.line_at(end),
+                };
+                b.data.truncate(end);
+                blocks.unread(rest, 0);
+                left = 0;
+                wave.push(b);
+                break;
+            }
+            left -= c;
+            wave.push(b);
+        }
+        // Truncation is reported before what the partial last line would give.
+        if eof && left > 0 {
+            return Err(truncated(path, el, el.count - left, file_len));
+        }
+        let parsed: Vec<Result<Points, (usize, String)>> = wave
+            .par_iter()
+            .map(|b| parse_ascii_block(el, layout, b))
             .collect();
-    let mut ok = Vec::with_capacity(blocks.len());
-    for b in blocks {
-        match b {
-            Ok(p) => ok.push(p),
-            Err((at, what)) => {
-                return Err(malformed(
-                    path,
-                    format!("line {}: {what}", text_util::line_number(data, at)),
-                ));
+        for (b, r) in wave.iter().zip(parsed) {
+            match r {
+                Ok(p) => out.extend(p)?,
+                Err((at, what)) => {
+                    return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
+                }
             }
         }
+        if let Some(b) = wave.last() {
+            progress(b.offset + b.data.len() as u64, file_len);
+        }
     }
-    pos = end;
     for el in &header.elements[vi + 1..] {
-        pos = skip_ascii_element(path, el, data, pos)?;
+        skip_ascii_element(path, el, &mut blocks, file_len)?;
     }
-    Ok(Points::concat(ok))
+    Ok(())
 }
 
 #[cfg(test)]

@@ -16,20 +16,18 @@
 //!   line they are written as integers 0..=255; otherwise (normals, floats,
 //!   intensities, missing columns) the file has no colour and the columns are
 //!   ignored. `n < 6` never has colour.
+//!
+//! Streaming: that colour rule needs every line, so a file whose first data line
+//! has colour columns is read twice: a first pass checks the colour columns (and
+//! stops at the first line without valid colour), the second parses. Both read
+//! the file in 4 MiB newline-aligned blocks, a few at a time, parsed in parallel.
 
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
 
-use super::text_util::{self, BLOCK_BYTES};
-use super::{InputError, PointCloud, Points, ReadProgress, malformed};
-
-struct Block {
-    points: Points,
-    /// Every line had valid 0..255 integers in the colour columns.
-    color_ok: bool,
-}
+use super::text_util::{self, BLOCK_BYTES, TextBlocks};
+use super::{Emitter, FileSummary, InputError, Points, ReadProgress, Sink, io_error, malformed};
 
 /// Strip a `#` comment.
 #[inline]
@@ -47,135 +45,202 @@ fn is_count_line(line: &[u8]) -> bool {
     matches!((t.next(), t.next()), (Some(tok), None) if text_util::parse_uint(tok).is_some())
 }
 
-pub(crate) fn read(path: &Path, progress: ReadProgress<'_>) -> Result<PointCloud, InputError> {
-    let mut data = super::read_bytes(path)?;
-    // A UTF-8 byte-order mark (spreadsheet exports) would hide the first number.
-    if data.starts_with(b"\xEF\xBB\xBF") {
-        data.drain(..3);
+/// Up to 7 tokens of a data line; `None` for a blank, comment-only or PTS count line.
+#[inline]
+fn tokens<'a>(raw: &'a [u8], toks: &mut [&'a [u8]; 7]) -> Option<usize> {
+    let line = strip_comment(raw);
+    let mut n = 0;
+    for t in text_util::sep_tokens(line).take(7) {
+        toks[n] = t;
+        n += 1;
     }
-    if let Some(p) = data[..data.len().min(1 << 16)].iter().position(|&b| b == 0) {
+    if n == 0 || (n == 1 && text_util::parse_uint(toks[0]).is_some()) {
+        None
+    } else {
+        Some(n)
+    }
+}
+
+/// The colour of a line with `n` tokens, if its colour columns are integers 0..=255.
+#[inline]
+fn color_of(toks: &[&[u8]; 7], n: usize, cols: [usize; 3]) -> Option<[u8; 4]> {
+    let ch = |i: usize| {
+        if i < n {
+            text_util::parse_u8_channel(toks[i])
+        } else {
+            None
+        }
+    };
+    Some([ch(cols[0])?, ch(cols[1])?, ch(cols[2])?, 255])
+}
+
+/// The first pass's verdict on one block.
+enum ColorCheck {
+    /// Every line has colour.
+    Ok,
+    /// A line has none: the file has no colour.
+    No,
+    /// A line the parser will reject: the colour does not matter.
+    Stop,
+}
+
+fn check_colors(block: &[u8], cols: [usize; 3]) -> ColorCheck {
+    let mut toks: [&[u8]; 7] = [&[]; 7];
+    for (_, raw) in text_util::lines(block) {
+        let Some(n) = tokens(raw, &mut toks) else {
+            continue;
+        };
+        if n < 3 {
+            return ColorCheck::Stop;
+        }
+        if color_of(&toks, n, cols).is_none() {
+            return ColorCheck::No;
+        }
+    }
+    ColorCheck::Ok
+}
+
+fn parse_block(block: &[u8], color: Option<[usize; 3]>) -> Result<Points, (usize, String)> {
+    let mut points = Points::with_capacity(block.len() / 24, color.is_some());
+    let mut toks: [&[u8]; 7] = [&[]; 7];
+    for (at, raw) in text_util::lines(block) {
+        let Some(n) = tokens(raw, &mut toks) else {
+            continue;
+        };
+        if n < 3 {
+            return Err((
+                at,
+                format!("expected at least 3 columns (x y z), found {n}"),
+            ));
+        }
+        let mut p = [0.0; 3];
+        for (k, c) in p.iter_mut().enumerate() {
+            *c = text_util::parse_f64(toks[k]).ok_or_else(|| {
+                (
+                    at,
+                    format!(
+                        "column {}: not a number: {:?}",
+                        k + 1,
+                        text_util::show(toks[k])
+                    ),
+                )
+            })?;
+        }
+        // The first pass checked every line's colour columns.
+        let c = color.map(|cols| color_of(&toks, n, cols).unwrap_or([0, 0, 0, 255]));
+        points.push(p, c);
+    }
+    Ok(points)
+}
+
+pub(crate) fn stream(
+    path: &Path,
+    progress: ReadProgress<'_>,
+    sink: Sink<'_>,
+) -> Result<FileSummary, InputError> {
+    let file_len = std::fs::metadata(path)
+        .map_err(|e| io_error(path, e))?
+        .len();
+    let head = super::read_head(path, 3 + (1 << 16))?;
+    // A UTF-8 byte-order mark (spreadsheet exports) would hide the first number.
+    let start = if head.starts_with(b"\xEF\xBB\xBF") {
+        3
+    } else {
+        0
+    };
+    let probe = &head[start..head.len().min(start + (1 << 16))];
+    if let Some(p) = probe.iter().position(|&b| b == 0) {
         return Err(malformed(
             path,
             format!("not a text point list: binary data (a NUL byte at offset {p})"),
         ));
     }
+    drop(head);
     // Find the first data line: decides the header skip and the colour columns.
-    let mut body_start = 0;
+    let mut body_start = (start as u64, 1u64);
     let mut ncols = 0;
     let mut header_skipped = false;
-    for (off, raw) in text_util::lines(&data) {
-        let line = strip_comment(raw);
-        if text_util::is_blank(line) || is_count_line(line) {
-            continue;
-        }
-        let first = text_util::sep_tokens(line).next().unwrap_or_default();
-        if text_util::parse_f64(first).is_none() {
-            if !header_skipped {
-                // A column-name header (`x,y,z,r,g,b`): skip it.
-                header_skipped = true;
-                body_start = data[off..]
-                    .iter()
-                    .position(|&b| b == b'\n')
-                    .map_or(data.len(), |p| off + p + 1);
+    let mut blocks = TextBlocks::open(path, start as u64, 1, 1 << 16)?;
+    'find: while let Some(b) = blocks.next(path)? {
+        for (off, raw) in text_util::lines(&b.data) {
+            let line = strip_comment(raw);
+            if text_util::is_blank(line) || is_count_line(line) {
                 continue;
             }
-            break; // reported as an error by the parser below
+            let first = text_util::sep_tokens(line).next().unwrap_or_default();
+            if text_util::parse_f64(first).is_none() {
+                if !header_skipped {
+                    // A column-name header (`x,y,z,r,g,b`): skip it.
+                    header_skipped = true;
+                    let end = off + raw.len();
+                    let next =
+                        memchr::memchr(b'\n', &b.data[end..]).map_or(b.data.len(), |p| end + p + 1);
+                    body_start = (b.offset + next as u64, b.line_at(off) + 1);
+                    continue;
+                }
+                break 'find; // reported as an error by the parser below
+            }
+            ncols = text_util::sep_tokens(line).count();
+            break 'find;
         }
-        ncols = text_util::sep_tokens(line).count();
-        break;
     }
-    let body_start = body_start.min(data.len());
+    drop(blocks);
     let color_cols: Option<[usize; 3]> = match ncols {
         7 => Some([4, 5, 6]),
         n if n >= 6 => Some([3, 4, 5]),
         _ => None,
     };
-    let body = &data[body_start..];
-    let total = data.len() as u64;
-    let done = AtomicU64::new(body_start as u64);
-    let blocks: Vec<Result<Block, (usize, String)>> = text_util::newline_blocks(body, BLOCK_BYTES)
-        .into_par_iter()
-        .map(|range| {
-            let block = &body[range.clone()];
-            let mut points = Points::with_capacity(block.len() / 24, color_cols.is_some());
-            let mut color_ok = color_cols.is_some();
-            let mut toks: [&[u8]; 7] = [&[]; 7];
-            for (off, raw) in text_util::lines(block) {
-                let line = strip_comment(raw);
-                let mut n = 0;
-                for t in text_util::sep_tokens(line).take(7) {
-                    toks[n] = t;
-                    n += 1;
-                }
-                // Blank, comment-only or a PTS count line.
-                if n == 0 || (n == 1 && text_util::parse_uint(toks[0]).is_some()) {
-                    continue;
-                }
-                let at = body_start + range.start + off;
-                if n < 3 {
-                    return Err((
-                        at,
-                        format!("expected at least 3 columns (x y z), found {n}"),
-                    ));
-                }
-                let mut p = [0.0; 3];
-                for (k, c) in p.iter_mut().enumerate() {
-                    *c = text_util::parse_f64(toks[k]).ok_or_else(|| {
-                        (
-                            at,
-                            format!(
-                                "column {}: not a number: {:?}",
-                                k + 1,
-                                text_util::show(toks[k])
-                            ),
-                        )
-                    })?;
-                }
-                let mut color = None;
-                if color_ok && let Some(cols) = color_cols {
-                    let ch = |i: usize| {
-                        if i < n {
-                            text_util::parse_u8_channel(toks[i])
-                        } else {
-                            None
-                        }
-                    };
-                    match (ch(cols[0]), ch(cols[1]), ch(cols[2])) {
-                        (Some(r), Some(g), Some(b)) => color = Some([r, g, b, 255]),
-                        _ => color_ok = false,
+    // First pass: colour only if the colour columns are integers 0..=255 on every line.
+    let mut color = color_cols;
+    if let Some(cols) = color_cols {
+        let mut blocks = TextBlocks::open(path, body_start.0, body_start.1, BLOCK_BYTES)?;
+        'check: loop {
+            let wave = blocks.wave(path, text_util::wave_len())?;
+            if wave.is_empty() {
+                break;
+            }
+            let verdicts: Vec<ColorCheck> = wave
+                .par_iter()
+                .map(|b| check_colors(&b.data, cols))
+                .collect();
+            for v in verdicts {
+                match v {
+                    ColorCheck::Ok => {}
+                    ColorCheck::No => {
+                        color = None;
+                        break 'check;
                     }
+                    ColorCheck::Stop => break 'check,
                 }
-                // Keep the colour vector aligned even if colour turns out invalid;
-                // it is dropped as a whole below.
-                points.push(p, color.or(color_cols.map(|_| [0, 0, 0, 255])));
-            }
-            let d = done.fetch_add(block.len() as u64, Ordering::Relaxed);
-            progress(d + block.len() as u64, total);
-            Ok(Block { points, color_ok })
-        })
-        .collect();
-    let mut ok = Vec::with_capacity(blocks.len());
-    let mut color_ok = color_cols.is_some();
-    for b in blocks {
-        match b {
-            Ok(b) => {
-                color_ok &= b.color_ok;
-                ok.push(b.points);
-            }
-            Err((at, what)) => {
-                return Err(malformed(
-                    path,
-                    format!("line {}: {what}", text_util::line_number(&data, at)),
-                ));
             }
         }
     }
-    let mut points = Points::concat(ok);
-    if !color_ok {
-        points.colors = Vec::new();
+    let mut sink = sink;
+    let mut out = Emitter::new(&mut sink, color.is_some(), false);
+    let mut blocks = TextBlocks::open(path, body_start.0, body_start.1, BLOCK_BYTES)?;
+    loop {
+        let wave = blocks.wave(path, text_util::wave_len())?;
+        if wave.is_empty() {
+            break;
+        }
+        let parsed: Vec<Result<Points, (usize, String)>> = wave
+            .par_iter()
+            .map(|b| parse_block(&b.data, color))
+            .collect();
+        for (b, r) in wave.iter().zip(parsed) {
+            match r {
+                Ok(p) => out.extend(p)?,
+                Err((at, what)) => {
+                    return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
+                }
+            }
+        }
+        if let Some(b) = wave.last() {
+            progress(b.offset + b.data.len() as u64, file_len);
+        }
     }
-    progress(total, total);
-    Ok(points.into_cloud(color_ok))
+    progress(file_len, file_len);
+    out.finish()
 }
 
 #[cfg(test)]

@@ -1,35 +1,175 @@
 //! Shared helpers of the text parsers (ASCII PLY, XYZ/PTS/TXT, ASCII PCD):
-//! splitting a buffer into newline-aligned blocks for rayon, tokenizing a line
+//! reading a file in newline-aligned blocks for rayon, tokenizing a line
 //! without allocating, parsing numbers from bytes, and turning a byte offset
 //! into a line number for error messages.
 
-use std::ops::Range;
+use std::io::Read;
+use std::path::Path;
 
-use rayon::prelude::*;
+use super::{InputError, io_error, malformed};
 
 /// Target size of one parallel parse block (bytes). Large enough that the
 /// per-block overhead (a few small `Vec`s, one rayon task) is negligible,
 /// small enough that 2..16 cores get many blocks each for load balancing.
 pub(crate) const BLOCK_BYTES: usize = 4 << 20;
 
-/// Split `data` into consecutive ranges of about `target` bytes, each ending
-/// just after a `\n` (or at the end of `data`).
-pub(crate) fn newline_blocks(data: &[u8], target: usize) -> Vec<Range<usize>> {
-    let target = target.max(1);
-    let mut blocks = Vec::with_capacity(data.len() / target + 1);
-    let mut start = 0;
-    while start < data.len() {
-        let mut end = (start + target).min(data.len());
-        if end < data.len() {
-            match memchr::memchr(b'\n', &data[end..]) {
-                Some(p) => end += p + 1,
-                None => end = data.len(),
+/// A line longer than this is an error: a streaming text reader would have to hold it whole.
+pub(crate) const MAX_LINE: usize = 64 << 20;
+
+/// A block of whole lines of a text file.
+pub(crate) struct TextBlock {
+    /// The bytes: whole lines (the last one may lack its line end at the end of the file).
+    pub data: Vec<u8>,
+    /// File offset of `data[0]`.
+    pub offset: u64,
+    /// 1-based line number of `data[0]`.
+    pub line: u64,
+}
+
+impl TextBlock {
+    /// 1-based file line number of byte `off` of the block.
+    pub(crate) fn line_at(&self, off: usize) -> u64 {
+        self.line + line_number(&self.data, off) as u64 - 1
+    }
+}
+
+/// Reads a text file from an offset in newline-aligned blocks of about
+/// `target` bytes (a line longer than [`MAX_LINE`] is an error), keeping only
+/// the block being made and the tail of the last read.
+pub(crate) struct TextBlocks {
+    file: std::io::BufReader<std::fs::File>,
+    /// Bytes read but not yet handed out (the start of the next block).
+    carry: Vec<u8>,
+    /// File offset and line number of `carry[0]`.
+    offset: u64,
+    line: u64,
+    eof: bool,
+    target: usize,
+}
+
+impl TextBlocks {
+    /// Start at file offset `offset`, which is line `line` (1-based).
+    pub(crate) fn open(
+        path: &Path,
+        offset: u64,
+        line: u64,
+        target: usize,
+    ) -> Result<Self, InputError> {
+        use std::io::{Seek, SeekFrom};
+        let mut f = std::fs::File::open(path).map_err(|e| io_error(path, e))?;
+        f.seek(SeekFrom::Start(offset))
+            .map_err(|e| io_error(path, e))?;
+        Ok(TextBlocks {
+            file: std::io::BufReader::with_capacity(1 << 16, f),
+            carry: Vec::new(),
+            offset,
+            line,
+            eof: false,
+            target: target.max(1),
+        })
+    }
+
+    /// The next block of whole lines, `None` at the end of the file.
+    pub(crate) fn next(&mut self, path: &Path) -> Result<Option<TextBlock>, InputError> {
+        let mut buf = std::mem::take(&mut self.carry);
+        let mut want = self.target;
+        let cut = loop {
+            if !self.eof && buf.len() < want {
+                let missing = (want - buf.len()) as u64;
+                let got = (&mut self.file)
+                    .take(missing)
+                    .read_to_end(&mut buf)
+                    .map_err(|e| io_error(path, e))?;
+                if (got as u64) < missing {
+                    self.eof = true;
+                }
+            }
+            if self.eof {
+                break buf.len();
+            }
+            if let Some(p) = memchr::memrchr(b'\n', &buf) {
+                break p + 1;
+            }
+            if buf.len() > MAX_LINE {
+                return Err(malformed(
+                    path,
+                    format!(
+                        "line {}: longer than {} MiB (not a text point list?)",
+                        self.line,
+                        MAX_LINE >> 20
+                    ),
+                ));
+            }
+            want = buf.len() + self.target.max(1 << 20);
+        };
+        if cut == 0 {
+            return Ok(None);
+        }
+        self.carry = buf[cut..].to_vec();
+        buf.truncate(cut);
+        let block = TextBlock {
+            offset: self.offset,
+            line: self.line,
+            data: buf,
+        };
+        self.offset += cut as u64;
+        self.line += memchr::memchr_iter(b'\n', &block.data).count() as u64;
+        Ok(Some(block))
+    }
+
+    /// Give back the bytes of `block` from `from` on: the next block starts with them.
+    pub(crate) fn unread(&mut self, block: TextBlock, from: usize) {
+        if from >= block.data.len() {
+            return;
+        }
+        let line = block.line_at(from);
+        let mut rest = block.data;
+        rest.drain(..from);
+        rest.extend_from_slice(&self.carry);
+        self.carry = rest;
+        self.offset = block.offset + from as u64;
+        self.line = line;
+    }
+
+    /// Up to `n` blocks.
+    pub(crate) fn wave(&mut self, path: &Path, n: usize) -> Result<Vec<TextBlock>, InputError> {
+        let mut out = Vec::with_capacity(n);
+        while out.len() < n {
+            match self.next(path)? {
+                Some(b) => out.push(b),
+                None => break,
             }
         }
-        blocks.push(start..end);
-        start = end;
+        Ok(out)
     }
-    blocks
+
+    /// Pass over `count` non-blank lines (blank lines after the last one stay
+    /// unread); `Ok(Err(found))` when the file has fewer.
+    pub(crate) fn skip_nonblank(
+        &mut self,
+        path: &Path,
+        count: u64,
+    ) -> Result<Result<(), u64>, InputError> {
+        let mut seen = 0u64;
+        if count == 0 {
+            return Ok(Ok(()));
+        }
+        while let Some(b) = self.next(path)? {
+            let c = count_nonblank(&b.data);
+            if seen + c >= count {
+                let end = nth_nonblank_end(&b.data, count - seen).unwrap_or(b.data.len());
+                self.unread(b, end);
+                return Ok(Ok(()));
+            }
+            seen += c;
+        }
+        Ok(Err(seen))
+    }
+}
+
+/// How many parse blocks are in flight at once.
+pub(crate) fn wave_len() -> usize {
+    rayon::current_num_threads().clamp(2, 8)
 }
 
 /// 1-based line number of byte `offset` in `data`.
@@ -57,7 +197,7 @@ pub(crate) fn lines(data: &[u8]) -> impl Iterator<Item = (usize, &[u8])> {
 }
 
 /// Number of non-blank lines in `data`.
-fn count_nonblank(data: &[u8]) -> u64 {
+pub(crate) fn count_nonblank(data: &[u8]) -> u64 {
     let mut n = 0;
     let mut start = 0;
     for nl in memchr::memchr_iter(b'\n', data) {
@@ -69,7 +209,7 @@ fn count_nonblank(data: &[u8]) -> u64 {
 
 /// Offset just after the line end of the `n`-th (1-based) non-blank line of
 /// `data`, if it has that many.
-fn nth_nonblank_end(data: &[u8], n: u64) -> Option<usize> {
+pub(crate) fn nth_nonblank_end(data: &[u8], n: u64) -> Option<usize> {
     let mut seen = 0;
     let mut start = 0;
     while start < data.len() {
@@ -83,38 +223,6 @@ fn nth_nonblank_end(data: &[u8], n: u64) -> Option<usize> {
         start = end;
     }
     None
-}
-
-/// Offset just after `count` non-blank lines of `data` (blank lines before,
-/// between and after them are passed over only up to the last one), or
-/// `Err(found)` when `data` has fewer. Parallel: 1 MiB blocks are counted in
-/// waves of a few per thread, so the cost is proportional to the section
-/// skipped, not to the rest of the file.
-pub(crate) fn skip_nonblank_lines(data: &[u8], count: u64) -> Result<usize, u64> {
-    if count == 0 {
-        return Ok(0);
-    }
-    if count <= 4096 {
-        return nth_nonblank_end(data, count).ok_or_else(|| count_nonblank(data));
-    }
-    let blocks = newline_blocks(data, 1 << 20);
-    let wave = rayon::current_num_threads().max(1) * 2;
-    let mut seen = 0u64;
-    for group in blocks.chunks(wave) {
-        let counts: Vec<u64> = group
-            .par_iter()
-            .map(|r| count_nonblank(&data[r.clone()]))
-            .collect();
-        for (r, c) in group.iter().zip(counts) {
-            if seen + c >= count {
-                let inside =
-                    nth_nonblank_end(&data[r.clone()], count - seen).unwrap_or(r.end - r.start);
-                return Ok(r.start + inside);
-            }
-            seen += c;
-        }
-    }
-    Err(seen)
 }
 
 /// True for a line holding only whitespace.
@@ -279,44 +387,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn blocks_cover_and_end_at_newlines() {
-        let data = b"1 2 3\n4 5 6\n7 8 9\n10 11 12";
-        for target in 1..30 {
-            let blocks = newline_blocks(data, target);
-            assert_eq!(blocks.first().unwrap().start, 0);
-            assert_eq!(blocks.last().unwrap().end, data.len());
-            for w in blocks.windows(2) {
-                assert_eq!(w[0].end, w[1].start);
-                assert_eq!(data[w[0].end - 1], b'\n');
-            }
-        }
-        assert!(newline_blocks(b"", 4).is_empty());
-    }
-
-    #[test]
-    fn skipping_nonblank_lines() {
-        let data = b"a\n\n  \nb\r\nc\n\nd";
-        assert_eq!(skip_nonblank_lines(data, 0), Ok(0));
-        assert_eq!(skip_nonblank_lines(data, 1), Ok(2));
-        assert_eq!(skip_nonblank_lines(data, 2), Ok(9));
-        assert_eq!(skip_nonblank_lines(data, 4), Ok(data.len()));
-        assert_eq!(skip_nonblank_lines(data, 5), Err(4));
-        // The parallel path agrees with the sequential one.
-        let mut big = Vec::new();
-        for i in 0..300_000 {
-            big.extend_from_slice(format!("{i} 1 2\n").as_bytes());
+    fn streamed_blocks_end_at_newlines_and_count_lines() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.txt");
+        let mut data = Vec::new();
+        for i in 0..50_000 {
+            data.extend_from_slice(format!("{i} 1 2\n").as_bytes());
             if i % 1000 == 0 {
-                big.extend_from_slice(b"\n \n");
+                data.extend_from_slice(b"\n \n");
             }
         }
-        for n in [4097u64, 123_456, 299_999, 300_000] {
-            assert_eq!(
-                skip_nonblank_lines(&big, n).ok(),
-                nth_nonblank_end(&big, n),
-                "{n}"
-            );
+        data.extend_from_slice(b"last");
+        std::fs::write(&path, &data).unwrap();
+        let mut r = TextBlocks::open(&path, 0, 1, 1000).unwrap();
+        let mut got = Vec::new();
+        let mut line = 1;
+        while let Some(b) = r.next(&path).unwrap() {
+            assert_eq!(b.offset as usize, got.len());
+            assert_eq!(b.line, line);
+            line += memchr::memchr_iter(b'\n', &b.data).count() as u64;
+            got.extend_from_slice(&b.data);
         }
-        assert_eq!(skip_nonblank_lines(&big, 300_001), Err(300_000));
+        assert_eq!(got, data);
+        // Skipping non-blank lines, then reading the rest.
+        let mut r = TextBlocks::open(&path, 0, 1, 1000).unwrap();
+        assert_eq!(r.skip_nonblank(&path, 0).unwrap(), Ok(()));
+        assert_eq!(r.skip_nonblank(&path, 2).unwrap(), Ok(()));
+        let b = r.next(&path).unwrap().unwrap();
+        assert!(b.data.starts_with(b"2 1 2\n"), "{:?}", &b.data[..10]);
+        let mut r = TextBlocks::open(&path, 0, 1, 1000).unwrap();
+        assert_eq!(r.skip_nonblank(&path, 50_002).unwrap(), Err(50_001));
     }
 
     #[test]
