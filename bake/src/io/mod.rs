@@ -44,7 +44,7 @@
 //!   colour: the `>> 8` decision needs every colour value.
 //! - **E57**: scan by scan, each through the crate's point iterator, one batch
 //!   at a time (a batch never spans two scans).
-//! - **PCD**: ascii a few 4 MiB blocks, binary one block of records; the one
+//! - **PCD**: ascii a few 4 MiB blocks, binary one block of records (as PLY); the one
 //!   exception is `binary_compressed`, a single LZF block for the whole data
 //!   section in field-major order: it is read and decompressed whole, so that
 //!   variant needs memory for its compressed and decompressed data block.

@@ -19,7 +19,7 @@
 //!   cloud, registered or not, so it carries no information).
 //!
 //! Streaming: `ascii` is parsed in 4 MiB newline-aligned blocks, a few at a time
-//! in parallel; `binary` in blocks of at most [`BATCH_POINTS`] records (64 MiB).
+//! in parallel; `binary` in blocks of at most a quarter [`BATCH_POINTS`] records (16 MiB).
 //! **`binary_compressed` is the exception**: its data section is one LZF block
 //! (field-major), which must be decompressed whole, so this variant needs memory
 //! for its compressed and its decompressed data block (the points are then
@@ -352,8 +352,9 @@ pub(crate) fn stream(
     out.finish()
 }
 
-/// Rows of binary data decoded per block, at most this many bytes.
-const BLOCK_ROW_BYTES: usize = 64 << 20;
+/// Rows of binary data decoded per block, at most this many bytes (and at most
+/// a quarter batch of rows: the decoded block is copied into the batch).
+const BLOCK_ROW_BYTES: usize = 16 << 20;
 
 /// A point record larger than this is read field by field (only x, y, z and
 /// colour), not whole.
@@ -397,7 +398,7 @@ fn stream_binary(
     }
     f.seek(SeekFrom::Start(start)).map_err(io)?;
     let mut r = std::io::BufReader::with_capacity(1 << 20, f);
-    let per_block = (BLOCK_ROW_BYTES / ps.max(1)).clamp(1, BATCH_POINTS);
+    let per_block = (BLOCK_ROW_BYTES / ps.max(1)).clamp(1, BATCH_POINTS / 4);
     let mut buf = Vec::new();
     let mut left = h.points;
     while left > 0 {
@@ -510,7 +511,7 @@ fn stream_compressed(
     let color = h.color.map(|(ci, rgba)| (ci, rgba, col(ci)));
     let mut at = 0;
     while at < n {
-        let end = (at + BATCH_POINTS).min(n);
+        let end = (at + BATCH_POINTS / 4).min(n);
         let positions: Vec<[f64; 3]> = (at..end)
             .into_par_iter()
             .with_min_len(4096)

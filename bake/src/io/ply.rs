@@ -525,8 +525,9 @@ fn skip_binary_element(
     Ok(pos)
 }
 
-/// Bytes of fixed-stride records decoded per block, at most.
-const BLOCK_RECORD_BYTES: usize = 64 << 20;
+/// Bytes of fixed-stride records decoded per block, at most (and at most a
+/// quarter batch of records: the decoded block is copied into the batch).
+const BLOCK_RECORD_BYTES: usize = 16 << 20;
 
 fn stream_binary(
     src: &mut Src<'_>,
@@ -566,7 +567,7 @@ fn stream_binary(
         };
         // Fixed stride: blocks of records decoded in parallel straight into the
         // batch's vectors (rayon's indexed collect writes each instance in place).
-        let per_block = (BLOCK_RECORD_BYTES / stride.max(1)).clamp(1, BATCH_POINTS) as u64;
+        let per_block = (BLOCK_RECORD_BYTES / stride.max(1)).clamp(1, BATCH_POINTS / 4) as u64;
         let mut buf = Vec::new();
         src.goto(pos)?;
         let mut left = el.count;

@@ -153,15 +153,34 @@ impl<'a, 'b> Emitter<'a, 'b> {
         self.summary.skipped_invalid += n;
     }
 
+    /// Give the batch being made its full capacity, once: batches are then made
+    /// in place, without reallocation (whose copies and freed blocks of odd
+    /// sizes would make the allocator's heap grow with the file).
+    #[inline]
+    fn ready(&mut self) {
+        if self.cur.positions.capacity() == 0 {
+            self.cur.positions.reserve_exact(BATCH_POINTS);
+            if self.has_color {
+                self.cur.colors.reserve_exact(BATCH_POINTS);
+            }
+            if let Some(l) = self.lidar.as_mut() {
+                l.intensity.reserve_exact(BATCH_POINTS);
+                l.classification.reserve_exact(BATCH_POINTS);
+                l.return_number.reserve_exact(BATCH_POINTS);
+            }
+        }
+    }
+
     /// One point: kept if finite (with its colour, when the file has colour), else counted.
     #[inline]
     pub(crate) fn push(&mut self, p: [f64; 3], color: Option<[u8; 4]>) -> Result<(), InputError> {
         if p.iter().all(|c| c.is_finite()) {
+            self.ready();
             self.cur.positions.push(p);
             if self.has_color {
                 self.cur.colors.push(color.unwrap_or([0, 0, 0, 255]));
             }
-            if self.cur.positions.len() >= super::BATCH_POINTS {
+            if self.cur.positions.len() >= BATCH_POINTS {
                 self.flush()?;
             }
         } else {
@@ -178,49 +197,40 @@ impl<'a, 'b> Emitter<'a, 'b> {
         color: Option<[u8; 4]>,
         attrs: (u16, u8, u8),
     ) -> Result<(), InputError> {
-        if p.iter().all(|c| c.is_finite())
-            && let Some(l) = self.lidar.as_mut()
-        {
-            l.intensity.push(attrs.0);
-            l.classification.push(attrs.1);
-            l.return_number.push(attrs.2);
+        if p.iter().all(|c| c.is_finite()) {
+            self.ready();
+            if let Some(l) = self.lidar.as_mut() {
+                l.intensity.push(attrs.0);
+                l.classification.push(attrs.1);
+                l.return_number.push(attrs.2);
+            }
         }
         self.push(p, color)
     }
 
     /// Points decoded in bulk (already filtered: `skipped` counted, colours
-    /// present when the file has colour), split into batches as needed.
-    pub(crate) fn extend(&mut self, mut pts: Points) -> Result<(), InputError> {
+    /// present when the file has colour), copied into batches.
+    pub(crate) fn extend(&mut self, pts: Points) -> Result<(), InputError> {
         debug_assert!(self.lidar.is_none());
         self.summary.skipped_invalid += pts.skipped;
         if self.has_color {
             debug_assert_eq!(pts.colors.len(), pts.positions.len());
         }
-        if self.cur.positions.is_empty() && pts.positions.len() <= super::BATCH_POINTS {
-            pts.skipped = 0;
-            if !self.has_color {
-                pts.colors = Vec::new();
+        let mut at = 0;
+        while at < pts.positions.len() {
+            self.ready();
+            let room = BATCH_POINTS - self.cur.positions.len();
+            let end = (at + room).min(pts.positions.len());
+            self.cur
+                .positions
+                .extend_from_slice(&pts.positions[at..end]);
+            if self.has_color {
+                self.cur.colors.extend_from_slice(&pts.colors[at..end]);
             }
-            self.cur = pts;
-        } else {
-            let mut at = 0;
-            while at < pts.positions.len() {
-                let room = super::BATCH_POINTS - self.cur.positions.len();
-                let end = (at + room).min(pts.positions.len());
-                self.cur
-                    .positions
-                    .extend_from_slice(&pts.positions[at..end]);
-                if self.has_color {
-                    self.cur.colors.extend_from_slice(&pts.colors[at..end]);
-                }
-                at = end;
-                if self.cur.positions.len() >= super::BATCH_POINTS {
-                    self.flush()?;
-                }
+            at = end;
+            if self.cur.positions.len() >= BATCH_POINTS {
+                self.flush()?;
             }
-        }
-        if self.cur.positions.len() >= super::BATCH_POINTS {
-            self.flush()?;
         }
         Ok(())
     }
