@@ -129,9 +129,14 @@ impl Opened {
 /// pass reports it at the same point).
 fn colour_is_eight_bit(path: &Path) -> Option<bool> {
     let (mut f, _, _) = open(path).ok()?;
+    // Small batches first (one LAZ chunk is 50 000 points), so that real 16-bit
+    // colour costs little of a second decode.
+    let full = f.batch_points;
+    f.batch_points = full.min(1 << 16);
     let mut done = 0u64;
     while done < f.total {
         let n = f.fill(path, done).ok()?;
+        f.batch_points = (f.batch_points * 2).min(full);
         if let Some(rgb) = f.batch.rgb() {
             let b = &f.batch;
             for (((x, y), z), (r, g, bl)) in b.x().zip(b.y()).zip(b.z()).zip(rgb) {

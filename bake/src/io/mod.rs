@@ -31,9 +31,11 @@
 //! batches of at most [`BATCH_POINTS`], in file order, and never holds the file
 //! in memory; [`read`] (and so [`read_all`]) is [`stream`] collecting the
 //! batches. What each reader holds at a time (no `unsafe` mmap anywhere):
-//! - **PLY**: the header (up to 64 MiB); binary: one block of at most
-//!   `BATCH_POINTS` records (64 MiB at most) decoded in parallel; ASCII: a few
-//!   4 MiB newline-aligned blocks parsed in parallel.
+//! - Every reader: the batch being made, made in place at its full size
+//!   (24 bytes a point, 28 with colour, 32 with lidar attributes: 24-32 MiB).
+//! - **PLY**: the header (up to 64 MiB); binary: one block of at most a
+//!   quarter `BATCH_POINTS` records (16 MiB at most) decoded in parallel;
+//!   ASCII: a few 4 MiB newline-aligned blocks parsed in parallel.
 //! - **XYZ/PTS/TXT/CSV**: read twice when the first data line has colour
 //!   columns: a first pass checks that they are integers 0..=255 on every line
 //!   (it stops at the first line where they are not), the second parses; each
@@ -44,13 +46,16 @@
 //!   colour: the `>> 8` decision needs every colour value.
 //! - **E57**: scan by scan, each through the crate's point iterator, one batch
 //!   at a time (a batch never spans two scans).
-//! - **PCD**: ascii a few 4 MiB blocks, binary one block of records (as PLY); the one
-//!   exception is `binary_compressed`, a single LZF block for the whole data
+//! - **PCD**: ascii a few 4 MiB blocks, binary one block of records (as
+//!   PLY); the one exception is `binary_compressed`, a single LZF block for the whole data
 //!   section in field-major order: it is read and decompressed whole, so that
 //!   variant needs memory for its compressed and decompressed data block.
 //!
 //! A line of a text format (ASCII PLY, XYZ, ASCII PCD) longer than 64 MiB is an
-//! error (it would have to be held whole).
+//! error (it would have to be held whole). Measured peak RSS growth of a
+//! streaming read whose sink drops the batches (`tests/io_stream.rs`, 1.2 M
+//! and 3.6 M points, the same for both): binary PLY and PCD ~40 MB, XYZ ~50 MB,
+//! LAS ~67 MB, E57 ~32 MB.
 
 use std::path::{Path, PathBuf};
 
@@ -360,6 +365,9 @@ impl Points {
 }
 
 /// Read one file; `format` overrides the guess from the extension.
+///
+/// This is [`stream`] collecting the batches into one cloud (the cloud is in
+/// memory, the file never is).
 ///
 /// Without `format`, a file whose content is recognizably another format than
 /// its extension says (for example a PLY renamed `.las`) is rejected with an

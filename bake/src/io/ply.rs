@@ -23,6 +23,14 @@
 //! taken as 0..255 (`ushort` as 0..65535, mapped with `>> 8`), float types as
 //! 0..1. Every declared element must be fully present in the data: a truncated
 //! file is an error naming the element and the instance where the data ends.
+//!
+//! Streaming: the file is never held whole. Binary: elements before and after
+//! the vertex element are skipped by seeking (list lengths read one by one),
+//! fixed-stride vertices are read in blocks of at most 16 MiB and decoded in
+//! parallel; vertices with list properties are walked one by one through a
+//! 1 MiB buffer. ASCII: the lines are read in 4 MiB newline-aligned blocks, a
+//! few at a time, the vertex lines of each parsed in parallel; a truncated
+//! vertex element is reported before what its partial last line would give.
 
 use std::path::Path;
 

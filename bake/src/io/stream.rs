@@ -256,11 +256,8 @@ pub(crate) fn read_via_stream(
     let mut last: Option<(u32, u32)> = None;
     let summary = super::stream_events(path, format, progress, &mut |ev| {
         match ev {
-            Event::Reserve(n) => {
-                let n = n as usize;
-                cloud.positions.reserve_exact(n);
-                colors.reserve_exact(n);
-            }
+            // Colours and lidar attributes reserve as much at their first batch.
+            Event::Reserve(n) => cloud.positions.reserve_exact(n as usize),
             Event::Batch { batch, segment } => {
                 let n = batch.positions.len();
                 let before = cloud.positions.len();
