@@ -6,7 +6,10 @@
 # N: the last line of the plan Job's log (`tiles N`). completions becomes
 # ceil(N / TILES_PER_TASK) (default 1 tile per task); parallelism defaults to all.
 set -euo pipefail
-[ "$#" -ge 1 ] && [ "$#" -le 3 ] || { echo "usage: $0 N [TILES_PER_TASK [PARALLELISM]]" >&2; exit 2; }
+if [ "$#" -lt 1 ] || [ "$#" -gt 3 ]; then
+  echo "usage: $0 N [TILES_PER_TASK [PARALLELISM]]" >&2
+  exit 2
+fi
 n=$1 tpt=${2:-1}
 for v in "$n" "$tpt"; do
   case $v in '' | *[!0-9]* | 0) echo "fill.sh: '$v' is not a positive integer" >&2; exit 2 ;; esac

@@ -114,9 +114,9 @@ EOF
     { local_slurm_die "slurmctld did not start; see $dir/log/slurmctld.log"; return 1; }
   slurmd -f "$SLURM_CONF" ||
     { local_slurm_die "slurmd did not start; see $dir/log/slurmd.log"; return 1; }
-  local i
-  for i in $(seq 1 60); do
-    if sinfo -h -N -o '%T' 2>/dev/null | grep -qE '^(idle|mixed|allocated)'; then
+
+  for _ in $(seq 1 60); do
+    if sinfo -h -N -o '%T' 2>/dev/null | grep -qxE '(idle|mixed|allocated)'; then
       return 0
     fi
     sleep 0.5
@@ -129,11 +129,11 @@ slurmd log: $(tail -5 "$dir/log/slurmd.log" 2>/dev/null)"
 
 # Kill the daemon whose pid file is $1 and wait for it to go.
 local_slurm_kill_pidfile() {
-  local f=$1 pid i
+  local f=$1 pid
   [ -s "$f" ] || return 0
   pid=$(cat "$f")
   kill "$pid" 2>/dev/null || return 0
-  for i in $(seq 1 50); do
+  for _ in $(seq 1 50); do
     kill -0 "$pid" 2>/dev/null || return 0
     sleep 0.1
   done

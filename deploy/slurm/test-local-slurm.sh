@@ -22,7 +22,7 @@ set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../.." && pwd)
-# shellcheck source=local-cluster.sh
+# shellcheck source=deploy/slurm/local-cluster.sh
 source "$here/local-cluster.sh"
 
 fail() {
@@ -60,6 +60,9 @@ cleanup() {
   fi
 }
 trap cleanup EXIT
+# A killed test still stops its daemons (the EXIT trap runs on the way out).
+trap 'exit 130' INT
+trap 'exit 143' TERM HUP
 
 # 1. The single-process bake (plan + every tile in-process + merge).
 t0=$(now)
