@@ -46,6 +46,7 @@ fn octabake() -> PathBuf {
 fn cluster_bake_on_a_one_node_slurm_equals_the_single_process_bake() {
     let bin = octabake();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("deploy/slurm/test-local-slurm.sh");
+    // The budget is the script's (the cluster and both bakes), not the build's.
     let start = std::time::Instant::now();
     let out = Command::new("bash")
         .arg(&script)

@@ -24,7 +24,7 @@ spec:
           args:
             - octabake plan /work/inputs/* --work /work/bake --memory "$OCTABAKE_MEMORY"
           env:
-            - name: OCTABAKE_MEMORY # the memory budget of ONE tile; the tiles' limit must exceed it
+            - name: OCTABAKE_MEMORY # the peak of one octabake process (it sizes the tiles); the tile Pods' limit must exceed it
               value: "16G"
           resources:
             requests: {cpu: "1", memory: 2Gi}
