@@ -57,7 +57,10 @@ struct Run {
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
     let mut sizes: Vec<u64> = args.iter().map(|a| parse(a)).collect();
     if sizes.is_empty() {
         sizes = vec![1_000_000, 10_000_000];
@@ -66,7 +69,10 @@ fn main() {
         sizes.insert(0, 1_000_000);
     }
     let exe = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../target/release/octabake");
-    assert!(exe.exists(), "build it first: cargo build --release -p octasplat-bake");
+    assert!(
+        exe.exists(),
+        "build it first: cargo build --release -p octasplat-bake"
+    );
     let dir = std::env::var_os("OCTABAKE_BENCH_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(std::env::temp_dir)
@@ -81,7 +87,14 @@ fn main() {
         let out = dir.join(format!("torus-{n}.osplat"));
         let t = std::time::Instant::now();
         let o = Command::new(&exe)
-            .args(["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json", "-q"])
+            .args([
+                "bake",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--json",
+                "-q",
+            ])
             .output()
             .unwrap();
         let wall = t.elapsed().as_secs_f64();
@@ -104,12 +117,19 @@ fn main() {
                     .map_or("".into(), |b| format!("{:.2} GiB", b / (1u64 << 30) as f64))
             );
         }
-        runs.push(Run { points: n, wall, peak, tiles });
+        runs.push(Run {
+            points: n,
+            wall,
+            peak,
+            tiles,
+        });
         let _ = std::fs::remove_file(&input);
         let _ = std::fs::remove_file(&out);
     }
     let base = &runs[0];
-    println!("\n| points | wall s | points/s | peak GiB | tiles | time / 1M-bake time | points/s vs 1M |");
+    println!(
+        "\n| points | wall s | points/s | peak GiB | tiles | time / 1M-bake time | points/s vs 1M |"
+    );
     println!("|---|---|---|---|---|---|---|");
     for r in &runs {
         println!(

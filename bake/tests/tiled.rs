@@ -158,9 +158,9 @@ fn flipping_a_splat_equals_fitting_it_the_other_way() {
         curvature_axes: false,
     };
     let mut same = 0;
-    for i in 0..pos.len() {
-        let (a, _) = splat_of(&pos, &nb, &frames[i], false, i, &params);
-        let (b, _) = splat_of(&pos, &nb, &frames[i], true, i, &params);
+    for (i, frame) in frames.iter().enumerate() {
+        let (a, _) = splat_of(&pos, &nb, frame, false, i, &params);
+        let (b, _) = splat_of(&pos, &nb, frame, true, i, &params);
         if flipped(&a) == b {
             same += 1;
         }

@@ -528,4 +528,3 @@ pub fn read_all(
     merged.lidar = lidar;
     Ok(merged)
 }
-

@@ -46,7 +46,7 @@ impl Sample {
         if self.step == 0 {
             self.step = 1;
         }
-        if id % self.step != 0 {
+        if !id.is_multiple_of(self.step) {
             return;
         }
         self.v.push(p);
@@ -231,10 +231,10 @@ pub(crate) fn plan(
                         vp_index,
                         viewpoints: vlist,
                     };
-                    if let Some(v) = b.viewpoint {
-                        if viewpoints.last() != Some(&v) {
-                            viewpoints.push(v);
-                        }
+                    if let Some(v) = b.viewpoint
+                        && viewpoints.last() != Some(&v)
+                    {
+                        viewpoints.push(v);
                     }
                     let base = if b.viewpoint.is_some() {
                         (viewpoints.len() - 1) as u32
