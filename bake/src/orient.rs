@@ -163,18 +163,14 @@ pub fn mst(
     drop(bucket);
     progress(total as u64 / 2);
     let mut dsu = Dsu::new(n);
-    let active = (0..n).filter(|&i| !nb.outlier[i]).count();
-    let comps_upper = components(nb) as usize;
-    // Kruskal; a spanning forest has exactly active − components edges: stop there.
+    // Kruskal over every edge (a spanning forest of every component; a separate
+    // components pass to stop early would cost as much as the rest of the edges).
     let mut tree: Vec<(u32, u32)> = Vec::with_capacity(n);
     for &e in &order {
         let e = e as usize;
         let (i, j) = ((e / k) as u32, nb.idx[e]);
         if dsu.union(i, j) {
             tree.push((i, j));
-            if tree.len() + comps_upper == active {
-                break;
-            }
         }
     }
     progress(total as u64 - total as u64 / 2);

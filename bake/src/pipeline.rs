@@ -545,13 +545,35 @@ pub(crate) fn merge_file(
         offset(attr::CLASSIFICATION),
         offset(attr::RETURN_NUMBER),
     );
-    let mut attrs = Vec::new();
+    // Nodes are encoded in batches on every core (the format crate runs on one
+    // thread), then added in order.
+    struct Pending {
+        level: u8,
+        err: f32,
+        splats: Vec<Splat>,
+        attrs: Vec<u8>,
+        children: Vec<NodeId>,
+    }
+    let mut pending: Vec<Pending> = Vec::new();
+    let mut pending_splats = 0usize;
+    let flush = |writer: &mut SplatWriter, pending: &mut Vec<Pending>| -> Result<(), BakeError> {
+        use rayon::prelude::*;
+        let encoded: Vec<_> = pending
+            .par_iter()
+            .map(|p| octasplat_format::encode_node(&p.splats, &p.attrs))
+            .collect();
+        for (p, e) in pending.drain(..).zip(encoded) {
+            writer
+                .add_encoded(p.level, p.err, e.map_err(out_err)?, &p.children)
+                .map_err(out_err)?;
+        }
+        Ok(())
+    };
     let merged = crate::tiled::merge::merge(
         work,
         opts,
         &mut |n: NodeOut| {
-            attrs.clear();
-            attrs.resize(stride * n.splats.len(), 0);
+            let mut attrs = vec![0u8; stride * n.splats.len()];
             if let Some(c) = &n.colors {
                 for (rec, c) in attrs.chunks_exact_mut(stride).zip(c) {
                     rec[o_rgba..o_rgba + 4].copy_from_slice(c);
@@ -564,14 +586,23 @@ pub(crate) fn merge_file(
                     rec[o_ret] = r;
                 }
             }
-            let children: Vec<NodeId> = n.children.iter().map(|&c| NodeId(c)).collect();
-            writer
-                .add_node(n.level, n.geometric_error, &n.splats, &attrs, &children)
-                .map(|_| ())
-                .map_err(out_err)
+            pending_splats += n.splats.len();
+            pending.push(Pending {
+                level: n.level,
+                err: n.geometric_error,
+                children: n.children.iter().map(|&c| NodeId(c)).collect(),
+                splats: n.splats,
+                attrs,
+            });
+            if pending_splats >= 1 << 18 || pending.len() >= 256 {
+                pending_splats = 0;
+                flush(&mut writer, &mut pending)?;
+            }
+            Ok(())
         },
         &|_| {},
     )?;
+    flush(&mut writer, &mut pending)?;
     let mut summary = merged.summary;
     if writer.node_count() == 0 || summary.points.used == 0 {
         // Dropping the writer removes its temporary file: no empty output is left.

@@ -38,7 +38,9 @@ pub use codec::{
 };
 pub use error::FormatError;
 pub use reader::{AlignedBytes, Attribute, LevelSummary, SectionInfo, SplatFile};
-pub use writer::{AttributeDesc, NodeId, SplatWriter, WriteSummary, WriterOptions};
+pub use writer::{
+    AttributeDesc, EncodedNode, NodeId, SplatWriter, WriteSummary, WriterOptions, encode_node,
+};
 
 use bytemuck::{Pod, Zeroable};
 

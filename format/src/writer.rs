@@ -78,7 +78,6 @@ pub struct SplatWriter {
     spool: io::BufWriter<File>,
     spool_len: u64,
     nodes: Vec<PendingNode>,
-    buf: Vec<u8>,
 }
 
 /// Attribute records for `descs`, with their offsets, and the stride.
@@ -183,7 +182,6 @@ impl SplatWriter {
             spool: io::BufWriter::with_capacity(1 << 20, spool),
             spool_len: 0,
             nodes: Vec::new(),
-            buf: Vec::new(),
         })
     }
 
@@ -226,25 +224,7 @@ impl SplatWriter {
         attributes: &[u8],
         children: &[NodeId],
     ) -> Result<NodeId, FormatError> {
-        let bad = |reason: String| FormatError::InvalidHierarchy { reason };
         let id = self.nodes.len();
-        if u32::try_from(id).is_err() || id >= u32::MAX as usize - 1 {
-            return Err(bad("too many nodes".into()));
-        }
-        if splats.is_empty() || splats.len() > MAX_NODE_SPLATS as usize {
-            return Err(bad(format!(
-                "node {id} has {} splats, expected 1..={MAX_NODE_SPLATS}",
-                splats.len()
-            )));
-        }
-        if u32::from(level) >= MAX_LEVELS {
-            return Err(bad(format!("level {level} is not below {MAX_LEVELS}")));
-        }
-        if !(geometric_error.is_finite() && geometric_error > 0.0) {
-            return Err(bad(format!(
-                "node {id}: geometric error {geometric_error} is not finite and positive"
-            )));
-        }
         if attributes.len() != self.stride * splats.len() {
             return Err(FormatError::InvalidOptions {
                 reason: format!(
@@ -255,78 +235,67 @@ impl SplatWriter {
                 ),
             });
         }
-        if children.len() > u16::MAX as usize {
-            return Err(bad(format!("node {id} has {} children", children.len())));
+        self.check_node(id, level, geometric_error, splats.len(), children)?;
+        let enc = encode_node(splats, attributes)?;
+        self.add_encoded_checked(id, level, geometric_error, enc, children)
+    }
+
+    /// Add a node encoded by [`encode_node`] (so that callers can encode nodes on
+    /// several threads; this crate runs on one). The same checks as [`Self::add_node`].
+    pub fn add_encoded(
+        &mut self,
+        level: u8,
+        geometric_error: f32,
+        node: EncodedNode,
+        children: &[NodeId],
+    ) -> Result<NodeId, FormatError> {
+        let id = self.nodes.len();
+        let stride = self.stride;
+        if node.attributes != stride * node.splat_count as usize {
+            return Err(FormatError::InvalidOptions {
+                reason: format!(
+                    "node {id}: {} attribute bytes for {} splats of {stride} bytes",
+                    node.attributes, node.splat_count
+                ),
+            });
         }
-        for (k, c) in children.iter().enumerate() {
-            let Some(child) = self.nodes.get(c.0 as usize) else {
-                return Err(bad(format!("node {id}: child {} does not exist", c.0)));
-            };
-            if child.has_parent || children[..k].contains(c) {
-                return Err(bad(format!(
-                    "node {id}: child {} already has a parent",
-                    c.0
-                )));
-            }
-            if child.record.level >= level {
-                return Err(bad(format!(
-                    "node {id} (level {level}): child {} has level {}, not below",
-                    c.0, child.record.level
-                )));
-            }
-        }
-        // Quantization box: the centres' bounds.
-        let mut qmin = [f32::INFINITY; 3];
-        let mut qmax = [f32::NEG_INFINITY; 3];
-        for (i, s) in splats.iter().enumerate() {
-            if let Some(reason) = s.invalid() {
-                return Err(FormatError::InvalidSplat {
-                    splat: i as u64,
-                    reason,
-                });
-            }
-            for a in 0..3 {
-                qmin[a] = qmin[a].min(s.centre[a]);
-                qmax[a] = qmax[a].max(s.centre[a]);
-            }
-        }
-        if (0..3).any(|a| !(qmax[a] - qmin[a]).is_finite()) {
-            return Err(bad(format!(
-                "node {id}: centres span {qmin:?}..{qmax:?}, an extent that overflows f32"
-            )));
-        }
-        // Encode, then take the bounds over the decoded vertices.
-        self.buf.clear();
-        let mut bmin = [f32::INFINITY; 3];
-        let mut bmax = [f32::NEG_INFINITY; 3];
-        for s in splats {
-            let r = SplatRecord::encode(s, qmin, qmax);
-            for v in r.decode_geometry(qmin, qmax).vertices() {
-                for a in 0..3 {
-                    bmin[a] = bmin[a].min(v[a]);
-                    bmax[a] = bmax[a].max(v[a]);
-                }
-            }
-            self.buf.extend_from_slice(bytemuck::bytes_of(&r));
-        }
-        if (0..3).any(|a| {
-            !(bmin[a].is_finite() && bmax[a].is_finite() && (bmax[a] - bmin[a]).is_finite())
-        }) {
-            return Err(bad(format!(
-                "node {id}: vertex bounds {bmin:?}..{bmax:?} overflow f32"
-            )));
-        }
-        self.buf.extend_from_slice(attributes);
-        let checksum = xxhash_rust::xxh3::xxh3_64(&self.buf);
-        let block_len = self.buf.len() as u64;
+        self.check_node(
+            id,
+            level,
+            geometric_error,
+            node.splat_count as usize,
+            children,
+        )?;
+        self.add_encoded_checked(id, level, geometric_error, node, children)
+    }
+
+    fn add_encoded_checked(
+        &mut self,
+        id: usize,
+        level: u8,
+        geometric_error: f32,
+        node: EncodedNode,
+        children: &[NodeId],
+    ) -> Result<NodeId, FormatError> {
+        let EncodedNode {
+            block,
+            checksum,
+            qmin,
+            qmax,
+            bmin,
+            bmax,
+            splat_count,
+            ..
+        } = node;
+        let block_len = block.len() as u64;
         self.spool
-            .write_all(&self.buf)
+            .write_all(&block)
             .map_err(|e| self.out.error(e))?;
         let record = NodeRecord {
             bounds_min: bmin,
             geometric_error,
             bounds_max: bmax,
-            splat_count: splats.len() as u32,
+            splat_count,
             quant_min: qmin,
             level,
             flags: 0,
@@ -350,6 +319,55 @@ impl SplatWriter {
         });
         self.spool_len += block_len;
         Ok(NodeId(id as u32))
+    }
+
+    /// The checks of a node's level, error, count and children.
+    fn check_node(
+        &self,
+        id: usize,
+        level: u8,
+        geometric_error: f32,
+        count: usize,
+        children: &[NodeId],
+    ) -> Result<(), FormatError> {
+        let bad = |reason: String| FormatError::InvalidHierarchy { reason };
+        if u32::try_from(id).is_err() || id >= u32::MAX as usize - 1 {
+            return Err(bad("too many nodes".into()));
+        }
+        if count == 0 || count > MAX_NODE_SPLATS as usize {
+            return Err(bad(format!(
+                "node {id} has {count} splats, expected 1..={MAX_NODE_SPLATS}"
+            )));
+        }
+        if u32::from(level) >= MAX_LEVELS {
+            return Err(bad(format!("level {level} is not below {MAX_LEVELS}")));
+        }
+        if !(geometric_error.is_finite() && geometric_error > 0.0) {
+            return Err(bad(format!(
+                "node {id}: geometric error {geometric_error} is not finite and positive"
+            )));
+        }
+        if children.len() > u16::MAX as usize {
+            return Err(bad(format!("node {id} has {} children", children.len())));
+        }
+        for (k, c) in children.iter().enumerate() {
+            let Some(child) = self.nodes.get(c.0 as usize) else {
+                return Err(bad(format!("node {id}: child {} does not exist", c.0)));
+            };
+            if child.has_parent || children[..k].contains(c) {
+                return Err(bad(format!(
+                    "node {id}: child {} already has a parent",
+                    c.0
+                )));
+            }
+            if child.record.level >= level {
+                return Err(bad(format!(
+                    "node {id} (level {level}): child {} has level {}, not below",
+                    c.0, child.record.level
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Order the tree root first, write the file and rename it into place.
@@ -519,4 +537,83 @@ impl std::fmt::Debug for SplatWriter {
             .field("nodes", &self.nodes.len())
             .finish()
     }
+}
+
+/// A node's block encoded ([`encode_node`]), ready for [`SplatWriter::add_encoded`].
+#[derive(Clone, Debug)]
+pub struct EncodedNode {
+    block: Vec<u8>,
+    checksum: u64,
+    qmin: [f32; 3],
+    qmax: [f32; 3],
+    bmin: [f32; 3],
+    bmax: [f32; 3],
+    splat_count: u32,
+    attributes: usize,
+}
+
+/// Encode a node's splats and attribute records into its data block: the
+/// quantization box (the centres' bounds), the records, the exact bounds of the
+/// decoded vertices and the block's checksum. Pure; call it from any thread.
+pub fn encode_node(splats: &[Splat], attributes: &[u8]) -> Result<EncodedNode, FormatError> {
+    let bad = |reason: String| FormatError::InvalidHierarchy { reason };
+    if splats.is_empty() || splats.len() > MAX_NODE_SPLATS as usize {
+        return Err(bad(format!(
+            "a node has {} splats, expected 1..={MAX_NODE_SPLATS}",
+            splats.len()
+        )));
+    }
+    // Quantization box: the centres' bounds.
+    let mut qmin = [f32::INFINITY; 3];
+    let mut qmax = [f32::NEG_INFINITY; 3];
+    for (i, s) in splats.iter().enumerate() {
+        if let Some(reason) = s.invalid() {
+            return Err(FormatError::InvalidSplat {
+                splat: i as u64,
+                reason,
+            });
+        }
+        for a in 0..3 {
+            qmin[a] = qmin[a].min(s.centre[a]);
+            qmax[a] = qmax[a].max(s.centre[a]);
+        }
+    }
+    if (0..3).any(|a| !(qmax[a] - qmin[a]).is_finite()) {
+        return Err(bad(format!(
+            "centres span {qmin:?}..{qmax:?}, an extent that overflows f32"
+        )));
+    }
+    // Encode, then take the bounds over the decoded vertices.
+    let mut block = Vec::with_capacity(splats.len() * RECORD_BYTES + attributes.len());
+    let mut bmin = [f32::INFINITY; 3];
+    let mut bmax = [f32::NEG_INFINITY; 3];
+    for s in splats {
+        let r = SplatRecord::encode(s, qmin, qmax);
+        for v in r.decode_geometry(qmin, qmax).vertices() {
+            for a in 0..3 {
+                bmin[a] = bmin[a].min(v[a]);
+                bmax[a] = bmax[a].max(v[a]);
+            }
+        }
+        block.extend_from_slice(bytemuck::bytes_of(&r));
+    }
+    if (0..3)
+        .any(|a| !(bmin[a].is_finite() && bmax[a].is_finite() && (bmax[a] - bmin[a]).is_finite()))
+    {
+        return Err(bad(format!(
+            "vertex bounds {bmin:?}..{bmax:?} overflow f32"
+        )));
+    }
+    block.extend_from_slice(attributes);
+    let checksum = xxhash_rust::xxh3::xxh3_64(&block);
+    Ok(EncodedNode {
+        block,
+        checksum,
+        qmin,
+        qmax,
+        bmin,
+        bmax,
+        splat_count: splats.len() as u32,
+        attributes: attributes.len(),
+    })
 }

@@ -121,6 +121,9 @@ fn resolve(
     }
     let mut edges: HashMap<(u32, u32), (u64, u64)> = HashMap::new();
     for (u, f) in footers.iter().enumerate() {
+        if halo.is_empty() {
+            break;
+        }
         let level0: u64 = f.nodes.iter().filter(|n| n.level == 0).map(|n| n.len).sum();
         let path = wd.tile_result(u);
         let mut at = 0u64;

@@ -259,7 +259,8 @@ pub(crate) fn plan(
     }
     let n_finite = next_id;
     let skipped_invalid = skipped_invalid + reader_skipped;
-    spool.finish().map_err(werr(&spool_tmp))?;
+    // The spool lives only until the tile files are written: no sync.
+    spool.finish(false).map_err(werr(&spool_tmp))?;
     std::fs::rename(&spool_tmp, &spool_path).map_err(werr(&spool_path))?;
     let names: Vec<String> = if sources.is_empty() {
         vec!["<memory>".into()]
@@ -355,7 +356,7 @@ pub(crate) fn plan(
     .map_err(werr(&spool_path))?;
     for (i, w) in writers.into_iter().enumerate() {
         debug_assert_eq!(w.count, tiles[i].points);
-        w.finish().map_err(werr(&tmp[i]))?;
+        w.finish(true).map_err(werr(&tmp[i]))?;
         let dst = work.tile_points(i);
         std::fs::rename(&tmp[i], &dst).map_err(werr(&dst))?;
     }

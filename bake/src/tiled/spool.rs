@@ -54,10 +54,10 @@ impl RecWriter {
         self.count += 1;
         self.out.write_all(bytemuck::bytes_of(r))
     }
-    /// Flush and sync.
-    pub fn finish(self) -> std::io::Result<()> {
+    /// Flush, and sync when `durable` (what a resumed bake reads must survive a crash).
+    pub fn finish(self, durable: bool) -> std::io::Result<()> {
         let f = self.out.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()
+        if durable { f.sync_all() } else { Ok(()) }
     }
 }
 
