@@ -672,7 +672,11 @@ fn default_cases(what: What, test: &str) {
     let sphere = run_case(&mut h, &sphere_case(dir.path()));
     let bunny = run_case(&mut h, &embedded_bunny_case(dir.path()));
     check("sphere", &sphere, what);
-    check("bunny", &bunny, what);
+    // Without its mesh (in ../shared/data: the shared-data suite measures it there),
+    // the bunny's reference silhouette is level 0's own: level 0 against itself only
+    // measures its pinholes at this size, so the coarse levels are what is checked.
+    let coarse: Vec<Row> = bunny.into_iter().filter(|r| r.level > 0).collect();
+    check("bunny", &coarse, what);
 }
 
 #[test]
@@ -684,7 +688,7 @@ fn every_level_of_the_sphere_and_the_bunny_alone_is_hole_free() {
 }
 
 #[test]
-#[ignore = "fails: sphere level 1 at its 1-px distance scores 60.21 dB against the mesh, level 0 61.82 dB there (-1.61 dB, limit -1.5 dB)"]
+#[ignore = "fails: sphere level 1 at its 1-px distance scores 60.11 dB against the mesh, level 0 61.83 dB there (-1.72 dB, limit -1.5 dB); QUALITY.md"]
 fn every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance() {
     default_cases(
         What::Faithful,
@@ -732,7 +736,7 @@ fn every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes() {
 
 #[cfg(feature = "shared-data")]
 #[test]
-#[ignore = "fails: bunny L1/L2 at 1 px lose 9.6/12.6 dB against level 0, normals 6.6/14.0 deg; Igea L1-L3 lose 6.8/16.0/17.0 dB, normals 3.8/6.8/9.7 deg"]
+#[ignore = "fails: bunny L1/L2 at 1 px lose 9.1/14.2 dB against level 0, normals 2.4/4.0 deg; Igea L1-L3 lose 7.0/15.6/17.2 dB (normals 1.4-1.7 deg pass); QUALITY.md"]
 fn every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance() {
     shared_cases(
         What::Faithful,

@@ -460,6 +460,15 @@ pub(crate) fn coarse_splat(
     r: [f32; 3],
     params: &FitParams,
 ) -> Splat {
+    // The splat's normal is the level-0 normal of its point (fine-scale and
+    // already oriented); the coarse neighbours give its axes, extents and lift.
+    let fine = Frame {
+        n: r,
+        k1: frame.k1,
+        kind: frame.kind,
+    };
+    let use_fine = r.iter().all(|c| c.is_finite()) && dot(r, r) > 0.5;
+    let frame = if use_fine { &fine } else { frame };
     let fl = dot(frame.n, r) < 0.0;
     let (s, _) = splat_of(p, nb, frame, fl, j, params);
     if dot(s.normals[0], r) < 0.0 {
