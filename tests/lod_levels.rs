@@ -542,8 +542,8 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
     // Faithfulness at the 1-px distance of each coarse level.
     if let Some(mesh) = &case.mesh {
         let centre = (lo + hi) * 0.5;
-        for li in 1..rows.len() {
-            let err = rows[li].error;
+        for row in rows.iter_mut().skip(1) {
+            let err = row.error;
             let cams: Vec<Camera> = cams
                 .iter()
                 .map(|c| {
@@ -561,14 +561,14 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                 .map(|c| render_mesh(h, mesh, c, WHITE))
                 .collect();
             let mut mean = [0.0f64; 2];
-            for (k, level) in [rows[li].level, 0].into_iter().enumerate() {
+            for (k, level) in [row.level, 0].into_iter().enumerate() {
                 load_level(h, &file, level);
                 for (c, r) in cams.iter().zip(&refs) {
                     let img = h.render(c, &style(WHITE)).unwrap();
                     mean[k] += psnr(&img, r, &Mask::not_background(r, WHITE)) / cams.len() as f64;
                 }
             }
-            rows[li].psnr = Some((mean[0], mean[1]));
+            row.psnr = Some((mean[0], mean[1]));
         }
     }
     h.set_level(0);
