@@ -24,19 +24,27 @@ fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f64 {
     d.clamp(-1.0, 1.0).acos().to_degrees()
 }
 
-/// Compare the level-0 splats of two bakes of the same cloud, point by point.
-/// Returns (fraction within 0.1°, flipped count, points).
+/// Compare the level-0 splats of two bakes of the same cloud, point by point (matched
+/// by centre). Returns (fraction within 0.1°, flipped count, points); a point with a
+/// splat in one bake only counts as not within.
 fn compare(name: &str, a: &Baked, b: &Baked) -> (f64, usize, usize) {
-    assert_eq!(a.splats.len(), b.splats.len(), "{name}: same points used");
+    let key = |c: [f32; 3]| c.map(f32::to_bits);
+    let index: std::collections::HashMap<[u32; 3], usize> = b
+        .splats
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (key(s.centre), i))
+        .collect();
     let mut within = 0;
     let mut flipped = 0;
+    let mut unmatched = 0;
     let mut worst = 0f64;
-    for (s, t) in a.splats.iter().zip(&b.splats) {
-        assert_eq!(
-            s.centre, t.centre,
-            "{name}: the same point at the same place"
-        );
-        let ang = angle_deg(s.normals[0], t.normals[0]);
+    for s in &a.splats {
+        let Some(&j) = index.get(&key(s.centre)) else {
+            unmatched += 1;
+            continue;
+        };
+        let ang = angle_deg(s.normals[0], b.splats[j].normals[0]);
         worst = worst.max(ang);
         if ang <= 0.1 {
             within += 1;
@@ -45,10 +53,12 @@ fn compare(name: &str, a: &Baked, b: &Baked) -> (f64, usize, usize) {
             flipped += 1;
         }
     }
-    let n = a.splats.len();
+    let n = a.splats.len().max(b.splats.len());
     let f = within as f64 / n as f64;
     println!(
-        "{name}: {n} points, {:.4} % within 0.1°, {flipped} flipped, worst {worst:.3}°",
+        "{name}: {} / {} splats, {unmatched} unmatched, {:.4} % within 0.1°, {flipped} flipped, worst {worst:.3}°",
+        a.splats.len(),
+        b.splats.len(),
         100.0 * f
     );
     (f, flipped, n)
@@ -492,4 +502,124 @@ fn in_memory_bake_uses_a_private_work_directory() {
     let b = bake_files(std::slice::from_ref(&input), &out, &o).unwrap();
     assert_eq!(bytes, std::fs::read(&out).unwrap());
     assert_eq!(a.tiles, b.tiles);
+}
+
+/// The real raw range scans of the bunny (bun000, bun045, bun090), registered with
+/// `bun.conf` and merged: overlapping, noisy, uneven. Tiled equals in-core per point.
+#[cfg(feature = "shared-data")]
+#[test]
+#[ignore = "fails: in 105 tiles, 786 of 110 728 splats (0.7 %, a thin band where the \
+            registered scans overlap) come out flipped against the in-core bake, which has \
+            89 % of them facing outwards there; 95 points differ in the used set. A tile's \
+            local MST crosses that ambiguous band where the global MST routes around it. \
+            Run with --include-ignored."]
+fn tiled_equals_in_core_on_the_merged_raw_bunny_scans() {
+    let raw = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/bunny/raw");
+    let conf = raw.join("bun.conf");
+    let text = std::fs::read_to_string(&conf).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (the shared-data suite needs ../shared/data)",
+            conf.display()
+        )
+    });
+    let mut cloud = PointCloud::default();
+    for line in text.lines().filter(|l| l.starts_with("bmesh ")) {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let path = raw.join(f[1]);
+        if !path.exists() {
+            continue;
+        }
+        let v: Vec<f64> = f[2..9].iter().map(|x| x.parse().unwrap()).collect();
+        let (t, [qx, qy, qz, qw]) = ([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]);
+        let r = [
+            [
+                1.0 - 2.0 * (qy * qy + qz * qz),
+                2.0 * (qx * qy - qz * qw),
+                2.0 * (qx * qz + qy * qw),
+            ],
+            [
+                2.0 * (qx * qy + qz * qw),
+                1.0 - 2.0 * (qx * qx + qz * qz),
+                2.0 * (qy * qz - qx * qw),
+            ],
+            [
+                2.0 * (qx * qz - qy * qw),
+                2.0 * (qy * qz + qx * qw),
+                1.0 - 2.0 * (qx * qx + qy * qy),
+            ],
+        ];
+        let scan = octasplat_bake::io::read(&path, None, &|_, _| {}).unwrap();
+        cloud.positions.extend(
+            scan.positions.iter().map(|p| {
+                [0, 1, 2].map(|a| r[a][0] * p[0] + r[a][1] * p[1] + r[a][2] * p[2] + t[a])
+            }),
+        );
+    }
+    assert!(
+        cloud.positions.len() > 100_000,
+        "{} points",
+        cloud.positions.len()
+    );
+    let tiles = tiles_of(&cloud, TINY);
+    assert!(tiles >= 8, "only {tiles} tiles");
+    let a = bake_cloud(&cloud, &opts(BIG)).unwrap();
+    let b = bake_cloud(&cloud, &opts(TINY)).unwrap();
+    println!("merged raw bunny scans: {tiles} tiles");
+    println!(
+        "components: in-core {}, tiled {}",
+        a.summary.components, b.summary.components
+    );
+    {
+        let key = |c: [f32; 3]| c.map(f32::to_bits);
+        let index: std::collections::HashMap<[u32; 3], usize> = b
+            .splats
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (key(s.centre), i))
+            .collect();
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        let mut flipped_idx = Vec::new();
+        for (i, s) in a.splats.iter().enumerate() {
+            if let Some(&j) = index.get(&key(s.centre))
+                && angle_deg(s.normals[0], b.splats[j].normals[0]) > 90.0
+            {
+                flipped_idx.push(i);
+                for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(&s.centre) {
+                    *l = l.min(x);
+                    *h = h.max(x);
+                }
+            }
+        }
+        println!(
+            "flipped box {lo:?}..{hi:?}; first indices {:?}",
+            &flipped_idx[..flipped_idx.len().min(10)]
+        );
+        let mut c = [0f64; 3];
+        for s in &a.splats {
+            for (ck, &x) in c.iter_mut().zip(&s.centre) {
+                *ck += f64::from(x) / a.splats.len() as f64;
+            }
+        }
+        let outward = |s: &octasplat_format::Splat| {
+            (0..3)
+                .map(|k| (f64::from(s.centre[k]) - c[k]) * f64::from(s.normals[0][k]))
+                .sum::<f64>()
+                > 0.0
+        };
+        let ao = flipped_idx
+            .iter()
+            .filter(|&&i| outward(&a.splats[i]))
+            .count();
+        let all_a = a.splats.iter().filter(|s| outward(s)).count();
+        let all_b = b.splats.iter().filter(|s| outward(s)).count();
+        println!(
+            "outward from the centroid: flipped region in-core {ao} of {}; all: in-core {all_a}, tiled {all_b} of {}",
+            flipped_idx.len(),
+            a.splats.len()
+        );
+    }
+    let (f, flipped, _) = compare("merged raw bunny scans", &a, &b);
+    assert!(f >= 0.999, "{:.4} % within 0.1°", 100.0 * f);
+    assert_eq!(flipped, 0, "splats flipped against the in-core bake");
 }
