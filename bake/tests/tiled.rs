@@ -506,13 +506,11 @@ fn in_memory_bake_uses_a_private_work_directory() {
 
 /// The real raw range scans of the bunny (bun000, bun045, bun090), registered with
 /// `bun.conf` and merged: overlapping, noisy, uneven. Tiled equals in-core per point.
+/// (Measured: 105 tiles, 99.914 % within 0.1°, 95 points of 110 728 in the used set
+/// of one bake only, none flipped. Before the merge joined the tiles' pieces by
+/// Kruskal, a band where the scans overlap came out flipped: 786 splats.)
 #[cfg(feature = "shared-data")]
 #[test]
-#[ignore = "fails: in 105 tiles, 786 of 110 728 splats (0.7 %, a thin band where the \
-            registered scans overlap) come out flipped against the in-core bake, which has \
-            89 % of them facing outwards there; 95 points differ in the used set. A tile's \
-            local MST crosses that ambiguous band where the global MST routes around it. \
-            Run with --include-ignored."]
 fn tiled_equals_in_core_on_the_merged_raw_bunny_scans() {
     let raw = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/bunny/raw");
     let conf = raw.join("bun.conf");
@@ -565,60 +563,7 @@ fn tiled_equals_in_core_on_the_merged_raw_bunny_scans() {
     let a = bake_cloud(&cloud, &opts(BIG)).unwrap();
     let b = bake_cloud(&cloud, &opts(TINY)).unwrap();
     println!("merged raw bunny scans: {tiles} tiles");
-    println!(
-        "components: in-core {}, tiled {}",
-        a.summary.components, b.summary.components
-    );
-    {
-        let key = |c: [f32; 3]| c.map(f32::to_bits);
-        let index: std::collections::HashMap<[u32; 3], usize> = b
-            .splats
-            .iter()
-            .enumerate()
-            .map(|(i, s)| (key(s.centre), i))
-            .collect();
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
-        let mut flipped_idx = Vec::new();
-        for (i, s) in a.splats.iter().enumerate() {
-            if let Some(&j) = index.get(&key(s.centre))
-                && angle_deg(s.normals[0], b.splats[j].normals[0]) > 90.0
-            {
-                flipped_idx.push(i);
-                for ((l, h), &x) in lo.iter_mut().zip(hi.iter_mut()).zip(&s.centre) {
-                    *l = l.min(x);
-                    *h = h.max(x);
-                }
-            }
-        }
-        println!(
-            "flipped box {lo:?}..{hi:?}; first indices {:?}",
-            &flipped_idx[..flipped_idx.len().min(10)]
-        );
-        let mut c = [0f64; 3];
-        for s in &a.splats {
-            for (ck, &x) in c.iter_mut().zip(&s.centre) {
-                *ck += f64::from(x) / a.splats.len() as f64;
-            }
-        }
-        let outward = |s: &octasplat_format::Splat| {
-            (0..3)
-                .map(|k| (f64::from(s.centre[k]) - c[k]) * f64::from(s.normals[0][k]))
-                .sum::<f64>()
-                > 0.0
-        };
-        let ao = flipped_idx
-            .iter()
-            .filter(|&&i| outward(&a.splats[i]))
-            .count();
-        let all_a = a.splats.iter().filter(|s| outward(s)).count();
-        let all_b = b.splats.iter().filter(|s| outward(s)).count();
-        println!(
-            "outward from the centroid: flipped region in-core {ao} of {}; all: in-core {all_a}, tiled {all_b} of {}",
-            flipped_idx.len(),
-            a.splats.len()
-        );
-    }
+    assert_eq!(a.summary.components, b.summary.components, "components");
     let (f, flipped, _) = compare("merged raw bunny scans", &a, &b);
     assert!(f >= 0.999, "{:.4} % within 0.1°", 100.0 * f);
     assert_eq!(flipped, 0, "splats flipped against the in-core bake");

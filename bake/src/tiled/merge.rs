@@ -151,17 +151,36 @@ fn resolve(
         }
     }
     drop(halo);
-    let mut list: Vec<((u32, u32), (u64, u64))> = edges.into_iter().collect();
-    // Strongest agreement first; ties in a fixed order.
-    list.sort_unstable_by(|a, b| {
-        let wa = a.1.0.abs_diff(a.1.1);
-        let wb = b.1.0.abs_diff(b.1.1);
-        wb.cmp(&wa).then(a.0.cmp(&b.0))
+    // Kruskal over pieces: first the votes (the same point seen by two tiles: exact),
+    // strongest first; then each tile's links between its pieces, cheapest first, as
+    // the in-core MST takes edges. Ties in a fixed order.
+    let mut list: Vec<(f32, u64, u32, u32, bool)> = edges
+        .into_iter()
+        .map(|((a, b), (agree, disagree))| {
+            (
+                -1.0,
+                u64::MAX - agree.abs_diff(disagree),
+                a,
+                b,
+                disagree > agree,
+            )
+        })
+        .collect();
+    for (t, f) in footers.iter().enumerate() {
+        for l in &f.links {
+            list.push((l.cost, 0, base[t] + l.a, base[t] + l.b, !l.agree));
+        }
+    }
+    list.sort_unstable_by(|x, y| {
+        x.0.total_cmp(&y.0)
+            .then(x.1.cmp(&y.1))
+            .then(x.2.cmp(&y.2))
+            .then(x.3.cmp(&y.3))
     });
     let mut dsu = ParityDsu::new(total);
-    for ((a, b), (agree, disagree)) in list {
+    for (_, _, a, b, flip) in list {
         if a != b {
-            dsu.union(a, b, disagree > agree);
+            dsu.union(a, b, flip);
         }
     }
     // Each surface's seed: its highest point (ties: the lowest id), as the in-core MST.

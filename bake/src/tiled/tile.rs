@@ -142,6 +142,68 @@ pub(crate) struct Seed {
     pub nz: f32,
 }
 
+/// The cheapest k-NN edge between two touching pieces of a tile: its MST cost
+/// (`1 − |nᵢ·nⱼ|`, 1 for a degenerate end) and whether its ends' oriented normals agree.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub(crate) struct Link {
+    pub a: u32,
+    pub b: u32,
+    pub cost: f32,
+    pub agree: bool,
+}
+
+/// Largest angle between the normals of an edge inside a piece.
+const PIECE_ANGLE_DEG: f32 = 20.0;
+
+/// The MST's edge cost.
+fn edge_cost(a: &Frame, b: &Frame) -> f32 {
+    if a.kind != Kind::Surface || b.kind != Kind::Surface {
+        return 1.0;
+    }
+    (1.0 - dot(a.n, b.n).abs()).clamp(0.0, 1.0)
+}
+
+/// Pieces of confident orientation: components of the k-NN graph over the
+/// non-outlier points with exact frames, joined by edges whose normals agree
+/// within [`PIECE_ANGLE_DEG`]. Label: the piece's lowest index; `NONE` elsewhere.
+fn pieces(nb: &Neighbours, frames: &[Frame], exact: &[bool]) -> Vec<u32> {
+    let n = frames.len();
+    let usable = |i: usize| !nb.outlier[i] && exact[i];
+    let limit = 1.0 - PIECE_ANGLE_DEG.to_radians().cos();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            let g = p[p[x as usize] as usize];
+            p[x as usize] = g;
+            x = g;
+        }
+        x
+    }
+    for i in 0..n {
+        if !usable(i) {
+            continue;
+        }
+        for (j, _) in nb.of(i) {
+            if usable(j) && edge_cost(&frames[i], &frames[j]) < limit {
+                let (a, b) = (find(&mut parent, i as u32), find(&mut parent, j as u32));
+                if a != b {
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    parent[hi as usize] = lo;
+                }
+            }
+        }
+    }
+    (0..n)
+        .map(|i| {
+            if usable(i) {
+                find(&mut parent, i as u32)
+            } else {
+                knn::NONE
+            }
+        })
+        .collect()
+}
+
 /// Counts of one tile's own points.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub(crate) struct TileCounts {
@@ -165,6 +227,9 @@ pub(crate) struct Footer {
     pub top_nodes: Vec<TopNode>,
     /// Per tile-local component: its highest own point (`None` for halo-only ones).
     pub seeds: Vec<Option<Seed>>,
+    /// MST orientation: the cheapest edge between each pair of touching pieces.
+    #[serde(default)]
+    pub links: Vec<Link>,
     /// Section byte offsets and row counts.
     pub splats_at: u64,
     pub splats: u64,
@@ -624,6 +689,18 @@ fn bake_tile_inner(
         }
         Orient::None | Orient::Auto => (vec![false; n], crate::orient::labels(&nb)),
     };
+    // With MST orientation the merge decides how pieces join, not the tile: a tile's
+    // MST only sees part of the surface, so where the global tree would route around
+    // an ambiguous band (overlapping scans, thin parts) it may have to cross it. So
+    // the tile keeps only its confident orientation (pieces joined by edges whose
+    // normals agree within PIECE_ANGLE_DEG) and hands the merge, per pair of
+    // touching pieces, the cheapest edge between them: the merge runs Kruskal over
+    // pieces, votes and these links together, as the in-core MST runs over edges.
+    let label = if orient == Orient::Mst {
+        pieces(&nb, &frames, &e2)
+    } else {
+        label
+    };
     lap(3, &mut secs);
     // Dense component ids, in order of first appearance.
     let mut dense: HashMap<u32, u32> = HashMap::new();
@@ -664,6 +741,34 @@ fn bake_tile_inner(
                 nz: oriented(i)[2],
             });
         }
+    }
+    // Links between touching pieces: the cheapest edge (MST cost) and its sign.
+    let mut links: Vec<Link> = Vec::new();
+    if orient == Orient::Mst {
+        let mut best: HashMap<(u32, u32), (f32, bool)> = HashMap::new();
+        for i in 0..n {
+            if comp[i] == u32::MAX {
+                continue;
+            }
+            for (j, _) in nb.of(i) {
+                let (a, b) = (comp[i], comp[j]);
+                if b == u32::MAX || a == b {
+                    continue;
+                }
+                let cost = edge_cost(&frames[i], &frames[j]);
+                let agree = dot(oriented(i), oriented(j)) > 0.0;
+                let key = (a.min(b), a.max(b));
+                let e = best.entry(key).or_insert((cost, agree));
+                if cost < e.0 {
+                    *e = (cost, agree);
+                }
+            }
+        }
+        links = best
+            .into_iter()
+            .map(|((a, b), (cost, agree))| Link { a, b, cost, agree })
+            .collect();
+        links.sort_unstable_by_key(|l| (l.a, l.b));
     }
     // Votes: halo points whose frame is exact here.
     let votes: Vec<VoteRow> = (0..n)
@@ -888,6 +993,7 @@ fn bake_tile_inner(
         nodes,
         top_nodes,
         seeds,
+        links,
         splats_at: 0,
         splats: splats_total,
         votes_at,
