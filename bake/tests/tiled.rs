@@ -210,21 +210,51 @@ fn same_bytes_for_any_tile_order_threads_and_reruns() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("torus.xyz");
     write_xyz(&input, &torus(40_000, 3, 0.1));
-    let inp = input.to_str().unwrap();
-    let single = dir.path().join("single.osplat");
-    run(&[
-        "bake",
-        inp,
-        "-o",
-        single.to_str().unwrap(),
-        "--memory",
-        "1M",
-        "-q",
-    ]);
-    // The split run: plan, tiles shuffled, one killed mid-way and re-run, one twice, 1 and 2 threads.
-    let work = dir.path().join("work");
+    split_run_equals_bake(dir.path(), &[input], "1M");
+}
+
+/// The split bake of the inputs: the bunny's raw scans merged (three files
+/// in one bake) and a 1 M-point torus.
+#[cfg(feature = "shared-data")]
+#[test]
+fn same_bytes_split_or_not_on_the_raw_bunny_scans_and_a_1m_torus() {
+    let raw = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/bunny/raw");
+    let scans: Vec<PathBuf> = ["bun000.ply", "bun045.ply", "bun090.ply"]
+        .iter()
+        .map(|f| raw.join(f))
+        .collect();
+    for s in &scans {
+        assert!(
+            s.exists(),
+            "{} is missing (the shared-data suite needs ../shared/data)",
+            s.display()
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    split_run_equals_bake(dir.path(), &scans, "1M");
+    let input = dir.path().join("torus-1m.xyz");
+    write_xyz(&input, &torus(1_000_000, 21, 0.1));
+    split_run_equals_bake(dir.path(), &[input], "96M");
+}
+
+/// `octabake bake` against plan + tiles in a shuffled order (alternately 1 and 2
+/// threads, one killed mid-run and re-run, one run again, one run twice at once) +
+/// merge: the same bytes; merge refuses while tiles are missing.
+fn split_run_equals_bake(dir: &Path, inputs: &[PathBuf], memory: &str) {
+    let ins: Vec<&str> = inputs.iter().map(|p| p.to_str().unwrap()).collect();
+    let single = dir.join("single.osplat");
+    let _ = std::fs::remove_file(&single);
+    let mut args = vec!["bake"];
+    args.extend(&ins);
+    args.extend(["-o", single.to_str().unwrap(), "--memory", memory, "-q"]);
+    run(&args);
+    let work = dir.join("work");
+    let _ = std::fs::remove_dir_all(&work);
     let w = work.to_str().unwrap();
-    let out = run(&["plan", inp, "--work", w, "--memory", "1M", "-q"]);
+    let mut args = vec!["plan"];
+    args.extend(&ins);
+    args.extend(["--work", w, "--memory", memory, "-q"]);
+    let out = run(&args);
     let text = String::from_utf8_lossy(&out.stdout);
     let n: usize = text
         .lines()
@@ -251,7 +281,7 @@ fn same_bytes_for_any_tile_order_threads_and_reruns() {
     let _ = child.kill();
     let _ = child.wait();
     // Merge refuses while tiles are missing and names them.
-    let partial = dir.path().join("partial.osplat");
+    let partial = dir.join("partial.osplat");
     let m = Command::new(octabake())
         .args(["merge", "--work", w, "-o", partial.to_str().unwrap(), "-q"])
         .output()
@@ -290,7 +320,8 @@ fn same_bytes_for_any_tile_order_threads_and_reruns() {
     for mut c in [a, b] {
         assert!(c.wait().unwrap().success());
     }
-    let split = dir.path().join("split.osplat");
+    let split = dir.join("split.osplat");
+    let _ = std::fs::remove_file(&split);
     run(&["merge", "--work", w, "-o", split.to_str().unwrap(), "-q"]);
     let (x, y) = (
         std::fs::read(&single).unwrap(),
