@@ -672,10 +672,31 @@ fn default_cases(what: What, test: &str) {
     let sphere = run_case(&mut h, &sphere_case(dir.path()));
     let bunny = run_case(&mut h, &embedded_bunny_case(dir.path()));
     check("sphere", &sphere, what);
-    // Without its mesh (in ../shared/data: the shared-data suite measures it there),
-    // the bunny's reference silhouette is level 0's own: level 0 against itself only
-    // measures its pinholes at this size, so the coarse levels are what is checked.
-    let coarse: Vec<Row> = bunny.into_iter().filter(|r| r.level > 0).collect();
+    // Without its mesh (in ../shared/data: the shared-data suite measures it there,
+    // 0 holes at every level), the bunny's reference silhouette is level 0's own,
+    // closed by 1 px, which still has level 0's own pinholes at this size (up to
+    // 0.11 % in one view). So a coarse level may have no more holes than the larger
+    // of the limit and level 0's own there; blobs and the rest are checked as is.
+    let floor = bunny
+        .iter()
+        .filter(|r| r.level == 0)
+        .map(|r| r.holes)
+        .fold(0.0, f64::max);
+    let mut coarse: Vec<Row> = bunny.into_iter().filter(|r| r.level > 0).collect();
+    if what == What::Holes {
+        for r in &mut coarse {
+            assert!(
+                r.holes <= MAX_HOLES.max(floor),
+                "bunny level {}: holes {:.4}% in view {} (max {:.2}%, level 0 has {:.4}%)",
+                r.level,
+                r.holes * 100.0,
+                r.holes_view,
+                MAX_HOLES * 100.0,
+                floor * 100.0
+            );
+            r.holes = 0.0;
+        }
+    }
     check("bunny", &coarse, what);
 }
 

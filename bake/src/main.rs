@@ -205,6 +205,10 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
 fn main() -> std::process::ExitCode {
     match run() {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(_) if SIGNALLED.load(std::sync::atomic::Ordering::SeqCst) => loop {
+            // The signal handler exits the process.
+            std::thread::park();
+        },
         Err(e) => {
             // The chain, without repeating a cause that its parent already quotes
             // (the typed errors include their source in their own message).
@@ -235,6 +239,7 @@ fn install_signal_cleanup() -> Result<()> {
         .context("installing the signal handlers")?;
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
+            SIGNALLED.store(true, std::sync::atomic::Ordering::SeqCst);
             octasplat_format::atomic::remove_temp_files();
             octasplat_bake::tiled::on_signal();
             if let Some(w) = KEPT_WORK.get() {
@@ -248,6 +253,11 @@ fn install_signal_cleanup() -> Result<()> {
     });
     Ok(())
 }
+
+/// Set when a signal arrived: the handler thread is cleaning up and will exit with
+/// 128 + the signal; the main thread, which may fail meanwhile because its files are
+/// being removed, must not exit first with its own error.
+static SIGNALLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// A `--work` directory the user asked for: kept (and named) when a signal stops the bake.
 static KEPT_WORK: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();

@@ -382,7 +382,9 @@ pub(crate) fn merge(
             degenerate_collinear: counts.degenerate_collinear,
             degenerate_coincident: counts.degenerate_coincident,
             nonfinite_repaired: counts.nonfinite_repaired,
-            no_viewpoint: if m.viewpoints.is_empty() && opts.viewpoint.is_none() {
+            // Points left without a scanner position when some have one (`--viewpoint`
+            // fills in every point that has none).
+            no_viewpoint: if opts.viewpoint.is_some() || m.viewpoints.is_empty() {
                 0
             } else {
                 m.no_viewpoint
