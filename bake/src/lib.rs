@@ -55,17 +55,7 @@ pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
 use std::path::PathBuf;
 
 /// How normals get a consistent sign.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Orient {
     /// Viewpoint when every point has a known scanner position (or `--viewpoint`
@@ -82,17 +72,7 @@ pub enum Orient {
 }
 
 /// Where a splat's tangent axes κ1, κ2 (and so its octagon's orientation) come from.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Default,
-    clap::ValueEnum,
-    serde::Serialize,
-    serde::Deserialize,
-)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Axes {
     /// The covariance's two largest eigenvectors (the paper).

@@ -26,6 +26,28 @@ enum FormatArg {
     Pcd,
 }
 
+/// `--orient` (the library's [`Orient`], kept free of clap).
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum OrientArg {
+    /// Viewpoint when every point has a scanner position, otherwise mst.
+    Auto,
+    /// Minimal spanning tree over the k-NN graph.
+    Mst,
+    /// Towards each point's scanner position (or --viewpoint).
+    Viewpoint,
+    /// Leave the eigenvector signs as they come.
+    None,
+}
+
+/// `--axes` (the library's [`Axes`]).
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum AxesArg {
+    /// The covariance's two largest eigenvectors (the paper).
+    Covariance,
+    /// The principal curvature directions of a quadratic fit.
+    Curvature,
+}
+
 /// The options of a bake (shared by `bake` and `plan`).
 #[derive(clap::Args)]
 struct BakeArgs {
@@ -33,8 +55,8 @@ struct BakeArgs {
     #[arg(long, default_value_t = BakeOptions::default().k)]
     k: usize,
     /// Normal orientation (auto: viewpoint when every point has a scanner position, else mst).
-    #[arg(long, value_enum, default_value_t = Orient::Auto)]
-    orient: Orient,
+    #[arg(long, value_enum, default_value_t = OrientArg::Auto)]
+    orient: OrientArg,
     /// Viewpoint X,Y,Z (world coordinates) of the points whose file gives no scanner position
     /// (E57 scans keep their poses); with it every point has one, so auto orients by viewpoint.
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -44,8 +66,8 @@ struct BakeArgs {
     flat: bool,
     /// Splat axes: the covariance's eigenvectors (the paper) or the fitted surface's
     /// principal curvature directions.
-    #[arg(long, value_enum, default_value_t = BakeOptions::default().axes)]
-    axes: Axes,
+    #[arg(long, value_enum, default_value_t = AxesArg::Covariance)]
+    axes: AxesArg,
     /// Most splats per node of the level-of-detail hierarchy (256..=1048576).
     #[arg(long, default_value_t = BakeOptions::default().node_splats)]
     node_splats: u32,
@@ -62,11 +84,19 @@ impl BakeArgs {
     fn options(&self, threads: Option<usize>, quiet: bool, work: Option<PathBuf>) -> BakeOptions {
         BakeOptions {
             k: self.k,
-            orient: self.orient,
+            orient: match self.orient {
+                OrientArg::Auto => Orient::Auto,
+                OrientArg::Mst => Orient::Mst,
+                OrientArg::Viewpoint => Orient::Viewpoint,
+                OrientArg::None => Orient::None,
+            },
             viewpoint: self.viewpoint,
             threads,
             flat: self.flat,
-            axes: self.axes,
+            axes: match self.axes {
+                AxesArg::Covariance => Axes::Covariance,
+                AxesArg::Curvature => Axes::Curvature,
+            },
             quiet,
             node_splats: self.node_splats,
             format: self.format.map(|f| match f {
