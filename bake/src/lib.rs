@@ -2,7 +2,8 @@
 //!
 //! The pipeline of `../shared/ALGORITHM.md`, stage by stage:
 //!
-//! 1. **prepare** ([`prepare`]): non-finite points skipped, a local f64 origin
+//! 1. **prepare** ([`tiled`] plan and tile, [`prepare`]): non-finite points and far
+//!    outliers skipped, a local f64 origin
 //!    (the bounding-box centre) subtracted before anything becomes f32, points
 //!    sorted by [`octasplat_format::morton::key`] (so the k-NN queries, the
 //!    fit blocks and the written chunks are spatially coherent), exact

@@ -234,7 +234,6 @@ pub fn default_work(output: &Path) -> PathBuf {
 /// Plan (or resume the plan) in `work` and bake every tile that is not finished.
 fn plan_and_tiles(
     source: Source<'_>,
-    again: Source<'_>,
     work: &Path,
     own_work: bool,
     opts: &BakeOptions,
@@ -252,7 +251,7 @@ fn plan_and_tiles(
         // can be resumed, so start afresh.
         Err(BakeError::Tiled(tiled::TiledError::Manifest { .. })) if own_work => {
             let _ = std::fs::remove_dir_all(work);
-            tiled::plan(again, work, opts, memory, &progress)?
+            tiled::plan(source, work, opts, memory, &progress)?
         }
         r => r?,
     };
@@ -327,14 +326,7 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
     }
     let r = with_pool(opts.threads, || {
         let mut stages = Stages::new(opts.quiet);
-        plan_and_tiles(
-            Source::Memory(cloud),
-            Source::Memory(cloud),
-            &work,
-            own,
-            opts,
-            &mut stages,
-        )?;
+        plan_and_tiles(Source::Memory(cloud), &work, own, opts, &mut stages)?;
         let t = Instant::now();
         let mut baked = merge_memory(&work, opts)?;
         stages.record("merge", t.elapsed().as_secs_f64(), 0, peak_rss(), false);
@@ -380,24 +372,14 @@ pub fn bake_files(
         tiled::remove_on_signal(&work, true);
     }
     let r = with_pool(opts.threads, || {
-        let mut stages = Stages::new(opts.quiet);
-        let source = || Source::Files(inputs, opts.format);
-        plan_and_tiles(source(), source(), &work, own, opts, &mut stages)?;
-        stages.begin("merge");
-        let mut summary = merge_file(&work, output, opts)?;
-        stages.end(summary.splats_written.unwrap_or(0));
-        let inner = std::mem::take(&mut summary.stages);
-        summary.stages = stages.stats;
-        // The tile stages, summed over the tiles, after the tiles line.
-        let at = summary
-            .stages
-            .iter()
-            .position(|s| s.name == "tiles")
-            .map_or(0, |i| i + 1);
-        summary.stages.splice(at..at, inner);
-        summary.total_seconds = t0.elapsed().as_secs_f64();
-        summary.peak_bytes = overall_peak(&summary.stages);
-        Ok(summary)
+        to_file(
+            Source::Files(inputs, opts.format),
+            &work,
+            own,
+            output,
+            opts,
+            t0,
+        )
     });
     if own {
         let _ = std::fs::remove_dir_all(&work);
@@ -422,35 +404,40 @@ pub fn bake_cloud_to_file(
     let work = opts.work.clone().unwrap_or_else(temp_work);
     let own = opts.work.is_none();
     let r = with_pool(opts.threads, || {
-        let mut stages = Stages::new(opts.quiet);
-        plan_and_tiles(
-            Source::Memory(cloud),
-            Source::Memory(cloud),
-            &work,
-            own,
-            opts,
-            &mut stages,
-        )?;
-        stages.begin("merge");
-        let mut summary = merge_file(&work, output, opts)?;
-        stages.end(summary.splats_written.unwrap_or(0));
-        let inner = std::mem::take(&mut summary.stages);
-        summary.stages = stages.stats;
-        // The tile stages, summed over the tiles, after the tiles line.
-        let at = summary
-            .stages
-            .iter()
-            .position(|s| s.name == "tiles")
-            .map_or(0, |i| i + 1);
-        summary.stages.splice(at..at, inner);
-        summary.total_seconds = t0.elapsed().as_secs_f64();
-        summary.peak_bytes = overall_peak(&summary.stages);
-        Ok(summary)
+        to_file(Source::Memory(cloud), &work, own, output, opts, t0)
     });
     if own {
         let _ = std::fs::remove_dir_all(&work);
     }
     r
+}
+
+/// Plan, bake the tiles and merge into `output`; the summary lists the tile stages
+/// (summed over the tiles) after the `tiles` line.
+fn to_file(
+    source: Source<'_>,
+    work: &Path,
+    own: bool,
+    output: &Path,
+    opts: &BakeOptions,
+    t0: Instant,
+) -> Result<BakeSummary, BakeError> {
+    let mut stages = Stages::new(opts.quiet);
+    plan_and_tiles(source, work, own, opts, &mut stages)?;
+    stages.begin("merge");
+    let mut summary = merge_file(work, output, opts)?;
+    stages.end(summary.splats_written.unwrap_or(0));
+    let inner = std::mem::take(&mut summary.stages);
+    summary.stages = stages.stats;
+    let at = summary
+        .stages
+        .iter()
+        .position(|s| s.name == "tiles")
+        .map_or(0, |i| i + 1);
+    summary.stages.splice(at..at, inner);
+    summary.total_seconds = t0.elapsed().as_secs_f64();
+    summary.peak_bytes = overall_peak(&summary.stages);
+    Ok(summary)
 }
 
 /// The merge into memory (see [`tiled::merge_to_memory`]).

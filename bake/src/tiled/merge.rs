@@ -98,7 +98,6 @@ fn load_footers(wd: &WorkDir, m: &Manifest) -> Result<Vec<Footer>, BakeError> {
 /// Per (tile, component) node: whether to flip it, and the number of surfaces.
 fn resolve(
     wd: &WorkDir,
-    m: &Manifest,
     footers: &[Footer],
     orient: Orient,
 ) -> Result<(Vec<Vec<bool>>, u64), BakeError> {
@@ -207,7 +206,6 @@ fn resolve(
         }
         flips.push(v);
     }
-    let _ = m;
     Ok((flips, surfaces))
 }
 
@@ -254,7 +252,7 @@ pub(crate) fn merge(
     let opts = m.options.to_options(base);
     let footers = load_footers(&wd, &m)?;
     let orient = orient_used(&m);
-    let (flips, surfaces) = resolve(&wd, &m, &footers, orient)?;
+    let (flips, surfaces) = resolve(&wd, &footers, orient)?;
     let mut next_id = 0u32;
     // Top points, their cells and the sink ids of the nodes that hand them up.
     let mut top: Vec<TopRow> = Vec::new();

@@ -4,7 +4,6 @@
 use super::spool::{NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk, temp_name};
 use super::{Manifest, ManifestInput, TileDesc, TiledError, WorkDir};
 use crate::io::{InputFormat, LidarAttributes, PointCloud};
-use crate::prepare::FAR_OUTLIER_IQRS;
 use crate::{BakeError, BakeOptions};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -17,6 +16,7 @@ pub const HIST_DEPTH: u8 = 9;
 const SAMPLE: usize = 1 << 20;
 
 /// What to plan: files, or a cloud already in memory.
+#[derive(Clone, Copy)]
 pub enum Source<'a> {
     /// Input files (and an optional format override).
     Files(&'a [PathBuf], Option<InputFormat>),
@@ -58,27 +58,9 @@ impl Sample {
         }
     }
 
-    /// Per axis, the median, and the distance from it beyond which a point is a far
-    /// outlier (see [`crate::prepare::FAR_OUTLIER_IQRS`]).
+    /// See [`crate::prepare::far_outlier_limit`].
     fn far_limit(&self) -> Option<([f64; 3], f64)> {
-        if self.v.is_empty() {
-            return None;
-        }
-        let mut median = [0.0; 3];
-        let mut iqr = 0.0f64;
-        let mut v: Vec<f64> = Vec::with_capacity(self.v.len());
-        for (a, m) in median.iter_mut().enumerate() {
-            v.clear();
-            v.extend(self.v.iter().map(|p| p[a]));
-            let q = |v: &mut Vec<f64>, f: f64| {
-                let k = ((v.len() - 1) as f64 * f).round() as usize;
-                *v.select_nth_unstable_by(k, f64::total_cmp).1
-            };
-            let (q1, q2, q3) = (q(&mut v, 0.25), q(&mut v, 0.5), q(&mut v, 0.75));
-            *m = q2;
-            iqr = iqr.max(q3 - q1);
-        }
-        (iqr > 0.0 && iqr.is_finite()).then_some((median, iqr * FAR_OUTLIER_IQRS))
+        crate::prepare::far_outlier_limit(&self.v)
     }
 }
 
