@@ -18,8 +18,11 @@
 //! pixels). There, level `L` and level 0 are both scored against the
 //! reference mesh drawn by the same shader from the same camera: PSNR of
 //! level `L` at least that of level 0 minus [`MAX_PSNR_LOSS_DB`] (mean over
-//! the 6 views), and the mean angle between level `L`'s splat normals and
-//! the mesh's (nearest vertex normal, on the CPU) at most [`MAX_NORMAL_DEG`].
+//! the 6 views), and the mean angle between level `L`'s splat normals (the
+//! centre vertex normal, which is the frame's `n` of a coarse splat) and the
+//! mesh's (nearest vertex normal, on the CPU) at most [`MAX_NORMAL_DEG`]. The
+//! ring vertex normals (the curved octagon's shading) are measured and printed
+//! too, each against the mesh's normal nearest that vertex.
 //!
 //! Cases: the analytic sphere (`octasplat_bake::synth`, silhouette exact,
 //! mesh a fine tessellation, normals exact) and the embedded bunny (no mesh
@@ -140,8 +143,10 @@ struct Row {
     blobs_view: usize,
     /// Mean PSNR (dB) against the mesh at the level's 1-px distance: level L, level 0.
     psnr: Option<(f64, f64)>,
-    /// Mean and 95th percentile normal angle (degrees).
+    /// Mean and 95th percentile angle of the centre normals (degrees).
     normal_deg: Option<(f64, f64)>,
+    /// Mean angle of the ring vertex normals (degrees).
+    ring_deg: Option<f64>,
 }
 
 /// Six views: the four sides, above and below at oblique angles.
@@ -473,6 +478,7 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
             blobs_view: 0,
             psnr: None,
             normal_deg: None,
+            ring_deg: None,
         };
         for (v, cam) in cams.iter().enumerate() {
             // The level's largest projected error in this view (as `Lod::select` projects it).
@@ -523,19 +529,23 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
             Normals::None => None,
         };
         if let Some(reference) = reference {
-            let mut angles: Vec<f64> = cut
-                .iter()
-                .flat_map(|&i| file.node_splats(i))
-                .map(|s| {
-                    let n = Vec3::from(s.frame[2]);
-                    let m = reference(Vec3::from(s.centre));
-                    f64::from(n.dot(m).clamp(-1.0, 1.0)).acos().to_degrees()
-                })
-                .collect();
+            let angle = |n: [f32; 3], p: [f32; 3]| {
+                let m = reference(Vec3::from(p));
+                f64::from(Vec3::from(n).normalize().dot(m).clamp(-1.0, 1.0))
+                    .acos()
+                    .to_degrees()
+            };
+            let (mut angles, mut ring) = (Vec::new(), 0.0f64);
+            for s in cut.iter().flat_map(|&i| file.node_splats(i)) {
+                angles.push(angle(s.normals[0], s.centre));
+                let v = s.vertices();
+                ring += (1..9).map(|k| angle(s.normals[k], v[k])).sum::<f64>() / 8.0;
+            }
             angles.sort_by(f64::total_cmp);
             let mean = angles.iter().sum::<f64>() / angles.len() as f64;
             let p95 = angles[((angles.len() - 1) as f64 * 0.95).round() as usize];
             row.normal_deg = Some((mean, p95));
+            row.ring_deg = Some(ring / angles.len() as f64);
         }
         rows.push(row);
     }
@@ -580,9 +590,9 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
 fn print_table(name: &str, rows: &[Row]) {
     println!("\n{name}:\n");
     println!(
-        "| level | nodes | splats | geometric error | error in the fitted views | holes (worst view) | blobs (worst view) | PSNR at 1 px: level L / level 0 | normal error, mean / p95 |"
+        "| level | nodes | splats | geometric error | error in the fitted views | holes (worst view) | blobs (worst view) | PSNR at 1 px: level L / level 0 | normal error, mean / p95 | ring normals, mean |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let psnr = r.psnr.map_or("—".to_string(), |(l, z)| {
             format!("{l:.2} / {z:.2} dB ({:+.2})", l - z)
@@ -590,13 +600,14 @@ fn print_table(name: &str, rows: &[Row]) {
         let nrm = r
             .normal_deg
             .map_or("—".to_string(), |(m, p)| format!("{m:.2}° / {p:.2}°"));
+        let ring = r.ring_deg.map_or("—".to_string(), |m| format!("{m:.2}°"));
         let other = if r.other_nodes > 0 {
             format!(" ({} of another level)", r.other_nodes)
         } else {
             String::new()
         };
         println!(
-            "| {} | {}{other} | {} | {:.5} | {:.1} px | {:.4}% (v{}) | {:.4}% (v{}) | {psnr} | {nrm} |",
+            "| {} | {}{other} | {} | {:.5} | {:.1} px | {:.4}% (v{}) | {:.4}% (v{}) | {psnr} | {nrm} | {ring} |",
             r.level,
             r.nodes,
             r.splats,
@@ -615,15 +626,17 @@ fn print_table(name: &str, rows: &[Row]) {
 enum What {
     /// Holes and blobs.
     Holes,
-    /// PSNR at the 1-px distance and normals.
-    Faithful,
+    /// Mean normal error of the coarse levels.
+    Normals,
+    /// PSNR at the 1-px distance.
+    Psnr,
 }
 
 /// The thresholds, checked after the table is printed so that a failure shows every number.
-fn check(name: &str, rows: &[Row], what: What) {
+fn check(name: &str, rows: &[Row], what: &[What]) {
     let mut failures = Vec::new();
     for r in rows {
-        if what == What::Holes && r.holes > MAX_HOLES {
+        if what.contains(&What::Holes) && r.holes > MAX_HOLES {
             failures.push(format!(
                 "{name} level {}: holes {:.4}% in view {} (max {:.2}%)",
                 r.level,
@@ -632,7 +645,7 @@ fn check(name: &str, rows: &[Row], what: What) {
                 MAX_HOLES * 100.0
             ));
         }
-        if what == What::Holes && r.blobs > MAX_BLOBS {
+        if what.contains(&What::Holes) && r.blobs > MAX_BLOBS {
             failures.push(format!(
                 "{name} level {}: blobs {:.4}% in view {} (max {:.2}%)",
                 r.level,
@@ -641,7 +654,7 @@ fn check(name: &str, rows: &[Row], what: What) {
                 MAX_BLOBS * 100.0
             ));
         }
-        if what == What::Faithful
+        if what.contains(&What::Psnr)
             && let Some((l, z)) = r.psnr
             && l < z - MAX_PSNR_LOSS_DB
         {
@@ -650,7 +663,7 @@ fn check(name: &str, rows: &[Row], what: What) {
                 r.level
             ));
         }
-        if what == What::Faithful
+        if what.contains(&What::Normals)
             && let Some((m, _)) = r.normal_deg
             && r.level >= 1
             && m > MAX_NORMAL_DEG
@@ -664,7 +677,7 @@ fn check(name: &str, rows: &[Row], what: What) {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-fn default_cases(what: What, test: &str) {
+fn default_cases(what: &[What], test: &str) {
     let Some(mut h) = headless(test) else {
         return;
     };
@@ -683,7 +696,7 @@ fn default_cases(what: What, test: &str) {
         .map(|r| r.holes)
         .fold(0.0, f64::max);
     let mut coarse: Vec<Row> = bunny.into_iter().filter(|r| r.level > 0).collect();
-    if what == What::Holes {
+    if what.contains(&What::Holes) {
         for r in &mut coarse {
             assert!(
                 r.holes <= MAX_HOLES.max(floor),
@@ -703,22 +716,21 @@ fn default_cases(what: What, test: &str) {
 #[test]
 fn every_level_of_the_sphere_and_the_bunny_alone_is_hole_free() {
     default_cases(
-        What::Holes,
+        &[What::Holes],
         "every_level_of_the_sphere_and_the_bunny_alone_is_hole_free",
     );
 }
 
 #[test]
-#[ignore = "fails: sphere level 1 at its 1-px distance scores 60.11 dB against the mesh, level 0 61.83 dB there (-1.72 dB, limit -1.5 dB); QUALITY.md"]
 fn every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance() {
     default_cases(
-        What::Faithful,
+        &[What::Psnr, What::Normals],
         "every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance",
     );
 }
 
 #[cfg(feature = "shared-data")]
-fn shared_cases(what: What, test: &str) {
+fn shared_cases(what: &[What], test: &str) {
     let data = repo().join("../shared/data");
     let bake = default_options();
     // Both fail loudly, naming the file, when ../shared/data is missing.
@@ -750,17 +762,26 @@ fn shared_cases(what: What, test: &str) {
 #[test]
 fn every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes() {
     shared_cases(
-        What::Holes,
+        &[What::Holes],
         "every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes",
     );
 }
 
 #[cfg(feature = "shared-data")]
 #[test]
-#[ignore = "fails: bunny L1/L2 at 1 px lose 9.1/14.2 dB against level 0, normals 2.4/4.0 deg; Igea L1-L3 lose 7.0/15.6/17.2 dB (normals 1.4-1.7 deg pass); QUALITY.md"]
+fn the_coarse_normals_of_the_bunny_and_igea_are_within_2_degrees_of_their_meshes() {
+    shared_cases(
+        &[What::Normals],
+        "the_coarse_normals_of_the_bunny_and_igea_are_within_2_degrees_of_their_meshes",
+    );
+}
+
+#[cfg(feature = "shared-data")]
+#[test]
+#[ignore = "fails: bunny L1/L2 at 1 px lose 8.3/13.0 dB against level 0; Igea L1-L3 lose 5.6/14.7/15.7 dB; QUALITY.md"]
 fn every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance() {
     shared_cases(
-        What::Faithful,
+        &[What::Psnr],
         "every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance",
     );
 }

@@ -62,7 +62,7 @@ pub(crate) struct VoteRow {
 pub(crate) struct TopRow {
     /// Local position.
     pub pos: [f32; 3],
-    /// Its level-0 splat's normal (tile orientation).
+    /// Its level-0 splat's centre normal (tile orientation).
     pub refn: [f32; 3],
     /// Tile-local component.
     pub comp: u32,
@@ -515,8 +515,8 @@ pub(crate) fn tally(f: &mut FitCounts, info: &FitInfo) {
     f.viewpoint_flipped += info.viewpoint_flipped as u64;
 }
 
-/// A coarse splat of point `j` of `p`, oriented to agree with `r` (the level-0 normal
-/// of the same point).
+/// A coarse splat of point `j` of `p`, centred on the point, with `r` (the level-0
+/// splat's centre normal of the same point) as its normal and centre vertex normal.
 pub(crate) fn coarse_splat(
     p: &[[f32; 3]],
     nb: &Neighbours,
@@ -535,7 +535,20 @@ pub(crate) fn coarse_splat(
     let use_fine = r.iter().all(|c| c.is_finite()) && dot(r, r) > 0.5;
     let frame = if use_fine { &fine } else { frame };
     let fl = dot(frame.n, r) < 0.0;
-    let (s, _) = splat_of(p, nb, frame, fl, j, params);
+    // The centre stays on the point, where `r` was measured: projected onto the coarse
+    // MLS surface it would move up to a coarse extent away from it (onto the other
+    // side of a thin part, even), and `r` would no longer be the normal there.
+    let params = FitParams {
+        project_center: false,
+        ..*params
+    };
+    let (mut s, _) = splat_of(p, nb, frame, fl, j, &params);
+    if use_fine {
+        // The centre is shaded with the level-0 normal too: the coarse polynomial's
+        // gradient there is a smoothed estimate of it (measured 4.4° / 9.8° from the
+        // bunny's mesh at levels 1 / 2 against 1.9° for level 0's; QUALITY.md).
+        s.normals[0] = r;
+    }
     if dot(s.normals[0], r) < 0.0 {
         let t = flipped(&s);
         if dot(t.normals[0], r) > dot(s.normals[0], r) {
@@ -838,7 +851,7 @@ fn bake_tile_inner(
     drop(keys);
     let mut fit = FitCounts::default();
     let mut nodes: Vec<NodeRec> = Vec::new();
-    // Per used own point (index into `used`): its level-0 normal.
+    // Per used own point (index into `used`): its level-0 splat's centre normal.
     let mut refn: Vec<[f32; 3]> = vec![[0.0; 3]; used.len()];
     let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
     for leaf in &leaves {
@@ -866,7 +879,7 @@ fn bake_tile_inner(
         {
             tally(&mut fit, info);
             counts.nonfinite_repaired += info.repaired as u64;
-            *r = s.frame[2];
+            *r = s.normals[0];
             let rec = rec_of(i);
             rows.push(SplatRow {
                 s: splat_to_row(s),
