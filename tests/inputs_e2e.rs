@@ -2,13 +2,14 @@
 //! georeferenced precision, per-scan viewpoints of merged scans, colour from every
 //! format to the exported PLY and the splat file, and clear errors for truncated and
 //! mislabelled files. Every case goes through `octasplat_bake::bake_files` (what
-//! `octabake bake` calls), `inspect::verify`, `inspect::export_ply` and a read-back.
+//! `octabake bake` calls), the `octabake verify` and `octabake export` commands and a
+//! read-back.
 
 mod common;
 
 use common::*;
 use octasplat_bake::io::InputFormat;
-use octasplat_bake::{BakeOptions, Orient, bake_files, inspect};
+use octasplat_bake::{BakeOptions, Orient, bake_files};
 use std::path::{Path, PathBuf};
 
 /// A 40 × 40 grid, 1 mm apart (in `unit` units per metre), on the tilted plane
@@ -62,8 +63,14 @@ fn bbox(pts: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
 /// input's box, and the world bounds enclose the input with at most `margin` to spare.
 fn assert_info_world_bounds(b: &Baked, input: &[[f64; 3]], margin: f64, what: &str) {
     let (lo, hi) = bbox(input);
+    let file = b.splat_path.as_os_str();
+    let json = octabake_ok(&[
+        std::ffi::OsStr::new("info"),
+        std::ffi::OsStr::new("--json"),
+        file,
+    ]);
     let v: serde_json::Value =
-        serde_json::from_str(&inspect::info(&b.splat_path, true).unwrap()).unwrap();
+        serde_json::from_str(&json).unwrap_or_else(|e| panic!("{what}: info --json: {e}\n{json}"));
     let vec3 =
         |x: &serde_json::Value| -> [f64; 3] { [0, 1, 2].map(|a| x[a].as_f64().expect("number")) };
     // serde_json's default float parsing may be 1 ulp off (about 1e-10 at 1e6).
@@ -96,7 +103,7 @@ fn assert_info_world_bounds(b: &Baked, input: &[[f64; 3]], margin: f64, what: &s
             "{what}: world max {wmax:?} vs input max {hi:?} (axis {a})"
         );
     }
-    let text = inspect::info(&b.splat_path, false).unwrap();
+    let text = octabake_ok(&[std::ffi::OsStr::new("info"), file]);
     assert!(
         text.contains(&format!("{origin:?}")),
         "{what}: info text lacks the origin:\n{text}"

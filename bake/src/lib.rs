@@ -33,7 +33,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod fit;
-pub mod inspect;
 pub mod io;
 pub mod knn;
 pub mod normals;

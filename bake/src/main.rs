@@ -2,9 +2,12 @@
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
+use cli::inspect;
 use octasplat_bake::io::InputFormat;
-use octasplat_bake::{Axes, BakeOptions, Orient, bake_files, inspect};
+use octasplat_bake::{Axes, BakeOptions, Orient, bake_files};
 use std::path::PathBuf;
+
+mod cli;
 
 #[derive(Parser)]
 #[command(

@@ -1,12 +1,75 @@
-//! Shared helpers of the cross-crate input tests (`inputs_e2e`, `shared_data_e2e`):
-//! writers for every input format, and one bake → verify → export → read-back step.
+//! Shared helpers of the cross-crate tests (`inputs_e2e`, `shared_data_e2e`,
+//! `slurm_cluster`): the `octabake` binary, writers for every input format, and one
+//! bake → `octabake verify` → `octabake export` → read-back step.
 
 #![allow(dead_code)]
 
 use octasplat_bake::io::{self, PointCloud};
-use octasplat_bake::{BakeOptions, BakeSummary, bake_files, inspect};
+use octasplat_bake::{BakeOptions, BakeSummary, bake_files};
 use octasplat_format::{AlignedBytes, SplatFile, attr};
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The `octabake` binary of this build: `$OCTABAKE` if set, else the one beside this
+/// test's target directory (`target/PROFILE/octabake`), built with cargo first (once
+/// per test process; a no-op when it is up to date, and `cargo test --workspace` has
+/// built it already). A root test cannot name it with `CARGO_BIN_EXE_*`: it belongs
+/// to another package.
+pub fn octabake() -> &'static Path {
+    static BIN: OnceLock<PathBuf> = OnceLock::new();
+    BIN.get_or_init(|| {
+        if let Some(p) = std::env::var_os("OCTABAKE") {
+            return PathBuf::from(p);
+        }
+        // target/PROFILE/deps/TEST-HASH
+        let exe = std::env::current_exe().unwrap();
+        let profile_dir = exe.parent().and_then(Path::parent).unwrap().to_path_buf();
+        let target_dir = profile_dir.parent().unwrap();
+        let release = profile_dir.file_name().is_some_and(|n| n == "release");
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| env!("CARGO").into());
+        let mut build = Command::new(cargo);
+        build
+            .args(["build", "-p", "octasplat-bake", "--bin", "octabake"])
+            .arg("--target-dir")
+            .arg(target_dir)
+            .current_dir(env!("CARGO_MANIFEST_DIR"));
+        if release {
+            build.arg("--release");
+        }
+        let status = build.status().expect("run cargo build for octabake");
+        assert!(
+            status.success(),
+            "cargo build -p octasplat-bake --bin octabake failed"
+        );
+        let bin = profile_dir.join(format!("octabake{}", std::env::consts::EXE_SUFFIX));
+        assert!(bin.is_file(), "no octabake at {}", bin.display());
+        bin
+    })
+}
+
+/// Run `octabake ARGS` to completion (stdout and stderr captured).
+pub fn run_octabake<S: AsRef<OsStr>>(args: &[S]) -> Output {
+    Command::new(octabake())
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("run {}: {e}", octabake().display()))
+}
+
+/// Run `octabake ARGS`, panic with its stderr unless it exits 0, and return its stdout.
+pub fn octabake_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
+    let out = run_octabake(args);
+    let line: Vec<_> = args.iter().map(|a| a.as_ref().to_string_lossy()).collect();
+    assert!(
+        out.status.success(),
+        "octabake {} failed ({}):\n{}",
+        line.join(" "),
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("octabake writes UTF-8")
+}
 
 /// Default options, no progress bars.
 pub fn opts() -> BakeOptions {
@@ -70,18 +133,30 @@ pub struct Baked {
     pub bounds: ([f32; 3], [f32; 3]),
 }
 
-/// Bake `inputs` into `dir/<stem>.osplat` with `bake_files`, `verify` it, export it to
-/// `dir/<stem>.ply` with `export_ply`, and read the export back twice (the baker's PLY
-/// reader and [`parse_export`]). Panics with the step and the error on any failure.
+/// Bake `inputs` into `dir/<stem>.osplat` with `bake_files`, check it with `octabake
+/// verify`, export it to `dir/<stem>.ply` with `octabake export`, and read the export
+/// back twice (the baker's PLY reader and [`parse_export`]). Panics with the step and
+/// the error on any failure.
 pub fn bake_verify_export(inputs: &[PathBuf], dir: &Path, stem: &str, o: &BakeOptions) -> Baked {
     let splat_path = dir.join(format!("{stem}.osplat"));
     let ply_path = dir.join(format!("{stem}.ply"));
     let summary =
         bake_files(inputs, &splat_path, o).unwrap_or_else(|e| panic!("bake {inputs:?}: {e}"));
-    let v = inspect::verify(&splat_path).unwrap_or_else(|e| panic!("verify {stem}: {e:#}"));
-    assert!(v.contains("OK"), "{v}");
-    inspect::export_ply(&splat_path, &ply_path, false, 0)
-        .unwrap_or_else(|e| panic!("export {stem}: {e:#}"));
+    let v = octabake_ok(&[OsStr::new("verify"), splat_path.as_os_str()]);
+    assert!(v.contains("OK"), "verify {stem}: {v}");
+    octabake_ok(&[
+        OsStr::new("export"),
+        splat_path.as_os_str(),
+        OsStr::new("--ply"),
+        ply_path.as_os_str(),
+        OsStr::new("--level"),
+        OsStr::new("0"),
+    ]);
+    assert!(
+        ply_path.is_file(),
+        "export {stem}: no {}",
+        ply_path.display()
+    );
     let export = parse_export(&ply_path);
     let readback = read(&ply_path);
     // The two PLY readers agree on every position and colour.

@@ -1,4 +1,5 @@
-//! `octabake info | verify | export`: look into `.osplat` v2 files.
+//! `octabake info | verify | export`: look into `.osplat` v2 files (a module of the
+//! binary, on `octasplat_format` alone; the cross-crate tests run these commands).
 //!
 //! Every error names the file. `verify` returns `Err` (so the binary exits
 //! non-zero) naming the first bad section, or the first bad node (lowest index)
@@ -318,9 +319,8 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool, level: u8) -> anyhow::Res
         for (j, s) in f.node_splats(i).enumerate() {
             let c = rgba.as_ref().map(|a| f.splat_attribute(i, j, a));
             if mesh {
-                let v = s.vertices();
-                for k in 0..VERTS_PER_SPLAT {
-                    put_vertex(&mut buf, v[k], s.normals[k], c);
+                for (&v, &n) in s.vertices().iter().zip(&s.normals) {
+                    put_vertex(&mut buf, v, n, c);
                 }
             } else {
                 put_vertex(&mut buf, s.centre, s.normals[0], c);
