@@ -38,7 +38,7 @@ pub mod knn;
 pub mod normals;
 pub mod orient;
 pub mod prepare;
-mod progress;
+pub mod progress;
 mod summary;
 pub mod synth;
 
@@ -96,7 +96,7 @@ pub struct BakeOptions {
     pub threads: Option<usize>,
     /// Flat splats: no polynomial lift, the splat's normal on all 9 vertices.
     pub flat: bool,
-    /// No progress bars.
+    /// No progress on stderr (see [`progress`]).
     pub quiet: bool,
     /// Most splats per node of the hierarchy (256..=1 048 576): leaves are octree
     /// cells of at most this many points, and so is every coarser node.

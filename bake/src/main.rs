@@ -4,6 +4,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 use cli::inspect;
 use octasplat_bake::io::InputFormat;
+use octasplat_bake::progress::{Progress, Scope};
 use octasplat_bake::{Axes, BakeOptions, Orient, bake_files};
 use std::path::PathBuf;
 
@@ -139,7 +140,7 @@ enum Cmd {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
-        /// No progress bars.
+        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
         #[arg(short, long)]
         quiet: bool,
     },
@@ -157,7 +158,7 @@ enum Cmd {
         /// Worker threads.
         #[arg(long)]
         threads: Option<usize>,
-        /// No progress bars.
+        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
         #[arg(short, long)]
         quiet: bool,
     },
@@ -172,7 +173,7 @@ enum Cmd {
         /// Worker threads.
         #[arg(long)]
         threads: Option<usize>,
-        /// No progress bars.
+        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
         #[arg(short, long)]
         quiet: bool,
     },
@@ -190,7 +191,7 @@ enum Cmd {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
-        /// No progress bars.
+        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
         #[arg(short, long)]
         quiet: bool,
     },
@@ -356,8 +357,12 @@ fn run() -> Result<()> {
                 .memory
                 .unwrap_or_else(octasplat_bake::tiled::default_memory);
             let source = octasplat_bake::tiled::Source::Files(&inputs, opts.format);
-            let (m, reused) = octasplat_bake::tiled::plan(source, &work, &opts, memory, &|_, _| {})
-                .with_context(|| format!("planning in {}", work.display()))?;
+            let progress = Progress::new(Scope::Plan, &opts);
+            let (m, reused) = octasplat_bake::tiled::plan(source, &work, &opts, memory, &|d, t| {
+                progress.plan(d, t)
+            })
+            .with_context(|| format!("planning in {}", work.display()))?;
+            progress.finish();
             format!(
                 "{} {} points in {} tiles of at most {} (memory {:.2} GiB), levels below {} in the tiles\ntiles {}",
                 if reused {
@@ -385,9 +390,25 @@ fn run() -> Result<()> {
                 quiet,
                 ..BakeOptions::default()
             };
-            match octasplat_bake::tiled::bake_tile(&work, index, &opts, &|_| {})
-                .with_context(|| format!("baking tile {index} of {}", work.display()))?
-            {
+            // The tile's size for the progress; none (and no progress) when the
+            // manifest is unreadable or has no such tile: bake_tile names the problem.
+            let points = octasplat_bake::tiled::WorkDir::new(&work)
+                .load()
+                .ok()
+                .and_then(|m| m.tiles.get(index).map(|t| t.points));
+            let progress = Progress::new(
+                Scope::Tile,
+                &BakeOptions {
+                    quiet: quiet || points.is_none(),
+                    ..opts.clone()
+                },
+            );
+            progress.tile_begin(index, points.unwrap_or(0));
+            let outcome =
+                octasplat_bake::tiled::bake_tile(&work, index, &opts, &|d| progress.tile_fitted(d))
+                    .with_context(|| format!("baking tile {index} of {}", work.display()));
+            progress.finish();
+            match outcome? {
                 octasplat_bake::tiled::TileOutcome::Skipped => {
                     format!("tile {index}: already baked")
                 }

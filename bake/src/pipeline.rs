@@ -2,7 +2,7 @@
 //! ([`bake_files`]) or to memory ([`bake_cloud`]).
 
 use crate::io::{InputFormat, PointCloud};
-use crate::progress::{Stages, peak_rss};
+use crate::progress::{Progress, Scope, Stages, peak_rss};
 use crate::summary::{BakeParams, BakeSummary};
 use crate::tiled::{self, Source, TileOutcome};
 use crate::{BakeError, BakeOptions, Orient};
@@ -238,24 +238,20 @@ fn plan_and_tiles(
     own_work: bool,
     opts: &BakeOptions,
     stages: &mut Stages,
+    progress: &Progress,
 ) -> Result<tiled::Manifest, BakeError> {
     let memory = opts.memory.unwrap_or_else(tiled::default_memory);
     stages.begin("plan");
-    let bar = stages.bar("plan", 0, "bytes");
-    let progress = |d: u64, t: u64| {
-        bar.set_length(t);
-        bar.set_position(d);
-    };
-    let (m, reused) = match tiled::plan(source, work, opts, memory, &progress) {
+    let plan_progress = |d: u64, t: u64| progress.plan(d, t);
+    let (m, reused) = match tiled::plan(source, work, opts, memory, &plan_progress) {
         // Our own work directory left by a crash of another command: nothing in it
         // can be resumed, so start afresh.
         Err(BakeError::Tiled(tiled::TiledError::Manifest { .. })) if own_work => {
             let _ = std::fs::remove_dir_all(work);
-            tiled::plan(source, work, opts, memory, &progress)?
+            tiled::plan(source, work, opts, memory, &plan_progress)?
         }
         r => r?,
     };
-    bar.finish_and_clear();
     stages.end(m.points);
     let needed = crate::knn::H_NEIGHBOUR + 2;
     if m.points < needed as u64 {
@@ -272,43 +268,43 @@ fn plan_and_tiles(
             missing: m.no_viewpoint as usize,
         });
     }
-    if !opts.quiet && reused {
-        eprintln!(
+    if reused {
+        progress.note(&format!(
             "octabake: resuming the bake in {} ({} tiles)",
             work.display(),
             m.tiles.len()
-        );
+        ));
     }
+    progress.planned(m.tiles.len(), m.points);
     stages.begin("tiles");
-    let bar = stages.bar("tiles", m.points, "points");
     let n = m.tiles.len();
     let (mut skipped, mut halo, mut own) = (0usize, 0u64, 0u64);
-    for i in 0..n {
-        bar.set_message(format!("tile {}/{n}", i + 1));
-        match tiled::bake_tile(work, i, opts, &|d| bar.inc(d))? {
+    for (i, tile) in m.tiles.iter().enumerate() {
+        progress.tile_begin(i, tile.points);
+        match tiled::bake_tile(work, i, opts, &|d| progress.tile_fitted(d))? {
             TileOutcome::Skipped => {
                 skipped += 1;
-                bar.inc(m.tiles[i].points);
+                progress.tile_end(true);
             }
             TileOutcome::Baked {
                 points, halo: h, ..
             } => {
                 own += points;
                 halo += h;
+                progress.tile_end(false);
             }
         }
     }
-    bar.finish_and_clear();
     stages.end(m.points);
-    if !opts.quiet && n > 1 {
-        eprintln!(
+    if n > 1 {
+        progress.note(&format!(
             "octabake: {n} tiles ({skipped} already baked), halo {:.1} % of the points baked now",
             if own > 0 {
                 100.0 * halo as f64 / own as f64
             } else {
                 0.0
             }
-        );
+        ));
     }
     Ok(m)
 }
@@ -325,10 +321,20 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
         let _ = std::fs::remove_dir_all(&work);
     }
     let r = with_pool(opts.threads, || {
-        let mut stages = Stages::new(opts.quiet);
-        plan_and_tiles(Source::Memory(cloud), &work, own, opts, &mut stages)?;
+        let mut stages = Stages::new();
+        let progress = Progress::new(Scope::Bake, opts);
+        plan_and_tiles(
+            Source::Memory(cloud),
+            &work,
+            own,
+            opts,
+            &mut stages,
+            &progress,
+        )?;
         let t = Instant::now();
-        let mut baked = merge_memory(&work, opts)?;
+        progress.merge_begin();
+        let mut baked = merge_memory(&work, opts, &progress)?;
+        progress.finish();
         stages.record("merge", t.elapsed().as_secs_f64(), 0, peak_rss(), false);
         let inner = std::mem::take(&mut baked.summary.stages);
         baked.summary.stages = stages.stats;
@@ -422,10 +428,13 @@ fn to_file(
     opts: &BakeOptions,
     t0: Instant,
 ) -> Result<BakeSummary, BakeError> {
-    let mut stages = Stages::new(opts.quiet);
-    plan_and_tiles(source, work, own, opts, &mut stages)?;
+    let mut stages = Stages::new();
+    let progress = Progress::new(Scope::Bake, opts);
+    plan_and_tiles(source, work, own, opts, &mut stages, &progress)?;
     stages.begin("merge");
-    let mut summary = merge_file(work, output, opts)?;
+    progress.merge_begin();
+    let mut summary = merge_file(work, output, opts, &progress)?;
+    progress.finish();
     stages.end(summary.splats_written.unwrap_or(0));
     let inner = std::mem::take(&mut summary.stages);
     summary.stages = stages.stats;
@@ -441,7 +450,11 @@ fn to_file(
 }
 
 /// The merge into memory (see [`tiled::merge_to_memory`]).
-pub(crate) fn merge_memory(work: &Path, opts: &BakeOptions) -> Result<Baked, BakeError> {
+pub(crate) fn merge_memory(
+    work: &Path,
+    opts: &BakeOptions,
+    progress: &Progress,
+) -> Result<Baked, BakeError> {
     let mut out = Baked::default();
     let merged = {
         let out = &mut out;
@@ -467,7 +480,7 @@ pub(crate) fn merge_memory(work: &Path, opts: &BakeOptions) -> Result<Baked, Bak
                 });
                 Ok(())
             },
-            &|_| {},
+            &|d, t| progress.merge_progress(d, t),
         )?
     };
     let mut summary = merged.summary;
@@ -489,6 +502,7 @@ pub(crate) fn merge_file(
     work: &Path,
     output: &Path,
     opts: &BakeOptions,
+    progress: &Progress,
 ) -> Result<BakeSummary, BakeError> {
     let wd = tiled::WorkDir::new(work);
     let m = wd.load()?;
@@ -587,7 +601,7 @@ pub(crate) fn merge_file(
             }
             Ok(())
         },
-        &|_| {},
+        &|d, t| progress.merge_progress(d, t),
     )?;
     flush(&mut writer, &mut pending)?;
     let mut summary = merged.summary;

@@ -409,6 +409,139 @@ fn a_killed_bake_resumes_to_the_same_bytes() {
     );
 }
 
+/// `octabake ARGS` with stderr piped (not a terminal: plain progress lines) and
+/// `OCTABAKE_PROGRESS_SECS=secs`; panics unless it succeeds. Returns stdout and stderr.
+fn run_logged(args: &[&str], secs: &str) -> (String, String) {
+    let out = Command::new(octabake())
+        .args(args)
+        .env("OCTABAKE_PROGRESS_SECS", secs)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "octabake {args:?}: {err}");
+    (String::from_utf8_lossy(&out.stdout).into_owned(), err)
+}
+
+/// The progress lines of a log: those that carry an ETA.
+fn progress_lines(err: &str) -> Vec<&str> {
+    err.lines()
+        .filter(|l| l.starts_with("octabake: ") && l.contains(", ETA "))
+        .collect()
+}
+
+/// Issue 10: with stderr in a log file, `bake` prints plain lines with the stage, tiles
+/// done and total (resumed ones counted apart), points per second and an ETA for the
+/// whole bake, at most one per interval; `tile` and `merge` report theirs; `--quiet`
+/// prints none.
+#[test]
+fn a_logged_bake_prints_tiles_rate_and_a_whole_bake_eta_at_the_interval() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(30_000, 5, 0.1));
+    let inp = input.to_str().unwrap();
+    let work = dir.path().join("work");
+    let w = work.to_str().unwrap();
+    let (plan, _) = run_logged(&["plan", inp, "--work", w, "--memory", "1M", "-q"], "0");
+    let n: usize = plan
+        .lines()
+        .last()
+        .and_then(|l| l.strip_prefix("tiles "))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no `tiles N` line in {plan}"));
+    assert!(n >= 4, "{n} tiles");
+    // Two tiles baked beforehand; `tile` reports the points it fits (interval 0: every event).
+    run_logged(&["tile", "--work", w, "--index", "0", "-q"], "0");
+    let (_, err) = run_logged(&["tile", "--work", w, "--index", "1"], "0");
+    let lines = progress_lines(&err);
+    assert!(
+        lines.iter().any(|l| l.contains("tile 1: 0 of "))
+            && lines
+                .iter()
+                .any(|l| l.contains("points fitted (100 %)") && l.contains(" points/s")),
+        "{err}"
+    );
+    assert!(!err.contains("whole bake"), "{err}");
+
+    // The bake resumes the plan and the two tiles.
+    let out = dir.path().join("out.osplat");
+    let o = out.to_str().unwrap();
+    let (_, err) = run_logged(&["bake", inp, "-o", o, "--memory", "1M", "--work", w], "0");
+    let lines = progress_lines(&err);
+    assert!(err.contains("resuming the bake"), "{err}");
+    assert!(
+        lines.iter().all(|l| l.contains(" (whole bake)")),
+        "every line's ETA is the whole bake's:\n{err}"
+    );
+    for k in 2..n {
+        let want = format!("octabake: tiles {k}/{n} (2 resumed), ");
+        assert!(
+            lines.iter().any(|l| l.starts_with(&want)),
+            "no line {want:?} in\n{err}"
+        );
+    }
+    // Points per second once a tile is baked in this run.
+    assert!(
+        lines.iter().any(
+            |l| l.starts_with(&format!("octabake: tiles 3/{n} (2 resumed), "))
+                && l.contains(" points/s")
+                && !l.contains("- points/s")
+        ),
+        "{err}"
+    );
+    assert!(
+        lines.iter().any(
+            |l| l.contains(&format!("tiles {n}/{n} (2 resumed), merge "))
+                && l.contains("tile splats written")
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("{n} tiles (2 already baked)")),
+        "{err}"
+    );
+
+    // A separate merge reports the splats it writes.
+    let merged = dir.path().join("merged.osplat");
+    let (_, err) = run_logged(&["merge", "--work", w, "-o", merged.to_str().unwrap()], "0");
+    assert!(
+        progress_lines(&err)
+            .iter()
+            .any(|l| l.starts_with("octabake: merge ") && l.contains("tile splats written")),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&merged).unwrap(),
+        std::fs::read(&out).unwrap()
+    );
+
+    // A long interval: no line in a bake this short (not one per tile), the summary
+    // line as before; --quiet: nothing at all.
+    let again = dir.path().join("again.osplat");
+    let (_, err) = run_logged(
+        &["bake", inp, "-o", again.to_str().unwrap(), "--memory", "1M"],
+        "3600",
+    );
+    assert!(progress_lines(&err).is_empty(), "{err}");
+    assert!(
+        err.contains(&format!("{n} tiles (0 already baked)")),
+        "{err}"
+    );
+    let quiet = dir.path().join("quiet.osplat");
+    let (_, err) = run_logged(
+        &[
+            "bake",
+            inp,
+            "-o",
+            quiet.to_str().unwrap(),
+            "--memory",
+            "1M",
+            "-q",
+        ],
+        "0",
+    );
+    assert!(err.is_empty(), "{err}");
+}
+
 #[test]
 fn sigint_and_sigterm_leave_no_temporary_output() {
     let dir = tempfile::tempdir().unwrap();

@@ -240,12 +240,13 @@ fn node_out(
     }
 }
 
-/// The merge, nodes to `sink` (children first, the root last).
+/// The merge, nodes to `sink` (children first, the root last). `progress(done, total)`
+/// counts the tiles' splats (every level the tiles baked) handed to the sink.
 pub(crate) fn merge(
     work: &Path,
     base: &BakeOptions,
     sink: &mut NodeSink<'_>,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Merged, BakeError> {
     let wd = WorkDir::new(work);
     let m = wd.load()?;
@@ -262,6 +263,12 @@ pub(crate) fn merge(
     let mut counts = super::tile::TileCounts::default();
     let mut secs = [0f64; 6];
     let mut halo_pts = 0u64;
+    let tile_splats: u64 = footers
+        .iter()
+        .flat_map(|f| f.nodes.iter().map(|n| n.len))
+        .sum();
+    let mut handed = 0u64;
+    progress(0, tile_splats);
     for (t, f) in footers.iter().enumerate() {
         let path = wd.tile_result(t);
         let mut sink_ids = Vec::with_capacity(f.nodes.len());
@@ -280,10 +287,9 @@ pub(crate) fn merge(
                 &flips[t],
                 children,
             );
-            if node.level == 0 {
-                progress(rows.len() as u64);
-            }
             sink(out)?;
+            handed += rows.len() as u64;
+            progress(handed, tile_splats);
             sink_ids.push(next_id);
             next_id += 1;
         }
@@ -465,18 +471,23 @@ pub(crate) fn params_of(opts: &BakeOptions, orient: Orient) -> BakeParams {
 }
 
 /// Merge the finished tiles in `work` into the splat file `output` (atomically; a
-/// missing tile is named and nothing is written).
+/// missing tile is named and nothing is written). Shows its progress on stderr unless
+/// `base.quiet` ([`crate::progress`]).
 pub fn merge_to_file(
     work: &Path,
     output: &Path,
     base: &BakeOptions,
 ) -> Result<BakeSummary, BakeError> {
     crate::pipeline::with_pool(base.threads, || {
-        crate::pipeline::merge_file(work, output, base)
+        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
+        crate::pipeline::merge_file(work, output, base, &progress)
     })
 }
 
-/// Merge the finished tiles in `work` into memory.
+/// Merge the finished tiles in `work` into memory (progress on stderr unless `base.quiet`).
 pub fn merge_to_memory(work: &Path, base: &BakeOptions) -> Result<crate::Baked, BakeError> {
-    crate::pipeline::with_pool(base.threads, || crate::pipeline::merge_memory(work, base))
+    crate::pipeline::with_pool(base.threads, || {
+        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
+        crate::pipeline::merge_memory(work, base, &progress)
+    })
 }

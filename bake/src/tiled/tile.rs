@@ -600,7 +600,9 @@ fn remove_stale_temps(res: &Path) {
 
 /// Bake tile `index` of the plan in `work` into its result (atomically). A finished
 /// result of the same plan is kept as is (`Skipped`); running two copies at once
-/// gives the same bytes. `progress(points)` reports level-0 points fitted.
+/// gives the same bytes. `progress(points)` reports level-0 points fitted (then, at
+/// once, those merged as duplicates or removed as outliers): they add up to the tile's
+/// points.
 pub fn bake_tile(
     work: &Path,
     index: usize,
@@ -892,6 +894,9 @@ fn bake_tile_inner(
         write_rows(&mut out, &rows, &mut rows_written).map_err(io_res)?;
         progress(pts.len() as u64);
     }
+    // The tile's points that get no splat (merged duplicates, outliers) are done too:
+    // the reports add up to the tile's points.
+    progress((recs.len() as u64).saturating_sub(used.len() as u64));
     let halo0 = set.halo() as u64;
     lap(4, &mut secs);
     // The level-0 neighbours are no longer needed.
