@@ -211,16 +211,27 @@ impl Eta {
         Some(plan * TILE_SECONDS_PER_PLAN_SECOND_2_CORES * 2.0 / self.threads())
     }
 
-    /// Seconds left in the tiles: the points of the tiles not done, less the time the
-    /// current tile has already run.
+    /// Seconds left in the tiles: the tiles after the current one at the tile rate, and
+    /// the current one's expected time less what it has run, or, once it has run past
+    /// that, its own rate over the points it has still to fit.
     fn tiles_remaining(&self) -> Option<f64> {
         match self.stage {
             Stage::Plan => self.tiles_from_plan(),
             Stage::Tiles => {
+                let s = self.tile_secs_per_point();
                 let left = self
                     .points
                     .saturating_sub(self.points_baked + self.points_skipped);
-                Some((left as f64 * self.tile_secs_per_point() - self.current_secs).max(0.0))
+                let others = left.saturating_sub(self.current_total) as f64 * s;
+                let expected = self.current_total as f64 * s - self.current_secs;
+                let by_rate = if self.current_points > 0 {
+                    self.current_secs
+                        * self.current_total.saturating_sub(self.current_points) as f64
+                        / self.current_points as f64
+                } else {
+                    0.0
+                };
+                Some(others + expected.max(by_rate).max(0.0))
             }
             Stage::Merge => Some(0.0),
         }
@@ -449,7 +460,7 @@ impl Shared {
                     let pos = (1000.0 * elapsed / total.max(1e-9)).min(1000.0) as u64;
                     bar.set_position(pos.max(bar.position()));
                 }
-                bar.set_prefix(stage_name(e.stage));
+                bar.set_prefix(stage_name(e.scope, e.stage));
                 bar.set_message(e.line(elapsed));
             }
             Out::Lines(every) => {
@@ -463,11 +474,13 @@ impl Shared {
     }
 }
 
-fn stage_name(s: Stage) -> &'static str {
-    match s {
-        Stage::Plan => "plan",
-        Stage::Tiles => "tiles",
-        Stage::Merge => "merge",
+/// The bar's prefix.
+fn stage_name(scope: Scope, s: Stage) -> &'static str {
+    match (scope, s) {
+        (_, Stage::Plan) => "plan",
+        (Scope::Tile, Stage::Tiles) => "tile",
+        (_, Stage::Tiles) => "tiles",
+        (_, Stage::Merge) => "merge",
     }
 }
 
@@ -508,7 +521,7 @@ impl Progress {
                 .progress_chars("=> ");
             let bar = ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::stderr())
                 .with_style(style)
-                .with_prefix(stage_name(stage));
+                .with_prefix(stage_name(scope, stage));
             Out::Bar(bar)
         } else {
             Out::Lines(line_interval())
@@ -706,15 +719,17 @@ mod tests {
         let got = e.remaining().unwrap();
         assert!(close(got, want), "{got} vs {want}");
         assert!(close(e.points_per_second().unwrap(), r));
-        // The current tile's seconds come off (and it never goes negative).
+        // The current tile's seconds come off its expected 2 s...
         e.current_total = 100_000;
         e.current_secs = 1.5;
         assert!(close(e.remaining().unwrap(), want - 1.5));
-        e.current_secs = 1e6;
-        assert!(close(
-            e.remaining().unwrap(),
-            MERGE_PER_TILE_SECOND * 1_000_000.0 / r
-        ));
+        // ...down to nothing while it has fitted nothing (the tiles after it stay)...
+        e.current_secs = 100.0;
+        let after = 400_000.0 / r + MERGE_PER_TILE_SECOND * 1_000_000.0 / r;
+        assert!(close(e.remaining().unwrap(), after));
+        // ...then its own rate: a quarter fitted in 100 s leaves 300 s.
+        e.current_points = 25_000;
+        assert!(close(e.remaining().unwrap(), after + 300.0));
     }
 
     #[test]
