@@ -138,12 +138,14 @@ pub fn remove_outliers(nb: &mut Neighbours, outlier_ratio: f32) {
     let (idx, h) = (&nb.idx, &nb.h);
     let outlier: Vec<bool> = (0..n)
         .into_par_iter()
-        .map(|i| {
-            let mut hs: Vec<f32> = idx[i * k..(i + 1) * k]
-                .iter()
-                .take_while(|&&j| j != NONE)
-                .map(|&j| h[j as usize])
-                .collect();
+        .map_init(Vec::new, |hs: &mut Vec<f32>, i| {
+            hs.clear();
+            hs.extend(
+                idx[i * k..(i + 1) * k]
+                    .iter()
+                    .take_while(|&&j| j != NONE)
+                    .map(|&j| h[j as usize]),
+            );
             if hs.is_empty() {
                 return true;
             }

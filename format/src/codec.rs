@@ -482,7 +482,10 @@ fn encode_quat(q: [f64; 4]) -> (u32, [i32; 3]) {
         }
     }
     let sign = if q[idx] < 0.0 { -1.0 } else { 1.0 };
-    let rest: Vec<f64> = (0..4).filter(|&i| i != idx).map(|i| q[i] * sign).collect();
+    let mut rest = [0f64; 3];
+    for (r, i) in rest.iter_mut().zip((0..4).filter(|&i| i != idx)) {
+        *r = q[i] * sign;
+    }
     let scale = f64::from(QUAT_MAX) / f64::from(QUAT_SCALE);
     let cand = |v: f64| {
         let t = (v * scale).clamp(-f64::from(QUAT_MAX), f64::from(QUAT_MAX));
