@@ -93,11 +93,13 @@ pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync
         .enumerate()
         .for_each(|(b, (ib, db))| {
             let first = b * BLOCK;
+            let mut scratch = tree.create_scratch::<SquaredEuclidean<f32>>();
             for (li, (il, dl)) in ib.chunks_mut(k).zip(db.chunks_mut(k)).enumerate() {
                 let i = first + li;
                 let res = tree
                     .query(&pos[i])
                     .nearest_n::<SquaredEuclidean<f32>>(q)
+                    .with_scratch(&mut scratch)
                     .execute();
                 let mut s = 0;
                 for r in res {
