@@ -363,6 +363,9 @@ fn run() -> Result<()> {
             })
             .with_context(|| format!("planning in {}", work.display()))?;
             progress.finish();
+            if let Some(note) = m.over_capacity_note().filter(|_| !quiet) {
+                eprintln!("{note}");
+            }
             format!(
                 "{} {} points in {} tiles of at most {} (memory {:.2} GiB), levels below {} in the tiles\ntiles {}",
                 if reused {

@@ -275,6 +275,9 @@ fn plan_and_tiles(
             m.tiles.len()
         ));
     }
+    if let Some(note) = m.over_capacity_note() {
+        progress.note(&note);
+    }
     progress.planned(m.tiles.len(), m.points);
     stages.begin("tiles");
     let n = m.tiles.len();

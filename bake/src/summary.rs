@@ -145,6 +145,11 @@ pub struct BakeSummary {
     pub bytes_per_splat: Option<f64>,
     /// Tiles of the bake.
     pub tiles: Option<u64>,
+    /// Orientation votes the merge read (halo points whose frame a tile computed exactly).
+    pub merge_votes: Option<u64>,
+    /// The most votes the merge held at once: those about one tile's points, from every
+    /// tile that has them in its halo (the merge reads them owner tile by owner tile).
+    pub merge_votes_peak: Option<u64>,
 }
 
 fn mib(b: Option<u64>) -> String {

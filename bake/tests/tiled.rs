@@ -143,7 +143,104 @@ fn tiled_equals_in_core_per_point() {
             a.summary.components, b.summary.components,
             "{name}: components"
         );
+        // The merge reads the votes owner tile by owner tile: it holds a small share.
+        let (peak, votes) = (
+            b.summary.merge_votes_peak.unwrap(),
+            b.summary.merge_votes.unwrap(),
+        );
+        println!("{name}: {votes} votes, at most {peak} at once");
+        assert!(votes > 0 && peak * 4 <= votes, "{name}: {peak} of {votes}");
     }
+}
+
+/// A torus with a dense cluster (30 k points in a cube of 10^-4, far below the old
+/// histogram's 2^-9 cells) and 6 000 copies of one point: the plan cuts the cluster
+/// into tiles within capacity; the copies, one key of the Morton grid, stay one tile
+/// over capacity, which the manifest names, and the bake merges them.
+#[test]
+fn a_dense_cluster_is_planned_within_capacity_and_coincident_points_are_named() {
+    let mut cloud = torus(20_000, 6, 0.1);
+    let mut rng = octasplat_bake::synth::Rng::new(1);
+    cloud
+        .positions
+        .extend((0..30_000).map(|_| [0, 1, 2].map(|_| 1e-4 * rng.uniform())));
+    cloud
+        .positions
+        .extend(std::iter::repeat_n([0.05, 0.0, 0.0], 6_000));
+    let dir = tempfile::tempdir().unwrap();
+    let (m, _) = tiled::plan(
+        tiled::Source::Memory(&cloud),
+        dir.path(),
+        &opts(TINY),
+        TINY,
+        &|_, _| {},
+    )
+    .unwrap();
+    let over = m.over_capacity();
+    println!(
+        "{} tiles of at most {}; over: {:?}",
+        m.tiles.len(),
+        m.tile_capacity,
+        over.iter().map(|&i| &m.tiles[i]).collect::<Vec<_>>()
+    );
+    assert_eq!(over.len(), 1, "the copies only");
+    let t = &m.tiles[over[0]];
+    assert_eq!((t.depth, t.points), (tiled::FINEST_DEPTH, 6_000));
+    let note = m.over_capacity_note().unwrap();
+    assert!(note.contains("6000") && note.contains("2^-21"), "{note}");
+    // The cluster's cell (2^-9 of the box) was cut: tiles below depth 9 hold it.
+    assert!(m.tiles.iter().any(|t| t.depth > 9 && t.points > 1_000));
+    let baked = bake_cloud(&cloud, &opts(TINY)).unwrap();
+    assert!(baked.summary.points.duplicates_merged >= 5_999);
+}
+
+/// A tile result of the layout before votes were grouped by owner is not read: merge
+/// counts it as not baked, `tile` bakes it again, and the merge then gives the bytes.
+#[test]
+fn a_tile_result_of_another_layout_is_baked_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(12_000, 2, 0.1));
+    let work = dir.path().join("work");
+    let w = work.to_str().unwrap();
+    let a = dir.path().join("a.osplat");
+    run(&[
+        "bake",
+        input.to_str().unwrap(),
+        "-o",
+        a.to_str().unwrap(),
+        "--memory",
+        "1M",
+        "--work",
+        w,
+        "-q",
+    ]);
+    let res = work.join("tiles").join("000001.tile");
+    let bytes = std::fs::read(&res).unwrap();
+    let at = bytes
+        .windows(10)
+        .position(|x| x == b"\"layout\":2")
+        .expect("a layout in the footer");
+    let mut old = bytes;
+    old[at + 9] = b'1';
+    std::fs::write(&res, &old).unwrap();
+    let b = dir.path().join("b.osplat");
+    let o = Command::new(octabake())
+        .args(["merge", "--work", w, "-o", b.to_str().unwrap(), "-q"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("tiles are not baked: 1;"), "{err}");
+    let again = run(&["tile", "--work", w, "--index", "1", "-q"]);
+    assert!(!String::from_utf8_lossy(&again.stdout).contains("already baked"));
+    let rebaked = std::fs::read(&res).unwrap();
+    assert!(
+        rebaked.windows(10).any(|x| x == b"\"layout\":2"),
+        "baked again in this layout"
+    );
+    run(&["merge", "--work", w, "-o", b.to_str().unwrap(), "-q"]);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
 }
 
 #[test]

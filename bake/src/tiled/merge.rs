@@ -20,6 +20,17 @@ pub(crate) struct Merged {
     pub summary: BakeSummary,
 }
 
+/// The orientation votes the merge read: all of them, and the most it held at once
+/// (the votes about one tile's points, from every tile that has them in its halo).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct VoteStats {
+    pub total: u64,
+    pub peak: u64,
+}
+
+/// Agree and disagree counts of the votes between two pieces (`a < b`, global piece ids).
+type Edges = HashMap<(u32, u32), (u64, u64)>;
+
 /// Union-find with the parity of each node relative to its root.
 struct ParityDsu {
     parent: Vec<u32>,
@@ -75,9 +86,23 @@ fn load_footers(wd: &WorkDir, m: &Manifest) -> Result<Vec<Footer>, BakeError> {
     let mut footers = Vec::with_capacity(m.tiles.len());
     let mut missing = Vec::new();
     for i in 0..m.tiles.len() {
-        match read_footer(&wd.tile_result(i)) {
-            Ok(f) if f.manifest == hash && f.index == i => footers.push(f),
-            Ok(_) => missing.push(i),
+        let path = wd.tile_result(i);
+        match read_footer(&path) {
+            Ok(f) if f.manifest == hash && f.index == i => {
+                if f.vote_owners
+                    .iter()
+                    .any(|r| r.owner as usize >= m.tiles.len())
+                {
+                    return Err(TiledError::BadResult {
+                        path,
+                        reason: "votes about a tile the plan does not have".into(),
+                    }
+                    .into());
+                }
+                footers.push(f)
+            }
+            // Another plan's result, or one of another layout: `tile` bakes it again.
+            Ok(_) | Err(TiledError::OtherLayout { .. }) => missing.push(i),
             Err(TiledError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
                 missing.push(i)
             }
@@ -95,34 +120,53 @@ fn load_footers(wd: &WorkDir, m: &Manifest) -> Result<Vec<Footer>, BakeError> {
     Ok(footers)
 }
 
-/// Per (tile, component) node: whether to flip it, and the number of surfaces.
-fn resolve(
-    wd: &WorkDir,
-    footers: &[Footer],
-    orient: Orient,
-) -> Result<(Vec<Vec<bool>>, u64), BakeError> {
-    let base: Vec<u32> = footers
+/// The first global piece id of each tile.
+fn piece_base(footers: &[Footer]) -> Vec<u32> {
+    footers
         .iter()
         .scan(0u32, |acc, f| {
             let b = *acc;
             *acc += f.seeds.len() as u32;
             Some(b)
         })
-        .collect();
-    let total = footers.iter().map(|f| f.seeds.len()).sum::<usize>();
-    // Votes: id -> the (node, normal) of every tile that has the point in its halo.
-    let mut halo: HashMap<u64, Vec<(u32, [f32; 3])>> = HashMap::new();
+        .collect()
+}
+
+/// The votes between pieces: for each halo point whose frame a tile computed exactly
+/// (a vote), whether its oriented normal there agrees with its owner tile's level-0
+/// splat of the same point. Owner by owner: the votes about tile `u`'s points (the
+/// ranges of every tile that has some) are read and sorted by id, then `u`'s level-0
+/// rows are streamed past them, so at most the votes about one tile are in memory.
+fn vote_edges(
+    wd: &WorkDir,
+    footers: &[Footer],
+    base: &[u32],
+) -> Result<(Edges, VoteStats), BakeError> {
+    // Per owner tile: (voter tile, first row, rows).
+    let mut about: Vec<Vec<(usize, u64, u64)>> = vec![Vec::new(); footers.len()];
     for (t, f) in footers.iter().enumerate() {
-        let rows: Vec<VoteRow> = read_rows(&wd.tile_result(t), f.votes_at, f.votes)?;
-        for r in rows {
-            halo.entry(r.id).or_default().push((base[t] + r.comp, r.n));
+        for r in &f.vote_owners {
+            about[r.owner as usize].push((t, r.start, r.len));
         }
     }
-    let mut edges: HashMap<(u32, u32), (u64, u64)> = HashMap::new();
+    let mut edges = Edges::new();
+    let mut stats = VoteStats::default();
+    // (id, voter's piece, voter's oriented normal), reused owner after owner.
+    let mut votes: Vec<(u64, u32, [f32; 3])> = Vec::new();
     for (u, f) in footers.iter().enumerate() {
-        if halo.is_empty() {
-            break;
+        if about[u].is_empty() {
+            continue;
         }
+        votes.clear();
+        votes.reserve_exact(about[u].iter().map(|a| a.2).sum::<u64>() as usize);
+        for &(t, start, len) in &about[u] {
+            let rows: Vec<VoteRow> =
+                read_rows(&wd.tile_result(t), footers[t].votes_at + start * 24, len)?;
+            votes.extend(rows.iter().map(|r| (r.id, base[t] + r.comp, r.n)));
+        }
+        votes.sort_unstable_by_key(|v| (v.0, v.1));
+        stats.total += votes.len() as u64;
+        stats.peak = stats.peak.max(votes.len() as u64);
         let level0: u64 = f.nodes.iter().filter(|n| n.level == 0).map(|n| n.len).sum();
         let path = wd.tile_result(u);
         let mut at = 0u64;
@@ -130,12 +174,10 @@ fn resolve(
             let n = (level0 - at).min(1 << 16);
             let rows: Vec<SplatRow> = read_rows(&path, f.splats_at + at * 224, n)?;
             for r in &rows {
-                let Some(list) = halo.get(&r.id) else {
-                    continue;
-                };
+                let first = votes.partition_point(|v| v.0 < r.id);
                 let own = base[u] + r.comp;
                 let nn = [r.s[9], r.s[10], r.s[11]];
-                for &(node, v) in list {
+                for &(_, node, v) in votes[first..].iter().take_while(|v| v.0 == r.id) {
                     let agree = v[0] * nn[0] + v[1] * nn[1] + v[2] * nn[2] > 0.0;
                     let key = (own.min(node), own.max(node));
                     let e = edges.entry(key).or_default();
@@ -149,7 +191,18 @@ fn resolve(
             at += n;
         }
     }
-    drop(halo);
+    Ok((edges, stats))
+}
+
+/// Per (tile, component) node: whether to flip it; the number of surfaces; the votes read.
+fn resolve(
+    wd: &WorkDir,
+    footers: &[Footer],
+    orient: Orient,
+) -> Result<(Vec<Vec<bool>>, u64, VoteStats), BakeError> {
+    let base = piece_base(footers);
+    let total = footers.iter().map(|f| f.seeds.len()).sum::<usize>();
+    let (edges, stats) = vote_edges(wd, footers, &base)?;
     // Kruskal over pieces: first the votes (the same point seen by two tiles: exact),
     // strongest first; then each tile's links between its pieces, cheapest first, as
     // the in-core MST takes edges. Ties in a fixed order.
@@ -206,7 +259,7 @@ fn resolve(
         }
         flips.push(v);
     }
-    Ok((flips, surfaces))
+    Ok((flips, surfaces, stats))
 }
 
 fn node_out(
@@ -253,7 +306,18 @@ pub(crate) fn merge(
     let opts = m.options.to_options(base);
     let footers = load_footers(&wd, &m)?;
     let orient = orient_used(&m);
-    let (flips, surfaces) = resolve(&wd, &footers, orient)?;
+    let t_votes = std::time::Instant::now();
+    let (flips, surfaces, votes) = resolve(&wd, &footers, orient)?;
+    // The process peak so far: the footers and the orientation votes (the merge's
+    // own stage; `bake` reset the mark when its merge began).
+    let votes_stage = crate::summary::StageStat {
+        name: "  merge votes".into(),
+        seconds: t_votes.elapsed().as_secs_f64(),
+        items: votes.total,
+        items_per_second: votes.total as f64 / t_votes.elapsed().as_secs_f64().max(1e-9),
+        peak_bytes: crate::progress::peak_rss(),
+        peak_is_per_stage: false,
+    };
     let mut next_id = 0u32;
     // Top points, their cells and the sink ids of the nodes that hand them up.
     let mut top: Vec<TopRow> = Vec::new();
@@ -399,6 +463,8 @@ pub(crate) fn merge(
         fit,
         nodes: Some(u64::from(next_id)),
         tiles: Some(m.tiles.len() as u64),
+        merge_votes: Some(votes.total),
+        merge_votes_peak: Some(votes.peak),
         stages: [
             "tile read",
             "neighbours",
@@ -430,6 +496,7 @@ pub(crate) fn merge(
                 peak_is_per_stage: false,
             }
         })
+        .chain(std::iter::once(votes_stage))
         .collect(),
         ..Default::default()
     };
@@ -490,4 +557,108 @@ pub fn merge_to_memory(work: &Path, base: &BakeOptions) -> Result<crate::Baked, 
         let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
         crate::pipeline::merge_memory(work, base, &progress)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::{Sampling, Surface, sample};
+
+    /// The votes as the merge counted them before it went owner by owner: every vote
+    /// of every tile in one map by point id, then every tile's level-0 rows.
+    fn edges_all_at_once(wd: &WorkDir, footers: &[Footer], base: &[u32]) -> (Edges, u64) {
+        let mut halo: HashMap<u64, Vec<(u32, [f32; 3])>> = HashMap::new();
+        let mut n = 0;
+        for (t, f) in footers.iter().enumerate() {
+            let rows: Vec<VoteRow> = read_rows(&wd.tile_result(t), f.votes_at, f.votes).unwrap();
+            n += rows.len() as u64;
+            for r in rows {
+                halo.entry(r.id).or_default().push((base[t] + r.comp, r.n));
+            }
+        }
+        let mut edges = Edges::new();
+        for (u, f) in footers.iter().enumerate() {
+            let level0: u64 = f.nodes.iter().filter(|n| n.level == 0).map(|n| n.len).sum();
+            let rows: Vec<SplatRow> = read_rows(&wd.tile_result(u), f.splats_at, level0).unwrap();
+            for r in &rows {
+                let own = base[u] + r.comp;
+                let nn = [r.s[9], r.s[10], r.s[11]];
+                for &(node, v) in halo.get(&r.id).into_iter().flatten() {
+                    let agree = v[0] * nn[0] + v[1] * nn[1] + v[2] * nn[2] > 0.0;
+                    let e = edges.entry((own.min(node), own.max(node))).or_default();
+                    if agree {
+                        e.0 += 1;
+                    } else {
+                        e.1 += 1;
+                    }
+                }
+            }
+        }
+        (edges, n)
+    }
+
+    /// A noisy torus cut into dozens of tiles: the merge holds the votes about one
+    /// tile at a time (at most about one tile's halo, a small share of all votes), and
+    /// counts exactly the edges it counted with every vote in memory at once.
+    #[test]
+    fn the_merge_holds_the_votes_about_one_tile_at_a_time() {
+        let cloud = sample(
+            Surface::Torus {
+                major: 1.0,
+                minor: 0.35,
+            },
+            Sampling {
+                n: 60_000,
+                density_ratio: 4.0,
+                noise: 0.1,
+                seed: 17,
+            },
+        )
+        .cloud;
+        let dir = tempfile::tempdir().unwrap();
+        let opts = BakeOptions {
+            quiet: true,
+            memory: Some(1 << 20),
+            ..BakeOptions::default()
+        };
+        let (m, _) = crate::tiled::plan(
+            crate::tiled::Source::Memory(&cloud),
+            dir.path(),
+            &opts,
+            1 << 20,
+            &|_, _| {},
+        )
+        .unwrap();
+        assert!(m.tiles.len() >= 12, "{} tiles", m.tiles.len());
+        for i in 0..m.tiles.len() {
+            crate::tiled::bake_tile(dir.path(), i, &opts, &|_| {}).unwrap();
+        }
+        let wd = WorkDir::new(dir.path());
+        let m = wd.load().unwrap();
+        let footers = load_footers(&wd, &m).unwrap();
+        let base = piece_base(&footers);
+        let (edges, stats) = vote_edges(&wd, &footers, &base).unwrap();
+        let (want, all) = edges_all_at_once(&wd, &footers, &base);
+        assert_eq!(edges, want, "the same vote counts per pair of pieces");
+        assert!(edges.len() >= m.tiles.len(), "{} vote edges", edges.len());
+        assert_eq!(stats.total, all);
+        // The votes about a tile come from its neighbours' halos inside it: about the
+        // size of its own halo, whatever the number of tiles.
+        let halo_max = footers.iter().map(|f| f.halo[0]).max().unwrap();
+        let own_max = m.tiles.iter().map(|t| t.points).max().unwrap();
+        println!(
+            "{} tiles: {} votes, at most {} at once; largest halo {halo_max}, largest tile {own_max}",
+            m.tiles.len(),
+            stats.total,
+            stats.peak
+        );
+        assert!(stats.peak <= halo_max, "{} > halo {halo_max}", stats.peak);
+        assert!(stats.peak <= own_max, "{} > tile {own_max}", stats.peak);
+        assert!(
+            stats.peak * 6 <= stats.total,
+            "{} of {} votes at once",
+            stats.peak,
+            stats.total
+        );
+    }
 }

@@ -4,7 +4,10 @@
 //! scripts (`deploy/`) run them as separate jobs. See `docs/scale-bake-design.md`.
 //!
 //! - **Tiles** are octree cells (of the 21-bit Morton grid over the cloud's box) of
-//!   at most [`tile_capacity`] points, chosen from a histogram of the points.
+//!   at most [`tile_capacity`] points, chosen from a histogram of the points that
+//!   is refined only inside the cells above capacity and never holds more than
+//!   [`histogram_budget`] bytes (see [`Manifest::over_capacity`] for the one
+//!   exception: points within one key of the Morton grid).
 //! - **Halos**: a tile is baked with every point within a width `W` of its cell, `W`
 //!   grown until the neighbourhoods its splats depend on are complete (k-NN of every
 //!   point within three neighbour hops of a tile point lie inside the halo box), so a
@@ -12,7 +15,8 @@
 //! - **Orientation**: each tile orients by MST over its points and halo; the merge
 //!   compares the normals of halo points with their owners' and flips whole
 //!   (tile, component) pieces so that every connected surface agrees, seeded at its
-//!   highest point as the in-core MST is.
+//!   highest point as the in-core MST is. Tiles write their votes grouped by the
+//!   tile that owns the point, so the merge holds the votes about one tile at a time.
 //! - **Levels**: a point's coarsest level comes from a hash of its position
 //!   ([`point_level`]: a quarter of the points reach each next level), so every
 //!   level's point set is defined independently of the tiling; tiles bake the levels
@@ -24,7 +28,7 @@ pub mod spool;
 mod tile;
 
 pub use merge::{merge_to_file, merge_to_memory};
-pub use plan::{HIST_DEPTH, Source};
+pub use plan::{FINEST_DEPTH, Source, histogram_budget};
 pub use tile::{TileOutcome, bake_tile};
 
 use crate::io::CrsRecord;
@@ -261,6 +265,32 @@ impl Manifest {
     pub fn hash(&self) -> u64 {
         xxhash_rust::xxh3::xxh3_64(serde_json::to_string(self).unwrap_or_default().as_bytes())
     }
+
+    /// The tiles above [`Manifest::tile_capacity`]: cells of [`FINEST_DEPTH`] (one key
+    /// of the Morton grid, 2^-21 of the box per axis) with more points than a tile
+    /// may hold, which the plan cannot cut. Baking one needs about
+    /// [`BYTES_PER_POINT`] per point (and its halo), over `--memory`.
+    pub fn over_capacity(&self) -> Vec<usize> {
+        (0..self.tiles.len())
+            .filter(|&i| self.tiles[i].points > self.tile_capacity)
+            .collect()
+    }
+
+    /// A line naming the tiles above capacity, if any.
+    pub fn over_capacity_note(&self) -> Option<String> {
+        let over = self.over_capacity();
+        let most = over.iter().map(|&i| self.tiles[i].points).max()?;
+        Some(format!(
+            "octabake: warning: {} tile(s) ({}) hold more than the {} points a tile may \
+             hold at --memory {:.2} GiB (at most {most}): their points lie within 2^-21 of the \
+             box per axis, which the plan cannot cut; baking them needs about {:.2} GiB",
+            over.len(),
+            tile_list(&over),
+            self.tile_capacity,
+            self.memory as f64 / (1u64 << 30) as f64,
+            (BASE_BYTES + most * BYTES_PER_POINT * 4 / 3) as f64 / (1u64 << 30) as f64,
+        ))
+    }
 }
 
 /// Errors of the tiled bake's work directory.
@@ -295,6 +325,17 @@ pub enum TiledError {
         missing: Vec<usize>,
         /// Tiles in the plan.
         total: usize,
+    },
+    /// A tile result written by another octabake, in another layout: bake the tile again.
+    #[error(
+        "{path}: a tile result of layout {layout}, this octabake writes layout {}; bake the tile again",
+        tile::TILE_LAYOUT
+    )]
+    OtherLayout {
+        /// The file.
+        path: PathBuf,
+        /// Its layout.
+        layout: u32,
     },
     /// A tile result is damaged.
     #[error("{path}: damaged tile result ({reason}); delete it and bake the tile again")]
@@ -373,7 +414,23 @@ impl WorkDir {
                 env!("CARGO_PKG_VERSION")
             )));
         }
-        serde_json::from_value(v).map_err(|e| bad(format!("damaged manifest: {e}")))
+        let m: Manifest =
+            serde_json::from_value(v).map_err(|e| bad(format!("damaged manifest: {e}")))?;
+        // Planners before the refined histogram left cells of 2^-9 of the box whole,
+        // however many points they held; this one cuts every cell above capacity
+        // down to FINEST_DEPTH. Such a plan is not this version's.
+        if let Some(t) = m
+            .tiles
+            .iter()
+            .position(|t| t.points > m.tile_capacity && t.depth < FINEST_DEPTH)
+        {
+            return Err(bad(format!(
+                "tile {t} holds {} points, over the capacity {}, at depth {}: planned by an \
+                 older octabake, which did not cut such cells; plan again with this version",
+                m.tiles[t].points, m.tile_capacity, m.tiles[t].depth
+            )));
+        }
+        Ok(m)
     }
 
     /// Write the manifest atomically.

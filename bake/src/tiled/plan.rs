@@ -5,12 +5,16 @@ use super::spool::{NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk, temp_name}
 use super::{Manifest, ManifestInput, TileDesc, TiledError, WorkDir};
 use crate::io::{InputFormat, LidarAttributes, PointCloud};
 use crate::{BakeError, BakeOptions};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// Depth of the plan's histogram (cells of the 21-bit Morton grid): a tile is never
-/// smaller than one such cell (2^-9 of the box per axis).
-pub const HIST_DEPTH: u8 = 9;
+/// The finest octree depth of a tile: one key of the 21-bit Morton grid (2^-21 of the
+/// box per axis). Only a cell at this depth may hold more than the tile capacity.
+pub const FINEST_DEPTH: u8 = crate::lod::DEPTH;
+
+/// Most bytes the plan's histogram takes: a sixteenth of `--memory`, at least 1 MiB.
+pub fn histogram_budget(memory: u64) -> u64 {
+    (memory / 16).max(1 << 20)
+}
 
 /// Most points kept for the far-outlier quantiles (an evenly strided sample).
 const SAMPLE: usize = 1 << 20;
@@ -295,22 +299,26 @@ pub(crate) fn plan(
             origin,
         });
     }
-    // Pass 3: points per histogram cell.
-    let shift = 3 * u32::from(crate::lod::DEPTH - HIST_DEPTH);
-    let mut hist: HashMap<u64, u64> = HashMap::new();
-    for_each_chunk(&spool_path, |c| {
-        for r in c.iter().filter(|r| is_near(&r.pos)) {
-            let k = octasplat_format::morton::key(local(r.pos), lmin, lmax) >> shift;
-            *hist.entry(k).or_insert(0) += 1;
-        }
-        Ok(())
-    })
-    .map_err(werr(&spool_path))?;
-    let mut cells: Vec<(u64, u64)> = hist.into_iter().collect();
-    cells.sort_unstable();
+    // Pass 3 (and more where needed): the tiles, from histograms of the points per
+    // octree cell, refined only inside the cells above capacity.
     let capacity = super::tile_capacity(memory);
-    let mut tiles = Vec::new();
-    split(&cells, 0, 0, capacity, &mut tiles);
+    let budget = histogram_budget(memory);
+    let (mut tiles, _passes) = choose_tiles(near, capacity, budget, |open, depth, step| {
+        let shift = 3 * u32::from(crate::lod::DEPTH - depth - step);
+        let per = 1usize << (3 * u32::from(step));
+        let mut counts = vec![0u64; open.len() * per];
+        for_each_chunk(&spool_path, |c| {
+            for r in c.iter().filter(|r| is_near(&r.pos)) {
+                let k = octasplat_format::morton::key(local(r.pos), lmin, lmax) >> shift;
+                if let Ok(i) = open.binary_search(&(k >> (3 * u32::from(step)))) {
+                    counts[i * per + (k as usize & (per - 1))] += 1;
+                }
+            }
+            Ok(())
+        })
+        .map_err(werr(&spool_path))?;
+        Ok::<_, BakeError>(counts)
+    })?;
     for t in &mut tiles {
         let (blo, bhi) = super::cell_box(t.prefix, t.depth, lmin, lmax);
         t.lo = blo;
@@ -370,29 +378,295 @@ pub(crate) fn plan(
     })
 }
 
-/// Cut the histogram (sorted `(cell, count)` at [`HIST_DEPTH`]) into tiles: octree
-/// cells of at most `cap` points (a histogram cell with more is one tile).
-fn split(cells: &[(u64, u64)], prefix: u64, depth: u8, cap: u64, out: &mut Vec<TileDesc>) {
-    if cells.is_empty() {
+/// The tiles of `total` points: the largest octree cells of at most `cap` points
+/// (a cell of [`FINEST_DEPTH`] with more is one tile), in Morton order, and the
+/// passes over the points it took. `count(open, depth, step)` passes over the points
+/// once and counts, for each cell `open[i]` (sorted prefixes at `depth`), its points
+/// per descendant at `depth + step`: `8^step` dense counts per cell, in Morton order.
+///
+/// The first pass counts the whole box at the finest depth whose counts fit
+/// `budget` bytes; each further pass refines only the cells still above capacity,
+/// as deep as the budget allows for all of them (in batches when even one level does
+/// not fit), so the histogram never holds more than `budget` bytes of counts,
+/// whatever the input. Cells within capacity are decided on their total, which does
+/// not depend on how deep they were counted: the tiles are those of one histogram at
+/// the finest depth.
+pub(crate) fn choose_tiles<E>(
+    total: u64,
+    cap: u64,
+    budget: u64,
+    mut count: impl FnMut(&[u64], u8, u8) -> Result<Vec<u64>, E>,
+) -> Result<(Vec<TileDesc>, usize), E> {
+    let mut tiles = Vec::new();
+    if total == 0 {
+        return Ok((tiles, 0));
+    }
+    let tile = |prefix, depth, points| TileDesc {
+        prefix,
+        depth,
+        points,
+        lo: [0.0; 3],
+        hi: [0.0; 3],
+    };
+    if total <= cap {
+        tiles.push(tile(0, 0, total));
+        return Ok((tiles, 0));
+    }
+    let mut passes = 0;
+    let mut open: Vec<u64> = vec![0];
+    let mut depth = 0u8;
+    while !open.is_empty() {
+        let cells = budget / 8;
+        let fits = |s: u8| {
+            (open.len() as u64)
+                .checked_mul(1 << (3 * u32::from(s)))
+                .is_some_and(|n| n <= cells)
+        };
+        let mut step = 1u8;
+        while depth + step < FINEST_DEPTH && fits(step + 1) {
+            step += 1;
+        }
+        let per_pass = ((cells >> (3 * u32::from(step))) as usize).max(1);
+        let mut next = Vec::new();
+        for batch in open.chunks(per_pass) {
+            let counts = count(batch, depth, step)?;
+            passes += 1;
+            let per = counts.len() / batch.len();
+            for (&prefix, c) in batch.iter().zip(counts.chunks_exact(per)) {
+                split(c, prefix, depth, cap, &mut tiles, &mut next);
+            }
+        }
+        open = next;
+        depth += step;
+    }
+    tiles.sort_unstable_by_key(TileDesc::key_start);
+    Ok((tiles, passes))
+}
+
+/// Cut cell `prefix` at `depth`, whose points per descendant (dense, Morton order,
+/// one level per factor of 8) are `counts`: a cell of at most `cap` points, or at
+/// [`FINEST_DEPTH`], is a tile; a descendant at the counts' depth with more is left
+/// `open` for a finer pass; the others are split into their children.
+fn split(
+    counts: &[u64],
+    prefix: u64,
+    depth: u8,
+    cap: u64,
+    tiles: &mut Vec<TileDesc>,
+    open: &mut Vec<u64>,
+) {
+    let points: u64 = counts.iter().sum();
+    if points == 0 {
         return;
     }
-    let count: u64 = cells.iter().map(|c| c.1).sum();
-    if count <= cap || depth == HIST_DEPTH {
-        out.push(TileDesc {
+    if points <= cap || depth == FINEST_DEPTH {
+        tiles.push(TileDesc {
             prefix,
             depth,
-            points: count,
+            points,
             lo: [0.0; 3],
             hi: [0.0; 3],
         });
         return;
     }
-    let shift = 3 * u32::from(HIST_DEPTH - depth - 1);
-    let mut a = 0;
-    while a < cells.len() {
-        let child = cells[a].0 >> shift;
-        let len = cells[a..].partition_point(|c| c.0 >> shift == child);
-        split(&cells[a..a + len], child, depth + 1, cap, out);
-        a += len;
+    if counts.len() == 1 {
+        open.push(prefix);
+        return;
+    }
+    let part = counts.len() / 8;
+    for (c, child) in counts.chunks_exact(part).enumerate() {
+        split(child, (prefix << 3) | c as u64, depth + 1, cap, tiles, open);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::Rng;
+    use std::collections::HashMap;
+
+    /// (prefix, depth, points) of each tile.
+    type Tiles = Vec<(u64, u8, u64)>;
+
+    fn keys_of(points: &[[f32; 3]]) -> Vec<u64> {
+        points
+            .iter()
+            .map(|&p| octasplat_format::morton::key(p, [0.0; 3], [1.0; 3]))
+            .collect()
+    }
+
+    /// The planner before the refinement: one histogram at depth 9 in a hash map, a
+    /// depth-9 cell one tile however many points it holds.
+    fn old_tiles(keys: &[u64], cap: u64) -> Tiles {
+        fn split(cells: &[(u64, u64)], prefix: u64, depth: u8, cap: u64, out: &mut Tiles) {
+            if cells.is_empty() {
+                return;
+            }
+            let count: u64 = cells.iter().map(|c| c.1).sum();
+            if count <= cap || depth == 9 {
+                out.push((prefix, depth, count));
+                return;
+            }
+            let shift = 3 * u32::from(9 - depth - 1);
+            let mut a = 0;
+            while a < cells.len() {
+                let child = cells[a].0 >> shift;
+                let len = cells[a..].partition_point(|c| c.0 >> shift == child);
+                split(&cells[a..a + len], child, depth + 1, cap, out);
+                a += len;
+            }
+        }
+        let mut hist: HashMap<u64, u64> = HashMap::new();
+        for &k in keys {
+            *hist
+                .entry(k >> (3 * u32::from(FINEST_DEPTH - 9)))
+                .or_insert(0) += 1;
+        }
+        let mut cells: Vec<(u64, u64)> = hist.into_iter().collect();
+        cells.sort_unstable();
+        let mut out = Vec::new();
+        split(&cells, 0, 0, cap, &mut out);
+        out
+    }
+
+    /// `choose_tiles` over keys in memory; panics if a pass's counts exceed `budget`.
+    /// Returns the tiles, the passes and the largest counts array (bytes).
+    fn new_tiles(keys: &[u64], cap: u64, budget: u64) -> (Tiles, usize, u64) {
+        let mut most = 0u64;
+        let (tiles, passes) = choose_tiles::<()>(keys.len() as u64, cap, budget, |open, d, s| {
+            let per = 1usize << (3 * u32::from(s));
+            let mut counts = vec![0u64; open.len() * per];
+            let bytes = 8 * counts.len() as u64;
+            assert!(bytes <= budget, "{bytes} B of counts, budget {budget}");
+            most = most.max(bytes);
+            let shift = 3 * u32::from(FINEST_DEPTH - d - s);
+            for &k in keys {
+                if let Ok(i) = open.binary_search(&((k >> shift) >> (3 * u32::from(s)))) {
+                    counts[i * per + ((k >> shift) as usize & (per - 1))] += 1;
+                }
+            }
+            Ok(counts)
+        })
+        .unwrap();
+        let t = tiles
+            .iter()
+            .map(|t| (t.prefix, t.depth, t.points))
+            .collect();
+        (t, passes, most)
+    }
+
+    /// The tiles cover every key once, in Morton order, without overlap.
+    fn check_partition(tiles: &[(u64, u8, u64)], keys: &[u64]) {
+        let span = |&(p, d, _): &(u64, u8, u64)| {
+            let sh = 3 * u32::from(FINEST_DEPTH - d);
+            (p << sh, (p << sh) + ((1u64 << sh) - 1))
+        };
+        for w in tiles.windows(2) {
+            assert!(
+                span(&w[0]).1 < span(&w[1]).0,
+                "tiles overlap or out of order"
+            );
+        }
+        for t in tiles {
+            let (a, b) = span(t);
+            let n = keys.iter().filter(|&&k| k >= a && k <= b).count() as u64;
+            assert_eq!(n, t.2, "tile {t:?} miscounted");
+        }
+        let total: u64 = tiles.iter().map(|t| t.2).sum();
+        assert_eq!(total, keys.len() as u64);
+    }
+
+    /// Points on a sphere of radius 0.4 around the box centre.
+    fn sphere(n: usize, rng: &mut Rng) -> Vec<[f32; 3]> {
+        (0..n)
+            .map(|_| {
+                let z = 2.0 * rng.uniform() - 1.0;
+                let a = std::f64::consts::TAU * rng.uniform();
+                let r = (1.0 - z * z).sqrt();
+                [r * a.cos(), r * a.sin(), z].map(|c| (0.5 + 0.4 * c) as f32)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn refining_gives_the_tiles_of_one_histogram_at_any_budget() {
+        let mut rng = Rng::new(3);
+        let keys = keys_of(&sphere(60_000, &mut rng));
+        let want = old_tiles(&keys, 200);
+        assert!(want.len() > 300, "{} tiles", want.len());
+        assert!(
+            want.iter().all(|t| t.2 <= 200),
+            "no depth-9 cell above capacity"
+        );
+        // 1 MiB: one pass at depth 5 (about 30 points per cell); 4 KiB: depth 3 (about
+        // 460 per cell), then the cells above capacity refined; 64 B: one level of
+        // one cell per pass.
+        let mut passes_seen = Vec::new();
+        for budget in [1 << 20, 4 << 10, 64] {
+            let (got, passes, most) = new_tiles(&keys, 200, budget);
+            assert_eq!(got, want, "budget {budget}");
+            check_partition(&got, &keys);
+            assert!(most <= budget);
+            passes_seen.push(passes);
+        }
+        println!("passes at 1 MiB, 4 KiB, 64 B: {passes_seen:?}");
+        assert!(passes_seen[0] == 1 && passes_seen[1] >= 2 && passes_seen[2] > passes_seen[1]);
+        // Within capacity at the root: no pass at all, one tile.
+        assert_eq!(new_tiles(&keys, 60_000, 1 << 20).0, vec![(0, 0, 60_000)]);
+        assert_eq!(new_tiles(&[], 10, 1 << 20), (vec![], 0, 0));
+    }
+
+    #[test]
+    fn a_dense_cluster_is_cut_to_tiles_within_capacity() {
+        // 20 k points over the box and 30 k in a cube of side 1e-4 (a twentieth of a
+        // depth-9 cell, 2^-9 ≈ 2e-3).
+        let mut rng = Rng::new(5);
+        let mut pts: Vec<[f32; 3]> = (0..20_000)
+            .map(|_| [0, 1, 2].map(|_| rng.uniform() as f32))
+            .collect();
+        pts.extend((0..30_000).map(|_| [0, 1, 2].map(|_| (0.3 + 1e-4 * rng.uniform()) as f32)));
+        let keys = keys_of(&pts);
+        let cap = 4_096;
+        let old = old_tiles(&keys, cap);
+        let most_old = old.iter().map(|t| t.2).max().unwrap();
+        assert!(most_old > 20_000, "the old plan's cluster tile: {most_old}");
+        let (tiles, passes, _) = new_tiles(&keys, cap, 1 << 20);
+        check_partition(&tiles, &keys);
+        let most = tiles.iter().map(|t| t.2).max().unwrap();
+        let deepest = tiles.iter().map(|t| t.1).max().unwrap();
+        println!(
+            "{} tiles (old {}), most {most} points (old {most_old}), deepest {deepest}, {passes} passes",
+            tiles.len(),
+            old.len()
+        );
+        assert!(most <= cap, "a tile of {most} points");
+        assert!(deepest > 9);
+        // Every old tile within capacity is still a tile: only the cluster's cell changed.
+        let kept: std::collections::HashSet<_> = tiles.iter().collect();
+        let within: Vec<_> = old.iter().filter(|t| t.2 <= cap).collect();
+        assert_eq!(within.len(), old.len() - 1);
+        assert!(within.iter().all(|t| kept.contains(t)));
+    }
+
+    #[test]
+    fn points_in_one_key_make_one_tile_at_the_finest_depth() {
+        // 9 000 points within 2^-21 of the box (one key), 1 000 around them.
+        let mut rng = Rng::new(9);
+        let mut pts: Vec<[f32; 3]> = (0..9_000)
+            .map(|_| [0, 1, 2].map(|_| (0.6 + 1e-7 * rng.uniform()) as f32))
+            .collect();
+        pts.extend((0..1_000).map(|_| [0, 1, 2].map(|_| (0.55 + 0.1 * rng.uniform()) as f32)));
+        let keys = keys_of(&pts);
+        let cap = 4_096;
+        let (tiles, passes, most) = new_tiles(&keys, cap, 1 << 20);
+        check_partition(&tiles, &keys);
+        let over: Tiles = tiles.iter().copied().filter(|t| t.2 > cap).collect();
+        println!(
+            "{} tiles, {passes} passes, counts ≤ {most} B, over: {over:?}",
+            tiles.len()
+        );
+        assert_eq!(over.len(), 1);
+        assert_eq!(over[0].1, FINEST_DEPTH);
+        assert!(over[0].2 >= 9_000);
     }
 }

@@ -20,6 +20,10 @@ use std::time::Instant;
 
 /// `kind` of a tile result's footer.
 const TILE_KIND: &str = "octabake-tile";
+/// Layout of a tile result, in its footer (`layout`; absent, 1, before votes were
+/// grouped by owner tile). A result of another layout is not this version's: `tile`
+/// bakes it again and `merge` counts it as not baked, never reads it.
+pub(crate) const TILE_LAYOUT: u32 = 2;
 /// The last 8 bytes of a tile result.
 const MAGIC: &[u8; 8] = b"OCTATILE";
 
@@ -45,6 +49,8 @@ pub(crate) struct SplatRow {
 const _: () = assert!(std::mem::size_of::<SplatRow>() == 224);
 
 /// A halo point whose frame this tile computed exactly: its oriented normal here.
+/// The vote section is sorted by (owner tile, id), with each owner's rows named by
+/// [`Footer::vote_owners`].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct VoteRow {
@@ -204,6 +210,15 @@ fn pieces(nb: &Neighbours, frames: &[Frame], exact: &[bool]) -> Vec<u32> {
         .collect()
 }
 
+/// The votes of a tile about the points of one other tile (their owner):
+/// rows `start..start + len` of the vote section.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub(crate) struct VoteRange {
+    pub owner: u32,
+    pub start: u64,
+    pub len: u64,
+}
+
 /// Counts of one tile's own points.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub(crate) struct TileCounts {
@@ -221,6 +236,9 @@ pub(crate) struct TileCounts {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct Footer {
     pub kind: String,
+    /// [`TILE_LAYOUT`].
+    #[serde(default = "layout_1")]
+    pub layout: u32,
     pub manifest: u64,
     pub index: usize,
     pub nodes: Vec<NodeRec>,
@@ -235,6 +253,9 @@ pub(crate) struct Footer {
     pub splats: u64,
     pub votes_at: u64,
     pub votes: u64,
+    /// The vote section per owner tile, in owner order (layout 2).
+    #[serde(default)]
+    pub vote_owners: Vec<VoteRange>,
     pub top_at: u64,
     pub top: u64,
     pub counts: TileCounts,
@@ -245,6 +266,10 @@ pub(crate) struct Footer {
     /// Seconds in: gather (reading the tile and its halo), neighbours, normals,
     /// orientation, fit, coarse levels.
     pub seconds: [f64; 6],
+}
+
+fn layout_1() -> u32 {
+    1
 }
 
 /// What `bake_tile` did.
@@ -293,10 +318,24 @@ pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
     let mut text = vec![0u8; flen as usize];
     f.seek(SeekFrom::Start(len - 16 - flen)).map_err(io)?;
     f.read_exact(&mut text).map_err(io)?;
-    let footer: Footer = serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
-    if footer.kind != TILE_KIND {
+    // Kind and layout first: a result of another layout is refused, not misread.
+    #[derive(Deserialize)]
+    struct Head {
+        kind: String,
+        #[serde(default = "layout_1")]
+        layout: u32,
+    }
+    let head: Head = serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
+    if head.kind != TILE_KIND {
         return Err(bad("not a tile result".into()));
     }
+    if head.layout != TILE_LAYOUT {
+        return Err(TiledError::OtherLayout {
+            path: path.to_path_buf(),
+            layout: head.layout,
+        });
+    }
+    let footer: Footer = serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
     let end = |at: u64, n: u64, size: u64| at.checked_add(n.checked_mul(size)?);
     let body = len - 16 - flen;
     for (at, n, size) in [
@@ -307,6 +346,18 @@ pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
         if end(at, n, size).is_none_or(|e| e > body) {
             return Err(bad("a section lies outside the file".into()));
         }
+    }
+    // The owner ranges tile the vote section, owners strictly increasing.
+    let mut next = 0u64;
+    for (i, r) in footer.vote_owners.iter().enumerate() {
+        let ordered = i == 0 || footer.vote_owners[i - 1].owner < r.owner;
+        if !ordered || r.start != next || r.len == 0 || r.owner as usize == footer.index {
+            return Err(bad("vote ranges out of order".into()));
+        }
+        next += r.len;
+    }
+    if next != footer.votes {
+        return Err(bad("vote ranges do not cover the votes".into()));
     }
     Ok(footer)
 }
@@ -328,6 +379,8 @@ pub(crate) fn read_rows<T: Pod>(path: &Path, at: u64, n: u64) -> Result<Vec<T>, 
 struct PointSet {
     pos: Vec<[f32; 3]>,
     id: Vec<u64>,
+    /// The tile whose point file each point came from (this tile for its own points).
+    owner: Vec<u32>,
     /// The own points: a contiguous range (the tile is a Morton range).
     own: Range<usize>,
     /// Per own point (in `own` order), its index into the caller's own list.
@@ -361,11 +414,11 @@ fn gather(
     let hi = [0, 1, 2].map(|a| t.hi[a] + w);
     let covered = (0..3).all(|a| lo[a] <= f64::from(m.lmin[a]) && hi[a] >= f64::from(m.lmax[a]));
     let key = |p: [f32; 3]| octasplat_format::morton::key(p, m.lmin, m.lmax);
-    // (key, position, id, own index or u32::MAX)
-    let mut all: Vec<(u64, [f32; 3], u64, u32)> = own
+    // (key, position, id, own index or u32::MAX, owner tile)
+    let mut all: Vec<(u64, [f32; 3], u64, u32, u32)> = own
         .iter()
         .enumerate()
-        .map(|(i, &(p, id))| (key(p), p, id, i as u32))
+        .map(|(i, &(p, id))| (key(p), p, id, i as u32, index as u32))
         .collect();
     let inside = |p: [f32; 3]| (0..3).all(|a| f64::from(p[a]) >= lo[a] && f64::from(p[a]) <= hi[a]);
     for (j, o) in m.tiles.iter().enumerate() {
@@ -377,7 +430,7 @@ fn gather(
             for r in c {
                 let p = local(m, r.pos);
                 if inside(p) && (level == 0 || point_level(p) >= level) {
-                    all.push((key(p), p, r.id, u32::MAX));
+                    all.push((key(p), p, r.id, u32::MAX, j as u32));
                 }
             }
             Ok(())
@@ -394,6 +447,7 @@ fn gather(
     let mut set = PointSet {
         pos: Vec::with_capacity(all.len()),
         id: Vec::with_capacity(all.len()),
+        owner: Vec::with_capacity(all.len()),
         own: 0..0,
         own_src: Vec::with_capacity(own.len()),
         lo,
@@ -416,6 +470,7 @@ fn gather(
         }
         set.pos.push(e.1);
         set.id.push(e.2);
+        set.owner.push(e.4);
     }
     set.own = if first == usize::MAX {
         0..0
@@ -811,16 +866,34 @@ fn bake_tile_inner(
             .collect();
         links.sort_unstable_by_key(|l| (l.a, l.b));
     }
-    // Votes: halo points whose frame is exact here.
-    let votes: Vec<VoteRow> = (0..n)
+    // Votes: halo points whose frame is exact here, grouped by the tile that owns the
+    // point (sorted by owner, then id), so the merge reads the votes about one tile's
+    // points at a time.
+    let mut voters: Vec<(u32, VoteRow)> = (0..n)
         .filter(|&i| !set.own.contains(&i) && e2[i] && !nb.outlier[i])
-        .map(|i| VoteRow {
-            id: set.id[i],
-            n: oriented(i),
-            comp: comp[i],
+        .map(|i| {
+            let row = VoteRow {
+                id: set.id[i],
+                n: oriented(i),
+                comp: comp[i],
+            };
+            (set.owner[i], row)
         })
         .collect();
     drop(e2);
+    voters.sort_unstable_by_key(|(owner, r)| (*owner, r.id));
+    let mut vote_owners: Vec<VoteRange> = Vec::new();
+    for (i, (owner, _)) in voters.iter().enumerate() {
+        match vote_owners.last_mut() {
+            Some(r) if r.owner == *owner => r.len += 1,
+            _ => vote_owners.push(VoteRange {
+                owner: *owner,
+                start: i as u64,
+                len: 1,
+            }),
+        }
+    }
+    let votes: Vec<VoteRow> = voters.into_iter().map(|(_, r)| r).collect();
     let io_res = |e| TiledError::Io {
         path: res.to_path_buf(),
         source: e,
@@ -1033,6 +1106,7 @@ fn bake_tile_inner(
     out.write_all(bytemuck::cast_slice(&top)).map_err(io_res)?;
     let footer = Footer {
         kind: TILE_KIND.into(),
+        layout: TILE_LAYOUT,
         manifest: hash,
         index,
         nodes,
@@ -1043,6 +1117,7 @@ fn bake_tile_inner(
         splats: splats_total,
         votes_at,
         votes: votes.len() as u64,
+        vote_owners,
         top_at,
         top: top.len() as u64,
         counts,
