@@ -194,6 +194,37 @@ fn a_dense_cluster_is_planned_within_capacity_and_coincident_points_are_named() 
     assert!(baked.summary.points.duplicates_merged >= 5_999);
 }
 
+/// A manifest with a tile above capacity coarser than one Morton key was written by
+/// the planner before the refined histogram (which left 2^-9 cells whole): refused.
+#[test]
+fn an_old_plans_over_capacity_tile_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(5_000, 2, 0.0));
+    let work = dir.path().join("work");
+    run(&[
+        "plan",
+        input.to_str().unwrap(),
+        "--work",
+        work.to_str().unwrap(),
+        "-q",
+    ]);
+    let mpath = work.join("manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
+    assert_eq!(m["tiles"].as_array().unwrap().len(), 1);
+    m["tile_capacity"] = 4_096.into();
+    m["tiles"][0]["depth"] = 9.into();
+    std::fs::write(&mpath, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    let o = Command::new(octabake())
+        .args(["tile", "--work", work.to_str().unwrap(), "--index", "0"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("planned by an older octabake"), "{err}");
+}
+
 /// A tile result of the layout before votes were grouped by owner is not read: merge
 /// counts it as not baked, `tile` bakes it again, and the merge then gives the bytes.
 #[test]
