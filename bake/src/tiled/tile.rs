@@ -264,7 +264,9 @@ pub(crate) struct Footer {
     pub widths: Vec<f64>,
     pub halo: Vec<u64>,
     /// Seconds in: gather (reading the tile and its halo), neighbours, normals,
-    /// orientation, fit, coarse levels.
+    /// orientation, fit, coarse levels. With MST orientation the MST runs beside the
+    /// level-0 fit: orientation is the pieces plus the MST's own time, fit the wall
+    /// time of both together, so the two overlap.
     pub seconds: [f64; 6],
 }
 
@@ -570,6 +572,39 @@ pub(crate) fn tally(f: &mut FitCounts, info: &FitInfo) {
     f.viewpoint_flipped += info.viewpoint_flipped as u64;
 }
 
+/// What the level-0 fit of a tile produced.
+struct Level0 {
+    nodes: Vec<NodeRec>,
+    /// Per used own point (index into `used`): its level-0 splat's centre normal.
+    refn: Vec<[f32; 3]>,
+    fit: FitCounts,
+    repaired: u64,
+    /// Rows written.
+    rows: u64,
+}
+
+/// Turn over, in place, the rows `i` of the (flushed) result `file` with `flip[i]`:
+/// chunks read, flipped and written back on every core.
+fn flip_rows(file: &std::fs::File, flip: &[bool]) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    const CHUNK: usize = 1 << 14;
+    const ROW: usize = std::mem::size_of::<SplatRow>();
+    flip.par_chunks(CHUNK).enumerate().try_for_each(|(c, f)| {
+        if !f.iter().any(|&x| x) {
+            return Ok(());
+        }
+        let at = (c * CHUNK * ROW) as u64;
+        let mut rows = vec![SplatRow::zeroed(); f.len()];
+        file.read_exact_at(bytemuck::cast_slice_mut(&mut rows), at)?;
+        for (r, &x) in rows.iter_mut().zip(f) {
+            if x {
+                r.s = splat_to_row(&flipped(&row_to_splat(&r.s)));
+            }
+        }
+        file.write_all_at(bytemuck::cast_slice(&rows), at)
+    })
+}
+
 /// A coarse splat of point `j` of `p`, centred on the point, with `r` (the level-0
 /// splat's centre normal of the same point) as its normal and centre vertex normal.
 pub(crate) fn coarse_splat(
@@ -768,23 +803,6 @@ fn bake_tile_inner(
                 .or(user_vp)
         }
     };
-    let (flip, label) = match orient {
-        Orient::Mst => {
-            let o = crate::orient::mst(&set.pos, &nb, &frames, &|_| {});
-            (o.flip, o.component)
-        }
-        Orient::Viewpoint => {
-            let mut vps: Vec<Option<[f64; 3]>> = vec![None; n];
-            for (t, i) in set.own.clone().enumerate() {
-                vps[i] = vp_of(set.own_src[t]);
-            }
-            (
-                crate::orient::towards(&set.pos, &frames, &vps),
-                crate::orient::labels(&nb),
-            )
-        }
-        Orient::None | Orient::Auto => (vec![false; n], crate::orient::labels(&nb)),
-    };
     // With MST orientation the merge decides how pieces join, not the tile: a tile's
     // MST only sees part of the surface, so where the global tree would route around
     // an ambiguous band (overlapping scans, thin parts) it may have to cross it. So
@@ -795,9 +813,8 @@ fn bake_tile_inner(
     let label = if orient == Orient::Mst {
         pieces(&nb, &frames, &e2)
     } else {
-        label
+        crate::orient::labels(&nb)
     };
-    lap(3, &mut secs);
     // Dense component ids, in order of first appearance.
     let mut dense: HashMap<u32, u32> = HashMap::new();
     let mut comp = vec![u32::MAX; n];
@@ -807,15 +824,171 @@ fn bake_tile_inner(
             comp[i] = *dense.entry(label[i]).or_insert(d);
         }
     }
-    let mut seeds: Vec<Option<Seed>> = vec![None; dense.len()];
-    let oriented = |i: usize| {
-        let f = frames[i].n;
-        if flip[i] { [-f[0], -f[1], -f[2]] } else { f }
-    };
     let mut counts = TileCounts {
         points: recs.len() as u64,
         duplicates_merged: set.duplicates_own,
         ..Default::default()
+    };
+    let io_res = |e| TiledError::Io {
+        path: res.to_path_buf(),
+        source: e,
+    };
+    remove_stale_temps(res);
+    let tmp = temp_name(res);
+    super::remove_on_signal(&tmp, false);
+    // Read and write: the MST orientation turns rows over in place (`flip_rows`).
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(true)
+        .open(&tmp)
+        .map_err(io_res)?;
+    let mut out = BufWriter::with_capacity(1 << 20, file);
+    let write_rows = |out: &mut BufWriter<std::fs::File>, rows: &[SplatRow], n: &mut u64| {
+        *n += rows.len() as u64;
+        out.write_all(bytemuck::cast_slice(rows))
+    };
+    let params = fit_params(opts);
+    let max = opts.node_splats as usize;
+    // The used own points (indices into the set), in Morton order.
+    let used: Vec<u32> = set
+        .own
+        .clone()
+        .filter(|&i| !nb.outlier[i])
+        .map(|i| i as u32)
+        .collect();
+    let keys: Vec<u64> = used
+        .iter()
+        .map(|&i| octasplat_format::morton::key(set.pos[i as usize], m.lmin, m.lmax))
+        .collect();
+    let leaves = lod::leaves(&keys, max);
+    drop(keys);
+    counts.used = used.len() as u64;
+    let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
+    // Level 0, each splat fitted with its point's sign (`flip`) when that is known,
+    // else as its covariance frame has it (the MST's signs are applied afterwards).
+    let level0 = |flip: Option<&[bool]>,
+                  out: &mut BufWriter<std::fs::File>|
+     -> Result<Level0, TiledError> {
+        let mut l = Level0 {
+            nodes: Vec::new(),
+            refn: vec![[0.0; 3]; used.len()],
+            fit: FitCounts::default(),
+            repaired: 0,
+            rows: 0,
+        };
+        for leaf in &leaves {
+            let pts = &used[leaf.points.clone()];
+            let fitted: Vec<(Splat, FitInfo)> = pts
+                .par_iter()
+                .map(|&i| {
+                    let i = i as usize;
+                    let f = flip.is_some_and(|f| f[i]);
+                    let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], f, i, &params);
+                    let src = set.own_src[i - set.own.start];
+                    if orient == Orient::Viewpoint
+                        && let Some(v) = vp_of(src)
+                        && crate::pipeline::faces_away(&s, v)
+                    {
+                        info.viewpoint_flipped = true;
+                        return (flipped(&s), info);
+                    }
+                    (s, info)
+                })
+                .collect();
+            let mut rows = Vec::with_capacity(pts.len());
+            for ((s, info), (&i, r)) in fitted
+                .iter()
+                .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
+            {
+                tally(&mut l.fit, info);
+                l.repaired += info.repaired as u64;
+                *r = s.normals[0];
+                let rec = rec_of(i);
+                rows.push(SplatRow {
+                    s: splat_to_row(s),
+                    comp: comp[i as usize],
+                    rgba: rec.rgba,
+                    intensity: rec.intensity,
+                    class: rec.class,
+                    ret: rec.ret,
+                    id: set.id[i as usize],
+                });
+            }
+            let err = crate::pipeline::geometric_error(
+                pts.iter().map(|&i| nb.h[i as usize]),
+                &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
+            );
+            l.nodes.push(NodeRec {
+                level: 0,
+                geometric_error: err,
+                start: l.rows,
+                len: rows.len() as u64,
+                children: Vec::new(),
+            });
+            write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
+            progress(pts.len() as u64);
+        }
+        Ok(l)
+    };
+    lap(3, &mut secs);
+    let (flip, l0) = match orient {
+        // The MST (one core, most of it sequential) runs beside the level-0 fit, which
+        // takes the other cores; the rows whose sign the MST turns over are then
+        // rewritten in place (`fit::flipped` is the fit with the other sign).
+        Orient::Mst => {
+            let (mst, l0) = rayon::join(
+                || {
+                    let t = Instant::now();
+                    let o = crate::orient::mst(&set.pos, &nb, &frames, &|_| {});
+                    (o.flip, t.elapsed().as_secs_f64())
+                },
+                || level0(None, &mut out),
+            );
+            let ((flip, mst_seconds), mut l0) = (mst, l0?);
+            secs[3] += mst_seconds;
+            out.flush().map_err(io_res)?;
+            let row_flip: Vec<bool> = leaves
+                .iter()
+                .flat_map(|leaf| used[leaf.points.clone()].iter())
+                .map(|&i| flip[i as usize])
+                .collect();
+            flip_rows(out.get_ref(), &row_flip).map_err(io_res)?;
+            for (r, &f) in l0.refn.iter_mut().zip(&row_flip) {
+                if f {
+                    *r = r.map(|c| -c);
+                }
+            }
+            (flip, l0)
+        }
+        Orient::Viewpoint => {
+            let mut vps: Vec<Option<[f64; 3]>> = vec![None; n];
+            for (t, i) in set.own.clone().enumerate() {
+                vps[i] = vp_of(set.own_src[t]);
+            }
+            let flip = crate::orient::towards(&set.pos, &frames, &vps);
+            let l0 = level0(Some(&flip), &mut out)?;
+            (flip, l0)
+        }
+        Orient::None | Orient::Auto => {
+            let flip = vec![false; n];
+            let l0 = level0(Some(&flip), &mut out)?;
+            (flip, l0)
+        }
+    };
+    let Level0 {
+        mut nodes,
+        refn,
+        fit,
+        repaired,
+        rows: mut rows_written,
+    } = l0;
+    counts.nonfinite_repaired += repaired;
+    let mut seeds: Vec<Option<Seed>> = vec![None; dense.len()];
+    let oriented = |i: usize| {
+        let f = frames[i].n;
+        if flip[i] { [-f[0], -f[1], -f[2]] } else { f }
     };
     for i in set.own.clone() {
         if nb.outlier[i] {
@@ -894,92 +1067,6 @@ fn bake_tile_inner(
         }
     }
     let votes: Vec<VoteRow> = voters.into_iter().map(|(_, r)| r).collect();
-    let io_res = |e| TiledError::Io {
-        path: res.to_path_buf(),
-        source: e,
-    };
-    remove_stale_temps(res);
-    let tmp = temp_name(res);
-    super::remove_on_signal(&tmp, false);
-    let file = std::fs::File::create(&tmp).map_err(io_res)?;
-    let mut out = BufWriter::with_capacity(1 << 20, file);
-    let mut rows_written = 0u64;
-    let write_rows = |out: &mut BufWriter<std::fs::File>, rows: &[SplatRow], n: &mut u64| {
-        *n += rows.len() as u64;
-        out.write_all(bytemuck::cast_slice(rows))
-    };
-    let params = fit_params(opts);
-    let max = opts.node_splats as usize;
-    // The used own points (indices into the set), in Morton order.
-    let used: Vec<u32> = set
-        .own
-        .clone()
-        .filter(|&i| !nb.outlier[i])
-        .map(|i| i as u32)
-        .collect();
-    counts.used = used.len() as u64;
-    let keys: Vec<u64> = used
-        .iter()
-        .map(|&i| octasplat_format::morton::key(set.pos[i as usize], m.lmin, m.lmax))
-        .collect();
-    let leaves = lod::leaves(&keys, max);
-    drop(keys);
-    let mut fit = FitCounts::default();
-    let mut nodes: Vec<NodeRec> = Vec::new();
-    // Per used own point (index into `used`): its level-0 splat's centre normal.
-    let mut refn: Vec<[f32; 3]> = vec![[0.0; 3]; used.len()];
-    let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
-    for leaf in &leaves {
-        let pts = &used[leaf.points.clone()];
-        let fitted: Vec<(Splat, FitInfo)> = pts
-            .par_iter()
-            .map(|&i| {
-                let i = i as usize;
-                let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], flip[i], i, &params);
-                let src = set.own_src[i - set.own.start];
-                if orient == Orient::Viewpoint
-                    && let Some(v) = vp_of(src)
-                    && crate::pipeline::faces_away(&s, v)
-                {
-                    info.viewpoint_flipped = true;
-                    return (flipped(&s), info);
-                }
-                (s, info)
-            })
-            .collect();
-        let mut rows = Vec::with_capacity(pts.len());
-        for ((s, info), (&i, r)) in fitted
-            .iter()
-            .zip(pts.iter().zip(&mut refn[leaf.points.clone()]))
-        {
-            tally(&mut fit, info);
-            counts.nonfinite_repaired += info.repaired as u64;
-            *r = s.normals[0];
-            let rec = rec_of(i);
-            rows.push(SplatRow {
-                s: splat_to_row(s),
-                comp: comp[i as usize],
-                rgba: rec.rgba,
-                intensity: rec.intensity,
-                class: rec.class,
-                ret: rec.ret,
-                id: set.id[i as usize],
-            });
-        }
-        let err = crate::pipeline::geometric_error(
-            pts.iter().map(|&i| nb.h[i as usize]),
-            &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
-        );
-        nodes.push(NodeRec {
-            level: 0,
-            geometric_error: err,
-            start: rows_written,
-            len: rows.len() as u64,
-            children: Vec::new(),
-        });
-        write_rows(&mut out, &rows, &mut rows_written).map_err(io_res)?;
-        progress(pts.len() as u64);
-    }
     // The tile's points that get no splat (merged duplicates, outliers) are done too:
     // the reports add up to the tile's points.
     progress((recs.len() as u64).saturating_sub(used.len() as u64));
