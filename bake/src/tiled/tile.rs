@@ -868,70 +868,69 @@ fn bake_tile_inner(
     let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
     // Level 0, each splat fitted with its point's sign (`flip`) when that is known,
     // else as its covariance frame has it (the MST's signs are applied afterwards).
-    let level0 = |flip: Option<&[bool]>,
-                  out: &mut BufWriter<std::fs::File>|
-     -> Result<Level0, TiledError> {
-        let mut l = Level0 {
-            nodes: Vec::new(),
-            refn: vec![[0.0; 3]; used.len()],
-            fit: FitCounts::default(),
-            repaired: 0,
-            rows: 0,
-        };
-        for leaf in &leaves {
-            let pts = &used[leaf.points.clone()];
-            let fitted: Vec<(Splat, FitInfo)> = pts
-                .par_iter()
-                .map(|&i| {
-                    let i = i as usize;
-                    let f = flip.is_some_and(|f| f[i]);
-                    let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], f, i, &params);
-                    let src = set.own_src[i - set.own.start];
-                    if orient == Orient::Viewpoint
-                        && let Some(v) = vp_of(src)
-                        && crate::pipeline::faces_away(&s, v)
-                    {
-                        info.viewpoint_flipped = true;
-                        return (flipped(&s), info);
-                    }
-                    (s, info)
-                })
-                .collect();
-            let mut rows = Vec::with_capacity(pts.len());
-            for ((s, info), (&i, r)) in fitted
-                .iter()
-                .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
-            {
-                tally(&mut l.fit, info);
-                l.repaired += info.repaired as u64;
-                *r = s.normals[0];
-                let rec = rec_of(i);
-                rows.push(SplatRow {
-                    s: splat_to_row(s),
-                    comp: comp[i as usize],
-                    rgba: rec.rgba,
-                    intensity: rec.intensity,
-                    class: rec.class,
-                    ret: rec.ret,
-                    id: set.id[i as usize],
+    let level0 =
+        |flip: Option<&[bool]>, out: &mut BufWriter<std::fs::File>| -> Result<Level0, TiledError> {
+            let mut l = Level0 {
+                nodes: Vec::new(),
+                refn: vec![[0.0; 3]; used.len()],
+                fit: FitCounts::default(),
+                repaired: 0,
+                rows: 0,
+            };
+            for leaf in &leaves {
+                let pts = &used[leaf.points.clone()];
+                let fitted: Vec<(Splat, FitInfo)> = pts
+                    .par_iter()
+                    .map(|&i| {
+                        let i = i as usize;
+                        let f = flip.is_some_and(|f| f[i]);
+                        let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], f, i, &params);
+                        let src = set.own_src[i - set.own.start];
+                        if orient == Orient::Viewpoint
+                            && let Some(v) = vp_of(src)
+                            && crate::pipeline::faces_away(&s, v)
+                        {
+                            info.viewpoint_flipped = true;
+                            return (flipped(&s), info);
+                        }
+                        (s, info)
+                    })
+                    .collect();
+                let mut rows = Vec::with_capacity(pts.len());
+                for ((s, info), (&i, r)) in fitted
+                    .iter()
+                    .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
+                {
+                    tally(&mut l.fit, info);
+                    l.repaired += info.repaired as u64;
+                    *r = s.normals[0];
+                    let rec = rec_of(i);
+                    rows.push(SplatRow {
+                        s: splat_to_row(s),
+                        comp: comp[i as usize],
+                        rgba: rec.rgba,
+                        intensity: rec.intensity,
+                        class: rec.class,
+                        ret: rec.ret,
+                        id: set.id[i as usize],
+                    });
+                }
+                let err = crate::pipeline::geometric_error(
+                    pts.iter().map(|&i| nb.h[i as usize]),
+                    &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
+                );
+                l.nodes.push(NodeRec {
+                    level: 0,
+                    geometric_error: err,
+                    start: l.rows,
+                    len: rows.len() as u64,
+                    children: Vec::new(),
                 });
+                write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
+                progress(pts.len() as u64);
             }
-            let err = crate::pipeline::geometric_error(
-                pts.iter().map(|&i| nb.h[i as usize]),
-                &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
-            );
-            l.nodes.push(NodeRec {
-                level: 0,
-                geometric_error: err,
-                start: l.rows,
-                len: rows.len() as u64,
-                children: Vec::new(),
-            });
-            write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
-            progress(pts.len() as u64);
-        }
-        Ok(l)
-    };
+            Ok(l)
+        };
     lap(3, &mut secs);
     let (flip, l0) = match orient {
         // The MST (one core, most of it sequential) runs beside the level-0 fit, which
