@@ -198,17 +198,7 @@ fn a_dense_cluster_is_planned_within_capacity_and_coincident_points_are_named() 
 /// the planner before the refined histogram (which left 2^-9 cells whole): refused.
 #[test]
 fn an_old_plans_over_capacity_tile_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(5_000, 2, 0.0));
-    let work = dir.path().join("work");
-    run(&[
-        "plan",
-        input.to_str().unwrap(),
-        "--work",
-        work.to_str().unwrap(),
-        "-q",
-    ]);
+    let (_dir, _input, work) = planned_small_torus();
     let mpath = work.join("manifest.json");
     let mut m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
@@ -321,6 +311,23 @@ fn write_xyz(path: &Path, cloud: &PointCloud) {
 
 fn octabake() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_octabake"))
+}
+
+/// A 5 000-point torus written as XYZ and planned (`octabake plan`) into `work`
+/// in a fresh temporary directory: (the directory, the input, the work directory).
+fn planned_small_torus() -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("torus.xyz");
+    write_xyz(&input, &torus(5_000, 2, 0.0));
+    let work = dir.path().join("work");
+    run(&[
+        "plan",
+        input.to_str().unwrap(),
+        "--work",
+        work.to_str().unwrap(),
+        "-q",
+    ]);
+    (dir, input, work)
 }
 
 fn run(args: &[&str]) -> std::process::Output {
@@ -730,17 +737,7 @@ fn sigint_and_sigterm_leave_no_temporary_output() {
 
 #[test]
 fn another_versions_manifest_is_refused() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(5_000, 2, 0.0));
-    let work = dir.path().join("work");
-    run(&[
-        "plan",
-        input.to_str().unwrap(),
-        "--work",
-        work.to_str().unwrap(),
-        "-q",
-    ]);
+    let (_dir, input, work) = planned_small_torus();
     let mpath = work.join("manifest.json");
     let text = std::fs::read_to_string(&mpath).unwrap();
     let v = format!("\"version\": \"{}\"", env!("CARGO_PKG_VERSION"));

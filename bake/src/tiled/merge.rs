@@ -310,11 +310,12 @@ pub(crate) fn merge(
     let (flips, surfaces, votes) = resolve(&wd, &footers, orient)?;
     // The process peak so far: the footers and the orientation votes (the merge's
     // own stage; `bake` reset the mark when its merge began).
+    let votes_seconds = t_votes.elapsed().as_secs_f64();
     let votes_stage = crate::summary::StageStat {
         name: "  merge votes".into(),
-        seconds: t_votes.elapsed().as_secs_f64(),
+        seconds: votes_seconds,
         items: votes.total,
-        items_per_second: votes.total as f64 / t_votes.elapsed().as_secs_f64().max(1e-9),
+        items_per_second: votes.total as f64 / votes_seconds.max(1e-9),
         peak_bytes: crate::progress::peak_rss(),
         peak_is_per_stage: false,
     };

@@ -866,6 +866,19 @@ fn bake_tile_inner(
     drop(keys);
     counts.used = used.len() as u64;
     let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
+    // The stored row of own point `i`'s splat `s` (any level).
+    let row_of = |i: u32, s: &Splat| {
+        let rec = rec_of(i);
+        SplatRow {
+            s: splat_to_row(s),
+            comp: comp[i as usize],
+            rgba: rec.rgba,
+            intensity: rec.intensity,
+            class: rec.class,
+            ret: rec.ret,
+            id: set.id[i as usize],
+        }
+    };
     // Level 0, each splat fitted with its point's sign (`flip`) when that is known,
     // else as its covariance frame has it (the MST's signs are applied afterwards).
     let level0 =
@@ -904,16 +917,7 @@ fn bake_tile_inner(
                     tally(&mut l.fit, info);
                     l.repaired += info.repaired as u64;
                     *r = s.normals[0];
-                    let rec = rec_of(i);
-                    rows.push(SplatRow {
-                        s: splat_to_row(s),
-                        comp: comp[i as usize],
-                        rgba: rec.rgba,
-                        intensity: rec.intensity,
-                        class: rec.class,
-                        ret: rec.ret,
-                        id: set.id[i as usize],
-                    });
+                    rows.push(row_of(i, s));
                 }
                 let err = crate::pipeline::geometric_error(
                     pts.iter().map(|&i| nb.h[i as usize]),
@@ -1122,19 +1126,7 @@ fn bake_tile_inner(
             let rows: Vec<SplatRow> = range
                 .clone()
                 .zip(&splats)
-                .map(|(t, s)| {
-                    let i = used[next[t] as usize];
-                    let rec = rec_of(i);
-                    SplatRow {
-                        s: splat_to_row(s),
-                        comp: comp[i as usize],
-                        rgba: rec.rgba,
-                        intensity: rec.intensity,
-                        class: rec.class,
-                        ret: rec.ret,
-                        id: set.id[i as usize],
-                    }
-                })
+                .map(|(t, s)| row_of(used[next[t] as usize], s))
                 .collect();
             counts.coarse_splats += rows.len() as u64;
             nodes.push(NodeRec {
