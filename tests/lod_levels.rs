@@ -34,6 +34,21 @@
 //!
 //! Each case prints its table (the one in QUALITY.md, "Every level alone"):
 //! `cargo test --release --test lod_levels [--features shared-data] -- --nocapture`.
+//!
+//! Two switches measure why a coarse level falls short at its 1-px distance
+//! (QUALITY.md); they change no threshold and are off in CI:
+//! - `OCTASPLAT_LEVELS_SWEEP=SS:BACK,...` also scores level `L` and level 0
+//!   rendered at `SS × SS` supersampling (box-filtered to the test's size) with
+//!   the camera `BACK` times farther, and prints one line per pair;
+//! - `OCTASPLAT_LEVELS_ORACLE_NORMALS=1` replaces every coarse splat's 9
+//!   vertex normals by the reference mesh's nearest vertex normal (the
+//!   bunny and Igea, which have meshes; another case panics) before
+//!   anything is measured (the best shading a coarse splat could have);
+//! - `OCTASPLAT_LEVELS_MESHES=DIR` scores, for each coarse level `L` of a
+//!   mesh case, `DIR/<case>-L<L>.ply` (a mesh in the scan's coordinates, such
+//!   as the reference decimated to as many vertices as the level has splats;
+//!   `<case>` is the case name's first word) in place of level `L`, from the
+//!   same cameras, and prints it beside level `L` and level 0.
 
 use glam::Vec3;
 use octasplat::quality::metrics::psnr;
@@ -417,7 +432,9 @@ fn load_level(h: &mut Headless, file: &SplatFile<'_>, level: u8) {
 fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
     let t0 = Instant::now();
     let map = MappedFile::open(&case.file).unwrap();
-    let file = SplatFile::parse(map.bytes()).unwrap();
+    let oracle = std::env::var(ORACLE_ENV).is_ok_and(|v| v == "1");
+    let patched = oracle.then(|| with_oracle_normals(map.bytes(), case));
+    let file = SplatFile::parse(patched.as_deref().unwrap_or(map.bytes())).unwrap();
     let nodes = file.nodes();
     let levels = file.levels();
     assert!(
@@ -579,6 +596,45 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                 }
             }
             row.psnr = Some((mean[0], mean[1]));
+            if let Ok(dir) = std::env::var(MESHES_ENV) {
+                let tag = case.name.split(' ').next().unwrap_or(case.name);
+                let path = Path::new(&dir).join(format!("{tag}-L{}.ply", row.level));
+                let other = octasplat::quality::Mesh::read_ply(&path)
+                    .unwrap_or_else(|e| panic!("{MESHES_ENV}: {e}"))
+                    .to_local(file.origin());
+                let other = MeshRef {
+                    positions: other.positions,
+                    normals: other.normals,
+                    indices: other.indices,
+                };
+                let mut score = 0.0;
+                for (c, r) in cams.iter().zip(&refs) {
+                    let img = render_mesh(h, &other, c, WHITE);
+                    score += psnr(&img, r, &Mask::not_background(r, WHITE)) / cams.len() as f64;
+                }
+                eprintln!(
+                    "{} level {}: {} ({} vertices) {score:.2} dB, level {} {:.2} dB, level 0 {:.2} dB ({:+.2})",
+                    case.name,
+                    row.level,
+                    path.display(),
+                    other.positions.len(),
+                    row.level,
+                    mean[0],
+                    mean[1],
+                    score - mean[1]
+                );
+            }
+            if let Ok(spec) = std::env::var(SWEEP_ENV) {
+                for (ss, back) in parse_sweep(&spec) {
+                    let (l, z) = psnr_at(&file, mesh, row.level, &cams, ss, back);
+                    eprintln!(
+                        "{} level {}: {ss}x{ss} supersampled, {back}x farther: {l:.2} / {z:.2} dB ({:+.2})",
+                        case.name,
+                        row.level,
+                        l - z
+                    );
+                }
+            }
         }
     }
     h.set_level(0);
@@ -619,6 +675,121 @@ fn print_table(name: &str, rows: &[Row]) {
             r.blobs_view
         );
     }
+}
+
+/// Diagnostic: extra (supersampling, distance) pairs for the 1-px PSNR (module docs).
+const SWEEP_ENV: &str = "OCTASPLAT_LEVELS_SWEEP";
+/// Diagnostic: coarse splats shaded with the mesh's normals (module docs).
+const ORACLE_ENV: &str = "OCTASPLAT_LEVELS_ORACLE_NORMALS";
+/// Diagnostic: other meshes scored in place of the coarse levels (module docs).
+const MESHES_ENV: &str = "OCTASPLAT_LEVELS_MESHES";
+
+/// `"4:1,4:4"` as `[(4, 1.0), (4, 4.0)]`.
+fn parse_sweep(spec: &str) -> Vec<(u32, f32)> {
+    spec.split(',')
+        .map(|item| {
+            let parsed = item.split_once(':').and_then(|(a, b)| {
+                Some((a.trim().parse::<u32>().ok()?, b.trim().parse::<f32>().ok()?))
+            });
+            match parsed {
+                Some((ss, back)) if (1..=8).contains(&ss) && back > 0.0 => (ss, back),
+                _ => panic!("{SWEEP_ENV}: {item:?} is not SS:BACK (SS in 1..=8, BACK > 0)"),
+            }
+        })
+        .collect()
+}
+
+/// Mean PSNR over `cams` of level `level` and of level 0 against `mesh`, each
+/// rendered at `ss × ss` times the test's size and box-filtered down to it, with
+/// every camera `back` times farther from its target.
+fn psnr_at(
+    file: &SplatFile<'_>,
+    mesh: &MeshRef,
+    level: u8,
+    cams: &[Camera],
+    ss: u32,
+    back: f32,
+) -> (f64, f64) {
+    let mut h = Headless::with_options(SIZE * ss, SIZE * ss, GpuOptions::testing()).unwrap();
+    let cams: Vec<Camera> = cams
+        .iter()
+        .map(|c| Camera {
+            eye: c.target + (c.eye - c.target) * back,
+            ..*c
+        })
+        .collect();
+    let refs: Vec<Image> = cams
+        .iter()
+        .map(|c| box_down(&render_mesh(&mut h, mesh, c, WHITE), ss))
+        .collect();
+    let mut mean = [0.0f64; 2];
+    for (k, l) in [level, 0].into_iter().enumerate() {
+        load_level(&mut h, file, l);
+        for (c, r) in cams.iter().zip(&refs) {
+            let img = box_down(&h.render(c, &style(WHITE)).unwrap(), ss);
+            mean[k] += psnr(&img, r, &Mask::not_background(r, WHITE)) / cams.len() as f64;
+        }
+    }
+    (mean[0], mean[1])
+}
+
+/// `img` box-filtered by `ss × ss` (its size a multiple of `ss`).
+fn box_down(img: &Image, ss: u32) -> Image {
+    let (w, h) = (img.width / ss, img.height / ss);
+    let mut rgba = vec![0u8; (w * h * 4) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            for k in 0..4 {
+                let mut acc = 0u32;
+                for dy in 0..ss {
+                    for dx in 0..ss {
+                        let at = ((y * ss + dy) * img.width + x * ss + dx) * 4 + k;
+                        acc += u32::from(img.rgba[at as usize]);
+                    }
+                }
+                rgba[((y * w + x) * 4 + k) as usize] = ((acc + ss * ss / 2) / (ss * ss)) as u8;
+            }
+        }
+    }
+    Image {
+        width: w,
+        height: h,
+        rgba,
+    }
+}
+
+/// `bytes` (a baked file) with every coarse splat's 9 vertex normals replaced by
+/// the reference mesh's vertex normal nearest that vertex, on the splat's side.
+fn with_oracle_normals(bytes: &[u8], case: &Case) -> Vec<u8> {
+    let Normals::Mesh(grid) = &case.normals else {
+        panic!("{ORACLE_ENV}: {} has no mesh normals", case.name);
+    };
+    let file = SplatFile::parse(bytes).unwrap();
+    let mut out = bytes.to_vec();
+    for (i, n) in file.nodes().iter().enumerate() {
+        if n.level == 0 {
+            continue;
+        }
+        for (j, r) in file.node_records(i).iter().enumerate() {
+            let mut s = r.decode(n.quant_min, n.quant_max);
+            let v = s.vertices();
+            for (normal, vertex) in s.normals.iter_mut().zip(v) {
+                let m = grid.nearest_normal(Vec3::from(vertex));
+                let m = if m.dot(Vec3::from(*normal)) < 0.0 {
+                    -m
+                } else {
+                    m
+                };
+                *normal = m.normalize().to_array();
+            }
+            let e = octasplat_format::SplatRecord::encode(&s, n.quant_min, n.quant_max);
+            let at = n.data_offset as usize + j * octasplat_format::RECORD_BYTES;
+            for (w, word) in e.words.iter().enumerate() {
+                out[at + 4 * w..at + 4 * w + 4].copy_from_slice(&word.to_le_bytes());
+            }
+        }
+    }
+    out
 }
 
 /// Which thresholds a test checks.
@@ -778,7 +949,7 @@ fn the_coarse_normals_of_the_bunny_and_igea_are_within_2_degrees_of_their_meshes
 
 #[cfg(feature = "shared-data")]
 #[test]
-#[ignore = "fails: bunny L1/L2 at 1 px lose 8.3/13.0 dB against level 0; Igea L1-L3 lose 5.6/14.7/15.7 dB; QUALITY.md"]
+#[ignore = "fails: bunny L1/L2 at 1 px lose 8.3/13.0 dB against level 0, Igea L1-L3 5.6/14.7/15.7 dB; a quadric-decimated mesh with as many vertices loses 11-15 dB from level 2 on; QUALITY.md"]
 fn every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance() {
     shared_cases(
         &[What::Psnr],
