@@ -40,10 +40,13 @@
 //! - `OCTASPLAT_LEVELS_SWEEP=SS:BACK,...` also scores level `L` and level 0
 //!   rendered at `SS × SS` supersampling (box-filtered to the test's size) with
 //!   the camera `BACK` times farther, and prints one line per pair;
-//! - `OCTASPLAT_LEVELS_ORACLE_NORMALS=1` replaces every coarse splat's 9
-//!   vertex normals by the reference mesh's nearest vertex normal (the
-//!   bunny and Igea, which have meshes; another case panics) before
-//!   anything is measured (the best shading a coarse splat could have);
+//! - `OCTASPLAT_LEVELS_ORACLE=normals|heights|both` gives every coarse
+//!   splat, before anything is measured, the reference mesh's vertex normal
+//!   nearest each of its 9 vertices (`normals`: the best shading it could
+//!   have), or moves each ring vertex along the splat's normal to the
+//!   height of the mesh vertex nearest it (`heights`: the best ring
+//!   geometry), or both (the bunny and Igea, which have meshes; another
+//!   case panics);
 //! - `OCTASPLAT_LEVELS_MESHES=DIR` scores, for each coarse level `L` of a
 //!   mesh case, `DIR/<case>-L<L>.ply` (a mesh in the scan's coordinates, such
 //!   as the reference decimated to as many vertices as the level has splats;
@@ -271,6 +274,11 @@ impl Grid {
 
     /// The normal of the vertex nearest `p`.
     fn nearest_normal(&self, p: Vec3) -> Vec3 {
+        self.normals[self.nearest(p)]
+    }
+
+    /// The vertex nearest `p`.
+    fn nearest(&self, p: Vec3) -> usize {
         let (kx, ky, kz) = self.key(p);
         let mut best = (f32::INFINITY, 0u32);
         for r in 0..64i32 {
@@ -296,7 +304,7 @@ impl Grid {
                 break;
             }
         }
-        self.normals[best.1 as usize]
+        best.1 as usize
     }
 }
 
@@ -432,8 +440,9 @@ fn load_level(h: &mut Headless, file: &SplatFile<'_>, level: u8) {
 fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
     let t0 = Instant::now();
     let map = MappedFile::open(&case.file).unwrap();
-    let oracle = std::env::var(ORACLE_ENV).is_ok_and(|v| v == "1");
-    let patched = oracle.then(|| with_oracle_normals(map.bytes(), case));
+    let patched = std::env::var(ORACLE_ENV)
+        .ok()
+        .map(|what| with_oracle(map.bytes(), case, &what));
     let file = SplatFile::parse(patched.as_deref().unwrap_or(map.bytes())).unwrap();
     let nodes = file.nodes();
     let levels = file.levels();
@@ -679,8 +688,8 @@ fn print_table(name: &str, rows: &[Row]) {
 
 /// Diagnostic: extra (supersampling, distance) pairs for the 1-px PSNR (module docs).
 const SWEEP_ENV: &str = "OCTASPLAT_LEVELS_SWEEP";
-/// Diagnostic: coarse splats shaded with the mesh's normals (module docs).
-const ORACLE_ENV: &str = "OCTASPLAT_LEVELS_ORACLE_NORMALS";
+/// Diagnostic: coarse splats given the mesh's normals or ring heights (module docs).
+const ORACLE_ENV: &str = "OCTASPLAT_LEVELS_ORACLE";
 /// Diagnostic: other meshes scored in place of the coarse levels (module docs).
 const MESHES_ENV: &str = "OCTASPLAT_LEVELS_MESHES";
 
@@ -758,11 +767,19 @@ fn box_down(img: &Image, ss: u32) -> Image {
     }
 }
 
-/// `bytes` (a baked file) with every coarse splat's 9 vertex normals replaced by
-/// the reference mesh's vertex normal nearest that vertex, on the splat's side.
-fn with_oracle_normals(bytes: &[u8], case: &Case) -> Vec<u8> {
+/// `bytes` (a baked file) with every coarse splat's ring vertices moved along its
+/// normal to the height of the nearest reference mesh vertex (`what` = `heights`
+/// or `both`), and its 9 vertex normals replaced by the mesh's vertex normal
+/// nearest each vertex, on the splat's side (`normals` or `both`).
+fn with_oracle(bytes: &[u8], case: &Case, what: &str) -> Vec<u8> {
     let Normals::Mesh(grid) = &case.normals else {
-        panic!("{ORACLE_ENV}: {} has no mesh normals", case.name);
+        panic!("{ORACLE_ENV}: {} has no mesh", case.name);
+    };
+    let (heights, normals) = match what {
+        "normals" => (false, true),
+        "heights" => (true, false),
+        "both" => (true, true),
+        _ => panic!("{ORACLE_ENV}={what:?}: expected normals, heights or both"),
     };
     let file = SplatFile::parse(bytes).unwrap();
     let mut out = bytes.to_vec();
@@ -772,8 +789,15 @@ fn with_oracle_normals(bytes: &[u8], case: &Case) -> Vec<u8> {
         }
         for (j, r) in file.node_records(i).iter().enumerate() {
             let mut s = r.decode(n.quant_min, n.quant_max);
+            if heights {
+                let axis = Vec3::from(s.frame[2]);
+                for (k, v) in s.vertices()[1..].iter().enumerate() {
+                    let v = Vec3::from(*v);
+                    s.lift[k] += (grid.points[grid.nearest(v)] - v).dot(axis);
+                }
+            }
             let v = s.vertices();
-            for (normal, vertex) in s.normals.iter_mut().zip(v) {
+            for (normal, vertex) in s.normals.iter_mut().zip(v).filter(|_| normals) {
                 let m = grid.nearest_normal(Vec3::from(vertex));
                 let m = if m.dot(Vec3::from(*normal)) < 0.0 {
                     -m
