@@ -8,6 +8,12 @@
 //!   is refined only inside the cells above capacity and never holds more than
 //!   [`histogram_budget`] bytes (see [`Manifest::over_capacity`] for the one
 //!   exception: points within one key of the Morton grid).
+//! - **Tile files**: the plan's last pass writes every point to its tile's file with
+//!   at most [`GROUP`] files open at once (64 KiB of buffer each): with more tiles it
+//!   first writes the points to at most [`GROUP`] buckets of consecutive tiles (Morton
+//!   order), then splits each bucket the same way, level by level, so the buffers and
+//!   the open files stay bounded whatever the input and the tile files are the same,
+//!   byte for byte, as one pass's.
 //! - **Halos**: a tile is baked with every point within a width `W` of its cell, `W`
 //!   grown until the neighbourhoods its splats depend on are complete (k-NN of every
 //!   point within three neighbour hops of a tile point lie inside the halo box), so a
@@ -28,7 +34,7 @@ pub mod spool;
 mod tile;
 
 pub use merge::{merge_to_file, merge_to_memory};
-pub use plan::{FINEST_DEPTH, Source, histogram_budget};
+pub use plan::{FINEST_DEPTH, GROUP, Source, histogram_budget};
 pub use tile::{TileOutcome, bake_tile};
 
 use crate::io::CrsRecord;
@@ -381,6 +387,12 @@ impl WorkDir {
     pub fn tiles_dir(&self) -> PathBuf {
         self.root.join("tiles")
     }
+    /// A bucket of the plan's last pass: the points of tiles `tiles` on their way to
+    /// the tile files (only ever under a temporary name, removed once split).
+    pub fn bucket(&self, tiles: std::ops::Range<usize>) -> PathBuf {
+        self.root
+            .join(format!("bucket-{:06}-{:06}.pts", tiles.start, tiles.end))
+    }
     /// The points of tile `i`.
     pub fn tile_points(&self, i: usize) -> PathBuf {
         self.tiles_dir().join(format!("{i:06}.pts"))
@@ -495,6 +507,19 @@ pub fn plan(
     memory: u64,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Manifest, bool), BakeError> {
+    plan_grouped(source, work, opts, memory, progress, plan::GROUP)
+}
+
+/// [`plan`] with at most `group` tile or bucket files open at once (at least 2; the
+/// plan's files do not depend on it).
+pub(crate) fn plan_grouped(
+    source: Source<'_>,
+    work: &Path,
+    opts: &BakeOptions,
+    memory: u64,
+    progress: &(dyn Fn(u64, u64) + Sync),
+    group: usize,
+) -> Result<(Manifest, bool), BakeError> {
     crate::pipeline::validate(opts)?;
     let wd = WorkDir::new(work);
     std::fs::create_dir_all(work).map_err(|e| TiledError::Io {
@@ -524,7 +549,7 @@ pub fn plan(
         }
         .into());
     }
-    let m = plan::plan(source, &wd, opts, memory, progress)?;
+    let m = plan::plan(source, &wd, opts, memory, progress, group)?;
     wd.store(&m)?;
     Ok((m, false))
 }

@@ -1,10 +1,14 @@
 //! The counting pass: spool the inputs, choose the local frame, cut the cloud into
-//! tiles of bounded point count, and write the manifest.
+//! tiles of bounded point count, write every point to its tile's file and return the
+//! manifest. The histogram is bounded by [`histogram_budget`], and the last pass
+//! keeps at most [`GROUP`] files open (distributing the points through buckets when
+//! there are more tiles).
 
 use super::spool::{NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk, temp_name};
 use super::{Manifest, ManifestInput, TileDesc, TiledError, WorkDir};
 use crate::io::{InputFormat, LidarAttributes, PointCloud};
 use crate::{BakeError, BakeOptions};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// The finest octree depth of a tile: one key of the 21-bit Morton grid (2^-21 of the
@@ -18,6 +22,12 @@ pub fn histogram_budget(memory: u64) -> u64 {
 
 /// Most points kept for the far-outlier quantiles (an evenly strided sample).
 const SAMPLE: usize = 1 << 20;
+
+/// Most tile (or bucket) files the plan writes at once: 64 KiB of buffer each, so
+/// 16 MiB in all, and 256 open files, well under the usual limit of 1 024. With more
+/// tiles than that the last pass distributes the points in levels (see
+/// [`Distribution`]), whatever the input's size.
+pub const GROUP: usize = 256;
 
 /// What to plan: files, or a cloud already in memory.
 #[derive(Clone, Copy)]
@@ -99,18 +109,16 @@ pub(crate) fn fingerprint(path: &Path) -> Result<ManifestInput, TiledError> {
     })
 }
 
-/// Spool every input point, choose the frame and the tiles, write the manifest.
+/// Spool every input point, choose the frame and the tiles, write the tile files
+/// (at most `group` open at once: [`GROUP`] but in tests) and return the manifest.
 pub(crate) fn plan(
     source: Source<'_>,
     work: &WorkDir,
     opts: &BakeOptions,
     memory: u64,
     progress: &(dyn Fn(u64, u64) + Sync),
+    group: usize,
 ) -> Result<Manifest, BakeError> {
-    let werr = |path: &Path| {
-        let path = path.to_path_buf();
-        move |e: std::io::Error| BakeError::from(TiledError::Io { path, source: e })
-    };
     let spool_path = work.spool();
     let spool_tmp = temp_name(&spool_path);
     let mut spool = RecWriter::create(&spool_tmp).map_err(werr(&spool_tmp))?;
@@ -324,34 +332,23 @@ pub(crate) fn plan(
         t.lo = blo;
         t.hi = bhi;
     }
-    // Pass 4: every kept point to its tile's file.
+    // Pass 4: every kept point to its tile's file, at most `group` files at a time.
     let tile_dir = work.tiles_dir();
     std::fs::create_dir_all(&tile_dir).map_err(werr(&tile_dir))?;
     let starts: Vec<u64> = tiles.iter().map(|t| t.key_start()).collect();
-    let mut tmp: Vec<PathBuf> = Vec::with_capacity(tiles.len());
-    let mut writers: Vec<RecWriter> = Vec::with_capacity(tiles.len());
-    for i in 0..tiles.len() {
-        let p = temp_name(&work.tile_points(i));
-        writers.push(RecWriter::create(&p).map_err(werr(&p))?);
-        tmp.push(p);
-    }
-    for_each_chunk(&spool_path, |c| {
-        for r in c.iter().filter(|r| is_near(&r.pos)) {
-            let k = octasplat_format::morton::key(local(r.pos), lmin, lmax);
-            let t = starts.partition_point(|&s| s <= k) - 1;
-            writers[t].push(r)?;
-        }
-        Ok(())
-    })
-    .map_err(werr(&spool_path))?;
-    for (i, w) in writers.into_iter().enumerate() {
-        debug_assert_eq!(w.count, tiles[i].points);
-        w.finish(true).map_err(werr(&tmp[i]))?;
-        let dst = work.tile_points(i);
-        std::fs::rename(&tmp[i], &dst).map_err(werr(&dst))?;
-    }
-    // The spool is no longer needed once every point is in its tile file.
-    let _ = std::fs::remove_file(&spool_path);
+    let key = |r: &PointRec| {
+        is_near(&r.pos).then(|| octasplat_format::morton::key(local(r.pos), lmin, lmax))
+    };
+    let dist = Distribution {
+        work,
+        tiles: &tiles,
+        starts: &starts,
+        group: group.max(2),
+        key: &key,
+    };
+    // The spool is no longer needed once its points are in the tile files (or, with
+    // more tiles than a group, in the buckets): `distribute` removes it then.
+    dist.distribute(&spool_path, 0..tiles.len(), true)?;
     let merge_level = super::merge_level(near, capacity);
     Ok(Manifest {
         kind: super::MANIFEST_KIND.into(),
@@ -376,6 +373,137 @@ pub(crate) fn plan(
         merge_level,
         tiles,
     })
+}
+
+/// An I/O error on `path`, as a bake error.
+fn werr(path: &Path) -> impl FnOnce(std::io::Error) -> BakeError + use<> {
+    let path = path.to_path_buf();
+    move |e| BakeError::from(TiledError::Io { path, source: e })
+}
+
+/// Temporary files of one distribution pass, removed when dropped (on success they
+/// are already renamed or removed; on an error, what is left goes), and removed by
+/// the signal handler meanwhile.
+#[derive(Default)]
+struct Temps(Vec<PathBuf>);
+
+impl Temps {
+    fn add(&mut self, path: PathBuf) -> &Path {
+        super::remove_on_signal(&path, false);
+        self.0.push(path);
+        &self.0[self.0.len() - 1]
+    }
+}
+
+impl Drop for Temps {
+    fn drop(&mut self) {
+        for p in &self.0 {
+            let _ = std::fs::remove_file(p);
+            super::keep_on_signal(p);
+        }
+    }
+}
+
+/// The plan's last pass: every kept point of the spool to its tile's file, with at
+/// most `group` files open at once, whatever the number of tiles.
+///
+/// With at most `group` tiles that is one pass over the spool, one file per tile.
+/// With more, the pass writes each point to one of at most `group` *buckets*, each a
+/// run of consecutive tiles (tiles are in Morton order), then splits every bucket the
+/// same way, into its tiles or, when it still holds more than `group` tiles, into
+/// smaller buckets: `ceil(log_group(tiles))` passes, each reading and writing every
+/// point once. The passes read their files in order, so a tile file holds its points
+/// in spool order: the tile files are those of one pass, byte for byte.
+struct Distribution<'a, F> {
+    work: &'a WorkDir,
+    tiles: &'a [TileDesc],
+    /// `tiles[i].key_start()`.
+    starts: &'a [u64],
+    /// Most files open at once (at least 2).
+    group: usize,
+    /// A spooled point's Morton key, `None` for a far outlier.
+    key: &'a F,
+}
+
+impl<F: Fn(&PointRec) -> Option<u64>> Distribution<'_, F> {
+    /// Write the points of `src`, all of which lie in `tiles` (or are far
+    /// outliers), to those tiles' files (temporary names, synced, then renamed), by
+    /// way of buckets when there are more than `group`; remove `src` once read when
+    /// `remove_src`.
+    fn distribute(
+        &self,
+        src: &Path,
+        tiles: Range<usize>,
+        remove_src: bool,
+    ) -> Result<(), BakeError> {
+        if tiles.is_empty() {
+            // No tile (every point a far outlier): nothing to write.
+            if remove_src {
+                let _ = std::fs::remove_file(src);
+            }
+            return Ok(());
+        }
+        let leaf = tiles.len() <= self.group;
+        let per = if leaf {
+            1
+        } else {
+            tiles.len().div_ceil(self.group)
+        };
+        let parts: Vec<Range<usize>> = tiles
+            .clone()
+            .step_by(per)
+            .map(|a| a..(a + per).min(tiles.end))
+            .collect();
+        let mut temps = Temps::default();
+        let mut writers = Vec::with_capacity(parts.len());
+        for p in &parts {
+            let name = if leaf {
+                self.work.tile_points(p.start)
+            } else {
+                self.work.bucket(p.clone())
+            };
+            let path = temps.add(temp_name(&name));
+            writers.push(RecWriter::create(path).map_err(werr(path))?);
+        }
+        let starts = &self.starts[tiles.clone()];
+        let mut failed = None;
+        for_each_chunk(src, |c| {
+            for r in c {
+                let Some(k) = (self.key)(r) else { continue };
+                let w = starts.partition_point(|&s| s <= k).saturating_sub(1) / per;
+                if let Err(e) = writers[w].push(r) {
+                    failed = Some(w);
+                    return Err(e);
+                }
+            }
+            Ok(())
+        })
+        .map_err(|e| werr(failed.map_or(src, |w| &temps.0[w]))(e))?;
+        if leaf {
+            for (i, w) in writers.into_iter().enumerate() {
+                let t = tiles.start + i;
+                debug_assert_eq!(w.count, self.tiles[t].points);
+                w.finish(true).map_err(werr(&temps.0[i]))?;
+                let dst = self.work.tile_points(t);
+                std::fs::rename(&temps.0[i], &dst).map_err(werr(&dst))?;
+            }
+            if remove_src {
+                let _ = std::fs::remove_file(src);
+            }
+            return Ok(());
+        }
+        // The buckets only feed the next pass, which a crash repeats: no sync.
+        for (i, w) in writers.into_iter().enumerate() {
+            w.finish(false).map_err(werr(&temps.0[i]))?;
+        }
+        if remove_src {
+            let _ = std::fs::remove_file(src);
+        }
+        for (p, bucket) in parts.into_iter().zip(&temps.0) {
+            self.distribute(bucket, p, true)?;
+        }
+        Ok(())
+    }
 }
 
 /// The tiles of `total` points: the largest octree cells of at most `cap` points
@@ -668,5 +796,120 @@ mod tests {
         assert_eq!(over.len(), 1);
         assert_eq!(over[0].1, FINEST_DEPTH);
         assert!(over[0].2 >= 9_000);
+    }
+
+    /// Every file under `dir`, relative, sorted.
+    fn files_under(dir: &Path) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_path_buf()];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p.clone());
+                }
+                out.push(p.strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+        out.sort();
+        out
+    }
+
+    /// A noisy 120 k-point torus and the options of a `--memory 1M` plan (tiles of
+    /// at most 4 096 points: dozens of them).
+    fn many_tiles() -> (PointCloud, BakeOptions, u64) {
+        use crate::synth::{Sampling, Surface, sample};
+        let cloud = sample(
+            Surface::Torus {
+                major: 1.0,
+                minor: 0.35,
+            },
+            Sampling {
+                n: 120_000,
+                density_ratio: 4.0,
+                noise: 0.1,
+                seed: 23,
+            },
+        )
+        .cloud;
+        let memory = 1 << 20;
+        let opts = BakeOptions {
+            quiet: true,
+            memory: Some(memory),
+            ..BakeOptions::default()
+        };
+        (cloud, opts, memory)
+    }
+
+    fn plan_in(
+        cloud: &PointCloud,
+        dir: &Path,
+        opts: &BakeOptions,
+        memory: u64,
+        group: usize,
+    ) -> Result<Manifest, BakeError> {
+        super::super::plan_grouped(Source::Memory(cloud), dir, opts, memory, &|_, _| {}, group)
+            .map(|(m, _)| m)
+    }
+
+    /// Nothing of `dir`'s is left for the signal handler to remove.
+    fn none_registered(dir: &Path) {
+        let cleanup = super::super::CLEANUP
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let left: Vec<_> = cleanup.iter().filter(|(p, _)| p.starts_with(dir)).collect();
+        assert!(left.is_empty(), "still registered: {left:?}");
+    }
+
+    #[test]
+    fn buckets_give_the_tile_files_of_one_pass_and_leave_nothing_behind() {
+        let (cloud, opts, memory) = many_tiles();
+        let one = tempfile::tempdir().unwrap();
+        let want = plan_in(&cloud, one.path(), &opts, memory, GROUP).unwrap();
+        let n = want.tiles.len();
+        // More than 4² tiles (120 here): at group 4, three levels of buckets (of 30,
+        // 8 and 2 tiles) before the tiles; at 3, four; at 2, six.
+        println!("{n} tiles");
+        assert!(n > 16 && n <= GROUP, "{n} tiles");
+        let mut names: Vec<String> = (0..n)
+            .map(|i| format!("tiles/{i:06}.pts"))
+            .chain(["manifest.json".into(), "tiles".into()])
+            .collect();
+        names.sort();
+        assert_eq!(files_under(one.path()), names);
+        for group in [4, 3, 2] {
+            let dir = tempfile::tempdir().unwrap();
+            let got = plan_in(&cloud, dir.path(), &opts, memory, group).unwrap();
+            assert_eq!(got, want, "group {group}: the manifest");
+            assert_eq!(files_under(dir.path()), names, "group {group}: files left");
+            for i in 0..n {
+                let (a, b) = (
+                    std::fs::read(WorkDir::new(one.path()).tile_points(i)).unwrap(),
+                    std::fs::read(WorkDir::new(dir.path()).tile_points(i)).unwrap(),
+                );
+                assert_eq!(a.len() as u64, 48 * want.tiles[i].points);
+                assert!(a == b, "group {group}: tile {i} differs");
+            }
+            none_registered(dir.path());
+        }
+    }
+
+    #[test]
+    fn a_failed_distribution_names_the_file_and_removes_its_buckets() {
+        let (cloud, opts, memory) = many_tiles();
+        let dir = tempfile::tempdir().unwrap();
+        // A directory (not empty) where tile 5's file goes: its rename fails.
+        let blocker = WorkDir::new(dir.path()).tile_points(5);
+        std::fs::create_dir_all(blocker.join("x")).unwrap();
+        let err = plan_in(&cloud, dir.path(), &opts, memory, 4).unwrap_err();
+        let msg = err.to_string();
+        println!("{msg}");
+        assert!(msg.contains(&blocker.display().to_string()), "{msg}");
+        let left: Vec<String> = files_under(dir.path())
+            .into_iter()
+            .filter(|f| f.contains("bucket") || f.ends_with(".tmp") || f.contains("spool"))
+            .collect();
+        assert!(left.is_empty(), "left {left:?}");
+        none_registered(dir.path());
     }
 }
