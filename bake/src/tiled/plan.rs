@@ -1,8 +1,9 @@
 //! The counting pass: spool the inputs, choose the local frame, cut the cloud into
 //! tiles of bounded point count, write every point to its tile's file and return the
-//! manifest. The histogram is bounded by [`histogram_budget`], and the last pass
-//! keeps at most [`GROUP`] files open (distributing the points through buckets when
-//! there are more tiles).
+//! manifest. Its memory does not grow with the input: the far-outlier sample is
+//! bounded by a share of `--memory` ([`sample_points`]), the histogram by
+//! [`histogram_budget`], and the last pass keeps at most [`GROUP`] files open
+//! (distributing the points through buckets when there are more tiles).
 
 use super::spool::{NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk, temp_name};
 use super::{Manifest, ManifestInput, TileDesc, TiledError, WorkDir};
@@ -20,14 +21,30 @@ pub fn histogram_budget(memory: u64) -> u64 {
     (memory / 16).max(1 << 20)
 }
 
-/// Most points kept for the far-outlier quantiles (an evenly strided sample).
+/// Most points kept for the far-outlier quantiles (an evenly strided sample) at a
+/// `--memory` of 1.5 GiB or more; see [`sample_points`].
 const SAMPLE: usize = 1 << 20;
+
+/// Fewest points kept for the far-outlier quantiles, whatever `--memory` says.
+const MIN_SAMPLE: usize = 1 << 18;
 
 /// Most tile (or bucket) files the plan writes at once: 64 KiB of buffer each, so
 /// 16 MiB in all, and 256 open files, well under the usual limit of 1 024. With more
 /// tiles than that the last pass distributes the points in levels (see
 /// [`Distribution`]), whatever the input's size.
 pub const GROUP: usize = 256;
+
+/// The far-outlier sample's size at `memory`: the sample holds up to twice this many
+/// points of 24 B, which are at most a thirty-second of `memory`, but never fewer
+/// than 2^18 points nor more than 2^20 (2^20, 48 MiB of sample, from a `--memory` of
+/// 1.5 GiB; 2^18, 12 MiB, at 384 MiB and below). The floor keeps the quantiles of
+/// clouds of fewer than 2^19 points exact (the sample holds them all) at any `--memory`.
+fn sample_points(memory: u64) -> usize {
+    let per_point = 2 * std::mem::size_of::<[f64; 3]>() as u64;
+    usize::try_from(memory / 32 / per_point)
+        .unwrap_or(SAMPLE)
+        .clamp(MIN_SAMPLE, SAMPLE)
+}
 
 /// What to plan: files, or a cloud already in memory.
 #[derive(Clone, Copy)]
@@ -48,26 +65,37 @@ struct Block<'a> {
     viewpoints: &'a [[f64; 3]],
 }
 
-/// The strided sample: every `step`-th finite point, the step doubling when full.
-#[derive(Default)]
+/// The strided sample: every `step`-th finite point, the step doubling when it
+/// reaches twice `points`.
 struct Sample {
+    points: usize,
     step: u64,
     v: Vec<[f64; 3]>,
 }
 
 impl Sample {
-    fn push(&mut self, id: u64, p: [f64; 3]) {
-        if self.step == 0 {
-            self.step = 1;
+    /// An empty sample of `points` (see [`sample_points`]).
+    fn new(points: usize) -> Self {
+        Self {
+            points,
+            step: 1,
+            v: Vec::new(),
         }
+    }
+
+    fn push(&mut self, id: u64, p: [f64; 3]) {
         if !id.is_multiple_of(self.step) {
             return;
         }
         self.v.push(p);
-        if self.v.len() >= 2 * SAMPLE {
-            // Keep the multiples of 2·step: entries 0, 2, 4, ...
-            let kept: Vec<[f64; 3]> = self.v.iter().step_by(2).copied().collect();
-            self.v = kept;
+        if self.v.len() >= 2 * self.points {
+            // Keep the multiples of 2·step: entries 0, 2, 4, ... (in place: no
+            // second array beside the full one).
+            let mut i = 0usize;
+            self.v.retain(|_| {
+                i += 1;
+                i % 2 == 1
+            });
             self.step *= 2;
         }
     }
@@ -122,7 +150,7 @@ pub(crate) fn plan(
     let spool_path = work.spool();
     let spool_tmp = temp_name(&spool_path);
     let mut spool = RecWriter::create(&spool_tmp).map_err(werr(&spool_tmp))?;
-    let mut sample = Sample::default();
+    let mut sample = Sample::new(sample_points(memory));
     let mut viewpoints: Vec<[f64; 3]> = Vec::new();
     let (mut all_color, mut all_lidar) = (true, true);
     let mut skipped_invalid = 0u64;
@@ -911,5 +939,27 @@ mod tests {
             .collect();
         assert!(left.is_empty(), "left {left:?}");
         none_registered(dir.path());
+    }
+
+    #[test]
+    fn the_sample_is_bounded_by_memory_within_its_floor_and_ceiling() {
+        assert_eq!(sample_points(1 << 20), MIN_SAMPLE);
+        assert_eq!(sample_points(256 << 20), MIN_SAMPLE);
+        assert_eq!(sample_points(384 << 20), MIN_SAMPLE);
+        assert_eq!(sample_points(512 << 20), (512 << 20) / 32 / 48);
+        assert_eq!(sample_points(3 << 29), SAMPLE);
+        assert_eq!(sample_points(u64::MAX), SAMPLE);
+        for memory in [1 << 20, 1 << 30, 8 << 30] {
+            let bytes = 2 * sample_points(memory) as u64 * 24;
+            assert!(bytes <= (memory / 32).max(12 << 20), "{memory}: {bytes} B");
+        }
+        // The strided sample keeps every step-th point, the step doubling when full.
+        let mut s = Sample::new(5);
+        for id in 0..100u64 {
+            s.push(id, [id as f64; 3]);
+        }
+        assert_eq!(s.step, 16);
+        let ids: Vec<u64> = s.v.iter().map(|p| p[0] as u64).collect();
+        assert_eq!(ids, (0..100).step_by(16).collect::<Vec<_>>());
     }
 }
