@@ -635,9 +635,26 @@ fn a_logged_bake_prints_tiles_rate_and_a_whole_bake_eta_at_the_interval() {
         "{err}"
     );
 
-    // A separate merge reports the splats it writes.
+    // A separate merge reports the splats it writes, and its summary its own wall
+    // time and peak (it printed "total 0.000 s, peak n/a").
     let merged = dir.path().join("merged.osplat");
-    let (_, err) = run_logged(&["merge", "--work", w, "-o", merged.to_str().unwrap()], "0");
+    let t0 = std::time::Instant::now();
+    let (summary, err) = run_logged(&["merge", "--work", w, "-o", merged.to_str().unwrap()], "0");
+    let wall = t0.elapsed().as_secs_f64();
+    let total_line = summary
+        .lines()
+        .find(|l| l.starts_with("total "))
+        .unwrap_or_else(|| panic!("no total line in {summary}"));
+    let total: f64 = total_line
+        .strip_prefix("total ")
+        .and_then(|l| l.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{total_line}"));
+    assert!(
+        total > 0.0 && total <= wall,
+        "{total_line}, wall {wall:.3} s"
+    );
+    assert!(!total_line.contains("n/a"), "{total_line}");
     assert!(
         progress_lines(&err)
             .iter()

@@ -540,24 +540,39 @@ pub(crate) fn params_of(opts: &BakeOptions, orient: Orient) -> BakeParams {
 
 /// Merge the finished tiles in `work` into the splat file `output` (atomically; a
 /// missing tile is named and nothing is written). Shows its progress on stderr unless
-/// `base.quiet` ([`crate::progress`]).
+/// `base.quiet` ([`crate::progress`]). The summary's total is the merge's wall time,
+/// its peak the process's.
 pub fn merge_to_file(
     work: &Path,
     output: &Path,
     base: &BakeOptions,
 ) -> Result<BakeSummary, BakeError> {
-    crate::pipeline::with_pool(base.threads, || {
+    let t0 = std::time::Instant::now();
+    let mut summary = crate::pipeline::with_pool(base.threads, || {
         let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
         crate::pipeline::merge_file(work, output, base, &progress)
-    })
+    })?;
+    stamp(&mut summary, t0);
+    Ok(summary)
 }
 
-/// Merge the finished tiles in `work` into memory (progress on stderr unless `base.quiet`).
+/// Merge the finished tiles in `work` into memory (progress on stderr unless
+/// `base.quiet`). The summary's total is the merge's wall time, its peak the process's.
 pub fn merge_to_memory(work: &Path, base: &BakeOptions) -> Result<crate::Baked, BakeError> {
-    crate::pipeline::with_pool(base.threads, || {
+    let t0 = std::time::Instant::now();
+    let mut baked = crate::pipeline::with_pool(base.threads, || {
         let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
         crate::pipeline::merge_memory(work, base, &progress)
-    })
+    })?;
+    stamp(&mut baked.summary, t0);
+    Ok(baked)
+}
+
+/// A merge run on its own: the total since `t0` and the process peak (a bake sets
+/// both over all its stages).
+fn stamp(summary: &mut BakeSummary, t0: std::time::Instant) {
+    summary.total_seconds = t0.elapsed().as_secs_f64();
+    summary.peak_bytes = crate::progress::peak_rss();
 }
 
 #[cfg(test)]
