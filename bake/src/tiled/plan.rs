@@ -30,8 +30,8 @@ const MIN_SAMPLE: usize = 1 << 18;
 
 /// Most tile (or bucket) files the plan writes at once: 64 KiB of buffer each, so
 /// 16 MiB in all, and 256 open files, well under the usual limit of 1 024. With more
-/// tiles than that the last pass distributes the points in levels (see
-/// [`Distribution`]), whatever the input's size.
+/// tiles than that the last pass distributes the points through buckets, in levels
+/// (see [`crate::tiled`], "Tile files"), whatever the input's size.
 pub const GROUP: usize = 256;
 
 /// The far-outlier sample's size at `memory`: the sample holds up to twice this many
