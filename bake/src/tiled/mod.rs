@@ -549,6 +549,16 @@ pub(crate) fn plan_grouped(
         }
         .into());
     }
+    // A plan killed before its manifest (SIGKILL, power loss) leaves its spool,
+    // buckets and tile files under temporary names: remove them before planning
+    // again, or a re-run after each kill would hold one more spool on disk.
+    let stale = spool::remove_stale_temps_in(work) + spool::remove_stale_temps_in(&wd.tiles_dir());
+    if stale > 0 && !opts.quiet {
+        eprintln!(
+            "octabake: removed {stale} temporary file(s) of an interrupted plan in {}",
+            work.display()
+        );
+    }
     let m = plan::plan(source, &wd, opts, memory, progress, group)?;
     wd.store(&m)?;
     Ok((m, false))

@@ -923,6 +923,29 @@ mod tests {
     }
 
     #[test]
+    fn a_plan_removes_the_temporary_files_of_a_killed_plan() {
+        let (cloud, opts, memory) = many_tiles();
+        let dir = tempfile::tempdir().unwrap();
+        let wd = WorkDir::new(dir.path());
+        std::fs::create_dir_all(wd.tiles_dir()).unwrap();
+        // What a SIGKILLed plan (pid 2^22: never a live pid) leaves, and a live one's.
+        let dead = [
+            dir.path().join(".spool.pts.4194304.0.tmp"),
+            dir.path().join(".bucket-000000-000030.pts.4194304.9.tmp"),
+            wd.tiles_dir().join(".000003.pts.4194304.40.tmp"),
+        ];
+        let live = dir.path().join(".spool.pts.1.0.tmp");
+        for p in dead.iter().chain([&live]) {
+            std::fs::write(p, b"left over").unwrap();
+        }
+        plan_in(&cloud, dir.path(), &opts, memory, GROUP).unwrap();
+        for p in &dead {
+            assert!(!p.exists(), "{} left", p.display());
+        }
+        assert!(live.exists(), "a live writer's file was removed");
+    }
+
+    #[test]
     fn a_failed_distribution_names_the_file_and_removes_its_buckets() {
         let (cloud, opts, memory) = many_tiles();
         let dir = tempfile::tempdir().unwrap();

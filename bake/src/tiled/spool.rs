@@ -118,3 +118,109 @@ pub fn temp_name(path: &Path) -> PathBuf {
         SEQ.fetch_add(1, Ordering::Relaxed)
     ))
 }
+
+/// The pid in a [`temp_name`] of `name`'s (`.NAME.PID.SEQ.tmp`), if `file` is one.
+fn temp_pid(file: &str, name: &str) -> Option<u32> {
+    let rest = file
+        .strip_prefix('.')?
+        .strip_prefix(name)?
+        .strip_prefix('.')?
+        .strip_suffix(".tmp")?;
+    let (pid, seq) = rest.split_once('.')?;
+    seq.parse::<u64>().ok()?;
+    pid.parse().ok()
+}
+
+/// Whether a temporary file written by `pid` is stale: its process no longer runs
+/// on this machine (a SIGKILLed or crashed writer). This process's own are not.
+fn stale(pid: u32) -> bool {
+    pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Remove the temporary files of `path` ([`temp_name`]) left by processes that no
+/// longer run; a live writer's (a second copy running now) is left alone.
+pub fn remove_stale_temps(path: &Path) {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+        return;
+    };
+    let name = name.to_string_lossy();
+    remove_stale_where(dir, |f| temp_pid(f, &name));
+}
+
+/// Remove every temporary file in `dir` (any name's, [`temp_name`]) left by
+/// processes that no longer run, and return how many. A plan killed by SIGKILL or a
+/// power loss leaves its spool (48 B per point), its buckets and its tile files
+/// under such names; the plan that runs again removes them first.
+pub fn remove_stale_temps_in(dir: &Path) -> usize {
+    remove_stale_where(dir, |f| {
+        let body = f.strip_prefix('.')?.strip_suffix(".tmp")?;
+        // `.NAME.PID.SEQ.tmp`: NAME may hold dots, PID and SEQ do not.
+        let mut parts = body.rsplitn(3, '.');
+        let (_seq, pid, name) = (parts.next()?, parts.next()?, parts.next()?);
+        temp_pid(f, name).filter(|&p| p.to_string() == pid)
+    })
+}
+
+fn remove_stale_where(dir: &Path, pid_of: impl Fn(&str) -> Option<u32>) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let f = e.file_name().to_string_lossy().into_owned();
+        if pid_of(&f).is_some_and(stale) && std::fs::remove_file(e.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stale_temporary_files_are_removed_and_live_ones_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        // pid 1 always runs; 4194304 is above Linux's largest pid (2^22), so never.
+        let dead = 4_194_304u32;
+        let own = std::process::id();
+        let files = [
+            format!(".spool.pts.{dead}.0.tmp"),
+            format!(".bucket-000000-000003.pts.{dead}.17.tmp"),
+            format!(".000007.pts.{dead}.3.tmp"),
+            format!(".spool.pts.1.0.tmp"),
+            format!(".spool.pts.{own}.1.tmp"),
+            "000007.pts".to_string(),
+            format!(".notes.{dead}.tmp"),
+            format!("spool.pts.{dead}.0.tmp"),
+        ];
+        for f in &files {
+            std::fs::write(d.join(f), b"x").unwrap();
+        }
+        // One name's only.
+        remove_stale_temps(&d.join("000007.pts"));
+        assert!(!d.join(&files[2]).exists());
+        assert!(d.join(&files[0]).exists());
+        // Every name's.
+        assert_eq!(remove_stale_temps_in(d), 2);
+        let mut left: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        let mut want: Vec<String> = files[3..].to_vec();
+        want.sort();
+        assert_eq!(left, want);
+    }
+
+    #[test]
+    fn a_temp_name_carries_this_process_pid() {
+        let p = Path::new("/w/tiles/000001.pts");
+        let t = temp_name(p);
+        let f = t.file_name().unwrap().to_string_lossy().into_owned();
+        assert_eq!(temp_pid(&f, "000001.pts"), Some(std::process::id()));
+        assert_eq!(temp_pid(&f, "000002.pts"), None);
+    }
+}

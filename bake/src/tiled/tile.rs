@@ -675,32 +675,6 @@ pub(crate) fn hand_up(
     (out, counts)
 }
 
-/// Remove the temporary files of `res` left by processes that no longer run (a
-/// SIGKILLed or crashed `tile`): their names carry the writer's pid
-/// ([`temp_name`]); a live writer's (a second copy running now) is left alone.
-fn remove_stale_temps(res: &Path) {
-    let (Some(dir), Some(name)) = (res.parent(), res.file_name()) else {
-        return;
-    };
-    let prefix = format!(".{}.", name.to_string_lossy());
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return;
-    };
-    for e in entries.flatten() {
-        let f = e.file_name().to_string_lossy().into_owned();
-        let Some(rest) = f.strip_prefix(&prefix).and_then(|r| r.strip_suffix(".tmp")) else {
-            continue;
-        };
-        let pid = rest.split('.').next().and_then(|p| p.parse::<u32>().ok());
-        if let Some(pid) = pid
-            && pid != std::process::id()
-            && !Path::new(&format!("/proc/{pid}")).exists()
-        {
-            let _ = std::fs::remove_file(e.path());
-        }
-    }
-}
-
 /// Bake tile `index` of the plan in `work` into its result (atomically). A finished
 /// result of the same plan is kept as is (`Skipped`); running two copies at once
 /// gives the same bytes. `progress(points)` reports level-0 points fitted (then, at
@@ -833,7 +807,7 @@ fn bake_tile_inner(
         path: res.to_path_buf(),
         source: e,
     };
-    remove_stale_temps(res);
+    super::spool::remove_stale_temps(res);
     let tmp = temp_name(res);
     super::remove_on_signal(&tmp, false);
     // Read and write: the MST orientation turns rows over in place (`flip_rows`).
