@@ -190,7 +190,7 @@ mod tests {
             format!(".spool.pts.{dead}.0.tmp"),
             format!(".bucket-000000-000003.pts.{dead}.17.tmp"),
             format!(".000007.pts.{dead}.3.tmp"),
-            format!(".spool.pts.1.0.tmp"),
+            ".spool.pts.1.0.tmp".to_string(),
             format!(".spool.pts.{own}.1.tmp"),
             "000007.pts".to_string(),
             format!(".notes.{dead}.tmp"),
