@@ -128,6 +128,35 @@ pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync
     }
 }
 
+/// The median distance to the `k`-th nearest neighbour over an evenly strided
+/// sample of at most `count` of `pos` (a cheap estimate of the neighbourhood size;
+/// the tree is built over all of `pos`). Zero for fewer than two points.
+pub fn median_kth_distance(pos: &[[f32; 3]], k: usize, count: usize) -> f32 {
+    if pos.len() < 2 || count == 0 {
+        return 0.0;
+    }
+    let k = k.min(pos.len() - 1).max(1);
+    let tree: ImmutableKdTree<f32, 3> =
+        ImmutableKdTree::new_from_slice(pos).expect("the k-d tree accepts any finite points");
+    let q = NonZeroUsize::new(k + 1).expect("k + 1 > 0");
+    let step = pos.len().div_ceil(count).max(1);
+    let mut d: Vec<f32> = pos
+        .par_iter()
+        .step_by(step)
+        .map(|p| {
+            tree.query(p)
+                .nearest_n::<SquaredEuclidean<f32>>(q)
+                .execute()
+                .into_iter()
+                .map(|r| r.distance)
+                .fold(0.0f32, f32::max)
+                .sqrt()
+        })
+        .collect();
+    d.sort_unstable_by(f32::total_cmp);
+    d[d.len() / 2]
+}
+
 /// Isolated outliers: a point whose `h` exceeds `outlier_ratio` times the median `h`
 /// of its own neighbours, or left without any neighbour. They are flagged, removed
 /// from every list (compacted, padded with [`NONE`]) and `h` is recomputed. A ratio
@@ -190,5 +219,25 @@ pub fn remove_outliers(nb: &mut Neighbours, outlier_ratio: f32) {
             nb.outlier[i] = true;
             nb.outliers += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_median_kth_distance_of_a_grid_is_its_spacing_ring() {
+        // A 100 × 100 grid of spacing 0.5 in a plane: the 4 nearest neighbours of an
+        // inner point are at 0.5, the 8 nearest within 0.5·√2, the 12 nearest at 1.0.
+        let pos: Vec<[f32; 3]> = (0..100 * 100)
+            .map(|i| [(i % 100) as f32 * 0.5, (i / 100) as f32 * 0.5, 2.0])
+            .collect();
+        for (k, want) in [(4, 0.5f32), (8, 0.5 * 2f32.sqrt()), (12, 1.0)] {
+            let d = median_kth_distance(&pos, k, 1000);
+            assert!((d - want).abs() < 1e-5, "k {k}: {d} against {want}");
+        }
+        assert_eq!(median_kth_distance(&pos[..1], 4, 10), 0.0);
+        assert_eq!(median_kth_distance(&pos, 4, 0), 0.0);
     }
 }

@@ -18,6 +18,12 @@ use std::ops::Range;
 use std::path::Path;
 use std::time::Instant;
 
+/// The level-0 halo starts at the first width of its doubling at least this many
+/// times the tile's median k-th-neighbour distance (see `bake_tile_inner`).
+const HALO_START: f64 = 2.5;
+/// Own points whose k-th-neighbour distance is measured for that median.
+const HALO_SAMPLE: usize = 1000;
+
 /// `kind` of a tile result's footer.
 const TILE_KIND: &str = "octabake-tile";
 /// Layout of a tile result, in its footer (`layout`; absent, 1, before votes were
@@ -734,8 +740,20 @@ fn bake_tile_inner(
     let side = (0..3).map(|a| tile.hi[a] - tile.lo[a]).fold(0.0, f64::max);
     let tol = 1e-7 * ext.max(1e-30);
     let k = opts.k;
-    // Level 0: grow the halo until every own point's splat inputs are complete.
+    // Level 0: grow the halo (doubling) until every own point's splat inputs are
+    // complete. The first width assumes a flat sheet across the cell; two hops of
+    // k-NN reach about 3 k-th-neighbour distances beyond a point (the widths that
+    // sufficed were 2.8–4.5 times the own points' median on the torus, bunny, Igea
+    // and Autzen), so the widths of the doubling below HALO_START times that median
+    // are skipped: each would cost a k-NN of the whole set only to fail. The width
+    // it stops at, hence the tile, is the same unless the median overshoots it.
     let mut w = (6.0 * side / (recs.len().max(1) as f64).sqrt()).max(tol);
+    let own_pos: Vec<[f32; 3]> = own_in.iter().map(|o| o.0).collect();
+    let start = HALO_START * f64::from(knn::median_kth_distance(&own_pos, k, HALO_SAMPLE));
+    drop(own_pos);
+    while w < start {
+        w *= 2.0;
+    }
     let mut secs = [0f64; 6];
     let mut clock = Instant::now();
     let mut lap = |i: usize, secs: &mut [f64; 6]| {
@@ -749,6 +767,8 @@ fn bake_tile_inner(
         let e0 = exact_knn(&set, &nb, k, tol);
         let e1 = spread(&e0, &nb);
         let e2 = spread(&e1, &nb);
+        // A halo too narrow costs its k-NN: counted as neighbours, not as reading.
+        lap(1, &mut secs);
         if set.own.clone().all(|i| e2[i]) {
             break (set, nb, e2);
         }
