@@ -592,18 +592,9 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                     }
                 })
                 .collect();
-            let refs: Vec<Image> = cams
-                .iter()
-                .map(|c| render_mesh(h, mesh, c, WHITE))
-                .collect();
-            let mut mean = [0.0f64; 2];
-            for (k, level) in [row.level, 0].into_iter().enumerate() {
-                load_level(h, &file, level);
-                for (c, r) in cams.iter().zip(&refs) {
-                    let img = h.render(c, &style(WHITE)).unwrap();
-                    mean[k] += psnr(&img, r, &Mask::not_background(r, WHITE)) / cams.len() as f64;
-                }
-            }
+            let refs = mesh_renders(h, mesh, &cams, 1);
+            let mean =
+                [row.level, 0].map(|l| mean_psnr(&level_renders(h, &file, l, &cams, 1), &refs));
             row.psnr = Some((mean[0], mean[1]));
             if let Ok(dir) = std::env::var(MESHES_ENV) {
                 let tag = case.name.split(' ').next().unwrap_or(case.name);
@@ -616,11 +607,7 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                     normals: other.normals,
                     indices: other.indices,
                 };
-                let mut score = 0.0;
-                for (c, r) in cams.iter().zip(&refs) {
-                    let img = render_mesh(h, &other, c, WHITE);
-                    score += psnr(&img, r, &Mask::not_background(r, WHITE)) / cams.len() as f64;
-                }
+                let score = mean_psnr(&mesh_renders(h, &other, &cams, 1), &refs);
                 eprintln!(
                     "{} level {}: {} ({} vertices) {score:.2} dB, level {} {:.2} dB, level 0 {:.2} dB ({:+.2})",
                     case.name,
@@ -727,23 +714,50 @@ fn psnr_at(
             ..*c
         })
         .collect();
-    let refs: Vec<Image> = cams
-        .iter()
-        .map(|c| box_down(&render_mesh(&mut h, mesh, c, WHITE), ss))
-        .collect();
-    let mut mean = [0.0f64; 2];
-    for (k, l) in [level, 0].into_iter().enumerate() {
-        load_level(&mut h, file, l);
-        for (c, r) in cams.iter().zip(&refs) {
-            let img = box_down(&h.render(c, &style(WHITE)).unwrap(), ss);
-            mean[k] += psnr(&img, r, &Mask::not_background(r, WHITE)) / cams.len() as f64;
-        }
-    }
-    (mean[0], mean[1])
+    let refs = mesh_renders(&mut h, mesh, &cams, ss);
+    let [l, z] = [level, 0].map(|l| mean_psnr(&level_renders(&mut h, file, l, &cams, ss), &refs));
+    (l, z)
 }
 
-/// `img` box-filtered by `ss × ss` (its size a multiple of `ss`).
+/// `mesh` from each of `cams`, rendered at `ss × ss` times `h`'s size divided by
+/// `ss` (the size of `h` a multiple of it) and box-filtered down.
+fn mesh_renders(h: &mut Headless, mesh: &MeshRef, cams: &[Camera], ss: u32) -> Vec<Image> {
+    cams.iter()
+        .map(|c| box_down(&render_mesh(h, mesh, c, WHITE), ss))
+        .collect()
+}
+
+/// Level `level` of `file` alone from each of `cams`, box-filtered by `ss` as
+/// [`mesh_renders`].
+fn level_renders(
+    h: &mut Headless,
+    file: &SplatFile<'_>,
+    level: u8,
+    cams: &[Camera],
+    ss: u32,
+) -> Vec<Image> {
+    load_level(h, file, level);
+    cams.iter()
+        .map(|c| box_down(&h.render(c, &style(WHITE)).unwrap(), ss))
+        .collect()
+}
+
+/// Mean PSNR of `imgs` against `refs` (pairwise), each over its reference's
+/// non-background pixels.
+fn mean_psnr(imgs: &[Image], refs: &[Image]) -> f64 {
+    let sum: f64 = imgs
+        .iter()
+        .zip(refs)
+        .map(|(img, r)| psnr(img, r, &Mask::not_background(r, WHITE)))
+        .sum();
+    sum / refs.len() as f64
+}
+
+/// `img` box-filtered by `ss × ss` (its size a multiple of `ss`; `ss = 1` is `img`).
 fn box_down(img: &Image, ss: u32) -> Image {
+    if ss == 1 {
+        return img.clone();
+    }
     let (w, h) = (img.width / ss, img.height / ss);
     let mut rgba = vec![0u8; (w * h * 4) as usize];
     for y in 0..h {

@@ -206,12 +206,7 @@ fn an_old_plans_over_capacity_tile_is_refused() {
     m["tile_capacity"] = 4_096.into();
     m["tiles"][0]["depth"] = 9.into();
     std::fs::write(&mpath, serde_json::to_string_pretty(&m).unwrap()).unwrap();
-    let o = Command::new(octabake())
-        .args(["tile", "--work", work.to_str().unwrap(), "--index", "0"])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = run_failing(&["tile", "--work", work.to_str().unwrap(), "--index", "0"]);
     assert!(err.contains("planned by an older octabake"), "{err}");
 }
 
@@ -246,12 +241,7 @@ fn a_tile_result_of_another_layout_is_baked_again() {
     old[at + 9] = b'1';
     std::fs::write(&res, &old).unwrap();
     let b = dir.path().join("b.osplat");
-    let o = Command::new(octabake())
-        .args(["merge", "--work", w, "-o", b.to_str().unwrap(), "-q"])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = run_failing(&["merge", "--work", w, "-o", b.to_str().unwrap(), "-q"]);
     assert!(err.contains("tiles are not baked: 1;"), "{err}");
     let again = run(&["tile", "--work", w, "--index", "1", "-q"]);
     assert!(!String::from_utf8_lossy(&again.stdout).contains("already baked"));
@@ -340,6 +330,13 @@ fn run(args: &[&str]) -> std::process::Output {
     out
 }
 
+/// `octabake ARGS`, which must fail; returns its stderr.
+fn run_failing(args: &[&str]) -> String {
+    let out = Command::new(octabake()).args(args).output().unwrap();
+    assert!(!out.status.success(), "octabake {args:?} succeeded");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 #[test]
 fn same_bytes_for_any_tile_order_threads_and_reruns() {
     let dir = tempfile::tempdir().unwrap();
@@ -417,12 +414,7 @@ fn split_run_equals_bake(dir: &Path, inputs: &[PathBuf], memory: &str) {
     let _ = child.wait();
     // Merge refuses while tiles are missing and names them.
     let partial = dir.join("partial.osplat");
-    let m = Command::new(octabake())
-        .args(["merge", "--work", w, "-o", partial.to_str().unwrap(), "-q"])
-        .output()
-        .unwrap();
-    assert!(!m.status.success());
-    let err = String::from_utf8_lossy(&m.stderr);
+    let err = run_failing(&["merge", "--work", w, "-o", partial.to_str().unwrap(), "-q"]);
     assert!(err.contains("tiles are not baked"), "{err}");
     assert!(!partial.exists(), "no partial output");
     for (t, &i) in order.iter().enumerate() {
@@ -760,12 +752,7 @@ fn another_versions_manifest_is_refused() {
     let v = format!("\"version\": \"{}\"", env!("CARGO_PKG_VERSION"));
     assert!(text.contains(&v));
     std::fs::write(&mpath, text.replace(&v, "\"version\": \"0.0.1\"")).unwrap();
-    let o = Command::new(octabake())
-        .args(["tile", "--work", work.to_str().unwrap(), "--index", "0"])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = run_failing(&["tile", "--work", work.to_str().unwrap(), "--index", "0"]);
     assert!(err.contains("written by octabake 0.0.1"), "{err}");
     // A changed input is another bake: plan refuses the work directory.
     write_xyz(&input, &torus(5_000, 3, 0.0));
@@ -776,17 +763,13 @@ fn another_versions_manifest_is_refused() {
             .replace("\"0.0.1\"", &format!("\"{}\"", env!("CARGO_PKG_VERSION"))),
     )
     .unwrap();
-    let o = Command::new(octabake())
-        .args([
-            "plan",
-            input.to_str().unwrap(),
-            "--work",
-            work.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("another bake"));
+    let err = run_failing(&[
+        "plan",
+        input.to_str().unwrap(),
+        "--work",
+        work.to_str().unwrap(),
+    ]);
+    assert!(err.contains("another bake"), "{err}");
 }
 
 #[test]

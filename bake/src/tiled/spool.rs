@@ -119,16 +119,14 @@ pub fn temp_name(path: &Path) -> PathBuf {
     ))
 }
 
-/// The pid in a [`temp_name`] of `name`'s (`.NAME.PID.SEQ.tmp`), if `file` is one.
-fn temp_pid(file: &str, name: &str) -> Option<u32> {
-    let rest = file
-        .strip_prefix('.')?
-        .strip_prefix(name)?
-        .strip_prefix('.')?
-        .strip_suffix(".tmp")?;
-    let (pid, seq) = rest.split_once('.')?;
+/// The name and pid of a [`temp_name`] (`.NAME.PID.SEQ.tmp`; NAME may hold dots,
+/// PID and SEQ do not), if `file` is one.
+fn parse_temp(file: &str) -> Option<(&str, u32)> {
+    let body = file.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let mut parts = body.rsplitn(3, '.');
+    let (seq, pid, name) = (parts.next()?, parts.next()?, parts.next()?);
     seq.parse::<u64>().ok()?;
-    pid.parse().ok()
+    Some((name, pid.parse().ok()?))
 }
 
 /// Whether a temporary file written by `pid` is stale: its process no longer runs
@@ -144,7 +142,9 @@ pub fn remove_stale_temps(path: &Path) {
         return;
     };
     let name = name.to_string_lossy();
-    remove_stale_where(dir, |f| temp_pid(f, &name));
+    remove_stale_where(dir, |f| {
+        parse_temp(f).and_then(|(n, pid)| (n == name).then_some(pid))
+    });
 }
 
 /// Remove every temporary file in `dir` (any name's, [`temp_name`]) left by
@@ -152,13 +152,7 @@ pub fn remove_stale_temps(path: &Path) {
 /// power loss leaves its spool (48 B per point), its buckets and its tile files
 /// under such names; the plan that runs again removes them first.
 pub fn remove_stale_temps_in(dir: &Path) -> usize {
-    remove_stale_where(dir, |f| {
-        let body = f.strip_prefix('.')?.strip_suffix(".tmp")?;
-        // `.NAME.PID.SEQ.tmp`: NAME may hold dots, PID and SEQ do not.
-        let mut parts = body.rsplitn(3, '.');
-        let (_seq, pid, name) = (parts.next()?, parts.next()?, parts.next()?);
-        temp_pid(f, name).filter(|&p| p.to_string() == pid)
-    })
+    remove_stale_where(dir, |f| parse_temp(f).map(|(_, pid)| pid))
 }
 
 fn remove_stale_where(dir: &Path, pid_of: impl Fn(&str) -> Option<u32>) -> usize {
@@ -220,7 +214,7 @@ mod tests {
         let p = Path::new("/w/tiles/000001.pts");
         let t = temp_name(p);
         let f = t.file_name().unwrap().to_string_lossy().into_owned();
-        assert_eq!(temp_pid(&f, "000001.pts"), Some(std::process::id()));
-        assert_eq!(temp_pid(&f, "000002.pts"), None);
+        assert_eq!(parse_temp(&f), Some(("000001.pts", std::process::id())));
+        assert_eq!(parse_temp("000001.pts"), None);
     }
 }
