@@ -52,6 +52,13 @@ pub use pipeline::{
 };
 pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
 
+/// The largest side of a cloud's box (in its own units) the bake accepts: its fits
+/// work in f32 on powers of local offsets up to the sixth over a neighbourhood, and a
+/// cloud this large already squares to 1e30 of f32's 3.4e38 (measured: the bunny
+/// scaled to a side of 9e14 bakes and verifies, as it does at 1.5e-13; scaled to
+/// 1.5e29 its splats were NaN).
+pub const MAX_EXTENT: f64 = 1e15;
+
 use std::path::PathBuf;
 
 /// How normals get a consistent sign.
@@ -187,6 +194,19 @@ pub enum BakeError {
         sources: String,
         /// Points without a viewpoint.
         missing: usize,
+    },
+    /// The cloud is larger than the bake computes in f32.
+    #[error(
+        "{sources}: the cloud spans {extent:e} units, more than the {max:e} the bake computes \
+         in f32 (squared distances would overflow): check the file's scale factor or units, \
+         or rescale the points",
+        max = MAX_EXTENT
+    )]
+    ScaleOutOfRange {
+        /// The input file(s).
+        sources: String,
+        /// The largest side of the cloud's box.
+        extent: f64,
     },
     /// Input coordinates too far from the cloud's centre for the f32 local frame.
     #[error(

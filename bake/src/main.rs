@@ -236,9 +236,20 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     }
 }
 
+/// The status of a command whose standard output was closed before it finished
+/// writing (`octabake info F | head`): 128 + SIGPIPE, as a shell tool killed by the
+/// signal reports, without a message.
+const CLOSED_STDOUT: u8 = 128 + 13;
+
 fn main() -> std::process::ExitCode {
     match run() {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e)
+            if e.downcast_ref::<std::io::Error>()
+                .is_some_and(|e| e.kind() == std::io::ErrorKind::BrokenPipe) =>
+        {
+            std::process::ExitCode::from(CLOSED_STDOUT)
+        }
         Err(_) if SIGNALLED.load(std::sync::atomic::Ordering::SeqCst) => loop {
             // The signal handler exits the process.
             std::thread::park();
@@ -462,7 +473,10 @@ fn run() -> Result<()> {
     };
     let text = text.trim_end();
     if !text.is_empty() {
-        println!("{text}");
+        use std::io::Write;
+        // Not println!, which panics when stdout is a closed pipe.
+        let mut out = std::io::stdout().lock();
+        writeln!(out, "{text}").and_then(|()| out.flush())?;
     }
     Ok(())
 }

@@ -210,15 +210,21 @@ pub fn up_axis_of(sources: &[PathBuf], format: Option<InputFormat>) -> UpAxis {
     if z_up { UpAxis::PosZ } else { UpAxis::Unknown }
 }
 
-/// A private work directory for an in-memory bake.
-fn temp_work() -> PathBuf {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    static SEQ: AtomicU64 = AtomicU64::new(0);
-    std::env::temp_dir().join(format!(
-        "octabake-{}-{}.work",
-        std::process::id(),
-        SEQ.fetch_add(1, Ordering::Relaxed)
-    ))
+/// A private work directory for an in-memory bake: a new directory under a random
+/// name in the temporary directory (created here, so nothing planted there is used).
+fn temp_work() -> Result<PathBuf, BakeError> {
+    tempfile::Builder::new()
+        .prefix("octabake-")
+        .suffix(".work")
+        .tempdir()
+        .map(tempfile::TempDir::keep)
+        .map_err(|source| {
+            tiled::TiledError::Io {
+                path: std::env::temp_dir(),
+                source,
+            }
+            .into()
+        })
 }
 
 /// The default work directory of a bake to `output`: `.NAME.work` beside it, so the
@@ -228,7 +234,7 @@ pub fn default_work(output: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "out.osplat".into());
-    output.with_file_name(format!(".{name}.work"))
+    output.with_file_name(format!(".{}.work", tiled::fs::short_name(&name, 6)))
 }
 
 /// Plan (or resume the plan) in `work` and bake every tile that is not finished.
@@ -247,7 +253,7 @@ fn plan_and_tiles(
         // Our own work directory left by a crash of another command: nothing in it
         // can be resumed, so start afresh.
         Err(BakeError::Tiled(tiled::TiledError::Manifest { .. })) if own_work => {
-            let _ = std::fs::remove_dir_all(work);
+            tiled::clear(work)?;
             tiled::plan(source, work, opts, memory, &plan_progress)?
         }
         r => r?,
@@ -318,12 +324,14 @@ fn plan_and_tiles(
 pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeError> {
     validate(opts)?;
     let t0 = Instant::now();
-    let work = opts.work.clone().unwrap_or_else(temp_work);
     let own = opts.work.is_none();
-    if own {
-        let _ = std::fs::remove_dir_all(&work);
-    }
+    let work = match &opts.work {
+        Some(w) => w.clone(),
+        None => temp_work()?,
+    };
     let r = with_pool(opts.threads, || {
+        tiled::fs::ensure_dir(&work)?;
+        let _lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
         let mut stages = Stages::new();
         let progress = Progress::new(Scope::Bake, opts);
         plan_and_tiles(
@@ -377,6 +385,9 @@ pub fn bake_files(
     let t0 = Instant::now();
     let own = opts.work.is_none();
     let work = opts.work.clone().unwrap_or_else(|| default_work(output));
+    tiled::refuse_output_in(output, &work)?;
+    tiled::fs::ensure_dir(&work)?;
+    let lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
     if own {
         tiled::remove_on_signal(&work, true);
     }
@@ -393,7 +404,9 @@ pub fn bake_files(
     if own {
         let _ = std::fs::remove_dir_all(&work);
         tiled::keep_on_signal(&work);
-    } else if r.is_err() && !opts.quiet && work.join("manifest.json").exists() {
+    }
+    drop(lock);
+    if !own && r.is_err() && !opts.quiet && work.join("manifest.json").exists() {
         eprintln!(
             "octabake: the work directory {} is kept: run the same command again to resume",
             work.display()
@@ -410,9 +423,15 @@ pub fn bake_cloud_to_file(
 ) -> Result<BakeSummary, BakeError> {
     validate(opts)?;
     let t0 = Instant::now();
-    let work = opts.work.clone().unwrap_or_else(temp_work);
     let own = opts.work.is_none();
+    let work = match &opts.work {
+        Some(w) => w.clone(),
+        None => temp_work()?,
+    };
+    tiled::refuse_output_in(output, &work)?;
     let r = with_pool(opts.threads, || {
+        tiled::fs::ensure_dir(&work)?;
+        let _lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
         to_file(Source::Memory(cloud), &work, own, output, opts, t0)
     });
     if own {
@@ -508,6 +527,7 @@ pub(crate) fn merge_file(
     progress: &Progress,
 ) -> Result<BakeSummary, BakeError> {
     let wd = tiled::WorkDir::new(work);
+    let _lock = wd.lock(tiled::fs::LockMode::Shared)?;
     let m = wd.load()?;
     let paths: Vec<PathBuf> = m.inputs.iter().map(|i| i.path.clone()).collect();
     let ins: Vec<&Path> = paths.iter().map(PathBuf::as_path).collect();
@@ -515,6 +535,8 @@ pub(crate) fn merge_file(
         path: output.to_path_buf(),
         source,
     };
+    tiled::refuse_output_in(output, work)?;
+    tiled::refuse_input_output(output, &m)?;
     octasplat_format::atomic::refuse_overwrite(output, &ins).map_err(out_err)?;
     let format = m.options.format.as_deref().and_then(|f| f.parse().ok());
     let up_axis = up_axis_of(&paths, format);

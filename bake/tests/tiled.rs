@@ -199,13 +199,17 @@ fn a_dense_cluster_is_planned_within_capacity_and_coincident_points_are_named() 
 #[test]
 fn an_old_plans_over_capacity_tile_is_refused() {
     let (_dir, _input, work) = planned_small_torus();
-    let mpath = work.join("manifest.json");
-    let mut m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&mpath).unwrap()).unwrap();
-    assert_eq!(m["tiles"].as_array().unwrap().len(), 1);
-    m["tile_capacity"] = 4_096.into();
-    m["tiles"][0]["depth"] = 9.into();
-    std::fs::write(&mpath, serde_json::to_string_pretty(&m).unwrap()).unwrap();
+    // Written through the library, so its checksum is right: only the plan is old.
+    let wd = octasplat_bake::tiled::WorkDir::new(&work);
+    let mut m = wd.load().unwrap();
+    assert_eq!(m.tiles.len(), 1);
+    m.memory = 4 << 20;
+    m.tile_capacity = octasplat_bake::tiled::tile_capacity(m.memory);
+    m.merge_level = octasplat_bake::tiled::merge_level(m.points, m.tile_capacity);
+    m.tiles[0].depth = 9;
+    m.tiles[0].lo = octasplat_bake::tiled::cell_box(0, 9, m.lmin, m.lmax).0;
+    m.tiles[0].hi = octasplat_bake::tiled::cell_box(0, 9, m.lmin, m.lmax).1;
+    wd.store(&m).unwrap();
     let err = run_failing(&["tile", "--work", work.to_str().unwrap(), "--index", "0"]);
     assert!(err.contains("planned by an older octabake"), "{err}");
 }
@@ -231,14 +235,19 @@ fn a_tile_result_of_another_layout_is_baked_again() {
         w,
         "-q",
     ]);
+    // Rewritten as layout 2 ended: the footer (its layout 2) and its length, then
+    // the marker "OCTATILE" (layout 3 puts the footer's checksum before its own).
     let res = work.join("tiles").join("000001.tile");
     let bytes = std::fs::read(&res).unwrap();
-    let at = bytes
-        .windows(10)
-        .position(|x| x == b"\"layout\":2")
-        .expect("a layout in the footer");
-    let mut old = bytes;
-    old[at + 9] = b'1';
+    let n = bytes.len();
+    let flen = u64::from_le_bytes(bytes[n - 24..n - 16].try_into().unwrap()) as usize;
+    let footer = String::from_utf8(bytes[n - 24 - flen..n - 24].to_vec()).unwrap();
+    assert!(footer.contains("\"layout\":3"), "{footer}");
+    let footer = footer.replace("\"layout\":3", "\"layout\":2");
+    let mut old = bytes[..n - 24 - flen].to_vec();
+    old.extend_from_slice(footer.as_bytes());
+    old.extend_from_slice(&(footer.len() as u64).to_le_bytes());
+    old.extend_from_slice(b"OCTATILE");
     std::fs::write(&res, &old).unwrap();
     let b = dir.path().join("b.osplat");
     let err = run_failing(&["merge", "--work", w, "-o", b.to_str().unwrap(), "-q"]);
@@ -247,7 +256,7 @@ fn a_tile_result_of_another_layout_is_baked_again() {
     assert!(!String::from_utf8_lossy(&again.stdout).contains("already baked"));
     let rebaked = std::fs::read(&res).unwrap();
     assert!(
-        rebaked.windows(10).any(|x| x == b"\"layout\":2"),
+        rebaked.windows(10).any(|x| x == b"\"layout\":3"),
         "baked again in this layout"
     );
     run(&["merge", "--work", w, "-o", b.to_str().unwrap(), "-q"]);

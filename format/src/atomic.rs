@@ -106,6 +106,38 @@ pub fn refuse_overwrite(output: &Path, inputs: &[&Path]) -> Result<(), FormatErr
     Ok(())
 }
 
+/// Remove the temporaries in `dir` named `PREFIX` + 6 random characters + `.tmp`
+/// (as [`AtomicFile::create`] names them) that no writer holds locked; return how many.
+fn sweep_stale(dir: &Path, prefix: &std::ffi::OsStr) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let prefix = prefix.as_encoded_bytes();
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let n = name.as_encoded_bytes();
+        let ours = n.len() == prefix.len() + 6 + 4
+            && n.starts_with(prefix)
+            && n.ends_with(b".tmp")
+            && n[prefix.len()..prefix.len() + 6]
+                .iter()
+                .all(u8::is_ascii_alphanumeric);
+        // Regular files only (a link is never opened, let alone followed).
+        if !ours || !e.file_type().is_ok_and(|t| t.is_file()) {
+            continue;
+        }
+        let path = e.path();
+        if let Ok(f) = std::fs::File::open(&path)
+            && f.try_lock().is_ok()
+            && std::fs::remove_file(&path).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// A file being written atomically. Implements [`Write`] and [`Seek`] (buffered).
 pub struct AtomicFile {
     path: PathBuf,
@@ -134,7 +166,16 @@ impl AtomicFile {
             ))
         })?;
         let mut prefix = std::ffi::OsString::from(".");
-        prefix.push(name);
+        // `.NAME.` + 6 random characters + `.tmp` must fit NAME_MAX (255 bytes): a long
+        // name keeps its first bytes and a hash of the whole.
+        let bytes = name.as_encoded_bytes();
+        if bytes.len() + 12 <= 255 {
+            prefix.push(name);
+        } else {
+            let hash = xxhash_rust::xxh3::xxh3_64(bytes);
+            let keep = String::from_utf8_lossy(&bytes[..255 - 12 - 17]).into_owned();
+            prefix.push(format!("{}~{hash:016x}", keep.trim_end_matches('\u{FFFD}')));
+        }
         prefix.push(".");
         let mut builder = tempfile::Builder::new();
         builder.prefix(&prefix).suffix(".tmp");
@@ -144,9 +185,17 @@ impl AtomicFile {
             // Like any ordinary output file (the umask still applies), not 0600.
             builder.permissions(std::fs::Permissions::from_mode(0o644));
         }
+        // The temporaries of writers of this output that were killed (SIGKILL, power
+        // loss) before they could remove them: unlocked, so provably dead.
+        sweep_stale(dir, &prefix);
         // Registered before it exists on disk, so a signal cannot slip in between.
         let mut live = live_temps();
         let tmp = builder.tempfile_in(dir).map_err(io_err)?;
+        // Held until the file is renamed or removed: a later writer's sweep (on any
+        // node of a shared file system) leaves it alone.
+        if let Err(e) = tmp.as_file().try_lock() {
+            return Err(io_err(io::Error::other(e.to_string())));
+        }
         let registered = Registered(tmp.path().to_path_buf());
         live.push(registered.0.clone());
         drop(live);
@@ -213,5 +262,43 @@ impl Write for AtomicFile {
 impl Seek for AtomicFile {
     fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
         self.file.seek(pos)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer killed before it could remove its temporary leaves it unlocked: the
+    /// next write of the same output removes it; a live writer's (locked) is kept, and
+    /// so is anything not named like ours.
+    #[test]
+    fn a_killed_writers_temporary_is_swept_by_the_next_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("scan.osplat");
+        let dead = dir.path().join(".scan.osplat.Ab3dE9.tmp");
+        let live = dir.path().join(".scan.osplat.Zz9yX8.tmp");
+        let other = [
+            ".scan.osplat.tmp",
+            ".other.osplat.Ab3dE9.tmp",
+            ".scan.osplat.long-name.tmp",
+        ];
+        for p in [&dead, &live] {
+            std::fs::write(p, b"partial").unwrap();
+        }
+        for o in other {
+            std::fs::write(dir.path().join(o), b"x").unwrap();
+        }
+        let holder = std::fs::File::open(&live).unwrap();
+        holder.try_lock().unwrap();
+        let mut f = AtomicFile::create(&out).unwrap();
+        f.write_all(b"new").unwrap();
+        f.commit().unwrap();
+        assert!(!dead.exists(), "the dead writer's temporary is left");
+        assert!(live.exists(), "a live writer's temporary was removed");
+        for o in other {
+            assert!(dir.path().join(o).exists(), "{o}");
+        }
+        assert_eq!(std::fs::read(&out).unwrap(), b"new");
     }
 }

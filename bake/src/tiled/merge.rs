@@ -143,10 +143,10 @@ fn vote_edges(
     base: &[u32],
 ) -> Result<(Edges, VoteStats), BakeError> {
     // Per owner tile: (voter tile, first row, rows).
-    let mut about: Vec<Vec<(usize, u64, u64)>> = vec![Vec::new(); footers.len()];
+    let mut about: Vec<Vec<(usize, u64, u64, u64)>> = vec![Vec::new(); footers.len()];
     for (t, f) in footers.iter().enumerate() {
         for r in &f.vote_owners {
-            about[r.owner as usize].push((t, r.start, r.len));
+            about[r.owner as usize].push((t, r.start, r.len, r.xxh3));
         }
     }
     let mut edges = Edges::new();
@@ -159,21 +159,32 @@ fn vote_edges(
         }
         votes.clear();
         votes.reserve_exact(about[u].iter().map(|a| a.2).sum::<u64>() as usize);
-        for &(t, start, len) in &about[u] {
+        for &(t, start, len, sum) in &about[u] {
+            let path = wd.tile_result(t);
             let rows: Vec<VoteRow> =
-                read_rows(&wd.tile_result(t), footers[t].votes_at + start * 24, len)?;
-            votes.extend(rows.iter().map(|r| (r.id, base[t] + r.comp, r.n)));
+                read_rows(&path, footers[t].votes_at + start * 24, len, Some(sum))?;
+            for r in &rows {
+                if r.comp as usize >= footers[t].seeds.len() {
+                    return Err(bad_row(&path));
+                }
+                votes.push((r.id, base[t] + r.comp, r.n));
+            }
         }
         votes.sort_unstable_by_key(|v| (v.0, v.1));
         stats.total += votes.len() as u64;
         stats.peak = stats.peak.max(votes.len() as u64);
-        let level0: u64 = f.nodes.iter().filter(|n| n.level == 0).map(|n| n.len).sum();
         let path = wd.tile_result(u);
-        let mut at = 0u64;
-        while at < level0 {
-            let n = (level0 - at).min(1 << 16);
-            let rows: Vec<SplatRow> = read_rows(&path, f.splats_at + at * 224, n)?;
+        for node in f.nodes.iter().filter(|n| n.level == 0) {
+            let rows: Vec<SplatRow> = read_rows(
+                &path,
+                f.splats_at + node.start * 224,
+                node.len,
+                Some(node.xxh3),
+            )?;
             for r in &rows {
+                if r.comp as usize >= f.seeds.len() {
+                    return Err(bad_row(&path));
+                }
                 let first = votes.partition_point(|v| v.0 < r.id);
                 let own = base[u] + r.comp;
                 let nn = [r.s[9], r.s[10], r.s[11]];
@@ -188,10 +199,19 @@ fn vote_edges(
                     }
                 }
             }
-            at += n;
         }
     }
     Ok((edges, stats))
+}
+
+/// A row whose fields the checksum vouched for but that names a piece the tile does
+/// not have: written by another program.
+fn bad_row(path: &Path) -> BakeError {
+    TiledError::BadResult {
+        path: path.to_path_buf(),
+        reason: "a row names a piece the tile does not have".into(),
+    }
+    .into()
 }
 
 /// Per (tile, component) node: whether to flip it; the number of surfaces; the votes read.
@@ -302,6 +322,7 @@ pub(crate) fn merge(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Merged, BakeError> {
     let wd = WorkDir::new(work);
+    let _lock = wd.lock(super::fs::LockMode::Shared)?;
     let m = wd.load()?;
     let opts = m.options.to_options(base);
     let footers = load_footers(&wd, &m)?;
@@ -338,7 +359,19 @@ pub(crate) fn merge(
         let path = wd.tile_result(t);
         let mut sink_ids = Vec::with_capacity(f.nodes.len());
         for node in &f.nodes {
-            let rows: Vec<SplatRow> = read_rows(&path, f.splats_at + node.start * 224, node.len)?;
+            let rows: Vec<SplatRow> = read_rows(
+                &path,
+                f.splats_at + node.start * 224,
+                node.len,
+                Some(node.xxh3),
+            )?;
+            if rows.iter().any(|r| !r.s.iter().all(|c| c.is_finite())) {
+                return Err(TiledError::BadResult {
+                    path,
+                    reason: "a splat that is not finite".into(),
+                }
+                .into());
+            }
             let children = node
                 .children
                 .iter()
@@ -358,7 +391,7 @@ pub(crate) fn merge(
             sink_ids.push(next_id);
             next_id += 1;
         }
-        let rows: Vec<TopRow> = read_rows(&path, f.top_at, f.top)?;
+        let rows: Vec<TopRow> = read_rows(&path, f.top_at, f.top, Some(f.top_xxh3))?;
         let offset = top.len();
         for tn in &f.top_nodes {
             cells.push(Cell {
@@ -367,6 +400,16 @@ pub(crate) fn merge(
                 points: offset + tn.start as usize..offset + (tn.start + tn.len) as usize,
             });
             ids.push(sink_ids[tn.node as usize]);
+        }
+        if rows
+            .iter()
+            .any(|r| !r.pos.iter().chain(&r.refn).all(|c| c.is_finite()))
+        {
+            return Err(TiledError::BadResult {
+                path,
+                reason: "a point handed up that is not finite".into(),
+            }
+            .into());
         }
         for mut r in rows {
             if flips[t].get(r.comp as usize).copied().unwrap_or(false) {
@@ -586,7 +629,8 @@ mod tests {
         let mut halo: HashMap<u64, Vec<(u32, [f32; 3])>> = HashMap::new();
         let mut n = 0;
         for (t, f) in footers.iter().enumerate() {
-            let rows: Vec<VoteRow> = read_rows(&wd.tile_result(t), f.votes_at, f.votes).unwrap();
+            let rows: Vec<VoteRow> =
+                read_rows(&wd.tile_result(t), f.votes_at, f.votes, None).unwrap();
             n += rows.len() as u64;
             for r in rows {
                 halo.entry(r.id).or_default().push((base[t] + r.comp, r.n));
@@ -595,7 +639,8 @@ mod tests {
         let mut edges = Edges::new();
         for (u, f) in footers.iter().enumerate() {
             let level0: u64 = f.nodes.iter().filter(|n| n.level == 0).map(|n| n.len).sum();
-            let rows: Vec<SplatRow> = read_rows(&wd.tile_result(u), f.splats_at, level0).unwrap();
+            let rows: Vec<SplatRow> =
+                read_rows(&wd.tile_result(u), f.splats_at, level0, None).unwrap();
             for r in &rows {
                 let own = base[u] + r.comp;
                 let nn = [r.s[9], r.s[10], r.s[11]];

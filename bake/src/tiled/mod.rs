@@ -28,6 +28,7 @@
 //!   level's point set is defined independently of the tiling; tiles bake the levels
 //!   below the manifest's `merge_level`, the merge the ones above in memory.
 
+pub mod fs;
 pub(crate) mod merge;
 mod plan;
 pub mod spool;
@@ -45,6 +46,10 @@ use std::sync::Mutex;
 
 /// `kind` of a manifest.
 pub const MANIFEST_KIND: &str = "octabake-work";
+
+/// The layout of a work directory this octabake writes (manifest fields, point-file
+/// checksums, tile results): a manifest of another layout is planned again.
+pub const WORK_LAYOUT: u32 = 3;
 
 /// Memory a tile needs per point (own and halo), measured as VmHWM over 1 M-point
 /// tiles (BENCHMARKS.md, "tile memory"), rounded up.
@@ -187,7 +192,7 @@ impl OptionsRecord {
 /// One input file as the manifest records it.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct ManifestInput {
-    /// The path as given.
+    /// The canonical absolute path (the same from any working directory).
     pub path: PathBuf,
     /// Size in bytes.
     pub size: u64,
@@ -195,6 +200,10 @@ pub struct ManifestInput {
     pub mtime_ns: u64,
     /// xxh3-64 of the whole file, hex.
     pub xxh3: String,
+    /// Device of the file when planned.
+    pub dev: u64,
+    /// Inode of the file when planned.
+    pub ino: u64,
 }
 
 /// One tile: a Morton cell and its point count.
@@ -210,12 +219,19 @@ pub struct TileDesc {
     pub lo: [f64; 3],
     /// Its box in the local frame.
     pub hi: [f64; 3],
+    /// xxh3-64 of its point file.
+    pub xxh3: u64,
 }
 
 impl TileDesc {
     /// The first 63-bit Morton key inside the cell.
     pub fn key_start(&self) -> u64 {
         self.prefix << (3 * u32::from(crate::lod::DEPTH - self.depth))
+    }
+
+    /// One past the last 63-bit Morton key inside the cell.
+    pub fn key_end(&self) -> u64 {
+        (self.prefix + 1) << (3 * u32::from(crate::lod::DEPTH - self.depth))
     }
 }
 
@@ -226,6 +242,12 @@ pub struct Manifest {
     pub kind: String,
     /// The octabake version that wrote it; other versions refuse it.
     pub version: String,
+    /// [`WORK_LAYOUT`].
+    #[serde(default)]
+    pub layout: u32,
+    /// xxh3-64 (hex) of the manifest's JSON with this field empty.
+    #[serde(default)]
+    pub checksum: String,
     /// The bake options.
     pub options: OptionsRecord,
     /// `--memory`, bytes.
@@ -343,8 +365,55 @@ pub enum TiledError {
         /// Its layout.
         layout: u32,
     },
+    /// A file in the work directory is a link, FIFO, device or directory.
+    #[error("{path}: is {what}; octabake reads and writes only regular files in a work directory")]
+    NotRegular {
+        /// The file.
+        path: PathBuf,
+        /// What it is.
+        what: String,
+    },
+    /// Another octabake holds the work directory.
+    #[error("{work}: the work directory is in use: {why}")]
+    Busy {
+        /// The work directory.
+        work: PathBuf,
+        /// Who holds it.
+        why: String,
+    },
+    /// An input changed while the plan read it, or since.
+    #[error(
+        "{path}: {what}; nothing was baked from it (run the command again once the file is complete)"
+    )]
+    InputChanged {
+        /// The input.
+        path: PathBuf,
+        /// What changed.
+        what: String,
+    },
+    /// A spool, bucket or tile point file is damaged.
+    #[error(
+        "{path}: damaged point file of the plan ({reason}); remove the work directory and plan again"
+    )]
+    BadPoints {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// An output would replace a file of the bake itself.
+    #[error("{path}: refused as the output: {why}")]
+    RefusedOutput {
+        /// The output.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
     /// A tile result is damaged.
-    #[error("{path}: damaged tile result ({reason}); delete it and bake the tile again")]
+    #[error(
+        "{path}: damaged tile result ({reason}); bake the tile again: `octabake tile` (or the \
+         same `octabake bake` command) replaces a result that does not check out"
+    )]
     BadResult {
         /// The file.
         path: PathBuf,
@@ -402,19 +471,49 @@ impl WorkDir {
         self.tiles_dir().join(format!("{i:06}.tile"))
     }
 
-    /// Read and check the manifest: the right kind and this octabake's version.
+    /// Lock the directory for a command (see [`fs`]): it must exist and be a
+    /// directory, not a link.
+    pub fn lock(&self, mode: fs::LockMode) -> Result<fs::WorkLock, TiledError> {
+        match std::fs::symlink_metadata(&self.root) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(TiledError::Manifest {
+                    path: self.manifest(),
+                    reason: "no such work directory (run `octabake plan` first)".into(),
+                });
+            }
+            _ => fs::ensure_dir(&self.root)?,
+        }
+        fs::lock(&self.root, mode)
+    }
+
+    /// Read and check the manifest: the right kind, this octabake's version and
+    /// layout, its checksum, and every value in range.
     pub fn load(&self) -> Result<Manifest, TiledError> {
+        use std::io::Read;
         let path = self.manifest();
-        let text = std::fs::read_to_string(&path).map_err(|e| TiledError::Io {
+        let io = |e| TiledError::Io {
             path: path.clone(),
             source: e,
-        })?;
+        };
         let bad = |reason: String| TiledError::Manifest {
             path: path.clone(),
             reason,
         };
-        let v: serde_json::Value =
-            serde_json::from_str(&text).map_err(|e| bad(format!("not a manifest: {e}")))?;
+        let file = fs::open_regular(&path)?;
+        let len = file.metadata().map_err(io)?.len();
+        // A manifest is about 300 bytes a tile; a million tiles is 300 MB.
+        if len > MANIFEST_MAX {
+            return Err(bad(format!("{len} bytes, more than any plan writes")));
+        }
+        let mut text = String::new();
+        file.take(MANIFEST_MAX)
+            .read_to_string(&mut text)
+            .map_err(io)?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| {
+            bad(format!(
+                "not a manifest: {e}; remove the work directory and plan again"
+            ))
+        })?;
         if v.get("kind").and_then(|k| k.as_str()) != Some(MANIFEST_KIND) {
             return Err(bad("not an octabake work manifest".into()));
         }
@@ -426,36 +525,147 @@ impl WorkDir {
                 env!("CARGO_PKG_VERSION")
             )));
         }
-        let m: Manifest =
-            serde_json::from_value(v).map_err(|e| bad(format!("damaged manifest: {e}")))?;
-        // Planners before the refined histogram left cells of 2^-9 of the box whole,
-        // however many points they held; this one cuts every cell above capacity
-        // down to FINEST_DEPTH. Such a plan is not this version's.
-        if let Some(t) = m
-            .tiles
-            .iter()
-            .position(|t| t.points > m.tile_capacity && t.depth < FINEST_DEPTH)
-        {
+        let layout = v.get("layout").and_then(|k| k.as_u64()).unwrap_or(1);
+        if layout != u64::from(WORK_LAYOUT) {
             return Err(bad(format!(
-                "tile {t} holds {} points, over the capacity {}, at depth {}: planned by an \
-                 older octabake, which did not cut such cells; plan again with this version",
-                m.tiles[t].points, m.tile_capacity, m.tiles[t].depth
+                "a work directory of layout {layout}, this octabake uses layout {WORK_LAYOUT}: \
+                 remove it and plan again"
             )));
         }
+        let m: Manifest = serde_json::from_value(v).map_err(|e| {
+            bad(format!(
+                "damaged manifest: {e}; remove the work directory and plan again"
+            ))
+        })?;
+        if m.checksum != m.checksum_now() {
+            return Err(bad(
+                "damaged manifest: its checksum does not match its contents; remove the work \
+                 directory and plan again"
+                    .into(),
+            ));
+        }
+        m.check().map_err(|e| {
+            bad(format!(
+                "damaged manifest: {e}; remove the work directory and plan again"
+            ))
+        })?;
         Ok(m)
     }
 
-    /// Write the manifest atomically.
+    /// Write the manifest atomically, with its checksum.
     pub fn store(&self, m: &Manifest) -> Result<(), TiledError> {
+        use std::io::Write;
         let path = self.manifest();
-        let io = |e| TiledError::Io {
-            path: path.clone(),
+        let mut m = m.clone();
+        m.checksum = m.checksum_now();
+        let text = serde_json::to_string_pretty(&m).expect("a manifest serializes");
+        let mut tmp = fs::TempFile::create(&path)?;
+        let mut f = tmp.take();
+        f.write_all(text.as_bytes()).map_err(|e| TiledError::Io {
+            path: tmp.path().to_path_buf(),
             source: e,
-        };
-        let tmp = spool::temp_name(&path);
-        let text = serde_json::to_string_pretty(m).expect("a manifest serializes");
-        std::fs::write(&tmp, text).map_err(io)?;
-        std::fs::rename(&tmp, &path).map_err(io)
+        })?;
+        tmp.persist_file(f, &path, true)
+    }
+}
+
+/// Largest manifest read (bytes).
+const MANIFEST_MAX: u64 = 1 << 30;
+
+impl Manifest {
+    /// The checksum of this manifest's contents (its `checksum` field left out).
+    fn checksum_now(&self) -> String {
+        let mut c = self.clone();
+        c.checksum.clear();
+        format!(
+            "{:016x}",
+            xxhash_rust::xxh3::xxh3_64(serde_json::to_string(&c).unwrap_or_default().as_bytes())
+        )
+    }
+
+    /// Every value in range, as the CLI checks its flags, and the tiles a partition of
+    /// the points: what a tile and the merge may then trust.
+    pub fn check(&self) -> Result<(), String> {
+        let opts = self.options.to_options(&BakeOptions::default());
+        crate::pipeline::validate(&opts).map_err(|e| format!("options: {e}"))?;
+        if self.memory < 1 << 20 {
+            return Err(format!("memory {} bytes, under 1 MiB", self.memory));
+        }
+        let finite = |v: &[f64]| v.iter().all(|c| c.is_finite());
+        if !finite(&self.origin)
+            || !self.lmin.iter().chain(&self.lmax).all(|c| c.is_finite())
+            || (0..3).any(|a| self.lmin[a] > self.lmax[a])
+        {
+            return Err("the local frame (origin, box) is not finite or empty".into());
+        }
+        if !self.viewpoints.iter().all(|v| finite(v)) {
+            return Err("a viewpoint is not finite".into());
+        }
+        if self.tile_capacity != tile_capacity(self.memory) {
+            return Err(format!(
+                "tile capacity {}, but --memory {} gives {}",
+                self.tile_capacity,
+                self.memory,
+                tile_capacity(self.memory)
+            ));
+        }
+        if self.merge_level != merge_level(self.points, self.tile_capacity) {
+            return Err(format!(
+                "merge level {} does not match the points",
+                self.merge_level
+            ));
+        }
+        let finite_pts = self
+            .points_read
+            .checked_sub(self.skipped_invalid)
+            .ok_or("more invalid points than points read")?;
+        if self.points.checked_add(self.far_outliers) != Some(finite_pts) {
+            return Err("point counts do not add up".into());
+        }
+        if self.no_viewpoint > finite_pts {
+            return Err("more points without a viewpoint than points".into());
+        }
+        if self.sources.is_empty() {
+            return Err("no sources".into());
+        }
+        let mut sum = 0u64;
+        let mut next_key = 0u64;
+        for (i, t) in self.tiles.iter().enumerate() {
+            if t.depth > FINEST_DEPTH || t.prefix >> (3 * u32::from(t.depth)) != 0 || t.points == 0
+            {
+                return Err(format!("tile {i}: no such cell"));
+            }
+            if t.key_start() < next_key {
+                return Err(format!("tile {i}: overlaps the tile before it"));
+            }
+            next_key = t.key_end();
+            if (t.lo, t.hi) != cell_box(t.prefix, t.depth, self.lmin, self.lmax) {
+                return Err(format!("tile {i}: its box is not its cell's"));
+            }
+            if t.points > self.tile_capacity && t.depth < FINEST_DEPTH {
+                return Err(format!(
+                    "tile {i} holds {} points, over the capacity {}, at depth {}: planned by \
+                     an older octabake, which did not cut such cells",
+                    t.points, self.tile_capacity, t.depth
+                ));
+            }
+            sum = sum.checked_add(t.points).ok_or("tile points overflow")?;
+        }
+        if sum != self.points {
+            return Err(format!(
+                "the tiles hold {sum} points, the plan says {}",
+                self.points
+            ));
+        }
+        Ok(())
+    }
+
+    /// What tile `i`'s point file must hold.
+    pub fn tile_expect(&self, i: usize) -> spool::Expect {
+        spool::Expect {
+            count: self.tiles[i].points,
+            xxh3: self.tiles[i].xxh3,
+        }
     }
 }
 
@@ -522,19 +732,19 @@ pub(crate) fn plan_grouped(
 ) -> Result<(Manifest, bool), BakeError> {
     crate::pipeline::validate(opts)?;
     let wd = WorkDir::new(work);
-    std::fs::create_dir_all(work).map_err(|e| TiledError::Io {
-        path: work.to_path_buf(),
-        source: e,
-    })?;
-    if wd.manifest().exists() {
+    fs::ensure_dir(work)?;
+    let _lock = wd.lock(fs::LockMode::Exclusive)?;
+    if std::fs::symlink_metadata(wd.manifest()).is_ok() {
         let m = wd.load()?;
         let same_inputs = match &source {
             Source::Files(paths, _) => {
                 m.inputs.len() == paths.len()
-                    && m.inputs
-                        .iter()
-                        .zip(paths.iter())
-                        .all(|(a, p)| a.path == *p && plan::fingerprint(p).is_ok_and(|f| f == *a))
+                    && m.inputs.iter().zip(paths.iter()).all(|(a, p)| {
+                        plan::fingerprint(p).is_ok_and(|f| {
+                            (&f.path, f.size, f.mtime_ns, &f.xxh3)
+                                == (&a.path, a.size, a.mtime_ns, &a.xxh3)
+                        })
+                    })
             }
             Source::Memory(_) => false,
         };
@@ -551,8 +761,10 @@ pub(crate) fn plan_grouped(
     }
     // A plan killed before its manifest (SIGKILL, power loss) leaves its spool,
     // buckets and tile files under temporary names: remove them before planning
-    // again, or a re-run after each kill would hold one more spool on disk.
-    let stale = spool::remove_stale_temps_in(work) + spool::remove_stale_temps_in(&wd.tiles_dir());
+    // again, or a re-run after each kill would hold one more spool on disk. This
+    // plan holds the directory exclusively, and each writer its own temporaries.
+    let stale = fs::sweep_temps(work, None) + fs::sweep_temps(&wd.tiles_dir(), None);
+    let _ = std::fs::remove_file(wd.spool());
     if stale > 0 && !opts.quiet {
         eprintln!(
             "octabake: removed {stale} temporary file(s) of an interrupted plan in {}",
@@ -561,7 +773,73 @@ pub(crate) fn plan_grouped(
     }
     let m = plan::plan(source, &wd, opts, memory, progress, group)?;
     wd.store(&m)?;
+    // Read back as every later command will: what was written is what they trust.
+    let m = wd.load()?;
     Ok((m, false))
+}
+
+/// Refuse an `output` that lies inside the work directory `work` (its manifest, its
+/// tiles, anything in it: a merge there would destroy the plan it reads), through any
+/// spelling of either path.
+pub fn refuse_output_in(output: &Path, work: &Path) -> Result<(), TiledError> {
+    let (Some(out), Some(w)) = (fs::resolved(output), fs::resolved(work)) else {
+        return Ok(());
+    };
+    if out.starts_with(&w) {
+        return Err(TiledError::RefusedOutput {
+            path: output.to_path_buf(),
+            why: format!(
+                "it lies inside the work directory {}, whose files the bake reads; write \
+                 the output elsewhere",
+                work.display()
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Refuse an `output` that is one of the plan's inputs: the same canonical path, or
+/// the same device and inode as when planned (so a merge run from any folder, with
+/// any spelling of the path, cannot replace a scan).
+pub fn refuse_input_output(output: &Path, m: &Manifest) -> Result<(), TiledError> {
+    use std::os::unix::fs::MetadataExt;
+    let out = fs::resolved(output);
+    let meta = std::fs::metadata(output).ok();
+    for input in &m.inputs {
+        let same_path = out.as_ref().is_some_and(|o| *o == input.path);
+        let same_file = meta
+            .as_ref()
+            .is_some_and(|o| (o.dev(), o.ino()) == (input.dev, input.ino));
+        if same_path || same_file {
+            return Err(TiledError::RefusedOutput {
+                path: output.to_path_buf(),
+                why: format!(
+                    "it is the input {} of this bake (same file); choose another output path",
+                    input.path.display()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Empty the work directory `work` for a new plan, keeping its lock file (which this
+/// process holds).
+pub(crate) fn clear(work: &Path) -> Result<(), TiledError> {
+    let io = |path: PathBuf| move |source| TiledError::Io { path, source };
+    let entries = std::fs::read_dir(work).map_err(io(work.to_path_buf()))?;
+    for e in entries.flatten() {
+        if e.file_name() == "lock" {
+            continue;
+        }
+        let p = e.path();
+        let r = match e.file_type() {
+            Ok(t) if t.is_dir() => std::fs::remove_dir_all(&p),
+            _ => std::fs::remove_file(&p),
+        };
+        r.map_err(io(p))?;
+    }
+    Ok(())
 }
 
 /// The default `--memory`: a quarter of the physical memory (the page cache, the

@@ -5,7 +5,7 @@
 //! [`histogram_budget`], and the last pass keeps at most [`GROUP`] files open
 //! (distributing the points through buckets when there are more tiles).
 
-use super::spool::{NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk, temp_name};
+use super::spool::{Expect, NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk};
 use super::{Manifest, ManifestInput, TileDesc, TiledError, WorkDir};
 use crate::io::{InputFormat, LidarAttributes, PointCloud};
 use crate::{BakeError, BakeOptions};
@@ -106,35 +106,142 @@ impl Sample {
     }
 }
 
-/// Size, modification time and xxh3-64 of a file.
-pub(crate) fn fingerprint(path: &Path) -> Result<ManifestInput, TiledError> {
-    use std::io::Read;
-    let io = |e: std::io::Error| TiledError::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    let mtime_ns = meta
-        .modified()
-        .ok()
-        .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-        .map_or(0, |d| d.as_nanos() as u64);
-    let mut h = xxhash_rust::xxh3::Xxh3::new();
-    let mut f = std::fs::File::open(path).map_err(io)?;
-    let mut buf = vec![0u8; 1 << 20];
-    loop {
-        let n = f.read(&mut buf).map_err(io)?;
-        if n == 0 {
-            break;
+/// What identifies an input file's contents on disk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Stat {
+    dev: u64,
+    ino: u64,
+    size: u64,
+    mtime_ns: u64,
+    ctime_ns: u64,
+}
+
+impl Stat {
+    fn of(m: &std::fs::Metadata) -> Self {
+        use std::os::unix::fs::MetadataExt;
+        let ns = |s: i64, n: i64| (s as i128 * 1_000_000_000 + n as i128).max(0) as u64;
+        Self {
+            dev: m.dev(),
+            ino: m.ino(),
+            size: m.len(),
+            mtime_ns: ns(m.mtime(), m.mtime_nsec()),
+            ctime_ns: ns(m.ctime(), m.ctime_nsec()),
         }
-        h.update(&buf[..n]);
     }
-    Ok(ManifestInput {
+}
+
+/// An input held open from before its reader starts until its fingerprint is taken,
+/// so the fingerprint is that of the bytes the reader read: the path must still name
+/// the same file (device and inode) afterwards, and the open file's size, modification
+/// and change times must not move from before the read until the hash is done (any
+/// write, truncation or replacement moves one of them).
+pub(crate) struct Watched {
+    path: PathBuf,
+    file: std::fs::File,
+    before: Stat,
+}
+
+fn input_io(path: &Path) -> impl Fn(std::io::Error) -> TiledError + '_ {
+    move |source| TiledError::Io {
         path: path.to_path_buf(),
-        size: meta.len(),
-        mtime_ns,
-        xxh3: format!("{:016x}", h.digest()),
+        source,
+    }
+}
+
+/// Start watching the input `path` (before reading it).
+pub(crate) fn watch(path: &Path) -> Result<Watched, TiledError> {
+    let file = std::fs::File::open(path).map_err(input_io(path))?;
+    let before = Stat::of(&file.metadata().map_err(input_io(path))?);
+    Ok(Watched {
+        path: path.to_path_buf(),
+        file,
+        before,
     })
+}
+
+impl Watched {
+    fn changed(&self, what: &str) -> TiledError {
+        TiledError::InputChanged {
+            path: self.path.clone(),
+            what: what.into(),
+        }
+    }
+
+    fn check(&self) -> Result<(), TiledError> {
+        let now = Stat::of(&self.file.metadata().map_err(input_io(&self.path))?);
+        if now.size != self.before.size {
+            return Err(self.changed(&format!(
+                "its size went from {} to {} bytes while it was read",
+                self.before.size, now.size
+            )));
+        }
+        if now != self.before {
+            return Err(self.changed("it was written to while it was read"));
+        }
+        let named = std::fs::metadata(&self.path).map(|m| Stat::of(&m));
+        if !named.is_ok_and(|n| (n.dev, n.ino) == (now.dev, now.ino)) {
+            return Err(self.changed("it was replaced by another file while it was read"));
+        }
+        Ok(())
+    }
+
+    /// After the read: check that nothing changed, hash the open file and check again.
+    pub(crate) fn fingerprint(mut self) -> Result<ManifestInput, TiledError> {
+        use std::io::{Read, Seek};
+        self.check()?;
+        let io = input_io(&self.path);
+        let mut h = xxhash_rust::xxh3::Xxh3::new();
+        self.file.rewind().map_err(&io)?;
+        let mut buf = vec![0u8; 1 << 20];
+        let mut total = 0u64;
+        loop {
+            let n = self.file.read(&mut buf).map_err(&io)?;
+            if n == 0 {
+                break;
+            }
+            total += n as u64;
+            h.update(&buf[..n]);
+        }
+        self.check()?;
+        if total != self.before.size {
+            return Err(self.changed("it changed while it was read"));
+        }
+        let path = std::fs::canonicalize(&self.path).map_err(&io)?;
+        Ok(ManifestInput {
+            path,
+            size: self.before.size,
+            mtime_ns: self.before.mtime_ns,
+            xxh3: format!("{:016x}", h.digest()),
+            dev: self.before.dev,
+            ino: self.before.ino,
+        })
+    }
+}
+
+/// Size, modification time and xxh3-64 of a file as it is now, with its canonical path.
+pub(crate) fn fingerprint(path: &Path) -> Result<ManifestInput, TiledError> {
+    watch(path)?.fingerprint()
+}
+
+/// Whether `input` still has the size and modification time the plan recorded: a
+/// cheap check before each tile (which reads the tile files, not the inputs). A
+/// missing input is not a change (the tile files hold its points).
+pub(crate) fn unchanged(input: &ManifestInput) -> Result<(), TiledError> {
+    let Ok(m) = std::fs::metadata(&input.path) else {
+        return Ok(());
+    };
+    let now = Stat::of(&m);
+    if now.size != input.size || now.mtime_ns != input.mtime_ns {
+        return Err(TiledError::InputChanged {
+            path: input.path.clone(),
+            what: format!(
+                "it changed since the plan ({} bytes then, {} now): the tiles hold the old \
+                 contents; remove the work directory and plan again",
+                input.size, now.size
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Spool every input point, choose the frame and the tiles, write the tile files
@@ -148,8 +255,7 @@ pub(crate) fn plan(
     group: usize,
 ) -> Result<Manifest, BakeError> {
     let spool_path = work.spool();
-    let spool_tmp = temp_name(&spool_path);
-    let mut spool = RecWriter::create(&spool_tmp).map_err(werr(&spool_tmp))?;
+    let mut spool = RecWriter::create(&spool_path)?;
     let mut sample = Sample::new(sample_points(memory));
     let mut viewpoints: Vec<[f64; 3]> = Vec::new();
     let (mut all_color, mut all_lidar) = (true, true);
@@ -190,7 +296,7 @@ pub(crate) fn plan(
                 };
                 sample.push(next_id, p);
                 next_id += 1;
-                spool.push(&rec).map_err(werr(&spool_tmp))?;
+                spool.push(&rec).map_err(werr(&spool_path))?;
             }
             Ok(())
         };
@@ -230,6 +336,7 @@ pub(crate) fn plan(
                     };
                     progress(offset + (frac * size as f64) as u64, total);
                 };
+                let watched = watch(path)?;
                 let mut fc = true;
                 let mut fl = true;
                 let summary = crate::io::stream(path, format, &per_file, &mut |b| {
@@ -275,15 +382,17 @@ pub(crate) fn plan(
                 progress(offset, total);
                 sources.push(path.clone());
                 crs.extend(summary.crs);
-                inputs.push(fingerprint(path)?);
+                inputs.push(watched.fingerprint()?);
             }
         }
     }
     let n_finite = next_id;
     let skipped_invalid = skipped_invalid + reader_skipped;
     // The spool lives only until the tile files are written: no sync.
-    spool.finish(false).map_err(werr(&spool_tmp))?;
-    std::fs::rename(&spool_tmp, &spool_path).map_err(werr(&spool_path))?;
+    let spool_expect = Some(spool.finish(&spool_path, false)?);
+    // Until the tile files hold its points, a signal removes it with the temporaries.
+    super::remove_on_signal(&spool_path, false);
+    let _forget_spool = Forget(&spool_path);
     let names: Vec<String> = if sources.is_empty() {
         vec!["<memory>".into()]
     } else {
@@ -295,7 +404,7 @@ pub(crate) fn plan(
     // Pass 2: the bounds of the kept points.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let mut near = 0u64;
-    for_each_chunk(&spool_path, |c| {
+    for_each_chunk(&spool_path, spool_expect, |c| {
         for r in c.iter().filter(|r| is_near(&r.pos)) {
             near += 1;
             for a in 0..3 {
@@ -304,8 +413,7 @@ pub(crate) fn plan(
             }
         }
         Ok(())
-    })
-    .map_err(werr(&spool_path))?;
+    })?;
     let far_outliers = n_finite - near;
     let origin = if near > 0 {
         [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]))
@@ -321,18 +429,26 @@ pub(crate) fn plan(
     if near > 0 && !lmin.iter().chain(&lmax).all(|c| c.is_finite()) {
         // Count the points beyond f32 range for the message.
         let mut count = 0usize;
-        for_each_chunk(&spool_path, |c| {
+        for_each_chunk(&spool_path, spool_expect, |c| {
             count += c
                 .iter()
                 .filter(|r| is_near(&r.pos) && !local(r.pos).iter().all(|c| c.is_finite()))
                 .count();
             Ok(())
-        })
-        .map_err(werr(&spool_path))?;
+        })?;
         return Err(BakeError::OutOfRange {
             sources: names.join(", "),
             count,
             origin,
+        });
+    }
+    // The fit works in f32 on squared (and higher) powers of local offsets: past
+    // MAX_EXTENT they overflow to infinity and the splats would be NaN.
+    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0, f64::max);
+    if near > 0 && extent > crate::MAX_EXTENT {
+        return Err(BakeError::ScaleOutOfRange {
+            sources: names.join(", "),
+            extent,
         });
     }
     // Pass 3 (and more where needed): the tiles, from histograms of the points per
@@ -343,7 +459,7 @@ pub(crate) fn plan(
         let shift = 3 * u32::from(crate::lod::DEPTH - depth - step);
         let per = 1usize << (3 * u32::from(step));
         let mut counts = vec![0u64; open.len() * per];
-        for_each_chunk(&spool_path, |c| {
+        for_each_chunk(&spool_path, spool_expect, |c| {
             for r in c.iter().filter(|r| is_near(&r.pos)) {
                 let k = octasplat_format::morton::key(local(r.pos), lmin, lmax) >> shift;
                 if let Ok(i) = open.binary_search(&(k >> (3 * u32::from(step)))) {
@@ -351,8 +467,7 @@ pub(crate) fn plan(
                 }
             }
             Ok(())
-        })
-        .map_err(werr(&spool_path))?;
+        })?;
         Ok::<_, BakeError>(counts)
     })?;
     for t in &mut tiles {
@@ -361,8 +476,7 @@ pub(crate) fn plan(
         t.hi = bhi;
     }
     // Pass 4: every kept point to its tile's file, at most `group` files at a time.
-    let tile_dir = work.tiles_dir();
-    std::fs::create_dir_all(&tile_dir).map_err(werr(&tile_dir))?;
+    super::fs::ensure_dir(&work.tiles_dir())?;
     let starts: Vec<u64> = tiles.iter().map(|t| t.key_start()).collect();
     let key = |r: &PointRec| {
         is_near(&r.pos).then(|| octasplat_format::morton::key(local(r.pos), lmin, lmax))
@@ -376,11 +490,16 @@ pub(crate) fn plan(
     };
     // The spool is no longer needed once its points are in the tile files (or, with
     // more tiles than a group, in the buckets): `distribute` removes it then.
-    dist.distribute(&spool_path, 0..tiles.len(), true)?;
+    let files = dist.distribute(&spool_path, spool_expect, 0..tiles.len(), true)?;
+    for (t, e) in tiles.iter_mut().zip(files) {
+        t.xxh3 = e.xxh3;
+    }
     let merge_level = super::merge_level(near, capacity);
     Ok(Manifest {
         kind: super::MANIFEST_KIND.into(),
         version: env!("CARGO_PKG_VERSION").into(),
+        layout: super::WORK_LAYOUT,
+        checksum: String::new(),
         options: super::OptionsRecord::of(opts),
         memory,
         inputs,
@@ -409,26 +528,12 @@ fn werr(path: &Path) -> impl FnOnce(std::io::Error) -> BakeError + use<> {
     move |e| BakeError::from(TiledError::Io { path, source: e })
 }
 
-/// Temporary files of one distribution pass, removed when dropped (on success they
-/// are already renamed or removed; on an error, what is left goes), and removed by
-/// the signal handler meanwhile.
-#[derive(Default)]
-struct Temps(Vec<PathBuf>);
+/// Unregisters a file from the signal cleanup when dropped (it was removed or kept).
+struct Forget<'a>(&'a Path);
 
-impl Temps {
-    fn add(&mut self, path: PathBuf) -> &Path {
-        super::remove_on_signal(&path, false);
-        self.0.push(path);
-        &self.0[self.0.len() - 1]
-    }
-}
-
-impl Drop for Temps {
+impl Drop for Forget<'_> {
     fn drop(&mut self) {
-        for p in &self.0 {
-            let _ = std::fs::remove_file(p);
-            super::keep_on_signal(p);
-        }
+        super::keep_on_signal(self.0);
     }
 }
 
@@ -461,15 +566,16 @@ impl<F: Fn(&PointRec) -> Option<u64>> Distribution<'_, F> {
     fn distribute(
         &self,
         src: &Path,
+        expect: Option<Expect>,
         tiles: Range<usize>,
         remove_src: bool,
-    ) -> Result<(), BakeError> {
+    ) -> Result<Vec<Expect>, BakeError> {
         if tiles.is_empty() {
             // No tile (every point a far outlier): nothing to write.
             if remove_src {
                 let _ = std::fs::remove_file(src);
             }
-            return Ok(());
+            return Ok(Vec::new());
         }
         let leaf = tiles.len() <= self.group;
         let per = if leaf {
@@ -482,7 +588,6 @@ impl<F: Fn(&PointRec) -> Option<u64>> Distribution<'_, F> {
             .step_by(per)
             .map(|a| a..(a + per).min(tiles.end))
             .collect();
-        let mut temps = Temps::default();
         let mut writers = Vec::with_capacity(parts.len());
         for p in &parts {
             let name = if leaf {
@@ -490,47 +595,58 @@ impl<F: Fn(&PointRec) -> Option<u64>> Distribution<'_, F> {
             } else {
                 self.work.bucket(p.clone())
             };
-            let path = temps.add(temp_name(&name));
-            writers.push(RecWriter::create(path).map_err(werr(path))?);
+            writers.push(RecWriter::create(&name)?);
         }
         let starts = &self.starts[tiles.clone()];
-        let mut failed = None;
-        for_each_chunk(src, |c| {
+        for_each_chunk(src, expect, |c| {
             for r in c {
                 let Some(k) = (self.key)(r) else { continue };
                 let w = starts.partition_point(|&s| s <= k).saturating_sub(1) / per;
-                if let Err(e) = writers[w].push(r) {
-                    failed = Some(w);
-                    return Err(e);
-                }
+                let wr = &mut writers[w];
+                wr.push(r).map_err(|e| TiledError::Io {
+                    path: wr.temp_path().to_path_buf(),
+                    source: e,
+                })?;
             }
             Ok(())
-        })
-        .map_err(|e| werr(failed.map_or(src, |w| &temps.0[w]))(e))?;
+        })?;
         if leaf {
+            let mut out = Vec::with_capacity(writers.len());
             for (i, w) in writers.into_iter().enumerate() {
                 let t = tiles.start + i;
-                debug_assert_eq!(w.count, self.tiles[t].points);
-                w.finish(true).map_err(werr(&temps.0[i]))?;
                 let dst = self.work.tile_points(t);
-                std::fs::rename(&temps.0[i], &dst).map_err(werr(&dst))?;
+                if w.count != self.tiles[t].points {
+                    return Err(TiledError::BadPoints {
+                        path: src.to_path_buf(),
+                        reason: format!(
+                            "tile {t} received {} points, its count was {}: the file changed \
+                             while the plan read it",
+                            w.count, self.tiles[t].points
+                        ),
+                    }
+                    .into());
+                }
+                out.push(w.finish(&dst, true)?);
             }
             if remove_src {
                 let _ = std::fs::remove_file(src);
             }
-            return Ok(());
+            return Ok(out);
         }
-        // The buckets only feed the next pass, which a crash repeats: no sync.
-        for (i, w) in writers.into_iter().enumerate() {
-            w.finish(false).map_err(werr(&temps.0[i]))?;
+        // The buckets only feed the next pass, which a crash repeats: no sync. They
+        // stay under their temporary names, removed when dropped.
+        let mut buckets = Vec::with_capacity(writers.len());
+        for w in writers {
+            buckets.push(w.close()?);
         }
         if remove_src {
             let _ = std::fs::remove_file(src);
         }
-        for (p, bucket) in parts.into_iter().zip(&temps.0) {
-            self.distribute(bucket, p, true)?;
+        let mut out = Vec::with_capacity(tiles.len());
+        for (p, (bucket, e)) in parts.into_iter().zip(buckets) {
+            out.extend(self.distribute(bucket.path(), Some(e), p, false)?);
         }
-        Ok(())
+        Ok(out)
     }
 }
 
@@ -563,6 +679,7 @@ pub(crate) fn choose_tiles<E>(
         points,
         lo: [0.0; 3],
         hi: [0.0; 3],
+        xxh3: 0,
     };
     if total <= cap {
         tiles.push(tile(0, 0, total));
@@ -622,6 +739,7 @@ fn split(
             points,
             lo: [0.0; 3],
             hi: [0.0; 3],
+            xxh3: 0,
         });
         return;
     }
@@ -901,7 +1019,7 @@ mod tests {
         assert!(n > 16 && n <= GROUP, "{n} tiles");
         let mut names: Vec<String> = (0..n)
             .map(|i| format!("tiles/{i:06}.pts"))
-            .chain(["manifest.json".into(), "tiles".into()])
+            .chain(["lock".into(), "manifest.json".into(), "tiles".into()])
             .collect();
         names.sort();
         assert_eq!(files_under(one.path()), names);
@@ -928,16 +1046,20 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let wd = WorkDir::new(dir.path());
         std::fs::create_dir_all(wd.tiles_dir()).unwrap();
-        // What a SIGKILLed plan (pid 2^22: never a live pid) leaves, and a live one's.
+        // What a SIGKILLed plan leaves (temporaries no process holds), and a live
+        // writer's (held by another open file, as another process on any node would).
         let dead = [
-            dir.path().join(".spool.pts.4194304.0.tmp"),
-            dir.path().join(".bucket-000000-000030.pts.4194304.9.tmp"),
-            wd.tiles_dir().join(".000003.pts.4194304.40.tmp"),
+            dir.path().join(".spool.bin.obk-0a1b2c3d4e5f.tmp"),
+            dir.path()
+                .join(".bucket-000000-000030.pts.obk-aaaaaaaaaaaa.tmp"),
+            wd.tiles_dir().join(".000003.pts.obk-bbbbbbbbbbbb.tmp"),
         ];
-        let live = dir.path().join(".spool.pts.1.0.tmp");
+        let live = wd.tiles_dir().join(".000004.tile.obk-cccccccccccc.tmp");
         for p in dead.iter().chain([&live]) {
             std::fs::write(p, b"left over").unwrap();
         }
+        let holder = std::fs::File::open(&live).unwrap();
+        holder.try_lock().unwrap();
         plan_in(&cloud, dir.path(), &opts, memory, GROUP).unwrap();
         for p in &dead {
             assert!(!p.exists(), "{} left", p.display());

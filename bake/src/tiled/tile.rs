@@ -1,6 +1,6 @@
 //! `octabake tile`: bake one tile with its halo into a tile result.
 
-use super::spool::{NO_VIEWPOINT, PointRec, for_each_chunk, read_all, temp_name};
+use super::spool::{NO_VIEWPOINT, PointRec, for_each_chunk, read_all};
 use super::{Manifest, TiledError, WorkDir, point_level};
 use crate::fit::{FitInfo, FitParams, flipped, splat_of};
 use crate::knn::{self, Neighbours};
@@ -29,9 +29,13 @@ const TILE_KIND: &str = "octabake-tile";
 /// Layout of a tile result, in its footer (`layout`; absent, 1, before votes were
 /// grouped by owner tile). A result of another layout is not this version's: `tile`
 /// bakes it again and `merge` counts it as not baked, never reads it.
-pub(crate) const TILE_LAYOUT: u32 = 2;
-/// The last 8 bytes of a tile result.
-const MAGIC: &[u8; 8] = b"OCTATILE";
+pub(crate) const TILE_LAYOUT: u32 = 3;
+/// The last 8 bytes of a tile result (layout 3: after the footer's length, its xxh3-64).
+const MAGIC: &[u8; 8] = b"OCTATIL3";
+/// The last 8 bytes of a tile result of layout 1 or 2.
+const OLD_MAGIC: &[u8; 8] = b"OCTATILE";
+/// Largest footer read (bytes): far above a tile's node list.
+const FOOTER_MAX: u64 = 1 << 30;
 
 /// A splat as stored in a tile result: the unquantized octagon and its point.
 #[repr(C)]
@@ -132,6 +136,8 @@ pub(crate) struct NodeRec {
     pub len: u64,
     /// Children: indices into the tile's node list.
     pub children: Vec<u32>,
+    /// xxh3-64 of its rows.
+    pub xxh3: u64,
 }
 
 /// A node of the tile's top level (`merge_level − 1`), with the points it hands up.
@@ -223,6 +229,8 @@ pub(crate) struct VoteRange {
     pub owner: u32,
     pub start: u64,
     pub len: u64,
+    /// xxh3-64 of its rows.
+    pub xxh3: u64,
 }
 
 /// Counts of one tile's own points.
@@ -264,6 +272,8 @@ pub(crate) struct Footer {
     pub vote_owners: Vec<VoteRange>,
     pub top_at: u64,
     pub top: u64,
+    /// xxh3-64 of the top section.
+    pub top_xxh3: u64,
     pub counts: TileCounts,
     pub fit: FitCounts,
     /// Halo width used per level (local units), and halo points per level.
@@ -298,7 +308,9 @@ pub enum TileOutcome {
     Skipped,
 }
 
-/// Read and check a tile result's footer.
+/// Read and check a tile result's footer: its end marker, length and checksum, and
+/// every offset, count and index in it against the file and each other (the rows'
+/// own checksums are checked as they are read, [`read_rows`]).
 pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
     let bad = |reason: String| TiledError::BadResult {
         path: path.to_path_buf(),
@@ -308,24 +320,35 @@ pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
         path: path.to_path_buf(),
         source: e,
     };
-    let mut f = std::fs::File::open(path).map_err(io)?;
+    let mut f = super::fs::open_regular(path)?;
     let len = f.metadata().map_err(io)?.len();
-    if len < 16 {
+    if len < 24 {
         return Err(bad("too short".into()));
     }
-    let mut tail = [0u8; 16];
-    f.seek(SeekFrom::Start(len - 16)).map_err(io)?;
+    let mut tail = [0u8; 24];
+    f.seek(SeekFrom::Start(len - 24)).map_err(io)?;
     f.read_exact(&mut tail).map_err(io)?;
-    if &tail[8..] != MAGIC {
+    if &tail[16..] != MAGIC {
+        if &tail[16..] == OLD_MAGIC {
+            // Layouts 1 and 2 ended in the footer's length and this marker.
+            return Err(TiledError::OtherLayout {
+                path: path.to_path_buf(),
+                layout: 2,
+            });
+        }
         return Err(bad("no end marker (an interrupted write?)".into()));
     }
     let flen = u64::from_le_bytes(tail[..8].try_into().expect("8 bytes"));
-    if flen > len - 16 {
+    let fsum = u64::from_le_bytes(tail[8..16].try_into().expect("8 bytes"));
+    if flen > len - 24 || flen > FOOTER_MAX {
         return Err(bad("footer length out of range".into()));
     }
     let mut text = vec![0u8; flen as usize];
-    f.seek(SeekFrom::Start(len - 16 - flen)).map_err(io)?;
+    f.seek(SeekFrom::Start(len - 24 - flen)).map_err(io)?;
     f.read_exact(&mut text).map_err(io)?;
+    if xxhash_rust::xxh3::xxh3_64(&text) != fsum {
+        return Err(bad("the footer's checksum does not match".into()));
+    }
     // Kind and layout first: a result of another layout is refused, not misread.
     #[derive(Deserialize)]
     struct Head {
@@ -345,7 +368,7 @@ pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
     }
     let footer: Footer = serde_json::from_slice(&text).map_err(|e| bad(format!("footer: {e}")))?;
     let end = |at: u64, n: u64, size: u64| at.checked_add(n.checked_mul(size)?);
-    let body = len - 16 - flen;
+    let body = len - 24 - flen;
     for (at, n, size) in [
         (footer.splats_at, footer.splats, 224),
         (footer.votes_at, footer.votes, 24),
@@ -367,20 +390,111 @@ pub(crate) fn read_footer(path: &Path) -> Result<Footer, TiledError> {
     if next != footer.votes {
         return Err(bad("vote ranges do not cover the votes".into()));
     }
+    // Nodes: rows inside the splat section, children before their parents.
+    for (i, n) in footer.nodes.iter().enumerate() {
+        if n.start.checked_add(n.len).is_none_or(|e| e > footer.splats)
+            || n.children.iter().any(|&c| c as usize >= i)
+            || !n.geometric_error.is_finite()
+        {
+            return Err(bad(format!("node {i} out of range")));
+        }
+    }
+    let comps = footer.seeds.len() as u64;
+    for (i, t) in footer.top_nodes.iter().enumerate() {
+        if t.node as usize >= footer.nodes.len()
+            || t.start.checked_add(t.len).is_none_or(|e| e > footer.top)
+        {
+            return Err(bad(format!("top node {i} out of range")));
+        }
+    }
+    if footer
+        .links
+        .iter()
+        .any(|l| u64::from(l.a) >= comps || u64::from(l.b) >= comps || !l.cost.is_finite())
+    {
+        return Err(bad("a link between pieces the tile does not have".into()));
+    }
     Ok(footer)
 }
 
-/// Read `n` rows of type `T` at byte `at` of `path`.
-pub(crate) fn read_rows<T: Pod>(path: &Path, at: u64, n: u64) -> Result<Vec<T>, TiledError> {
+/// Read `n` rows of type `T` at byte `at` of `path`, whose xxh3-64 must be `xxh3`
+/// (`None`: not checked, for tests).
+pub(crate) fn read_rows<T: Pod>(
+    path: &Path,
+    at: u64,
+    n: u64,
+    xxh3: Option<u64>,
+) -> Result<Vec<T>, TiledError> {
     let io = |e| TiledError::Io {
         path: path.to_path_buf(),
         source: e,
     };
-    let mut f = std::fs::File::open(path).map_err(io)?;
+    let mut f = super::fs::open_regular(path)?;
+    let len = f.metadata().map_err(io)?.len();
+    let bytes = n.checked_mul(std::mem::size_of::<T>() as u64);
+    if bytes
+        .and_then(|b| b.checked_add(at))
+        .is_none_or(|e| e > len)
+    {
+        return Err(TiledError::BadResult {
+            path: path.to_path_buf(),
+            reason: "rows outside the file".into(),
+        });
+    }
     f.seek(SeekFrom::Start(at)).map_err(io)?;
     let mut v = vec![T::zeroed(); n as usize];
     f.read_exact(bytemuck::cast_slice_mut(&mut v)).map_err(io)?;
+    if let Some(want) = xxh3
+        && xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&v)) != want
+    {
+        return Err(TiledError::BadResult {
+            path: path.to_path_buf(),
+            reason: format!("rows at byte {at}: their checksum does not match"),
+        });
+    }
     Ok(v)
+}
+
+/// Check every checksum of the tile result `path` (its footer `f` already read).
+pub(crate) fn verify_result(path: &Path, f: &Footer) -> Result<(), TiledError> {
+    let file = super::fs::open_regular(path)?;
+    let io = |e| TiledError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    let bad = |what: String| TiledError::BadResult {
+        path: path.to_path_buf(),
+        reason: format!("{what}: its checksum does not match"),
+    };
+    for (i, n) in f.nodes.iter().enumerate() {
+        if hash_rows(&file, f.splats_at + n.start * 224, n.len, 224).map_err(io)? != n.xxh3 {
+            return Err(bad(format!("node {i}")));
+        }
+    }
+    for r in &f.vote_owners {
+        if hash_rows(&file, f.votes_at + r.start * 24, r.len, 24).map_err(io)? != r.xxh3 {
+            return Err(bad(format!("the votes about tile {}", r.owner)));
+        }
+    }
+    if hash_rows(&file, f.top_at, f.top, 48).map_err(io)? != f.top_xxh3 {
+        return Err(bad("the points handed up".into()));
+    }
+    Ok(())
+}
+
+/// The xxh3-64 of `n` rows of `size` bytes at byte `at` of `file` (read back).
+fn hash_rows(file: &std::fs::File, at: u64, n: u64, size: u64) -> std::io::Result<u64> {
+    use std::os::unix::fs::FileExt;
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    let mut buf = vec![0u8; 1 << 20];
+    let (mut pos, end) = (at, at + n * size);
+    while pos < end {
+        let k = ((end - pos) as usize).min(buf.len());
+        file.read_exact_at(&mut buf[..k], pos)?;
+        h.update(&buf[..k]);
+        pos += k as u64;
+    }
+    Ok(h.digest())
 }
 
 /// The points a tile bakes at one level: its own and its halo, Morton-sorted, deduplicated.
@@ -434,7 +548,8 @@ fn gather(
             continue;
         }
         let path = wd.tile_points(j);
-        for_each_chunk(&path, |c| {
+        for_each_chunk(&path, Some(m.tile_expect(j)), |c| {
+            in_cell(m, j, &path, c)?;
             for r in c {
                 let p = local(m, r.pos);
                 if inside(p) && (level == 0 || point_level(p) >= level) {
@@ -442,8 +557,7 @@ fn gather(
                 }
             }
             Ok(())
-        })
-        .map_err(|e| TiledError::Io { path, source: e })?;
+        })?;
     }
     all.par_sort_unstable_by(|a, b| {
         a.0.cmp(&b.0)
@@ -491,6 +605,25 @@ fn gather(
         "own points are contiguous"
     );
     Ok(set)
+}
+
+/// Every record of tile `t`'s point file `path` is a finite point inside the tile's
+/// cell with an id below the plan's point count, as the plan wrote it.
+fn in_cell(m: &Manifest, t: usize, path: &Path, recs: &[PointRec]) -> Result<(), TiledError> {
+    let tile = &m.tiles[t];
+    let (start, end) = (tile.key_start(), tile.key_end());
+    let ids = m.points + m.far_outliers;
+    for r in recs {
+        let p = local(m, r.pos);
+        let k = octasplat_format::morton::key(p, m.lmin, m.lmax);
+        if !p.iter().all(|c| c.is_finite()) || k < start || k >= end || r.id >= ids {
+            return Err(TiledError::BadPoints {
+                path: path.to_path_buf(),
+                reason: format!("point {} lies outside tile {t}'s cell", r.id),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn local(m: &Manifest, p: [f64; 3]) -> [f32; 3] {
@@ -693,7 +826,11 @@ pub fn bake_tile(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<TileOutcome, BakeError> {
     let wd = WorkDir::new(work);
+    let _lock = wd.lock(super::fs::LockMode::Shared)?;
     let m = wd.load()?;
+    for input in &m.inputs {
+        super::plan::unchanged(input)?;
+    }
     if index >= m.tiles.len() {
         return Err(BakeError::InvalidOption(format!(
             "--index {index}: the plan in {} has {} tiles (0..{})",
@@ -704,9 +841,12 @@ pub fn bake_tile(
     }
     let res = wd.tile_result(index);
     let hash = m.hash();
+    // A finished result is kept only when every row it holds is as its tile wrote it:
+    // anything else (damaged, another plan's, another layout) is baked again.
     if let Ok(f) = read_footer(&res)
         && f.manifest == hash
         && f.index == index
+        && verify_result(&res, &f).is_ok()
     {
         return Ok(TileOutcome::Skipped);
     }
@@ -729,10 +869,8 @@ fn bake_tile_inner(
     let t0 = Instant::now();
     let tile = &m.tiles[index];
     let pts_path = wd.tile_points(index);
-    let recs: Vec<PointRec> = read_all(&pts_path).map_err(|e| TiledError::Io {
-        path: pts_path.clone(),
-        source: e,
-    })?;
+    let recs: Vec<PointRec> = read_all(&pts_path, Some(m.tile_expect(index)))?;
+    in_cell(m, index, &pts_path, &recs)?;
     let own_in: Vec<([f32; 3], u64)> = recs.iter().map(|r| (local(m, r.pos), r.id)).collect();
     let ext = (0..3)
         .map(|a| f64::from(m.lmax[a]) - f64::from(m.lmin[a]))
@@ -827,18 +965,12 @@ fn bake_tile_inner(
         path: res.to_path_buf(),
         source: e,
     };
-    super::spool::remove_stale_temps(res);
-    let tmp = temp_name(res);
-    super::remove_on_signal(&tmp, false);
+    // The temporaries of this tile's killed writers (their locks are free; a copy
+    // running now, on any node, keeps its own).
+    super::fs::sweep_temps(&wd.tiles_dir(), res.file_name().and_then(|n| n.to_str()));
     // Read and write: the MST orientation turns rows over in place (`flip_rows`).
-    let file = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(true)
-        .open(&tmp)
-        .map_err(io_res)?;
-    let mut out = BufWriter::with_capacity(1 << 20, file);
+    let mut tmp = super::fs::TempFile::create(res)?;
+    let mut out = BufWriter::with_capacity(1 << 20, tmp.take());
     let write_rows = |out: &mut BufWriter<std::fs::File>, rows: &[SplatRow], n: &mut u64| {
         *n += rows.len() as u64;
         out.write_all(bytemuck::cast_slice(rows))
@@ -923,6 +1055,7 @@ fn bake_tile_inner(
                     start: l.rows,
                     len: rows.len() as u64,
                     children: Vec::new(),
+                    xxh3: 0,
                 });
                 write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
                 progress(pts.len() as u64);
@@ -1060,10 +1193,15 @@ fn bake_tile_inner(
                 owner: *owner,
                 start: i as u64,
                 len: 1,
+                xxh3: 0,
             }),
         }
     }
     let votes: Vec<VoteRow> = voters.into_iter().map(|(_, r)| r).collect();
+    for r in &mut vote_owners {
+        let rows = &votes[r.start as usize..(r.start + r.len) as usize];
+        r.xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(rows));
+    }
     // The tile's points that get no splat (merged duplicates, outliers) are done too:
     // the reports add up to the tile's points.
     progress((recs.len() as u64).saturating_sub(used.len() as u64));
@@ -1129,6 +1267,7 @@ fn bake_tile_inner(
                 start: rows_written,
                 len: rows.len() as u64,
                 children: ids[children.clone()].to_vec(),
+                xxh3: 0,
             });
             write_rows(&mut out, &rows, &mut rows_written).map_err(io_res)?;
             nids.push((nodes.len() - 1) as u32);
@@ -1176,6 +1315,13 @@ fn bake_tile_inner(
         .map_err(io_res)?;
     let top_at = votes_at + votes.len() as u64 * 24;
     out.write_all(bytemuck::cast_slice(&top)).map_err(io_res)?;
+    let top_xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&top));
+    // Each node's checksum over its rows as they are on disk (the MST's flips rewrote
+    // some in place).
+    out.flush().map_err(io_res)?;
+    for n in &mut nodes {
+        n.xxh3 = hash_rows(out.get_ref(), n.start * 224, n.len, 224).map_err(io_res)?;
+    }
     let footer = Footer {
         kind: TILE_KIND.into(),
         layout: TILE_LAYOUT,
@@ -1192,6 +1338,7 @@ fn bake_tile_inner(
         vote_owners,
         top_at,
         top: top.len() as u64,
+        top_xxh3,
         counts,
         fit,
         widths,
@@ -1202,12 +1349,11 @@ fn bake_tile_inner(
     out.write_all(&text).map_err(io_res)?;
     out.write_all(&(text.len() as u64).to_le_bytes())
         .map_err(io_res)?;
+    out.write_all(&xxhash_rust::xxh3::xxh3_64(&text).to_le_bytes())
+        .map_err(io_res)?;
     out.write_all(MAGIC).map_err(io_res)?;
     let file = out.into_inner().map_err(|e| io_res(e.into_error()))?;
-    file.sync_all().map_err(io_res)?;
-    drop(file);
-    std::fs::rename(&tmp, res).map_err(io_res)?;
-    super::keep_on_signal(&tmp);
+    tmp.persist_file(file, res, true)?;
     Ok(TileOutcome::Baked {
         points: recs.len() as u64,
         halo: halo0,
