@@ -335,14 +335,23 @@ pub fn lock(dir: &Path, mode: LockMode) -> Result<WorkLock, TiledError> {
         return Ok(WorkLock { key });
     }
     let path = dir.join("lock");
-    let file = OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .mode(0o644)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(&path)
+    let open = |write: bool| {
+        OpenOptions::new()
+            .read(true)
+            .write(write)
+            .create(write)
+            .truncate(false)
+            .mode(0o644)
+            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(&path)
+    };
+    // A work directory on a read-only file system (a merge from an archived plan) is
+    // locked through a read-only open of the lock file it has.
+    let file = open(true)
+        .or_else(|e| match e.raw_os_error() {
+            Some(libc::EROFS | libc::EACCES) if mode == LockMode::Shared => open(false),
+            _ => Err(e),
+        })
         .map_err(|e| {
             if e.raw_os_error() == Some(libc::ELOOP) {
                 TiledError::NotRegular {
