@@ -43,13 +43,14 @@ mod summary;
 pub mod synth;
 
 pub mod lod;
+mod output;
 mod pipeline;
+mod stage;
 pub mod tiled;
 
-pub use pipeline::{
-    Baked, BakedNode, MAX_NODE_SPLATS, MIN_NODE_SPLATS, bake_cloud, bake_cloud_to_file, bake_files,
-    default_work, up_axis_of,
-};
+pub use output::{merge_to_file, merge_to_memory, up_axis_of};
+pub use pipeline::{bake_cloud, bake_cloud_to_file, bake_files, default_work};
+pub use stage::{Baked, BakedNode, MAX_NODE_SPLATS, MIN_NODE_SPLATS};
 pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
 
 /// The largest side of a cloud's box (in its own units) the bake accepts: its fits

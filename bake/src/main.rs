@@ -451,7 +451,7 @@ fn run() -> Result<()> {
                 quiet,
                 ..BakeOptions::default()
             };
-            let summary = octasplat_bake::tiled::merge_to_file(&work, &output, &opts)
+            let summary = octasplat_bake::merge_to_file(&work, &output, &opts)
                 .with_context(|| format!("merging {} into {}", work.display(), output.display()))?;
             if json {
                 serde_json::to_string_pretty(&summary)?

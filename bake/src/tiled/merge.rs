@@ -1,14 +1,14 @@
 //! `octabake merge`: agree the orientation across tiles, bake the upper levels and
 //! write the file.
 
-use super::tile::{
-    Footer, SplatRow, TopRow, VoteRow, coarse_splat, fit_params, hand_up, orient_used, read_footer,
-    read_rows, row_to_splat,
+use super::result::{
+    Footer, SplatRow, TileCounts, TopRow, VoteRow, read_footer, read_rows, row_to_splat,
 };
+use super::tile::{coarse_splat, fit_params, hand_up, orient_used};
 use super::{Manifest, TiledError, WorkDir};
 use crate::fit::flipped;
 use crate::lod::{self, Cell};
-use crate::pipeline::{NodeOut, NodeSink};
+use crate::stage::{NodeOut, NodeSink};
 use crate::summary::{BakeParams, BakeSummary, FitCounts, PointCounts};
 use crate::{BakeError, BakeOptions, Orient};
 use rayon::prelude::*;
@@ -346,7 +346,7 @@ pub(crate) fn merge(
     let mut cells: Vec<Cell> = Vec::new();
     let mut ids: Vec<u32> = Vec::new();
     let mut fit = FitCounts::default();
-    let mut counts = super::tile::TileCounts::default();
+    let mut counts = TileCounts::default();
     let mut secs = [0f64; 6];
     let mut halo_pts = 0u64;
     let tile_splats: u64 = footers
@@ -458,7 +458,7 @@ pub(crate) fn merge(
                 .into_par_iter()
                 .map(|j| coarse_splat(&p, &nb, &frames[j], j, top[pts[j] as usize].refn, &params))
                 .collect();
-            let err = crate::pipeline::geometric_error(range.clone().map(|j| nb.h[j]), &splats);
+            let err = crate::stage::geometric_error(range.clone().map(|j| nb.h[j]), &splats);
             counts.coarse_splats += splats.len() as u64;
             let rows: Vec<&TopRow> = range.clone().map(|j| &top[pts[j] as usize]).collect();
             let out = NodeOut {
@@ -579,43 +579,6 @@ pub(crate) fn params_of(opts: &BakeOptions, orient: Orient) -> BakeParams {
         outlier_ratio: opts.outlier_ratio,
         h_neighbour: crate::knn::H_NEIGHBOUR + 1,
     }
-}
-
-/// Merge the finished tiles in `work` into the splat file `output` (atomically; a
-/// missing tile is named and nothing is written). Shows its progress on stderr unless
-/// `base.quiet` ([`crate::progress`]). The summary's total is the merge's wall time,
-/// its peak the process's.
-pub fn merge_to_file(
-    work: &Path,
-    output: &Path,
-    base: &BakeOptions,
-) -> Result<BakeSummary, BakeError> {
-    let t0 = std::time::Instant::now();
-    let mut summary = crate::pipeline::with_pool(base.threads, || {
-        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
-        crate::pipeline::merge_file(work, output, base, &progress)
-    })?;
-    stamp(&mut summary, t0);
-    Ok(summary)
-}
-
-/// Merge the finished tiles in `work` into memory (progress on stderr unless
-/// `base.quiet`). The summary's total is the merge's wall time, its peak the process's.
-pub fn merge_to_memory(work: &Path, base: &BakeOptions) -> Result<crate::Baked, BakeError> {
-    let t0 = std::time::Instant::now();
-    let mut baked = crate::pipeline::with_pool(base.threads, || {
-        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
-        crate::pipeline::merge_memory(work, base, &progress)
-    })?;
-    stamp(&mut baked.summary, t0);
-    Ok(baked)
-}
-
-/// A merge run on its own: the total since `t0` and the process peak (a bake sets
-/// both over all its stages).
-fn stamp(summary: &mut BakeSummary, t0: std::time::Instant) {
-    summary.total_seconds = t0.elapsed().as_secs_f64();
-    summary.peak_bytes = crate::progress::peak_rss();
 }
 
 #[cfg(test)]

@@ -31,10 +31,10 @@
 pub mod fs;
 pub(crate) mod merge;
 mod plan;
+mod result;
 pub mod spool;
 mod tile;
 
-pub use merge::{merge_to_file, merge_to_memory};
 pub use plan::{FINEST_DEPTH, GROUP, Source, histogram_budget};
 pub use tile::{TileOutcome, bake_tile};
 
@@ -357,7 +357,7 @@ pub enum TiledError {
     /// A tile result written by another octabake, in another layout: bake the tile again.
     #[error(
         "{path}: a tile result of layout {layout}, this octabake writes layout {}; bake the tile again",
-        tile::TILE_LAYOUT
+        result::TILE_LAYOUT
     )]
     OtherLayout {
         /// The file.
@@ -587,7 +587,7 @@ impl Manifest {
     /// the points: what a tile and the merge may then trust.
     pub fn check(&self) -> Result<(), String> {
         let opts = self.options.to_options(&BakeOptions::default());
-        crate::pipeline::validate(&opts).map_err(|e| format!("options: {e}"))?;
+        crate::stage::validate(&opts).map_err(|e| format!("options: {e}"))?;
         if self.memory < 1 << 20 {
             return Err(format!("memory {} bytes, under 1 MiB", self.memory));
         }
@@ -730,7 +730,7 @@ pub(crate) fn plan_grouped(
     progress: &(dyn Fn(u64, u64) + Sync),
     group: usize,
 ) -> Result<(Manifest, bool), BakeError> {
-    crate::pipeline::validate(opts)?;
+    crate::stage::validate(opts)?;
     let wd = WorkDir::new(work);
     fs::ensure_dir(work)?;
     let _lock = wd.lock(fs::LockMode::Exclusive)?;
