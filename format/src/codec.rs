@@ -7,7 +7,10 @@
 //! the nine vertex normals hemi-octahedron encoded in the frame (the fitted
 //! surface's normals always face the frame's `+n`). Every field is a run of
 //! bits in one little-endian 448-bit word ([`FIELDS`]), read the same way by
-//! [`SplatRecord::decode`] and by the WGSL decoder in `shaders/`.
+//! [`SplatRecord::decode`] and by the WGSL decoder in `shaders/render.wgsl`,
+//! whose constants of the same names (`BIT_*`, `*_BITS`, `*_MAX`,
+//! [`LIFT_RANGE`], [`S`], [`QUAT_SCALE`]) `player/tests/gpu_contract.rs`
+//! compares with these.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -67,24 +70,57 @@ pub type Field = (&'static str, u32, u32);
 /// The record's bit fields in order (bit 0 is the lowest bit of word 0).
 /// `ring lift i`, `normal i u/v` repeat for i = 0..8 (lifts) and 0..9 (normals).
 pub const FIELDS: [Field; 10] = [
-    ("centre qx", 0, 21),
-    ("centre qy", 21, 21),
-    ("centre qz", 42, 22),
-    ("quaternion largest index", 64, 2),
-    ("quaternion a, b, c", 66, 3 * QUAT_BITS),
-    ("scale (upper f32 bits)", 114, SCALE_BITS),
-    ("omega 0..4", 126, 4 * OMEGA_BITS),
-    ("lift range code", 178, LIFT_RANGE_BITS),
-    ("ring lifts 0..8", 182, 8 * LIFT_BITS),
-    ("normals 0..9 (u, v)", 286, 9 * 2 * NORMAL_BITS),
+    ("centre qx", BIT_POSITION[0], POSITION_BITS[0]),
+    ("centre qy", BIT_POSITION[1], POSITION_BITS[1]),
+    ("centre qz", BIT_POSITION[2], POSITION_BITS[2]),
+    ("quaternion largest index", BIT_QUAT_IDX, QUAT_IDX_BITS),
+    ("quaternion a, b, c", BIT_QUAT, 3 * QUAT_BITS),
+    ("scale (upper f32 bits)", BIT_SCALE, SCALE_BITS),
+    ("omega 0..4", BIT_OMEGA, 4 * OMEGA_BITS),
+    ("lift range code", BIT_LIFT_RANGE, LIFT_RANGE_BITS),
+    ("ring lifts 0..8", BIT_LIFT, 8 * LIFT_BITS),
+    ("normals 0..9 (u, v)", BIT_NORMAL, 9 * 2 * NORMAL_BITS),
 ];
-const BIT_QUAT_IDX: u32 = 64;
-const BIT_QUAT: u32 = 66;
-const BIT_SCALE: u32 = 114;
-const BIT_OMEGA: u32 = 126;
-const BIT_LIFT_RANGE: u32 = 178;
-const BIT_LIFT: u32 = 182;
-const BIT_NORMAL: u32 = 286;
+
+// The first bit of each field, named: the encoder, the decoder and the WGSL
+// decoder (`shaders/render.wgsl`, constants of the same names, compared by
+// `player/tests/gpu_contract.rs`) read these.
+
+/// First bit of the quantized centre per axis (x, y, z), [`POSITION_BITS`] wide.
+pub const BIT_POSITION: [u32; 3] = [0, 21, 42];
+/// First bit of the index of the quaternion's largest component ([`QUAT_IDX_BITS`] wide).
+pub const BIT_QUAT_IDX: u32 = 64;
+/// First bit of the three stored quaternion components, [`QUAT_BITS`] each.
+pub const BIT_QUAT: u32 = 66;
+/// First bit of the splat scale ([`SCALE_BITS`] wide).
+pub const BIT_SCALE: u32 = 114;
+/// First bit of the four extents ω, [`OMEGA_BITS`] each.
+pub const BIT_OMEGA: u32 = 126;
+/// First bit of the lift range code ([`LIFT_RANGE_BITS`] wide).
+pub const BIT_LIFT_RANGE: u32 = 178;
+/// First bit of the eight ring lifts, [`LIFT_BITS`] each.
+pub const BIT_LIFT: u32 = 182;
+/// First bit of the nine normals, two [`NORMAL_BITS`] coordinates (u, v) each.
+pub const BIT_NORMAL: u32 = 286;
+/// Bits of the index of the quaternion's largest component.
+pub const QUAT_IDX_BITS: u32 = 2;
+/// Largest stored quaternion component, `2^(QUAT_BITS−1) − 1` (snorm divisor).
+pub const QUAT_MAX: i32 = (1 << (QUAT_BITS - 1)) - 1;
+/// Magnitude of a stored quaternion component at [`QUAT_MAX`]: `1/√2`, the
+/// most any component but the largest can be.
+pub const QUAT_SCALE: f32 = std::f32::consts::FRAC_1_SQRT_2;
+/// Shift of the scale's [`SCALE_BITS`] to the top of a non-negative f32 (`31 − SCALE_BITS`).
+pub const SCALE_SHIFT: u32 = 31 - SCALE_BITS;
+/// Largest stored ω, `2^OMEGA_BITS − 1` (unorm divisor).
+pub const OMEGA_MAX: u32 = (1 << OMEGA_BITS) - 1;
+/// Largest stored ring lift, `2^(LIFT_BITS−1) − 1` (snorm divisor).
+pub const LIFT_MAX: i32 = (1 << (LIFT_BITS - 1)) - 1;
+/// Largest stored normal coordinate, `2^(NORMAL_BITS−1) − 1` (snorm divisor).
+pub const NORMAL_MAX: i32 = (1 << (NORMAL_BITS - 1)) - 1;
+const _: () = assert!(BIT_POSITION[1] == BIT_POSITION[0] + POSITION_BITS[0]);
+const _: () = assert!(BIT_POSITION[2] == BIT_POSITION[1] + POSITION_BITS[1]);
+const _: () = assert!(BIT_POSITION[2] + POSITION_BITS[2] == BIT_QUAT_IDX);
+const _: () = assert!(BIT_QUAT_IDX + QUAT_IDX_BITS == BIT_QUAT);
 const _: () = assert!(BIT_QUAT + 3 * QUAT_BITS == BIT_SCALE);
 const _: () = assert!(BIT_SCALE + SCALE_BITS == BIT_OMEGA);
 const _: () = assert!(BIT_OMEGA + 4 * OMEGA_BITS == BIT_LIFT_RANGE);
@@ -250,13 +286,13 @@ impl SplatRecord {
         let mut r = Self::zeroed();
         // Centre.
         let q = [0, 1, 2].map(|a| quantize_axis(s.centre[a], qmin[a], qmax[a], a));
-        r.set(0, 21, q[0]);
-        r.set(21, 21, q[1]);
-        r.set(42, 22, q[2]);
+        for ((&bit, &width), &v) in BIT_POSITION.iter().zip(&POSITION_BITS).zip(&q) {
+            r.set(bit, width, v);
+        }
         let centre = [0, 1, 2].map(|a| dequantize_axis(q[a], qmin[a], qmax[a], a));
         // Frame.
         let (idx, abc) = encode_quat(frame_to_quat(s.frame));
-        r.set(BIT_QUAT_IDX, 2, idx);
+        r.set(BIT_QUAT_IDX, QUAT_IDX_BITS, idx);
         for (j, c) in abc.iter().enumerate() {
             r.set(BIT_QUAT + j as u32 * QUAT_BITS, QUAT_BITS, *c as u32);
         }
@@ -266,7 +302,7 @@ impl SplatRecord {
         let scale_bits = scale_ceil(wmax);
         r.set(BIT_SCALE, SCALE_BITS, scale_bits);
         let scale = scale_of(scale_bits);
-        let omax = (1u32 << OMEGA_BITS) - 1;
+        let omax = OMEGA_MAX;
         for (j, &w) in s.omega.iter().enumerate() {
             let q = if scale > 0.0 {
                 (f64::from(w) / f64::from(scale) * f64::from(omax))
@@ -295,7 +331,7 @@ impl SplatRecord {
         }
         r.set(BIT_LIFT_RANGE, LIFT_RANGE_BITS, m as u32);
         let range = f64::from(LIFT_RANGE[m] * scale);
-        let lmax = (1i32 << (LIFT_BITS - 1)) - 1;
+        let lmax = LIFT_MAX;
         for (j, &z) in lifts.iter().enumerate() {
             let q = if range > 0.0 {
                 (z / range * f64::from(lmax))
@@ -336,17 +372,17 @@ impl SplatRecord {
     /// Decode everything but the normals (left as `n`): enough for
     /// [`Splat::vertices`], at a fraction of the cost.
     pub fn decode_geometry(&self, qmin: [f32; 3], qmax: [f32; 3]) -> Splat {
-        let q = [self.get(0, 21), self.get(21, 21), self.get(42, 22)];
+        let q = [0, 1, 2].map(|a| self.get(BIT_POSITION[a], POSITION_BITS[a]));
         let centre = [0, 1, 2].map(|a| dequantize_axis(q[a], qmin[a], qmax[a], a));
-        let idx = self.get(BIT_QUAT_IDX, 2);
+        let idx = self.get(BIT_QUAT_IDX, QUAT_IDX_BITS);
         let abc = [0, 1, 2].map(|j| self.get_signed(BIT_QUAT + j * QUAT_BITS, QUAT_BITS));
         let frame = quat_to_frame(decode_quat(idx, abc));
         let scale = scale_of(self.get(BIT_SCALE, SCALE_BITS));
-        let omax = ((1u32 << OMEGA_BITS) - 1) as f32;
+        let omax = OMEGA_MAX as f32;
         let omega = [0, 1, 2, 3]
             .map(|j| self.get(BIT_OMEGA + j * OMEGA_BITS, OMEGA_BITS) as f32 / omax * scale);
         let range = LIFT_RANGE[self.get(BIT_LIFT_RANGE, LIFT_RANGE_BITS) as usize] * scale;
-        let lmax = ((1i32 << (LIFT_BITS - 1)) - 1) as f32;
+        let lmax = LIFT_MAX as f32;
         let lift = [0, 1, 2, 3, 4, 5, 6, 7].map(|j| {
             let q = self.get_signed(BIT_LIFT + j * LIFT_BITS, LIFT_BITS) as f32;
             (q / lmax).max(-1.0) * range
@@ -363,12 +399,12 @@ impl SplatRecord {
 
 /// The scale encoded by `bits`: the f32 whose upper 12 bits (below the sign) they are.
 pub fn scale_of(bits: u32) -> f32 {
-    f32::from_bits((bits & ((1 << SCALE_BITS) - 1)) << (31 - SCALE_BITS))
+    f32::from_bits((bits & ((1 << SCALE_BITS) - 1)) << SCALE_SHIFT)
 }
 
 /// The smallest encodable scale `>= x` (`x` finite, `>= 0`).
 fn scale_ceil(x: f32) -> u32 {
-    let shift = 31 - SCALE_BITS;
+    let shift = SCALE_SHIFT;
     let b = x.max(0.0).to_bits();
     let hi = b >> shift;
     if b & ((1 << shift) - 1) == 0 {
@@ -468,9 +504,6 @@ fn normalize64(v: [f64; 3]) -> [f64; 3] {
     v.map(|c| c / l)
 }
 
-const QUAT_SCALE: f32 = std::f32::consts::FRAC_1_SQRT_2;
-const QUAT_MAX: i32 = (1 << (QUAT_BITS - 1)) - 1;
-
 /// Smallest-three encoding: the index of the largest |component| (made
 /// positive), and the other three in order as snorm over `±1/√2`. Of the
 /// 8 floor/ceil combinations, the one whose decoded rotation is closest wins.
@@ -555,8 +588,6 @@ fn quat_to_frame(q: [f32; 4]) -> [[f32; 3]; 3] {
     ]
 }
 
-const HEMI_MAX: i32 = (1 << (NORMAL_BITS - 1)) - 1;
-
 /// Hemi-octahedral projection of a direction with `z ≥ 0` (clamped) to `[-1, 1]²`.
 fn hemi_project(n: [f32; 3]) -> [f64; 2] {
     let [x, y, z] = n.map(f64::from);
@@ -573,7 +604,7 @@ fn hemi_project(n: [f32; 3]) -> [f64; 2] {
 /// floor/ceil combination that decodes closest.
 fn encode_hemi(n: [f32; 3]) -> [i32; 2] {
     let p = hemi_project(n);
-    let m = f64::from(HEMI_MAX);
+    let m = f64::from(NORMAL_MAX);
     let cand = |v: f64| {
         let t = (v * m).clamp(-m, m);
         [t.floor() as i32, t.ceil() as i32]
@@ -600,8 +631,8 @@ fn encode_hemi(n: [f32; 3]) -> [i32; 2] {
 /// Decode a hemi-octahedral snorm pair into a frame-local unit normal (`z ≥ 0`).
 /// Every bit pattern decodes to a unit vector.
 fn decode_hemi(e: [i32; 2]) -> [f32; 3] {
-    let u = (e[0] as f32 / HEMI_MAX as f32).max(-1.0);
-    let v = (e[1] as f32 / HEMI_MAX as f32).max(-1.0);
+    let u = (e[0] as f32 / NORMAL_MAX as f32).max(-1.0);
+    let v = (e[1] as f32 / NORMAL_MAX as f32).max(-1.0);
     let (px, py) = (0.5 * (u + v), 0.5 * (u - v));
     let z = 1.0 - px.abs() - py.abs();
     let l = (px * px + py * py + z * z).sqrt();

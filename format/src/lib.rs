@@ -32,9 +32,11 @@ pub mod spec;
 mod writer;
 
 pub use codec::{
-    FIELDS, Field, LIFT_BITS, LIFT_RANGE, LIFT_RANGE_BITS, NORMAL_BITS, OMEGA_BITS, POSITION_BITS,
-    POSITION_MAX, QUAT_BITS, RECORD_BYTES, RECORD_WORDS, S, SCALE_BITS, SPLAT_INDICES, Splat,
-    SplatRecord, VERTS_PER_SPLAT, dequantize_axis, quantize_axis, ring, scale_of,
+    BIT_LIFT, BIT_LIFT_RANGE, BIT_NORMAL, BIT_OMEGA, BIT_POSITION, BIT_QUAT, BIT_QUAT_IDX,
+    BIT_SCALE, FIELDS, Field, LIFT_BITS, LIFT_MAX, LIFT_RANGE, LIFT_RANGE_BITS, NORMAL_BITS,
+    NORMAL_MAX, OMEGA_BITS, OMEGA_MAX, POSITION_BITS, POSITION_MAX, QUAT_BITS, QUAT_IDX_BITS,
+    QUAT_MAX, QUAT_SCALE, RECORD_BYTES, RECORD_WORDS, S, SCALE_BITS, SCALE_SHIFT, SPLAT_INDICES,
+    Splat, SplatRecord, VERTS_PER_SPLAT, dequantize_axis, quantize_axis, ring, scale_of,
 };
 pub use error::FormatError;
 pub use reader::{AlignedBytes, Attribute, LevelSummary, SectionInfo, SplatFile};
