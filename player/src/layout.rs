@@ -7,7 +7,10 @@
 //! - the WGSL input struct `SplatRecord` and the colour input of
 //!   `vs_splat_color` in `shaders/render.wgsl` (locations 0..=4).
 //!
-//! `tests/shaders.rs` checks sizes, offsets and strides against the WGSL.
+//! `tests/shaders.rs` checks sizes, offsets and strides against the WGSL;
+//! `tests/gpu_contract.rs` checks, on the CPU, that each member of the WGSL
+//! `SplatRecord` sits where [`SPLAT_LAYOUT`] reads it and that the `ATTR_*`
+//! bits equal the WGSL constants of the same names.
 
 use octasplat_format::RECORD_BYTES;
 
@@ -126,11 +129,12 @@ pub const LOC_INTENSITY: u32 = 5;
 /// Shader location of the per-splat `classification` (`Uint8`, `vs_splat_attrs`).
 pub const LOC_CLASSIFICATION: u32 = 6;
 
-/// Bit of [`AttrLayout::mask`] (and of the shader's `attr_mask`): `rgba8` present.
+/// Bit of [`AttrLayout::mask`] (and of the shader's `attr_mask`, WGSL
+/// `ATTR_RGBA`): `rgba8` present.
 pub const ATTR_RGBA: u32 = 1;
-/// Bit: `intensity` present.
+/// Bit: `intensity` present (WGSL `ATTR_INTENSITY`).
 pub const ATTR_INTENSITY: u32 = 2;
-/// Bit: `classification` present.
+/// Bit: `classification` present (WGSL `ATTR_CLASSIFICATION`).
 pub const ATTR_CLASSIFICATION: u32 = 4;
 
 /// The attribute buffer of `vs_splat_attrs` (slot 1): `rgba8` as

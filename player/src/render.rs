@@ -1,4 +1,24 @@
 //! Pipelines, uniforms and the draw loop shared by window and headless modes.
+//!
+//! # GPU data
+//!
+//! The Rust side of the shader contract with `shaders/render.wgsl` (after
+//! rerun's `re_renderer` `gpu_data` modules):
+//!
+//! - [`Globals`] mirrors WGSL `struct Globals` (group 0, binding 0), 208
+//!   bytes: two `mat4x4<f32>`, two `vec4<f32>`, four `u32` filling one
+//!   16-byte row, two `vec4<f32>`. Every member sits at its WGSL uniform
+//!   offset without implicit padding; unused `w` components are the only
+//!   slack.
+//! - [`NodeUniforms`] mirrors WGSL `struct Node` (group 1, binding 0, one
+//!   slot per node at a dynamic offset), 32 bytes: two `vec4<f32>`.
+//! - [`SHADING_LIT`].. and [`COLOR_MODE_RGB`].. are the codes of
+//!   `Globals::mode` and `Globals::color_mode`, the WGSL constants of the
+//!   same names; the `attr_mask` bits are [`layout::ATTR_RGBA`]..; the
+//!   record's bit layout is `octasplat_format`'s `BIT_*` constants.
+//!
+//! `player/tests/gpu_contract.rs` compares all of them with the WGSL on the
+//! CPU (naga): offsets, sizes, alignments and every constant by name.
 
 use crate::layout::{self, AttrLayout, ColorLayout};
 use bytemuck::{Pod, Zeroable};
@@ -78,7 +98,29 @@ impl Default for Style {
     }
 }
 
-/// The uniform block `Globals` of `shaders/render.wgsl`.
+/// `Globals::mode` of [`Shading::Lit`] (WGSL `SHADING_LIT`).
+pub const SHADING_LIT: u32 = 0;
+/// `Globals::mode` of [`Shading::WorldNormals`] (WGSL `SHADING_WORLD_NORMALS`).
+pub const SHADING_WORLD_NORMALS: u32 = 1;
+/// `Globals::mode` of [`Shading::ViewNormals`] (WGSL `SHADING_VIEW_NORMALS`).
+pub const SHADING_VIEW_NORMALS: u32 = 2;
+
+/// [`ColorMode::code`] of [`ColorMode::Rgb`] (WGSL `COLOR_MODE_RGB`).
+pub const COLOR_MODE_RGB: u32 = 0;
+/// [`ColorMode::code`] of [`ColorMode::Intensity`] (WGSL `COLOR_MODE_INTENSITY`).
+pub const COLOR_MODE_INTENSITY: u32 = 1;
+/// [`ColorMode::code`] of [`ColorMode::Classification`] (WGSL `COLOR_MODE_CLASSIFICATION`).
+pub const COLOR_MODE_CLASSIFICATION: u32 = 2;
+/// [`ColorMode::code`] of [`ColorMode::Elevation`] (WGSL `COLOR_MODE_ELEVATION`).
+pub const COLOR_MODE_ELEVATION: u32 = 3;
+/// [`ColorMode::code`] of [`ColorMode::Normal`] (WGSL `COLOR_MODE_NORMAL`).
+pub const COLOR_MODE_NORMAL: u32 = 4;
+/// [`ColorMode::code`] of [`ColorMode::None`] (WGSL `COLOR_MODE_NONE`).
+pub const COLOR_MODE_NONE: u32 = 5;
+
+/// The uniform block `Globals` of `shaders/render.wgsl` (group 0, binding 0),
+/// member for member at the same offsets: 208 bytes, no implicit padding
+/// (the module docs list the rows).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Globals {
@@ -90,7 +132,7 @@ pub struct Globals {
     pub eye: [f32; 4],
     /// Neutral material, linear RGB.
     pub base_color: [f32; 4],
-    /// 0 lit, 1 world normals, 2 view normals.
+    /// [`SHADING_LIT`], [`SHADING_WORLD_NORMALS`] or [`SHADING_VIEW_NORMALS`].
     pub mode: u32,
     /// 1 to halve splats.
     pub half_splats: u32,
@@ -103,6 +145,7 @@ pub struct Globals {
     /// Elevation ramp range along `up` (x min, y max, local frame); z: intensity scale.
     pub ramp: [f32; 4],
 }
+const _: () = assert!(std::mem::size_of::<Globals>() == 208);
 
 /// How splats are coloured (`--color`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -133,15 +176,15 @@ impl ColorMode {
         ColorMode::None,
     ];
 
-    /// The shader's code.
+    /// The shader's code (`COLOR_MODE_*`).
     pub fn code(self) -> u32 {
         match self {
-            ColorMode::Rgb => 0,
-            ColorMode::Intensity => 1,
-            ColorMode::Classification => 2,
-            ColorMode::Elevation => 3,
-            ColorMode::Normal => 4,
-            ColorMode::None => 5,
+            ColorMode::Rgb => COLOR_MODE_RGB,
+            ColorMode::Intensity => COLOR_MODE_INTENSITY,
+            ColorMode::Classification => COLOR_MODE_CLASSIFICATION,
+            ColorMode::Elevation => COLOR_MODE_ELEVATION,
+            ColorMode::Normal => COLOR_MODE_NORMAL,
+            ColorMode::None => COLOR_MODE_NONE,
         }
     }
 
@@ -169,7 +212,9 @@ impl ColorMode {
     }
 }
 
-/// The per-node uniform block `Node` of `shaders/render.wgsl`.
+/// The per-node uniform block `Node` of `shaders/render.wgsl` (group 1,
+/// binding 0, one slot per node selected with a dynamic offset), member for
+/// member: 32 bytes, no implicit padding.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct NodeUniforms {
@@ -178,6 +223,7 @@ pub struct NodeUniforms {
     /// Maximum corner (xyz; w unused).
     pub quant_max: [f32; 4],
 }
+const _: () = assert!(std::mem::size_of::<NodeUniforms>() == 32);
 
 impl NodeUniforms {
     /// The uniforms of a node.
@@ -202,9 +248,9 @@ impl Globals {
             eye: camera.eye.extend(1.0).to_array(),
             base_color: [m[0], m[1], m[2], 1.0],
             mode: match style.shading {
-                Shading::Lit => 0,
-                Shading::WorldNormals => 1,
-                Shading::ViewNormals => 2,
+                Shading::Lit => SHADING_LIT,
+                Shading::WorldNormals => SHADING_WORLD_NORMALS,
+                Shading::ViewNormals => SHADING_VIEW_NORMALS,
             },
             half_splats: style.half_splats as u32,
             color_mode: 0,
