@@ -1,16 +1,38 @@
 // octaplay's one shader module: the splat vertex stages (which decode the
-// file's 56-byte v2 splat records), a plain triangle-mesh vertex stage, one
-// shared fragment stage (headlight Blinn-Phong, two-sided, or a normal pass),
-// and a compute entry point that tests run to check the GPU decode against
-// the CPU's `octasplat_format::SplatRecord::decode`.
+// file's 56-byte v2 splat records), a plain triangle-mesh vertex stage and
+// one shared fragment stage (headlight Blinn-Phong, two-sided, or a normal
+// pass). Tests append `shaders/decode_test.wgsl`, a compute entry point over
+// the decode functions below, to check the GPU decode against the CPU's
+// `octasplat_format::SplatRecord::decode`.
 //
 // The splat path is WebGL2-compatible: the records arrive as a per-instance
 // vertex buffer (no storage buffers), one instance per splat, and the shared
 // 24-entry index buffer draws vertex ids 0..8 of each splat's octagon fan.
 //
-// The vertex inputs below mirror `player/src/layout.rs` (wgpu vertex buffer
-// layouts) and `format/src/codec.rs` (the record's bit fields, `FIELDS`):
-// change all three together.
+// The GPU contract: every module-scope `const` below has a Rust constant of
+// the same name (the record's bit layout in `format/src/codec.rs`, colour and
+// shading codes in `player/src/render.rs`, attribute bits in
+// `player/src/layout.rs`), and the uniform structs and the instance struct
+// mirror `player/src/render.rs` `Globals` / `NodeUniforms` and
+// `player/src/layout.rs` `SPLAT_LAYOUT`. `player/tests/gpu_contract.rs`
+// compares them all on the CPU (naga); a constant only the shader needs goes
+// on that test's allow-list.
+
+// Shading (`Globals.mode`, player/src/render.rs `Shading`).
+const SHADING_LIT: u32 = 0u;
+const SHADING_WORLD_NORMALS: u32 = 1u;
+const SHADING_VIEW_NORMALS: u32 = 2u;
+// Colour modes (`Globals.color_mode`, player/src/render.rs `ColorMode::code`).
+const COLOR_MODE_RGB: u32 = 0u;
+const COLOR_MODE_INTENSITY: u32 = 1u;
+const COLOR_MODE_CLASSIFICATION: u32 = 2u;
+const COLOR_MODE_ELEVATION: u32 = 3u;
+const COLOR_MODE_NORMAL: u32 = 4u;
+const COLOR_MODE_NONE: u32 = 5u;
+// Bits of `Globals.attr_mask` (player/src/layout.rs): attributes in slot 1.
+const ATTR_RGBA: u32 = 1u;
+const ATTR_INTENSITY: u32 = 2u;
+const ATTR_CLASSIFICATION: u32 = 4u;
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -19,14 +41,14 @@ struct Globals {
     eye: vec4<f32>,
     // Linear RGB of the neutral material (files without colour, meshes).
     base_color: vec4<f32>,
-    // 0: lit, 1: world-space normals as RGB, 2: view-space normals as RGB.
+    // SHADING_*: lit, world-space normals as RGB, view-space normals as RGB.
     mode: u32,
     // 1: draw every splat halved about its centre.
     half_splats: u32,
-    // Colour (player/src/render.rs ColorMode::code): 0 rgb, 1 intensity,
-    // 2 classification, 3 elevation, 4 normal, 5 none (neutral material).
+    // Colour, COLOR_MODE_*: rgb, intensity, classification, elevation,
+    // normal, none (neutral material).
     color_mode: u32,
-    // Attributes present in slot 1: 1 rgba8, 2 intensity, 4 classification.
+    // Attributes present in slot 1: ATTR_* bits.
     attr_mask: u32,
     // xyz: unit up axis of the elevation ramp.
     up: vec4<f32>,
@@ -69,26 +91,47 @@ struct VertexOutput {
 
 // ---- Record decode: exactly `SplatRecord::decode` (format/src/codec.rs), in f32.
 
-// Bit positions of the fields (codec.rs FIELDS).
+// 32-bit words of one record (codec.rs RECORD_WORDS).
+const RECORD_WORDS: u32 = 14u;
+// First bit and width of each field (codec.rs BIT_*, *_BITS, FIELDS), and
+// the divisors of the quantized fields (codec.rs *_MAX).
+const BIT_POSITION = array<u32, 3>(0u, 21u, 42u);
+const POSITION_BITS = array<u32, 3>(21u, 21u, 22u);
+const POSITION_MAX = vec3<f32>(2097151.0, 2097151.0, 4194303.0);
 const BIT_QUAT_IDX: u32 = 64u;
+const QUAT_IDX_BITS: u32 = 2u;
 const BIT_QUAT: u32 = 66u;
+const QUAT_BITS: u32 = 16u;
+const QUAT_MAX: f32 = 32767.0;
+// 1/√2, a stored component at QUAT_MAX (codec.rs QUAT_SCALE).
+const QUAT_SCALE: f32 = 0.7071067811865476;
 const BIT_SCALE: u32 = 114u;
+const SCALE_BITS: u32 = 12u;
+const SCALE_SHIFT: u32 = 19u;
 const BIT_OMEGA: u32 = 126u;
+const OMEGA_BITS: u32 = 13u;
+const OMEGA_MAX: f32 = 8191.0;
 const BIT_LIFT_RANGE: u32 = 178u;
+const LIFT_RANGE_BITS: u32 = 4u;
 const BIT_LIFT: u32 = 182u;
+const LIFT_BITS: u32 = 13u;
+const LIFT_MAX: f32 = 4095.0;
 const BIT_NORMAL: u32 = 286u;
+const NORMAL_BITS: u32 = 9u;
+const NORMAL_MAX: f32 = 255.0;
 // Lift range per code, a multiple of the scale: 2 · 2^(−m/3) (codec.rs LIFT_RANGE).
 const LIFT_RANGE = array<f32, 16>(
     2.0, 1.5874011, 1.259921, 1.0, 0.7937005, 0.6299605, 0.5, 0.39685026,
     0.31498026, 0.25, 0.19842513, 0.15749013, 0.125, 0.099212565, 0.07874506, 0.0625,
 );
-// tan 22.5° = √2 − 1 (codec.rs S).
+// tan 22.5° = √2 − 1, correctly rounded: one f32 ulp above codec.rs S
+// (f32 √2 − 1), a difference gpu_contract.rs pins (changing either side
+// changes rendered pixels or encoded bytes).
 const S: f32 = 0.41421356237309515;
-const FRAC_1_SQRT_2: f32 = 0.7071067811865476;
 
 // `width` (1..=32) bits starting at bit `bit` of the 448-bit record; a field
 // may straddle two words.
-fn get_bits(w: ptr<function, array<u32, 14>>, bit: u32, width: u32) -> u32 {
+fn get_bits(w: ptr<function, array<u32, RECORD_WORDS>>, bit: u32, width: u32) -> u32 {
     let i = bit >> 5u;
     let s = bit & 31u;
     var v = (*w)[i] >> s;
@@ -102,17 +145,17 @@ fn get_bits(w: ptr<function, array<u32, 14>>, bit: u32, width: u32) -> u32 {
 }
 
 // A two's complement field, sign-extended.
-fn get_signed(w: ptr<function, array<u32, 14>>, bit: u32, width: u32) -> i32 {
+fn get_signed(w: ptr<function, array<u32, RECORD_WORDS>>, bit: u32, width: u32) -> i32 {
     let v = get_bits(w, bit, width);
     return bitcast<i32>(v << (32u - width)) >> (32u - width);
 }
 
 // The splat's tangent frame [κ1, κ2, n] from its smallest-three quaternion.
-fn decode_frame(w: ptr<function, array<u32, 14>>) -> mat3x3<f32> {
-    let idx = get_bits(w, BIT_QUAT_IDX, 2u);
-    let a = max(f32(get_signed(w, BIT_QUAT, 16u)) / 32767.0, -1.0) * FRAC_1_SQRT_2;
-    let b = max(f32(get_signed(w, BIT_QUAT + 16u, 16u)) / 32767.0, -1.0) * FRAC_1_SQRT_2;
-    let c = max(f32(get_signed(w, BIT_QUAT + 32u, 16u)) / 32767.0, -1.0) * FRAC_1_SQRT_2;
+fn decode_frame(w: ptr<function, array<u32, RECORD_WORDS>>) -> mat3x3<f32> {
+    let idx = get_bits(w, BIT_QUAT_IDX, QUAT_IDX_BITS);
+    let a = max(f32(get_signed(w, BIT_QUAT, QUAT_BITS)) / QUAT_MAX, -1.0) * QUAT_SCALE;
+    let b = max(f32(get_signed(w, BIT_QUAT + QUAT_BITS, QUAT_BITS)) / QUAT_MAX, -1.0) * QUAT_SCALE;
+    let c = max(f32(get_signed(w, BIT_QUAT + 2u * QUAT_BITS, QUAT_BITS)) / QUAT_MAX, -1.0) * QUAT_SCALE;
     let big = sqrt(max(1.0 - a * a - b * b - c * c, 0.0));
     var q: vec4<f32>;
     if (idx == 0u) {
@@ -137,10 +180,10 @@ fn decode_frame(w: ptr<function, array<u32, 14>>) -> mat3x3<f32> {
 }
 
 // Vertex normal j (0 = centre, 1..8 = ring), hemi-octahedral in the frame.
-fn decode_normal(w: ptr<function, array<u32, 14>>, frame: mat3x3<f32>, j: u32) -> vec3<f32> {
-    let bit = BIT_NORMAL + 18u * j;
-    let u = max(f32(get_signed(w, bit, 9u)) / 255.0, -1.0);
-    let v = max(f32(get_signed(w, bit + 9u, 9u)) / 255.0, -1.0);
+fn decode_normal(w: ptr<function, array<u32, RECORD_WORDS>>, frame: mat3x3<f32>, j: u32) -> vec3<f32> {
+    let bit = BIT_NORMAL + 2u * NORMAL_BITS * j;
+    let u = max(f32(get_signed(w, bit, NORMAL_BITS)) / NORMAL_MAX, -1.0);
+    let v = max(f32(get_signed(w, bit + NORMAL_BITS, NORMAL_BITS)) / NORMAL_MAX, -1.0);
     let px = 0.5 * (u + v);
     let py = 0.5 * (u - v);
     let pz = 1.0 - abs(px) - abs(py);
@@ -157,14 +200,13 @@ struct Decoded {
 
 // Vertex `vi` (0 = centre, 1..8 = ring, `ring(ω)` order) of the splat whose
 // record is `w`, in a node with centre quantization box [qmin, qmax].
-fn decode_vertex(w: ptr<function, array<u32, 14>>, qmin: vec3<f32>, qmax: vec3<f32>, vi: u32) -> Decoded {
+fn decode_vertex(w: ptr<function, array<u32, RECORD_WORDS>>, qmin: vec3<f32>, qmax: vec3<f32>, vi: u32) -> Decoded {
     let q = vec3<f32>(
-        f32(get_bits(w, 0u, 21u)),
-        f32(get_bits(w, 21u, 21u)),
-        f32(get_bits(w, 42u, 22u)),
+        f32(get_bits(w, BIT_POSITION[0], POSITION_BITS[0])),
+        f32(get_bits(w, BIT_POSITION[1], POSITION_BITS[1])),
+        f32(get_bits(w, BIT_POSITION[2], POSITION_BITS[2])),
     );
-    let steps = vec3<f32>(2097151.0, 2097151.0, 4194303.0);
-    let centre = qmin + q * (qmax - qmin) / steps;
+    let centre = qmin + q * (qmax - qmin) / POSITION_MAX;
     let frame = decode_frame(w);
     var out: Decoded;
     out.centre_normal = decode_normal(w, frame, 0u);
@@ -173,11 +215,11 @@ fn decode_vertex(w: ptr<function, array<u32, 14>>, qmin: vec3<f32>, qmax: vec3<f
     if (vi == 0u) {
         return out;
     }
-    let scale = bitcast<f32>(get_bits(w, BIT_SCALE, 12u) << 19u);
-    let w1 = f32(get_bits(w, BIT_OMEGA, 13u)) / 8191.0 * scale;
-    let w2 = f32(get_bits(w, BIT_OMEGA + 13u, 13u)) / 8191.0 * scale;
-    let w3 = f32(get_bits(w, BIT_OMEGA + 26u, 13u)) / 8191.0 * scale;
-    let w4 = f32(get_bits(w, BIT_OMEGA + 39u, 13u)) / 8191.0 * scale;
+    let scale = bitcast<f32>(get_bits(w, BIT_SCALE, SCALE_BITS) << SCALE_SHIFT);
+    let w1 = f32(get_bits(w, BIT_OMEGA, OMEGA_BITS)) / OMEGA_MAX * scale;
+    let w2 = f32(get_bits(w, BIT_OMEGA + OMEGA_BITS, OMEGA_BITS)) / OMEGA_MAX * scale;
+    let w3 = f32(get_bits(w, BIT_OMEGA + 2u * OMEGA_BITS, OMEGA_BITS)) / OMEGA_MAX * scale;
+    let w4 = f32(get_bits(w, BIT_OMEGA + 3u * OMEGA_BITS, OMEGA_BITS)) / OMEGA_MAX * scale;
     // ring(ω), codec.rs.
     var xy: vec2<f32>;
     switch (vi) {
@@ -191,14 +233,14 @@ fn decode_vertex(w: ptr<function, array<u32, 14>>, qmin: vec3<f32>, qmax: vec3<f
         default: { xy = vec2<f32>(S * w1, -w4); }
     }
     var ranges = LIFT_RANGE;
-    let range = ranges[get_bits(w, BIT_LIFT_RANGE, 4u)] * scale;
-    let lift = max(f32(get_signed(w, BIT_LIFT + 13u * (vi - 1u), 13u)) / 4095.0, -1.0) * range;
+    let range = ranges[get_bits(w, BIT_LIFT_RANGE, LIFT_RANGE_BITS)] * scale;
+    let lift = max(f32(get_signed(w, BIT_LIFT + LIFT_BITS * (vi - 1u), LIFT_BITS)) / LIFT_MAX, -1.0) * range;
     out.position = centre + xy.x * frame[0] + xy.y * frame[1] + lift * frame[2];
     return out;
 }
 
-fn record_words(r: SplatRecord) -> array<u32, 14> {
-    return array<u32, 14>(
+fn record_words(r: SplatRecord) -> array<u32, RECORD_WORDS> {
+    return array<u32, RECORD_WORDS>(
         r.w0.x, r.w0.y, r.w0.z, r.w0.w,
         r.w1.x, r.w1.y, r.w1.z, r.w1.w,
         r.w2.x, r.w2.y, r.w2.z, r.w2.w,
@@ -268,22 +310,23 @@ fn class_color(c: u32) -> vec3<f32> {
 // where `globals.attr_mask` says so.
 fn splat_color(pos: vec3<f32>, normal: vec3<f32>, rgba: vec4<f32>, intensity: u32, classification: u32) -> vec4<f32> {
     let m = globals.color_mode;
-    if (m == 0u && (globals.attr_mask & 1u) != 0u) {
+    if (m == COLOR_MODE_RGB && (globals.attr_mask & ATTR_RGBA) != 0u) {
         return rgba;
     }
-    if (m == 1u && (globals.attr_mask & 2u) != 0u) {
+    if (m == COLOR_MODE_INTENSITY && (globals.attr_mask & ATTR_INTENSITY) != 0u) {
         return vec4<f32>(viridis(f32(intensity) * globals.ramp.z), 1.0);
     }
-    if (m == 2u && (globals.attr_mask & 4u) != 0u) {
+    if (m == COLOR_MODE_CLASSIFICATION && (globals.attr_mask & ATTR_CLASSIFICATION) != 0u) {
         return vec4<f32>(class_color(classification), 1.0);
     }
-    if (m == 3u) {
+    if (m == COLOR_MODE_ELEVATION) {
         let e = dot(pos, globals.up.xyz);
         return vec4<f32>(viridis((e - globals.ramp.x) / (globals.ramp.y - globals.ramp.x)), 1.0);
     }
-    if (m == 4u) {
+    if (m == COLOR_MODE_NORMAL) {
         return vec4<f32>(srgb_to_linear(normal * 0.5 + 0.5), 1.0);
     }
+    // COLOR_MODE_NONE, or the mode's attribute is absent.
     return globals.base_color;
 }
 
@@ -361,41 +404,17 @@ fn fs_main(in: VertexOutput) -> @location(0) vec4<f32> {
     if (dot(n, v) < 0.0) {
         n = -n;
     }
-    if (globals.mode == 1u) {
+    if (globals.mode == SHADING_WORLD_NORMALS) {
         return vec4<f32>(n * 0.5 + 0.5, 1.0);
     }
-    if (globals.mode == 2u) {
+    if (globals.mode == SHADING_VIEW_NORMALS) {
         let nv = normalize((globals.view * vec4<f32>(n, 0.0)).xyz);
         return vec4<f32>(nv * 0.5 + 0.5, 1.0);
     }
-    // Headlight Blinn-Phong: the light sits at the eye, so the half vector is v.
+    // SHADING_LIT, headlight Blinn-Phong: the light sits at the eye, so the half vector is v.
     let ndv = max(dot(n, v), 0.0);
     let diffuse = 0.15 + 0.85 * ndv;
     let specular = 0.25 * pow(ndv, 40.0);
     let lit = in.color.rgb * diffuse + vec3<f32>(specular);
     return vec4<f32>(linear_to_srgb(clamp(lit, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
-}
-
-// Test entry point: decode every vertex of the records in `test_records`
-// (14 words each, node box in `test_box`) exactly as the vertex stage does.
-// Output per vertex: position (xyz), then normal (xyz), as two vec4s.
-@group(0) @binding(10) var<storage, read> test_records: array<u32>;
-@group(0) @binding(11) var<storage, read_write> test_out: array<vec4<f32>>;
-@group(0) @binding(12) var<uniform> test_box: Node;
-
-@compute @workgroup_size(64)
-fn cs_decode_splats(@builtin(global_invocation_id) id: vec3<u32>) {
-    let i = id.x;
-    let n = arrayLength(&test_records) / 14u;
-    if (i >= n * 9u) {
-        return;
-    }
-    let s = i / 9u;
-    var w: array<u32, 14>;
-    for (var k = 0u; k < 14u; k++) {
-        w[k] = test_records[s * 14u + k];
-    }
-    let d = decode_vertex(&w, test_box.quant_min.xyz, test_box.quant_max.xyz, i % 9u);
-    test_out[2u * i] = vec4<f32>(d.position, 0.0);
-    test_out[2u * i + 1u] = vec4<f32>(d.normal, 0.0);
 }

@@ -1,5 +1,7 @@
 //! Shaders: every WGSL file validates; the vertex inputs match the layouts;
-//! the GPU record decode equals the CPU's `SplatRecord::decode`.
+//! the GPU record decode (the production decode functions, run by the
+//! test-only `shaders/decode_test.wgsl`) equals the CPU's `SplatRecord::decode`.
+//! Constants and uniform layouts: `gpu_contract.rs`.
 
 mod common;
 
@@ -11,6 +13,18 @@ use std::path::Path;
 
 fn shader_dir() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders")
+}
+
+/// The test-only compute entry point `cs_decode_splats`, appended to the
+/// production module (whose decode functions it calls).
+const DECODE_TEST_SOURCE: &str = include_str!("../../shaders/decode_test.wgsl");
+
+/// The production module followed by `decode_test.wgsl`.
+fn decode_test_module_source() -> String {
+    format!(
+        "{}\n{DECODE_TEST_SOURCE}",
+        octasplat_player::render::SHADER_SOURCE
+    )
 }
 
 fn validate(src: &str, name: &str) -> naga::Module {
@@ -31,7 +45,11 @@ fn every_shader_parses_and_validates() {
     for entry in std::fs::read_dir(shader_dir()).expect("shaders/ exists") {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "wgsl") {
-            let src = std::fs::read_to_string(&path).unwrap();
+            let mut src = std::fs::read_to_string(&path).unwrap();
+            // `*_test.wgsl` files are test-only additions to render.wgsl.
+            if path.to_string_lossy().ends_with("_test.wgsl") {
+                src = format!("{}\n{src}", octasplat_player::render::SHADER_SOURCE);
+            }
             validate(&src, &path.display().to_string());
             found += 1;
         }
@@ -180,13 +198,11 @@ fn wgsl_vertex_inputs_match_the_rust_layouts() {
             layout_inputs(&[SPLAT_LAYOUT, a.buffer_layout(&attrs)])
         );
     }
-    // No storage buffers in the render path: every global the splat and
-    // mesh entry points can reach is a uniform.
+    // No storage buffers in the render path: every global is a uniform.
     for g in module.global_variables.iter() {
         let space = g.1.space;
-        let test_only = g.1.name.as_deref().is_some_and(|n| n.starts_with("test_"));
         assert!(
-            test_only || matches!(space, naga::AddressSpace::Uniform),
+            matches!(space, naga::AddressSpace::Uniform),
             "{:?} is {space:?}",
             g.1.name
         );
@@ -246,6 +262,15 @@ fn gpu_record_decode_equals_cpu_decode() {
         return;
     };
     let (records, qmin, qmax) = test_records();
+    let source = decode_test_module_source();
+    // The dispatch size comes from the shader's own `@workgroup_size`.
+    let workgroup = validate(&source, "render.wgsl + decode_test.wgsl")
+        .entry_points
+        .iter()
+        .find(|e| e.name == "cs_decode_splats")
+        .expect("decode_test.wgsl defines cs_decode_splats")
+        .workgroup_size;
+    assert_eq!(workgroup[1..], [1, 1]);
     let gpu = h.gpu();
     use wgpu::util::DeviceExt;
     let d = &gpu.device;
@@ -279,7 +304,7 @@ fn gpu_record_decode_equals_cpu_decode() {
     });
     let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: None,
-        source: wgpu::ShaderSource::Wgsl(octasplat_player::render::SHADER_SOURCE.into()),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
     });
     let pipeline = d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: None,
@@ -312,7 +337,7 @@ fn gpu_record_decode_equals_cpu_decode() {
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bg, &[]);
-        pass.dispatch_workgroups((verts as u32).div_ceil(64), 1, 1);
+        pass.dispatch_workgroups((verts as u32).div_ceil(workgroup[0]), 1, 1);
     }
     enc.copy_buffer_to_buffer(&output, 0, &read, 0, out_size);
     gpu.queue.submit([enc.finish()]);
