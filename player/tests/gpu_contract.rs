@@ -2,9 +2,11 @@
 //! module-scope constant of `shaders/render.wgsl` and of the test-only
 //! `shaders/decode_test.wgsl` equals the Rust constant of the same name, and
 //! every uniform and instance struct has the layout of the Rust type it
-//! mirrors (naga's `Layouter` against `offset_of!` / `size_of`). A WGSL
-//! constant or struct that is neither compared here nor on an allow-list
-//! below fails, so a new one cannot slip by unchecked.
+//! mirrors (naga's `Layouter` against `offset_of!` / `size_of`). Values are
+//! compared exactly (f32 bit for bit), types may differ (a WGSL `f32`
+//! divisor for a Rust integer). A WGSL constant or struct that is neither
+//! compared here nor on an allow-list below fails, so a new one cannot slip
+//! by unchecked.
 
 use naga::{Expression, Handle, Literal, Module, TypeInner};
 use octasplat_format as format;
@@ -330,7 +332,7 @@ fn every_wgsl_constant_equals_its_rust_constant() {
     );
 }
 
-/// A Rust `#[repr(C)]` struct's size, alignment and `(field, offset, size)`.
+/// A Rust `#[repr(C)]` struct's path, size and `(field, offset, size)`.
 struct RustStruct {
     path: &'static str,
     size: usize,
@@ -355,7 +357,8 @@ macro_rules! rust_struct {
     };
 }
 
-/// `(name, member name, offset, size, alignment)` of a WGSL struct, and its span.
+/// `(member name, offset, size, alignment, location)` of each member of a
+/// WGSL struct (naga's `Layouter`), and the struct's span.
 #[allow(clippy::type_complexity)]
 fn wgsl_struct(
     module: &Module,
