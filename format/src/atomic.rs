@@ -106,25 +106,53 @@ pub fn refuse_overwrite(output: &Path, inputs: &[&Path]) -> Result<(), FormatErr
     Ok(())
 }
 
-/// Remove the temporaries in `dir` named `PREFIX` + 6 random characters + `.tmp`
-/// (as [`AtomicFile::create`] names them) that no writer holds locked; return how many.
-fn sweep_stale(dir: &Path, prefix: &std::ffi::OsStr) -> usize {
+/// The prefix of the temporaries of an output named `name`: `.NAME.`, with a long
+/// name cut to its first bytes and a hash of the whole so that `.NAME.` + 6 random
+/// characters + `.tmp` fits `NAME_MAX` (255 bytes).
+fn temp_prefix(name: &std::ffi::OsStr) -> std::ffi::OsString {
+    let mut prefix = std::ffi::OsString::from(".");
+    let bytes = name.as_encoded_bytes();
+    if bytes.len() + 12 <= 255 {
+        prefix.push(name);
+    } else {
+        let hash = xxhash_rust::xxh3::xxh3_64(bytes);
+        let keep = String::from_utf8_lossy(&bytes[..255 - 12 - 17]).into_owned();
+        prefix.push(format!("{}~{hash:016x}", keep.trim_end_matches('\u{FFFD}')));
+    }
+    prefix.push(".");
+    prefix
+}
+
+/// Whether `file` is named like a temporary of [`AtomicFile`] (`.NAME.` + 6 random
+/// letters or digits + `.tmp`), of the output `name` when given.
+fn is_temp_of(file: &[u8], name: Option<&std::ffi::OsStr>) -> bool {
+    let Some(body) = file.strip_suffix(b".tmp") else {
+        return false;
+    };
+    if body.len() < 8 || !body[body.len() - 6..].iter().all(u8::is_ascii_alphanumeric) {
+        return false;
+    }
+    let prefix = &body[..body.len() - 6];
+    match name {
+        Some(n) => prefix == temp_prefix(n).as_encoded_bytes(),
+        None => prefix.len() >= 3 && prefix[0] == b'.' && prefix[prefix.len() - 1] == b'.',
+    }
+}
+
+/// Remove the temporaries in `dir` that [`AtomicFile`]s of the output `name` (of any
+/// output when `None`) left and no writer holds: each writer holds an `flock` on its
+/// temporary until it is renamed or removed, so one that can be locked is a dead
+/// writer's (killed by SIGKILL, or a power loss), on this machine or any other that
+/// shares the file system. Links and other non-regular files are never opened.
+/// Returns how many were removed.
+pub fn sweep_stale(dir: &Path, name: Option<&std::ffi::OsStr>) -> usize {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
     };
-    let prefix = prefix.as_encoded_bytes();
     let mut removed = 0;
     for e in entries.flatten() {
-        let name = e.file_name();
-        let n = name.as_encoded_bytes();
-        let ours = n.len() == prefix.len() + 6 + 4
-            && n.starts_with(prefix)
-            && n.ends_with(b".tmp")
-            && n[prefix.len()..prefix.len() + 6]
-                .iter()
-                .all(u8::is_ascii_alphanumeric);
-        // Regular files only (a link is never opened, let alone followed).
-        if !ours || !e.file_type().is_ok_and(|t| t.is_file()) {
+        let file = e.file_name();
+        if !is_temp_of(file.as_encoded_bytes(), name) || !e.file_type().is_ok_and(|t| t.is_file()) {
             continue;
         }
         let path = e.path();
@@ -150,6 +178,12 @@ impl AtomicFile {
     /// regular file). An existing non-regular `path` (a device, a directory) is refused
     /// (see [`refuse_overwrite`]).
     pub fn create(path: &Path) -> Result<Self, FormatError> {
+        Self::with_buffer(path, 1 << 20)
+    }
+
+    /// [`AtomicFile::create`] with a write buffer of `capacity` bytes (for many files
+    /// open at once).
+    pub fn with_buffer(path: &Path, capacity: usize) -> Result<Self, FormatError> {
         refuse_overwrite(path, &[])?;
         let io_err = |source| FormatError::Io {
             path: path.to_path_buf(),
@@ -165,18 +199,7 @@ impl AtomicFile {
                 "path has no file name",
             ))
         })?;
-        let mut prefix = std::ffi::OsString::from(".");
-        // `.NAME.` + 6 random characters + `.tmp` must fit NAME_MAX (255 bytes): a long
-        // name keeps its first bytes and a hash of the whole.
-        let bytes = name.as_encoded_bytes();
-        if bytes.len() + 12 <= 255 {
-            prefix.push(name);
-        } else {
-            let hash = xxhash_rust::xxh3::xxh3_64(bytes);
-            let keep = String::from_utf8_lossy(&bytes[..255 - 12 - 17]).into_owned();
-            prefix.push(format!("{}~{hash:016x}", keep.trim_end_matches('\u{FFFD}')));
-        }
-        prefix.push(".");
+        let prefix = temp_prefix(name);
         let mut builder = tempfile::Builder::new();
         builder.prefix(&prefix).suffix(".tmp");
         #[cfg(unix)]
@@ -187,7 +210,7 @@ impl AtomicFile {
         }
         // The temporaries of writers of this output that were killed (SIGKILL, power
         // loss) before they could remove them: unlocked, so provably dead.
-        sweep_stale(dir, &prefix);
+        sweep_stale(dir, Some(name));
         // Registered before it exists on disk, so a signal cannot slip in between.
         let mut live = live_temps();
         let tmp = builder.tempfile_in(dir).map_err(io_err)?;
@@ -201,7 +224,7 @@ impl AtomicFile {
         drop(live);
         Ok(Self {
             path: path.to_path_buf(),
-            file: BufWriter::with_capacity(1 << 20, tmp),
+            file: BufWriter::with_capacity(capacity, tmp),
             _registered: registered,
         })
     }
@@ -209,6 +232,40 @@ impl AtomicFile {
     /// The final path.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// The temporary file's path.
+    pub fn temp_path(&self) -> &Path {
+        self.file.get_ref().path()
+    }
+
+    /// Flush the buffer and give the open temporary file, for positional reads and
+    /// writes over what was written (`FileExt::read_exact_at`, `write_all_at`).
+    pub fn flushed_file(&mut self) -> io::Result<&std::fs::File> {
+        self.file.flush()?;
+        Ok(self.file.get_ref().as_file())
+    }
+
+    /// Flush and close the temporary file but keep it, under its temporary name and
+    /// registered for removal on a signal, until the returned [`KeptTemp`] is dropped:
+    /// an intermediate file that a later step of the same process reads. Closed, it is
+    /// no longer locked (its owner must hold a lock over its directory instead).
+    pub fn into_kept(self) -> Result<KeptTemp, FormatError> {
+        let path = self.path;
+        let tmp = self.file.into_inner().map_err(|e| FormatError::Io {
+            path: path.clone(),
+            source: e.into_error(),
+        })?;
+        Ok(KeptTemp {
+            path: tmp.into_temp_path(),
+            _registered: self._registered,
+        })
+    }
+
+    /// [`AtomicFile::commit`] without the fsyncs: for a file that only this process
+    /// reads again, which a crash makes it write anew.
+    pub fn commit_unsynced(self) -> Result<u64, FormatError> {
+        self.commit_as(false)
     }
 
     /// An I/O error on this file, as a [`FormatError`].
@@ -222,17 +279,24 @@ impl AtomicFile {
     /// Flush, fsync and rename into place; then fsync the directory (best effort).
     /// Returns the file length in bytes.
     pub fn commit(self) -> Result<u64, FormatError> {
+        self.commit_as(true)
+    }
+
+    fn commit_as(self, durable: bool) -> Result<u64, FormatError> {
         let path = self.path;
         let io_err = |source| FormatError::Io {
             path: path.clone(),
             source,
         };
         let tmp = self.file.into_inner().map_err(|e| io_err(e.into_error()))?;
-        tmp.as_file().sync_all().map_err(io_err)?;
+        if durable {
+            tmp.as_file().sync_all().map_err(io_err)?;
+        }
         let len = tmp.as_file().metadata().map_err(io_err)?.len();
+        // Renamed while still open, so still locked: no sweep can take it meanwhile.
         tmp.persist(&path).map_err(|e| io_err(e.error))?;
         #[cfg(unix)]
-        if let Some(dir) = path.parent() {
+        if let Some(dir) = path.parent().filter(|_| durable) {
             let dir = if dir.as_os_str().is_empty() {
                 Path::new(".")
             } else {
@@ -244,6 +308,19 @@ impl AtomicFile {
             }
         }
         Ok(len)
+    }
+}
+
+/// A temporary file kept by [`AtomicFile::into_kept`]; removed when dropped.
+pub struct KeptTemp {
+    path: tempfile::TempPath,
+    _registered: Registered,
+}
+
+impl KeptTemp {
+    /// Its path.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 }
 

@@ -6,11 +6,12 @@
 //!   their inputs. A second holder is refused at once with a message naming the
 //!   directory. On NFS, Linux implements `flock` with the server's byte-range locks,
 //!   so it holds across nodes (Lustre needs its `flock` mount option).
-//! - **Temporaries** are created with `O_CREAT | O_EXCL | O_NOFOLLOW` under a random
-//!   name (`.NAME.obk-RANDOM.tmp`), and their writer holds an exclusive `flock` on
-//!   each until it has renamed it into place. A temporary is stale when its lock can
-//!   be taken: its writer is gone, whatever node it ran on (a pid would mean nothing
-//!   across nodes). Only names of that pattern are ever swept.
+//! - **Temporaries** are [`octasplat_format::atomic::AtomicFile`]s, as every output
+//!   of the project: created `O_CREAT | O_EXCL` (which follows no link) under a random
+//!   name, held under an exclusive `flock` by their writer until renamed into place,
+//!   and swept ([`octasplat_format::atomic::sweep_stale`]) only when that lock can be
+//!   taken: their writer is gone, whatever node it ran on (a pid would mean nothing
+//!   across nodes).
 //! - **Reads** open with `O_NOFOLLOW` and refuse anything but a regular file, so a
 //!   link, FIFO or device planted in the directory is an error naming it.
 
@@ -20,9 +21,6 @@ use std::io;
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
-
-/// The marker in every temporary name of a work directory (`.NAME.obk-RANDOM.tmp`).
-const TEMP_MARK: &str = ".obk-";
 
 /// Longest file name component most file systems accept (`NAME_MAX`).
 pub const NAME_MAX: usize = 255;
@@ -123,163 +121,6 @@ pub fn short_name(name: &str, extra: usize) -> String {
         keep -= 1;
     }
     format!("{}{hash}", &name[..keep])
-}
-
-/// A temporary file being written, with its writer's lock held, until it is
-/// renamed into place by [`TempFile::persist`] (or removed when dropped).
-#[derive(Debug)]
-pub struct TempFile {
-    path: PathBuf,
-    file: Option<File>,
-}
-
-impl TempFile {
-    /// Create a new temporary file beside `target` (`.NAME.obk-RANDOM.tmp`), with
-    /// `O_EXCL | O_NOFOLLOW`, locked exclusively while this lives; registered for
-    /// removal if a signal stops the process. Readable and writable.
-    pub fn create(target: &Path) -> Result<Self, TiledError> {
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let prefix = format!(
-            ".{}{TEMP_MARK}",
-            short_name(&name, 2 + TEMP_MARK.len() + 16)
-        );
-        let (file, path) = tempfile::Builder::new()
-            .prefix(&prefix)
-            .suffix(".tmp")
-            .rand_bytes(12)
-            .make_in(dir, |p| {
-                OpenOptions::new()
-                    .read(true)
-                    .write(true)
-                    .create_new(true)
-                    .mode(0o644)
-                    .custom_flags(libc::O_NOFOLLOW)
-                    .open(p)
-            })
-            .map_err(io_at(target))?
-            .keep()
-            .map_err(|e| io_at(target)(e.error))?;
-        super::remove_on_signal(&path, false);
-        // A fresh file nobody else has opened: the lock is ours at once.
-        if let Err(e) = file.try_lock() {
-            let _ = std::fs::remove_file(&path);
-            super::keep_on_signal(&path);
-            return Err(io_at(&path)(io::Error::other(e.to_string())));
-        }
-        Ok(Self {
-            path,
-            file: Some(file),
-        })
-    }
-
-    /// The temporary path.
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    /// The open file.
-    pub fn file(&self) -> &File {
-        self.file.as_ref().expect("open until persisted")
-    }
-
-    /// Take the open file out, for a buffered writer; give it back with
-    /// [`TempFile::persist_file`].
-    pub fn take(&mut self) -> File {
-        self.file.take().expect("open until persisted")
-    }
-
-    /// Give back the file taken by [`TempFile::take`] (the lock stays held).
-    pub fn restore(&mut self, file: File) {
-        self.file = Some(file);
-    }
-
-    /// Sync (when `durable`) and rename over `target` while still holding the lock, so
-    /// no sweep can take it in between.
-    pub fn persist(mut self, target: &Path, durable: bool) -> Result<(), TiledError> {
-        let file = self.take();
-        self.persist_file(file, target, durable)
-    }
-
-    /// [`TempFile::persist`] with the file taken out by [`TempFile::take`].
-    pub fn persist_file(
-        mut self,
-        file: File,
-        target: &Path,
-        durable: bool,
-    ) -> Result<(), TiledError> {
-        if durable {
-            file.sync_all().map_err(io_at(&self.path))?;
-        }
-        std::fs::rename(&self.path, target).map_err(io_at(target))?;
-        super::keep_on_signal(&self.path);
-        // Renamed: nothing left to remove on drop.
-        self.path = PathBuf::new();
-        drop(file);
-        Ok(())
-    }
-}
-
-impl Drop for TempFile {
-    fn drop(&mut self) {
-        if !self.path.as_os_str().is_empty() {
-            let _ = std::fs::remove_file(&self.path);
-            super::keep_on_signal(&self.path);
-        }
-    }
-}
-
-/// The target name of a temporary file name (`.NAME.obk-RANDOM.tmp` → `NAME`).
-fn temp_target(file: &str) -> Option<&str> {
-    let body = file.strip_prefix('.')?.strip_suffix(".tmp")?;
-    let at = body.rfind(TEMP_MARK)?;
-    let rand = &body[at + TEMP_MARK.len()..];
-    (!rand.is_empty() && rand.bytes().all(|b| b.is_ascii_alphanumeric())).then_some(&body[..at])
-}
-
-/// Remove the temporary files in `dir` whose writers are gone (their lock can be
-/// taken), of the target `name` only when given; return how many. A live writer's
-/// temporary, on this node or another, is left alone; a link planted under such a
-/// name is removed (the link, never its target).
-pub fn sweep_temps(dir: &Path, name: Option<&str>) -> usize {
-    let Ok(entries) = std::fs::read_dir(dir) else {
-        return 0;
-    };
-    let mut removed = 0;
-    for e in entries.flatten() {
-        let f = e.file_name().to_string_lossy().into_owned();
-        let Some(target) = temp_target(&f) else {
-            continue;
-        };
-        if name.is_some_and(|n| short_name(n, 2 + TEMP_MARK.len() + 16) != target) {
-            continue;
-        }
-        let path = e.path();
-        match e.file_type() {
-            Ok(t) if t.is_file() => {
-                let Ok(file) = OpenOptions::new()
-                    .read(true)
-                    .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-                    .open(&path)
-                else {
-                    continue;
-                };
-                // Ours to remove only if no writer holds it.
-                if file.try_lock().is_ok() && std::fs::remove_file(&path).is_ok() {
-                    removed += 1;
-                }
-            }
-            Ok(t) if t.is_symlink() && std::fs::remove_file(&path).is_ok() => removed += 1,
-            _ => {}
-        }
-    }
-    removed
 }
 
 /// How a command uses a work directory.
@@ -416,69 +257,6 @@ pub fn resolved(path: &Path) -> Option<PathBuf> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_temporary_is_swept_only_when_its_writer_is_gone() {
-        let dir = tempfile::tempdir().unwrap();
-        let d = dir.path();
-        let target = d.join("000007.pts");
-        let live = TempFile::create(&target).unwrap();
-        let name = live
-            .path()
-            .file_name()
-            .unwrap()
-            .to_string_lossy()
-            .into_owned();
-        assert_eq!(temp_target(&name), Some("000007.pts"));
-        // Held: kept, by this or any other sweep.
-        assert_eq!(sweep_temps(d, None), 0);
-        assert!(live.path().exists());
-        // A writer that died: its file is unlocked.
-        let dead = d.join(".000007.pts.obk-deadbeef0000.tmp");
-        std::fs::write(&dead, b"x").unwrap();
-        let other = d.join(".spool.bin.obk-0123456789ab.tmp");
-        std::fs::write(&other, b"x").unwrap();
-        // Not ours: never touched.
-        let foreign = [".notes.obk-.tmp", "000007.pts", ".x.4194304.0.tmp"];
-        for f in foreign {
-            std::fs::write(d.join(f), b"x").unwrap();
-        }
-        assert_eq!(sweep_temps(d, Some("000007.pts")), 1);
-        assert!(!dead.exists() && other.exists());
-        assert_eq!(sweep_temps(d, None), 1);
-        assert!(!other.exists() && live.path().exists());
-        for f in foreign {
-            assert!(d.join(f).exists(), "{f}");
-        }
-        let path = live.path().to_path_buf();
-        live.persist(&target, false).unwrap();
-        assert!(target.exists() && !path.exists());
-    }
-
-    #[test]
-    fn a_temporary_is_never_written_through_a_planted_link() {
-        let dir = tempfile::tempdir().unwrap();
-        let d = dir.path();
-        let victim = d.join("victim");
-        std::fs::write(&victim, b"precious").unwrap();
-        // A link at every name the creator might choose is impossible to plant
-        // (random names); one at a given name is refused by O_EXCL | O_NOFOLLOW.
-        let link = d.join(".t.obk-aaaaaaaaaaaa.tmp");
-        std::os::unix::fs::symlink(&victim, &link).unwrap();
-        let e = OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .custom_flags(libc::O_NOFOLLOW)
-            .open(&link)
-            .unwrap_err();
-        assert_eq!(e.kind(), io::ErrorKind::AlreadyExists);
-        assert!(matches!(
-            open_regular(&link),
-            Err(TiledError::NotRegular { .. })
-        ));
-        assert_eq!(sweep_temps(d, None), 1, "the planted link is removed");
-        assert_eq!(std::fs::read(&victim).unwrap(), b"precious");
-    }
 
     #[test]
     fn a_second_holder_is_refused_at_once() {

@@ -409,6 +409,9 @@ pub enum TiledError {
         /// Why.
         why: String,
     },
+    /// Writing a file of the work directory failed.
+    #[error(transparent)]
+    Write(#[from] octasplat_format::FormatError),
     /// A tile result is damaged.
     #[error(
         "{path}: damaged tile result ({reason}); bake the tile again: `octabake tile` (or the \
@@ -559,13 +562,10 @@ impl WorkDir {
         let mut m = m.clone();
         m.checksum = m.checksum_now();
         let text = serde_json::to_string_pretty(&m).expect("a manifest serializes");
-        let mut tmp = fs::TempFile::create(&path)?;
-        let mut f = tmp.take();
-        f.write_all(text.as_bytes()).map_err(|e| TiledError::Io {
-            path: tmp.path().to_path_buf(),
-            source: e,
-        })?;
-        tmp.persist_file(f, &path, true)
+        let mut f = octasplat_format::atomic::AtomicFile::create(&path)?;
+        f.write_all(text.as_bytes()).map_err(|e| f.error(e))?;
+        f.commit()?;
+        Ok(())
     }
 }
 
@@ -763,7 +763,8 @@ pub(crate) fn plan_grouped(
     // buckets and tile files under temporary names: remove them before planning
     // again, or a re-run after each kill would hold one more spool on disk. This
     // plan holds the directory exclusively, and each writer its own temporaries.
-    let stale = fs::sweep_temps(work, None) + fs::sweep_temps(&wd.tiles_dir(), None);
+    let stale = octasplat_format::atomic::sweep_stale(work, None)
+        + octasplat_format::atomic::sweep_stale(&wd.tiles_dir(), None);
     let _ = std::fs::remove_file(wd.spool());
     if stale > 0 && !opts.quiet {
         eprintln!(

@@ -389,7 +389,7 @@ pub(crate) fn plan(
     let n_finite = next_id;
     let skipped_invalid = skipped_invalid + reader_skipped;
     // The spool lives only until the tile files are written: no sync.
-    let spool_expect = Some(spool.finish(&spool_path, false)?);
+    let spool_expect = Some(spool.finish(false)?);
     // Until the tile files hold its points, a signal removes it with the temporaries.
     super::remove_on_signal(&spool_path, false);
     let _forget_spool = Forget(&spool_path);
@@ -614,7 +614,6 @@ impl<F: Fn(&PointRec) -> Option<u64>> Distribution<'_, F> {
             let mut out = Vec::with_capacity(writers.len());
             for (i, w) in writers.into_iter().enumerate() {
                 let t = tiles.start + i;
-                let dst = self.work.tile_points(t);
                 if w.count != self.tiles[t].points {
                     return Err(TiledError::BadPoints {
                         path: src.to_path_buf(),
@@ -626,7 +625,7 @@ impl<F: Fn(&PointRec) -> Option<u64>> Distribution<'_, F> {
                     }
                     .into());
                 }
-                out.push(w.finish(&dst, true)?);
+                out.push(w.finish(true)?);
             }
             if remove_src {
                 let _ = std::fs::remove_file(src);
@@ -1049,12 +1048,11 @@ mod tests {
         // What a SIGKILLed plan leaves (temporaries no process holds), and a live
         // writer's (held by another open file, as another process on any node would).
         let dead = [
-            dir.path().join(".spool.bin.obk-0a1b2c3d4e5f.tmp"),
-            dir.path()
-                .join(".bucket-000000-000030.pts.obk-aaaaaaaaaaaa.tmp"),
-            wd.tiles_dir().join(".000003.pts.obk-bbbbbbbbbbbb.tmp"),
+            dir.path().join(".spool.bin.0a1b2c.tmp"),
+            dir.path().join(".bucket-000000-000030.pts.aaaaaa.tmp"),
+            wd.tiles_dir().join(".000003.pts.bbbbbb.tmp"),
         ];
-        let live = wd.tiles_dir().join(".000004.tile.obk-cccccccccccc.tmp");
+        let live = wd.tiles_dir().join(".000004.tile.cccccc.tmp");
         for p in dead.iter().chain([&live]) {
             std::fs::write(p, b"left over").unwrap();
         }

@@ -1,10 +1,9 @@
 //! Fixed-size point records on disk: the plan's spool and the tile files.
 
 use super::TiledError;
-use super::fs::TempFile;
 use bytemuck::{Pod, Zeroable};
-use std::fs::File;
-use std::io::{BufReader, BufWriter, Read, Write};
+use octasplat_format::atomic::{AtomicFile, KeptTemp};
+use std::io::{BufReader, Read, Write};
 use std::path::Path;
 
 /// No viewpoint (the point's file gave no scanner position).
@@ -36,11 +35,11 @@ const _: () = assert!(std::mem::size_of::<PointRec>() == 48);
 /// Records per buffered read or write.
 const CHUNK: usize = 1 << 16;
 
-/// Appends records to a new temporary file (see [`super::fs::TempFile`]), renamed
-/// into place by [`RecWriter::finish`].
+/// Appends records to a new temporary file beside its target (an
+/// [`AtomicFile`]: created `O_EXCL`, locked by this writer), renamed into place by
+/// [`RecWriter::finish`].
 pub struct RecWriter {
-    out: BufWriter<File>,
-    temp: TempFile,
+    out: AtomicFile,
     hash: xxhash_rust::xxh3::Xxh3,
     /// Records written.
     pub count: u64,
@@ -49,17 +48,15 @@ pub struct RecWriter {
 impl RecWriter {
     /// Start writing the records of `target` into a new temporary file beside it.
     pub fn create(target: &Path) -> Result<Self, TiledError> {
-        let mut temp = TempFile::create(target)?;
         Ok(Self {
-            out: BufWriter::with_capacity(1 << 16, temp.take()),
-            temp,
+            out: AtomicFile::with_buffer(target, 1 << 16)?,
             hash: xxhash_rust::xxh3::Xxh3::new(),
             count: 0,
         })
     }
     /// The temporary file's path.
     pub fn temp_path(&self) -> &Path {
-        self.temp.path()
+        self.out.temp_path()
     }
     /// Append one record.
     pub fn push(&mut self, r: &PointRec) -> std::io::Result<()> {
@@ -67,37 +64,30 @@ impl RecWriter {
         self.hash.update(bytemuck::bytes_of(r));
         self.out.write_all(bytemuck::bytes_of(r))
     }
-    /// Flush, close and keep the file under its temporary name (removed when the
-    /// returned [`TempFile`] is dropped): a bucket read by the plan's next pass. Closed,
-    /// it is no longer locked: only the plan, which holds its work directory
-    /// exclusively, sweeps such files, so open files stay bounded by one group.
-    pub fn close(self) -> Result<(TempFile, Expect), TiledError> {
-        let temp = self.temp;
-        self.out.into_inner().map_err(|e| TiledError::Io {
-            path: temp.path().to_path_buf(),
-            source: e.into_error(),
-        })?;
-        Ok((
-            temp,
-            Expect {
-                count: self.count,
-                xxh3: self.hash.digest(),
-            },
-        ))
-    }
-    /// Flush, sync when `durable` (what a resumed bake reads must survive a crash)
-    /// and rename to `target`; returns what a reader must find there.
-    pub fn finish(self, target: &Path, durable: bool) -> Result<Expect, TiledError> {
-        let path = self.temp.path().to_path_buf();
-        let f = self.out.into_inner().map_err(|e| TiledError::Io {
-            path,
-            source: e.into_error(),
-        })?;
-        self.temp.persist_file(f, target, durable)?;
-        Ok(Expect {
+    fn expect(&self) -> Expect {
+        Expect {
             count: self.count,
             xxh3: self.hash.digest(),
-        })
+        }
+    }
+    /// Flush, close and keep the file under its temporary name (removed when the
+    /// returned [`KeptTemp`] is dropped): a bucket read by the plan's next pass. Closed,
+    /// it is no longer locked: only the plan, which holds its work directory
+    /// exclusively, sweeps such files, so open files stay bounded by one group.
+    pub fn close(self) -> Result<(KeptTemp, Expect), TiledError> {
+        let e = self.expect();
+        Ok((self.out.into_kept()?, e))
+    }
+    /// Flush, sync when `durable` (what a resumed bake reads must survive a crash)
+    /// and rename into place; returns what a reader must find there.
+    pub fn finish(self, durable: bool) -> Result<Expect, TiledError> {
+        let e = self.expect();
+        if durable {
+            self.out.commit()?;
+        } else {
+            self.out.commit_unsynced()?;
+        }
+        Ok(e)
     }
 }
 

@@ -15,9 +15,10 @@ use crate::summary::FitCounts;
 use crate::{BakeError, BakeOptions, Orient};
 use bytemuck::Zeroable;
 use octasplat_format::Splat;
+use octasplat_format::atomic::AtomicFile;
 use rayon::prelude::*;
 use std::collections::HashMap;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::ops::Range;
 use std::path::Path;
 use std::time::Instant;
@@ -568,11 +569,10 @@ fn bake_tile_inner(
     };
     // The temporaries of this tile's killed writers (their locks are free; a copy
     // running now, on any node, keeps its own).
-    super::fs::sweep_temps(&wd.tiles_dir(), res.file_name().and_then(|n| n.to_str()));
+    octasplat_format::atomic::sweep_stale(&wd.tiles_dir(), res.file_name());
     // Read and write: the MST orientation turns rows over in place (`flip_rows`).
-    let mut tmp = super::fs::TempFile::create(res)?;
-    let mut out = BufWriter::with_capacity(1 << 20, tmp.take());
-    let write_rows = |out: &mut BufWriter<std::fs::File>, rows: &[SplatRow], n: &mut u64| {
+    let mut out = AtomicFile::create(res).map_err(TiledError::from)?;
+    let write_rows = |out: &mut AtomicFile, rows: &[SplatRow], n: &mut u64| {
         *n += rows.len() as u64;
         out.write_all(bytemuck::cast_slice(rows))
     };
@@ -608,61 +608,60 @@ fn bake_tile_inner(
     };
     // Level 0, each splat fitted with its point's sign (`flip`) when that is known,
     // else as its covariance frame has it (the MST's signs are applied afterwards).
-    let level0 =
-        |flip: Option<&[bool]>, out: &mut BufWriter<std::fs::File>| -> Result<Level0, TiledError> {
-            let mut l = Level0 {
-                nodes: Vec::new(),
-                refn: vec![[0.0; 3]; used.len()],
-                fit: FitCounts::default(),
-                repaired: 0,
-                rows: 0,
-            };
-            for leaf in &leaves {
-                let pts = &used[leaf.points.clone()];
-                let fitted: Vec<(Splat, FitInfo)> = pts
-                    .par_iter()
-                    .map(|&i| {
-                        let i = i as usize;
-                        let f = flip.is_some_and(|f| f[i]);
-                        let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], f, i, &params);
-                        let src = set.own_src[i - set.own.start];
-                        if orient == Orient::Viewpoint
-                            && let Some(v) = vp_of(src)
-                            && crate::stage::faces_away(&s, v)
-                        {
-                            info.viewpoint_flipped = true;
-                            return (flipped(&s), info);
-                        }
-                        (s, info)
-                    })
-                    .collect();
-                let mut rows = Vec::with_capacity(pts.len());
-                for ((s, info), (&i, r)) in fitted
-                    .iter()
-                    .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
-                {
-                    tally(&mut l.fit, info);
-                    l.repaired += info.repaired as u64;
-                    *r = s.normals[0];
-                    rows.push(row_of(i, s));
-                }
-                let err = crate::stage::geometric_error(
-                    pts.iter().map(|&i| nb.h[i as usize]),
-                    &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
-                );
-                l.nodes.push(NodeRec {
-                    level: 0,
-                    geometric_error: err,
-                    start: l.rows,
-                    len: rows.len() as u64,
-                    children: Vec::new(),
-                    xxh3: 0,
-                });
-                write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
-                progress(pts.len() as u64);
-            }
-            Ok(l)
+    let level0 = |flip: Option<&[bool]>, out: &mut AtomicFile| -> Result<Level0, TiledError> {
+        let mut l = Level0 {
+            nodes: Vec::new(),
+            refn: vec![[0.0; 3]; used.len()],
+            fit: FitCounts::default(),
+            repaired: 0,
+            rows: 0,
         };
+        for leaf in &leaves {
+            let pts = &used[leaf.points.clone()];
+            let fitted: Vec<(Splat, FitInfo)> = pts
+                .par_iter()
+                .map(|&i| {
+                    let i = i as usize;
+                    let f = flip.is_some_and(|f| f[i]);
+                    let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], f, i, &params);
+                    let src = set.own_src[i - set.own.start];
+                    if orient == Orient::Viewpoint
+                        && let Some(v) = vp_of(src)
+                        && crate::stage::faces_away(&s, v)
+                    {
+                        info.viewpoint_flipped = true;
+                        return (flipped(&s), info);
+                    }
+                    (s, info)
+                })
+                .collect();
+            let mut rows = Vec::with_capacity(pts.len());
+            for ((s, info), (&i, r)) in fitted
+                .iter()
+                .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
+            {
+                tally(&mut l.fit, info);
+                l.repaired += info.repaired as u64;
+                *r = s.normals[0];
+                rows.push(row_of(i, s));
+            }
+            let err = crate::stage::geometric_error(
+                pts.iter().map(|&i| nb.h[i as usize]),
+                &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
+            );
+            l.nodes.push(NodeRec {
+                level: 0,
+                geometric_error: err,
+                start: l.rows,
+                len: rows.len() as u64,
+                children: Vec::new(),
+                xxh3: 0,
+            });
+            write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
+            progress(pts.len() as u64);
+        }
+        Ok(l)
+    };
     lap(3, &mut secs);
     let (flip, l0) = match orient {
         // The MST (one core, most of it sequential) runs beside the level-0 fit, which
@@ -679,13 +678,12 @@ fn bake_tile_inner(
             );
             let ((flip, mst_seconds), mut l0) = (mst, l0?);
             secs[3] += mst_seconds;
-            out.flush().map_err(io_res)?;
             let row_flip: Vec<bool> = leaves
                 .iter()
                 .flat_map(|leaf| used[leaf.points.clone()].iter())
                 .map(|&i| flip[i as usize])
                 .collect();
-            flip_rows(out.get_ref(), &row_flip).map_err(io_res)?;
+            flip_rows(out.flushed_file().map_err(io_res)?, &row_flip).map_err(io_res)?;
             for (r, &f) in l0.refn.iter_mut().zip(&row_flip) {
                 if f {
                     *r = r.map(|c| -c);
@@ -919,9 +917,9 @@ fn bake_tile_inner(
     let top_xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&top));
     // Each node's checksum over its rows as they are on disk (the MST's flips rewrote
     // some in place).
-    out.flush().map_err(io_res)?;
+    let file = out.flushed_file().map_err(io_res)?;
     for n in &mut nodes {
-        n.xxh3 = hash_rows(out.get_ref(), n.start * 224, n.len, 224).map_err(io_res)?;
+        n.xxh3 = hash_rows(file, n.start * 224, n.len, 224).map_err(io_res)?;
     }
     let footer = Footer {
         kind: TILE_KIND.into(),
@@ -947,8 +945,7 @@ fn bake_tile_inner(
         seconds: secs,
     };
     write_footer(&mut out, &footer).map_err(io_res)?;
-    let file = out.into_inner().map_err(|e| io_res(e.into_error()))?;
-    tmp.persist_file(file, res, true)?;
+    out.commit().map_err(TiledError::from)?;
     Ok(TileOutcome::Baked {
         points: recs.len() as u64,
         halo: halo0,
