@@ -317,6 +317,12 @@ impl SplatRecord {
         r
     }
 
+    /// The splat's scale (the f32 its scale field encodes; NaN or infinite when
+    /// the field's exponent bits are all ones, which no encoder writes).
+    pub fn scale(&self) -> f32 {
+        scale_of(self.get(BIT_SCALE, SCALE_BITS))
+    }
+
     /// Decode the record, given its node's quantization box: the splat the
     /// player draws (its [`Splat::vertices`] are the decoded vertices).
     pub fn decode(&self, qmin: [f32; 3], qmax: [f32; 3]) -> Splat {

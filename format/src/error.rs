@@ -231,6 +231,38 @@ pub enum FormatError {
         /// Computed value.
         computed: u64,
     },
+    /// A decoded field of a splat record, or a component of an `f32` attribute, is
+    /// NaN or infinite (a record can hold such bit patterns, e.g. a scale whose
+    /// exponent bits are all ones, and still match its checksum).
+    #[error(
+        "node {node} (level {level}): splat {splat}: {field} is {value}, expected a finite number"
+    )]
+    NonFinite {
+        /// Node index.
+        node: usize,
+        /// Its level.
+        level: u8,
+        /// The splat's index in the file (all levels, file order).
+        splat: u64,
+        /// The field ("scale", "centre", "vertex 3", "attribute `x` component 0").
+        field: String,
+        /// The value found (NaN, inf or -inf).
+        value: f32,
+    },
+    /// The mapped file became shorter while it was being read (another program
+    /// truncated or rewrote it in place): what was read is not the file.
+    #[error(
+        "{}: the file shrank while being read (mapped {mapped} bytes, now {now}): another program truncated or rewrote it in place; read it again once it is complete",
+        path.display()
+    )]
+    Shrunk {
+        /// The file.
+        path: PathBuf,
+        /// Bytes mapped.
+        mapped: u64,
+        /// Its length now (0 when it cannot be read any more).
+        now: u64,
+    },
     /// An attribute-table entry is invalid.
     #[error("attribute {index}: {reason}")]
     InvalidAttribute {

@@ -213,6 +213,31 @@ fn v1_sources(bytes: &[u8]) -> String {
     get().unwrap_or_default()
 }
 
+/// The first NaN or infinite field of a decoded splat (geometry and vertices), if any.
+fn non_finite(s: &Splat, vertices: &[[f32; 3]]) -> Option<(String, f32)> {
+    let bad = |v: &[f32]| v.iter().copied().find(|x| !x.is_finite());
+    // omega is a fraction of the scale: a NaN or infinite scale shows there first.
+    let fields: [(&str, &[f32]); 6] = [
+        ("scale (its extents)", &s.omega),
+        ("ring lift", &s.lift),
+        ("centre", &s.centre),
+        ("frame κ1", &s.frame[0]),
+        ("frame κ2", &s.frame[1]),
+        ("frame n", &s.frame[2]),
+    ];
+    for (name, v) in fields {
+        if let Some(x) = bad(v) {
+            return Some((name.to_string(), x));
+        }
+    }
+    for (k, v) in vertices.iter().enumerate() {
+        if let Some(x) = bad(v) {
+            return Some((format!("vertex {k}"), x));
+        }
+    }
+    None
+}
+
 fn node_bad(node: usize, reason: String) -> FormatError {
     FormatError::InvalidNode { node, reason }
 }
@@ -362,6 +387,17 @@ impl<'a> SplatFile<'a> {
             ));
         }
         let stride = u16_at(bytes, 98) as usize;
+        if stride > MAX_ATTRIBUTE_STRIDE as usize {
+            // A player binds the attribute records as a vertex buffer (SPEC.md,
+            // *Fetching the fields on the GPU*): the writer never exceeds this.
+            return Err(bad_header(
+                "attribute_stride",
+                98,
+                format!(
+                    "{stride} bytes, at most {MAX_ATTRIBUTE_STRIDE} (the attribute records are bound as one vertex buffer)"
+                ),
+            ));
+        }
         let level_count = u32::from(bytes[100]);
         if level_count == 0 || level_count > MAX_LEVELS {
             return Err(bad_header(
@@ -867,29 +903,49 @@ impl<'a> SplatFile<'a> {
         }
     }
 
-    /// Verify node `i`: its checksum, and that its bounds are exactly the min/max over its decoded vertices.
+    /// Verify node `i`: its checksum; that every decoded field of its splats
+    /// (centre, frame, extents, lifts, vertices) and every component of its `f32`
+    /// attributes is finite; and that its bounds are exactly the min/max over its
+    /// decoded vertices. Errors name the node and its level.
     pub fn verify_node(&self, i: usize) -> Result<(), FormatError> {
+        self.node_checksum(i)?;
         let n = &self.nodes[i];
-        let block = self.node_block(i);
-        let computed = xxh3_64(block);
-        if computed != n.checksum {
-            return Err(FormatError::NodeChecksum {
-                node: i,
-                level: n.level,
-                first_splat: n.first_splat,
-                end_splat: n.first_splat + u64::from(n.splat_count),
-                offset: n.data_offset,
-                stored: n.checksum,
-                computed,
-            });
-        }
         let mut bmin = [f32::INFINITY; 3];
         let mut bmax = [f32::NEG_INFINITY; 3];
-        for r in self.node_records(i) {
-            for v in r.decode_geometry(n.quant_min, n.quant_max).vertices() {
+        for (j, r) in self.node_records(i).iter().enumerate() {
+            let s = r.decode_geometry(n.quant_min, n.quant_max);
+            let vertices = s.vertices();
+            // `min`/`max` skip NaN, so the bounds check alone would pass NaN splats.
+            if let Some((field, value)) = non_finite(&s, &vertices) {
+                return Err(FormatError::NonFinite {
+                    node: i,
+                    level: n.level,
+                    splat: n.first_splat + j as u64,
+                    field,
+                    value,
+                });
+            }
+            for v in vertices {
                 for a in 0..3 {
                     bmin[a] = bmin[a].min(v[a]);
                     bmax[a] = bmax[a].max(v[a]);
+                }
+            }
+        }
+        for a in self.attributes.iter().filter(|a| a.ty == AttrType::F32) {
+            for j in 0..n.splat_count as usize {
+                let b = self.splat_attribute(i, j, a);
+                for (c, x) in b.chunks_exact(4).enumerate() {
+                    let value = f32::from_le_bytes([x[0], x[1], x[2], x[3]]);
+                    if !value.is_finite() {
+                        return Err(FormatError::NonFinite {
+                            node: i,
+                            level: n.level,
+                            splat: n.first_splat + j as u64,
+                            field: format!("attribute `{}` component {c}", a.name),
+                            value,
+                        });
+                    }
                 }
             }
         }
@@ -901,6 +957,48 @@ impl<'a> SplatFile<'a> {
                     n.bounds_min, n.bounds_max
                 ),
             ));
+        }
+        Ok(())
+    }
+
+    /// The part of [`verify_node`](Self::verify_node) a consumer that uploads the
+    /// records as they are needs, at memory speed: node `i`'s checksum (xxh3, about
+    /// 13 GiB/s on one core) and that no splat's scale field is NaN or infinite
+    /// (every other field of a record decodes to a finite value from a finite scale
+    /// and the node's finite box). It does not decode the splats, so it does not check
+    /// the node's bounds against its vertices (`verify_node` does, at about 200 ns a
+    /// splat).
+    pub fn check_node(&self, i: usize) -> Result<(), FormatError> {
+        self.node_checksum(i)?;
+        let n = &self.nodes[i];
+        for (j, r) in self.node_records(i).iter().enumerate() {
+            let scale = r.scale();
+            if !scale.is_finite() {
+                return Err(FormatError::NonFinite {
+                    node: i,
+                    level: n.level,
+                    splat: n.first_splat + j as u64,
+                    field: "scale (its extents)".into(),
+                    value: scale,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn node_checksum(&self, i: usize) -> Result<(), FormatError> {
+        let n = &self.nodes[i];
+        let computed = xxh3_64(self.node_block(i));
+        if computed != n.checksum {
+            return Err(FormatError::NodeChecksum {
+                node: i,
+                level: n.level,
+                first_splat: n.first_splat,
+                end_splat: n.first_splat + u64::from(n.splat_count),
+                offset: n.data_offset,
+                stored: n.checksum,
+                computed,
+            });
         }
         Ok(())
     }
