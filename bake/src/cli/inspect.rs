@@ -26,6 +26,41 @@ fn parse<'a>(path: &Path, map: &'a MappedFile) -> anyhow::Result<SplatFile<'a>> 
         .with_context(|| format!("{}: not a valid .osplat file", path.display()))
 }
 
+/// Whether what was read from `map` is the file: an error naming it when it
+/// shrank while being read (its pages past the new end read as zeros, so that
+/// error, not a checksum mismatch, is the cause of anything found after it).
+fn intact(map: &MappedFile) -> anyhow::Result<()> {
+    map.check_intact().map_err(anyhow::Error::new)
+}
+
+/// `result`, unless the file shrank while being read: then that error.
+fn unless_shrunk<T>(map: &MappedFile, result: anyhow::Result<T>) -> anyhow::Result<T> {
+    match (intact(map), result) {
+        (Err(e), _) => Err(e),
+        (Ok(()), r) => r,
+    }
+}
+
+/// Verify `nodes` of `f` (checksum, finite fields, bounds: [`SplatFile::verify_node`])
+/// in parallel: an error naming the file and the first bad node (lowest index)
+/// with its level and splat range.
+fn verify_nodes(path: &Path, f: &SplatFile<'_>, nodes: &[usize]) -> anyhow::Result<()> {
+    let bad = nodes
+        .par_iter()
+        .find_map_first(|&i| f.verify_node(i).err().map(|e| (i, e)));
+    if let Some((i, e)) = bad {
+        let n = &f.nodes()[i];
+        let end = n.first_splat + u64::from(n.splat_count);
+        return Err(anyhow::Error::new(e).context(format!(
+            "{}: corrupted: node {i} (level {}, splats {}..{end})",
+            path.display(),
+            n.level,
+            n.first_splat
+        )));
+    }
+    Ok(())
+}
+
 fn world(origin: [f64; 3], p: [f32; 3]) -> [f64; 3] {
     [0, 1, 2].map(|a| origin[a] + f64::from(p[a]))
 }
@@ -51,9 +86,20 @@ fn human_bytes(n: u64) -> String {
 /// file; attributes; up axis; origin; bounds in local and world coordinates
 /// (world = origin + local); sections and metadata. As text, or as a JSON object
 /// when `json`.
+///
+/// Every node's data is verified first ([`SplatFile::verify_node`]): a damaged
+/// file is an error naming the file and the first bad node and its level, not
+/// statistics of a file that is not what was baked.
 pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
     let map = open(path)?;
-    let f = parse(path, &map)?;
+    let r = info_of(path, &map, json);
+    unless_shrunk(&map, r)
+}
+
+fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> {
+    let f = parse(path, map)?;
+    let all: Vec<usize> = (0..f.node_count()).collect();
+    verify_nodes(path, &f, &all)?;
     let (major, minor) = f.version();
     let (lo, hi) = f.bounds();
     let origin = f.origin();
@@ -185,25 +231,22 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
 /// Check every checksum and node of a splat file (nodes in parallel):
 /// `Ok(message)` if intact, an error naming the file and the first bad section,
 /// or the first bad node (lowest index) with its level and splat range.
+///
+/// A file that shrinks while it is read is an error naming it ("the file shrank
+/// while being read"), never a crash.
 pub fn verify(path: &Path) -> anyhow::Result<String> {
     let map = open(path)?;
+    let r = verify_of(path, &map);
+    unless_shrunk(&map, r)
+}
+
+fn verify_of(path: &Path, map: &MappedFile) -> anyhow::Result<String> {
     let t = Instant::now();
-    let f = parse(path, &map)?;
+    let f = parse(path, map)?;
     f.verify_sections()
         .with_context(|| format!("{}: corrupted", path.display()))?;
-    let bad = (0..f.node_count())
-        .into_par_iter()
-        .find_map_first(|i| f.verify_node(i).err().map(|e| (i, e)));
-    if let Some((i, e)) = bad {
-        let n = &f.nodes()[i];
-        let end = n.first_splat + u64::from(n.splat_count);
-        return Err(anyhow::Error::new(e).context(format!(
-            "{}: corrupted: node {i} (level {}, splats {}..{end})",
-            path.display(),
-            n.level,
-            n.first_splat
-        )));
-    }
+    let all: Vec<usize> = (0..f.node_count()).collect();
+    verify_nodes(path, &f, &all)?;
     let secs = t.elapsed().as_secs_f64();
     let checks = f.node_count() + f.sections().iter().filter(|s| s.has_own_checksum()).count() + 1;
     Ok(format!(
@@ -227,9 +270,25 @@ pub fn verify(path: &Path) -> anyhow::Result<String> {
 /// element, `vertex_indices` as uchar count + uint indices). Coordinates are
 /// world coordinates (origin + local in f64), `double` when the file's origin is
 /// non-zero, `float` otherwise.
+///
+/// The cut's nodes are verified before anything is written ([`SplatFile::verify_node`]):
+/// a damaged node is an error naming the file, the node and its level, and
+/// nothing is written. A file that shrinks while it is read is an error naming
+/// it; the temporary output is removed.
 pub fn export_ply(path: &Path, out: &Path, mesh: bool, level: u8) -> anyhow::Result<String> {
     let map = open(path)?;
-    let f = parse(path, &map)?;
+    let r = export_of(path, &map, out, mesh, level);
+    unless_shrunk(&map, r)
+}
+
+fn export_of(
+    path: &Path,
+    map: &MappedFile,
+    out: &Path,
+    mesh: bool,
+    level: u8,
+) -> anyhow::Result<String> {
+    let f = parse(path, map)?;
     let origin = f.origin();
     let double = origin != [0.0; 3];
     let rgba = f.attribute(attr::RGBA8).cloned();
@@ -245,6 +304,7 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool, level: u8) -> anyhow::Res
     }
     let has_color = rgba.is_some();
     let cut = f.level_cut(level);
+    verify_nodes(path, &f, &cut)?;
     let splats: u64 = cut
         .iter()
         .map(|&i| u64::from(f.nodes()[i].splat_count))
@@ -347,6 +407,8 @@ pub fn export_ply(path: &Path, out: &Path, mesh: bool, level: u8) -> anyhow::Res
         }
     }
     w.write_all(&buf).map_err(werr)?;
+    // What was written came from the mapped file: commit only if it is the file's.
+    intact(map)?;
     let bytes = w
         .commit()
         .with_context(|| format!("finishing {}", out.display()))?;
