@@ -541,6 +541,9 @@ pub fn render_file_to_png(
         h.scene = None;
         h.lod = Some(lod);
         let image = h.render_lod(&camera, &opts.style)?;
+        if let Some(lod) = &h.lod {
+            lod.intact()?;
+        }
         return image.save_png(out_png);
     }
     let mapped = open_file(file)?;
@@ -566,5 +569,10 @@ pub fn render_file_to_png(
         eprintln!("warning: {w}");
     }
     let image = h.render(&camera, &opts.style)?;
+    // Everything drawn came from the mapped file: is it still the file?
+    mapped.check_intact().map_err(|source| PlayerError::File {
+        path: file.to_path_buf(),
+        source,
+    })?;
     image.save_png(out_png)
 }

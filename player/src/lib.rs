@@ -97,6 +97,21 @@ pub enum PlayerError {
     Window(String),
 }
 
+/// Print `line` and a newline on stdout. When stdout is a closed pipe
+/// (`octaplay … | true`), end the process quietly with status 141 (128 +
+/// SIGPIPE, what a program killed by SIGPIPE reports) instead of panicking as
+/// `println!` does; any other write error is reported on stderr.
+pub fn print_line(line: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        eprintln!("octaplay: cannot write to stdout: {e}");
+    }
+}
+
 fn file_message(path: &std::path::Path, source: &octasplat_format::FormatError) -> String {
     match source {
         // I/O errors already name the path.

@@ -165,7 +165,12 @@ pub struct Lod {
     draw: Vec<u32>,
     requests: Vec<(f32, f32, u32)>,
     to_loader: Option<mpsc::Sender<u32>>,
-    from_loader: mpsc::Receiver<u32>,
+    from_loader: mpsc::Receiver<Loaded>,
+    /// Nodes whose data failed [`SplatFile::check_node`]: never uploaded nor
+    /// requested again; their parents are drawn instead.
+    damaged: Vec<bool>,
+    damaged_list: Vec<usize>,
+    name: String,
     loader: Option<std::thread::JoinHandle<()>>,
     loading: usize,
     ready: VecDeque<u32>,
@@ -184,6 +189,9 @@ pub struct Lod {
 }
 
 const NO_PARENT: u32 = u32::MAX;
+
+/// A node the loader has read: its index and whether it verified.
+type Loaded = (u32, Result<(), octasplat_format::FormatError>);
 
 /// GPU memory charged per resident node beyond its vertex data: its uniform
 /// buffer, bind group and the driver's per-buffer overhead. It bounds the
@@ -460,20 +468,30 @@ impl Lod {
             .vram
             .unwrap_or_else(|| default_vram(budget, bytes_per_splat, limits.max_buffer_size));
         let (req_tx, req_rx) = mpsc::channel::<u32>();
-        let (done_tx, done_rx) = mpsc::channel::<u32>();
+        let (done_tx, done_rx) = mpsc::channel::<Loaded>();
         let m = mapped.clone();
         let delay = opts.loader_delay;
         let loader = std::thread::Builder::new()
             .name("octaplay-loader".into())
             .spawn(move || {
+                // Parsed again here (it was validated once already) so that each node
+                // is verified where its pages are read, off the render thread.
+                let file = SplatFile::parse(m.bytes());
                 for i in req_rx {
                     let (start, len) = blocks[i as usize];
-                    // Fault the node's pages in here, not on the render thread.
-                    std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
+                    // Verifying reads (faults in) every page of the node, here, not on the
+                    // render thread.
+                    let check = match &file {
+                        Ok(f) => f.check_node(i as usize),
+                        Err(_) => {
+                            std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
+                            SplatFile::parse(m.bytes()).map(|_| ())
+                        }
+                    };
                     if !delay.is_zero() {
                         std::thread::sleep(delay);
                     }
-                    if done_tx.send(i).is_err() {
+                    if done_tx.send((i, check)).is_err() {
                         break;
                     }
                 }
@@ -494,6 +512,9 @@ impl Lod {
             max_in_flight: opts.max_in_flight.max(1),
             gpu_nodes: (0..n).map(|_| None).collect(),
             requested: vec![false; n],
+            damaged: vec![false; n],
+            damaged_list: Vec::new(),
+            name,
             wanted_frame: vec![0; n],
             resident_list: Vec::new(),
             frame: 0,
@@ -580,6 +601,9 @@ impl Lod {
     }
 
     fn want(&mut self, i: usize, sse: f32, dist: f32) {
+        if self.damaged[i] {
+            return;
+        }
         self.stats.wanted_missing += 1;
         self.wanted_frame[i] = self.frame;
         if !self.requested[i] {
@@ -653,6 +677,11 @@ impl Lod {
                     .map(|&c| u64::from(self.nodes[c].splat_count))
                     .sum();
                 let kid_bytes: u64 = visible.iter().map(|&c| self.bytes(c)).sum();
+                if visible.iter().any(|&c| self.damaged[c]) {
+                    // A damaged child can never replace its parent: keep the parent.
+                    self.draw.push(i as u32);
+                    continue;
+                }
                 let own = u64::from(n.splat_count);
                 let all_resident = visible.iter().all(|&c| self.is_resident(c));
                 // While the children load the parent is drawn: reserve the larger.
@@ -772,9 +801,14 @@ impl Lod {
                 self.from_loader.try_recv().ok()
             };
             match got {
-                Some(i) => {
+                Some((i, Ok(()))) => {
                     self.loading -= 1;
                     self.ready.push_back(i);
+                }
+                Some((i, Err(e))) => {
+                    self.loading -= 1;
+                    self.requested[i as usize] = false;
+                    self.damaged_node(i as usize, e)?;
                 }
                 None => break,
             }
@@ -811,7 +845,52 @@ impl Lod {
             self.stats.uploaded_nodes += 1;
         }
         self.stats.resident_bytes = resident;
+        if uploaded > 0 {
+            // What was uploaded came from the mapped file: is it still the file?
+            self.intact()?;
+        }
         Ok(uploaded)
+    }
+
+    /// An error naming the file if it shrank while being read.
+    pub(crate) fn intact(&self) -> Result<(), PlayerError> {
+        self.mapped
+            .check_intact()
+            .map_err(|source| PlayerError::File {
+                path: self.mapped.path().to_path_buf(),
+                source,
+            })
+    }
+
+    /// Node `i` failed verification: report it once and never load it (its
+    /// parent stays drawn). The root has no parent: that is an error, as is a
+    /// file that shrank while being read (the real cause of the failure).
+    fn damaged_node(
+        &mut self,
+        i: usize,
+        e: octasplat_format::FormatError,
+    ) -> Result<(), PlayerError> {
+        self.intact()?;
+        if i == 0 {
+            return Err(PlayerError::File {
+                path: self.mapped.path().to_path_buf(),
+                source: e,
+            });
+        }
+        if !self.damaged[i] {
+            self.damaged[i] = true;
+            self.damaged_list.push(i);
+            eprintln!(
+                "warning: {}: node {i} (level {}) is damaged, not drawn (its parent is drawn instead): {e}",
+                self.name, self.nodes[i].level
+            );
+        }
+        Ok(())
+    }
+
+    /// The nodes found damaged so far (in the order found), each reported once on stderr.
+    pub fn damaged_nodes(&self) -> &[usize] {
+        &self.damaged_list
     }
 
     fn upload_node(&mut self, gpu: &Gpu, i: usize) -> Result<GpuNode, PlayerError> {

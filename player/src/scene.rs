@@ -156,6 +156,90 @@ pub struct Scene {
     pub loaded_splats: u64,
     /// Set when the cut does not fit: what was refused and what is drawn.
     pub warning: Option<String>,
+    /// The damaged nodes found (verified before planning; each was reported on
+    /// stderr once and is drawn as its nearest intact ancestor).
+    pub damaged: Vec<usize>,
+}
+
+/// `cut` with every damaged node ([`SplatFile::check_node`] fails: checksum,
+/// a non-finite scale) replaced by its nearest intact ancestor, which
+/// is drawn in place of all of its descendants in the cut (replacement
+/// refinement: the ancestor covers them, so no hole and no overlap); a damaged
+/// node without an intact ancestor is dropped. Each damaged node is reported
+/// on stderr once, by index and level. Returns the cut (file order) and the
+/// damaged nodes.
+pub(crate) fn intact_cut(
+    file: &SplatFile<'_>,
+    cut: Vec<usize>,
+    name: &str,
+) -> (Vec<usize>, Vec<usize>) {
+    let nodes = file.nodes();
+    // 0 unchecked, 1 intact, 2 damaged; only the cut and its ancestors are checked.
+    let mut state = vec![0u8; nodes.len()];
+    let mut damaged = Vec::new();
+    let mut intact = |i: usize, damaged: &mut Vec<usize>| {
+        if state[i] == 0 {
+            state[i] = match file.check_node(i) {
+                Ok(()) => 1,
+                Err(e) => {
+                    eprintln!(
+                        "warning: {name}: node {i} (level {}) is damaged, not drawn: {e}",
+                        nodes[i].level
+                    );
+                    damaged.push(i);
+                    2
+                }
+            };
+        }
+        state[i] == 1
+    };
+    let mut bad_cut = Vec::new();
+    for &i in &cut {
+        if !intact(i, &mut damaged) {
+            bad_cut.push(i);
+        }
+    }
+    if bad_cut.is_empty() {
+        return (cut, damaged);
+    }
+    let parents = file.parents();
+    let mut stand_in = vec![false; nodes.len()];
+    for &i in &bad_cut {
+        let mut p = parents[i];
+        while let Some(a) = p.map(|a| a as usize) {
+            if intact(a, &mut damaged) {
+                if !stand_in[a] {
+                    eprintln!(
+                        "warning: {name}: drawing node {a} (level {}) in place of its damaged descendants",
+                        nodes[a].level
+                    );
+                }
+                stand_in[a] = true;
+                break;
+            }
+            p = parents[a];
+        }
+    }
+    let under_stand_in = |i: usize| {
+        let mut p = parents[i];
+        while let Some(a) = p.map(|a| a as usize) {
+            if stand_in[a] {
+                return true;
+            }
+            p = parents[a];
+        }
+        false
+    };
+    let mut out: Vec<usize> = cut
+        .iter()
+        .copied()
+        .chain((0..nodes.len()).filter(|&a| stand_in[a]))
+        .filter(|&i| state[i] == 1 && !under_stand_in(i))
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    damaged.sort_unstable();
+    (out, damaged)
 }
 
 impl Scene {
@@ -175,7 +259,7 @@ impl Scene {
         if nodes.is_empty() || file.splat_count() == 0 {
             return Err(PlayerError::Empty(name.to_string()));
         }
-        let cut = file.level_cut(level);
+        let (cut, damaged) = intact_cut(file, file.level_cut(level), name);
         let color = color_source(file);
         let color_stride = color.map_or(0, |c| c.layout.stride);
         let (bmin, bmax) = file.bounds();
@@ -307,6 +391,7 @@ impl Scene {
             fitting_splats,
             loaded_splats: 0,
             warning,
+            damaged,
         })
     }
 

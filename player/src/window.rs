@@ -320,7 +320,11 @@ impl State {
         while !scene.is_complete() && start.elapsed() < UPLOAD_TIME_PER_FRAME {
             scene.upload(&self.gpu.queue, &file, UPLOAD_SLICE_BYTES);
         }
-        Ok(())
+        // What was uploaded came from the mapped file: is it still the file?
+        mapped.check_intact().map_err(|source| PlayerError::File {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
     /// Whether the image is complete: the level cut uploaded, or streaming converged.
@@ -420,7 +424,7 @@ impl State {
             self.draw_content(r, pass, &vp)
         })?;
         image.save_png(out)?;
-        println!("{}", out.display());
+        crate::print_line(&out.display().to_string());
         Ok(())
     }
 
