@@ -559,7 +559,16 @@ pub fn render_file_to_png(
         )?,
     };
     let mut h = Headless::new(opts.width, opts.height)?;
-    h.set_level(opts.level.unwrap_or(0));
+    let level = opts.level.unwrap_or(0);
+    let class = crate::AdapterClass::of(&h.gpu.adapter.get_info());
+    crate::scene::check_cut_overhead(
+        &splats,
+        &file.display().to_string(),
+        level,
+        class,
+        opts.lod.vram,
+    )?;
+    h.set_level(level);
     let report = h.load_with(
         &splats,
         &file.display().to_string(),

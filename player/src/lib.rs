@@ -75,6 +75,26 @@ pub enum PlayerError {
         /// Device limit.
         limit: u64,
     },
+    /// A whole level's cut (`--level`) has more nodes than the adapter can draw
+    /// within the memory budget: each draw costs the driver memory of its own
+    /// ([`lod::node_overhead_bytes`]).
+    #[error(
+        "{file}: level {level} is {nodes} nodes; drawing them on this adapter takes about {per_node_kib} KiB each beyond their data ({total_mib} MiB), more than the {cap_mib} MiB allowed (--vram): draw a coarser --level, or leave --level out to stream the level of detail within the budgets"
+    )]
+    TooManyNodes {
+        /// The file.
+        file: String,
+        /// The level asked for.
+        level: u8,
+        /// Nodes in its cut.
+        nodes: usize,
+        /// KiB charged per node.
+        per_node_kib: u64,
+        /// MiB charged for the cut.
+        total_mib: u64,
+        /// The budget, MiB.
+        cap_mib: u64,
+    },
     /// A mesh given to [`Headless::render_mesh`] is inconsistent.
     #[error("bad mesh: {0}")]
     BadMesh(String),

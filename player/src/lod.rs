@@ -156,6 +156,8 @@ pub struct Lod {
     pub vram: u64,
     /// Screen-space error threshold in force, pixels.
     pub sse_px: f32,
+    /// Bytes charged per node beyond its data ([`node_overhead_bytes`]).
+    pub overhead: u64,
     max_in_flight: usize,
     gpu_nodes: Vec<Option<GpuNode>>,
     requested: Vec<bool>,
@@ -198,6 +200,24 @@ type Loaded = (u32, Result<(), octasplat_format::FormatError>);
 /// number of resident nodes (a file of millions of one-splat nodes cannot
 /// create millions of buffers).
 pub const NODE_OVERHEAD_BYTES: u64 = 4096;
+
+/// [`NODE_OVERHEAD_BYTES`] on a CPU adapter: Mesa's lavapipe spends about
+/// 290 KiB of host memory on every draw call while a frame is rendered (and
+/// about 3 ms), whatever the node's size (measured with heaptrack over 4 096
+/// one-splat nodes: nine 32 KiB blocks per draw in its queue thread), so a
+/// node costs that much beyond its records; charged against `--vram`, it
+/// bounds the draws of a frame, and so the player's memory, for files of
+/// millions of tiny nodes.
+pub const CPU_NODE_OVERHEAD_BYTES: u64 = 320 << 10;
+
+/// The memory charged per node beyond its data on an adapter of `class`
+/// ([`CPU_NODE_OVERHEAD_BYTES`] on a CPU adapter, else [`NODE_OVERHEAD_BYTES`]).
+pub fn node_overhead_bytes(class: AdapterClass) -> u64 {
+    match class {
+        AdapterClass::Cpu => CPU_NODE_OVERHEAD_BYTES,
+        _ => NODE_OVERHEAD_BYTES,
+    }
+}
 
 /// How a file's attributes reach the GPU.
 #[derive(Clone, Copy, Debug)]
@@ -509,6 +529,7 @@ impl Lod {
             budget,
             vram,
             sse_px: opts.sse_px,
+            overhead: node_overhead_bytes(class),
             max_in_flight: opts.max_in_flight.max(1),
             gpu_nodes: (0..n).map(|_| None).collect(),
             requested: vec![false; n],
@@ -585,7 +606,7 @@ impl Lod {
 
     fn bytes(&self, i: usize) -> u64 {
         let (r, c) = self.node_bytes(i);
-        r + c + NODE_OVERHEAD_BYTES
+        r + c + self.overhead
     }
 
     fn in_frustum(&self, planes: &[glam::Vec4; 6], i: usize) -> bool {
@@ -970,7 +991,7 @@ impl Lod {
             records,
             colors,
             bind_group,
-            bytes: r + c + NODE_OVERHEAD_BYTES,
+            bytes: r + c + self.overhead,
             last_used: self.wanted_frame[i],
             resident_children: 0,
         })

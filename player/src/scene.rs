@@ -56,6 +56,39 @@ impl LoadLimits {
     }
 }
 
+/// The per-node overhead a whole level's cut may take when no `--vram` is
+/// given: 1 GiB (3 276 nodes at [`crate::lod::CPU_NODE_OVERHEAD_BYTES`] on a CPU
+/// adapter, 262 144 on a GPU).
+pub const DEFAULT_CUT_OVERHEAD_CAP: u64 = 1 << 30;
+
+/// Refuse, before anything is allocated, a `level_cut(level)` whose nodes cost
+/// more than `cap` (default [`DEFAULT_CUT_OVERHEAD_CAP`]) in per-draw overhead
+/// on an adapter of `class` ([`crate::lod::node_overhead_bytes`]): drawing a cut
+/// of 10⁵ one-splat nodes on lavapipe would take tens of GiB.
+pub fn check_cut_overhead(
+    file: &SplatFile<'_>,
+    name: &str,
+    level: u8,
+    class: crate::AdapterClass,
+    cap: Option<u64>,
+) -> Result<(), PlayerError> {
+    let nodes = file.level_cut(level).len();
+    let per_node = crate::lod::node_overhead_bytes(class);
+    let cap = cap.unwrap_or(DEFAULT_CUT_OVERHEAD_CAP);
+    let total = nodes as u64 * per_node;
+    if total > cap {
+        return Err(PlayerError::TooManyNodes {
+            file: name.to_string(),
+            level,
+            nodes,
+            per_node_kib: per_node >> 10,
+            total_mib: total >> 20,
+            cap_mib: cap >> 20,
+        });
+    }
+    Ok(())
+}
+
 /// How the `rgba8` colours of a file reach the GPU.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct ColorSource {

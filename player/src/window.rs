@@ -196,6 +196,13 @@ impl App {
         let (scene, lod, bounds, up_axis, origin) = match self.opts.level {
             Some(level) => {
                 let file = parse_file(&self.path, self.mapped.bytes())?;
+                crate::scene::check_cut_overhead(
+                    &file,
+                    &name,
+                    level,
+                    crate::AdapterClass::of(&gpu.adapter.get_info()),
+                    self.opts.lod.vram,
+                )?;
                 let scene = Scene::new(
                     &gpu.device,
                     &shared,

@@ -267,7 +267,17 @@ fn gpu_memory_budget_evicts_least_recently_used_nodes() {
     };
     let dir = tempfile::tempdir().unwrap();
     let (path, total, _) = hierarchy(dir.path());
-    let vram = total * 56 * 45 / 100;
+    // 45 % of the file's bytes, with each node's overhead (320 KiB a node on the
+    // CPU adapter, which charges the driver's per-draw memory).
+    let nodes = {
+        let m = octasplat_format::mmap::MappedFile::open(&path).unwrap();
+        octasplat_format::SplatFile::parse(m.bytes())
+            .unwrap()
+            .node_count() as u64
+    };
+    let class = octasplat_player::AdapterClass::of(&h.gpu().adapter.get_info());
+    let per_node = octasplat_player::lod::node_overhead_bytes(class);
+    let vram = (total * 56 + nodes * per_node) * 45 / 100;
     h.load_lod(
         &path,
         LodOptions {
