@@ -41,13 +41,21 @@ fn unless_shrunk<T>(map: &MappedFile, result: anyhow::Result<T>) -> anyhow::Resu
     }
 }
 
-/// Verify `nodes` of `f` (checksum, finite fields, bounds: [`SplatFile::verify_node`])
-/// in parallel: an error naming the file and the first bad node (lowest index)
-/// with its level and splat range.
-fn verify_nodes(path: &Path, f: &SplatFile<'_>, nodes: &[usize]) -> anyhow::Result<()> {
+/// Verify `nodes` of `f` in parallel, fully ([`SplatFile::verify_node`]: checksum,
+/// finite fields, bounds) or, without `full`, at memory speed
+/// ([`SplatFile::check_node`]: checksum and scales): an error naming the file and
+/// the first bad node (lowest index) with its level and splat range.
+fn verify_nodes(path: &Path, f: &SplatFile<'_>, nodes: &[usize], full: bool) -> anyhow::Result<()> {
+    let check = |i: usize| {
+        if full {
+            f.verify_node(i)
+        } else {
+            f.check_node(i)
+        }
+    };
     let bad = nodes
         .par_iter()
-        .find_map_first(|&i| f.verify_node(i).err().map(|e| (i, e)));
+        .find_map_first(|&i| check(i).err().map(|e| (i, e)));
     if let Some((i, e)) = bad {
         let n = &f.nodes()[i];
         let end = n.first_splat + u64::from(n.splat_count);
@@ -87,7 +95,8 @@ fn human_bytes(n: u64) -> String {
 /// (world = origin + local); sections and metadata. As text, or as a JSON object
 /// when `json`.
 ///
-/// Every node's data is verified first ([`SplatFile::verify_node`]): a damaged
+/// Every node's data is checked first, at memory speed ([`SplatFile::check_node`]:
+/// its checksum and splat scales; `verify` also decodes every splat): a damaged
 /// file is an error naming the file and the first bad node and its level, not
 /// statistics of a file that is not what was baked.
 pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
@@ -99,7 +108,7 @@ pub fn info(path: &Path, json: bool) -> anyhow::Result<String> {
 fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> {
     let f = parse(path, map)?;
     let all: Vec<usize> = (0..f.node_count()).collect();
-    verify_nodes(path, &f, &all)?;
+    verify_nodes(path, &f, &all, false)?;
     let (major, minor) = f.version();
     let (lo, hi) = f.bounds();
     let origin = f.origin();
@@ -246,7 +255,7 @@ fn verify_of(path: &Path, map: &MappedFile) -> anyhow::Result<String> {
     f.verify_sections()
         .with_context(|| format!("{}: corrupted", path.display()))?;
     let all: Vec<usize> = (0..f.node_count()).collect();
-    verify_nodes(path, &f, &all)?;
+    verify_nodes(path, &f, &all, true)?;
     let secs = t.elapsed().as_secs_f64();
     let checks = f.node_count() + f.sections().iter().filter(|s| s.has_own_checksum()).count() + 1;
     Ok(format!(
@@ -304,7 +313,7 @@ fn export_of(
     }
     let has_color = rgba.is_some();
     let cut = f.level_cut(level);
-    verify_nodes(path, &f, &cut)?;
+    verify_nodes(path, &f, &cut, true)?;
     let splats: u64 = cut
         .iter()
         .map(|&i| u64::from(f.nodes()[i].splat_count))
