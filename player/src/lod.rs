@@ -503,9 +503,11 @@ impl Lod {
                     // render thread.
                     let check = match &file {
                         Ok(f) => f.check_node(i as usize),
+                        // The bytes changed since they were validated (the file shrank):
+                        // no node of them can be trusted; parse says why.
                         Err(_) => {
                             std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
-                            SplatFile::parse(m.bytes()).map(|_| ())
+                            SplatFile::parse(m.bytes()).and_then(|f| f.check_node(i as usize))
                         }
                     };
                     if !delay.is_zero() {
