@@ -75,6 +75,26 @@ pub enum PlayerError {
         /// Device limit.
         limit: u64,
     },
+    /// A whole level's cut (`--level`) has more nodes than the adapter can draw
+    /// within the memory budget: each draw costs the driver memory of its own
+    /// ([`lod::node_overhead_bytes`]).
+    #[error(
+        "{file}: level {level} is {nodes} nodes; drawing them on this adapter takes about {per_node_kib} KiB each beyond their data ({total_mib} MiB), more than the {cap_mib} MiB allowed (--vram): draw a coarser --level, or leave --level out to stream the level of detail within the budgets"
+    )]
+    TooManyNodes {
+        /// The file.
+        file: String,
+        /// The level asked for.
+        level: u8,
+        /// Nodes in its cut.
+        nodes: usize,
+        /// KiB charged per node.
+        per_node_kib: u64,
+        /// MiB charged for the cut.
+        total_mib: u64,
+        /// The budget, MiB.
+        cap_mib: u64,
+    },
     /// A mesh given to [`Headless::render_mesh`] is inconsistent.
     #[error("bad mesh: {0}")]
     BadMesh(String),
@@ -95,6 +115,21 @@ pub enum PlayerError {
     /// The window system failed (no display, event loop error).
     #[error("window: {0}")]
     Window(String),
+}
+
+/// Print `line` and a newline on stdout. When stdout is a closed pipe
+/// (`octaplay … | true`), end the process quietly with status 141 (128 +
+/// SIGPIPE, what a program killed by SIGPIPE reports) instead of panicking as
+/// `println!` does; any other write error is reported on stderr.
+pub fn print_line(line: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(141);
+        }
+        eprintln!("octaplay: cannot write to stdout: {e}");
+    }
 }
 
 fn file_message(path: &std::path::Path, source: &octasplat_format::FormatError) -> String {

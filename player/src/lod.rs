@@ -156,6 +156,8 @@ pub struct Lod {
     pub vram: u64,
     /// Screen-space error threshold in force, pixels.
     pub sse_px: f32,
+    /// Bytes charged per node beyond its data ([`node_overhead_bytes`]).
+    pub overhead: u64,
     max_in_flight: usize,
     gpu_nodes: Vec<Option<GpuNode>>,
     requested: Vec<bool>,
@@ -165,7 +167,12 @@ pub struct Lod {
     draw: Vec<u32>,
     requests: Vec<(f32, f32, u32)>,
     to_loader: Option<mpsc::Sender<u32>>,
-    from_loader: mpsc::Receiver<u32>,
+    from_loader: mpsc::Receiver<Loaded>,
+    /// Nodes whose data failed [`SplatFile::check_node`]: never uploaded nor
+    /// requested again; their parents are drawn instead.
+    damaged: Vec<bool>,
+    damaged_list: Vec<usize>,
+    name: String,
     loader: Option<std::thread::JoinHandle<()>>,
     loading: usize,
     ready: VecDeque<u32>,
@@ -185,11 +192,32 @@ pub struct Lod {
 
 const NO_PARENT: u32 = u32::MAX;
 
+/// A node the loader has read: its index and whether it verified.
+type Loaded = (u32, Result<(), octasplat_format::FormatError>);
+
 /// GPU memory charged per resident node beyond its vertex data: its uniform
 /// buffer, bind group and the driver's per-buffer overhead. It bounds the
 /// number of resident nodes (a file of millions of one-splat nodes cannot
 /// create millions of buffers).
 pub const NODE_OVERHEAD_BYTES: u64 = 4096;
+
+/// [`NODE_OVERHEAD_BYTES`] on a CPU adapter: Mesa's lavapipe spends about
+/// 290 KiB of host memory on every draw call while a frame is rendered (and
+/// about 3 ms), whatever the node's size (measured with heaptrack over 4 096
+/// one-splat nodes: nine 32 KiB blocks per draw in its queue thread), so a
+/// node costs that much beyond its records; charged against `--vram`, it
+/// bounds the draws of a frame, and so the player's memory, for files of
+/// millions of tiny nodes.
+pub const CPU_NODE_OVERHEAD_BYTES: u64 = 320 << 10;
+
+/// The memory charged per node beyond its data on an adapter of `class`
+/// ([`CPU_NODE_OVERHEAD_BYTES`] on a CPU adapter, else [`NODE_OVERHEAD_BYTES`]).
+pub fn node_overhead_bytes(class: AdapterClass) -> u64 {
+    match class {
+        AdapterClass::Cpu => CPU_NODE_OVERHEAD_BYTES,
+        _ => NODE_OVERHEAD_BYTES,
+    }
+}
 
 /// How a file's attributes reach the GPU.
 #[derive(Clone, Copy, Debug)]
@@ -460,20 +488,32 @@ impl Lod {
             .vram
             .unwrap_or_else(|| default_vram(budget, bytes_per_splat, limits.max_buffer_size));
         let (req_tx, req_rx) = mpsc::channel::<u32>();
-        let (done_tx, done_rx) = mpsc::channel::<u32>();
+        let (done_tx, done_rx) = mpsc::channel::<Loaded>();
         let m = mapped.clone();
         let delay = opts.loader_delay;
         let loader = std::thread::Builder::new()
             .name("octaplay-loader".into())
             .spawn(move || {
+                // Parsed again here (it was validated once already) so that each node
+                // is verified where its pages are read, off the render thread.
+                let file = SplatFile::parse(m.bytes());
                 for i in req_rx {
                     let (start, len) = blocks[i as usize];
-                    // Fault the node's pages in here, not on the render thread.
-                    std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
+                    // Verifying reads (faults in) every page of the node, here, not on the
+                    // render thread.
+                    let check = match &file {
+                        Ok(f) => f.check_node(i as usize),
+                        // The bytes changed since they were validated (the file shrank):
+                        // no node of them can be trusted; parse says why.
+                        Err(_) => {
+                            std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
+                            SplatFile::parse(m.bytes()).and_then(|f| f.check_node(i as usize))
+                        }
+                    };
                     if !delay.is_zero() {
                         std::thread::sleep(delay);
                     }
-                    if done_tx.send(i).is_err() {
+                    if done_tx.send((i, check)).is_err() {
                         break;
                     }
                 }
@@ -491,9 +531,13 @@ impl Lod {
             budget,
             vram,
             sse_px: opts.sse_px,
+            overhead: node_overhead_bytes(class),
             max_in_flight: opts.max_in_flight.max(1),
             gpu_nodes: (0..n).map(|_| None).collect(),
             requested: vec![false; n],
+            damaged: vec![false; n],
+            damaged_list: Vec::new(),
+            name,
             wanted_frame: vec![0; n],
             resident_list: Vec::new(),
             frame: 0,
@@ -564,7 +608,7 @@ impl Lod {
 
     fn bytes(&self, i: usize) -> u64 {
         let (r, c) = self.node_bytes(i);
-        r + c + NODE_OVERHEAD_BYTES
+        r + c + self.overhead
     }
 
     fn in_frustum(&self, planes: &[glam::Vec4; 6], i: usize) -> bool {
@@ -580,6 +624,9 @@ impl Lod {
     }
 
     fn want(&mut self, i: usize, sse: f32, dist: f32) {
+        if self.damaged[i] {
+            return;
+        }
         self.stats.wanted_missing += 1;
         self.wanted_frame[i] = self.frame;
         if !self.requested[i] {
@@ -653,6 +700,11 @@ impl Lod {
                     .map(|&c| u64::from(self.nodes[c].splat_count))
                     .sum();
                 let kid_bytes: u64 = visible.iter().map(|&c| self.bytes(c)).sum();
+                if visible.iter().any(|&c| self.damaged[c]) {
+                    // A damaged child can never replace its parent: keep the parent.
+                    self.draw.push(i as u32);
+                    continue;
+                }
                 let own = u64::from(n.splat_count);
                 let all_resident = visible.iter().all(|&c| self.is_resident(c));
                 // While the children load the parent is drawn: reserve the larger.
@@ -772,9 +824,14 @@ impl Lod {
                 self.from_loader.try_recv().ok()
             };
             match got {
-                Some(i) => {
+                Some((i, Ok(()))) => {
                     self.loading -= 1;
                     self.ready.push_back(i);
+                }
+                Some((i, Err(e))) => {
+                    self.loading -= 1;
+                    self.requested[i as usize] = false;
+                    self.damaged_node(i as usize, e)?;
                 }
                 None => break,
             }
@@ -811,7 +868,52 @@ impl Lod {
             self.stats.uploaded_nodes += 1;
         }
         self.stats.resident_bytes = resident;
+        if uploaded > 0 {
+            // What was uploaded came from the mapped file: is it still the file?
+            self.intact()?;
+        }
         Ok(uploaded)
+    }
+
+    /// An error naming the file if it shrank while being read.
+    pub(crate) fn intact(&self) -> Result<(), PlayerError> {
+        self.mapped
+            .check_intact()
+            .map_err(|source| PlayerError::File {
+                path: self.mapped.path().to_path_buf(),
+                source,
+            })
+    }
+
+    /// Node `i` failed verification: report it once and never load it (its
+    /// parent stays drawn). The root has no parent: that is an error, as is a
+    /// file that shrank while being read (the real cause of the failure).
+    fn damaged_node(
+        &mut self,
+        i: usize,
+        e: octasplat_format::FormatError,
+    ) -> Result<(), PlayerError> {
+        self.intact()?;
+        if i == 0 {
+            return Err(PlayerError::File {
+                path: self.mapped.path().to_path_buf(),
+                source: e,
+            });
+        }
+        if !self.damaged[i] {
+            self.damaged[i] = true;
+            self.damaged_list.push(i);
+            eprintln!(
+                "warning: {}: node {i} (level {}) is damaged, not drawn (its parent is drawn instead): {e}",
+                self.name, self.nodes[i].level
+            );
+        }
+        Ok(())
+    }
+
+    /// The nodes found damaged so far (in the order found), each reported once on stderr.
+    pub fn damaged_nodes(&self) -> &[usize] {
+        &self.damaged_list
     }
 
     fn upload_node(&mut self, gpu: &Gpu, i: usize) -> Result<GpuNode, PlayerError> {
@@ -891,7 +993,7 @@ impl Lod {
             records,
             colors,
             bind_group,
-            bytes: r + c + NODE_OVERHEAD_BYTES,
+            bytes: r + c + self.overhead,
             last_used: self.wanted_frame[i],
             resident_children: 0,
         })

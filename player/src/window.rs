@@ -196,6 +196,13 @@ impl App {
         let (scene, lod, bounds, up_axis, origin) = match self.opts.level {
             Some(level) => {
                 let file = parse_file(&self.path, self.mapped.bytes())?;
+                crate::scene::check_cut_overhead(
+                    &file,
+                    &name,
+                    level,
+                    crate::AdapterClass::of(&gpu.adapter.get_info()),
+                    self.opts.lod.vram,
+                )?;
                 let scene = Scene::new(
                     &gpu.device,
                     &shared,
@@ -320,7 +327,11 @@ impl State {
         while !scene.is_complete() && start.elapsed() < UPLOAD_TIME_PER_FRAME {
             scene.upload(&self.gpu.queue, &file, UPLOAD_SLICE_BYTES);
         }
-        Ok(())
+        // What was uploaded came from the mapped file: is it still the file?
+        mapped.check_intact().map_err(|source| PlayerError::File {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
     /// Whether the image is complete: the level cut uploaded, or streaming converged.
@@ -420,7 +431,7 @@ impl State {
             self.draw_content(r, pass, &vp)
         })?;
         image.save_png(out)?;
-        println!("{}", out.display());
+        crate::print_line(&out.display().to_string());
         Ok(())
     }
 
