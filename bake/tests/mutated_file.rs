@@ -5,7 +5,7 @@
 //! looks at). `verify` must refuse every mutant that any of them would read differently.
 //!
 //! `OCTASPLAT_MUTATED_FILE_CASES=N` sets the random mutants of the larger file
-//! (default 400; each runs three commands).
+//! (default 2000; each runs three commands, about 2 ms each).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -70,7 +70,19 @@ fn seen(dir: &Path, file: &str, what: &str) -> Seen {
     let _ = std::fs::remove_file(dir.join("out.ply"));
     let e = run(dir, &["export", file, "--ply", "out.ply", "--mesh"]);
     let export = if e.status.success() {
-        Ok(std::fs::read(dir.join("out.ply")).unwrap())
+        // The PLY's header names its source: the mutant's name is not a difference.
+        let ply = std::fs::read(dir.join("out.ply")).unwrap();
+        let end = ply
+            .windows(11)
+            .position(|w| w == b"end_header\n")
+            .expect("a PLY header")
+            + 11;
+        let header = String::from_utf8(ply[..end].to_vec())
+            .unwrap()
+            .replace(file, "FILE");
+        let mut out = header.into_bytes();
+        out.extend_from_slice(&ply[end..]);
+        Ok(out)
     } else {
         let err = clean_failure(&format!("{what}: export"), &e);
         let left: Vec<_> = std::fs::read_dir(dir)
@@ -196,7 +208,7 @@ fn random_places_of_a_baked_file_read_back_or_fail_cleanly() {
     let cases: u64 = std::env::var("OCTASPLAT_MUTATED_FILE_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(400);
+        .unwrap_or(2000);
     let mut refused = 0;
     for c in 0..cases {
         let h = (c + 1).wrapping_mul(0xD1B5_4A32_D192_ED03);

@@ -125,6 +125,10 @@ impl AlignedBytes {
     pub fn bytes(&self) -> &[u8] {
         &bytemuck::cast_slice::<u64, u8>(&self.words)[..self.len]
     }
+    /// The bytes, to change in place (mutation tests).
+    pub fn bytes_mut(&mut self) -> &mut [u8] {
+        &mut bytemuck::cast_slice_mut::<u64, u8>(&mut self.words)[..self.len]
+    }
 }
 
 fn u16_at(b: &[u8], o: usize) -> u16 {

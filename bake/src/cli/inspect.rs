@@ -21,9 +21,14 @@ fn open(path: &Path) -> anyhow::Result<MappedFile> {
     MappedFile::open(path).with_context(|| format!("opening {}", path.display()))
 }
 
+/// Parse, and check the small sections every command reads (metadata, tables)
+/// against their checksums: `info` prints the metadata, `export` names the source.
 fn parse<'a>(path: &Path, map: &'a MappedFile) -> anyhow::Result<SplatFile<'a>> {
-    SplatFile::parse(map.bytes())
-        .with_context(|| format!("{}: not a valid .osplat file", path.display()))
+    let f = SplatFile::parse(map.bytes())
+        .with_context(|| format!("{}: not a valid .osplat file", path.display()))?;
+    f.verify_sections()
+        .with_context(|| format!("{}: corrupted", path.display()))?;
+    Ok(f)
 }
 
 /// Whether what was read from `map` is the file: an error naming it when it
