@@ -65,22 +65,12 @@ impl Image {
             message,
         };
         let bytes = self.encode_png().map_err(err)?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| err(e.to_string()))?;
-        std::io::Write::write_all(&mut tmp, &bytes).map_err(|e| err(e.to_string()))?;
-        // Temporary files are created 0600; an output image is an ordinary file.
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            tmp.as_file()
-                .set_permissions(std::fs::Permissions::from_mode(0o644))
-                .map_err(|e| err(e.to_string()))?;
-        }
-        tmp.as_file().sync_all().map_err(|e| err(e.to_string()))?;
-        tmp.persist(path).map_err(|e| err(e.to_string()))?;
+        // The project's one atomic output (registered for removal on a signal,
+        // locked by this writer, 0644 like any output).
+        let mut f =
+            octasplat_format::atomic::AtomicFile::create(path).map_err(|e| err(e.to_string()))?;
+        std::io::Write::write_all(&mut f, &bytes).map_err(|e| err(e.to_string()))?;
+        f.commit().map_err(|e| err(e.to_string()))?;
         Ok(())
     }
 

@@ -106,21 +106,11 @@ pub fn save_grey_png(img: &Image, path: &Path) -> Result<(), QualityError> {
         w.write_image_data(&grey).map_err(|e| err(e.to_string()))?;
         w.finish().map_err(|e| err(e.to_string()))?;
     }
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| err(e.to_string()))?;
-    std::io::Write::write_all(&mut tmp, &bytes).map_err(|e| err(e.to_string()))?;
-    // Readable by all, like any other file in the tree (temporary files are created 0600).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(|e| err(e.to_string()))?;
-    }
-    tmp.persist(path).map_err(|e| err(e.to_string()))?;
+    // The project's one atomic output (registered for removal on a signal, 0644).
+    let mut f =
+        octasplat_format::atomic::AtomicFile::create(path).map_err(|e| err(e.to_string()))?;
+    std::io::Write::write_all(&mut f, &bytes).map_err(|e| err(e.to_string()))?;
+    f.commit().map_err(|e| err(e.to_string()))?;
     Ok(())
 }
 
