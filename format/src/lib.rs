@@ -28,6 +28,7 @@ mod error;
 pub mod mmap;
 pub mod morton;
 mod reader;
+pub mod size;
 pub mod spec;
 mod writer;
 

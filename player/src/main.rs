@@ -50,7 +50,7 @@ struct Args {
     budget: Option<u64>,
     /// GPU memory for resident nodes, e.g. 512M or 2G (default: 3 x the bytes
     /// of the splat budget, at least 64 MiB).
-    #[arg(long, value_name = "SIZE", value_parser = parse_bytes)]
+    #[arg(long, value_name = "SIZE", value_parser = octasplat_format::size::parse_bytes)]
     vram: Option<u64>,
     /// Refine nodes whose geometric error projects to more than PX pixels.
     #[arg(long, value_name = "PX", default_value_t = octasplat_player::lod::DEFAULT_SSE_PX,
@@ -148,27 +148,6 @@ fn parse_count(s: &str) -> Result<u64, String> {
         .filter(|v| v.is_finite() && *v >= 1.0)
         .map(|v| v as u64)
         .ok_or_else(|| format!("wants a positive count like 500000 or 2M, got `{s}`"))
-}
-
-/// Bytes with an optional K/M/G (KiB/MiB/GiB, powers of 1024) suffix.
-fn parse_bytes(s: &str) -> Result<u64, String> {
-    let t = s
-        .trim()
-        .trim_end_matches(['B', 'b'])
-        .trim_end_matches(['i', 'I']);
-    let (num, mul) = match t.char_indices().last() {
-        Some((i, 'k' | 'K')) => (&t[..i], 1u64 << 10),
-        Some((i, 'm' | 'M')) => (&t[..i], 1 << 20),
-        Some((i, 'g' | 'G')) => (&t[..i], 1 << 30),
-        _ => (t, 1),
-    };
-    num.trim()
-        .parse::<f64>()
-        .ok()
-        .map(|v| v * mul as f64)
-        .filter(|v| v.is_finite() && *v >= 1.0)
-        .map(|v| v as u64)
-        .ok_or_else(|| format!("wants a size like 512M or 2G, got `{s}`"))
 }
 
 fn run(args: Args) -> Result<()> {

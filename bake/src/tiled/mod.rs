@@ -858,27 +858,13 @@ pub fn default_memory() -> u64 {
     (total / 4).max(256 << 20)
 }
 
-/// Parse a memory size: `512M`, `8G`, `1.5GiB`, `2000000000`.
+/// Parse `--memory`: a size in the project's one grammar
+/// ([`octasplat_format::size::parse_bytes`]: `512M`, `8G`, `1.5GiB`, `2000000000`),
+/// at least 1 MiB.
 pub fn parse_memory(s: &str) -> Result<u64, String> {
-    let t = s.trim();
-    let split = t
-        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
-        .unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let v: f64 = num
-        .parse()
-        .map_err(|_| format!("{s:?}: not a size (try 512M, 8G)"))?;
-    let mul = match unit.trim().to_ascii_lowercase().as_str() {
-        "" | "b" => 1.0,
-        "k" | "kb" | "kib" => 1024.0,
-        "m" | "mb" | "mib" => 1024.0 * 1024.0,
-        "g" | "gb" | "gib" => 1024.0 * 1024.0 * 1024.0,
-        "t" | "tb" | "tib" => 1024.0 * 1024.0 * 1024.0 * 1024.0,
-        u => return Err(format!("{s:?}: unknown unit {u:?} (use K, M, G or T)")),
-    };
-    let b = v * mul;
-    if !(b.is_finite() && b >= (1u64 << 20) as f64) {
+    let b = octasplat_format::size::parse_bytes(s)?;
+    if b < 1 << 20 {
         return Err(format!("{s:?}: at least 1M"));
     }
-    Ok(b as u64)
+    Ok(b)
 }
