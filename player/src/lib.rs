@@ -25,6 +25,7 @@ pub mod layout;
 pub mod lod;
 pub mod render;
 pub mod scene;
+pub mod select;
 pub mod window;
 
 pub use camera::Camera;
@@ -112,6 +113,9 @@ pub enum PlayerError {
     /// An invalid option value.
     #[error("{0}")]
     BadOption(String),
+    /// An output file (`--dump-selection`) could not be written, or was refused.
+    #[error("{0}")]
+    Output(#[source] octasplat_format::FormatError),
     /// The window system failed (no display, event loop error).
     #[error("window: {0}")]
     Window(String),

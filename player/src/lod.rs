@@ -1,6 +1,8 @@
 //! Level of detail within budgets: each frame [`Lod::select`] chooses the
 //! nodes to draw by their projected geometric error, under a splat budget and
-//! a GPU memory budget, culling nodes outside the frustum; a loader thread
+//! a GPU memory budget, culling nodes outside the frustum (the rule is the
+//! pure function [`crate::select::select`]; this module owns the streaming
+//! around it: residency, the loader, uploads, eviction); a loader thread
 //! reads the wanted nodes' bytes from the mapped file (off the render thread,
 //! by priority) and [`Lod::pump`] uploads them where the queue is, evicting
 //! the least recently used nodes that are not drawn.
@@ -12,13 +14,14 @@
 
 use crate::PlayerError;
 use crate::layout::{ATTR_CLASSIFICATION, ATTR_INTENSITY, ATTR_RGBA, AttrLayout};
-use crate::render::{ColorMode, NodeUniforms, Shared, aabb_in_frustum, frustum_planes};
+use crate::render::{ColorMode, NodeUniforms, Shared};
+use crate::select::{Budgets, SelectCamera, SelectNode, Selection};
 use crate::{Camera, Gpu};
 use glam::Vec3;
 use octasplat_format::{
     AttrType, NodeRecord, RECORD_BYTES, SplatFile, UpAxis, attr, mmap::MappedFile,
 };
-use std::collections::{BinaryHeap, VecDeque};
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::mpsc;
 use std::time::Duration;
@@ -144,6 +147,7 @@ struct GpuNode {
 pub struct Lod {
     mapped: Arc<MappedFile>,
     nodes: Vec<NodeRecord>,
+    table: Vec<SelectNode>,
     parent: Vec<u32>,
     stride: usize,
     attrs: Option<AttrSource>,
@@ -160,12 +164,13 @@ pub struct Lod {
     pub overhead: u64,
     max_in_flight: usize,
     gpu_nodes: Vec<Option<GpuNode>>,
+    /// `resident[i]`: `gpu_nodes[i]` is some (what the selection reads).
+    resident: Vec<bool>,
     requested: Vec<bool>,
     wanted_frame: Vec<u64>,
     resident_list: Vec<u32>,
     frame: u64,
-    draw: Vec<u32>,
-    requests: Vec<(f32, f32, u32)>,
+    selection: Selection,
     to_loader: Option<mpsc::Sender<u32>>,
     from_loader: mpsc::Receiver<Loaded>,
     /// Nodes whose data failed [`SplatFile::check_node`]: never uploaded nor
@@ -292,30 +297,6 @@ fn touch_pages(bytes: &[u8]) -> u8 {
     acc ^ bytes.last().copied().unwrap_or(0)
 }
 
-/// Distance from `p` to the box (0 inside).
-fn box_distance(p: Vec3, lo: Vec3, hi: Vec3) -> f32 {
-    (lo - p).max(p - hi).max(Vec3::ZERO).length()
-}
-
-/// Heap key: screen-space error (total order), then the lower node index first.
-struct Key(f32, u32);
-impl PartialEq for Key {
-    fn eq(&self, o: &Self) -> bool {
-        self.cmp(o) == std::cmp::Ordering::Equal
-    }
-}
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.0.total_cmp(&o.0).then(o.1.cmp(&self.1))
-    }
-}
-
 /// What a session needs of a file, parsed and validated once: the mapping
 /// and a copy of the validated node table, parents, block ranges and
 /// attribute layout.
@@ -363,6 +344,17 @@ pub fn intensity_max(file: &SplatFile<'_>) -> f32 {
 }
 
 impl FileIndex {
+    /// The node table as the selection sees it ([`crate::select::node_table`],
+    /// with the attribute stride on the GPU).
+    pub fn select_nodes(&self) -> Vec<SelectNode> {
+        crate::select::node_table(&self.nodes, self.attrs.map(|a| a.gpu.stride))
+    }
+
+    /// Bytes per splat on the GPU: the record and its attributes.
+    pub fn bytes_per_splat(&self) -> u64 {
+        RECORD_BYTES as u64 + self.attrs.map_or(0, |a| a.gpu.stride)
+    }
+
     /// The mapping.
     pub fn mapping(&self) -> Arc<MappedFile> {
         self.mapped.clone()
@@ -520,9 +512,11 @@ impl Lod {
             })
             .map_err(|e| PlayerError::Device(format!("cannot start the loader thread: {e}")))?;
         let n = nodes.len();
+        let table = crate::select::node_table(&nodes, attrs.map(|a| a.gpu.stride));
         Ok(Self {
             mapped,
             nodes,
+            table,
             parent,
             stride,
             attrs,
@@ -534,6 +528,7 @@ impl Lod {
             overhead: node_overhead_bytes(class),
             max_in_flight: opts.max_in_flight.max(1),
             gpu_nodes: (0..n).map(|_| None).collect(),
+            resident: vec![false; n],
             requested: vec![false; n],
             damaged: vec![false; n],
             damaged_list: Vec::new(),
@@ -541,8 +536,7 @@ impl Lod {
             wanted_frame: vec![0; n],
             resident_list: Vec::new(),
             frame: 0,
-            draw: Vec::new(),
-            requests: Vec::new(),
+            selection: Selection::default(),
             to_loader: Some(req_tx),
             from_loader: done_rx,
             loader: Some(loader),
@@ -568,7 +562,28 @@ impl Lod {
 
     /// The nodes the last [`Lod::select`] chose to draw.
     pub fn draw_list(&self) -> &[u32] {
-        &self.draw
+        &self.selection.draw
+    }
+
+    /// The last [`Lod::select`]'s whole selection (what was drawn, wanted,
+    /// touched; see [`crate::select::select`]).
+    pub fn selection(&self) -> &Selection {
+        &self.selection
+    }
+
+    /// The node table as the selection sees it.
+    pub fn select_nodes(&self) -> &[SelectNode] {
+        &self.table
+    }
+
+    /// The budgets the selection keeps within.
+    pub fn budgets(&self) -> Budgets {
+        Budgets {
+            splats: self.budget,
+            bytes: self.vram,
+            node_overhead: self.overhead,
+            sse_px: self.sse_px,
+        }
     }
 
     /// The file's node table.
@@ -611,150 +626,59 @@ impl Lod {
         r + c + self.overhead
     }
 
-    fn in_frustum(&self, planes: &[glam::Vec4; 6], i: usize) -> bool {
-        let n = &self.nodes[i];
-        aabb_in_frustum(planes, n.bounds_min.into(), n.bounds_max.into())
-    }
-
-    fn touch(&mut self, i: usize) {
-        let f = self.frame;
-        if let Some(g) = &mut self.gpu_nodes[i] {
-            g.last_used = f;
-        }
-    }
-
-    fn want(&mut self, i: usize, sse: f32, dist: f32) {
-        if self.damaged[i] {
-            return;
-        }
-        self.stats.wanted_missing += 1;
-        self.wanted_frame[i] = self.frame;
-        if !self.requested[i] {
-            self.requests.push((sse, dist, i as u32));
-        }
-    }
-
     /// Choose the nodes to draw from `camera` for a viewport `height_px`
-    /// pixels high at `aspect` (width / height), and queue reads of the
-    /// wanted nodes that are not resident, highest screen-space error
-    /// (then nearest) first.
+    /// pixels high at `aspect` (width / height) ([`crate::select::select`]
+    /// over the resident nodes), and queue reads of the wanted nodes that are
+    /// not resident, highest screen-space error (then nearest) first.
     pub fn select(&mut self, camera: &Camera, aspect: f32, height_px: u32) {
         self.frame += 1;
-        self.draw.clear();
-        self.requests.clear();
         let (uploaded_bytes, uploaded_nodes, evicted_nodes) = (
             self.stats.uploaded_bytes,
             self.stats.uploaded_nodes,
             self.stats.evicted_nodes,
         );
+        let view = SelectCamera::new(camera, aspect, height_px, self.bounds);
+        let budgets = self.budgets();
+        crate::select::select_into(
+            &self.table,
+            &view,
+            &budgets,
+            &self.resident,
+            &self.damaged,
+            &mut self.selection,
+        );
+        let f = self.frame;
+        for &i in &self.selection.touched {
+            if let Some(g) = &mut self.gpu_nodes[i as usize] {
+                g.last_used = f;
+            }
+        }
+        for w in &self.selection.wanted {
+            self.wanted_frame[w.node as usize] = f;
+        }
+        let sel = &self.selection;
         self.stats = LodStats {
             uploaded_bytes,
             uploaded_nodes,
             evicted_nodes,
+            drawn_nodes: sel.draw.len(),
+            drawn_splats: sel.drawn_splats,
+            culled_nodes: sel.culled_nodes,
+            wanted_missing: sel.wanted.len(),
+            working_set_bytes: sel.working_set_bytes,
             ..Default::default()
         };
-        let vp = camera.view_proj(aspect, self.bounds.0, self.bounds.1);
-        let planes = frustum_planes(&vp);
-        let k = height_px as f32 / (2.0 * (camera.fov_y_deg.to_radians() * 0.5).tan());
-        let eye = camera.eye;
-        let sse_of = |n: &NodeRecord| {
-            let d = box_distance(eye, n.bounds_min.into(), n.bounds_max.into());
-            let s = if d <= 0.0 {
-                f32::INFINITY
-            } else {
-                n.geometric_error * k / d
-            };
-            (s, d)
-        };
-        let root_dist = sse_of(&self.nodes[0]);
-        if !self.in_frustum(&planes, 0) {
-            self.stats.culled_nodes = 1;
-        } else if !self.is_resident(0) {
-            self.want(0, root_dist.0, root_dist.1);
-        } else {
-            self.touch(0);
-            let mut splats = u64::from(self.nodes[0].splat_count);
-            let mut working = self.bytes(0);
-            let mut heap = BinaryHeap::new();
-            if self.nodes[0].child_count > 0 {
-                heap.push(Key(root_dist.0, 0));
-            } else {
-                self.draw.push(0);
-            }
-            let mut visible = Vec::new();
-            while let Some(Key(sse, i)) = heap.pop() {
-                let i = i as usize;
-                let n = self.nodes[i];
-                if sse <= self.sse_px {
-                    self.draw.push(i as u32);
-                    continue;
-                }
-                visible.clear();
-                for c in n.children() {
-                    if self.in_frustum(&planes, c) {
-                        visible.push(c);
-                    }
-                }
-                let kid_splats: u64 = visible
-                    .iter()
-                    .map(|&c| u64::from(self.nodes[c].splat_count))
-                    .sum();
-                let kid_bytes: u64 = visible.iter().map(|&c| self.bytes(c)).sum();
-                if visible.iter().any(|&c| self.damaged[c]) {
-                    // A damaged child can never replace its parent: keep the parent.
-                    self.draw.push(i as u32);
-                    continue;
-                }
-                let own = u64::from(n.splat_count);
-                let all_resident = visible.iter().all(|&c| self.is_resident(c));
-                // While the children load the parent is drawn: reserve the larger.
-                let cost = if all_resident {
-                    kid_splats
-                } else {
-                    kid_splats.max(own)
-                };
-                if splats - own + cost > self.budget || working + kid_bytes > self.vram {
-                    self.draw.push(i as u32);
-                    continue;
-                }
-                splats = splats - own + cost;
-                working += kid_bytes;
-                self.stats.culled_nodes += n.child_count as usize - visible.len();
-                for &c in &visible {
-                    if self.is_resident(c) {
-                        self.touch(c);
-                    } else {
-                        let (s, d) = sse_of(&self.nodes[c]);
-                        self.want(c, s.max(sse), d);
-                    }
-                }
-                if all_resident {
-                    for &c in &visible {
-                        if self.nodes[c].child_count > 0 {
-                            heap.push(Key(sse_of(&self.nodes[c]).0, c as u32));
-                        } else {
-                            self.draw.push(c as u32);
-                        }
-                    }
-                } else {
-                    self.draw.push(i as u32);
-                }
-            }
-            self.stats.working_set_bytes = working;
-        }
-        self.stats.drawn_nodes = self.draw.len();
-        self.stats.drawn_splats = self
-            .draw
-            .iter()
-            .map(|&i| u64::from(self.nodes[i as usize].splat_count))
-            .sum();
-        // Queue reads: highest error first, then nearest.
-        self.requests
-            .sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1)));
+        // Queue reads in the selection's order (highest error first, then nearest).
         let free = self
             .max_in_flight
             .saturating_sub(self.loading + self.ready.len());
-        let reqs: Vec<u32> = self.requests.iter().take(free).map(|r| r.2).collect();
+        let reqs: Vec<u32> = sel
+            .wanted
+            .iter()
+            .filter(|w| !self.requested[w.node as usize])
+            .take(free)
+            .map(|w| w.node)
+            .collect();
         for i in reqs {
             if let Some(tx) = &self.to_loader
                 && tx.send(i).is_ok()
@@ -800,6 +724,7 @@ impl Lod {
             if let Some(g) = self.gpu_nodes[i as usize].take() {
                 *resident -= g.bytes;
             }
+            self.resident[i as usize] = false;
             let p = self.parent[i as usize];
             if p != NO_PARENT
                 && let Some(pg) = &mut self.gpu_nodes[p as usize]
@@ -858,6 +783,7 @@ impl Lod {
             resident += g.bytes;
             uploaded += g.bytes;
             self.gpu_nodes[i] = Some(g);
+            self.resident[i] = true;
             self.resident_list.push(i as u32);
             if p != NO_PARENT
                 && let Some(pg) = &mut self.gpu_nodes[p as usize]
@@ -1036,7 +962,7 @@ impl Lod {
             None => renderer.begin_splats(pass, None),
         };
         let mut drawn = 0;
-        for &i in &self.draw {
+        for &i in &self.selection.draw {
             let Some(g) = &self.gpu_nodes[i as usize] else {
                 continue;
             };
