@@ -3,7 +3,10 @@
 use anyhow::{Context, Result, bail};
 use clap::Parser;
 use octasplat_player::{
-    ColorMode, LodOptions, RenderOptions, Shading, Style, camera::CameraSpec, render_file_to_png,
+    ColorMode, LodOptions, RenderOptions, Shading, Style,
+    camera::CameraSpec,
+    render_file_to_png,
+    select::{DumpOptions, dump_selection},
     window,
 };
 use std::path::PathBuf;
@@ -26,6 +29,12 @@ struct Args {
     /// streaming converges, so the image is deterministic).
     #[arg(long, value_name = "OUT.png")]
     png: Option<PathBuf>,
+    /// Write the level-of-detail selection for the camera, budgets and --size
+    /// as JSON (the node table, the camera, the budgets, the nodes drawn once
+    /// every wanted node is resident) and exit, without opening a GPU; the
+    /// default budgets are a CPU adapter's.
+    #[arg(long, value_name = "OUT.json", conflicts_with_all = ["png", "level", "screenshot_after_frames"])]
+    dump_selection: Option<PathBuf>,
     /// Image size, WxH.
     #[arg(long, value_name = "WxH", default_value = "1024x768", value_parser = parse_size)]
     size: (u32, u32),
@@ -198,6 +207,25 @@ fn run(args: Args) -> Result<()> {
         up: args.up,
         fov_y_deg: args.fov,
     };
+    if let Some(out) = &args.dump_selection {
+        let opts = DumpOptions {
+            width,
+            height,
+            world_camera,
+            budget: args.budget,
+            vram: args.vram,
+            sse_px: args.sse,
+        };
+        dump_selection(&args.file, out, &opts).with_context(|| {
+            format!(
+                "dumping the selection of {} to {}",
+                args.file.display(),
+                out.display()
+            )
+        })?;
+        octasplat_player::print_line(&out.display().to_string());
+        return Ok(());
+    }
     let lod = LodOptions {
         budget: args.budget,
         vram: args.vram,

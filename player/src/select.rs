@@ -226,7 +226,8 @@ pub fn select_into(
     }
     let is_resident = |i: usize| resident.get(i).copied().unwrap_or(false);
     let is_damaged = |i: usize| damaged.get(i).copied().unwrap_or(false);
-    let bytes = |i: usize| nodes[i].bytes + budgets.node_overhead;
+    // Saturating: a table read from JSON may hold any sizes.
+    let bytes = |i: usize| nodes[i].bytes.saturating_add(budgets.node_overhead);
     let planes = frustum_planes(&Mat4::from_cols_array(&camera.view_proj));
     let in_frustum = |i: usize| {
         let n = &nodes[i];
@@ -287,7 +288,9 @@ pub fn select_into(
                 .iter()
                 .map(|&c| u64::from(nodes[c].splat_count))
                 .sum();
-            let kid_bytes: u64 = visible.iter().map(|&c| bytes(c)).sum();
+            let kid_bytes = visible
+                .iter()
+                .fold(0u64, |a, &c| a.saturating_add(bytes(c)));
             if visible.iter().any(|&c| is_damaged(c)) {
                 // A damaged child can never replace its parent: keep the parent.
                 out.draw.push(i as u32);
@@ -301,7 +304,8 @@ pub fn select_into(
             } else {
                 kid_splats.max(own)
             };
-            if splats - own + cost > budgets.splats || working + kid_bytes > budgets.bytes {
+            if splats - own + cost > budgets.splats || working.saturating_add(kid_bytes) > budgets.bytes
+            {
                 out.draw.push(i as u32);
                 continue;
             }

@@ -344,3 +344,41 @@ fn a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets() {
     let (frac, _) = holes(&img, &cam);
     assert!(frac <= MAX_HOLES, "holes {frac}");
 }
+
+/// The streaming player's selection is the pure function's: each frame's
+/// [`octasplat_player::Lod::selection`] is `select` over the resident nodes, and
+/// converged streaming draws what `select_converged` (the `--dump-selection`
+/// fixed point) draws.
+#[test]
+fn streaming_selects_what_the_pure_selection_selects() {
+    use octasplat_player::select::{SelectCamera, select, select_converged};
+    let test = "streaming_selects_what_the_pure_selection_selects";
+    let Some(mut h) = headless(test, W, H) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _, _) = hierarchy(dir.path());
+    for (budget, sse_px) in [(None, 1.5), (Some(20_000), 0.5), (None, 4.0)] {
+        h.load_lod(
+            &path,
+            LodOptions {
+                budget,
+                sse_px,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        for (v, cam) in views().iter().enumerate() {
+            let what = format!("budget {budget:?}, sse {sse_px}, view {v}");
+            h.lod_converge(cam).unwrap();
+            let lod = h.lod().unwrap();
+            let view = SelectCamera::new(cam, W as f32 / H as f32, H, lod.bounds);
+            let resident: Vec<bool> = (0..lod.nodes().len()).map(|i| lod.is_resident(i)).collect();
+            let direct = select(lod.select_nodes(), &view, &lod.budgets(), &resident, &[]);
+            assert_eq!(&direct, lod.selection(), "{what}");
+            let (_, fixed, _) = select_converged(lod.select_nodes(), &view, &lod.budgets());
+            assert_eq!(fixed.draw, lod.draw_list(), "{what}");
+            assert!(!fixed.draw.is_empty(), "{what}");
+        }
+    }
+}
