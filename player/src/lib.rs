@@ -12,6 +12,9 @@
 //! share the fragment stage `fs_main`, so their images are comparable. The
 //! vertex layouts sit in [`layout`] beside the format's Rust records.
 //!
+//! Which nodes to draw and load is [`select`], a pure function over plain
+//! data (no GPU); [`Lod`] streams the nodes it chooses.
+//!
 //! Coordinates (cameras, meshes) are in the file's local frame, the frame of
 //! [`octasplat_format::SplatFile::bounds`]; world = `origin()` + local.
 
