@@ -304,7 +304,8 @@ pub fn select_into(
             } else {
                 kid_splats.max(own)
             };
-            if splats - own + cost > budgets.splats || working.saturating_add(kid_bytes) > budgets.bytes
+            if splats - own + cost > budgets.splats
+                || working.saturating_add(kid_bytes) > budgets.bytes
             {
                 out.draw.push(i as u32);
                 continue;
