@@ -12,6 +12,9 @@
 //! share the fragment stage `fs_main`, so their images are comparable. The
 //! vertex layouts sit in [`layout`] beside the format's Rust records.
 //!
+//! Which nodes to draw and load is [`select`], a pure function over plain
+//! data (no GPU); [`Lod`] streams the nodes it chooses.
+//!
 //! Coordinates (cameras, meshes) are in the file's local frame, the frame of
 //! [`octasplat_format::SplatFile::bounds`]; world = `origin()` + local.
 
@@ -25,6 +28,7 @@ pub mod layout;
 pub mod lod;
 pub mod render;
 pub mod scene;
+pub mod select;
 pub mod window;
 
 pub use camera::Camera;
@@ -112,6 +116,9 @@ pub enum PlayerError {
     /// An invalid option value.
     #[error("{0}")]
     BadOption(String),
+    /// An output file (`--dump-selection`) could not be written, or was refused.
+    #[error("{0}")]
+    Output(#[source] octasplat_format::FormatError),
     /// The window system failed (no display, event loop error).
     #[error("window: {0}")]
     Window(String),
