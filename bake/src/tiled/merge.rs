@@ -2,7 +2,7 @@
 //! write the file.
 
 use super::result::{
-    Footer, SplatRow, TileCounts, TopRow, VoteRow, read_footer, read_rows, row_to_splat,
+    Footer, NodeRec, SplatRow, TileCounts, TopRow, VoteRow, read_footer, read_rows, row_to_splat,
 };
 use super::tile::{coarse_splat, fit_params, hand_up, orient_used};
 use super::{Manifest, TiledError, WorkDir};
@@ -175,16 +175,7 @@ fn vote_edges(
         stats.peak = stats.peak.max(votes.len() as u64);
         let path = wd.tile_result(u);
         for node in f.nodes.iter().filter(|n| n.level == 0) {
-            let rows: Vec<SplatRow> = read_rows(
-                &path,
-                f.splats_at + node.start * 224,
-                node.len,
-                Some(node.xxh3),
-            )?;
-            for r in &rows {
-                if r.comp as usize >= f.seeds.len() {
-                    return Err(bad_row(&path));
-                }
+            for r in &node_rows(&path, f, node)? {
                 let first = votes.partition_point(|v| v.0 < r.id);
                 let own = base[u] + r.comp;
                 let nn = [r.s[9], r.s[10], r.s[11]];
@@ -212,6 +203,28 @@ fn bad_row(path: &Path) -> BakeError {
         reason: "a row names a piece the tile does not have".into(),
     }
     .into()
+}
+
+/// The rows of `node` of the tile result `path` (footer `f`), checked: their
+/// checksum, finite splats, pieces the tile has.
+fn node_rows(path: &Path, f: &Footer, node: &NodeRec) -> Result<Vec<SplatRow>, BakeError> {
+    let rows: Vec<SplatRow> = read_rows(
+        path,
+        f.splats_at + node.start * 224,
+        node.len,
+        Some(node.xxh3),
+    )?;
+    if rows.iter().any(|r| !r.s.iter().all(|c| c.is_finite())) {
+        return Err(TiledError::BadResult {
+            path: path.to_path_buf(),
+            reason: "a splat that is not finite".into(),
+        }
+        .into());
+    }
+    if rows.iter().any(|r| r.comp as usize >= f.seeds.len()) {
+        return Err(bad_row(path));
+    }
+    Ok(rows)
 }
 
 /// Per (tile, component) node: whether to flip it; the number of surfaces; the votes read.
@@ -359,19 +372,7 @@ pub(crate) fn merge(
         let path = wd.tile_result(t);
         let mut sink_ids = Vec::with_capacity(f.nodes.len());
         for node in &f.nodes {
-            let rows: Vec<SplatRow> = read_rows(
-                &path,
-                f.splats_at + node.start * 224,
-                node.len,
-                Some(node.xxh3),
-            )?;
-            if rows.iter().any(|r| !r.s.iter().all(|c| c.is_finite())) {
-                return Err(TiledError::BadResult {
-                    path,
-                    reason: "a splat that is not finite".into(),
-                }
-                .into());
-            }
+            let rows = node_rows(&path, f, node)?;
             let children = node
                 .children
                 .iter()
