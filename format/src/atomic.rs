@@ -178,12 +178,18 @@ impl AtomicFile {
     /// regular file). An existing non-regular `path` (a device, a directory) is refused
     /// (see [`refuse_overwrite`]).
     pub fn create(path: &Path) -> Result<Self, FormatError> {
-        Self::with_buffer(path, 1 << 20)
+        Self::open(path, 1 << 20, true)
     }
 
-    /// [`AtomicFile::create`] with a write buffer of `capacity` bytes (for many files
-    /// open at once).
-    pub fn with_buffer(path: &Path, capacity: usize) -> Result<Self, FormatError> {
+    /// [`AtomicFile::create`] with a write buffer of `capacity` bytes and without the
+    /// sweep of stale temporaries: for the many files of a directory whose owner holds
+    /// it exclusively and swept it once ([`sweep_stale`]), as a plan does its tile
+    /// files (a sweep per file would read the directory once per file).
+    pub fn in_swept_dir(path: &Path, capacity: usize) -> Result<Self, FormatError> {
+        Self::open(path, capacity, false)
+    }
+
+    fn open(path: &Path, capacity: usize, sweep: bool) -> Result<Self, FormatError> {
         refuse_overwrite(path, &[])?;
         let io_err = |source| FormatError::Io {
             path: path.to_path_buf(),
@@ -210,7 +216,9 @@ impl AtomicFile {
         }
         // The temporaries of writers of this output that were killed (SIGKILL, power
         // loss) before they could remove them: unlocked, so provably dead.
-        sweep_stale(dir, Some(name));
+        if sweep {
+            sweep_stale(dir, Some(name));
+        }
         // Registered before it exists on disk, so a signal cannot slip in between.
         let mut live = live_temps();
         let tmp = builder.tempfile_in(dir).map_err(io_err)?;

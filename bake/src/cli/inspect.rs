@@ -256,9 +256,8 @@ pub fn verify(path: &Path) -> anyhow::Result<String> {
 
 fn verify_of(path: &Path, map: &MappedFile) -> anyhow::Result<String> {
     let t = Instant::now();
+    // `parse` checks the sections too.
     let f = parse(path, map)?;
-    f.verify_sections()
-        .with_context(|| format!("{}: corrupted", path.display()))?;
     let all: Vec<usize> = (0..f.node_count()).collect();
     verify_nodes(path, &f, &all, true)?;
     let secs = t.elapsed().as_secs_f64();

@@ -35,20 +35,34 @@ fn io_at(path: &Path) -> impl Fn(io::Error) -> TiledError + '_ {
 /// Open `path` for reading without following a link at its last component, and
 /// refuse anything but a regular file.
 pub fn open_regular(path: &Path) -> Result<File, TiledError> {
-    let f = OpenOptions::new()
-        .read(true)
-        .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-        .open(path)
-        .map_err(|e| {
-            if e.raw_os_error() == Some(libc::ELOOP) {
-                TiledError::NotRegular {
-                    path: path.to_path_buf(),
-                    what: "a symbolic link".into(),
-                }
-            } else {
-                io_at(path)(e)
+    regular(path, OpenOptions::new().read(true).open_nofollow(path))
+}
+
+/// Opening without following a link at the last component.
+trait OpenNoFollow {
+    fn open_nofollow(&mut self, path: &Path) -> std::io::Result<File>;
+}
+
+impl OpenNoFollow for OpenOptions {
+    fn open_nofollow(&mut self, path: &Path) -> std::io::Result<File> {
+        self.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
+            .open(path)
+    }
+}
+
+/// The file `opened` at `path`, if it is a regular file; a link (`ELOOP` from
+/// `O_NOFOLLOW`) or anything else is [`TiledError::NotRegular`].
+fn regular(path: &Path, opened: std::io::Result<File>) -> Result<File, TiledError> {
+    let f = opened.map_err(|e| {
+        if e.raw_os_error() == Some(libc::ELOOP) {
+            TiledError::NotRegular {
+                path: path.to_path_buf(),
+                what: "a symbolic link".into(),
             }
-        })?;
+        } else {
+            io_at(path)(e)
+        }
+    })?;
     let meta = f.metadata().map_err(io_at(path))?;
     if !meta.is_file() {
         return Err(TiledError::NotRegular {
@@ -183,33 +197,15 @@ pub fn lock(dir: &Path, mode: LockMode) -> Result<WorkLock, TiledError> {
             .create(write)
             .truncate(false)
             .mode(0o644)
-            .custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK)
-            .open(&path)
+            .open_nofollow(&path)
     };
     // A work directory on a read-only file system (a merge from an archived plan) is
     // locked through a read-only open of the lock file it has.
-    let file = open(true)
-        .or_else(|e| match e.raw_os_error() {
-            Some(libc::EROFS | libc::EACCES) if mode == LockMode::Shared => open(false),
-            _ => Err(e),
-        })
-        .map_err(|e| {
-            if e.raw_os_error() == Some(libc::ELOOP) {
-                TiledError::NotRegular {
-                    path: path.clone(),
-                    what: "a symbolic link".into(),
-                }
-            } else {
-                io_at(&path)(e)
-            }
-        })?;
-    let meta = file.metadata().map_err(io_at(&path))?;
-    if !meta.is_file() {
-        return Err(TiledError::NotRegular {
-            path,
-            what: kind_of(&meta).into(),
-        });
-    }
+    let opened = open(true).or_else(|e| match e.raw_os_error() {
+        Some(libc::EROFS | libc::EACCES) if mode == LockMode::Shared => open(false),
+        _ => Err(e),
+    });
+    let file = regular(&path, opened)?;
     let got = match mode {
         LockMode::Shared => file.try_lock_shared(),
         LockMode::Exclusive => file.try_lock(),

@@ -49,7 +49,8 @@ impl RecWriter {
     /// Start writing the records of `target` into a new temporary file beside it.
     pub fn create(target: &Path) -> Result<Self, TiledError> {
         Ok(Self {
-            out: AtomicFile::with_buffer(target, 1 << 16)?,
+            // The plan swept its work directory when it started (holding it exclusively).
+            out: AtomicFile::in_swept_dir(target, 1 << 16)?,
             hash: xxhash_rust::xxh3::Xxh3::new(),
             count: 0,
         })

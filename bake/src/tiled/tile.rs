@@ -150,8 +150,10 @@ fn gather(
             continue;
         }
         let path = wd.tile_points(j);
+        // Checked against the plan's count and checksum; a halo point outside its
+        // own cell could only be a point of the halo or not (`inside`), so only the
+        // tile's own points are checked cell by cell (`in_cell`).
         for_each_chunk(&path, Some(m.tile_expect(j)), |c| {
-            in_cell(m, j, &path, c)?;
             for r in c {
                 let p = local(m, r.pos);
                 if inside(p) && (level == 0 || point_level(p) >= level) {
@@ -567,9 +569,8 @@ fn bake_tile_inner(
         path: res.to_path_buf(),
         source: e,
     };
-    // The temporaries of this tile's killed writers (their locks are free; a copy
-    // running now, on any node, keeps its own).
-    octasplat_format::atomic::sweep_stale(&wd.tiles_dir(), res.file_name());
+    // Creating it sweeps the temporaries of this tile's killed writers (their locks
+    // are free; a copy running now, on any node, keeps its own).
     // Read and write: the MST orientation turns rows over in place (`flip_rows`).
     let mut out = AtomicFile::create(res).map_err(TiledError::from)?;
     let write_rows = |out: &mut AtomicFile, rows: &[SplatRow], n: &mut u64| {
