@@ -25,7 +25,8 @@ use std::sync::Mutex;
 /// Longest file name component most file systems accept (`NAME_MAX`).
 pub const NAME_MAX: usize = 255;
 
-fn io_at(path: &Path) -> impl Fn(io::Error) -> TiledError + '_ {
+/// An I/O error on `path`, as a [`TiledError`].
+pub(crate) fn io_at(path: &Path) -> impl Fn(io::Error) -> TiledError + '_ {
     move |source| TiledError::Io {
         path: path.to_path_buf(),
         source,

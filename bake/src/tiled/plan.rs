@@ -141,17 +141,10 @@ pub(crate) struct Watched {
     before: Stat,
 }
 
-fn input_io(path: &Path) -> impl Fn(std::io::Error) -> TiledError + '_ {
-    move |source| TiledError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
 /// Start watching the input `path` (before reading it).
 pub(crate) fn watch(path: &Path) -> Result<Watched, TiledError> {
-    let file = std::fs::File::open(path).map_err(input_io(path))?;
-    let before = Stat::of(&file.metadata().map_err(input_io(path))?);
+    let file = std::fs::File::open(path).map_err(super::fs::io_at(path))?;
+    let before = Stat::of(&file.metadata().map_err(super::fs::io_at(path))?);
     Ok(Watched {
         path: path.to_path_buf(),
         file,
@@ -168,7 +161,7 @@ impl Watched {
     }
 
     fn check(&self) -> Result<(), TiledError> {
-        let now = Stat::of(&self.file.metadata().map_err(input_io(&self.path))?);
+        let now = Stat::of(&self.file.metadata().map_err(super::fs::io_at(&self.path))?);
         if now.size != self.before.size {
             return Err(self.changed(&format!(
                 "its size went from {} to {} bytes while it was read",
@@ -189,7 +182,7 @@ impl Watched {
     pub(crate) fn fingerprint(mut self) -> Result<ManifestInput, TiledError> {
         use std::io::{Read, Seek};
         self.check()?;
-        let io = input_io(&self.path);
+        let io = super::fs::io_at(&self.path);
         let mut h = xxhash_rust::xxh3::Xxh3::new();
         self.file.rewind().map_err(&io)?;
         let mut buf = vec![0u8; 1 << 20];
