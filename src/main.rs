@@ -28,6 +28,15 @@ struct Args {
 
 fn main() -> Result<()> {
     let args = Args::parse();
+    let has_display =
+        std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
+    if !has_display || args.headless {
+        // SAFETY: first thing in `main`, before the bake starts any thread.
+        #[allow(unsafe_code)]
+        unsafe {
+            octasplat_player::quiet_headless_vulkan()
+        };
+    }
     let input = args
         .input
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/bunny.ply"));
@@ -39,8 +48,6 @@ fn main() -> Result<()> {
         .with_context(|| format!("baking {}", input.display()))?;
     eprintln!("{}", summary.to_text());
 
-    let has_display =
-        std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some();
     if has_display && !args.headless {
         match octasplat_player::run_window(&args.output) {
             Ok(()) => return Ok(()),

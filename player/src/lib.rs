@@ -146,3 +146,25 @@ fn file_message(path: &std::path::Path, source: &octasplat_format::FormatError) 
         _ => format!("{}: {source}", path.display()),
     }
 }
+
+/// Headless renders probe no display. Mesa's Vulkan device-select layer (an implicit
+/// layer every Mesa install enables) connects to the Wayland compositor (and the X
+/// server) to find the GPU driving the display whenever an application enables the
+/// Wayland surface extension, which wgpu's Vulkan backend always does; without
+/// `XDG_RUNTIME_DIR` libwayland prints `error: XDG_RUNTIME_DIR is invalid or not set
+/// in the environment.` once per adapter enumeration. A headless render picks its
+/// adapter itself ([`gpu`] ranks them), so the layer has nothing to
+/// do there: `NODEVICE_SELECT=1`, its documented off switch, disables it (unless the
+/// caller set the variable).
+///
+/// # Safety
+///
+/// It sets an environment variable: call it before any other thread exists (first
+/// thing in `main`), as `std::env::set_var` requires.
+#[allow(unsafe_code)]
+pub unsafe fn quiet_headless_vulkan() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: the caller guarantees no other thread exists.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}

@@ -285,29 +285,15 @@ fn error_chain(e: &anyhow::Error) -> String {
     out
 }
 
-/// Headless renders probe no display. Mesa's Vulkan device-select layer (an implicit
-/// layer every Mesa install enables) connects to the Wayland compositor (and the X
-/// server) to find the GPU driving the display whenever an application enables the
-/// Wayland surface extension, which wgpu's Vulkan backend always does; without
-/// `XDG_RUNTIME_DIR` libwayland prints `error: XDG_RUNTIME_DIR is invalid or not set
-/// in the environment.` once per adapter enumeration. A headless render picks its
-/// adapter itself ([`octasplat_player::gpu`] ranks them), so the layer has nothing to
-/// do there: `NODEVICE_SELECT=1`, its documented off switch, disables it (unless the
-/// caller set the variable).
-#[allow(unsafe_code)]
-fn quiet_headless_vulkan() {
-    if std::env::var_os("NODEVICE_SELECT").is_none() {
-        // SAFETY: called first thing in `main`, before any other thread exists
-        // (nothing has spawned one: argument parsing is single-threaded), so no
-        // thread can read the environment concurrently.
-        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
-    }
-}
-
 fn main() -> ExitCode {
     let args = Args::parse();
     if args.png.is_some() {
-        quiet_headless_vulkan();
+        // SAFETY: first thing in `main`, before any other thread exists (argument
+        // parsing is single-threaded).
+        #[allow(unsafe_code)]
+        unsafe {
+            octasplat_player::quiet_headless_vulkan()
+        };
     }
     match run(args) {
         Ok(()) => ExitCode::SUCCESS,
