@@ -29,6 +29,7 @@ pub mod lod;
 pub mod render;
 pub mod scene;
 pub mod select;
+pub mod serve;
 pub mod window;
 
 pub use camera::Camera;

@@ -20,6 +20,9 @@ use std::process::ExitCode;
 /// Default budgets by adapter class: CPU (lavapipe) 1M splats, integrated
 /// GPU 4M, discrete GPU 16M; --vram defaults to 3 x the budget's bytes
 /// (at least 64 MiB).
+///
+/// Also `octaplay serve FILE...` (the web player and the files over HTTP) and
+/// `octaplay export-web DIR` (the web player for a static host); see their --help.
 #[derive(Parser, Debug)]
 #[command(name = "octaplay", version)]
 struct Args {
@@ -286,6 +289,13 @@ fn error_chain(e: &anyhow::Error) -> String {
 }
 
 fn main() -> ExitCode {
+    // `octaplay serve ...` / `octaplay export-web ...` (no GPU); anything else is
+    // the player's own command line.
+    if let Some(code) =
+        octasplat_player::serve::cli::subcommand(&std::env::args_os().collect::<Vec<_>>())
+    {
+        return code;
+    }
     let args = Args::parse();
     if args.png.is_some() {
         // SAFETY: first thing in `main`, before any other thread exists (argument
