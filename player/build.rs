@@ -17,8 +17,8 @@ fn walk(dir: &Path, rel: &str, out: &mut Vec<(String, PathBuf)>) {
         });
         let path = e.path();
         let rel_name = format!("{rel}{name}");
-        let meta = std::fs::metadata(&path)
-            .unwrap_or_else(|err| panic!("web/dist/{rel_name}: {err}"));
+        let meta =
+            std::fs::metadata(&path).unwrap_or_else(|err| panic!("web/dist/{rel_name}: {err}"));
         if meta.is_dir() {
             walk(&path, &format!("{rel_name}/"), out);
         } else if meta.is_file() {

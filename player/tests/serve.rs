@@ -23,7 +23,10 @@ struct Srv {
 impl Srv {
     fn start(files: &[&Path], extra: &[&str]) -> Srv {
         let mut cmd = Command::new(BIN);
-        cmd.arg("serve").args(files).args(["--port", "0"]).args(extra);
+        cmd.arg("serve")
+            .args(files)
+            .args(["--port", "0"])
+            .args(extra);
         let mut child = cmd
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -98,7 +101,9 @@ struct Resp {
 
 impl Resp {
     fn h(&self, name: &str) -> Option<&str> {
-        self.headers.get(&name.to_ascii_lowercase()).map(String::as_str)
+        self.headers
+            .get(&name.to_ascii_lowercase())
+            .map(String::as_str)
     }
 }
 
@@ -119,7 +124,14 @@ fn parse(buf: &[u8]) -> Resp {
         .unwrap_or_else(|| panic!("no response head in {:?}", String::from_utf8_lossy(buf)));
     let head = String::from_utf8_lossy(&buf[..end]).into_owned();
     let mut lines = head.split("\r\n");
-    let status = lines.next().unwrap().split(' ').nth(1).unwrap().parse().unwrap();
+    let status = lines
+        .next()
+        .unwrap()
+        .split(' ')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
     let mut headers = BTreeMap::new();
     for l in lines {
         let (k, v) = l.split_once(':').unwrap();
@@ -202,7 +214,10 @@ fn prints_the_page_url_binds_loopback_and_opens_no_gpu() {
     // The page is at the URL, and the second file at its (once-decoded) path.
     let page = get(srv.addr, &format!("/?file={F}"), &[]);
     assert_eq!(page.status, 200);
-    assert_eq!(page.body, std::fs::read(web_dist().join("index.html")).unwrap());
+    assert_eq!(
+        page.body,
+        std::fs::read(web_dist().join("index.html")).unwrap()
+    );
     assert_eq!(page.h("content-type"), Some("text/html; charset=utf-8"));
     let second = get(srv.addr, "/files/my%20scan%261.osplat", &[]);
     assert_eq!((second.status, second.body), (200, pattern(1000, 2)));
@@ -219,7 +234,13 @@ fn prints_the_page_url_binds_loopback_and_opens_no_gpu() {
         })
         .collect();
     assert_eq!(listen.len(), 1, "{listen:?}");
-    assert!(listen[0].split_whitespace().nth(1).unwrap().starts_with("0100007F:"));
+    assert!(
+        listen[0]
+            .split_whitespace()
+            .nth(1)
+            .unwrap()
+            .starts_with("0100007F:")
+    );
     let other: SocketAddr = format!("127.0.0.2:{port}").parse().unwrap();
     assert!(TcpStream::connect_timeout(&other, Duration::from_secs(2)).is_err());
 
@@ -249,7 +270,11 @@ fn range_requests() {
     let etag = full.h("etag").unwrap().to_owned();
     assert!(etag.starts_with('"') && etag.ends_with('"') && !etag.starts_with("W/"));
     assert!(full.h("last-modified").is_some());
-    assert_eq!(full.h("access-control-allow-origin"), None, "no CORS unless asked");
+    assert_eq!(
+        full.h("access-control-allow-origin"),
+        None,
+        "no CORS unless asked"
+    );
 
     // (Range, expected first..=last)
     let cases: &[(&str, u64, u64)] = &[
@@ -276,12 +301,20 @@ fn range_requests() {
             "{range}"
         );
         assert_eq!(r.body, &data[first as usize..=last as usize], "{range}");
-        assert_eq!(r.h("content-length"), Some((last - first + 1).to_string().as_str()));
+        assert_eq!(
+            r.h("content-length"),
+            Some((last - first + 1).to_string().as_str())
+        );
         assert_eq!(r.h("etag"), Some(etag.as_str()));
     }
 
     // Unsatisfiable: 416 with bytes */LEN.
-    for range in ["bytes=300000-", "bytes=400000-500000", "bytes=-0", "bytes=300000-,-0"] {
+    for range in [
+        "bytes=300000-",
+        "bytes=400000-500000",
+        "bytes=-0",
+        "bytes=300000-,-0",
+    ] {
         let r = get(a, F, &[("Range", range)]);
         assert_eq!(r.status, 416, "{range}");
         assert_eq!(r.h("content-range"), Some(format!("bytes */{n}").as_str()));
@@ -319,7 +352,10 @@ fn range_requests() {
     let boundary = ct
         .strip_prefix("multipart/byteranges; boundary=")
         .unwrap_or_else(|| panic!("{ct}"));
-    assert_eq!(r.h("content-length"), Some(r.body.len().to_string().as_str()));
+    assert_eq!(
+        r.h("content-length"),
+        Some(r.body.len().to_string().as_str())
+    );
     assert_eq!(r.h("content-range"), None);
     let parts = multipart(&r.body, boundary);
     let want = [(5000u64, 5099u64), (10, 19), (n - 5, n - 1)];
@@ -331,7 +367,12 @@ fn range_requests() {
     }
 
     // HEAD: the same headers, no body.
-    for range in [None, Some("bytes=10-19"), Some("bytes=0-1,10-11"), Some("bytes=999999-")] {
+    for range in [
+        None,
+        Some("bytes=10-19"),
+        Some("bytes=0-1,10-11"),
+        Some("bytes=999999-"),
+    ] {
         let hdrs: Vec<(&str, &str)> = range.map(|r| ("Range", r)).into_iter().collect();
         let g = get(a, F, &hdrs);
         let h = request(a, "HEAD", F, &hdrs);
@@ -349,7 +390,12 @@ fn range_requests() {
     let r = get(a, F, &[("Range", "bytes=10-19"), ("If-Range", &etag)]);
     assert_eq!((r.status, r.body.as_slice()), (206, &data[10..20]));
     let weak = format!("W/{etag}");
-    for stale in ["\"0-0-0-0\"", weak.as_str(), "Mon, 01 Jan 2001 00:00:00 GMT", "junk"] {
+    for stale in [
+        "\"0-0-0-0\"",
+        weak.as_str(),
+        "Mon, 01 Jan 2001 00:00:00 GMT",
+        "junk",
+    ] {
         let r = get(a, F, &[("Range", "bytes=10-19"), ("If-Range", stale)]);
         assert_eq!((r.status, r.body.len()), (200, LEN), "{stale}");
     }
@@ -365,7 +411,10 @@ fn multipart(body: &[u8], boundary: &str) -> Vec<(String, String, Vec<u8>)> {
     let mut parts = Vec::new();
     let mut rest = body;
     let find = |hay: &[u8], needle: &[u8]| hay.windows(needle.len()).position(|w| w == needle);
-    assert!(rest.starts_with(delim.as_bytes()), "body starts with a delimiter");
+    assert!(
+        rest.starts_with(delim.as_bytes()),
+        "body starts with a delimiter"
+    );
     for _ in 0..100 {
         rest = &rest[delim.len()..];
         if rest.starts_with(b"--\r\n") {
@@ -406,7 +455,10 @@ fn a_file_changed_while_serving_gets_a_new_etag() {
     let f = write(dir.path(), "scan.osplat", &v1);
     let srv = Srv::start(&[&f], &[]);
     let a = srv.addr;
-    let e1 = get(a, F, &[("Range", "bytes=0-9")]).h("etag").unwrap().to_owned();
+    let e1 = get(a, F, &[("Range", "bytes=0-9")])
+        .h("etag")
+        .unwrap()
+        .to_owned();
 
     // Rewritten in place (same size, new bytes).
     std::thread::sleep(Duration::from_millis(30));
@@ -429,7 +481,10 @@ fn a_file_changed_while_serving_gets_a_new_etag() {
     assert_ne!(r.h("etag"), Some(e2.as_str()));
     let r = get(a, F, &[("Range", &format!("bytes={}-", LEN / 2))]);
     assert_eq!(r.status, 416);
-    assert_eq!(r.h("content-range"), Some(format!("bytes */{}", LEN / 2).as_str()));
+    assert_eq!(
+        r.h("content-range"),
+        Some(format!("bytes */{}", LEN / 2).as_str())
+    );
 
     // Deleted: 404; back: served again.
     std::fs::remove_file(&f).unwrap();
@@ -452,11 +507,7 @@ fn nothing_outside_the_named_files_is_served() {
     let srv = Srv::start(&[&f], &[]);
     let a = srv.addr;
     let no_secret = |r: &Resp, what: &str| {
-        assert!(
-            matches!(r.status, 400 | 404),
-            "{what}: status {}",
-            r.status
-        );
+        assert!(matches!(r.status, 400 | 404), "{what}: status {}", r.status);
         assert!(
             !r.body.windows(SECRET.len()).any(|w| w == SECRET),
             "{what}: served the secret"
@@ -499,13 +550,13 @@ fn nothing_outside_the_named_files_is_served() {
     // Absolute-form request targets: only the path counts.
     let r = raw(
         a,
-        b"GET http://127.0.0.1/../data/secret.txt HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+        b"GET http://127.0.0.1/../data/secret.txt HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n",
     );
     no_secret(&r, "absolute-form");
     // Raw dot segments a client would normally collapse.
     let r = raw(
         a,
-        b"GET /files/../../secret.txt HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n",
+        b"GET /files/../../secret.txt HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n",
     );
     no_secret(&r, "raw ..");
 
@@ -558,16 +609,29 @@ fn methods_headers_and_cors() {
     let r = get(a, F, &[("X-Big", &big)]);
     assert_eq!(r.status, 431);
     assert_eq!(get(a, F, &[]).status, 200);
-    assert_eq!(request(a, "OPTIONS", F, &[]).h("access-control-allow-origin"), None);
+    assert_eq!(
+        request(a, "OPTIONS", F, &[]).h("access-control-allow-origin"),
+        None
+    );
     drop(srv);
 
-    for (cors, want) in [("*", "*"), ("https://viewer.example", "https://viewer.example")] {
+    for (cors, want) in [
+        ("*", "*"),
+        ("https://viewer.example", "https://viewer.example"),
+    ] {
         let srv = Srv::start(&[&f], &["--cors", cors]);
-        let r = get(srv.addr, F, &[("Origin", "https://viewer.example"), ("Range", "bytes=0-1")]);
+        let r = get(
+            srv.addr,
+            F,
+            &[("Origin", "https://viewer.example"), ("Range", "bytes=0-1")],
+        );
         assert_eq!(r.status, 206);
         assert_eq!(r.h("access-control-allow-origin"), Some(want));
         let exposed = r.h("access-control-expose-headers").unwrap();
-        assert!(exposed.contains("Content-Range") && exposed.contains("ETag"), "{exposed}");
+        assert!(
+            exposed.contains("Content-Range") && exposed.contains("ETag"),
+            "{exposed}"
+        );
         let p = request(
             srv.addr,
             "OPTIONS",
@@ -580,10 +644,17 @@ fn methods_headers_and_cors() {
         );
         assert_eq!(p.status, 204);
         assert_eq!(p.h("access-control-allow-origin"), Some(want));
-        assert!(p.h("access-control-allow-headers").unwrap().contains("Range"));
+        assert!(
+            p.h("access-control-allow-headers")
+                .unwrap()
+                .contains("Range")
+        );
         // Errors carry it too, so a page elsewhere can tell a 404.
         let r = get(srv.addr, "/files/nope", &[]);
-        assert_eq!((r.status, r.h("access-control-allow-origin")), (404, Some(want)));
+        assert_eq!(
+            (r.status, r.h("access-control-allow-origin")),
+            (404, Some(want))
+        );
     }
 }
 
@@ -630,7 +701,10 @@ fn bad_arguments_fail_cleanly() {
     let port = srv.addr.port().to_string();
     let out = run(&[fs, "--port", &port]);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && err.contains("binding 127.0.0.1:"), "{err}");
+    assert!(
+        !out.status.success() && err.contains("binding 127.0.0.1:"),
+        "{err}"
+    );
 }
 
 /// Connections held open without a request, then a fresh client.
@@ -671,7 +745,7 @@ fn a_thousand_connections_stay_bounded() {
     for (i, c) in conns.iter_mut().enumerate() {
         let start = (i * 97) % (LEN - 64);
         let req = format!(
-            "GET {F} HTTP/1.1\r\nHost: x\r\nRange: bytes={start}-{}\r\nConnection: close\r\n\r\n",
+            "GET {F} HTTP/1.1\r\nHost: localhost\r\nRange: bytes={start}-{}\r\nConnection: close\r\n\r\n",
             start + 63
         );
         c.write_all(req.as_bytes()).unwrap();
@@ -716,9 +790,12 @@ fn the_connection_limit_makes_others_wait_and_timeouts_free_it() {
     std::thread::sleep(Duration::from_millis(200));
     // The ninth waits (in the backlog) ...
     let mut c = TcpStream::connect(a).unwrap();
-    c.write_all(format!("GET {F} HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n").as_bytes())
+    c.write_all(
+        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+    .unwrap();
+    c.set_read_timeout(Some(Duration::from_millis(500)))
         .unwrap();
-    c.set_read_timeout(Some(Duration::from_millis(500))).unwrap();
     let mut byte = [0u8; 1];
     let early = c.read(&mut byte);
     assert!(early.is_err(), "answered beyond the limit: {early:?}");
@@ -747,7 +824,8 @@ fn slow_clients_are_dropped_while_others_are_served() {
 
     // Slowloris: a header byte every 200 ms never completes the request head.
     let mut slow = TcpStream::connect(a).unwrap();
-    slow.write_all(b"GET / HTTP/1.1\r\nHost: x\r\n").unwrap();
+    slow.write_all(b"GET / HTTP/1.1\r\nHost: localhost\r\n")
+        .unwrap();
     let t = Instant::now();
     let mut closed_after = None;
     for _ in 0..50 {
@@ -759,8 +837,9 @@ fn slow_clients_are_dropped_while_others_are_served() {
         assert_eq!(get(a, F, &[("Range", "bytes=0-99")]).body, &big[..100]);
         std::thread::sleep(Duration::from_millis(200));
         let mut b = [0u8; 256];
-        slow.set_read_timeout(Some(Duration::from_millis(1))).unwrap();
-        if matches!(slow.read(&mut b), Ok(_)) {
+        slow.set_read_timeout(Some(Duration::from_millis(1)))
+            .unwrap();
+        if slow.read(&mut b).is_ok() {
             closed_after = Some(t.elapsed());
             break;
         }
@@ -771,14 +850,19 @@ fn slow_clients_are_dropped_while_others_are_served() {
     // A client that stops reading a large response is dropped.
     let mut stuck = TcpStream::connect(a).unwrap();
     stuck
-        .write_all(format!("GET {F} HTTP/1.1\r\nHost: x\r\n\r\n").as_bytes())
+        .write_all(format!("GET {F} HTTP/1.1\r\nHost: localhost\r\n\r\n").as_bytes())
         .unwrap();
     let t = Instant::now();
     while t.elapsed() < Duration::from_secs(3) {
-        assert_eq!(get(a, F, &[("Range", "bytes=-10")]).body, &big[big.len() - 10..]);
+        assert_eq!(
+            get(a, F, &[("Range", "bytes=-10")]).body,
+            &big[big.len() - 10..]
+        );
         std::thread::sleep(Duration::from_millis(100));
     }
-    stuck.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    stuck
+        .set_read_timeout(Some(Duration::from_secs(10)))
+        .unwrap();
     let mut got = Vec::new();
     let _ = stuck.read_to_end(&mut got);
     assert!(
@@ -791,15 +875,20 @@ fn slow_clients_are_dropped_while_others_are_served() {
 
     // An idle keep-alive connection is closed after the timeout.
     let mut ka = TcpStream::connect(a).unwrap();
-    ka.write_all(format!("GET {F} HTTP/1.1\r\nHost: x\r\nRange: bytes=0-0\r\n\r\n").as_bytes())
-        .unwrap();
+    ka.write_all(
+        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nRange: bytes=0-0\r\n\r\n").as_bytes(),
+    )
+    .unwrap();
     ka.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
     let t = Instant::now();
     let mut all = Vec::new();
     let _ = ka.read_to_end(&mut all);
     assert!(all.starts_with(b"HTTP/1.1 206"));
     let e = t.elapsed();
-    assert!(e > Duration::from_millis(700) && e < Duration::from_secs(3), "{e:?}");
+    assert!(
+        e > Duration::from_millis(700) && e < Duration::from_secs(3),
+        "{e:?}"
+    );
 }
 
 #[test]
@@ -819,7 +908,10 @@ fn ctrl_c_stops_the_server_cleanly() {
         if let Some(s) = srv.child.try_wait().unwrap() {
             break s;
         }
-        assert!(t.elapsed() < Duration::from_secs(10), "still running 10 s after SIGINT");
+        assert!(
+            t.elapsed() < Duration::from_secs(10),
+            "still running 10 s after SIGINT"
+        );
         std::thread::sleep(Duration::from_millis(50));
     };
     assert!(status.success(), "{status:?}");
@@ -841,7 +933,10 @@ fn embedded_assets_equal_web_dist() {
         embedded.keys().collect::<Vec<_>>()
     );
     for (k, v) in &on_disk {
-        assert!(embedded[k] == *v, "{k}: the embedded bytes differ from web/dist/{k}");
+        assert!(
+            embedded[k] == *v,
+            "{k}: the embedded bytes differ from web/dist/{k}"
+        );
     }
     // And the server sends those bytes, with their types.
     let dir = tempfile::tempdir().unwrap();
@@ -853,7 +948,11 @@ fn embedded_assets_equal_web_dist() {
         assert!(r.body == *v, "{k}: served bytes differ");
         assert_eq!(r.h("content-type"), Some(content_type(k)), "{k}");
         let etag = r.h("etag").unwrap().to_owned();
-        let part = get(srv.addr, &format!("/{k}"), &[("Range", "bytes=0-0"), ("If-Range", &etag)]);
+        let part = get(
+            srv.addr,
+            &format!("/{k}"),
+            &[("Range", "bytes=0-0"), ("If-Range", &etag)],
+        );
         assert_eq!((part.status, part.body.as_slice()), (206, &v[..1]), "{k}");
     }
 }
@@ -873,8 +972,16 @@ fn export_web_writes_the_page_and_refuses_to_overwrite() {
     let o = run(&[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    for must in ["Range", "206", "Access-Control-Allow-Origin", "index.html?file="] {
-        assert!(err.contains(must), "the host requirements lack {must}: {err}");
+    for must in [
+        "Range",
+        "206",
+        "Access-Control-Allow-Origin",
+        "index.html?file=",
+    ] {
+        assert!(
+            err.contains(must),
+            "the host requirements lack {must}: {err}"
+        );
     }
     let mut written = BTreeMap::new();
     dist_files(&out, "", &mut written);
@@ -890,7 +997,10 @@ fn export_web_writes_the_page_and_refuses_to_overwrite() {
     let o = run(&[]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(err.contains("index.html") && err.contains("--force"), "{err}");
+    assert!(
+        err.contains("index.html") && err.contains("--force"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(&index).unwrap(), b"edited");
     // --force replaces; no temporary file is left.
     let o = run(&["--force"]);
@@ -910,5 +1020,90 @@ fn export_web_writes_the_page_and_refuses_to_overwrite() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("blocked") && !err.contains("panicked"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("blocked") && !err.contains("panicked"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_file_truncated_mid_response_ends_it_without_wrong_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = pattern(32 << 20, 13);
+    let f = write(dir.path(), "scan.osplat", &big);
+    let srv = Srv::start(&[&f], &[]);
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    c.write_all(
+        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+    .unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut first = vec![0u8; 4096];
+    c.read_exact(&mut first).unwrap();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(&f)
+        .unwrap()
+        .set_len(1 << 20)
+        .unwrap();
+    let mut rest = Vec::new();
+    let _ = c.read_to_end(&mut rest);
+    first.extend(rest);
+    let r = parse(&first);
+    assert_eq!(r.status, 200);
+    assert_eq!(r.h("content-length"), Some(big.len().to_string().as_str()));
+    assert!(
+        r.body.len() < big.len(),
+        "the whole {} bytes arrived from a truncated file",
+        r.body.len()
+    );
+    assert!(
+        r.body == big[..r.body.len()],
+        "bytes past the truncation were sent"
+    );
+}
+
+#[test]
+fn a_large_file_is_streamed_in_bounded_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("scan.osplat");
+    // 1 GiB, sparse: the server reads it like any file, the disk holds nothing.
+    let len: u64 = 1 << 30;
+    std::fs::File::create(&f).unwrap().set_len(len).unwrap();
+    let srv = Srv::start(&[&f], &[]);
+    let mut c = TcpStream::connect(srv.addr).unwrap();
+    c.write_all(
+        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+    .unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let t = Instant::now();
+    let mut buf = vec![0u8; 1 << 20];
+    let mut total = 0u64;
+    let mut nonzero_body = false;
+    let mut head_len = None;
+    while t.elapsed() < Duration::from_secs(120) {
+        let n = c.read(&mut buf).unwrap();
+        if n == 0 {
+            break;
+        }
+        let mut chunk = &buf[..n];
+        if head_len.is_none() {
+            let end = chunk.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
+            head_len = Some(end);
+            assert!(chunk.starts_with(b"HTTP/1.1 200"));
+            chunk = &chunk[end..];
+        }
+        nonzero_body |= chunk.iter().any(|&b| b != 0);
+        total += chunk.len() as u64;
+    }
+    let secs = t.elapsed().as_secs_f64();
+    assert_eq!(total, len, "the whole file arrived");
+    assert!(!nonzero_body);
+    let peak = srv.proc_status("VmHWM");
+    eprintln!(
+        "1 GiB streamed in {secs:.2} s ({:.0} MB/s), server peak RSS {peak} kB",
+        len as f64 / secs / 1e6
+    );
+    assert!(peak < 64 * 1024, "peak RSS {peak} kB while streaming 1 GiB");
 }

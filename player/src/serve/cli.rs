@@ -4,8 +4,8 @@
 //! for the player (a file literally named `serve` is `./serve`).
 
 use super::{
-    Cors, DEFAULT_MAX_CONNECTIONS, DEFAULT_TIMEOUT_S, ServeOptions, Server, export::HOST_REQUIREMENTS,
-    export::export_web,
+    Cors, DEFAULT_MAX_CONNECTIONS, DEFAULT_TIMEOUT_S, ServeOptions, Server,
+    export::HOST_REQUIREMENTS, export::export_web,
 };
 use anyhow::{Context, Result};
 use clap::Parser;
@@ -22,7 +22,7 @@ use std::time::Duration;
 /// named files at /files/NAME: no directory listing, nothing else. Bound to
 /// 127.0.0.1 unless --bind says otherwise. Needs no GPU.
 #[derive(Parser, Debug)]
-#[command(name = "octaplay serve", version)]
+#[command(name = "octaplay serve", bin_name = "octaplay serve", version)]
 pub struct ServeArgs {
     /// The .osplat files to serve (each at /files/NAME; names must differ).
     #[arg(required = true, value_name = "FILE")]
@@ -31,7 +31,10 @@ pub struct ServeArgs {
     #[arg(long, value_name = "P", default_value_t = 8080)]
     pub port: u16,
     /// Address to listen on. Anything but loopback (127.0.0.1, ::1) exposes the
-    /// files to the network: name it explicitly, e.g. --bind 0.0.0.0.
+    /// files to the network: name it explicitly, e.g. --bind 0.0.0.0. On loopback,
+    /// only requests for a loopback host name (localhost, 127.0.0.1, [::1]) are
+    /// answered, so no other site can reach the files through a browser (DNS
+    /// rebinding).
     #[arg(long, value_name = "ADDR", default_value = "127.0.0.1")]
     pub bind: IpAddr,
     /// Send Access-Control-Allow-Origin: ORIGIN (or *) and expose Content-Range and
@@ -57,7 +60,11 @@ pub struct ServeArgs {
 /// index.html?file=NAME.osplat. Each file is written atomically; existing files are
 /// refused (nothing is written) unless --force.
 #[derive(Parser, Debug)]
-#[command(name = "octaplay export-web", version)]
+#[command(
+    name = "octaplay export-web",
+    bin_name = "octaplay export-web",
+    version
+)]
 pub struct ExportArgs {
     /// The directory to write into (created if missing).
     #[arg(value_name = "DIR")]

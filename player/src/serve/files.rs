@@ -142,7 +142,12 @@ mod tests {
 
     #[test]
     fn encoding_round_trips_through_decoding() {
-        for s in ["scan.osplat", "my scan (2).osplat", "a%b&c#d?.osplat", "ünï.osplat"] {
+        for s in [
+            "scan.osplat",
+            "my scan (2).osplat",
+            "a%b&c#d?.osplat",
+            "ünï.osplat",
+        ] {
             let e = encode(s, PATH_SAFE);
             assert!(!e.contains(['/', ' ', '%', '&', '#', '?']) || e.contains('%'));
             assert_eq!(decode_path(&e).as_deref(), Some(s), "{e}");
@@ -155,6 +160,6 @@ mod tests {
         for raw in ["%", "%2", "%zz", "a%g0", "%00", "%5c", "a\\b", "%ff"] {
             assert_eq!(decode_path(raw), None, "{raw}");
         }
-        assert_eq!(decode_path("/%2e%2e/%2F").as_deref(), Some("/../"));
+        assert_eq!(decode_path("/%2e%2e%2F").as_deref(), Some("/../"));
     }
 }

@@ -13,6 +13,9 @@
 //!   and idle keep-alive connections closed after it) and [`Guarded`], which drops a
 //!   connection that makes no progress reading or writing for `timeout` (a client
 //!   that stops reading its response).
+//!
+//! Bound to loopback, it answers only requests whose host is a loopback name
+//! (`421` otherwise), against DNS rebinding.
 
 use super::assets::{ASSETS, Asset, INDEX, content_type};
 use super::files::{NamedFile, decode_path};
@@ -59,6 +62,8 @@ struct State {
     routes: HashMap<String, Route>,
     asset_etags: Vec<String>,
     cors: Cors,
+    /// Bound to a loopback address: only loopback `Host`s are answered.
+    loopback: bool,
 }
 
 /// A bound server, not yet answering: [`Server::bind`], then
@@ -106,6 +111,7 @@ impl Server {
             routes,
             asset_etags: ASSETS.iter().map(|a| bytes_etag(a.bytes)).collect(),
             cors: opts.cors.clone(),
+            loopback: opts.addr.ip().is_loopback(),
         });
         let max_connections = fd_limited(opts.max_connections.max(1));
         let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -438,7 +444,11 @@ fn common(state: &State, mut resp: Resp) -> Resp {
 }
 
 fn status(code: StatusCode, text: &'static str, head: bool) -> Resp {
-    let mut r = Response::new(if head { Body::empty() } else { Body::text(text) });
+    let mut r = Response::new(if head {
+        Body::empty()
+    } else {
+        Body::text(text)
+    });
     *r.status_mut() = code;
     let h = r.headers_mut();
     h.insert(
@@ -462,7 +472,10 @@ async fn answer(state: &Arc<State>, req: &hyper::http::request::Parts) -> Resp {
         let mut r = Response::new(Body::empty());
         *r.status_mut() = StatusCode::NO_CONTENT;
         let h = r.headers_mut();
-        h.insert(header::ALLOW, HeaderValue::from_static("GET, HEAD, OPTIONS"));
+        h.insert(
+            header::ALLOW,
+            HeaderValue::from_static("GET, HEAD, OPTIONS"),
+        );
         if state.cors != Cors::Off {
             h.insert(
                 header::ACCESS_CONTROL_ALLOW_METHODS,
@@ -480,14 +493,19 @@ async fn answer(state: &Arc<State>, req: &hyper::http::request::Parts) -> Resp {
         return r;
     }
     if !head && req.method != Method::GET {
-        let mut r = status(
-            StatusCode::METHOD_NOT_ALLOWED,
-            "only GET and HEAD\n",
-            false,
+        let mut r = status(StatusCode::METHOD_NOT_ALLOWED, "only GET and HEAD\n", false);
+        r.headers_mut().insert(
+            header::ALLOW,
+            HeaderValue::from_static("GET, HEAD, OPTIONS"),
         );
-        r.headers_mut()
-            .insert(header::ALLOW, HeaderValue::from_static("GET, HEAD, OPTIONS"));
         return r;
+    }
+    if state.loopback && !host_allowed(req) {
+        return status(
+            StatusCode::MISDIRECTED_REQUEST,
+            "this server answers loopback host names only (localhost, 127.0.0.1, [::1])\n",
+            head,
+        );
     }
     let Some(path) = decode_path(req.uri.path()) else {
         return status(StatusCode::BAD_REQUEST, "bad request path\n", head);
@@ -518,7 +536,8 @@ async fn answer(state: &Arc<State>, req: &hyper::http::request::Parts) -> Resp {
                 .and_then(|r| r);
             match opened {
                 Ok((file, m)) => {
-                    let mtime_ns = i128::from(m.mtime()) * 1_000_000_000 + i128::from(m.mtime_nsec());
+                    let mtime_ns =
+                        i128::from(m.mtime()) * 1_000_000_000 + i128::from(m.mtime_nsec());
                     let meta = Meta {
                         len: m.len(),
                         etag: file_etag(m.dev(), m.ino(), m.len(), mtime_ns),
@@ -534,6 +553,41 @@ async fn answer(state: &Arc<State>, req: &hyper::http::request::Parts) -> Resp {
             }
         }
     }
+}
+
+/// Whether the request's host (the absolute-form target's, else the `Host`
+/// header's) names loopback: `localhost`, `*.localhost`, `127.x.y.z`, `[::1]`, any
+/// port; a request without one (HTTP/1.0) too. A server bound to loopback refuses
+/// other names, so a web page whose domain is re-bound to 127.0.0.1 (DNS
+/// rebinding) cannot read the served files through the visitor's browser.
+fn host_allowed(req: &hyper::http::request::Parts) -> bool {
+    let host = match req.uri.host() {
+        Some(h) => h.to_owned(),
+        None => match req.headers.get(header::HOST).map(|v| v.to_str()) {
+            None => return true,
+            Some(Err(_)) => return false,
+            Some(Ok(h)) => h.to_owned(),
+        },
+    };
+    is_loopback_host(&host)
+}
+
+/// `host[:port]` names loopback (see [`host_allowed`]).
+fn is_loopback_host(host: &str) -> bool {
+    let name = if let Some(rest) = host.strip_prefix('[') {
+        match rest.split_once(']') {
+            Some((ip, _)) => ip,
+            None => return false,
+        }
+    } else {
+        host.rsplit_once(':').map_or(host, |(h, _)| h)
+    };
+    let name = name.trim_end_matches('.').to_ascii_lowercase();
+    name == "localhost"
+        || name.ends_with(".localhost")
+        || name
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
 }
 
 struct Meta {
@@ -567,9 +621,9 @@ fn respond(headers: &HeaderMap, src: Source, m: &Meta, head: bool, now: SystemTi
         return r;
     }
     let ranges: Vec<&HeaderValue> = headers.get_all(header::RANGE).iter().collect();
-    let if_range_ok = headers
-        .get(header::IF_RANGE)
-        .is_none_or(|v| text(v).is_some_and(|v| if_range_matches(&v, &m.etag, m.last_modified, now)));
+    let if_range_ok = headers.get(header::IF_RANGE).is_none_or(|v| {
+        text(v).is_some_and(|v| if_range_matches(&v, &m.etag, m.last_modified, now))
+    });
     let request = match ranges.as_slice() {
         // Two Range fields are not valid syntax: ignored, like any invalid Range.
         [one] if if_range_ok => one
@@ -582,7 +636,13 @@ fn respond(headers: &HeaderMap, src: Source, m: &Meta, head: bool, now: SystemTi
         RangeRequest::Full => {
             set(&mut h, header::CONTENT_TYPE, m.content_type);
             if m.len > 0 {
-                body.push_range(&src, ByteRange { start: 0, end: m.len - 1 });
+                body.push_range(
+                    &src,
+                    ByteRange {
+                        start: 0,
+                        end: m.len - 1,
+                    },
+                );
             }
             (StatusCode::OK, m.len)
         }
@@ -743,6 +803,41 @@ impl AsyncWrite for Guarded {
         match Pin::new(&mut this.inner).poll_shutdown(cx) {
             Poll::Pending => this.pending(cx),
             r => r,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_loopback_host;
+
+    #[test]
+    fn loopback_hosts() {
+        for h in [
+            "localhost",
+            "localhost:8080",
+            "LOCALHOST.",
+            "a.localhost:1",
+            "127.0.0.1",
+            "127.0.0.1:80",
+            "127.1.2.3:9",
+            "[::1]:8080",
+            "[::1]",
+        ] {
+            assert!(is_loopback_host(h), "{h}");
+        }
+        for h in [
+            "",
+            "evil.example",
+            "evil.example:8080",
+            "localhost.evil.example",
+            "127.0.0.1.evil.example",
+            "10.0.0.1:80",
+            "[::2]:80",
+            "[::1",
+            "0.0.0.0:8080",
+        ] {
+            assert!(!is_loopback_host(h), "{h}");
         }
     }
 }

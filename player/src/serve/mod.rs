@@ -59,7 +59,9 @@ pub enum ServeError {
     #[error("no file to serve")]
     NoFiles,
     /// `--cors` is neither `*` nor an origin.
-    #[error("--cors `{0}`: wants `*` or an origin like https://example.org (scheme://host[:port], no path)")]
+    #[error(
+        "--cors `{0}`: wants `*` or an origin like https://example.org (scheme://host[:port], no path)"
+    )]
     BadCors(String),
     /// The address could not be bound.
     #[error("binding {addr}: {source}")]

@@ -252,7 +252,10 @@ mod tests {
         assert_eq!(partial("bytes=0-4,3-7", 10), [r(0, 7)]);
         assert_eq!(partial("bytes=0-4,5-7", 10), [r(0, 7)]);
         assert_eq!(partial("bytes=0-,0-,0-", 10), [r(0, 9)]);
-        assert_eq!(partial("bytes=-2,0-1,5-5,2-3", 10), [r(8, 9), r(0, 3), r(5, 5)]);
+        assert_eq!(
+            partial("bytes=-2,0-1,5-5,2-3", 10),
+            [r(8, 9), r(0, 3), r(5, 5)]
+        );
         // A merge that makes an earlier range touch a later one merges again.
         assert_eq!(partial("bytes=0-1,6-7,3-4,2-2", 10), [r(0, 4), r(6, 7)]);
         assert_eq!(partial("bytes=0-1,6-7,2-5", 10), [r(0, 7)]);

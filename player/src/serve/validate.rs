@@ -54,7 +54,11 @@ pub fn if_range_matches(
 /// ignored on either side; `*` matches any current representation). A match turns a
 /// `GET`/`HEAD` into `304 Not Modified`.
 pub fn if_none_match_matches(value: &str, etag: &str) -> bool {
-    let strip = |t: &str| t.trim_matches([' ', '\t']).trim_start_matches("W/").to_owned();
+    let strip = |t: &str| {
+        t.trim_matches([' ', '\t'])
+            .trim_start_matches("W/")
+            .to_owned()
+    };
     let ours = strip(etag);
     value.split(',').any(|t| {
         let t = t.trim_matches([' ', '\t']);
