@@ -1,7 +1,8 @@
 // Build the web player: web/src → web/dist (an ES module and the page),
 // deterministically (no timestamps, no source maps, fixed input order), so
 // that `web/dist` can be compared with a fresh build (player/tests/web.rs).
-// `--tests` also builds the pure modules for the node tests into .test-build/,
+// `--tests` also builds the pure modules for the node tests into .test-build/
+// (`--tests-only`: only those; `npm test` tests the committed dist/),
 // `--out DIR` writes the page to DIR instead of dist/ (the freshness check).
 import * as esbuild from "esbuild";
 import { mkdirSync, copyFileSync, rmSync } from "node:fs";
@@ -27,17 +28,20 @@ const common = {
   loader: { ".wgsl": "text", ".glsl": "text" },
 };
 
-rmSync(out, { recursive: true, force: true });
-mkdirSync(out, { recursive: true });
-await esbuild.build({
-  ...common,
-  entryPoints: [join(here, "src/index.ts")],
-  outfile: join(out, "osplat-viewer.js"),
-  platform: "browser",
-});
-copyFileSync(join(here, "src/index.html"), join(out, "index.html"));
+const testsOnly = args.includes("--tests-only");
+if (!testsOnly) {
+  rmSync(out, { recursive: true, force: true });
+  mkdirSync(out, { recursive: true });
+  await esbuild.build({
+    ...common,
+    entryPoints: [join(here, "src/index.ts")],
+    outfile: join(out, "osplat-viewer.js"),
+    platform: "browser",
+  });
+  copyFileSync(join(here, "src/index.html"), join(out, "index.html"));
+}
 
-if (args.includes("--tests")) {
+if (testsOnly || args.includes("--tests")) {
   const tb = join(here, ".test-build");
   rmSync(tb, { recursive: true, force: true });
   await esbuild.build({

@@ -6,8 +6,18 @@ function frustumPlanes(m) {
   const r1 = row(1);
   const r2 = row(2);
   const r3 = row(3);
-  const add2 = (a, b) => [f(a[0] + b[0]), f(a[1] + b[1]), f(a[2] + b[2]), f(a[3] + b[3])];
-  const sub2 = (a, b) => [f(a[0] - b[0]), f(a[1] - b[1]), f(a[2] - b[2]), f(a[3] - b[3])];
+  const add2 = (a, b) => [
+    f(a[0] + b[0]),
+    f(a[1] + b[1]),
+    f(a[2] + b[2]),
+    f(a[3] + b[3])
+  ];
+  const sub2 = (a, b) => [
+    f(a[0] - b[0]),
+    f(a[1] - b[1]),
+    f(a[2] - b[2]),
+    f(a[3] - b[3])
+  ];
   return [add2(r3, r0), sub2(r3, r0), add2(r3, r1), sub2(r3, r1), r2, sub2(r3, r2)];
 }
 function aabbInFrustum(planes, lo, hi) {
@@ -251,17 +261,35 @@ function viewProj(c, aspect, lo, hi) {
 function sideAndUp(up) {
   switch (up) {
     case 5:
-      return [[0, 0, -1], [0, -1, 0]];
+      return [
+        [0, 0, -1],
+        [0, -1, 0]
+      ];
     case 3:
-      return [[0, -1, 0], [0, 0, 1]];
+      return [
+        [0, -1, 0],
+        [0, 0, 1]
+      ];
     case 6:
-      return [[0, 1, 0], [0, 0, -1]];
+      return [
+        [0, 1, 0],
+        [0, 0, -1]
+      ];
     case 1:
-      return [[0, 0, -1], [1, 0, 0]];
+      return [
+        [0, 0, -1],
+        [1, 0, 0]
+      ];
     case 4:
-      return [[0, 0, 1], [-1, 0, 0]];
+      return [
+        [0, 0, 1],
+        [-1, 0, 0]
+      ];
     default:
-      return [[0, 0, 1], [0, 1, 0]];
+      return [
+        [0, 0, 1],
+        [0, 1, 0]
+      ];
   }
 }
 function homeDirection(up, elevationDeg = HOME_ELEVATION_DEG) {
@@ -393,7 +421,9 @@ function resolveCamera(spec, origin, base) {
   }
   const dir = sub(c.target, c.eye);
   if (length(dir) < 1e-12 || length(cross(dir, c.up)) < 1e-12 * length(dir)) {
-    throw new Error("eye, target and up: the eye must differ from the target and up must not be parallel to the view direction");
+    throw new Error(
+      "eye, target and up: the eye must differ from the target and up must not be parallel to the view direction"
+    );
   }
   return c;
 }
@@ -408,7 +438,11 @@ function attachControls(viewer, keyTarget = viewer.canvas) {
   let pinch = null;
   const two = () => {
     const [a, b] = [...pointers.values()];
-    return { d: Math.hypot(a.x - b.x, a.y - b.y), mx: (a.x + b.x) / 2, my: (a.y + b.y) / 2 };
+    return {
+      d: Math.hypot(a.x - b.x, a.y - b.y),
+      mx: (a.x + b.x) / 2,
+      my: (a.y + b.y) / 2
+    };
   };
   const down = (e) => {
     canvas.setPointerCapture(e.pointerId);
@@ -1084,7 +1118,9 @@ function parsePrefix(bytes) {
     }
     const end = s.offset + s.length;
     if (end > fileLength) {
-      fail(`section ${index} (kind ${s.kind}) ends at ${end}, beyond the file's ${fileLength} bytes`);
+      fail(
+        `section ${index} (kind ${s.kind}) ends at ${end}, beyond the file's ${fileLength} bytes`
+      );
     }
     if (s.offset < prevEnd) fail(`section ${index} (kind ${s.kind}) overlaps what precedes it`);
     if (s.offset > align64(prevEnd)) fail(`a hole before section ${index} (kind ${s.kind})`);
@@ -1116,7 +1152,9 @@ function parsePrefix(bytes) {
   }
   const own = (s, name) => {
     if (s.offset + s.length > bytes.length) {
-      fail(`truncated: the ${name} ends at ${s.offset + s.length}, only ${bytes.length} bytes read`);
+      fail(
+        `truncated: the ${name} ends at ${s.offset + s.length}, only ${bytes.length} bytes read`
+      );
     }
     const b = bytes.subarray(s.offset, s.offset + s.length);
     const c = xxh3(b);
@@ -1130,7 +1168,9 @@ function parsePrefix(bytes) {
     if (attributeCount !== 0) fail(`${attributeCount} attributes but no attribute table`);
   } else {
     if (attrSection.length !== attributeCount * ATTRIBUTE_BYTES) {
-      fail(`attribute table length ${attrSection.length}, expected ${attributeCount * ATTRIBUTE_BYTES}`);
+      fail(
+        `attribute table length ${attrSection.length}, expected ${attributeCount * ATTRIBUTE_BYTES}`
+      );
     }
     const t = own(attrSection, "attribute table");
     let end = 0;
@@ -1142,7 +1182,8 @@ function parsePrefix(bytes) {
       const okName = len >= 1 && len <= 15 && r.subarray(len, 16).every((b) => b === 0) && nameBytes.every((b) => b >= 97 && b <= 122 || b >= 48 && b <= 57 || b === 95);
       if (!okName) fail(`attribute ${index}: a bad name (expected 1-15 characters of [a-z0-9_])`);
       const name = String.fromCharCode(...nameBytes);
-      if (attributes.some((a) => a.name === name)) fail(`attribute ${index}: ${name} declared twice`);
+      if (attributes.some((a) => a.name === name))
+        fail(`attribute ${index}: ${name} declared twice`);
       const type = r[16];
       const size = ATTR_TYPE_SIZE[type] ?? fail(`attribute ${index}: type code ${type}, expected 1..=7`);
       const count = r[17];
@@ -1160,7 +1201,8 @@ function parsePrefix(bytes) {
       fail(`attribute_stride ${stride}, but the attributes end at byte ${end}`);
     }
   }
-  if (attributes.length === 0 && stride !== 0) fail(`attribute_stride ${stride} without attributes`);
+  if (attributes.length === 0 && stride !== 0)
+    fail(`attribute_stride ${stride} without attributes`);
   const nt = own(table, "node table");
   const nv = new DataView(nt.buffer, nt.byteOffset, nt.byteLength);
   const blockPerSplat = RECORD_BYTES2 + stride;
@@ -1230,7 +1272,8 @@ function parsePrefix(bytes) {
     const expected = align64(dataEnd);
     if (n.dataOffset !== expected) bad(`data offset ${n.dataOffset}, expected ${expected}`);
     const end = n.dataOffset + n.blockBytes;
-    if (end > dataSectionEnd) bad(`data run past the node data section (ends at ${dataSectionEnd})`);
+    if (end > dataSectionEnd)
+      bad(`data run past the node data section (ends at ${dataSectionEnd})`);
     dataEnd = end;
     for (let a = 0; a < 3; a++) {
       uMin[a] = Math.min(uMin[a], n.boundsMin[a]);
@@ -1243,7 +1286,8 @@ function parsePrefix(bytes) {
   if (most !== maxNodeSplats) {
     fail(`max_node_splats ${maxNodeSplats}, but the largest node holds ${most}`);
   }
-  if (dataEnd !== dataSectionEnd) fail(`node data length ${data.length}, the nodes end at ${dataEnd}`);
+  if (dataEnd !== dataSectionEnd)
+    fail(`node data length ${data.length}, the nodes end at ${dataEnd}`);
   for (let a = 0; a < 3; a++) {
     if (uMin[a] !== boundsMin[a] || uMax[a] !== boundsMax[a]) {
       fail(`header bounds ${boundsMin}..${boundsMax} are not the union of the node bounds`);
@@ -1473,7 +1517,16 @@ var WebGl2Renderer = class _WebGl2Renderer {
     gl.bindBuffer(gl.UNIFORM_BUFFER, uniforms);
     gl.bufferData(
       gl.UNIFORM_BUFFER,
-      new Float32Array([quantMin[0], quantMin[1], quantMin[2], 0, quantMax[0], quantMax[1], quantMax[2], 0]),
+      new Float32Array([
+        quantMin[0],
+        quantMin[1],
+        quantMin[2],
+        0,
+        quantMax[0],
+        quantMax[1],
+        quantMax[2],
+        0
+      ]),
       gl.STATIC_DRAW
     );
     const node = {
@@ -1499,6 +1552,7 @@ var WebGl2Renderer = class _WebGl2Renderer {
     if (this.fbo && this.fbo.w === w && this.fbo.h === h) return this.fbo;
     if (this.fbo) {
       gl.deleteFramebuffer(this.fbo.ms);
+      gl.deleteFramebuffer(this.fbo.resolve);
       this.fbo.rbs.forEach((r) => gl.deleteRenderbuffer(r));
     }
     const ms = gl.createFramebuffer();
@@ -1512,8 +1566,15 @@ var WebGl2Renderer = class _WebGl2Renderer {
     gl.renderbufferStorageMultisample(gl.RENDERBUFFER, this.samples, gl.DEPTH_COMPONENT32F, w, h);
     gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.DEPTH_ATTACHMENT, gl.RENDERBUFFER, depth);
     const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
-    if (status !== gl.FRAMEBUFFER_COMPLETE) throw new Error(`WebGL2 framebuffer incomplete (${status})`);
-    this.fbo = { w, h, ms, rbs: [color, depth] };
+    if (status !== gl.FRAMEBUFFER_COMPLETE)
+      throw new Error(`WebGL2 framebuffer incomplete (${status})`);
+    const resolve = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, resolve);
+    const single = gl.createRenderbuffer();
+    gl.bindRenderbuffer(gl.RENDERBUFFER, single);
+    gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, w, h);
+    gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, single);
+    this.fbo = { w, h, ms, resolve, rbs: [color, depth, single] };
     return this.fbo;
   }
   async draw(globals, background, nodes, withAttrs, width, height, readback) {
@@ -1531,7 +1592,11 @@ var WebGl2Renderer = class _WebGl2Renderer {
     gl.clearDepth(1);
     gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
     gl.bindBuffer(gl.UNIFORM_BUFFER, this.globals);
-    gl.bufferSubData(gl.UNIFORM_BUFFER, 0, new Uint8Array(packGlobals(globals, glDepth(globals.viewProj))));
+    gl.bufferSubData(
+      gl.UNIFORM_BUFFER,
+      0,
+      new Uint8Array(packGlobals(globals, glDepth(globals.viewProj)))
+    );
     gl.bindBufferBase(gl.UNIFORM_BUFFER, 0, this.globals);
     gl.useProgram(this.programs[withAttrs ? 1 : 0]);
     for (const node of nodes) {
@@ -1542,15 +1607,25 @@ var WebGl2Renderer = class _WebGl2Renderer {
     }
     gl.bindVertexArray(null);
     gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo.ms);
+    gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, fbo.resolve);
+    gl.blitFramebuffer(0, 0, width, height, 0, 0, width, height, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo.resolve);
     gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
     gl.blitFramebuffer(0, 0, width, height, 0, 0, width, height, gl.COLOR_BUFFER_BIT, gl.NEAREST);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    if (!readback) return null;
+    if (!readback) {
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+      return null;
+    }
     const raw = new Uint8Array(width * height * 4);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo.resolve);
     gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, raw);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     const pixels = new Uint8Array(width * height * 4);
     for (let y = 0; y < height; y++) {
-      pixels.set(raw.subarray((height - 1 - y) * width * 4, (height - y) * width * 4), y * width * 4);
+      pixels.set(
+        raw.subarray((height - 1 - y) * width * 4, (height - y) * width * 4),
+        y * width * 4
+      );
     }
     return pixels;
   }
@@ -1596,7 +1671,9 @@ var WebGpuRenderer = class _WebGpuRenderer {
   pipelines = /* @__PURE__ */ new Map();
   targets = null;
   lost = null;
-  constructor(device, adapterInfo, canvas) {
+  /** Without presentation: frames are drawn offscreen, read back and put on the canvas in 2D. */
+  canvas2d = null;
+  constructor(device, adapterInfo, canvas, present) {
     this.device = device;
     this.info = adapterInfo;
     device.lost.then((l) => {
@@ -1604,7 +1681,8 @@ var WebGpuRenderer = class _WebGpuRenderer {
     });
     this.canvasFormat = navigator.gpu.getPreferredCanvasFormat();
     this.context = null;
-    if (canvas) {
+    if (canvas && !present) this.canvas2d = canvas.getContext("2d");
+    if (canvas && present) {
       try {
         const ctx = canvas.getContext("webgpu");
         if (ctx) {
@@ -1623,7 +1701,9 @@ var WebGpuRenderer = class _WebGpuRenderer {
     });
     const globalsLayout = device.createBindGroupLayout({ entries: [entry()] });
     this.nodeLayout = device.createBindGroupLayout({ entries: [entry()] });
-    this.layout = device.createPipelineLayout({ bindGroupLayouts: [globalsLayout, this.nodeLayout] });
+    this.layout = device.createPipelineLayout({
+      bindGroupLayouts: [globalsLayout, this.nodeLayout]
+    });
     this.globalsBuffer = device.createBuffer({
       size: GLOBALS_BYTES,
       usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST
@@ -1639,7 +1719,7 @@ var WebGpuRenderer = class _WebGpuRenderer {
     device.queue.writeBuffer(this.indices, 0, SPLAT_INDICES);
   }
   /** A WebGPU renderer, or `null` with the reason when the browser has no usable adapter. */
-  static async create(canvas) {
+  static async create(canvas, present = true) {
     if (!("gpu" in navigator) || !navigator.gpu) return "this browser has no WebGPU";
     const adapter = await navigator.gpu.requestAdapter();
     if (!adapter) return "WebGPU has no adapter";
@@ -1653,7 +1733,7 @@ var WebGpuRenderer = class _WebGpuRenderer {
       description: ai.description || ai.device,
       isFallbackAdapter: fallback
     };
-    const r = new _WebGpuRenderer(device, info, canvas);
+    const r = new _WebGpuRenderer(device, info, canvas, present);
     const errors = [];
     device.pushErrorScope("validation");
     r.pipeline(false, "rgba8unorm");
@@ -1687,7 +1767,10 @@ var WebGpuRenderer = class _WebGpuRenderer {
   upload(records, attrs, quantMin, quantMax, splatCount) {
     const d = this.device;
     const mk = (data, usage) => {
-      const b = d.createBuffer({ size: Math.ceil(data.byteLength / 4) * 4, usage: usage | GPUBufferUsage.COPY_DST });
+      const b = d.createBuffer({
+        size: Math.ceil(data.byteLength / 4) * 4,
+        usage: usage | GPUBufferUsage.COPY_DST
+      });
       if (data.byteLength % 4 === 0) d.queue.writeBuffer(b, 0, data);
       else {
         const padded = new Uint8Array(Math.ceil(data.byteLength / 4) * 4);
@@ -1705,7 +1788,16 @@ var WebGpuRenderer = class _WebGpuRenderer {
     d.queue.writeBuffer(
       uniforms,
       0,
-      new Float32Array([quantMin[0], quantMin[1], quantMin[2], 0, quantMax[0], quantMax[1], quantMax[2], 0])
+      new Float32Array([
+        quantMin[0],
+        quantMin[1],
+        quantMin[2],
+        0,
+        quantMax[0],
+        quantMax[1],
+        quantMax[2],
+        0
+      ])
     );
     const bindGroup = d.createBindGroup({
       layout: this.nodeLayout,
@@ -1737,7 +1829,12 @@ var WebGpuRenderer = class _WebGpuRenderer {
       w,
       h,
       format,
-      msaa: this.device.createTexture({ size, format, sampleCount: SAMPLES, usage: GPUTextureUsage.RENDER_ATTACHMENT }),
+      msaa: this.device.createTexture({
+        size,
+        format,
+        sampleCount: SAMPLES,
+        usage: GPUTextureUsage.RENDER_ATTACHMENT
+      }),
       depth: this.device.createTexture({
         size,
         format: "depth32float",
@@ -1751,7 +1848,16 @@ var WebGpuRenderer = class _WebGpuRenderer {
     if (this.lost) throw new Error(this.lost);
     const d = this.device;
     const toCanvas = !readback && this.context !== null;
-    if (!readback && !toCanvas) return null;
+    if (!readback && !toCanvas) {
+      if (!this.canvas2d) return null;
+      const px = await this.draw(globals, background, nodes, withAttrs, width, height, true);
+      this.canvas2d.putImageData(
+        new ImageData(new Uint8ClampedArray(px.buffer), width, height),
+        0,
+        0
+      );
+      return null;
+    }
     const format = toCanvas ? this.canvasFormat : "rgba8unorm";
     const targets = this.ensureTargets(width, height, format);
     let resolve;
@@ -1773,7 +1879,12 @@ var WebGpuRenderer = class _WebGpuRenderer {
         {
           view: targets.msaa.createView(),
           resolveTarget: resolve.createView(),
-          clearValue: { r: background[0] / 255, g: background[1] / 255, b: background[2] / 255, a: 1 },
+          clearValue: {
+            r: background[0] / 255,
+            g: background[1] / 255,
+            b: background[2] / 255,
+            a: 1
+          },
           loadOp: "clear",
           storeOp: "discard"
         }
@@ -1799,7 +1910,10 @@ var WebGpuRenderer = class _WebGpuRenderer {
     let out = null;
     const bytesPerRow = Math.ceil(width * 4 / 256) * 256;
     if (tmp) {
-      out = d.createBuffer({ size: bytesPerRow * height, usage: GPUBufferUsage.COPY_DST | GPUBufferUsage.MAP_READ });
+      out = d.createBuffer({
+        size: bytesPerRow * height,
+        usage: GPUBufferUsage.COPY_DST | GPUBufferUsage.MAP_READ
+      });
       enc.copyTextureToBuffer({ texture: tmp }, { buffer: out, bytesPerRow }, { width, height });
     }
     d.queue.submit([enc.finish()]);
@@ -1824,7 +1938,14 @@ var WebGpuRenderer = class _WebGpuRenderer {
 };
 
 // src/viewer.ts
-var COLOR_MODES = ["rgb", "intensity", "classification", "elevation", "normal", "none"];
+var COLOR_MODES = [
+  "rgb",
+  "intensity",
+  "classification",
+  "elevation",
+  "normal",
+  "none"
+];
 var DEFAULT_BUDGET = 2e6;
 var DEFAULT_SSE = 1.5;
 var NODE_OVERHEAD_BYTES = 4096;
@@ -1962,7 +2083,9 @@ var Viewer = class extends EventTarget {
     const body = new Uint8Array(await res.arrayBuffer());
     this.stats.bytesFetched += body.byteLength;
     if (body.byteLength > end - start) {
-      throw new Error(`${this.url}: the server sent ${body.byteLength} bytes for a ${end - start}-byte range`);
+      throw new Error(
+        `${this.url}: the server sent ${body.byteLength} bytes for a ${end - start}-byte range`
+      );
     }
     return body;
   }
@@ -2017,7 +2140,9 @@ var Viewer = class extends EventTarget {
     const want = this.options.renderer ?? "auto";
     let why = "";
     if (want !== "webgl2") {
-      const g = await WebGpuRenderer.create(this.canvas).catch((e) => String(e));
+      const g = await WebGpuRenderer.create(this.canvas, this.options.present ?? true).catch(
+        (e) => String(e)
+      );
       if (typeof g !== "string") return g;
       why = g;
       if (want === "webgpu") return `WebGPU is not available: ${g}`;
@@ -2030,7 +2155,13 @@ var Viewer = class extends EventTarget {
   initialCamera() {
     const h = this.header;
     const o = this.options;
-    const base = fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis, o.fov ?? DEFAULT_FOV_Y_DEG);
+    const base = fitBox(
+      h.boundsMin,
+      h.boundsMax,
+      this.aspect(),
+      h.upAxis,
+      o.fov ?? DEFAULT_FOV_Y_DEG
+    );
     if (o.eye || o.target || o.up || o.fov !== void 0) {
       const c = o.eye || o.target ? home(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis) : base;
       return resolveCamera({ eye: o.eye, target: o.target, up: o.up, fov: o.fov }, h.origin, c);
@@ -2117,15 +2248,17 @@ var Viewer = class extends EventTarget {
       sse_px: Math.fround(this.sse)
     };
   }
+  lastViewProj = [];
   selectNow() {
     const h = this.header;
     const c = this.camera;
     const aspect = this.aspect();
+    this.lastViewProj = Array.from(viewProj(c, aspect, h.boundsMin, h.boundsMax));
     const s = select(
       this.table,
       {
         eye: c.eye,
-        view_proj: Array.from(viewProj(c, aspect, h.boundsMin, h.boundsMax)),
+        view_proj: this.lastViewProj,
         fov_y_deg: c.fovYDeg,
         height_px: this.canvas.height
       },
@@ -2139,7 +2272,8 @@ var Viewer = class extends EventTarget {
     return s;
   }
   async frame() {
-    if (this.destroyed || !this.header || !this.renderer || !this.camera || this.state === "error") return;
+    if (this.destroyed || !this.header || !this.renderer || !this.camera || this.state === "error")
+      return;
     if (this.drawing) {
       this.dirty = true;
       return;
@@ -2166,7 +2300,15 @@ var Viewer = class extends EventTarget {
         this.stats.firstFrameBytes = this.stats.bytesFetched;
         this.stats.firstFrameRequests = this.stats.requests;
       }
-      this.dispatchEvent(new CustomEvent("frame", { detail: { draw: s.draw } }));
+      this.dispatchEvent(
+        new CustomEvent("frame", {
+          detail: {
+            draw: s.draw,
+            viewProj: this.lastViewProj,
+            bytesFetched: this.stats.bytesFetched
+          }
+        })
+      );
       this.progress();
       if (s.wanted.length === 0 && this.stats.inFlight === 0) this.setState("converged");
       else this.setState("loading");
@@ -2199,7 +2341,11 @@ var Viewer = class extends EventTarget {
     const upv = upVector(h.upAxis) ?? [0, 1, 0];
     const corners = [];
     for (let k = 0; k < 8; k++) {
-      const p = [k & 1 ? h.boundsMax[0] : h.boundsMin[0], k & 2 ? h.boundsMax[1] : h.boundsMin[1], k & 4 ? h.boundsMax[2] : h.boundsMin[2]];
+      const p = [
+        k & 1 ? h.boundsMax[0] : h.boundsMin[0],
+        k & 2 ? h.boundsMax[1] : h.boundsMin[1],
+        k & 4 ? h.boundsMax[2] : h.boundsMin[2]
+      ];
       corners.push(Math.fround(p[0] * upv[0] + p[1] * upv[1] + p[2] * upv[2]));
     }
     const lo = Math.min(...corners);
@@ -2222,7 +2368,8 @@ var Viewer = class extends EventTarget {
     const max = this.options.maxInFlight ?? 5;
     const maxBytes = this.options.maxRequestBytes ?? 4 << 20;
     const wanted = /* @__PURE__ */ new Set();
-    for (const w of s.wanted) if (!this.loading[w.node] && !this.resident[w.node]) wanted.add(w.node);
+    for (const w of s.wanted)
+      if (!this.loading[w.node] && !this.resident[w.node]) wanted.add(w.node);
     for (const w of s.wanted) {
       if (this.stats.inFlight >= max) break;
       const i = w.node;
@@ -2231,7 +2378,8 @@ var Viewer = class extends EventTarget {
       let b = i;
       let bytes = h.nodes[i].blockBytes;
       const fits = (k) => bytes + h.nodes[k].blockBytes <= maxBytes;
-      while (b + 1 < h.nodes.length && wanted.has(b + 1) && fits(b + 1)) bytes += h.nodes[++b].blockBytes;
+      while (b + 1 < h.nodes.length && wanted.has(b + 1) && fits(b + 1))
+        bytes += h.nodes[++b].blockBytes;
       while (a - 1 >= 0 && wanted.has(a - 1) && fits(a - 1)) bytes += h.nodes[--a].blockBytes;
       for (let k = a; k <= b; k++) {
         wanted.delete(k);
@@ -2274,7 +2422,10 @@ var Viewer = class extends EventTarget {
       this.loading[k] = false;
       const n = h.nodes[k];
       const o = n.dataOffset - start;
-      this.accept(k, body.subarray(Math.min(o, body.length), Math.min(o + n.blockBytes, body.length)));
+      this.accept(
+        k,
+        body.subarray(Math.min(o, body.length), Math.min(o + n.blockBytes, body.length))
+      );
     }
     this.evict();
     this.invalidate();
@@ -2390,7 +2541,8 @@ function parseOptions(get) {
   const fov = get("fov");
   if (fov) {
     const f3 = Number(fov);
-    if (!(f3 > 0 && f3 < 180)) throw new Error(`fov wants degrees strictly between 0 and 180, got "${fov}"`);
+    if (!(f3 > 0 && f3 < 180))
+      throw new Error(`fov wants degrees strictly between 0 and 180, got "${fov}"`);
     o.fov = f3;
   }
   const color = get("color");
@@ -2403,13 +2555,15 @@ function parseOptions(get) {
   const budget = get("budget");
   if (budget) {
     const b = Number(budget);
-    if (!(Number.isInteger(b) && b >= 1)) throw new Error(`budget wants a positive integer, got "${budget}"`);
+    if (!(Number.isInteger(b) && b >= 1))
+      throw new Error(`budget wants a positive integer, got "${budget}"`);
     o.budget = b;
   }
   const sse = get("sse");
   if (sse) {
     const s = Number(sse);
-    if (!(s > 0 && Number.isFinite(s))) throw new Error(`sse wants a positive number, got "${sse}"`);
+    if (!(s > 0 && Number.isFinite(s)))
+      throw new Error(`sse wants a positive number, got "${sse}"`);
     o.sse = s;
   }
   const bg = get("background");
@@ -2427,6 +2581,8 @@ function parseOptions(get) {
     }
     o.renderer = renderer;
   }
+  const present = get("present");
+  if (present) o.present = present !== "0" && present !== "false";
   return o;
 }
 function viewQuery(file, view, o) {
@@ -2597,7 +2753,10 @@ function runPage() {
     showError(e.detail.message);
     update();
   });
-  viewer.addEventListener("nodeerror", (e) => showError(e.detail.message));
+  viewer.addEventListener(
+    "nodeerror",
+    (e) => showError(e.detail.message)
+  );
   return viewer;
 }
 

@@ -64,6 +64,8 @@ export function parseOptions(get: (name: string) => string | null): ViewerOption
     }
     o.renderer = renderer as ViewerOptions["renderer"];
   }
+  const present = get("present");
+  if (present) o.present = present !== "0" && present !== "false";
   return o;
 }
 

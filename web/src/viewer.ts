@@ -61,6 +61,8 @@ export interface ViewerOptions {
   prefixBytes?: number;
   /** Most bytes of one coalesced request (default 4 MiB). */
   maxRequestBytes?: number;
+  /** WebGPU: present to the canvas (default true); false draws offscreen and copies each frame in 2D (headless browsers). */
+  present?: boolean;
 }
 
 /** Streaming figures, in the `progress` event and `viewer.stats`. */
@@ -307,7 +309,9 @@ export class Viewer extends EventTarget {
     const want = this.options.renderer ?? "auto";
     let why = "";
     if (want !== "webgl2") {
-      const g = await WebGpuRenderer.create(this.canvas).catch((e: unknown) => String(e));
+      const g = await WebGpuRenderer.create(this.canvas, this.options.present ?? true).catch(
+        (e: unknown) => String(e),
+      );
       if (typeof g !== "string") return g;
       why = g;
       if (want === "webgpu") return `WebGPU is not available: ${g}`;
@@ -430,15 +434,18 @@ export class Viewer extends EventTarget {
     };
   }
 
+  private lastViewProj: number[] = [];
+
   private selectNow(): Selection {
     const h = this.header!;
     const c = this.camera!;
     const aspect = this.aspect();
+    this.lastViewProj = Array.from(cam.viewProj(c, aspect, h.boundsMin, h.boundsMax));
     const s = select(
       this.table,
       {
         eye: c.eye,
-        view_proj: Array.from(cam.viewProj(c, aspect, h.boundsMin, h.boundsMax)),
+        view_proj: this.lastViewProj,
         fov_y_deg: c.fovYDeg,
         height_px: this.canvas.height,
       },
@@ -481,7 +488,15 @@ export class Viewer extends EventTarget {
         this.stats.firstFrameBytes = this.stats.bytesFetched;
         this.stats.firstFrameRequests = this.stats.requests;
       }
-      this.dispatchEvent(new CustomEvent("frame", { detail: { draw: s.draw } }));
+      this.dispatchEvent(
+        new CustomEvent("frame", {
+          detail: {
+            draw: s.draw,
+            viewProj: this.lastViewProj,
+            bytesFetched: this.stats.bytesFetched,
+          },
+        }),
+      );
       this.progress();
       if (s.wanted.length === 0 && this.stats.inFlight === 0) this.setState("converged");
       else this.setState("loading");

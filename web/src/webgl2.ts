@@ -40,8 +40,13 @@ export class WebGl2Renderer implements Renderer {
   private programs: [WebGLProgram, WebGLProgram];
   private globals: WebGLBuffer;
   private indices: WebGLBuffer;
-  private fbo: { w: number; h: number; ms: WebGLFramebuffer; rbs: WebGLRenderbuffer[] } | null =
-    null;
+  private fbo: {
+    w: number;
+    h: number;
+    ms: WebGLFramebuffer;
+    resolve: WebGLFramebuffer;
+    rbs: WebGLRenderbuffer[];
+  } | null = null;
   private samples: number;
 
   private constructor(gl: WebGL2RenderingContext, info: RendererInfo) {
@@ -189,6 +194,7 @@ export class WebGl2Renderer implements Renderer {
     if (this.fbo && this.fbo.w === w && this.fbo.h === h) return this.fbo;
     if (this.fbo) {
       gl.deleteFramebuffer(this.fbo.ms);
+      gl.deleteFramebuffer(this.fbo.resolve);
       this.fbo.rbs.forEach((r) => gl.deleteRenderbuffer(r));
     }
     const ms = gl.createFramebuffer()!;
@@ -204,7 +210,14 @@ export class WebGl2Renderer implements Renderer {
     const status = gl.checkFramebufferStatus(gl.FRAMEBUFFER);
     if (status !== gl.FRAMEBUFFER_COMPLETE)
       throw new Error(`WebGL2 framebuffer incomplete (${status})`);
-    this.fbo = { w, h, ms, rbs: [color, depth] };
+    // The single-sample RGBA8 target the samples resolve into (same format), read back and blitted to the canvas.
+    const resolve = gl.createFramebuffer()!;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, resolve);
+    const single = gl.createRenderbuffer()!;
+    gl.bindRenderbuffer(gl.RENDERBUFFER, single);
+    gl.renderbufferStorage(gl.RENDERBUFFER, gl.RGBA8, w, h);
+    gl.framebufferRenderbuffer(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.RENDERBUFFER, single);
+    this.fbo = { w, h, ms, resolve, rbs: [color, depth, single] };
     return this.fbo;
   }
 
@@ -245,14 +258,21 @@ export class WebGl2Renderer implements Renderer {
       gl.drawElementsInstanced(gl.TRIANGLES, 24, gl.UNSIGNED_SHORT, 0, n.splatCount);
     }
     gl.bindVertexArray(null);
-    // Resolve into the canvas.
+    // Resolve the samples, then copy to the canvas.
     gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo.ms);
+    gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, fbo.resolve);
+    gl.blitFramebuffer(0, 0, width, height, 0, 0, width, height, gl.COLOR_BUFFER_BIT, gl.NEAREST);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo.resolve);
     gl.bindFramebuffer(gl.DRAW_FRAMEBUFFER, null);
     gl.blitFramebuffer(0, 0, width, height, 0, 0, width, height, gl.COLOR_BUFFER_BIT, gl.NEAREST);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    if (!readback) return null;
+    if (!readback) {
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+      return null;
+    }
     const raw = new Uint8Array(width * height * 4);
+    gl.bindFramebuffer(gl.READ_FRAMEBUFFER, fbo.resolve);
     gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, raw);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     const pixels = new Uint8Array(width * height * 4);
     for (let y = 0; y < height; y++) {
       pixels.set(

@@ -67,10 +67,14 @@ export class WebGpuRenderer implements Renderer {
   } | null = null;
   private lost: string | null = null;
 
+  /** Without presentation: frames are drawn offscreen, read back and put on the canvas in 2D. */
+  private canvas2d: CanvasRenderingContext2D | null = null;
+
   private constructor(
     device: GPUDevice,
     adapterInfo: RendererInfo,
     canvas: HTMLCanvasElement | null,
+    present: boolean,
   ) {
     this.device = device;
     this.info = adapterInfo;
@@ -79,7 +83,8 @@ export class WebGpuRenderer implements Renderer {
     });
     this.canvasFormat = navigator.gpu.getPreferredCanvasFormat();
     this.context = null;
-    if (canvas) {
+    if (canvas && !present) this.canvas2d = canvas.getContext("2d");
+    if (canvas && present) {
       try {
         const ctx = canvas.getContext("webgpu");
         if (ctx) {
@@ -117,7 +122,10 @@ export class WebGpuRenderer implements Renderer {
   }
 
   /** A WebGPU renderer, or `null` with the reason when the browser has no usable adapter. */
-  static async create(canvas: HTMLCanvasElement | null): Promise<WebGpuRenderer | string> {
+  static async create(
+    canvas: HTMLCanvasElement | null,
+    present = true,
+  ): Promise<WebGpuRenderer | string> {
     if (!("gpu" in navigator) || !navigator.gpu) return "this browser has no WebGPU";
     const adapter = await navigator.gpu.requestAdapter();
     if (!adapter) return "WebGPU has no adapter";
@@ -134,7 +142,7 @@ export class WebGpuRenderer implements Renderer {
       description: ai.description || ai.device,
       isFallbackAdapter: fallback,
     };
-    const r = new WebGpuRenderer(device, info, canvas);
+    const r = new WebGpuRenderer(device, info, canvas, present);
     const errors: string[] = [];
     device.pushErrorScope("validation");
     r.pipeline(false, "rgba8unorm");
@@ -268,7 +276,17 @@ export class WebGpuRenderer implements Renderer {
     if (this.lost) throw new Error(this.lost);
     const d = this.device;
     const toCanvas = !readback && this.context !== null;
-    if (!readback && !toCanvas) return null;
+    if (!readback && !toCanvas) {
+      // No presentation (headless browsers): offscreen, then onto the canvas in 2D.
+      if (!this.canvas2d) return null;
+      const px = await this.draw(globals, background, nodes, withAttrs, width, height, true);
+      this.canvas2d.putImageData(
+        new ImageData(new Uint8ClampedArray(px!.buffer as ArrayBuffer), width, height),
+        0,
+        0,
+      );
+      return null;
+    }
     const format: GPUTextureFormat = toCanvas ? this.canvasFormat : "rgba8unorm";
     const targets = this.ensureTargets(width, height, format);
     let resolve: GPUTexture;

@@ -1,0 +1,433 @@
+// The page in Debian's headless Chromium (playwright-core), WebGPU and
+// WebGL2 in separate launches (SwiftShader both): the bunny at fixed world
+// cameras against `octaplay --png` of the same camera (PSNR >= 35 dB), the
+// adapter asserted real; streaming with a delay per request (every frame a
+// hole-free cut of the tree, the first frame from the first response);
+// hostile files and servers (truncated, a bad node checksum, a node table
+// that lies, a 404, a server that ignores Range, one that closes mid-body).
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { execFileSync } from "node:child_process";
+import { existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
+import { join } from "node:path";
+import { chromium } from "playwright-core";
+import { OUTPUT, bunny, octaplay } from "./env.mjs";
+import { startServer } from "./harness.mjs";
+import {
+  parsePrefix,
+  prefixNeeded,
+  xxh3,
+  frustumPlanes,
+  aabbInFrustum,
+} from "../.test-build/lib.mjs";
+
+const SIZE = 512;
+/** Splat budget of every rendered view: SwiftShader draws about 10 k splats a second. */
+const BUDGET = 10000;
+const FLAGS = {
+  webgpu: ["--enable-unsafe-webgpu"],
+  webgl2: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
+};
+
+function chromiumPath() {
+  const candidates = [
+    process.env.CHROMIUM,
+    "/usr/lib/chromium/chromium",
+    "/usr/bin/chromium",
+  ].filter(Boolean);
+  const found = candidates.find((p) => existsSync(p));
+  if (!found) {
+    throw new Error(
+      "no Chromium: install Debian's (apt-get install -y chromium) or set CHROMIUM to its binary",
+    );
+  }
+  return found;
+}
+
+const out = join(OUTPUT, "browser");
+let server;
+let h;
+let cams;
+const figures = {};
+
+function world(p) {
+  return p.map((x, a) => x + h.origin[a]);
+}
+const csv = (v) => v.map((x) => String(x)).join(",");
+
+before(async () => {
+  mkdirSync(out, { recursive: true });
+  const file = bunny();
+  const bytes = new Uint8Array(readFileSync(file));
+  h = parsePrefix(bytes.subarray(0, prefixNeeded(bytes.subarray(0, 65536))));
+  const lo = h.boundsMin;
+  const hi = h.boundsMax;
+  const c = [0, 1, 2].map((a) => (lo[a] + hi[a]) / 2);
+  const r = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2;
+  cams = [
+    { eye: world([c[0], c[1], c[2] + 2.9 * r]), target: world(c), up: [0, 1, 0], fov: 40 },
+    {
+      eye: world([c[0] + 1.9 * r, c[1] + 1.2 * r, c[2] + 1.6 * r]),
+      target: world(c),
+      up: [0, 1, 0],
+      fov: 40,
+    },
+  ];
+  const files = { "bunny.osplat": file };
+  cams.forEach((cam, k) => {
+    const flags = [
+      "--size",
+      `${SIZE}x${SIZE}`,
+      "--eye",
+      csv(cam.eye),
+      "--target",
+      csv(cam.target),
+      "--up",
+      csv(cam.up),
+      "--fov",
+      String(cam.fov),
+      "--budget",
+      String(BUDGET),
+    ];
+    const png = join(out, `native${k}.png`);
+    execFileSync(octaplay(), [file, "--png", png, ...flags], {
+      stdio: ["ignore", "ignore", "inherit"],
+    });
+    const sel = join(out, `native${k}.json`);
+    execFileSync(octaplay(), [file, "--dump-selection", sel, ...flags], {
+      stdio: ["ignore", "ignore", "inherit"],
+    });
+    cam.native = JSON.parse(readFileSync(sel, "utf8")).selection;
+    files[`native${k}.png`] = png;
+  });
+  // Hostile files, from the bunny.
+  const drawn = cams[0].native.draw.filter((i) => i !== 0);
+  assert.ok(drawn.length >= 2, `camera 0 draws ${cams[0].native.draw}`);
+  const victim = drawn[drawn.length - 1];
+  figures.victim = victim;
+  const bad = bytes.slice();
+  const vn = h.nodes[victim];
+  bad[vn.dataOffset + (vn.blockBytes >> 1)] ^= 0x40;
+  writeFileSync(join(out, "badnode.osplat"), bad);
+  files["badnode.osplat"] = join(out, "badnode.osplat");
+  // Truncated just after the prefix's nodes: the drawn nodes beyond it are missing.
+  const cut = h.nodes[Math.min(...drawn)].dataOffset + 100;
+  writeFileSync(join(out, "truncated.osplat"), bytes.subarray(0, cut));
+  files["truncated.osplat"] = join(out, "truncated.osplat");
+  // A node table that lies, with every checksum made to match: node 1 claims to start one splat late.
+  files["liar.osplat"] = join(out, "liar.osplat");
+  writeFileSync(
+    files["liar.osplat"],
+    lie(bytes, (v, table) =>
+      v.setBigUint64(table + 96 + 64, v.getBigUint64(table + 96 + 64, true) + 1n, true),
+    ),
+  );
+  // A node table whose checksum field for a drawn node lies (consistent tables, wrong node hash).
+  files["liarsum.osplat"] = join(out, "liarsum.osplat");
+  writeFileSync(
+    files["liarsum.osplat"],
+    lie(bytes, (v, table) => v.setBigUint64(table + 96 * victim + 80, 12345n, true)),
+  );
+  server = await startServer({ files });
+});
+
+/** `bytes` with the node table changed by `edit`, then its section checksum and the header checksum recomputed. */
+function lie(bytes, edit) {
+  const b = bytes.slice();
+  const v = new DataView(b.buffer);
+  const count = v.getUint32(20, true);
+  let entry = -1;
+  for (let i = 0; i < count; i++) if (v.getUint32(128 + 32 * i, true) === 1) entry = 128 + 32 * i;
+  const table = Number(v.getBigUint64(entry + 8, true));
+  const len = Number(v.getBigUint64(entry + 16, true));
+  edit(v, table);
+  v.setBigUint64(entry + 24, xxh3(b.subarray(table, table + len)), true);
+  const head = b.slice(0, 128 + 32 * count);
+  head.fill(0, 120, 128);
+  v.setBigUint64(120, xxh3(head), true);
+  return b;
+}
+
+after(async () => {
+  await server?.close();
+  writeFileSync(join(out, "figures.json"), JSON.stringify(figures, null, 2));
+  console.log("web figures:", JSON.stringify(figures));
+});
+
+async function launch(kind) {
+  return chromium.launch({ executablePath: chromiumPath(), headless: true, args: FLAGS[kind] });
+}
+
+function pageUrl(file, cam, kind, extra = "") {
+  const q =
+    `file=${file}&renderer=${kind}&budget=${BUDGET}` +
+    (cam ? `&eye=${csv(cam.eye)}&target=${csv(cam.target)}&up=${csv(cam.up)}&fov=${cam.fov}` : "");
+  // Misbehaving routes are the Node server's (a cross-origin file when another server serves the page).
+  const base = /^\/(norange|close|delay)\//.test(file) ? server.nodeUrl : server.url;
+  return `${server.url}/?${q.replace(`file=${file}`, `file=${base}${file}`)}${extra}`;
+}
+
+async function open(browser, url) {
+  const page = await browser.newPage({
+    viewport: { width: SIZE, height: SIZE },
+    deviceScaleFactor: 1,
+  });
+  const logs = [];
+  page.on("console", (m) => logs.push(m.text()));
+  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
+  await page.goto(url);
+  await page.waitForFunction(
+    () => ["converged", "error"].includes(document.documentElement.dataset.state),
+    null,
+    {
+      timeout: 240000,
+    },
+  );
+  const state = await page.evaluate(() => document.documentElement.dataset.state);
+  return { page, state, logs };
+}
+
+/** PSNR of the viewer's offscreen frame against a PNG on the server, and the share of non-background pixels. */
+async function compare(page, png) {
+  return page.evaluate(async (png) => {
+    const v = window.osplatViewer;
+    const px = await v.readPixels();
+    const blob = await (await fetch(png)).blob();
+    const bmp = await createImageBitmap(blob, {
+      colorSpaceConversion: "none",
+      premultiplyAlpha: "none",
+    });
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const g = c.getContext("2d");
+    g.drawImage(bmp, 0, 0);
+    const ref = g.getImageData(0, 0, bmp.width, bmp.height).data;
+    if (ref.length !== px.length) return { error: `sizes ${ref.length} vs ${px.length}` };
+    let se = 0;
+    let fg = 0;
+    let fgRef = 0;
+    let differ = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      let d2 = 0;
+      for (let k = 0; k < 3; k++) {
+        const d = px[i + k] - ref[i + k];
+        se += d * d;
+        d2 += Math.abs(d);
+      }
+      if (d2 > 0) differ++;
+      if (px[i] < 250 || px[i + 1] < 250 || px[i + 2] < 250) fg++;
+      if (ref[i] < 250 || ref[i + 1] < 250 || ref[i + 2] < 250) fgRef++;
+    }
+    const mse = se / ((px.length / 4) * 3);
+    const psnr = mse === 0 ? Infinity : 10 * Math.log10((255 * 255) / mse);
+    return {
+      psnr,
+      fg: fg / (px.length / 4),
+      fgRef: fgRef / (px.length / 4),
+      differ,
+      stats: { ...v.stats },
+      draw: v.selection.draw,
+    };
+  }, png);
+}
+
+for (const kind of ["webgpu", "webgl2"]) {
+  test(`${kind}: the bunny at fixed world cameras matches octaplay --png (PSNR >= 35 dB)`, async () => {
+    const browser = await launch(kind);
+    try {
+      for (let k = 0; k < cams.length; k++) {
+        const t0 = Date.now();
+        const { page, state, logs } = await open(
+          browser,
+          pageUrl("/files/bunny.osplat", cams[k], kind),
+        );
+        assert.equal(state, "converged", `camera ${k}: ${logs.join("\n")}`);
+        const info = await page.evaluate(() => window.osplatViewer.rendererInfo);
+        // A real adapter: the backend asked for, with a named device.
+        assert.equal(info.kind, kind);
+        assert.ok(info.vendor.length > 0, JSON.stringify(info));
+        if (kind === "webgpu") assert.ok(info.architecture.length > 0, JSON.stringify(info));
+        else assert.match(info.description, /\w/);
+        const r = await compare(page, `${server.url}/files/native${k}.png`);
+        assert.ok(!r.error, r.error);
+        assert.deepEqual(
+          r.draw,
+          cams[k].native.draw,
+          `camera ${k}: the nodes drawn are the native's`,
+        );
+        assert.ok(r.stats.drawnSplats <= BUDGET, `${r.stats.drawnSplats} splats drawn`);
+        assert.ok(r.fgRef > 0.05, `camera ${k}: the native image shows the bunny (${r.fgRef})`);
+        assert.ok(r.fg > 0.05, `camera ${k}: the web image shows the bunny (${r.fg})`);
+        assert.ok(
+          r.psnr >= 35,
+          `camera ${k} ${kind}: PSNR ${r.psnr.toFixed(2)} dB (${r.differ} pixels differ)`,
+        );
+        figures[`${kind}_camera${k}`] = {
+          adapter: info,
+          psnr_db: Number(r.psnr.toFixed(2)),
+          pixels_differing: r.differ,
+          first_frame_ms: Math.round(r.stats.firstFrameMs),
+          first_frame_bytes: r.stats.firstFrameBytes,
+          first_frame_requests: r.stats.firstFrameRequests,
+          bytes_fetched: r.stats.bytesFetched,
+          requests: r.stats.requests,
+          converged_s: (Date.now() - t0) / 1000,
+          file_bytes: h.fileLength,
+        };
+        if (kind === "webgl2" && k === 1) {
+          await page.screenshot({ path: join(out, "web_bunny.png") });
+        }
+        await page.close();
+      }
+    } finally {
+      await browser.close();
+    }
+  });
+}
+
+/** Whether the draw list is a cut of the visible tree: no node with an ancestor, every refined parent's visible children all drawn or refined. */
+function checkCut(draw, viewProj) {
+  const parent = new Int32Array(h.nodes.length).fill(-1);
+  h.nodes.forEach((n, i) => {
+    for (let c = n.firstChild; c < n.firstChild + n.childCount; c++) parent[c] = i;
+  });
+  const drawn = new Set(draw);
+  const covered = new Set();
+  for (const i of draw) {
+    for (let p = parent[i]; p >= 0; p = parent[p]) {
+      if (drawn.has(p)) return `node ${i} drawn with its ancestor ${p}`;
+      covered.add(p);
+    }
+  }
+  const planes = frustumPlanes(viewProj);
+  for (const p of covered) {
+    const n = h.nodes[p];
+    for (let c = n.firstChild; c < n.firstChild + n.childCount; c++) {
+      const cn = h.nodes[c];
+      if (!aabbInFrustum(planes, cn.boundsMin, cn.boundsMax)) continue;
+      if (!drawn.has(c) && !covered.has(c))
+        return `node ${p} is refined but its visible child ${c} is not drawn: a hole`;
+    }
+  }
+  return null;
+}
+
+test("webgl2: streaming with 150 ms per request: the first frame from the first response, every frame a hole-free cut", async () => {
+  const browser = await launch("webgl2");
+  try {
+    const page = await browser.newPage({
+      viewport: { width: SIZE, height: SIZE },
+      deviceScaleFactor: 1,
+    });
+    await page.addInitScript(() => {
+      window.__frames = [];
+      const poll = setInterval(() => {
+        const v = window.osplatViewer;
+        if (!v) return;
+        clearInterval(poll);
+        v.addEventListener("frame", (e) => window.__frames.push(e.detail));
+      }, 1);
+    });
+    const start = server.log.length;
+    await page.goto(pageUrl("/delay/150/files/bunny.osplat", cams[1], "webgl2"));
+    await page.waitForFunction(
+      () => ["converged", "error"].includes(document.documentElement.dataset.state),
+      null,
+      {
+        timeout: 240000,
+      },
+    );
+    const { state, frames, stats } = await page.evaluate(() => ({
+      state: document.documentElement.dataset.state,
+      frames: window.__frames,
+      stats: window.osplatViewer.stats,
+    }));
+    assert.equal(state, "converged");
+    assert.ok(frames.length >= 2, `${frames.length} frames`);
+    for (const [k, f] of frames.entries()) {
+      const bad = checkCut(f.draw, f.viewProj);
+      assert.equal(bad, null, `frame ${k} (${f.draw}): ${bad}`);
+    }
+    assert.equal(stats.firstFrameRequests, 1, "the first frame comes from the first response");
+    assert.ok(
+      stats.firstFrameBytes <= 262144,
+      `${stats.firstFrameBytes} bytes for the first frame`,
+    );
+    const reqs = server.log.slice(start).filter((e) => e.path.endsWith("bunny.osplat"));
+    assert.ok(
+      reqs.every((e) => e.status === 206 && /^bytes=\d+-\d+$/.test(e.range)),
+      JSON.stringify(reqs),
+    );
+    assert.deepEqual(frames.at(-1).draw, cams[1].native.draw);
+    figures.streaming = {
+      delay_ms: 150,
+      frames: frames.length,
+      requests: reqs.length,
+      bytes_per_request: reqs.map((e) => e.bytes),
+      first_frame_bytes: stats.firstFrameBytes,
+      first_frame_ms: Math.round(stats.firstFrameMs),
+    };
+    await page.close();
+  } finally {
+    await browser.close();
+  }
+});
+
+test("webgl2: hostile files and servers show a message and draw nothing garbage", async () => {
+  const browser = await launch("webgl2");
+  const text = (page) => page.evaluate(() => document.getElementById("osplat-errors").textContent);
+  const cam = cams[0];
+  try {
+    // Fatal: nothing drawn, the page says why.
+    const fatal = [
+      ["/files/missing.osplat", /HTTP 404/],
+      ["/norange/files/bunny.osplat", /ignores Range/],
+      ["/files/liar.osplat", /node 1: first splat/],
+      ["/close/files/bunny.osplat", /cannot fetch|network|terminated|failed/i],
+    ];
+    for (const [file, re] of fatal) {
+      const { page, state } = await open(browser, pageUrl(file, cam, "webgl2"));
+      assert.equal(state, "error", file);
+      assert.match(await text(page), re, file);
+      const st = await page.evaluate(() => window.osplatViewer.stats);
+      assert.equal(st.firstFrameMs, null, `${file}: no frame drawn`);
+      if (file.startsWith("/norange"))
+        assert.equal(st.bytesFetched, 0, "the whole file was not read");
+      await page.close();
+    }
+    // A bad node (its data, or its table entry's checksum): skipped with a message, its parent drawn instead.
+    for (const file of [
+      "/files/badnode.osplat",
+      "/files/liarsum.osplat",
+      "/files/truncated.osplat",
+    ]) {
+      const { page, state } = await open(browser, pageUrl(file, cam, "webgl2"));
+      assert.equal(state, "converged", file);
+      const msg = await text(page);
+      assert.match(
+        msg,
+        file.includes("truncated")
+          ? /truncated/
+          : new RegExp(`node ${figures.victim}\\b.*checksum mismatch`),
+        file,
+      );
+      const r = await compare(page, `${server.url}/files/native0.png`);
+      assert.ok(
+        !r.draw.some((i) => r.stats.damagedNodes > 0 && msg.includes(`node ${i} `)),
+        `${file}: a damaged node drawn`,
+      );
+      assert.ok(r.stats.damagedNodes >= 1);
+      assert.ok(
+        r.fg > 0.05 && r.psnr >= 20,
+        `${file}: the parents drawn instead (PSNR ${r.psnr.toFixed(1)}, fg ${r.fg})`,
+      );
+      figures[`hostile_${file.split("/").pop()}`] = {
+        psnr_db: Number(r.psnr.toFixed(2)),
+        damaged: r.stats.damagedNodes,
+        draw: r.draw,
+      };
+      await page.close();
+    }
+  } finally {
+    await browser.close();
+  }
+});
