@@ -2001,6 +2001,7 @@ var Viewer = class extends EventTarget {
   drawing = false;
   rafPending = false;
   destroyed = false;
+  stopped = false;
   ready;
   constructor(canvas, url, options = {}) {
     super();
@@ -2046,6 +2047,18 @@ var Viewer = class extends EventTarget {
     this.messages.push(message);
     this.abort.abort();
     if (this.state === "error") return;
+    this.stopped = true;
+    if (this.renderer && this.header && this.camera) {
+      void this.renderer.draw(
+        this.globals(),
+        this.background,
+        [],
+        this.attrs !== null,
+        this.canvas.width,
+        this.canvas.height,
+        false
+      ).catch(() => void 0);
+    }
     this.state = "loading";
     this.setState("error");
     this.dispatchEvent(new CustomEvent("error", { detail: { message } }));
@@ -2080,7 +2093,14 @@ var Viewer = class extends EventTarget {
       await res.body?.cancel();
       throw new Error(`cannot fetch ${this.url}: HTTP ${res.status} ${res.statusText}`.trim());
     }
-    const body = new Uint8Array(await res.arrayBuffer());
+    let body;
+    try {
+      body = new Uint8Array(await res.arrayBuffer());
+    } catch (e) {
+      throw new Error(
+        `cannot read bytes ${start}-${end - 1} of ${this.url}: ${e instanceof Error ? e.message : String(e)}`
+      );
+    }
     this.stats.bytesFetched += body.byteLength;
     if (body.byteLength > end - start) {
       throw new Error(
@@ -2326,7 +2346,7 @@ var Viewer = class extends EventTarget {
     const px = await this.renderer.draw(
       this.globals(),
       this.background,
-      s.draw.map((i) => this.gpu[i]).filter((g) => g !== null),
+      this.stopped ? [] : s.draw.map((i) => this.gpu[i]).filter((g) => g !== null),
       this.attrs !== null,
       this.canvas.width,
       this.canvas.height,
@@ -2416,6 +2436,14 @@ var Viewer = class extends EventTarget {
         this.markDamaged(k, `node ${k}: ${error instanceof Error ? error.message : String(error)}`);
       }
       this.invalidate();
+      return;
+    }
+    if (body.length < end - start) {
+      this.fail(
+        new Error(
+          `${this.url}: truncated: the header says ${h.fileLength} bytes, but bytes ${start + body.length}-${end - 1} are not there`
+        )
+      );
       return;
     }
     for (let k = a; k <= b; k++) {

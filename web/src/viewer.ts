@@ -157,6 +157,7 @@ export class Viewer extends EventTarget {
   private drawing = false;
   private rafPending = false;
   private destroyed = false;
+  private stopped = false;
   private ready: Promise<void>;
 
   constructor(canvas: HTMLCanvasElement, url: string, options: ViewerOptions = {}) {
@@ -208,6 +209,21 @@ export class Viewer extends EventTarget {
     this.messages.push(message);
     this.abort.abort();
     if (this.state === "error") return;
+    // Stopped: the canvas shows the background only.
+    this.stopped = true;
+    if (this.renderer && this.header && this.camera) {
+      void this.renderer
+        .draw(
+          this.globals(),
+          this.background,
+          [],
+          this.attrs !== null,
+          this.canvas.width,
+          this.canvas.height,
+          false,
+        )
+        .catch(() => undefined);
+    }
     this.state = "loading";
     this.setState("error");
     this.dispatchEvent(new CustomEvent("error", { detail: { message } }));
@@ -245,7 +261,14 @@ export class Viewer extends EventTarget {
       await res.body?.cancel();
       throw new Error(`cannot fetch ${this.url}: HTTP ${res.status} ${res.statusText}`.trim());
     }
-    const body = new Uint8Array(await res.arrayBuffer());
+    let body: Uint8Array;
+    try {
+      body = new Uint8Array(await res.arrayBuffer());
+    } catch (e) {
+      throw new Error(
+        `cannot read bytes ${start}-${end - 1} of ${this.url}: ${e instanceof Error ? e.message : String(e)}`,
+      );
+    }
     this.stats.bytesFetched += body.byteLength;
     if (body.byteLength > end - start) {
       throw new Error(
@@ -515,7 +538,7 @@ export class Viewer extends EventTarget {
     const px = await this.renderer.draw(
       this.globals(),
       this.background,
-      s.draw.map((i) => this.gpu[i]!).filter((g) => g !== null),
+      this.stopped ? [] : s.draw.map((i) => this.gpu[i]!).filter((g) => g !== null),
       this.attrs !== null,
       this.canvas.width,
       this.canvas.height,
@@ -608,6 +631,15 @@ export class Viewer extends EventTarget {
         this.markDamaged(k, `node ${k}: ${error instanceof Error ? error.message : String(error)}`);
       }
       this.invalidate();
+      return;
+    }
+    if (body.length < end - start) {
+      // The file ends before its header says (the server has fewer bytes): refused, as the native reader does.
+      this.fail(
+        new Error(
+          `${this.url}: truncated: the header says ${h.fileLength} bytes, but bytes ${start + body.length}-${end - 1} are not there`,
+        ),
+      );
       return;
     }
     for (let k = a; k <= b; k++) {

@@ -382,34 +382,34 @@ test("webgl2: hostile files and servers show a message and draw nothing garbage"
       ["/files/missing.osplat", /HTTP 404/],
       ["/norange/files/bunny.osplat", /ignores Range/],
       ["/files/liar.osplat", /node 1: first splat/],
-      ["/close/files/bunny.osplat", /cannot fetch|network|terminated|failed/i],
+      ["/close/files/bunny.osplat", /cannot (fetch|read)/],
+      ["/files/truncated.osplat", /truncated/],
     ];
     for (const [file, re] of fatal) {
       const { page, state } = await open(browser, pageUrl(file, cam, "webgl2"));
       assert.equal(state, "error", file);
       assert.match(await text(page), re, file);
-      const st = await page.evaluate(() => window.osplatViewer.stats);
-      assert.equal(st.firstFrameMs, null, `${file}: no frame drawn`);
+      const st = await page.evaluate(async () => {
+        const v = window.osplatViewer;
+        let fg = 0;
+        if (v.renderer && v.header) {
+          const px = await v.readPixels();
+          for (let i = 0; i < px.length; i += 4)
+            if (px[i] < 250 || px[i + 1] < 250 || px[i + 2] < 250) fg++;
+        }
+        return { ...v.stats, fg };
+      });
+      assert.equal(st.fg, 0, `${file}: nothing drawn once stopped`);
       if (file.startsWith("/norange"))
         assert.equal(st.bytesFetched, 0, "the whole file was not read");
       await page.close();
     }
     // A bad node (its data, or its table entry's checksum): skipped with a message, its parent drawn instead.
-    for (const file of [
-      "/files/badnode.osplat",
-      "/files/liarsum.osplat",
-      "/files/truncated.osplat",
-    ]) {
+    for (const file of ["/files/badnode.osplat", "/files/liarsum.osplat"]) {
       const { page, state } = await open(browser, pageUrl(file, cam, "webgl2"));
       assert.equal(state, "converged", file);
       const msg = await text(page);
-      assert.match(
-        msg,
-        file.includes("truncated")
-          ? /truncated/
-          : new RegExp(`node ${figures.victim}\\b.*checksum mismatch`),
-        file,
-      );
+      assert.match(msg, new RegExp(`node ${figures.victim}\\b.*checksum mismatch`), file);
       const r = await compare(page, `${server.url}/files/native0.png`);
       assert.ok(
         !r.draw.some((i) => r.stats.damagedNodes > 0 && msg.includes(`node ${i} `)),
