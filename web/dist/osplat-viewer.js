@@ -1984,7 +1984,8 @@ var Viewer = class extends EventTarget {
     evictedNodes: 0,
     firstFrameMs: null,
     firstFrameBytes: null,
-    firstFrameRequests: null
+    firstFrameResponses: null,
+    responses: 0
   };
   t0 = performance.now();
   table = [];
@@ -2102,6 +2103,7 @@ var Viewer = class extends EventTarget {
       );
     }
     this.stats.bytesFetched += body.byteLength;
+    this.stats.responses++;
     if (body.byteLength > end - start) {
       throw new Error(
         `${this.url}: the server sent ${body.byteLength} bytes for a ${end - start}-byte range`
@@ -2302,6 +2304,7 @@ var Viewer = class extends EventTarget {
     this.drawing = true;
     try {
       const s = this.selectNow();
+      const from = { bytes: this.stats.bytesFetched, responses: this.stats.responses };
       this.pump(s);
       await this.renderer.draw(
         this.globals(),
@@ -2317,8 +2320,8 @@ var Viewer = class extends EventTarget {
       this.stats.wanted = s.wanted.length;
       if (s.draw.length > 0 && this.stats.firstFrameMs === null) {
         this.stats.firstFrameMs = performance.now() - this.t0;
-        this.stats.firstFrameBytes = this.stats.bytesFetched;
-        this.stats.firstFrameRequests = this.stats.requests;
+        this.stats.firstFrameBytes = from.bytes;
+        this.stats.firstFrameResponses = from.responses;
       }
       this.dispatchEvent(
         new CustomEvent("frame", {

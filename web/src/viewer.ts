@@ -82,8 +82,10 @@ export interface ViewerStats {
   firstFrameMs: number | null;
   /** Bytes fetched when that frame was drawn. */
   firstFrameBytes: number | null;
-  /** Requests made by then. */
-  firstFrameRequests: number | null;
+  /** Responses that frame was made from (the prefix alone: 1). */
+  firstFrameResponses: number | null;
+  /** Responses received (bodies read). */
+  responses: number;
 }
 
 export type ViewerState = "loading" | "converged" | "error";
@@ -139,7 +141,8 @@ export class Viewer extends EventTarget {
     evictedNodes: 0,
     firstFrameMs: null,
     firstFrameBytes: null,
-    firstFrameRequests: null,
+    firstFrameResponses: null,
+    responses: 0,
   };
 
   private t0 = performance.now();
@@ -270,6 +273,7 @@ export class Viewer extends EventTarget {
       );
     }
     this.stats.bytesFetched += body.byteLength;
+    this.stats.responses++;
     if (body.byteLength > end - start) {
       throw new Error(
         `${this.url}: the server sent ${body.byteLength} bytes for a ${end - start}-byte range`,
@@ -493,6 +497,8 @@ export class Viewer extends EventTarget {
     this.drawing = true;
     try {
       const s = this.selectNow();
+      // What this frame is drawn from, before it asks for more.
+      const from = { bytes: this.stats.bytesFetched, responses: this.stats.responses };
       this.pump(s);
       await this.renderer.draw(
         this.globals(),
@@ -508,8 +514,8 @@ export class Viewer extends EventTarget {
       this.stats.wanted = s.wanted.length;
       if (s.draw.length > 0 && this.stats.firstFrameMs === null) {
         this.stats.firstFrameMs = performance.now() - this.t0;
-        this.stats.firstFrameBytes = this.stats.bytesFetched;
-        this.stats.firstFrameRequests = this.stats.requests;
+        this.stats.firstFrameBytes = from.bytes;
+        this.stats.firstFrameResponses = from.responses;
       }
       this.dispatchEvent(
         new CustomEvent("frame", {

@@ -159,8 +159,9 @@ async function launch(kind) {
 }
 
 function pageUrl(file, cam, kind, extra = "") {
+  // WebGPU draws offscreen and copies in 2D: headless Chromium cannot present WebGPU to a canvas with these flags.
   const q =
-    `file=${file}&renderer=${kind}&budget=${BUDGET}` +
+    `file=${file}&renderer=${kind}&budget=${BUDGET}${kind === "webgpu" ? "&present=0" : ""}` +
     (cam ? `&eye=${csv(cam.eye)}&target=${csv(cam.target)}&up=${csv(cam.up)}&fov=${cam.fov}` : "");
   // Misbehaving routes are the Node server's (a cross-origin file when another server serves the page).
   const base = /^\/(norange|close|delay)\//.test(file) ? server.nodeUrl : server.url;
@@ -267,7 +268,7 @@ for (const kind of ["webgpu", "webgl2"]) {
           pixels_differing: r.differ,
           first_frame_ms: Math.round(r.stats.firstFrameMs),
           first_frame_bytes: r.stats.firstFrameBytes,
-          first_frame_requests: r.stats.firstFrameRequests,
+          first_frame_responses: r.stats.firstFrameResponses,
           bytes_fetched: r.stats.bytesFetched,
           requests: r.stats.requests,
           converged_s: (Date.now() - t0) / 1000,
@@ -347,7 +348,7 @@ test("webgl2: streaming with 150 ms per request: the first frame from the first 
       const bad = checkCut(f.draw, f.viewProj);
       assert.equal(bad, null, `frame ${k} (${f.draw}): ${bad}`);
     }
-    assert.equal(stats.firstFrameRequests, 1, "the first frame comes from the first response");
+    assert.equal(stats.firstFrameResponses, 1, "the first frame comes from the first response");
     assert.ok(
       stats.firstFrameBytes <= 262144,
       `${stats.firstFrameBytes} bytes for the first frame`,
