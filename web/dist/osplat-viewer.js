@@ -336,23 +336,28 @@ function fitBox(lo, hi, aspect, up, fovYDeg = DEFAULT_FOV_Y_DEG) {
     return [dd(right), dd(u), dd(dir)];
   });
   const m = 0.98;
+  let sx = 0;
+  let sy = 0;
   let dist = 1e-6;
-  for (const [x, y, z] of rel) {
-    dist = Math.max(dist, z + Math.abs(x) / (tx * m), z + Math.abs(y) / (ty * m));
+  for (let round = 0; round < 32; round++) {
+    dist = 1e-6;
+    for (const [x, y, z] of rel) {
+      dist = Math.max(dist, z + Math.abs(x - sx) / (tx * m), z + Math.abs(y - sy) / (ty * m));
+    }
+    let xmin = Infinity;
+    let xmax = -Infinity;
+    let ymin = Infinity;
+    let ymax = -Infinity;
+    for (const [x, y, z] of rel) {
+      const depth = dist - z;
+      xmin = Math.min(xmin, (x - sx) / depth);
+      xmax = Math.max(xmax, (x - sx) / depth);
+      ymin = Math.min(ymin, (y - sy) / depth);
+      ymax = Math.max(ymax, (y - sy) / depth);
+    }
+    sx += (xmin + xmax) / 2 * dist;
+    sy += (ymin + ymax) / 2 * dist;
   }
-  let xmin = Infinity;
-  let xmax = -Infinity;
-  let ymin = Infinity;
-  let ymax = -Infinity;
-  for (const [x, y, z] of rel) {
-    const depth = dist - z;
-    xmin = Math.min(xmin, x / depth);
-    xmax = Math.max(xmax, x / depth);
-    ymin = Math.min(ymin, y / depth);
-    ymax = Math.max(ymax, y / depth);
-  }
-  const sx = (xmin + xmax) / 2 * dist;
-  const sy = (ymin + ymax) / 2 * dist;
   const target = [
     f2(centre[0] + right[0] * sx + u[0] * sy),
     f2(centre[1] + right[1] * sx + u[1] * sy),
@@ -2265,7 +2270,7 @@ var Viewer = class extends EventTarget {
     const bps = 56 + (this.attrs ? ATTR_STRIDE : 0);
     return {
       splats: this.budget,
-      bytes: defaultVram(this.budget, bps),
+      bytes: this.options.vram ?? defaultVram(this.budget, bps),
       node_overhead: NODE_OVERHEAD_BYTES,
       sse_px: Math.fround(this.sse)
     };
@@ -2494,6 +2499,7 @@ var Viewer = class extends EventTarget {
     const limit = this.budgets().bytes;
     if (this.stats.residentBytes <= limit) return;
     const inUse = new Set(this.selection?.touched ?? []);
+    for (const w of this.selection?.wanted ?? []) inUse.add(w.node);
     const candidates = [];
     for (let i = 1; i < this.resident.length; i++) {
       if (this.resident[i] && !inUse.has(i)) candidates.push(i);
@@ -2611,6 +2617,15 @@ function parseOptions(get) {
       throw new Error(`renderer wants auto, webgpu or webgl2, got "${renderer}"`);
     }
     o.renderer = renderer;
+  }
+  const vram = get("vram");
+  if (vram) {
+    const m = /^(\d+(?:\.\d+)?)([kKmMgG]?)$/.exec(vram.trim());
+    const units = { "": 1, k: 1 << 10, m: 1 << 20, g: 1 << 30 };
+    const unit = units[(m?.[2] ?? "").toLowerCase()];
+    if (!m || unit === void 0)
+      throw new Error(`vram wants bytes, e.g. 512M or 2G, got "${vram}"`);
+    o.vram = Math.floor(Number(m[1]) * unit);
   }
   const present = get("present");
   if (present) o.present = present !== "0" && present !== "false";

@@ -189,26 +189,33 @@ export function fitBox(
     const dd = (a: Vec3) => d[0] * a[0] + d[1] * a[1] + d[2] * a[2];
     return [dd(right), dd(u), dd(dir)] as const;
   });
-  // Distance from the centre: every corner within the view at 98% of the frame.
+  // The eye on the home direction, shifted in the view plane by (sx, sy) and at
+  // distance d from the box centre's plane: every corner within 98% of the
+  // frame, the tighter axis touched, the projected box centred (a fixed point,
+  // reached in a few rounds).
   const m = 0.98;
+  let sx = 0;
+  let sy = 0;
   let dist = 1e-6;
-  for (const [x, y, z] of rel) {
-    dist = Math.max(dist, z + Math.abs(x) / (tx * m), z + Math.abs(y) / (ty * m));
+  for (let round = 0; round < 32; round++) {
+    dist = 1e-6;
+    for (const [x, y, z] of rel) {
+      dist = Math.max(dist, z + Math.abs(x - sx) / (tx * m), z + Math.abs(y - sy) / (ty * m));
+    }
+    let xmin = Infinity;
+    let xmax = -Infinity;
+    let ymin = Infinity;
+    let ymax = -Infinity;
+    for (const [x, y, z] of rel) {
+      const depth = dist - z;
+      xmin = Math.min(xmin, (x - sx) / depth);
+      xmax = Math.max(xmax, (x - sx) / depth);
+      ymin = Math.min(ymin, (y - sy) / depth);
+      ymax = Math.max(ymax, (y - sy) / depth);
+    }
+    sx += ((xmin + xmax) / 2) * dist;
+    sy += ((ymin + ymax) / 2) * dist;
   }
-  // Centre the projected box: the pan that centres the extremes of x/z, y/z.
-  let xmin = Infinity;
-  let xmax = -Infinity;
-  let ymin = Infinity;
-  let ymax = -Infinity;
-  for (const [x, y, z] of rel) {
-    const depth = dist - z;
-    xmin = Math.min(xmin, x / depth);
-    xmax = Math.max(xmax, x / depth);
-    ymin = Math.min(ymin, y / depth);
-    ymax = Math.max(ymax, y / depth);
-  }
-  const sx = ((xmin + xmax) / 2) * dist;
-  const sy = ((ymin + ymax) / 2) * dist;
   const target: Vec3 = [
     f(centre[0] + right[0] * sx + u[0] * sy),
     f(centre[1] + right[1] * sx + u[1] * sy),

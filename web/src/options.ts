@@ -64,6 +64,15 @@ export function parseOptions(get: (name: string) => string | null): ViewerOption
     }
     o.renderer = renderer as ViewerOptions["renderer"];
   }
+  const vram = get("vram");
+  if (vram) {
+    const m = /^(\d+(?:\.\d+)?)([kKmMgG]?)$/.exec(vram.trim());
+    const units: Record<string, number> = { "": 1, k: 1 << 10, m: 1 << 20, g: 1 << 30 };
+    const unit = units[(m?.[2] ?? "").toLowerCase()];
+    if (!m || unit === undefined)
+      throw new Error(`vram wants bytes, e.g. 512M or 2G, got "${vram}"`);
+    o.vram = Math.floor(Number(m[1]) * unit);
+  }
   const present = get("present");
   if (present) o.present = present !== "0" && present !== "false";
   return o;

@@ -51,6 +51,8 @@ export interface ViewerOptions {
   budget?: number;
   /** Screen-space error threshold, pixels (default 1.5). */
   sse?: number;
+  /** GPU memory for resident nodes, bytes (default: 3 × the budget's bytes, at least 64 MiB), as native `--vram`. */
+  vram?: number;
   /** Background R, G, B 0..255 (default white). */
   background?: [number, number, number];
   /** "auto" (WebGPU, else WebGL2), "webgpu" or "webgl2". */
@@ -455,7 +457,7 @@ export class Viewer extends EventTarget {
     const bps = 56 + (this.attrs ? ATTR_STRIDE : 0);
     return {
       splats: this.budget,
-      bytes: defaultVram(this.budget, bps),
+      bytes: this.options.vram ?? defaultVram(this.budget, bps),
       node_overhead: NODE_OVERHEAD_BYTES,
       sse_px: Math.fround(this.sse),
     };
@@ -695,7 +697,9 @@ export class Viewer extends EventTarget {
   private evict(): void {
     const limit = this.budgets().bytes;
     if (this.stats.residentBytes <= limit) return;
+    // The view's nodes: drawn, their ancestors and siblings (touched) and the ones it asked for.
     const inUse = new Set(this.selection?.touched ?? []);
+    for (const w of this.selection?.wanted ?? []) inUse.add(w.node);
     const candidates: number[] = [];
     for (let i = 1; i < this.resident.length; i++) {
       if (this.resident[i] && !inUse.has(i)) candidates.push(i);

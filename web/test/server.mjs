@@ -65,6 +65,7 @@ export function startNodeServer({
     if (path.startsWith("/files/")) file = files[path.slice(7)] ?? null;
     else if (path === "/" || path === "/index.html") file = join(dist, "index.html");
     else if (path === "/osplat-viewer.js") file = join(dist, "osplat-viewer.js");
+    else if (path === "/embed.html") file = join(WEB, "test/embed.html");
     let size;
     try {
       size = file ? statSync(file).size : -1;
