@@ -359,11 +359,25 @@ test("webgl2: streaming with 150 ms per request: the first frame from the first 
       JSON.stringify(reqs),
     );
     assert.deepEqual(frames.at(-1).draw, cams[1].native.draw);
+    // Adjacent nodes come coalesced: some request spans whole blocks of two or more nodes.
+    const spans = reqs.slice(1).map((e) => {
+      const [a, b] = e.range.slice(6).split("-").map(Number);
+      return h.nodes.filter((n) => n.dataOffset >= a && n.dataOffset + n.blockBytes <= b + 1)
+        .length;
+    });
+    assert.ok(Math.max(...spans) >= 2, `nodes per request: ${spans}`);
+    assert.ok(
+      reqs.every((e) => e.bytes <= 4 << 20),
+      "requests stay within 4 MiB",
+    );
+    // No cross-origin isolation (no COOP/COEP from this server), so no SharedArrayBuffer either.
+    assert.equal(await page.evaluate(() => window.crossOriginIsolated), false);
     figures.streaming = {
       delay_ms: 150,
       frames: frames.length,
       requests: reqs.length,
       bytes_per_request: reqs.map((e) => e.bytes),
+      nodes_per_request: spans,
       first_frame_bytes: stats.firstFrameBytes,
       first_frame_ms: Math.round(stats.firstFrameMs),
     };
