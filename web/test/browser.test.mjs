@@ -11,7 +11,7 @@ import { execFileSync } from "node:child_process";
 import { existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { chromium } from "playwright-core";
-import { OUTPUT, bunny, octaplay } from "./env.mjs";
+import { OUTPUT, REPO, bunny, octaplay } from "./env.mjs";
 import { startServer } from "./harness.mjs";
 import {
   parsePrefix,
@@ -48,6 +48,8 @@ const out = join(OUTPUT, "browser");
 let server;
 let h;
 let cams;
+let vectorCam;
+const COLORS = ["rgb", "intensity", "classification", "elevation", "normal", "none"];
 const figures = {};
 
 function world(p) {
@@ -100,6 +102,38 @@ before(async () => {
     cam.native = JSON.parse(readFileSync(sel, "utf8")).selection;
     files[`native${k}.png`] = png;
   });
+  // The format's test vector carries rgba8, intensity and classification: each colour mode against native.
+  const vector = join(REPO, "format/tests/data/vector.osplat");
+  files["vector.osplat"] = vector;
+  const vb = new Uint8Array(readFileSync(vector));
+  const vh = parsePrefix(vb);
+  const vc = [0, 1, 2].map((a) => (vh.boundsMin[a] + vh.boundsMax[a]) / 2 + vh.origin[a]);
+  vectorCam = { eye: [vc[0] + 0.3, vc[1] - 0.6, vc[2] + 0.9], target: vc, up: [0, 0, 1], fov: 45 };
+  for (const color of COLORS) {
+    const png = join(out, `vector_${color}.png`);
+    execFileSync(
+      octaplay(),
+      [
+        vector,
+        "--png",
+        png,
+        "--size",
+        `${SIZE}x${SIZE}`,
+        "--eye",
+        csv(vectorCam.eye),
+        "--target",
+        csv(vectorCam.target),
+        "--up",
+        csv(vectorCam.up),
+        "--fov",
+        String(vectorCam.fov),
+        "--color",
+        color,
+      ],
+      { stdio: ["ignore", "ignore", "inherit"] },
+    );
+    files[`vector_${color}.png`] = png;
+  }
   // Hostile files, from the bunny.
   const drawn = cams[0].native.draw.filter((i) => i !== 0);
   assert.ok(drawn.length >= 2, `camera 0 draws ${cams[0].native.draw}`);
@@ -277,6 +311,19 @@ for (const kind of ["webgpu", "webgl2"]) {
         if (kind === "webgl2" && k === 1) {
           await page.screenshot({ path: join(out, "web_bunny.png") });
         }
+        await page.close();
+      }
+      // Every colour mode over the attributes of the format's test vector.
+      for (const color of COLORS) {
+        const { page, state } = await open(
+          browser,
+          pageUrl("/files/vector.osplat", vectorCam, kind, `&color=${color}`),
+        );
+        assert.equal(state, "converged", color);
+        const r = await compare(page, `${server.url}/files/vector_${color}.png`);
+        assert.ok(r.fgRef > 0.01 && r.fg > 0.01, `${color}: ${JSON.stringify(r)}`);
+        assert.ok(r.psnr >= 35, `${kind} --color ${color}: PSNR ${r.psnr.toFixed(2)} dB`);
+        figures[`${kind}_vector_${color}_psnr_db`] = Number(r.psnr.toFixed(2));
         await page.close();
       }
     } finally {
