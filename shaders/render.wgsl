@@ -350,18 +350,8 @@ fn vs_splat(r: SplatRecord, @builtin(vertex_index) vi: u32) -> VertexOutput {
     return splat_common(r, vi, globals.base_color, 0u, 0u);
 }
 
-// Files with the `rgba8` attribute (sRGB, straight alpha), per instance.
-@vertex
-fn vs_splat_color(
-    r: SplatRecord,
-    @location(4) rgba: vec4<f32>,
-    @builtin(vertex_index) vi: u32,
-) -> VertexOutput {
-    return splat_common(r, vi, vec4<f32>(srgb_to_linear(rgba.rgb), rgba.a), 0u, 0u);
-}
-
-// Files with any of `rgba8`, `intensity`, `classification` (level-of-detail
-// path, player/src/layout.rs AttrLayout): per instance.
+// Files with any of `rgba8` (sRGB, straight alpha), `intensity`,
+// `classification` (player/src/layout.rs AttrLayout): per instance.
 @vertex
 fn vs_splat_attrs(
     r: SplatRecord,

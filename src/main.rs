@@ -50,7 +50,12 @@ fn main() -> Result<()> {
 
     if has_display && !args.headless {
         match octasplat_player::run_window(&args.output) {
-            Ok(()) => return Ok(()),
+            Ok(warnings) => {
+                for w in warnings {
+                    eprintln!("warning: {w}");
+                }
+                return Ok(());
+            }
             // A DISPLAY that cannot be opened: fall back to a PNG rather than fail.
             Err(octasplat_player::PlayerError::Window(e)) => {
                 eprintln!("no usable window ({e}); rendering a PNG instead");
@@ -65,8 +70,11 @@ fn main() -> Result<()> {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         let opts = octasplat_player::RenderOptions::default();
-        octasplat_player::render_file_to_png(&args.output, &args.png, &opts)
+        let warnings = octasplat_player::render_file_to_png(&args.output, &args.png, &opts)
             .with_context(|| format!("rendering {}", args.output.display()))?;
+        for w in warnings {
+            eprintln!("warning: {w}");
+        }
         println!("{}", args.png.display());
     }
     Ok(())

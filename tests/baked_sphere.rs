@@ -7,7 +7,7 @@ use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};
 use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::check::Mask;
-use octasplat_player::{Camera, GpuOptions, Headless, Style};
+use octasplat_player::{Camera, GpuOptions, Headless, LodOptions, Style};
 
 const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
@@ -50,8 +50,8 @@ fn check_views(test: &str, density_ratio: f64, noise: f64, max_hole_fraction: f6
     let map = MappedFile::open(&path).unwrap();
     let file = SplatFile::parse(map.bytes()).unwrap();
     file.verify().unwrap();
-    let report = gpu.load(&file).unwrap();
-    assert_eq!(report.loaded_splats, 25_000);
+    gpu.load(&path, LodOptions::level(0)).unwrap();
+    assert_eq!(gpu.viewer().unwrap().cut_splats(), 25_000);
     // The camera works in the file's local frame: world = origin + local.
     let o = file.origin();
     let centre = -Vec3::new(o[0] as f32, o[1] as f32, o[2] as f32);

@@ -210,7 +210,7 @@ fn baked_bunny_at_budgets_from_1_to_100_percent_has_no_holes_and_more_detail_wit
     // The reference: the whole finest level, non-LOD path.
     let mut references = Vec::new();
     for cam in views(lo, hi) {
-        h.load(&file).unwrap();
+        h.load(&path, LodOptions::level(0)).unwrap();
         let img = h.render(&cam, &style()).unwrap();
         let mask = Mask::not_background(&img, MAGENTA);
         references.push((img, mask));
@@ -237,7 +237,7 @@ fn baked_bunny_at_budgets_from_1_to_100_percent_has_no_holes_and_more_detail_wit
         let mut diffs = Vec::new();
         for pct in BUDGETS_PCT {
             let budget = fine * pct / 100;
-            h.load_lod(
+            h.load(
                 &path,
                 LodOptions {
                     budget: Some(budget),
@@ -245,8 +245,8 @@ fn baked_bunny_at_budgets_from_1_to_100_percent_has_no_holes_and_more_detail_wit
                 },
             )
             .unwrap();
-            let img = h.render_lod(cam, &style()).unwrap();
-            let lod = h.lod().unwrap();
+            let img = h.render(cam, &style()).unwrap();
+            let lod = h.viewer().unwrap();
             assert!(lod.converged());
             let s = lod.stats();
             if root_splats > budget {
@@ -289,7 +289,7 @@ fn baked_bunny_at_budgets_from_1_to_100_percent_has_no_holes_and_more_detail_wit
                     diff,
                 ));
                 // The picture for QUALITY.md, on the default white background.
-                strip_images.push(h.render_lod(cam, &Style::default()).unwrap());
+                strip_images.push(h.render(cam, &Style::default()).unwrap());
             }
             drawn.push(s.drawn_splats);
             diffs.push(diff);
@@ -341,12 +341,12 @@ fn baked_bunny_has_no_holes_at_any_screen_space_error_threshold() {
     let cams = views(Vec3::from(lo), Vec3::from(hi));
     for v in [0, 2, 4] {
         let cam = &cams[v];
-        h.load(&file).unwrap();
+        h.load(&path, LodOptions::level(0)).unwrap();
         let reference = h.render(cam, &style()).unwrap();
         let silhouette = Mask::not_background(&reference, MAGENTA);
         let mut drawn = Vec::new();
         for sse_px in [0.25f32, 1.5, 6.0, 24.0] {
-            h.load_lod(
+            h.load(
                 &path,
                 LodOptions {
                     budget: Some(u64::MAX),
@@ -355,8 +355,8 @@ fn baked_bunny_has_no_holes_at_any_screen_space_error_threshold() {
                 },
             )
             .unwrap();
-            let img = h.render_lod(cam, &style()).unwrap();
-            let lod = h.lod().unwrap();
+            let img = h.render(cam, &style()).unwrap();
+            let lod = h.viewer().unwrap();
             let s = lod.stats();
             let sse = drawn_sse_px(lod, cam);
             let inner = inner_for(&silhouette, sse);

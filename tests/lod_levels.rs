@@ -59,7 +59,7 @@ use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};
 use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::check::Mask;
-use octasplat_player::{Camera, GpuOptions, Headless, Image, Style};
+use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Style};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -430,10 +430,9 @@ fn render_mesh(h: &mut Headless, m: &MeshRef, cam: &Camera, bg: [u8; 3]) -> Imag
         .unwrap()
 }
 
-/// Load level `level` of `file` alone.
-fn load_level(h: &mut Headless, file: &SplatFile<'_>, level: u8) {
-    h.set_level(level);
-    h.load(file).unwrap();
+/// Load level `level` of the file at `path` alone (the viewer's `--level` policy).
+fn load_level(h: &mut Headless, path: &Path, level: u8) {
+    h.load(path, LodOptions::level(level)).unwrap();
 }
 
 /// Measure every level of `case`; panics (after printing the table) if a threshold fails.
@@ -444,6 +443,15 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
         .ok()
         .map(|what| with_oracle(map.bytes(), case, &what));
     let file = SplatFile::parse(patched.as_deref().unwrap_or(map.bytes())).unwrap();
+    // The viewer maps a file: a patched file is written beside the bake.
+    let source = match &patched {
+        Some(bytes) => {
+            let p = case.file.with_extension("oracle.osplat");
+            std::fs::write(&p, bytes).unwrap();
+            p
+        }
+        None => case.file.clone(),
+    };
     let nodes = file.nodes();
     let levels = file.levels();
     assert!(
@@ -468,7 +476,7 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                 Mask::not_background(&render_mesh(h, m, cam, MAGENTA), MAGENTA)
             }
             Silhouette::Level0 => {
-                load_level(h, &file, 0);
+                load_level(h, &source, 0);
                 let img = h.render(cam, &style(MAGENTA)).unwrap();
                 // Closed by 1 px, so a pinhole in the reference counts against every level.
                 Mask::not_background(&img, MAGENTA).dilated(1).eroded(1)
@@ -490,7 +498,7 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
         let other_nodes = cut.iter().filter(|&&i| nodes[i].level != level).count();
         let splats: u64 = cut.iter().map(|&i| u64::from(nodes[i].splat_count)).sum();
         let error = median(cut.iter().map(|&i| nodes[i].geometric_error).collect());
-        load_level(h, &file, level);
+        load_level(h, &source, level);
         let mut row = Row {
             level,
             nodes: cut.len(),
@@ -594,7 +602,7 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                 .collect();
             let refs = mesh_renders(h, mesh, &cams, 1);
             let mean =
-                [row.level, 0].map(|l| mean_psnr(&level_renders(h, &file, l, &cams, 1), &refs));
+                [row.level, 0].map(|l| mean_psnr(&level_renders(h, &source, l, &cams, 1), &refs));
             row.psnr = Some((mean[0], mean[1]));
             if let Ok(dir) = std::env::var(MESHES_ENV) {
                 let tag = case.name.split(' ').next().unwrap_or(case.name);
@@ -622,7 +630,7 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
             }
             if let Ok(spec) = std::env::var(SWEEP_ENV) {
                 for (ss, back) in parse_sweep(&spec) {
-                    let (l, z) = psnr_at(&file, mesh, row.level, &cams, ss, back);
+                    let (l, z) = psnr_at(&source, mesh, row.level, &cams, ss, back);
                     eprintln!(
                         "{} level {}: {ss}x{ss} supersampled, {back}x farther: {l:.2} / {z:.2} dB ({:+.2})",
                         case.name,
@@ -633,7 +641,6 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
             }
         }
     }
-    h.set_level(0);
     print_table(case.name, &rows);
     eprintln!("{}: {:.1} s", case.name, t0.elapsed().as_secs_f64());
     rows
@@ -699,7 +706,7 @@ fn parse_sweep(spec: &str) -> Vec<(u32, f32)> {
 /// rendered at `ss × ss` times the test's size and box-filtered down to it, with
 /// every camera `back` times farther from its target.
 fn psnr_at(
-    file: &SplatFile<'_>,
+    file: &Path,
     mesh: &MeshRef,
     level: u8,
     cams: &[Camera],
@@ -729,13 +736,7 @@ fn mesh_renders(h: &mut Headless, mesh: &MeshRef, cams: &[Camera], ss: u32) -> V
 
 /// Level `level` of `file` alone from each of `cams`, box-filtered by `ss` as
 /// [`mesh_renders`].
-fn level_renders(
-    h: &mut Headless,
-    file: &SplatFile<'_>,
-    level: u8,
-    cams: &[Camera],
-    ss: u32,
-) -> Vec<Image> {
+fn level_renders(h: &mut Headless, file: &Path, level: u8, cams: &[Camera], ss: u32) -> Vec<Image> {
     load_level(h, file, level);
     cams.iter()
         .map(|c| box_down(&h.render(c, &style(WHITE)).unwrap(), ss))

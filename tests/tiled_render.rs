@@ -158,10 +158,10 @@ fn tiled_bakes_render_like_in_core_bakes() {
         for (i, d) in views.iter().enumerate() {
             let up = if d.y.abs() > 0.9 { Vec3::Z } else { Vec3::Y };
             let cam = Camera::fit_from(lo, hi, 1.0, *d, up);
-            let imgs: Vec<Image> = files
+            let imgs: Vec<Image> = paths
                 .iter()
-                .map(|f| {
-                    h.load(f).unwrap();
+                .map(|p| {
+                    h.load(p, LodOptions::level(0)).unwrap();
                     h.render(&cam, &style()).unwrap()
                 })
                 .collect();
@@ -179,7 +179,7 @@ fn tiled_bakes_render_like_in_core_bakes() {
             .iter()
             .map(|p| {
                 let budget = Some(cloud.positions.len() as u64 / 5);
-                h.load_lod(
+                h.load(
                     p,
                     LodOptions {
                         budget,
@@ -187,7 +187,7 @@ fn tiled_bakes_render_like_in_core_bakes() {
                     },
                 )
                 .unwrap();
-                h.render_lod(&far, &style()).unwrap()
+                h.render(&far, &style()).unwrap()
             })
             .collect();
         check(

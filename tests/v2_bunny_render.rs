@@ -7,7 +7,7 @@ use glam::Vec3;
 use octasplat_bake::{BakeOptions, bake_cloud, bake_cloud_to_file};
 use octasplat_format::{SPLAT_INDICES, SplatFile, mmap::MappedFile};
 use octasplat_player::check::Mask;
-use octasplat_player::{Camera, GpuOptions, Headless, Image, Shading, Style};
+use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Shading, Style};
 use std::collections::VecDeque;
 use std::path::Path;
 
@@ -84,9 +84,9 @@ fn baked_bunny_file_renders_like_its_unquantized_octagons() {
     bake_cloud_to_file(&cloud, &path, &opts).unwrap();
     let map = MappedFile::open(&path).unwrap();
     let file = SplatFile::parse(map.bytes()).unwrap();
-    let report = h.load(&file).unwrap();
+    h.load(&path, LodOptions::level(0)).unwrap();
     assert_eq!(
-        report.loaded_splats,
+        h.viewer().unwrap().cut_splats(),
         baked.splats.len() as u64,
         "level 0 drawn"
     );

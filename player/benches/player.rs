@@ -21,8 +21,6 @@
 
 use glam::Vec3;
 use octasplat_format::{SplatFile, WriterOptions, mmap::MappedFile};
-use octasplat_player::headless::UPLOAD_STEP_BYTES;
-use octasplat_player::scene::{LoadLimits, Scene};
 use octasplat_player::{Camera, GpuOptions, Headless, LodOptions, Style};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,7 +34,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn upload_throughput(h: &Headless, path: &Path) {
+/// Bytes the bare loop queues before a submit (bounds staging memory).
+const UPLOAD_STEP_BYTES: u64 = 64 << 20;
+
+fn upload_throughput(h: &mut Headless, path: &Path) {
     let m = MappedFile::open(path).unwrap();
     let f = SplatFile::parse(m.bytes()).unwrap();
     let cut = f.level_cut(0);
@@ -44,7 +45,6 @@ fn upload_throughput(h: &Headless, path: &Path) {
         .iter()
         .map(|&i| f.node_record_bytes(i).len() as u64)
         .sum();
-    let gpu = h.gpu();
     // Warm the page cache so every variant reads resident pages.
     let mut sink = vec![0u8; total as usize];
     let mut memcpy = Vec::new();
@@ -61,15 +61,18 @@ fn upload_throughput(h: &Headless, path: &Path) {
     }
     memcpy.remove(0);
     drop(sink);
-    let wait = || {
-        gpu.device
+    let wait = |h: &Headless| {
+        h.gpu()
+            .device
             .poll(wgpu::PollType::wait_indefinitely())
             .unwrap()
     };
     let mut bare = Vec::new();
     let mut player = Vec::new();
-    let shared = octasplat_player::render::Shared::new(&gpu.device);
+    let (lo, hi) = f.bounds();
+    let cam = Camera::fit_from(lo.into(), hi.into(), 1.0, Vec3::new(0.3, 0.5, 1.0), Vec3::Y);
     for _ in 0..3 {
+        let gpu = h.gpu();
         // Bare loop: one buffer, write_buffer per node, submit every UPLOAD_STEP_BYTES.
         let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: None,
@@ -87,34 +90,26 @@ fn upload_throughput(h: &Headless, path: &Path) {
             since += b.len() as u64;
             if since >= UPLOAD_STEP_BYTES {
                 gpu.queue.submit([]);
-                wait();
+                wait(h);
                 since = 0;
             }
         }
         gpu.queue.submit([]);
-        wait();
+        wait(h);
         bare.push(t.elapsed().as_secs_f64());
         drop(buf);
-        wait();
-        // The player's loader (buffer planning and creation included).
+        wait(h);
+        // The player's loader for a whole cut (`--level 0`: the viewer's loader
+        // thread verifying each node, buffer creation included).
         let t = Instant::now();
-        let mut s = Scene::new(
-            &gpu.device,
-            &shared,
-            &f,
-            "bench",
-            LoadLimits::of(&gpu.device),
-            0,
-        )
-        .unwrap();
-        while !s.is_complete() {
-            s.upload(&gpu.queue, &f, UPLOAD_STEP_BYTES);
-            gpu.queue.submit([]);
-            wait();
+        if let Err(e) = h.load(path, LodOptions::level(0)) {
+            println!("upload: the player's whole-cut loader refused level 0: {e}");
+            return;
         }
+        h.converge(&cam).unwrap();
         player.push(t.elapsed().as_secs_f64());
-        drop(s);
-        wait();
+        h.load(path, LodOptions::default()).unwrap();
+        wait(h);
     }
     let (mc, br, pl) = (median(memcpy), median(bare), median(player));
     println!(
@@ -218,20 +213,18 @@ fn bench_camera(size: (u32, u32)) -> Camera {
 fn lod_first_frame(h: &mut Headless, path: &Path) -> (f64, f64, u64) {
     let cam = bench_camera(h.size());
     let t = Instant::now();
-    h.load_lod(path, LodOptions::default()).unwrap();
+    h.load(path, LodOptions::default()).unwrap();
     // Frames before the root arrives would be blank; wait for the loader.
-    while h.lod_step(&cam, u64::MAX).unwrap().resident_nodes == 0 {
+    while h.step(&cam, u64::MAX).unwrap().resident_nodes == 0 {
         std::thread::sleep(std::time::Duration::from_micros(100));
     }
     let ready = t.elapsed().as_secs_f64();
-    let img = h
-        .render_lod_frame(&cam, &Style::default(), u64::MAX)
-        .unwrap();
+    let img = h.render_frame(&cam, &Style::default(), u64::MAX).unwrap();
     std::hint::black_box(img);
     (
         ready,
         t.elapsed().as_secs_f64(),
-        h.lod().unwrap().stats().drawn_splats,
+        h.viewer().unwrap().stats().drawn_splats,
     )
 }
 
@@ -242,7 +235,7 @@ fn lod_frame_time(
     budget: u64,
 ) -> (f64, octasplat_player::LodStats, f64) {
     let cam = bench_camera(h.size());
-    h.load_lod(
+    h.load(
         path,
         LodOptions {
             budget: Some(budget),
@@ -252,16 +245,16 @@ fn lod_frame_time(
     )
     .unwrap();
     let t = Instant::now();
-    h.render_lod(&cam, &Style::default()).unwrap();
+    h.render(&cam, &Style::default()).unwrap();
     let converge = t.elapsed().as_secs_f64();
     let times = (0..3)
         .map(|_| {
             let t = Instant::now();
-            h.render_lod(&cam, &Style::default()).unwrap();
+            h.render(&cam, &Style::default()).unwrap();
             t.elapsed().as_secs_f64()
         })
         .collect();
-    (median(times), h.lod().unwrap().stats(), converge)
+    (median(times), h.viewer().unwrap().stats(), converge)
 }
 
 fn mib(b: u64) -> f64 {
@@ -378,7 +371,7 @@ fn main() {
             t / t0,
             budgets[0],
             mib(s.resident_bytes),
-            mib(h.lod().unwrap().vram),
+            mib(h.viewer().unwrap().vram),
             conv
         );
     }
@@ -405,7 +398,7 @@ fn main() {
 
     println!("\n## GPU memory against the vram budget (largest file, 4 close-ups, twice)");
     for vram in [16u64 << 20, 64 << 20] {
-        h.load_lod(
+        h.load(
             largest,
             LodOptions {
                 vram: Some(vram),
@@ -423,10 +416,10 @@ fn main() {
             let up = Vec3::X.cross(d).try_normalize().unwrap_or(Vec3::Y);
             let mut cam = Camera::fit_from(Vec3::splat(-1.0), Vec3::splat(1.0), 16.0 / 9.0, d, up);
             cam.zoom(0.45);
-            h.render_lod(&cam, &Style::default()).unwrap();
-            worst = worst.max(h.lod().unwrap().stats().resident_bytes);
+            h.render(&cam, &Style::default()).unwrap();
+            worst = worst.max(h.viewer().unwrap().stats().resident_bytes);
         }
-        let s = h.lod().unwrap().stats();
+        let s = h.viewer().unwrap().stats();
         println!(
             "vram {:.0} MiB: max resident {:.1} MiB, {} nodes uploaded ({:.0} MiB), {} evicted",
             mib(vram),
@@ -438,7 +431,7 @@ fn main() {
     }
 
     println!("\n## upload throughput (smallest file)");
-    upload_throughput(&h, &files[0].0);
+    upload_throughput(&mut h, &files[0].0);
     // The streaming loader: everything at level 0 (huge budget, tiny threshold).
     {
         let p = &files[0].0;
@@ -452,7 +445,7 @@ fn main() {
         let mut rates = Vec::new();
         let mut bytes = 0;
         for _ in 0..3 {
-            h.load_lod(
+            h.load(
                 p,
                 LodOptions {
                     budget: Some(u64::MAX / 2),
@@ -463,9 +456,9 @@ fn main() {
             )
             .unwrap();
             let t = Instant::now();
-            h.lod_converge(&cam).unwrap();
+            h.converge(&cam).unwrap();
             let secs = t.elapsed().as_secs_f64();
-            bytes = h.lod().unwrap().stats().uploaded_bytes;
+            bytes = h.viewer().unwrap().stats().uploaded_bytes;
             rates.push(gib_s(bytes, secs));
         }
         println!(

@@ -253,19 +253,13 @@ impl CameraSpec {
         }
         if let Some(f) = self.fov_y_deg {
             if !(f > 0.0 && f < 180.0) {
-                return Err(crate::PlayerError::BadOption(format!(
-                    "--fov wants degrees strictly between 0 and 180, got {f}"
-                )));
+                return Err(crate::OptionError::Fov(f).into());
             }
             c.fov_y_deg = f;
         }
         let dir = c.target - c.eye;
         if dir.length() < 1e-12 || dir.cross(c.up).length() < 1e-12 * dir.length() {
-            return Err(crate::PlayerError::BadOption(
-                "--eye, --target and --up: the eye must differ from the target and --up must \
-                 not be parallel to the view direction"
-                    .into(),
-            ));
+            return Err(crate::OptionError::DegenerateCamera.into());
         }
         Ok(c)
     }

@@ -1,6 +1,6 @@
 //! Adapter and device selection.
 
-use crate::PlayerError;
+use crate::{GpuError, PlayerError};
 use std::sync::Arc;
 
 /// How to pick the adapter.
@@ -45,7 +45,7 @@ pub struct Gpu {
     /// Its queue.
     pub queue: wgpu::Queue,
     /// First uncaptured device error (validation or out of memory), if any.
-    pub errors: Arc<std::sync::Mutex<Option<String>>>,
+    pub errors: Arc<std::sync::Mutex<Option<GpuError>>>,
 }
 
 /// The message shown when no adapter exists.
@@ -118,18 +118,13 @@ impl Gpu {
             required_limits: limits,
             ..Default::default()
         }))
-        .map_err(|e| PlayerError::Device(e.to_string()))?;
-        let errors: Arc<std::sync::Mutex<Option<String>>> = Arc::default();
+        .map_err(PlayerError::Device)?;
+        let errors: Arc<std::sync::Mutex<Option<GpuError>>> = Arc::default();
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
             if slot.is_none() {
-                *slot = Some(match &e {
-                    wgpu::Error::OutOfMemory { .. } => {
-                        format!("the GPU ran out of memory ({e}); try a smaller --vram or --budget")
-                    }
-                    _ => e.to_string(),
-                });
+                *slot = Some(GpuError::Uncaptured(e));
             }
         }));
         let lost = errors.clone();
@@ -139,10 +134,7 @@ impl Gpu {
             }
             let mut slot = lost.lock().unwrap_or_else(|p| p.into_inner());
             if slot.is_none() {
-                *slot = Some(format!(
-                    "the GPU device was lost ({reason:?}: {message}); the driver may have run \
-                     out of memory or reset: try a smaller --vram or --budget"
-                ));
+                *slot = Some(GpuError::Lost { reason, message });
             }
         });
         Ok(Self {

@@ -1,35 +1,17 @@
-//! Offscreen rendering: one reusable renderer for many frames, files and meshes.
+//! Offscreen rendering: one reusable renderer for many frames, files and
+//! meshes, a thin front end over the streaming viewer ([`Lod`]): the same
+//! selection, uploads and draw as the window, into an offscreen target read
+//! back as an [`Image`].
 
 use crate::camera::CameraSpec;
 use crate::lod::{FileIndex, Lod, LodOptions};
-use crate::render::ColorMode;
 use crate::render::{
     Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets, readback_texture,
 };
-use crate::scene::{LoadLimits, Scene};
-use crate::{Camera, Gpu, GpuOptions, Image, PlayerError, Style};
+use crate::{Camera, Gpu, GpuError, GpuOptions, Image, OptionError, PlayerError, Style, Warning};
 use octasplat_format::{SplatFile, mmap::MappedFile};
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Instant;
-
-/// Bytes queued per upload step before a submit (bounds staging memory).
-pub const UPLOAD_STEP_BYTES: u64 = 64 << 20;
-
-/// What [`Headless::load`] did.
-#[derive(Clone, Debug)]
-pub struct LoadReport {
-    /// Splats in the drawn level cut.
-    pub total_splats: u64,
-    /// Splats on the GPU (fewer when the file does not fit).
-    pub loaded_splats: u64,
-    /// Bytes uploaded (splat records and colours).
-    pub bytes: u64,
-    /// Seconds from the start of buffer creation to the upload being complete on the GPU.
-    pub seconds: f64,
-    /// Set when the file does not fit in GPU memory.
-    pub warning: Option<String>,
-}
 
 /// Options of [`render_file_to_png`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,14 +27,8 @@ pub struct RenderOptions {
     pub world_camera: CameraSpec,
     /// Background, half splats, MSAA, shading.
     pub style: Style,
-    /// Draw this level's cut (`level_cut(L)`, 0 is the finest) instead of
-    /// choosing the level of detail per node (`None`, the default).
-    pub level: Option<u8>,
-    /// Budgets and threshold of the level of detail (when `level` is `None`).
+    /// The selection rule (budgets or `--level`), the budgets and the colour mode.
     pub lod: LodOptions,
-    /// Colour mode (`None`: the file's default, see
-    /// [`crate::lod::default_color_mode`]); level-of-detail mode only.
-    pub color: Option<ColorMode>,
 }
 
 impl Default for RenderOptions {
@@ -63,9 +39,7 @@ impl Default for RenderOptions {
             camera: None,
             world_camera: CameraSpec::default(),
             style: Style::default(),
-            level: None,
             lod: LodOptions::default(),
-            color: None,
         }
     }
 }
@@ -142,9 +116,7 @@ pub struct Headless {
     offscreen: Offscreen,
     width: u32,
     height: u32,
-    scene: Option<Scene>,
     lod: Option<Lod>,
-    level: u8,
 }
 
 impl Headless {
@@ -158,9 +130,7 @@ impl Headless {
         let gpu = Gpu::new(opts)?;
         let max = gpu.device.limits().max_texture_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
-            return Err(PlayerError::BadOption(format!(
-                "image size {width}x{height} must be between 1x1 and {max}x{max}"
-            )));
+            return Err(OptionError::ImageSize { width, height, max }.into());
         }
         let shared = Arc::new(Shared::new(&gpu.device));
         let offscreen = Offscreen::new(&gpu, width, height);
@@ -170,9 +140,7 @@ impl Headless {
             offscreen,
             width,
             height,
-            scene: None,
             lod: None,
-            level: 0,
         };
         s.gpu.take_error()?;
         s.offscreen.renderer_index(&s.gpu, &s.shared, 1);
@@ -189,117 +157,42 @@ impl Headless {
         (self.width, self.height)
     }
 
-    /// Draw `level_cut(level)` in the files loaded from now on (0, the
-    /// default, is the finest level).
-    pub fn set_level(&mut self, level: u8) {
-        self.level = level;
-    }
-
-    /// The loaded scene, if any.
-    pub fn scene(&self) -> Option<&Scene> {
-        self.scene.as_ref()
-    }
-
-    /// Upload a whole file (replacing any previous one) and wait for it to be on the GPU.
-    pub fn load(&mut self, file: &SplatFile<'_>) -> Result<LoadReport, PlayerError> {
-        self.load_with(file, "splat file", LoadLimits::of(&self.gpu.device))
-    }
-
-    /// [`Headless::load`] with a name for messages and explicit limits.
-    pub fn load_with(
-        &mut self,
-        file: &SplatFile<'_>,
-        name: &str,
-        limits: LoadLimits,
-    ) -> Result<LoadReport, PlayerError> {
-        self.scene = None;
+    /// Stream the file at `path` (replacing any previous file) by the rule
+    /// of `opts`: the level of detail within budgets, or one level's cut
+    /// whole ([`LodOptions::level`]). The file is mapped and parsed once;
+    /// nothing is uploaded until [`Headless::render`] or
+    /// [`Headless::render_frame`].
+    pub fn load(&mut self, path: &Path, opts: LodOptions) -> Result<(), PlayerError> {
         self.lod = None;
-        let start = Instant::now();
-        let mut scene = Scene::new(
-            &self.gpu.device,
-            &self.shared,
-            file,
-            name,
-            limits,
-            self.level,
-        )?;
-        let mut bytes = 0;
-        while !scene.is_complete() {
-            bytes += scene.upload(&self.gpu.queue, file, UPLOAD_STEP_BYTES);
-            self.gpu.queue.submit([]);
-            self.wait()?;
-        }
-        self.gpu.take_error()?;
-        let report = LoadReport {
-            total_splats: scene.total_splats,
-            loaded_splats: scene.loaded_splats,
-            bytes,
-            seconds: start.elapsed().as_secs_f64(),
-            warning: scene.warning.clone(),
-        };
-        self.scene = Some(scene);
-        Ok(report)
+        let index = FileIndex::open(path)?;
+        self.load_index(index, opts)
     }
 
-    /// Start loading `file` without uploading anything: then call
-    /// [`Headless::upload_step`] and render whenever you like (the loaded
-    /// nodes are drawn).
-    pub fn begin_load(&mut self, file: &SplatFile<'_>, name: &str) -> Result<(), PlayerError> {
+    /// [`Headless::load`] for a file already opened.
+    pub fn load_index(&mut self, index: FileIndex, opts: LodOptions) -> Result<(), PlayerError> {
         self.lod = None;
-        self.scene = Some(Scene::new(
-            &self.gpu.device,
-            &self.shared,
-            file,
-            name,
-            LoadLimits::of(&self.gpu.device),
-            self.level,
-        )?);
-        Ok(())
-    }
-
-    /// Queue about `budget_bytes` more of the file begun with [`Headless::begin_load`];
-    /// returns whether the upload is complete.
-    pub fn upload_step(
-        &mut self,
-        file: &SplatFile<'_>,
-        budget_bytes: u64,
-    ) -> Result<bool, PlayerError> {
-        let scene = self.scene.as_mut().ok_or(PlayerError::NothingLoaded)?;
-        scene.upload(&self.gpu.queue, file, budget_bytes);
-        Ok(scene.is_complete())
-    }
-
-    /// Stream the file at `path` with level of detail within budgets
-    /// (replacing any previous file): the file is mapped and parsed once;
-    /// nothing is uploaded until [`Headless::render_lod`] or
-    /// [`Headless::render_lod_frame`].
-    pub fn load_lod(&mut self, path: &Path, opts: LodOptions) -> Result<(), PlayerError> {
-        self.scene = None;
-        self.lod = None;
-        let mapped = Arc::new(open_file(path)?);
-        self.lod = Some(Lod::new(
+        self.lod = Some(Lod::with_index(
             &self.gpu,
             self.shared.clone(),
-            mapped,
-            &path.display().to_string(),
+            index,
             opts,
         )?);
         Ok(())
     }
 
-    /// The streamed file of [`Headless::load_lod`], if any.
-    pub fn lod(&self) -> Option<&Lod> {
+    /// The viewer of the file of [`Headless::load`], if any.
+    pub fn viewer(&self) -> Option<&Lod> {
         self.lod.as_ref()
     }
 
-    /// The streamed file, to change its colour mode or threshold.
-    pub fn lod_mut(&mut self) -> Option<&mut Lod> {
+    /// The viewer, to change its colour mode or threshold, or take its warnings.
+    pub fn viewer_mut(&mut self) -> Option<&mut Lod> {
         self.lod.as_mut()
     }
 
-    /// Render the streamed file after loading converges (every node the view
+    /// Render the loaded file after streaming converges (every node the view
     /// wants is resident): deterministic for a camera and budgets.
-    pub fn render_lod(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
+    pub fn render(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
         let mut lod = self.lod.take().ok_or(PlayerError::NothingLoaded)?;
         let result = lod
             .converge(&self.gpu, camera, self.aspect(), self.height)
@@ -309,7 +202,7 @@ impl Headless {
     }
 
     /// Load until streaming converges for `camera`, without drawing.
-    pub fn lod_converge(&mut self, camera: &Camera) -> Result<(), PlayerError> {
+    pub fn converge(&mut self, camera: &Camera) -> Result<(), PlayerError> {
         let aspect = self.aspect();
         let lod = self.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
         lod.converge(&self.gpu, camera, aspect, self.height)?;
@@ -319,7 +212,7 @@ impl Headless {
 
     /// Select for `camera` and upload at most about `upload_bytes` of what the
     /// loader has read, without drawing; returns the statistics.
-    pub fn lod_step(
+    pub fn step(
         &mut self,
         camera: &Camera,
         upload_bytes: u64,
@@ -334,7 +227,7 @@ impl Headless {
     /// One streaming frame: select, upload at most about `upload_bytes` of
     /// what the loader has read (without waiting for it), then draw what is
     /// resident, as the window does each frame.
-    pub fn render_lod_frame(
+    pub fn render_frame(
         &mut self,
         camera: &Camera,
         style: &Style,
@@ -355,25 +248,11 @@ impl Headless {
         camera: &Camera,
         style: &Style,
     ) -> Result<Image, PlayerError> {
-        let mask = lod.attr_layout().map_or(0, |a| a.mask);
-        let globals = Globals::new(camera, self.aspect(), lod.bounds, style)
-            .with_color(lod.color_mode, mask, lod.up_vector(), lod.bounds)
-            .with_intensity_max(lod.intensity_max);
+        let globals = lod.globals(camera, self.aspect(), style);
         let device = self.gpu.device.clone();
         self.frame(style, &globals, |r, pass| {
             lod.draw(r, &device, pass);
         })
-    }
-
-    /// A camera fitting the loaded scene ([`Camera::fit_up`] with the file's up axis).
-    pub fn fit_camera(&self) -> Result<Camera, PlayerError> {
-        let s = self.scene.as_ref().ok_or(PlayerError::NothingLoaded)?;
-        Ok(Camera::fit_up(
-            s.bounds.0,
-            s.bounds.1,
-            self.width as f32 / self.height as f32,
-            s.up_axis,
-        ))
     }
 
     fn wait(&self) -> Result<(), PlayerError> {
@@ -381,20 +260,7 @@ impl Headless {
             .device
             .poll(wgpu::PollType::wait_indefinitely())
             .map(|_| ())
-            .map_err(|e| PlayerError::Gpu(e.to_string()))
-    }
-
-    /// Render the loaded file.
-    pub fn render(&mut self, camera: &Camera, style: &Style) -> Result<Image, PlayerError> {
-        let scene = self.scene.take().ok_or(PlayerError::NothingLoaded)?;
-        let globals = Globals::new(camera, self.aspect(), scene.bounds, style);
-        let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
-        let device = self.gpu.device.clone();
-        let result = self.frame(style, &globals, |r, pass| {
-            scene.draw(r, &device, pass, &vp);
-        });
-        self.scene = Some(scene);
-        result
+            .map_err(|e| PlayerError::Gpu(GpuError::Poll(e)))
     }
 
     /// Render a triangle mesh (local-frame f32 positions, per-vertex normals,
@@ -472,16 +338,16 @@ pub(crate) fn read_back(
         .map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+        .map_err(|e| PlayerError::Gpu(GpuError::Poll(e)))?;
     rx.recv()
-        .map_err(|e| PlayerError::Gpu(e.to_string()))?
-        .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+        .map_err(|_| PlayerError::Gpu(GpuError::MapDropped))?
+        .map_err(|e| PlayerError::Gpu(GpuError::Map(e)))?;
     let mut rgba = Vec::with_capacity((width * height * 4) as usize);
     {
         let data = readback
             .slice(..)
             .get_mapped_range()
-            .map_err(|e| PlayerError::Gpu(e.to_string()))?;
+            .map_err(|e| PlayerError::Gpu(GpuError::MapRange(e)))?;
         for row in data.chunks_exact(padded_row as usize) {
             rgba.extend_from_slice(&row[..(width * 4) as usize]);
         }
@@ -516,72 +382,32 @@ pub fn parse_file<'a>(path: &Path, bytes: &'a [u8]) -> Result<SplatFile<'a>, Pla
     })
 }
 
-/// Render one frame of `file` into `out_png` (written atomically). A file
-/// that does not fit in GPU memory is drawn partially, with the reason on stderr.
+/// Render one frame of `file` into `out_png` (written atomically) through
+/// the streaming viewer, after it converges; returns the warnings (damaged
+/// nodes drawn as an ancestor) for the caller to show. `opts.lod` chooses the
+/// rule: a `--level` cut that does not fit in `--vram` is an error naming
+/// the figures ([`crate::CutTooLarge`]), never drawn in part.
 pub fn render_file_to_png(
     file: &Path,
     out_png: &Path,
     opts: &RenderOptions,
-) -> Result<(), PlayerError> {
+) -> Result<Vec<Warning>, PlayerError> {
     let aspect = opts.width as f32 / opts.height as f32;
-    if opts.level.is_none() {
-        // Map, parse and validate once, and resolve the camera, before touching the GPU.
-        let index = FileIndex::open(file)?;
-        let camera = match opts.camera {
-            Some(c) => c,
-            None => opts
-                .world_camera
-                .resolve(index.bounds, index.origin, index.up_axis, aspect)?,
-        };
-        let mut h = Headless::new(opts.width, opts.height)?;
-        let mut lod = Lod::with_index(&h.gpu, h.shared.clone(), index, opts.lod)?;
-        if let Some(c) = opts.color {
-            lod.color_mode = c;
-        }
-        h.scene = None;
-        h.lod = Some(lod);
-        let image = h.render_lod(&camera, &opts.style)?;
-        if let Some(lod) = &h.lod {
-            lod.intact()?;
-        }
-        return image.save_png(out_png);
-    }
-    let mapped = open_file(file)?;
-    let splats = parse_file(file, mapped.bytes())?;
-    let (lo, hi) = splats.bounds();
+    // Map, parse and validate once, and resolve the camera, before touching the GPU.
+    let index = FileIndex::open(file)?;
     let camera = match opts.camera {
         Some(c) => c,
-        None => opts.world_camera.resolve(
-            (lo.into(), hi.into()),
-            splats.origin(),
-            splats.up_axis(),
-            aspect,
-        )?,
+        None => opts
+            .world_camera
+            .resolve(index.bounds, index.origin, index.up_axis, aspect)?,
     };
     let mut h = Headless::new(opts.width, opts.height)?;
-    let level = opts.level.unwrap_or(0);
-    let class = crate::AdapterClass::of(&h.gpu.adapter.get_info());
-    crate::scene::check_cut_overhead(
-        &splats,
-        &file.display().to_string(),
-        level,
-        class,
-        opts.lod.vram,
-    )?;
-    h.set_level(level);
-    let report = h.load_with(
-        &splats,
-        &file.display().to_string(),
-        LoadLimits::of(&h.gpu.device),
-    )?;
-    if let Some(w) = &report.warning {
-        eprintln!("warning: {w}");
-    }
+    h.load_index(index, opts.lod)?;
     let image = h.render(&camera, &opts.style)?;
+    let lod = h.lod.as_mut().ok_or(PlayerError::NothingLoaded)?;
     // Everything drawn came from the mapped file: is it still the file?
-    mapped.check_intact().map_err(|source| PlayerError::File {
-        path: file.to_path_buf(),
-        source,
-    })?;
-    image.save_png(out_png)
+    lod.intact()?;
+    let warnings = lod.take_warnings();
+    image.save_png(out_png)?;
+    Ok(warnings)
 }

@@ -1,6 +1,6 @@
 //! RGBA8 images: PNG reading and atomic writing.
 
-use crate::PlayerError;
+use crate::{ImageError, PlayerError};
 use std::path::Path;
 
 /// An RGBA8 image, rows top to bottom (pixel (0,0) is the top left).
@@ -44,15 +44,15 @@ impl Image {
     }
 
     /// Encode as PNG bytes (RGBA8).
-    pub fn encode_png(&self) -> Result<Vec<u8>, String> {
+    pub fn encode_png(&self) -> Result<Vec<u8>, ImageError> {
         let mut out = Vec::new();
         {
             let mut enc = png::Encoder::new(&mut out, self.width, self.height);
             enc.set_color(png::ColorType::Rgba);
             enc.set_depth(png::BitDepth::Eight);
-            let mut w = enc.write_header().map_err(|e| e.to_string())?;
-            w.write_image_data(&self.rgba).map_err(|e| e.to_string())?;
-            w.finish().map_err(|e| e.to_string())?;
+            let mut w = enc.write_header()?;
+            w.write_image_data(&self.rgba)?;
+            w.finish()?;
         }
         Ok(out)
     }
@@ -60,37 +60,35 @@ impl Image {
     /// Write a PNG atomically: a temporary file beside `path`, then a rename,
     /// so `path` is never left half-written.
     pub fn save_png(&self, path: &Path) -> Result<(), PlayerError> {
-        let err = |message: String| PlayerError::Image {
+        let err = |source: ImageError| PlayerError::Image {
             path: path.to_path_buf(),
-            message,
+            source,
         };
         let bytes = self.encode_png().map_err(err)?;
         // The project's one atomic output (registered for removal on a signal,
         // locked by this writer, 0644 like any output).
-        let mut f =
-            octasplat_format::atomic::AtomicFile::create(path).map_err(|e| err(e.to_string()))?;
-        std::io::Write::write_all(&mut f, &bytes).map_err(|e| err(e.to_string()))?;
-        f.commit().map_err(|e| err(e.to_string()))?;
+        let mut f = octasplat_format::atomic::AtomicFile::create(path)
+            .map_err(|e| err(ImageError::Output(e)))?;
+        std::io::Write::write_all(&mut f, &bytes).map_err(|e| err(ImageError::Io(e)))?;
+        f.commit().map_err(|e| err(ImageError::Output(e)))?;
         Ok(())
     }
 
     /// Read a PNG (any 8-bit colour type is converted to RGBA8).
     pub fn load_png(path: &Path) -> Result<Self, PlayerError> {
-        let err = |message: String| PlayerError::Image {
+        let err = |source: ImageError| PlayerError::Image {
             path: path.to_path_buf(),
-            message,
+            source,
         };
-        let file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+        let file = std::fs::File::open(path).map_err(|e| err(ImageError::Io(e)))?;
         let mut dec = png::Decoder::new(std::io::BufReader::new(file));
         dec.set_transformations(png::Transformations::EXPAND | png::Transformations::STRIP_16);
-        let mut reader = dec.read_info().map_err(|e| err(e.to_string()))?;
+        let mut reader = dec.read_info().map_err(|e| err(e.into()))?;
         let size = reader
             .output_buffer_size()
-            .ok_or_else(|| err("image too large".into()))?;
+            .ok_or_else(|| err(ImageError::TooLarge))?;
         let mut buf = vec![0; size];
-        let info = reader
-            .next_frame(&mut buf)
-            .map_err(|e| err(e.to_string()))?;
+        let info = reader.next_frame(&mut buf).map_err(|e| err(e.into()))?;
         buf.truncate(info.buffer_size());
         let rgba = match info.color_type {
             png::ColorType::Rgba => buf,
@@ -103,7 +101,7 @@ impl Image {
                 .flat_map(|p| [p[0], p[0], p[0], p[1]])
                 .collect(),
             png::ColorType::Grayscale => buf.iter().flat_map(|&g| [g, g, g, 255]).collect(),
-            png::ColorType::Indexed => return Err(err("unexpanded palette image".into())),
+            png::ColorType::Indexed => return Err(err(ImageError::Palette)),
         };
         Ok(Self {
             width: info.width,

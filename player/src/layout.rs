@@ -4,8 +4,8 @@
 //! - the format's 56-byte [`octasplat_format::SplatRecord`] (the file's bytes,
 //!   bit fields in [`octasplat_format::FIELDS`]) and its attribute records;
 //! - the layouts below, which tell wgpu how to read those bytes;
-//! - the WGSL input struct `SplatRecord` and the colour input of
-//!   `vs_splat_color` in `shaders/render.wgsl` (locations 0..=4).
+//! - the WGSL input struct `SplatRecord` and the attribute inputs of
+//!   `vs_splat_attrs` in `shaders/render.wgsl` (locations 0..=6).
 //!
 //! `tests/shaders.rs` checks sizes, offsets and strides against the WGSL;
 //! `tests/gpu_contract.rs` checks, on the CPU, that each member of the WGSL
@@ -22,7 +22,7 @@ pub const LOC_WORDS1: u32 = 1;
 pub const LOC_WORDS2: u32 = 2;
 /// Shader location of record words 12..14 (`Uint32x2` at byte 48).
 pub const LOC_WORDS3: u32 = 3;
-/// Shader location of the per-splat `rgba8` colour (`vs_splat_color` only).
+/// Shader location of the per-splat `rgba8` colour (`Unorm8x4`, `vs_splat_attrs`).
 pub const LOC_COLOR: u32 = 4;
 
 const SPLAT_ATTRS: [wgpu::VertexAttribute; 4] = [
@@ -55,49 +55,6 @@ pub const SPLAT_LAYOUT: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLa
     step_mode: wgpu::VertexStepMode::Instance,
     attributes: &SPLAT_ATTRS,
 };
-
-/// Where the `rgba8` attribute sits in the attribute buffer: its record
-/// stride and the colour's byte offset within a record. Both are multiples
-/// of 4 when the file's own attribute records are uploaded unchanged;
-/// otherwise the player repacks the colours to `{ stride: 4, offset: 0 }`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ColorLayout {
-    /// Bytes per splat in the attribute buffer.
-    pub stride: u64,
-    /// Byte offset of the colour within one splat's bytes.
-    pub offset: u64,
-}
-
-impl ColorLayout {
-    /// The attribute of slot 1 (`Unorm8x4` at location [`LOC_COLOR`]).
-    pub fn attribute(&self) -> [wgpu::VertexAttribute; 1] {
-        [wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Unorm8x4,
-            offset: self.offset,
-            shader_location: LOC_COLOR,
-        }]
-    }
-
-    /// Slot 1 over `attributes` (from [`ColorLayout::attribute`]).
-    pub fn buffer_layout<'a>(
-        &self,
-        attributes: &'a [wgpu::VertexAttribute],
-    ) -> wgpu::VertexBufferLayout<'a> {
-        wgpu::VertexBufferLayout {
-            array_stride: self.stride,
-            step_mode: wgpu::VertexStepMode::Instance,
-            attributes,
-        }
-    }
-
-    /// Whether wgpu accepts this layout directly (stride and offset 4-aligned,
-    /// the colour inside the stride).
-    pub fn is_direct(&self) -> bool {
-        self.stride.is_multiple_of(4)
-            && self.offset.is_multiple_of(4)
-            && self.offset + 4 <= self.stride
-    }
-}
 
 const MESH_POS_ATTRS: [wgpu::VertexAttribute; 1] = [wgpu::VertexAttribute {
     format: wgpu::VertexFormat::Float32x3,

@@ -1,6 +1,8 @@
-//! octaplay: maps an `.osplat` v2 file, streams the nodes of one level cut
-//! into wgpu vertex buffers and draws them, in a window ([`run_window`]) or
-//! headless ([`render_file_to_png`], [`Headless`]).
+//! octaplay: maps an `.osplat` v2 file, streams the nodes a view needs into
+//! wgpu vertex buffers and draws them, in a window ([`run_window`]) or
+//! headless ([`render_file_to_png`], [`Headless`]): both are thin front ends
+//! over one viewer, [`Lod`], whose selection rule is the level of detail
+//! within budgets or one level's cut whole (`--level`, [`select::Policy`]).
 //!
 //! The splat path is WebGL2-compatible: each node's 56-byte splat records are
 //! uploaded byte for byte as a per-instance vertex buffer and decoded in the
@@ -8,7 +10,7 @@
 //! uniform buffer with dynamic offsets; no storage buffers.
 //!
 //! Every pipeline comes from one WGSL module, `shaders/render.wgsl`: splats
-//! (`vs_splat`, `vs_splat_color`) and plain triangle meshes (`vs_mesh`)
+//! (`vs_splat`, `vs_splat_attrs`) and plain triangle meshes (`vs_mesh`)
 //! share the fragment stage `fs_main`, so their images are comparable. The
 //! vertex layouts sit in [`layout`] beside the format's Rust records.
 //!
@@ -21,108 +23,27 @@
 pub mod camera;
 #[doc(hidden)]
 pub mod check;
+pub mod error;
 pub mod gpu;
 pub mod headless;
 pub mod image;
 pub mod layout;
 pub mod lod;
 pub mod render;
-pub mod scene;
 pub mod select;
 pub mod window;
 
 pub use camera::Camera;
+pub use error::{
+    CutTooLarge, GpuError, ImageError, LoaderError, MeshError, OptionError, PlayerError, Warning,
+    WindowError,
+};
 pub use gpu::{Gpu, GpuOptions};
-pub use headless::{Headless, LoadReport, RenderOptions, render_file_to_png};
+pub use headless::{Headless, RenderOptions, render_file_to_png};
 pub use image::Image;
 pub use lod::{AdapterClass, Lod, LodOptions, LodStats};
 pub use render::{ColorMode, Shading, Style};
 pub use window::run_window;
-
-use std::path::PathBuf;
-
-/// Everything that can go wrong in the player.
-#[derive(Debug, thiserror::Error)]
-pub enum PlayerError {
-    /// No GPU adapter at all.
-    #[error("{}", gpu::NO_ADAPTER_HELP)]
-    NoAdapter,
-    /// The adapter refused to create a device.
-    #[error("could not create a GPU device: {0}")]
-    Device(String),
-    /// A GPU error (validation, out of memory) reported by wgpu.
-    #[error("GPU error: {0}")]
-    Gpu(String),
-    /// The splat file could not be opened or is malformed.
-    #[error("{}", file_message(path, source))]
-    File {
-        /// The file.
-        path: PathBuf,
-        /// What the format crate found.
-        #[source]
-        source: octasplat_format::FormatError,
-    },
-    /// The file has no splats.
-    #[error("{0}: the file contains no splats")]
-    Empty(String),
-    /// One node alone exceeds the device's buffer limit.
-    #[error(
-        "{file}: node {node} holds {bytes} bytes, more than the device's largest buffer ({limit} bytes)"
-    )]
-    NodeTooLarge {
-        /// The file.
-        file: String,
-        /// Node index.
-        node: usize,
-        /// Bytes of the node's records (or attributes).
-        bytes: u64,
-        /// Device limit.
-        limit: u64,
-    },
-    /// A whole level's cut (`--level`) has more nodes than the adapter can draw
-    /// within the memory budget: each draw costs the driver memory of its own
-    /// ([`lod::node_overhead_bytes`]).
-    #[error(
-        "{file}: level {level} is {nodes} nodes; drawing them on this adapter takes about {per_node_kib} KiB each beyond their data ({total_mib} MiB), more than the {cap_mib} MiB allowed (--vram): draw a coarser --level, or leave --level out to stream the level of detail within the budgets"
-    )]
-    TooManyNodes {
-        /// The file.
-        file: String,
-        /// The level asked for.
-        level: u8,
-        /// Nodes in its cut.
-        nodes: usize,
-        /// KiB charged per node.
-        per_node_kib: u64,
-        /// MiB charged for the cut.
-        total_mib: u64,
-        /// The budget, MiB.
-        cap_mib: u64,
-    },
-    /// A mesh given to [`Headless::render_mesh`] is inconsistent.
-    #[error("bad mesh: {0}")]
-    BadMesh(String),
-    /// Nothing loaded before rendering.
-    #[error("no splat file loaded")]
-    NothingLoaded,
-    /// Reading or writing an image failed.
-    #[error("{}: {message}", path.display())]
-    Image {
-        /// The image file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
-    /// An invalid option value.
-    #[error("{0}")]
-    BadOption(String),
-    /// An output file (`--dump-selection`) could not be written, or was refused.
-    #[error("{0}")]
-    Output(#[source] octasplat_format::FormatError),
-    /// The window system failed (no display, event loop error).
-    #[error("window: {0}")]
-    Window(String),
-}
 
 /// Print `line` and a newline on stdout. When stdout is a closed pipe
 /// (`octaplay … | true`), end the process quietly with status 141 (128 +
@@ -136,14 +57,6 @@ pub fn print_line(line: &str) {
             std::process::exit(141);
         }
         eprintln!("octaplay: cannot write to stdout: {e}");
-    }
-}
-
-fn file_message(path: &std::path::Path, source: &octasplat_format::FormatError) -> String {
-    match source {
-        // I/O errors already name the path.
-        octasplat_format::FormatError::Io { .. } => source.to_string(),
-        _ => format!("{}: {source}", path.display()),
     }
 }
 

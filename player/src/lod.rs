@@ -7,21 +7,27 @@
 //! by priority) and [`Lod::pump`] uploads them where the queue is, evicting
 //! the least recently used nodes that are not drawn.
 //!
+//! The rule is chosen by [`LodOptions::level`] ([`Policy`]): the level of
+//! detail within the budgets, or one level's cut whole (`--level L`), which
+//! must fit in `--vram` as a whole ([`level_vram`]); both stream, draw and
+//! colour the same way, so window, headless and the quality harness share
+//! one draw path.
+//!
 //! Refinement is by replacement: a node's visible children replace it only
 //! once all of them are resident, so streaming never opens holes; the
 //! resident nodes always form a tree hanging from the root (a node is
 //! evicted only when none of its children is resident).
 
-use crate::PlayerError;
 use crate::layout::{ATTR_CLASSIFICATION, ATTR_INTENSITY, ATTR_RGBA, AttrLayout};
-use crate::render::{ColorMode, NodeUniforms, Shared};
-use crate::select::{Budgets, SelectCamera, SelectNode, Selection};
-use crate::{Camera, Gpu};
+use crate::render::{ColorMode, Globals, NodeUniforms, Shared, Style};
+use crate::select::{Budgets, Policy, SelectCamera, SelectNode, Selection};
+use crate::{Camera, CutTooLarge, Gpu, LoaderError, OptionError, PlayerError, Warning};
 use glam::Vec3;
 use octasplat_format::{
     AttrType, NodeRecord, RECORD_BYTES, SplatFile, UpAxis, attr, mmap::MappedFile,
 };
 use std::collections::VecDeque;
+use std::path::Path;
 use std::sync::Arc;
 use std::sync::mpsc;
 use std::time::Duration;
@@ -88,10 +94,77 @@ pub struct LodOptions {
     pub vram: Option<u64>,
     /// Screen-space error threshold, pixels.
     pub sse_px: f32,
+    /// Draw this level's cut whole ([`Policy::Level`]; `--level`) instead of
+    /// the level of detail within the budgets (`None`). The cut must fit in
+    /// `vram` as a whole ([`level_vram`]); `budget` must be `None` and
+    /// `sse_px` is not used.
+    pub level: Option<u8>,
+    /// Colour mode (`None`: [`default_color_mode`]).
+    pub color: Option<ColorMode>,
     /// Node reads queued on the loader thread at once.
     pub max_in_flight: usize,
     /// Testing: the loader thread sleeps this long per node (a slow disk).
     pub loader_delay: Duration,
+}
+
+impl LodOptions {
+    /// The options that draw `level_cut(level)` whole, otherwise the defaults.
+    pub fn level(level: u8) -> Self {
+        Self {
+            level: Some(level),
+            ..Self::default()
+        }
+    }
+
+    /// The selection rule of these options.
+    pub fn policy(&self) -> Policy {
+        match self.level {
+            Some(level) => Policy::Level { level },
+            None => Policy::Budgets,
+        }
+    }
+}
+
+/// The per-node overhead a whole level's cut may take when no `--vram` is
+/// given: 1 GiB (3 276 nodes at [`CPU_NODE_OVERHEAD_BYTES`] on a CPU
+/// adapter, 262 144 on a GPU).
+pub const DEFAULT_CUT_OVERHEAD_CAP: u64 = 1 << 30;
+
+/// The GPU memory budget for drawing `cut` (level `level`'s, from
+/// [`crate::select::level_cut`]) whole with `node_overhead` bytes charged per
+/// node: what it needs ([`crate::select::level_fit`]). Refused, naming the
+/// figures, when that is more than `vram` or, without `vram`, when its
+/// per-node overhead alone passes [`DEFAULT_CUT_OVERHEAD_CAP`] (a cut of 10⁵
+/// one-splat nodes would take tens of GiB on lavapipe). Nothing of a cut is
+/// ever dropped to fit.
+pub fn level_vram(
+    nodes: &[SelectNode],
+    cut: &[u32],
+    level: u8,
+    node_overhead: u64,
+    vram: Option<u64>,
+    file: &Path,
+) -> Result<u64, CutTooLarge> {
+    let cost = crate::select::level_fit(nodes, cut, node_overhead);
+    let need = cost.total_bytes();
+    let overhead = need - cost.data_bytes;
+    let refused = match vram {
+        Some(v) => need > v,
+        None => overhead > DEFAULT_CUT_OVERHEAD_CAP,
+    };
+    if refused {
+        return Err(CutTooLarge {
+            file: file.to_path_buf(),
+            level,
+            nodes: cost.nodes,
+            splats: cost.splats,
+            data_bytes: cost.data_bytes,
+            node_overhead,
+            vram: vram.unwrap_or(cost.data_bytes.saturating_add(DEFAULT_CUT_OVERHEAD_CAP)),
+            default_vram: vram.is_none(),
+        });
+    }
+    Ok(vram.unwrap_or(need))
 }
 
 impl Default for LodOptions {
@@ -100,6 +173,8 @@ impl Default for LodOptions {
             budget: None,
             vram: None,
             sse_px: DEFAULT_SSE_PX,
+            level: None,
+            color: None,
             max_in_flight: DEFAULT_MAX_IN_FLIGHT,
             loader_delay: Duration::ZERO,
         }
@@ -160,6 +235,10 @@ pub struct Lod {
     pub vram: u64,
     /// Screen-space error threshold in force, pixels.
     pub sse_px: f32,
+    /// The selection rule ([`LodOptions::level`]).
+    pub policy: Policy,
+    /// Under [`Policy::Level`], its cut (ascending); else empty.
+    cut: Vec<u32>,
     /// Bytes charged per node beyond its data ([`node_overhead_bytes`]).
     pub overhead: u64,
     max_in_flight: usize,
@@ -177,7 +256,7 @@ pub struct Lod {
     /// requested again; their parents are drawn instead.
     damaged: Vec<bool>,
     damaged_list: Vec<usize>,
-    name: String,
+    warnings: Vec<Warning>,
     loader: Option<std::thread::JoinHandle<()>>,
     loading: usize,
     ready: VecDeque<u32>,
@@ -189,8 +268,6 @@ pub struct Lod {
     pub up_axis: UpAxis,
     /// World = origin + local.
     pub origin: [f64; 3],
-    /// Set when the device refused memory and the budget was lowered.
-    pub warning: Option<String>,
     /// Top of the `intensity` ramp ([`intensity_max`]).
     pub intensity_max: f32,
 }
@@ -375,7 +452,9 @@ impl FileIndex {
     ) -> Result<Self, PlayerError> {
         let nodes = file.nodes().to_vec();
         if nodes.is_empty() || file.splat_count() == 0 {
-            return Err(PlayerError::Empty(name.to_string()));
+            return Err(PlayerError::Empty {
+                path: mapped.path().to_path_buf(),
+            });
         }
         let parent = file
             .parents()
@@ -421,9 +500,6 @@ impl Lod {
             path: mapped.path().to_path_buf(),
             source,
         })?;
-        if file.nodes().is_empty() || file.splat_count() == 0 {
-            return Err(PlayerError::Empty(name.to_string()));
-        }
         Self::from_file(gpu, shared, &file, mapped.clone(), name, opts)
     }
 
@@ -459,15 +535,16 @@ impl Lod {
             origin,
             color_mode,
             intensity_max,
-            name,
+            name: _,
         } = index;
+        let path = mapped.path().to_path_buf();
         let limits = gpu.device.limits();
         let bytes_per_splat = RECORD_BYTES as u64 + attrs.map_or(0, |a| a.gpu.stride);
         for (i, n) in nodes.iter().enumerate() {
             let b = u64::from(n.splat_count) * RECORD_BYTES as u64;
             if b > limits.max_buffer_size {
                 return Err(PlayerError::NodeTooLarge {
-                    file: name,
+                    file: path,
                     node: i,
                     bytes: b,
                     limit: limits.max_buffer_size,
@@ -475,10 +552,27 @@ impl Lod {
             }
         }
         let class = AdapterClass::of(&gpu.adapter.get_info());
-        let budget = opts.budget.unwrap_or(class.default_budget()).max(1);
-        let vram = opts
-            .vram
-            .unwrap_or_else(|| default_vram(budget, bytes_per_splat, limits.max_buffer_size));
+        let table = crate::select::node_table(&nodes, attrs.map(|a| a.gpu.stride));
+        let overhead = node_overhead_bytes(class);
+        let policy = opts.policy();
+        let (budget, vram, cut) = match policy {
+            Policy::Level { level } => {
+                if opts.budget.is_some() {
+                    return Err(OptionError::BudgetWithLevel(level).into());
+                }
+                let cut = crate::select::level_cut(&table, level);
+                let vram = level_vram(&table, &cut, level, overhead, opts.vram, &path)?;
+                let splats = crate::select::level_fit(&table, &cut, overhead).splats;
+                (splats.max(1), vram, cut)
+            }
+            Policy::Budgets => {
+                let budget = opts.budget.unwrap_or(class.default_budget()).max(1);
+                let vram = opts.vram.unwrap_or_else(|| {
+                    default_vram(budget, bytes_per_splat, limits.max_buffer_size)
+                });
+                (budget, vram, Vec::new())
+            }
+        };
         let (req_tx, req_rx) = mpsc::channel::<u32>();
         let (done_tx, done_rx) = mpsc::channel::<Loaded>();
         let m = mapped.clone();
@@ -510,9 +604,11 @@ impl Lod {
                     }
                 }
             })
-            .map_err(|e| PlayerError::Device(format!("cannot start the loader thread: {e}")))?;
+            .map_err(|e| PlayerError::Loader {
+                file: path.clone(),
+                source: LoaderError::Spawn(e),
+            })?;
         let n = nodes.len();
-        let table = crate::select::node_table(&nodes, attrs.map(|a| a.gpu.stride));
         Ok(Self {
             mapped,
             nodes,
@@ -521,18 +617,20 @@ impl Lod {
             stride,
             attrs,
             shared,
-            color_mode,
+            color_mode: opts.color.unwrap_or(color_mode),
             budget,
             vram,
             sse_px: opts.sse_px,
-            overhead: node_overhead_bytes(class),
+            policy,
+            cut,
+            overhead,
             max_in_flight: opts.max_in_flight.max(1),
             gpu_nodes: (0..n).map(|_| None).collect(),
             resident: vec![false; n],
             requested: vec![false; n],
             damaged: vec![false; n],
             damaged_list: Vec::new(),
-            name,
+            warnings: Vec::new(),
             wanted_frame: vec![0; n],
             resident_list: Vec::new(),
             frame: 0,
@@ -547,7 +645,6 @@ impl Lod {
             bounds,
             up_axis,
             origin,
-            warning: None,
             intensity_max,
         })
     }
@@ -558,6 +655,20 @@ impl Lod {
         s.resident_nodes = self.resident_list.len();
         s.in_flight = self.loading + self.ready.len();
         s
+    }
+
+    /// Under [`Policy::Level`], the level's cut (ascending node indices),
+    /// which is wanted and drawn whole; empty under [`Policy::Budgets`].
+    pub fn cut(&self) -> &[u32] {
+        &self.cut
+    }
+
+    /// Splats of [`Lod::cut`].
+    pub fn cut_splats(&self) -> u64 {
+        self.cut
+            .iter()
+            .map(|&i| u64::from(self.nodes[i as usize].splat_count))
+            .sum()
     }
 
     /// The nodes the last [`Lod::select`] chose to draw.
@@ -639,14 +750,25 @@ impl Lod {
         );
         let view = SelectCamera::new(camera, aspect, height_px, self.bounds);
         let budgets = self.budgets();
-        crate::select::select_into(
-            &self.table,
-            &view,
-            &budgets,
-            &self.resident,
-            &self.damaged,
-            &mut self.selection,
-        );
+        match self.policy {
+            Policy::Budgets => crate::select::select_into(
+                &self.table,
+                &view,
+                &budgets,
+                &self.resident,
+                &self.damaged,
+                &mut self.selection,
+            ),
+            Policy::Level { .. } => crate::select::select_cut_into(
+                &self.table,
+                &view,
+                &self.cut,
+                self.overhead,
+                &self.resident,
+                &self.damaged,
+                &mut self.selection,
+            ),
+        }
         let f = self.frame;
         for &i in &self.selection.touched {
             if let Some(g) = &mut self.gpu_nodes[i as usize] {
@@ -741,9 +863,16 @@ impl Lod {
     pub fn pump(&mut self, gpu: &Gpu, upload_bytes: u64, wait: bool) -> Result<u64, PlayerError> {
         loop {
             let got = if wait && self.ready.is_empty() && self.loading > 0 {
+                let waited = Duration::from_secs(30);
                 self.from_loader
-                    .recv_timeout(Duration::from_secs(30))
-                    .map_err(|e| PlayerError::Gpu(format!("the loader thread stopped: {e}")))
+                    .recv_timeout(waited)
+                    .map_err(|_| PlayerError::Loader {
+                        file: self.mapped.path().to_path_buf(),
+                        source: LoaderError::Stopped {
+                            pending: self.loading,
+                            waited_s: waited.as_secs(),
+                        },
+                    })
                     .map(Some)?
             } else {
                 self.from_loader.try_recv().ok()
@@ -770,7 +899,11 @@ impl Lod {
             let i = i as usize;
             self.requested[i] = false;
             let p = self.parent[i];
-            if self.is_resident(i) || (p != NO_PARENT && !self.is_resident(p as usize)) {
+            // The level of detail keeps the resident nodes a tree hanging from the
+            // root; a level's cut is resident without its ancestors.
+            let orphan =
+                self.policy == Policy::Budgets && p != NO_PARENT && !self.is_resident(p as usize);
+            if self.is_resident(i) || orphan {
                 continue;
             }
             let bytes = self.bytes(i);
@@ -782,6 +915,11 @@ impl Lod {
             let g = self.upload_node(gpu, i)?;
             resident += g.bytes;
             uploaded += g.bytes;
+            let mut g = g;
+            g.resident_children = self.nodes[i]
+                .children()
+                .filter(|&c| self.is_resident(c))
+                .count() as u32;
             self.gpu_nodes[i] = Some(g);
             self.resident[i] = true;
             self.resident_list.push(i as u32);
@@ -829,17 +967,31 @@ impl Lod {
         if !self.damaged[i] {
             self.damaged[i] = true;
             self.damaged_list.push(i);
-            eprintln!(
-                "warning: {}: node {i} (level {}) is damaged, not drawn (its parent is drawn instead): {e}",
-                self.name, self.nodes[i].level
-            );
+            self.warnings.push(Warning::DamagedNode {
+                file: self.mapped.path().to_path_buf(),
+                node: i,
+                level: self.nodes[i].level,
+                error: e,
+            });
         }
         Ok(())
     }
 
-    /// The nodes found damaged so far (in the order found), each reported once on stderr.
+    /// The nodes found damaged so far (in the order found), each reported
+    /// once in [`Lod::take_warnings`].
     pub fn damaged_nodes(&self) -> &[usize] {
         &self.damaged_list
+    }
+
+    /// The warnings since the last call (damaged nodes, each once), for the
+    /// caller to show.
+    pub fn take_warnings(&mut self) -> Vec<Warning> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    /// The file streamed.
+    pub fn path(&self) -> &Path {
+        self.mapped.path()
     }
 
     fn upload_node(&mut self, gpu: &Gpu, i: usize) -> Result<GpuNode, PlayerError> {
@@ -867,10 +1019,14 @@ impl Lod {
             usage: wgpu::BufferUsages::UNIFORM,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(PlayerError::Gpu(format!(
-                "the device ran out of memory with {} MiB resident (use a smaller --vram): {e}",
-                self.resident_bytes() >> 20
-            )));
+            return Err(PlayerError::OutOfMemory {
+                file: self.mapped.path().to_path_buf(),
+                node: i,
+                node_bytes: r + c + self.overhead,
+                resident_bytes: self.resident_bytes(),
+                vram: self.vram,
+                source: e,
+            });
         }
         let bind_group = self.shared.node_bind_group(device, &uniforms);
         let n = &self.nodes[i];
@@ -934,7 +1090,8 @@ impl Lod {
         aspect: f32,
         height_px: u32,
     ) -> Result<(), PlayerError> {
-        for _ in 0..1_000_000 {
+        const MOST_SELECTIONS: usize = 1_000_000;
+        for _ in 0..MOST_SELECTIONS {
             self.select(camera, aspect, height_px);
             if self.converged() {
                 return Ok(());
@@ -942,7 +1099,23 @@ impl Lod {
             self.pump(gpu, u64::MAX, true)?;
             gpu.queue.submit([]);
         }
-        Err(PlayerError::Gpu("level of detail did not converge".into()))
+        Err(PlayerError::NotConverged {
+            file: self.mapped.path().to_path_buf(),
+            selections: MOST_SELECTIONS,
+            wanted_missing: self.stats.wanted_missing,
+            in_flight: self.loading + self.ready.len(),
+        })
+    }
+
+    /// The uniforms of a frame of this file for `camera` at `aspect` in
+    /// `style`: the colour mode, the attributes present, the elevation ramp
+    /// over the bounds and the intensity ramp (what window and headless
+    /// both draw with).
+    pub fn globals(&self, camera: &Camera, aspect: f32, style: &Style) -> Globals {
+        let mask = self.attr_layout().map_or(0, |a| a.mask);
+        Globals::new(camera, aspect, self.bounds, style)
+            .with_color(self.color_mode, mask, self.up_vector(), self.bounds)
+            .with_intensity_max(self.intensity_max)
     }
 
     /// Draw the nodes the last [`Lod::select`] chose with `renderer`
@@ -959,7 +1132,10 @@ impl Lod {
                 renderer.begin_splats_attrs(device, pass, a);
                 true
             }
-            None => renderer.begin_splats(pass, None),
+            None => {
+                renderer.begin_splats(pass);
+                false
+            }
         };
         let mut drawn = 0;
         for &i in &self.selection.draw {

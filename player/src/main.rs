@@ -32,8 +32,8 @@ struct Args {
     /// Write the level-of-detail selection for the camera, budgets and --size
     /// as JSON (the node table, the camera, the budgets, the nodes drawn once
     /// every wanted node is resident) and exit, without opening a GPU; the
-    /// default budgets are a CPU adapter's.
-    #[arg(long, value_name = "OUT.json", conflicts_with_all = ["png", "level", "screenshot_after_frames"])]
+    /// default budgets are a CPU adapter's. With --level, the cut's selection.
+    #[arg(long, value_name = "OUT.json", conflicts_with_all = ["png", "screenshot_after_frames"])]
     dump_selection: Option<PathBuf>,
     /// Image size, WxH.
     #[arg(long, value_name = "WxH", default_value = "1024x768", value_parser = parse_size)]
@@ -50,8 +50,11 @@ struct Args {
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
     up: Option<[f64; 3]>,
     /// Draw this level's cut (`level_cut(L)`, 0 is the finest) whole,
-    /// instead of the per-node level of detail.
-    #[arg(long, value_name = "L")]
+    /// instead of the per-node level of detail: streamed like it, coloured by
+    /// --color, and refused, with the figures, when it does not fit in --vram
+    /// (default: what it needs, with at most 1 GiB of per-node overhead).
+    /// --budget and --sse choose the per-node level of detail and are refused with it.
+    #[arg(long, value_name = "L", conflicts_with_all = ["budget", "sse"])]
     level: Option<u8>,
     /// Most splats drawn per frame (default by adapter class: CPU 1M,
     /// integrated 4M, discrete 16M). The root is drawn even if it alone exceeds it.
@@ -194,6 +197,7 @@ fn run(args: Args) -> Result<()> {
             budget: args.budget,
             vram: args.vram,
             sse_px: args.sse,
+            level: args.level,
         };
         dump_selection(&args.file, out, &opts).with_context(|| {
             format!(
@@ -209,6 +213,8 @@ fn run(args: Args) -> Result<()> {
         budget: args.budget,
         vram: args.vram,
         sse_px: args.sse,
+        level: args.level,
+        color: args.color,
         ..Default::default()
     };
     match &args.png {
@@ -220,13 +226,12 @@ fn run(args: Args) -> Result<()> {
                 camera: None,
                 world_camera,
                 style,
-                level: args.level,
                 lod,
-                color: args.color,
             };
-            render_file_to_png(&args.file, out, &opts).with_context(|| {
+            let warnings = render_file_to_png(&args.file, out, &opts).with_context(|| {
                 format!("rendering {} to {}", args.file.display(), out.display())
             })?;
+            warnings.iter().for_each(print_warning);
             octasplat_player::print_line(&out.display().to_string());
         }
         None => {
@@ -245,16 +250,22 @@ fn run(args: Args) -> Result<()> {
                     camera: None,
                     world_camera,
                     style,
-                    level: args.level,
                     lod,
-                    color: args.color,
                     screenshot_after_frames: screenshot,
+                    on_warning: Some(print_warning),
                 },
             )
-            .with_context(|| format!("showing {}", args.file.display()))?;
+            .with_context(|| format!("showing {}", args.file.display()))?
+            .iter()
+            .for_each(print_warning);
         }
     }
     Ok(())
+}
+
+/// A warning the player returned, on stderr.
+fn print_warning(w: &octasplat_player::Warning) {
+    eprintln!("warning: {w}");
 }
 
 /// Whether `a` and `b` name the same existing file.

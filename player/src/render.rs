@@ -20,7 +20,7 @@
 //! `player/tests/gpu_contract.rs` compares all of them with the WGSL on the
 //! CPU (naga): offsets, sizes, alignments and every constant by name.
 
-use crate::layout::{self, AttrLayout, ColorLayout};
+use crate::layout::{self, AttrLayout};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
@@ -254,8 +254,8 @@ impl Globals {
             },
             half_splats: style.half_splats as u32,
             color_mode: 0,
-            // Colour where a colour buffer is bound (vs_splat_color);
-            // vs_splat passes the neutral material as its "colour".
+            // Splats set the colour mode with `with_color`; meshes (vs_mesh)
+            // and vs_splat use the neutral material whatever it says.
             attr_mask: layout::ATTR_RGBA,
             up: [0.0, 1.0, 0.0, 0.0],
             ramp: [0.0, 1.0, 1.0 / 65535.0, 0.0],
@@ -321,8 +321,6 @@ pub struct Renderer {
     /// Resources shared with other renderers of the device.
     pub shared: std::sync::Arc<Shared>,
     splat: wgpu::RenderPipeline,
-    /// `vs_splat_color` pipelines, one per colour layout seen.
-    splat_color: std::sync::Mutex<HashMap<ColorLayout, wgpu::RenderPipeline>>,
     /// `vs_splat_attrs` pipelines, one per attribute layout seen.
     splat_attrs: std::sync::Mutex<HashMap<AttrLayout, wgpu::RenderPipeline>>,
     mesh: wgpu::RenderPipeline,
@@ -458,7 +456,6 @@ impl Renderer {
             samples,
             shared,
             splat,
-            splat_color: Default::default(),
             splat_attrs: Default::default(),
             mesh,
         }
@@ -514,50 +511,19 @@ impl Renderer {
         })
     }
 
-    /// Prepare the pipeline for a colour layout (none: nothing to do).
-    pub fn prepare_color(&self, device: &wgpu::Device, color: Option<ColorLayout>) {
-        if let Some(c) = color {
-            let mut map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
-            map.entry(c).or_insert_with(|| {
-                let attrs = c.attribute();
-                Self::pipeline(
-                    device,
-                    &self.shared,
-                    self.format,
-                    self.samples,
-                    "vs_splat_color",
-                    &[Some(layout::SPLAT_LAYOUT), Some(c.buffer_layout(&attrs))],
-                )
-            });
-        }
+    /// Set the `vs_splat` pipeline (splats without attributes), group 0
+    /// and the index buffer.
+    pub(crate) fn begin_splats(&self, pass: &mut wgpu::RenderPass<'_>) {
+        self.begin_splats_with(pass, &self.splat);
     }
 
-    /// Set the splat pipeline for `color` (prepared with
-    /// [`Renderer::prepare_color`], else uncoloured), group 0 and the index
-    /// buffer; returns whether slot 1 (colour) is to be bound.
-    pub(crate) fn begin_splats(
-        &self,
-        pass: &mut wgpu::RenderPass<'_>,
-        color: Option<ColorLayout>,
-    ) -> bool {
-        let (pipeline, colored) = match color {
-            Some(c) => {
-                let map = self.splat_color.lock().unwrap_or_else(|e| e.into_inner());
-                match map.get(&c) {
-                    Some(p) => (p.clone(), true),
-                    // Not prepared: draw uncoloured rather than fail.
-                    None => (self.splat.clone(), false),
-                }
-            }
-            None => (self.splat.clone(), false),
-        };
-        pass.set_pipeline(&pipeline);
+    fn begin_splats_with(&self, pass: &mut wgpu::RenderPass<'_>, pipeline: &wgpu::RenderPipeline) {
+        pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.shared.globals_bind_group, &[]);
         pass.set_index_buffer(
             self.shared.index_buffer.slice(..),
             wgpu::IndexFormat::Uint16,
         );
-        colored
     }
 
     /// Set the `vs_splat_attrs` pipeline for attribute layout `a` (built
@@ -584,8 +550,7 @@ impl Renderer {
                 })
                 .clone()
         };
-        self.begin_splats(pass, None);
-        pass.set_pipeline(&pipeline);
+        self.begin_splats_with(pass, &pipeline);
     }
 
     /// Draw a mesh; the caller has written the uniforms.
@@ -618,27 +583,26 @@ impl MeshBuffers {
         normals: &[[f32; 3]],
         indices: &[u32],
     ) -> Result<Self, crate::PlayerError> {
+        use crate::MeshError;
         use wgpu::util::DeviceExt;
-        let bad = |m: String| Err(crate::PlayerError::BadMesh(m));
+        let bad = |e: MeshError| Err(crate::PlayerError::BadMesh(e));
         if positions.len() != normals.len() {
-            return bad(format!(
-                "{} positions but {} normals",
-                positions.len(),
-                normals.len()
-            ));
+            return bad(MeshError::Lengths {
+                positions: positions.len(),
+                normals: normals.len(),
+            });
         }
         if positions.is_empty() || indices.is_empty() || !indices.len().is_multiple_of(3) {
-            return bad(format!(
-                "{} vertices and {} indices (need a non-empty multiple of 3)",
-                positions.len(),
-                indices.len()
-            ));
+            return bad(MeshError::NoTriangles {
+                vertices: positions.len(),
+                indices: indices.len(),
+            });
         }
-        if let Some(&i) = indices.iter().find(|&&i| i as usize >= positions.len()) {
-            return bad(format!(
-                "index {i} out of range ({} vertices)",
-                positions.len()
-            ));
+        if let Some(&index) = indices.iter().find(|&&i| i as usize >= positions.len()) {
+            return bad(MeshError::IndexOutOfRange {
+                index,
+                vertices: positions.len(),
+            });
         }
         let mut lo = Vec3::splat(f32::INFINITY);
         let mut hi = Vec3::splat(f32::NEG_INFINITY);

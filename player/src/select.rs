@@ -15,6 +15,13 @@
 //! keeps its parent drawn. Wanted nodes are ordered by screen-space error
 //! (highest first), then distance (nearest first), then the order found.
 //!
+//! `--level L` is the other rule of the same function ([`Policy::Level`],
+//! [`select_cut_into`]): every node of [`level_cut`]`(L)` is wanted until
+//! resident and drawn where it meets the frustum, in file order, whatever the
+//! budgets; whether the cut fits in the byte budget is asked once, before
+//! streaming ([`level_fit`], [`crate::lod::level_vram`]), so nothing of it is
+//! ever dropped silently.
+//!
 //! Inputs and outputs are `serde` data so that another implementation (the
 //! web player) can be checked against this one: `octaplay FILE
 //! --dump-selection OUT.json` writes a [`SelectionDump`] ([`dump_selection`]).
@@ -358,11 +365,21 @@ pub fn select_converged(
     camera: &SelectCamera,
     budgets: &Budgets,
 ) -> (Vec<bool>, Selection, usize) {
+    select_converged_policy(nodes, camera, budgets, Policy::Budgets)
+}
+
+/// [`select_converged`] under `policy` ([`select_policy_into`]).
+pub fn select_converged_policy(
+    nodes: &[SelectNode],
+    camera: &SelectCamera,
+    budgets: &Budgets,
+    policy: Policy,
+) -> (Vec<bool>, Selection, usize) {
     let mut resident = vec![false; nodes.len()];
     let mut sel = Selection::default();
     // Each round makes at least one more node resident.
     for round in 1..=nodes.len() + 1 {
-        select_into(nodes, camera, budgets, &resident, &[], &mut sel);
+        select_policy_into(nodes, camera, budgets, policy, &resident, &[], &mut sel);
         if sel.wanted.is_empty() {
             return (resident, sel, round);
         }
@@ -371,6 +388,233 @@ pub fn select_converged(
         }
     }
     (resident, sel, nodes.len() + 1)
+}
+
+/// Which rule chooses the nodes: the level of detail within the budgets, or
+/// one level's cut whole (`octaplay --level L`). Both go through
+/// [`select_policy_into`]; the streaming player ([`crate::Lod`]) and
+/// `--dump-selection` take it as given.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Policy {
+    /// Refine by screen-space error within [`Budgets`] ([`select_into`]).
+    #[default]
+    Budgets,
+    /// Want and draw every node of [`level_cut`]`(level)` ([`select_cut_into`]);
+    /// the splat budget and the threshold do not apply, and the byte budget is
+    /// checked once, before streaming, by [`level_fit`].
+    Level {
+        /// The level (0 is the finest).
+        level: u8,
+    },
+}
+
+/// The nodes that show `level` alone, ascending: every node of level ≤
+/// `level` whose parent has a level above it (a complete cut of the tree with
+/// replacement refinement; level 0 is every leaf; a level above the root's is
+/// the root). The same rule as [`octasplat_format::SplatFile::level_cut`],
+/// over the plain node table.
+pub fn level_cut(nodes: &[SelectNode], level: u8) -> Vec<u32> {
+    let parents = parents(nodes);
+    (0..nodes.len())
+        .filter(|&i| {
+            nodes[i].level <= level && parents[i].is_none_or(|p| nodes[p as usize].level > level)
+        })
+        .map(|i| i as u32)
+        .collect()
+}
+
+/// Each node's parent (`None` for the root and for nodes no entry names as a
+/// child); children beyond the table are ignored.
+pub fn parents(nodes: &[SelectNode]) -> Vec<Option<u32>> {
+    let mut p = vec![None; nodes.len()];
+    for (i, n) in nodes.iter().enumerate() {
+        for c in n.children().filter(|&c| c < nodes.len()) {
+            p[c] = Some(i as u32);
+        }
+    }
+    p
+}
+
+/// What a whole cut costs ([`level_fit`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CutCost {
+    /// Nodes in the cut.
+    pub nodes: usize,
+    /// Splats in the cut.
+    pub splats: u64,
+    /// Bytes of the cut's data on the GPU ([`SelectNode::bytes`] summed).
+    pub data_bytes: u64,
+    /// Bytes charged per node beyond its data ([`Budgets::node_overhead`]).
+    pub node_overhead: u64,
+}
+
+impl CutCost {
+    /// The bytes charged for the whole cut: its data and every node's overhead.
+    pub fn total_bytes(&self) -> u64 {
+        self.data_bytes
+            .saturating_add((self.nodes as u64).saturating_mul(self.node_overhead))
+    }
+}
+
+/// The cost of `cut` with `node_overhead` bytes charged per node.
+pub fn level_fit(nodes: &[SelectNode], cut: &[u32], node_overhead: u64) -> CutCost {
+    let mut c = CutCost {
+        nodes: cut.len(),
+        splats: 0,
+        data_bytes: 0,
+        node_overhead,
+    };
+    for &i in cut {
+        let n = &nodes[i as usize];
+        c.splats += u64::from(n.splat_count);
+        c.data_bytes = c.data_bytes.saturating_add(n.bytes);
+    }
+    c
+}
+
+/// [`select_into`] or [`select_cut_into`] (with [`level_cut`]) by `policy`.
+/// A caller that selects every frame under [`Policy::Level`] keeps the cut
+/// and calls [`select_cut_into`] itself.
+pub fn select_policy_into(
+    nodes: &[SelectNode],
+    camera: &SelectCamera,
+    budgets: &Budgets,
+    policy: Policy,
+    resident: &[bool],
+    damaged: &[bool],
+    out: &mut Selection,
+) {
+    match policy {
+        Policy::Budgets => select_into(nodes, camera, budgets, resident, damaged, out),
+        Policy::Level { level } => {
+            let cut = level_cut(nodes, level);
+            select_cut_into(
+                nodes,
+                camera,
+                &cut,
+                budgets.node_overhead,
+                resident,
+                damaged,
+                out,
+            );
+        }
+    }
+}
+
+/// `cut` (ascending) with every damaged node replaced by its nearest
+/// ancestor not known to be damaged, which stands in for all of its
+/// descendants in the cut (replacement refinement: it covers them, so no
+/// hole and no overlap); a damaged node without such an ancestor is dropped.
+/// Ascending. Without damaged nodes it is `cut` itself.
+pub fn intact_cut(nodes: &[SelectNode], cut: &[u32], damaged: &[bool]) -> Vec<u32> {
+    let is_damaged = |i: u32| damaged.get(i as usize).copied().unwrap_or(false);
+    if !cut.iter().any(|&i| is_damaged(i)) {
+        return cut.to_vec();
+    }
+    let parents = parents(nodes);
+    let mut stand_in = vec![false; nodes.len()];
+    for &i in cut.iter().filter(|&&i| is_damaged(i)) {
+        let mut p = parents[i as usize];
+        while let Some(a) = p {
+            if !is_damaged(a) {
+                stand_in[a as usize] = true;
+                break;
+            }
+            p = parents[a as usize];
+        }
+    }
+    let under_stand_in = |i: u32| {
+        let mut p = parents[i as usize];
+        while let Some(a) = p {
+            if stand_in[a as usize] {
+                return true;
+            }
+            p = parents[a as usize];
+        }
+        false
+    };
+    let mut out: Vec<u32> = cut
+        .iter()
+        .copied()
+        .chain((0..nodes.len() as u32).filter(|&a| stand_in[a as usize]))
+        .filter(|&i| !is_damaged(i) && !under_stand_in(i))
+        .collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The [`Policy::Level`] rule over a cut ([`level_cut`], ascending): every
+/// node of the cut ([`intact_cut`] where nodes are damaged) is wanted until
+/// it is resident (in the order of [`Selection::wanted`]: highest
+/// screen-space error, then nearest), and every resident one that meets the
+/// view frustum is drawn, in ascending node order (file order, whatever the
+/// camera; the others count in [`Selection::culled_nodes`]). Every resident
+/// node of the cut is touched (kept resident while the camera moves), and
+/// [`Selection::working_set_bytes`] is the whole cut's cost. Nothing of the
+/// cut is ever dropped for a budget: whether it fits is [`level_fit`]'s
+/// question, asked once before streaming.
+pub fn select_cut_into(
+    nodes: &[SelectNode],
+    camera: &SelectCamera,
+    cut: &[u32],
+    node_overhead: u64,
+    resident: &[bool],
+    damaged: &[bool],
+    out: &mut Selection,
+) {
+    out.draw.clear();
+    out.wanted.clear();
+    out.touched.clear();
+    out.culled_nodes = 0;
+    out.drawn_splats = 0;
+    out.working_set_bytes = 0;
+    let is_resident = |i: u32| resident.get(i as usize).copied().unwrap_or(false);
+    let intact;
+    let cut = if damaged.iter().any(|&d| d) {
+        intact = intact_cut(nodes, cut, damaged);
+        &intact[..]
+    } else {
+        cut
+    };
+    let planes = frustum_planes(&Mat4::from_cols_array(&camera.view_proj));
+    let k = camera.px_per_unit();
+    let eye = Vec3::from(camera.eye);
+    for &i in cut {
+        let n = &nodes[i as usize];
+        out.working_set_bytes = out
+            .working_set_bytes
+            .saturating_add(n.bytes.saturating_add(node_overhead));
+        let visible = aabb_in_frustum(&planes, n.bounds_min.into(), n.bounds_max.into());
+        if !visible {
+            out.culled_nodes += 1;
+        }
+        if is_resident(i) {
+            out.touched.push(i);
+            if visible {
+                out.draw.push(i);
+                out.drawn_splats += u64::from(n.splat_count);
+            }
+        } else {
+            let d = box_distance(eye, n.bounds_min.into(), n.bounds_max.into());
+            let sse = if d <= 0.0 {
+                f32::INFINITY
+            } else {
+                n.geometric_error * k / d
+            };
+            out.wanted.push(Wanted {
+                node: i,
+                sse_px: sse,
+                distance: d,
+            });
+        }
+    }
+    out.wanted.sort_by(|a, b| {
+        b.sse_px
+            .total_cmp(&a.sse_px)
+            .then(a.distance.total_cmp(&b.distance))
+    });
 }
 
 /// `f32` in JSON with infinity as `null` (JSON has no infinity).
@@ -425,6 +669,10 @@ pub struct SelectionDump {
     pub camera: DumpCamera,
     /// The budgets.
     pub budgets: Budgets,
+    /// The rule the selection followed (absent in dumps written before
+    /// `--level` could be dumped: [`Policy::Budgets`]).
+    #[serde(default)]
+    pub policy: Policy,
     /// The node table, by node index.
     pub nodes: Vec<SelectNode>,
     /// The resident nodes the selection below was made with, ascending.
@@ -454,22 +702,23 @@ pub struct DumpOptions {
     pub vram: Option<u64>,
     /// Screen-space error threshold, pixels.
     pub sse_px: f32,
+    /// Dump [`Policy::Level`] for this level instead of [`Policy::Budgets`].
+    pub level: Option<u8>,
 }
 
 /// The [`SelectionDump`] of `file` for `opts`, without a GPU.
 pub fn selection_dump(file: &Path, opts: &DumpOptions) -> Result<SelectionDump, PlayerError> {
     use crate::lod::{AdapterClass, default_vram, node_overhead_bytes};
     if opts.width == 0 || opts.height == 0 {
-        return Err(PlayerError::BadOption(format!(
-            "the image size must be positive, got {}x{}",
-            opts.width, opts.height
-        )));
+        return Err(crate::OptionError::ImageSize {
+            width: opts.width,
+            height: opts.height,
+            max: u32::MAX,
+        }
+        .into());
     }
     if !(opts.sse_px.is_finite() && opts.sse_px > 0.0) {
-        return Err(PlayerError::BadOption(format!(
-            "--sse wants a positive number, got {}",
-            opts.sse_px
-        )));
+        return Err(crate::OptionError::Sse(opts.sse_px).into());
     }
     let index = FileIndex::open(file)?;
     let aspect = opts.width as f32 / opts.height as f32;
@@ -479,21 +728,36 @@ pub fn selection_dump(file: &Path, opts: &DumpOptions) -> Result<SelectionDump, 
     let nodes = index.select_nodes();
     let class = AdapterClass::Cpu;
     let splats = opts.budget.unwrap_or(class.default_budget()).max(1);
-    let bytes = opts.vram.unwrap_or_else(|| {
-        default_vram(
-            splats,
-            index.bytes_per_splat(),
-            wgpu::Limits::default().max_buffer_size,
-        )
-    });
+    let node_overhead = node_overhead_bytes(class);
+    let (policy, bytes) = match opts.level {
+        Some(level) => {
+            let cut = level_cut(&nodes, level);
+            if opts.budget.is_some() {
+                return Err(crate::OptionError::BudgetWithLevel(level).into());
+            }
+            let vram = crate::lod::level_vram(&nodes, &cut, level, node_overhead, opts.vram, file)?;
+            (Policy::Level { level }, vram)
+        }
+        None => (
+            Policy::Budgets,
+            opts.vram.unwrap_or_else(|| {
+                default_vram(
+                    splats,
+                    index.bytes_per_splat(),
+                    wgpu::Limits::default().max_buffer_size,
+                )
+            }),
+        ),
+    };
     let budgets = Budgets {
         splats,
         bytes,
-        node_overhead: node_overhead_bytes(class),
+        node_overhead,
         sse_px: opts.sse_px,
     };
     let select_camera = SelectCamera::new(&camera, aspect, opts.height, index.bounds);
-    let (resident, selection, rounds) = select_converged(&nodes, &select_camera, &budgets);
+    let (resident, selection, rounds) =
+        select_converged_policy(&nodes, &select_camera, &budgets, policy);
     Ok(SelectionDump {
         format: "octasplat-selection".into(),
         version: 1,
@@ -508,6 +772,7 @@ pub fn selection_dump(file: &Path, opts: &DumpOptions) -> Result<SelectionDump, 
             select: select_camera,
         },
         budgets,
+        policy,
         nodes,
         resident: (0..resident.len() as u32)
             .filter(|&i| resident[i as usize])

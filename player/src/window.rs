@@ -1,15 +1,15 @@
 //! Window mode (winit 0.30): orbit / zoom / pan, R reset, T top view, P
-//! screenshot, H half splats; the file streams in while frames are drawn.
+//! screenshot, H half splats; the file streams in while frames are drawn. A
+//! thin front end over the streaming viewer ([`Lod`]), like headless mode:
+//! the same selection (budgets or `--level`), uploads, colours and draw.
 
-use crate::headless::{Offscreen, parse_file};
+use crate::headless::Offscreen;
 use crate::lod::{DEFAULT_UPLOAD_BYTES_PER_FRAME, FileIndex, Lod, LodOptions};
 use crate::render::{Globals, Renderer, Shared, Targets};
-use crate::scene::{LoadLimits, Scene};
-use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
-use octasplat_format::mmap::MappedFile;
+use crate::{Camera, Gpu, GpuOptions, PlayerError, Style, Warning, WindowError};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 use winit::application::ApplicationHandler;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
@@ -19,11 +19,6 @@ use winit::window::{Window, WindowId};
 /// The keys, printed once at start.
 pub const KEYS_HELP: &str = "keys: drag orbit, right-drag or shift-drag pan, wheel zoom, \
 R reset view, T top view, C cycle colour, H half splats, P screenshot, Q/Esc quit";
-
-/// Upload time per frame while loading (the rest of the frame draws).
-pub const UPLOAD_TIME_PER_FRAME: Duration = Duration::from_millis(12);
-/// Bytes per upload call within a frame's upload time.
-const UPLOAD_SLICE_BYTES: u64 = 4 << 20;
 
 /// Options of [`run_window_with`].
 #[derive(Clone, Debug)]
@@ -38,14 +33,14 @@ pub struct WindowOptions {
     pub world_camera: crate::camera::CameraSpec,
     /// Initial style (`H` toggles half splats).
     pub style: Style,
-    /// Draw this level's cut whole (`None`: level of detail within budgets).
-    pub level: Option<u8>,
-    /// Budgets and threshold of the level of detail.
+    /// The selection rule (budgets or `--level`), the budgets and the
+    /// initial colour mode (`C` cycles).
     pub lod: LodOptions,
-    /// Colour mode (`None`: the file's default); level-of-detail mode only.
-    pub color: Option<crate::render::ColorMode>,
     /// Testing: after this many frames save a screenshot to the path and exit.
     pub screenshot_after_frames: Option<(u32, PathBuf)>,
+    /// Called with each warning as it happens (a damaged node); warnings
+    /// without a callback are returned when the window closes.
+    pub on_warning: Option<fn(&Warning)>,
 }
 
 impl Default for WindowOptions {
@@ -56,59 +51,55 @@ impl Default for WindowOptions {
             camera: None,
             world_camera: Default::default(),
             style: Style::default(),
-            level: None,
             lod: LodOptions::default(),
-            color: None,
             screenshot_after_frames: None,
+            on_warning: None,
         }
     }
 }
 
-/// Open a window showing `file` (see the module docs for the controls).
-pub fn run_window(file: &Path) -> Result<(), PlayerError> {
+/// Open a window showing `file` (see the module docs for the controls);
+/// returns the warnings of the session when it closes.
+pub fn run_window(file: &Path) -> Result<Vec<Warning>, PlayerError> {
     run_window_with(file, WindowOptions::default())
 }
 
 /// [`run_window`] with options.
-pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerError> {
-    // Map, parse and validate before opening a window (once: the level of
-    // detail keeps this index; a whole level cut parses again for its Scene).
+pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<Vec<Warning>, PlayerError> {
+    // Map, parse and validate before opening a window (once: the viewer keeps this index).
     let index = FileIndex::open(file)?;
-    let mapped = index.mapping();
     let aspect = opts.width as f32 / opts.height.max(1) as f32;
     opts.world_camera
         .resolve(index.bounds, index.origin, index.up_axis, aspect)?;
-    let event_loop = EventLoop::new().map_err(|e| {
-        PlayerError::Window(format!(
-            "cannot open a window ({e}); is a display available (DISPLAY / WAYLAND_DISPLAY)? \
-             Use --png OUT.png to render without one"
-        ))
-    })?;
+    let event_loop = EventLoop::new().map_err(WindowError::NoDisplay)?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
         path: file.to_path_buf(),
-        mapped,
         index: Some(index),
         opts,
         state: None,
         error: None,
+        warnings: Vec::new(),
     };
     event_loop
         .run_app(&mut app)
-        .map_err(|e| PlayerError::Window(e.to_string()))?;
+        .map_err(WindowError::EventLoop)?;
+    if let Some(st) = &mut app.state {
+        app.warnings.extend(st.lod.take_warnings());
+    }
     match app.error {
         Some(e) => Err(e),
-        None => Ok(()),
+        None => Ok(app.warnings),
     }
 }
 
 struct App {
     path: PathBuf,
-    mapped: Arc<MappedFile>,
     index: Option<FileIndex>,
     opts: WindowOptions,
     state: Option<State>,
     error: Option<PlayerError>,
+    warnings: Vec<Warning>,
 }
 
 struct State {
@@ -119,8 +110,7 @@ struct State {
     shared: Arc<Shared>,
     renderer: Renderer,
     targets: Targets,
-    scene: Option<Scene>,
-    lod: Option<Lod>,
+    lod: Lod,
     bounds: (glam::Vec3, glam::Vec3),
     up_axis: octasplat_format::UpAxis,
     camera: Camera,
@@ -135,7 +125,6 @@ struct State {
     fps_start: Instant,
     fps: f64,
     screenshot_requested: bool,
-    warned: bool,
 }
 
 impl App {
@@ -154,20 +143,18 @@ impl App {
         let window = Arc::new(
             event_loop
                 .create_window(attrs)
-                .map_err(|e| PlayerError::Window(e.to_string()))?,
+                .map_err(WindowError::Create)?,
         );
         let gpu_opts = GpuOptions::default();
         let instance = Gpu::instance(&gpu_opts);
         let surface = instance
             .create_surface(window.clone())
-            .map_err(|e| PlayerError::Window(e.to_string()))?;
+            .map_err(WindowError::Surface)?;
         let gpu = Gpu::with_instance(instance, gpu_opts, Some(&surface))?;
         let size = window.inner_size();
         let mut config = surface
             .get_default_config(&gpu.adapter, size.width.max(1), size.height.max(1))
-            .ok_or_else(|| {
-                PlayerError::Window("the surface is not supported by the adapter".into())
-            })?;
+            .ok_or(WindowError::Unsupported)?;
         // The shader encodes sRGB itself: prefer a non-sRGB surface format.
         let caps = surface.get_capabilities(&gpu.adapter);
         if let Some(f) = caps.formats.iter().find(|f| !f.is_srgb()) {
@@ -192,47 +179,21 @@ impl App {
             config.format,
             samples,
         );
-        let name = self.path.display().to_string();
-        let (scene, lod, bounds, up_axis, origin) = match self.opts.level {
-            Some(level) => {
-                let file = parse_file(&self.path, self.mapped.bytes())?;
-                crate::scene::check_cut_overhead(
-                    &file,
-                    &name,
-                    level,
-                    crate::AdapterClass::of(&gpu.adapter.get_info()),
-                    self.opts.lod.vram,
-                )?;
-                let scene = Scene::new(
-                    &gpu.device,
-                    &shared,
-                    &file,
-                    &name,
-                    LoadLimits::of(&gpu.device),
-                    level,
-                )?;
-                let (lo, hi) = file.bounds();
-                let b = (glam::Vec3::from(lo), glam::Vec3::from(hi));
-                (Some(scene), None, b, file.up_axis(), file.origin())
-            }
-            None => {
-                let index = self.index.take().ok_or(PlayerError::NothingLoaded)?;
-                let (b, u, o) = (index.bounds, index.up_axis, index.origin);
-                let mut lod = Lod::with_index(&gpu, shared.clone(), index, self.opts.lod)?;
-                if let Some(c) = self.opts.color {
-                    lod.color_mode = c;
-                }
-                (None, Some(lod), b, u, o)
-            }
-        };
+        let index = self.index.take().ok_or(PlayerError::NothingLoaded)?;
+        let (bounds, up_axis, origin) = (index.bounds, index.up_axis, index.origin);
+        let lod = Lod::with_index(&gpu, shared.clone(), index, self.opts.lod)?;
         eprintln!("octaplay: {} on {}", self.path.display(), gpu.describe());
-        if let Some(l) = &lod {
-            eprintln!(
+        match lod.policy {
+            crate::select::Policy::Level { level } => eprintln!(
+                "octaplay: level {level} whole, {} MiB GPU memory",
+                lod.vram >> 20
+            ),
+            crate::select::Policy::Budgets => eprintln!(
                 "octaplay: budget {} splats, {} MiB GPU memory, refine above {} px",
-                l.budget,
-                l.vram >> 20,
-                l.sse_px
-            );
+                lod.budget,
+                lod.vram >> 20,
+                lod.sse_px
+            ),
         }
         eprintln!("{KEYS_HELP}");
         let aspect = config.width as f32 / config.height as f32;
@@ -251,7 +212,6 @@ impl App {
             shared,
             renderer,
             targets,
-            scene,
             lod,
             bounds,
             up_axis,
@@ -267,7 +227,6 @@ impl App {
             fps_start: Instant::now(),
             fps: 0.0,
             screenshot_requested: false,
-            warned: false,
         })
     }
 
@@ -279,18 +238,7 @@ impl App {
 
 impl State {
     fn globals(&self, aspect: f32) -> Globals {
-        let g = Globals::new(&self.camera, aspect, self.bounds, &self.style);
-        match &self.lod {
-            Some(l) => g
-                .with_color(
-                    l.color_mode,
-                    l.attr_layout().map_or(0, |a| a.mask),
-                    l.up_vector(),
-                    l.bounds,
-                )
-                .with_intensity_max(l.intensity_max),
-            None => g,
-        }
+        self.lod.globals(&self.camera, aspect, &self.style)
     }
 
     fn resize(&mut self, w: u32, h: u32) {
@@ -309,55 +257,22 @@ impl State {
         );
     }
 
-    fn upload(&mut self, mapped: &MappedFile, path: &Path) -> Result<(), PlayerError> {
-        if let Some(lod) = &mut self.lod {
-            let aspect = self.config.width as f32 / self.config.height as f32;
-            lod.select(&self.camera, aspect, self.config.height);
-            lod.pump(&self.gpu, DEFAULT_UPLOAD_BYTES_PER_FRAME, false)?;
-            return Ok(());
-        }
-        let Some(scene) = &mut self.scene else {
-            return Ok(());
-        };
-        if scene.is_complete() {
-            return Ok(());
-        }
-        let file = parse_file(path, mapped.bytes())?;
-        let start = Instant::now();
-        while !scene.is_complete() && start.elapsed() < UPLOAD_TIME_PER_FRAME {
-            scene.upload(&self.gpu.queue, &file, UPLOAD_SLICE_BYTES);
-        }
-        // What was uploaded came from the mapped file: is it still the file?
-        mapped.check_intact().map_err(|source| PlayerError::File {
-            path: path.to_path_buf(),
-            source,
-        })
+    /// Select for the current view and upload what the loader has read.
+    fn upload(&mut self) -> Result<(), PlayerError> {
+        let aspect = self.config.width as f32 / self.config.height as f32;
+        self.lod.select(&self.camera, aspect, self.config.height);
+        self.lod
+            .pump(&self.gpu, DEFAULT_UPLOAD_BYTES_PER_FRAME, false)?;
+        Ok(())
     }
 
-    /// Whether the image is complete: the level cut uploaded, or streaming converged.
+    /// Whether the image is complete: streaming converged.
     fn complete(&self) -> bool {
-        self.lod.as_ref().is_some_and(Lod::converged)
-            || self.scene.as_ref().is_some_and(Scene::is_complete)
+        self.lod.converged()
     }
 
-    fn draw_content(&self, renderer: &Renderer, pass: &mut wgpu::RenderPass<'_>, vp: &glam::Mat4) {
-        if let Some(lod) = &self.lod {
-            lod.draw(renderer, &self.gpu.device, pass);
-        }
-        if let Some(scene) = &self.scene {
-            scene.draw(renderer, &self.gpu.device, pass, vp);
-        }
-    }
-
-    fn title_counts(&self) -> (u64, u64, bool) {
-        if let Some(l) = &self.lod {
-            let s = l.stats();
-            (s.drawn_splats, l.budget, l.warning.is_some())
-        } else if let Some(s) = &self.scene {
-            (s.loaded_splats, s.total_splats, s.warning.is_some())
-        } else {
-            (0, 0, false)
-        }
+    fn draw_content(&self, renderer: &Renderer, pass: &mut wgpu::RenderPass<'_>) {
+        self.lod.draw(renderer, &self.gpu.device, pass);
     }
 
     fn draw(&mut self) -> Result<(), PlayerError> {
@@ -384,8 +299,7 @@ impl State {
             let mut pass = self
                 .targets
                 .begin_pass(&mut encoder, &view, self.style.background);
-            let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
-            self.draw_content(&self.renderer, &mut pass, &vp);
+            self.draw_content(&self.renderer, &mut pass);
         }
         self.gpu.queue.submit([encoder.finish()]);
         self.window.pre_present_notify();
@@ -398,22 +312,16 @@ impl State {
             self.fps = f64::from(self.fps_frames) / dt.max(1e-9);
             self.fps_frames = 0;
             self.fps_start = Instant::now();
-            let (shown, of, warned) = self.title_counts();
             self.window.set_title(&format!(
-                "octaplay — {:.0} fps — {} / {} splats{}{}",
+                "octaplay — {:.0} fps — {} / {} splats{}",
                 self.fps,
-                shown,
-                of,
+                self.lod.stats().drawn_splats,
+                self.lod.budget,
                 if self.style.half_splats {
                     " — half"
                 } else {
                     ""
                 },
-                if warned {
-                    " — too large for GPU memory, see terminal"
-                } else {
-                    ""
-                }
             ));
         }
         Ok(())
@@ -425,10 +333,9 @@ impl State {
         let (w, h) = (self.config.width, self.config.height);
         let mut offscreen = Offscreen::new(&self.gpu, w, h);
         let globals = self.globals(w as f32 / h as f32);
-        let vp = glam::Mat4::from_cols_array_2d(&globals.view_proj);
         let style = self.style;
         let image = offscreen.frame(&self.gpu, &self.shared, &style, &globals, |r, pass| {
-            self.draw_content(r, pass, &vp)
+            self.draw_content(r, pass)
         })?;
         image.save_png(out)?;
         crate::print_line(&out.display().to_string());
@@ -443,10 +350,9 @@ impl State {
                 self.camera = Camera::top(self.bounds.0, self.bounds.1, aspect, self.up_axis);
             }
             KeyCode::KeyC => {
-                if let Some(l) = &mut self.lod {
-                    l.color_mode = l.color_mode.next();
-                    eprintln!("octaplay: colour {}", l.color_mode.name());
-                }
+                let l = &mut self.lod;
+                l.color_mode = l.color_mode.next();
+                eprintln!("octaplay: colour {}", l.color_mode.name());
             }
             KeyCode::KeyH => self.style.half_splats = !self.style.half_splats,
             KeyCode::KeyP => self.screenshot_requested = true,
@@ -533,13 +439,11 @@ impl ApplicationHandler for App {
                 Ok(())
             }
             WindowEvent::RedrawRequested => {
-                let r = st.upload(&self.mapped, &self.path).and_then(|()| st.draw());
-                if r.is_ok() && st.complete() && !st.warned {
-                    st.warned = true;
-                    let w = st.scene.as_ref().and_then(|s| s.warning.as_ref());
-                    let w = w.or(st.lod.as_ref().and_then(|l| l.warning.as_ref()));
-                    if let Some(w) = w {
-                        eprintln!("warning: {w}");
+                let r = st.upload().and_then(|()| st.draw());
+                for w in st.lod.take_warnings() {
+                    match self.opts.on_warning {
+                        Some(f) => f(&w),
+                        None => self.warnings.push(w),
                     }
                 }
                 r.and_then(|()| {

@@ -343,3 +343,94 @@ fn budgets_and_colour_flags_render() {
     }
     assert!(counts.iter().all(|&c| c > 300), "{counts:?}");
 }
+
+#[test]
+fn level_honours_color_and_vram_and_refuses_budget_and_sse() {
+    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
+        println!("SKIPPED GPU test level_honours_color_and_vram: {SKIP_ENV}=1");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // 2000 fine splats coloured by direction, in 4 leaves of 512 under a root.
+    let file = write_sphere(dir.path(), "coloured.osplat", 2000, Colour::Rgba8, 512);
+    let f = file.to_str().unwrap();
+    let bg = [1u8, 2, 3];
+    let render = |name: &str, extra: &[&str]| -> (Output, std::path::PathBuf) {
+        let png = dir.path().join(name);
+        let mut a = vec![f, "--png", png.to_str().unwrap(), "--size", "64x64"];
+        a.extend(["--background", "1,2,3"]);
+        a.extend(extra);
+        (octaplay(&a), png)
+    };
+    let image = |name: &str, extra: &[&str]| -> Image {
+        let (out, png) = render(name, extra);
+        assert!(
+            out.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Image::load_png(&png).unwrap()
+    };
+    let drawn = |img: &Image| -> Vec<[u8; 4]> {
+        img.pixels()
+            .map(|(_, _, p)| p)
+            .filter(|p| p[..3] != bg)
+            .collect()
+    };
+    // Channel spread of a pixel: 0 for grey.
+    let spread = |p: &[u8; 4]| p[..3].iter().max().unwrap() - p[..3].iter().min().unwrap();
+    let rgb = image("rgb.png", &["--level", "0", "--color", "rgb"]);
+    let none = image("none.png", &["--level", "0", "--color", "none"]);
+    let elevation = image("elev.png", &["--level", "0", "--color", "elevation"]);
+    let (rgb_px, none_px, elev_px) = (drawn(&rgb), drawn(&none), drawn(&elevation));
+    assert!(rgb_px.len() > 1000, "{}", rgb_px.len());
+    // The same splats, so the same coverage; only the colour differs.
+    assert_eq!(rgb_px.len(), none_px.len());
+    assert_eq!(rgb_px.len(), elev_px.len());
+    // `none` is the lit grey clay material: nearly equal channels everywhere.
+    let grey_spread = none_px.iter().map(spread).max().unwrap();
+    assert!(grey_spread <= 20, "none: a channel spread of {grey_spread}");
+    // `rgb` shows the file's direction colours: strongly coloured pixels.
+    let coloured = rgb_px.iter().filter(|p| spread(p) > 80).count();
+    assert!(
+        coloured * 4 > rgb_px.len(),
+        "rgb: {coloured} of {} coloured",
+        rgb_px.len()
+    );
+    // `elevation` is the viridis ramp over the height: another image again.
+    let differ = |a: &Image, b: &Image| {
+        a.pixels()
+            .zip(b.pixels())
+            .filter(|(x, y)| x.2 != y.2)
+            .count()
+    };
+    assert!(differ(&rgb, &elevation) * 2 > rgb_px.len());
+    assert!(differ(&none, &elevation) * 2 > rgb_px.len());
+    // The default colour of a file with rgba8 is rgb, with --level as without it.
+    assert_eq!(image("default.png", &["--level", "0"]), rgb);
+
+    // --vram: the cut's 2000 records and colours plus a per-node overhead for
+    // each of its 4 nodes (320 KiB on a CPU adapter) fit in 2M, not in 100K.
+    let fits = image(
+        "fits.png",
+        &["--level", "0", "--color", "rgb", "--vram", "2M"],
+    );
+    assert_eq!(fits, rgb);
+    let (out, png) = render("small.png", &["--level", "0", "--vram", "100K"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert_clean_failure(
+        &out,
+        &png,
+        &[
+            "coloured.osplat",
+            "level 0 is 4 nodes of 2000 splats",
+            "0.1 MiB allowed (--vram)",
+        ],
+    );
+    // --budget and --sse choose the per-node level of detail: refused with --level.
+    for extra in [["--budget", "500"], ["--sse", "4"]] {
+        let (out, png) = render("refused.png", &[&["--level", "0"][..], &extra[..]].concat());
+        assert_eq!(out.status.code(), Some(2));
+        assert_clean_failure(&out, &png, &["--level", extra[0], "cannot be used"]);
+    }
+}

@@ -71,11 +71,11 @@ fn camera() -> Camera {
 }
 
 fn render(h: &mut octasplat_player::Headless, path: &Path, mode: Option<ColorMode>) -> Image {
-    h.load_lod(path, LodOptions::default()).unwrap();
+    h.load(path, LodOptions::default()).unwrap();
     if let Some(m) = mode {
-        h.lod_mut().unwrap().color_mode = m;
+        h.viewer_mut().unwrap().color_mode = m;
     }
-    let img = h.render_lod(&camera(), &Style::default()).unwrap();
+    let img = h.render(&camera(), &Style::default()).unwrap();
     img.save_png(&std::env::temp_dir().join(format!(
         "octasplat-color-{}-{}.png",
         path.file_stem().unwrap().to_string_lossy(),
@@ -130,7 +130,7 @@ fn classification_and_intensity_colour_the_sphere() {
     }
     // The packed file's rgba8 (blue) in rgb mode, its default.
     let img = render(&mut h, &packed, None);
-    assert_eq!(h.lod().unwrap().color_mode, ColorMode::Rgb);
+    assert_eq!(h.viewer().unwrap().color_mode, ColorMode::Rgb);
     let c = px(&img, W / 2, H / 2);
     assert!(c[2] > c[0] + 80 && c[2] > c[1] + 80, "blue {c:?}");
     // A file without colour in rgb mode is the neutral material, like none.
@@ -158,16 +158,16 @@ fn elevation_is_the_default_for_georeferenced_lidar() {
         },
     );
     let plain = write(dir.path(), "plain.osplat", true, Default::default());
-    h.load_lod(&geo, LodOptions::default()).unwrap();
-    assert_eq!(h.lod().unwrap().color_mode, ColorMode::Elevation);
-    h.load_lod(&plain, LodOptions::default()).unwrap();
-    assert_eq!(h.lod().unwrap().color_mode, ColorMode::None);
+    h.load(&geo, LodOptions::default()).unwrap();
+    assert_eq!(h.viewer().unwrap().color_mode, ColorMode::Elevation);
+    h.load(&plain, LodOptions::default()).unwrap();
+    assert_eq!(h.viewer().unwrap().color_mode, ColorMode::None);
     // Elevation along +z, seen from the side with z up on screen.
-    h.load_lod(&geo, LodOptions::default()).unwrap();
+    h.load(&geo, LodOptions::default()).unwrap();
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
     let side = Camera::fit_from(lo, hi, 1.0, -Vec3::Y, Vec3::Z);
-    let img = h.render_lod(&side, &Style::default()).unwrap();
+    let img = h.render(&side, &Style::default()).unwrap();
     img.save_png(&std::env::temp_dir().join("octasplat-color-elevation.png"))
         .unwrap();
     let top = px(&img, W / 2, H / 2 - 18);

@@ -1,13 +1,13 @@
-//! Loading: buffer segmentation, partial fit, drawing while loading, meshes.
+//! Loading a level's cut whole through the streaming viewer: a cut that does
+//! not fit in `--vram` is refused with its figures, drawing while loading,
+//! meshes against splats, coarse levels.
 
 mod common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::check::Mask;
-use octasplat_player::scene::LoadLimits;
-use octasplat_player::{Camera, Shading, Style};
+use octasplat_player::{Camera, LodOptions, PlayerError, Shading, Style};
 
 fn sphere_camera(aspect: f32) -> Camera {
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
@@ -16,38 +16,9 @@ fn sphere_camera(aspect: f32) -> Camera {
 }
 
 #[test]
-fn many_small_buffers_draw_the_same_image_as_one() {
-    let Some(mut h) = headless("many_small_buffers_draw_the_same_image_as_one", 96, 96) else {
-        return;
-    };
-    let dir = tempfile::tempdir().unwrap();
-    for mode in [Colour::None, Colour::Rgba8, Colour::Unaligned] {
-        let path = write_sphere(dir.path(), "s.osplat", 5000, mode, 700);
-        let m = MappedFile::open(&path).unwrap();
-        let f = SplatFile::parse(m.bytes()).unwrap();
-        let cam = sphere_camera(1.0);
-        let style = Style::default();
-        h.load(&f).unwrap();
-        let one = h.render(&cam, &style).unwrap();
-        // Room for two leaves (of at most 700 splats) per buffer.
-        let limits = LoadLimits {
-            max_buffer_bytes: 2 * 700 * 56 + 100,
-            memory_cap: None,
-        };
-        let r = h.load_with(&f, "s.osplat", limits).unwrap();
-        assert_eq!(r.loaded_splats, 5000);
-        assert!(r.warning.is_none());
-        assert!(h.scene().unwrap().draw_list().len() >= 8);
-        let many = h.render(&cam, &style).unwrap();
-        assert!(Mask::not_background(&one, [255; 3]).count() > 2000);
-        assert_eq!(one, many, "{mode:?}: segmented upload changed the image");
-    }
-}
-
-#[test]
-fn a_file_larger_than_the_memory_draws_what_fits_with_a_message() {
+fn a_level_that_does_not_fit_in_vram_is_refused_with_the_figures() {
     let Some(mut h) = headless(
-        "a_file_larger_than_the_memory_draws_what_fits_with_a_message",
+        "a_level_that_does_not_fit_in_vram_is_refused_with_the_figures",
         96,
         96,
     ) else {
@@ -55,69 +26,95 @@ fn a_file_larger_than_the_memory_draws_what_fits_with_a_message() {
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "big.osplat", 8000, Colour::None, 1000);
-    let m = MappedFile::open(&path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
-    let limits = LoadLimits {
-        max_buffer_bytes: 3000 * 56,
-        // Room for 6 of the 8 leaves of 1000 splats: 6000 of 8000 splats.
-        memory_cap: Some(6000 * 56 + 10),
+    let overhead = octasplat_player::lod::node_overhead_bytes(octasplat_player::AdapterClass::of(
+        &h.gpu().adapter.get_info(),
+    ));
+    // Level 0 is 8 leaves of 1000 splats: 8000 records and 8 nodes' overhead.
+    let need = 8000 * 56 + 8 * overhead;
+    let small = LodOptions {
+        vram: Some(need - 1),
+        ..LodOptions::level(0)
     };
-    let r = h.load_with(&f, "big.osplat", limits).unwrap();
-    assert_eq!(r.total_splats, 8000);
-    assert_eq!(r.loaded_splats, 6000);
-    let w = r.warning.expect("a warning");
+    let e = match h.load(&path, small) {
+        Err(PlayerError::CutTooLarge(e)) => e,
+        Err(e) => panic!("another error: {e}"),
+        Ok(()) => panic!("a cut larger than --vram was accepted"),
+    };
+    assert_eq!(
+        (
+            e.level,
+            e.nodes,
+            e.splats,
+            e.data_bytes,
+            e.vram,
+            e.default_vram
+        ),
+        (0, 8, 8000, 8000 * 56, need - 1, false)
+    );
+    assert_eq!(e.needed_bytes(), need);
+    let msg = e.to_string();
     assert!(
-        w.contains("big.osplat") && w.contains("6000 of 8000") && w.contains("6 of 8 nodes"),
-        "{w}"
+        msg.contains("big.osplat")
+            && msg.contains("level 0 is 8 nodes of 8000 splats")
+            && msg.contains("--vram"),
+        "{msg}"
     );
-    assert_eq!(h.scene().unwrap().draw_list().len(), 6);
-    // The missing splats are the last two leaves of the Morton order: the
-    // part of the sphere with the largest z (the key's top bit), then y.
-    // The sphere is hollow and drawn two-sided: seen from +X that quarter is
-    // missing front and back, a quarter of the disk.
-    let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
-    let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
-    let cam = Camera::fit_from(lo, hi, 1.0, Vec3::X, Vec3::Y);
-    let part = h.render(&cam, &Style::default()).unwrap();
-    h.load(&f).unwrap();
-    let full = h.render(&cam, &Style::default()).unwrap();
-    let (p, q) = (
-        Mask::not_background(&part, [255; 3]).count(),
-        Mask::not_background(&full, [255; 3]).count(),
-    );
-    assert!(
-        p > 1000 && (p as f64) < 0.9 * q as f64,
-        "partial {p} full {q}"
-    );
+    // Nothing is loaded by a refused cut: rendering is an error, not a part of it.
+    assert!(matches!(
+        h.render(&sphere_camera(1.0), &Style::default()),
+        Err(PlayerError::NothingLoaded)
+    ));
+    // Exactly what it needs is enough, and every splat is drawn.
+    let exact = LodOptions {
+        vram: Some(need),
+        ..LodOptions::level(0)
+    };
+    h.load(&path, exact).unwrap();
+    let img = h.render(&sphere_camera(1.0), &Style::default()).unwrap();
+    let s = h.viewer().unwrap().stats();
+    assert_eq!((s.drawn_nodes, s.drawn_splats), (8, 8000));
+    assert_eq!(s.resident_bytes, need);
+    assert!(Mask::not_background(&img, [255; 3]).count() > 2000);
+    // --budget chooses the per-node level of detail: refused with a level.
+    let with_budget = LodOptions {
+        budget: Some(1000),
+        ..LodOptions::level(0)
+    };
+    let e = h.load(&path, with_budget).unwrap_err();
+    assert!(e.to_string().contains("--budget"), "{e}");
 }
 
 #[test]
-fn frames_drawn_while_loading_show_the_loaded_prefix() {
-    let Some(mut h) = headless("frames_drawn_while_loading_show_the_loaded_prefix", 96, 96) else {
+fn frames_drawn_while_loading_show_the_loaded_nodes() {
+    let Some(mut h) = headless("frames_drawn_while_loading_show_the_loaded_nodes", 96, 96) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "s.osplat", 6000, Colour::Rgba8, 500);
-    let m = MappedFile::open(&path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
     let cam = sphere_camera(1.0);
     let style = Style::default();
-    h.begin_load(&f, "s.osplat").unwrap();
-    let empty = h.render(&cam, &style).unwrap();
-    assert_eq!(Mask::not_background(&empty, [255; 3]).count(), 0);
+    let slow = LodOptions {
+        max_in_flight: 1,
+        loader_delay: std::time::Duration::from_millis(5),
+        ..LodOptions::level(0)
+    };
+    h.load(&path, slow).unwrap();
     let mut counts = Vec::new();
-    // One leaf (500 splats * 56 bytes) per step; 12 leaves.
-    while !h.upload_step(&f, 1).unwrap() {
-        let img = h.render(&cam, &style).unwrap();
+    // At most one leaf (500 splats * 56 bytes + colours) uploaded per frame; 12 leaves.
+    loop {
+        let img = h.render_frame(&cam, &style, 1).unwrap();
         counts.push(Mask::not_background(&img, [255; 3]).count());
+        if h.viewer().unwrap().converged() {
+            break;
+        }
+        assert!(counts.len() < 100_000, "never converged: {counts:?}");
     }
-    let last = h.render(&cam, &style).unwrap();
-    counts.push(Mask::not_background(&last, [255; 3]).count());
-    assert_eq!(counts.len(), 12, "{counts:?}");
-    assert!(counts[0] > 0, "{counts:?}");
+    assert_eq!(counts[0], 0, "nothing resident in the first frame");
     assert!(counts.windows(2).all(|w| w[0] <= w[1]), "{counts:?}");
-    assert!(counts[0] < *counts.last().unwrap(), "{counts:?}");
-    h.load(&f).unwrap();
+    let distinct = counts.windows(2).filter(|w| w[0] < w[1]).count();
+    assert!(distinct >= 6, "the image grows node by node: {counts:?}");
+    let last = h.render_frame(&cam, &style, 1).unwrap();
+    h.load(&path, LodOptions::level(0)).unwrap();
     assert_eq!(h.render(&cam, &style).unwrap(), last);
 }
 
@@ -159,9 +156,7 @@ fn splats_and_a_mesh_of_the_same_sphere_give_the_same_normals_and_shading() {
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "s.osplat", 20_000, Colour::None, 4096);
-    let m = MappedFile::open(&path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
-    h.load(&f).unwrap();
+    h.load(&path, LodOptions::level(0)).unwrap();
     let (p, n, idx) = uv_sphere(SPHERE_CENTRE, SPHERE_RADIUS, 96, 192);
     let cam = sphere_camera(1.0);
     let bg = [0, 0, 0];
@@ -254,22 +249,20 @@ fn level_one_draws_the_coarse_root_without_holes() {
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "s.osplat", 8000, Colour::None, 1000);
-    let m = MappedFile::open(&path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
     let cam = sphere_camera(1.0);
     let bg = [255, 0, 255];
     let style = Style {
         background: bg,
         ..Style::default()
     };
-    let r = h.load(&f).unwrap();
-    assert_eq!((r.total_splats, h.scene().unwrap().cut_nodes), (8000, 8));
+    h.load(&path, LodOptions::level(0)).unwrap();
     let fine = h.render(&cam, &style).unwrap();
-    h.set_level(1);
-    let r = h.load(&f).unwrap();
-    assert_eq!((r.total_splats, r.loaded_splats), (2000, 2000));
-    assert_eq!(h.scene().unwrap().draw_list()[0].node, 0, "the root");
+    let s = h.viewer().unwrap().stats();
+    assert_eq!((s.drawn_splats, s.drawn_nodes), (8000, 8));
+    h.load(&path, LodOptions::level(1)).unwrap();
     let coarse = h.render(&cam, &style).unwrap();
+    assert_eq!(h.viewer().unwrap().stats().drawn_splats, 2000);
+    assert_eq!(h.viewer().unwrap().draw_list(), [0], "the root");
     assert_ne!(fine, coarse);
     let inner = Mask::sphere(&cam, 128, 128, SPHERE_CENTRE, SPHERE_RADIUS).eroded(2);
     for (name, img) in [("fine", &fine), ("coarse", &coarse)] {
@@ -281,6 +274,7 @@ fn level_one_draws_the_coarse_root_without_holes() {
         assert_eq!(holes, 0, "{name}: holes in the silhouette");
     }
     // A level above the root's is still the root.
-    h.set_level(9);
-    assert_eq!(h.load(&f).unwrap().total_splats, 2000);
+    h.load(&path, LodOptions::level(9)).unwrap();
+    h.render(&cam, &style).unwrap();
+    assert_eq!(h.viewer().unwrap().draw_list(), [0]);
 }

@@ -91,7 +91,7 @@ fn budgets_from_1_to_100_percent_leave_no_holes_and_are_respected() {
         let mut drawn_by_budget = Vec::new();
         for pct in [1u64, 5, 20, 50, 100] {
             let budget = fine * pct / 100;
-            h.load_lod(
+            h.load(
                 &path,
                 LodOptions {
                     budget: Some(budget),
@@ -100,8 +100,8 @@ fn budgets_from_1_to_100_percent_leave_no_holes_and_are_respected() {
                 },
             )
             .unwrap();
-            let img = h.render_lod(cam, &style()).unwrap();
-            let lod = h.lod().unwrap();
+            let img = h.render(cam, &style()).unwrap();
+            let lod = h.viewer().unwrap();
             let s = lod.stats();
             assert!(lod.converged());
             // The budget holds, unless the root alone exceeds it (then the root alone is drawn).
@@ -150,7 +150,7 @@ fn streaming_never_opens_holes() {
     let (path, _, _) = hierarchy(dir.path());
     let cams = views();
     // A slow disk (2 ms per node, two reads at a time) and one node uploaded per frame.
-    h.load_lod(
+    h.load(
         &path,
         LodOptions {
             sse_px: 0.5,
@@ -166,8 +166,8 @@ fn streaming_never_opens_holes() {
     for (v, cam) in [&cams[0], &cams[1]].into_iter().enumerate() {
         let mut frames = 0;
         loop {
-            let img = h.render_lod_frame(cam, &style(), 1).unwrap();
-            let lod = h.lod().unwrap();
+            let img = h.render_frame(cam, &style(), 1).unwrap();
+            let lod = h.viewer().unwrap();
             let s = lod.stats();
             if lod.converged() {
                 break;
@@ -204,7 +204,7 @@ fn frustum_culling_drops_nodes_outside_the_view() {
     };
     let dir = tempfile::tempdir().unwrap();
     let (path, _, _) = hierarchy(dir.path());
-    h.load_lod(
+    h.load(
         &path,
         LodOptions {
             sse_px: 0.5,
@@ -219,8 +219,8 @@ fn frustum_culling_drops_nodes_outside_the_view() {
         up: Vec3::Y,
         fov_y_deg: 40.0,
     };
-    let img = h.render_lod(&away, &style()).unwrap();
-    let s = h.lod().unwrap().stats();
+    let img = h.render(&away, &style()).unwrap();
+    let s = h.viewer().unwrap().stats();
     assert_eq!((s.drawn_nodes, s.culled_nodes), (0, 1), "{s:?}");
     assert!(img.rgba.chunks_exact(4).all(|p| p[..3] == MAGENTA));
     // Close to the +Z side, looking at it: the far side and the edges are culled.
@@ -230,8 +230,8 @@ fn frustum_culling_drops_nodes_outside_the_view() {
         up: Vec3::Y,
         fov_y_deg: 10.0,
     };
-    h.render_lod(&close, &style()).unwrap();
-    let lod = h.lod().unwrap();
+    h.render(&close, &style()).unwrap();
+    let lod = h.viewer().unwrap();
     let s = lod.stats();
     assert!(s.culled_nodes > 0 && s.drawn_nodes > 0, "{s:?}");
     let forward = (close.target - close.eye).normalize();
@@ -278,7 +278,7 @@ fn gpu_memory_budget_evicts_least_recently_used_nodes() {
     let class = octasplat_player::AdapterClass::of(&h.gpu().adapter.get_info());
     let per_node = octasplat_player::lod::node_overhead_bytes(class);
     let vram = (total * 56 + nodes * per_node) * 45 / 100;
-    h.load_lod(
+    h.load(
         &path,
         LodOptions {
             sse_px: 0.5,
@@ -289,8 +289,8 @@ fn gpu_memory_budget_evicts_least_recently_used_nodes() {
     .unwrap();
     for round in 0..2 {
         for (v, cam) in views().iter().enumerate() {
-            let img = h.render_lod(cam, &style()).unwrap();
-            let s = h.lod().unwrap().stats();
+            let img = h.render(cam, &style()).unwrap();
+            let s = h.viewer().unwrap().stats();
             assert!(
                 s.resident_bytes <= vram,
                 "round {round} view {v}: {} resident > {vram}",
@@ -300,7 +300,7 @@ fn gpu_memory_budget_evicts_least_recently_used_nodes() {
             assert!(frac <= MAX_HOLES, "round {round} view {v}: holes {frac}");
         }
     }
-    let s = h.lod().unwrap().stats();
+    let s = h.viewer().unwrap().stats();
     assert!(s.evicted_nodes > 0, "{s:?}");
 }
 
@@ -322,7 +322,7 @@ fn a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets() {
     })
     .unwrap();
     let vram = 32u64 << 20;
-    h.load_lod(
+    h.load(
         &path,
         LodOptions {
             vram: Some(vram),
@@ -332,15 +332,15 @@ fn a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets() {
     )
     .unwrap();
     let cam = views()[0];
-    let img = h.render_lod(&cam, &style()).unwrap();
-    let s = h.lod().unwrap().stats();
+    let img = h.render(&cam, &style()).unwrap();
+    let s = h.viewer().unwrap().stats();
     assert!(s.resident_bytes <= vram, "{s:?}");
     assert!(
         (s.resident_nodes as u64) <= vram / octasplat_player::lod::NODE_OVERHEAD_BYTES,
         "{s:?}"
     );
     // 60 000 leaves do not fit: the root is drawn, whole.
-    assert_eq!(h.lod().unwrap().draw_list(), &[0]);
+    assert_eq!(h.viewer().unwrap().draw_list(), &[0]);
     let (frac, _) = holes(&img, &cam);
     assert!(frac <= MAX_HOLES, "holes {frac}");
 }
@@ -359,7 +359,7 @@ fn streaming_selects_what_the_pure_selection_selects() {
     let dir = tempfile::tempdir().unwrap();
     let (path, _, _) = hierarchy(dir.path());
     for (budget, sse_px) in [(None, 1.5), (Some(20_000), 0.5), (None, 4.0)] {
-        h.load_lod(
+        h.load(
             &path,
             LodOptions {
                 budget,
@@ -370,8 +370,8 @@ fn streaming_selects_what_the_pure_selection_selects() {
         .unwrap();
         for (v, cam) in views().iter().enumerate() {
             let what = format!("budget {budget:?}, sse {sse_px}, view {v}");
-            h.lod_converge(cam).unwrap();
-            let lod = h.lod().unwrap();
+            h.converge(cam).unwrap();
+            let lod = h.viewer().unwrap();
             let view = SelectCamera::new(cam, W as f32 / H as f32, H, lod.bounds);
             let resident: Vec<bool> = (0..lod.nodes().len()).map(|i| lod.is_resident(i)).collect();
             let direct = select(lod.select_nodes(), &view, &lod.budgets(), &resident, &[]);

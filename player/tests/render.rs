@@ -4,17 +4,12 @@ mod common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::check::{Mask, compare_to_reference};
-use octasplat_player::{Camera, Shading, Style};
+use octasplat_player::{Camera, LodOptions, Shading, Style};
 
-fn load(h: &mut octasplat_player::Headless, path: &std::path::Path) -> MappedFile {
-    let m = MappedFile::open(path).unwrap();
-    let f = SplatFile::parse(m.bytes()).unwrap();
-    let r = h.load(&f).unwrap();
-    assert_eq!(r.loaded_splats, r.total_splats);
-    assert!(r.warning.is_none());
-    m
+/// Load `path` drawing level 0's cut whole (every fine splat), through the viewer.
+fn load(h: &mut octasplat_player::Headless, path: &std::path::Path) {
+    h.load(path, LodOptions::level(0)).unwrap();
 }
 
 const MAGENTA: [u8; 3] = [255, 0, 255];
@@ -30,7 +25,7 @@ fn dense_sphere_fills_its_silhouette_from_every_side() {
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "sphere.osplat", 20_000, Colour::None, 4096);
-    let _m = load(&mut h, &path);
+    load(&mut h, &path);
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
     let dirs = [
@@ -92,7 +87,7 @@ fn camera_off_model_gives_pure_background() {
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "s.osplat", 2000, Colour::Rgba8, 512);
-    let _m = load(&mut h, &path);
+    load(&mut h, &path);
     let bg = [12, 200, 77];
     let style = Style {
         background: bg,
@@ -128,7 +123,7 @@ fn reference(name: &str, mode: Colour, style: Style, dir_v: Vec3) {
     };
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "s.osplat", 3000, mode, 1024);
-    let _m = load(&mut h, &path);
+    load(&mut h, &path);
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
     let cam = Camera::fit_from(lo, hi, 1.0, dir_v, Vec3::Y);
@@ -215,7 +210,7 @@ fn a_v2_file_renders_like_its_unquantized_octagons_drawn_as_a_mesh() {
     let n = 6000;
     let dir = tempfile::tempdir().unwrap();
     let path = write_sphere(dir.path(), "s.osplat", n, Colour::None, 1024);
-    let _m = load(&mut h, &path);
+    load(&mut h, &path);
     // The same fine splats, unquantized, as a plain triangle mesh.
     let fine = octasplat_player::check::sphere_splats(
         n,

@@ -1,15 +1,17 @@
 //! The node selection ([`octasplat_player::select`]) as a pure function, with no GPU
 //! adapter at all (no wgpu instance is created here): budgets, culling, replacement
 //! only by whole resident families, screen-space error order, a deep tree, node
-//! tables from a file, and `octaplay --dump-selection`.
+//! tables from a file, the `--level` policy (a whole cut, damaged nodes, the
+//! `--vram` check), and `octaplay --dump-selection`.
 
 use glam::Vec3;
 use octasplat_format::{NodeId, Splat, SplatWriter, UpAxis, WriterOptions};
 use octasplat_player::Camera;
 use octasplat_player::render::{aabb_in_frustum, frustum_planes};
 use octasplat_player::select::{
-    Budgets, SelectCamera, SelectNode, Selection, SelectionDump, node_table, select,
-    select_converged,
+    Budgets, Policy, SelectCamera, SelectNode, Selection, SelectionDump, intact_cut, level_cut,
+    level_fit, node_table, select, select_converged, select_converged_policy, select_cut_into,
+    select_policy_into,
 };
 use std::path::Path;
 use std::process::Command;
@@ -609,6 +611,11 @@ fn node_tables_from_a_written_file() {
         sel,
         "a fixed point"
     );
+    // The level cut of the plain table is the file's, at every level and above.
+    for level in 0..=9 {
+        let want: Vec<u32> = file.level_cut(level).iter().map(|&i| i as u32).collect();
+        assert_eq!(level_cut(&nodes, level), want, "level {level}");
+    }
     // A splat budget of 64 on the same file: at most 64 one-splat nodes drawn.
     let b64 = Budgets { splats: 64, ..b };
     let (_, sel, _) = select_converged(&nodes, &cam, &b64);
@@ -686,6 +693,7 @@ fn dump_selection_writes_inputs_and_outputs_as_json() {
             budget: Some(200),
             vram: None,
             sse_px: 1.5,
+            level: None,
         },
     )
     .unwrap();
@@ -756,4 +764,276 @@ fn dump_selection_refuses_bad_outputs_naming_them() {
     assert_eq!(run.status.code(), Some(1), "{err}");
     assert!(err.contains("junk.osplat"), "{err}");
     assert!(!dir.path().join("x.json").exists());
+}
+
+/// The `--level` rule over `cut`, nothing damaged.
+fn select_cut(
+    cam: &SelectCamera,
+    nodes: &[SelectNode],
+    cut: &[u32],
+    resident: &[bool],
+) -> Selection {
+    let mut out = Selection::default();
+    select_cut_into(nodes, cam, cut, 4096, resident, &[], &mut out);
+    out
+}
+
+#[test]
+fn level_cut_is_every_node_of_the_level_or_a_leaf_above_it() {
+    let nodes = quadtree(4);
+    for level in 0..=4u8 {
+        let cut = level_cut(&nodes, level);
+        assert_eq!(cut.len(), 1 << (2 * (4 - level)), "level {level}");
+        assert!(cut.iter().all(|&i| nodes[i as usize].level == level));
+        assert!(cut.windows(2).all(|w| w[0] < w[1]), "ascending");
+    }
+    assert_eq!(
+        level_cut(&nodes, 7),
+        [0],
+        "above the root's level: the root"
+    );
+    // A leaf coarser than the level asked stays in the cut (replacement
+    // refinement: the cut covers the whole model).
+    let mut t = quadtree(2);
+    t[1].child_count = 0;
+    let cut = level_cut(&t, 0);
+    assert!(cut.contains(&1), "{cut:?}");
+    assert!(
+        !cut.iter()
+            .any(|&i| (t[1].first_child..t[1].first_child + 4).contains(&i))
+    );
+    let cost = level_fit(&t, &cut, 100);
+    assert_eq!(cost.nodes, cut.len());
+    assert_eq!(cost.splats, cut.len() as u64 * u64::from(SPLATS));
+    assert_eq!(cost.data_bytes, cut.len() as u64 * u64::from(SPLATS) * 56);
+    assert_eq!(cost.total_bytes(), cost.data_bytes + 100 * cut.len() as u64);
+}
+
+#[test]
+fn level_policy_wants_and_draws_the_whole_cut_whatever_the_budgets() {
+    let nodes = quadtree(4);
+    let cut = level_cut(&nodes, 1);
+    // From above the middle, low: part of the model is outside the frustum.
+    let cam = view(&nodes, 4.0, 4.0, 3.0);
+    let tiny = Budgets {
+        splats: 1,
+        bytes: 1,
+        node_overhead: 4096,
+        sse_px: 1e9,
+    };
+    // Nothing resident: every node of the cut is wanted, in error order, none drawn.
+    let mut sel = Selection::default();
+    select_policy_into(
+        &nodes,
+        &cam,
+        &tiny,
+        Policy::Level { level: 1 },
+        &[],
+        &[],
+        &mut sel,
+    );
+    let mut wanted: Vec<u32> = sel.wanted.iter().map(|w| w.node).collect();
+    assert!(
+        sel.wanted.windows(2).all(|w| w[0].sse_px > w[1].sse_px
+            || (w[0].sse_px == w[1].sse_px && w[0].distance <= w[1].distance)),
+        "{:?}",
+        sel.wanted
+    );
+    for w in &sel.wanted {
+        assert_eq!(w.sse_px, sse(&cam, &nodes[w.node as usize]));
+    }
+    wanted.sort_unstable();
+    assert_eq!(wanted, cut, "the splat and byte budgets drop nothing");
+    assert!(sel.draw.is_empty() && sel.touched.is_empty());
+    let invisible = cut
+        .iter()
+        .filter(|&&i| !visible(&cam, &nodes[i as usize]))
+        .count();
+    assert!(invisible > 0 && invisible < cut.len(), "{invisible}");
+    assert_eq!(sel.culled_nodes, invisible);
+    assert_eq!(
+        sel.working_set_bytes,
+        level_fit(&nodes, &cut, 4096).total_bytes()
+    );
+    // Half resident: those are drawn where visible, in ascending (file) order,
+    // and the rest still wanted; nothing of another level is ever drawn.
+    let mut resident = vec![false; nodes.len()];
+    for &i in cut.iter().step_by(2) {
+        resident[i as usize] = true;
+    }
+    let sel = select_cut(&cam, &nodes, &cut, &resident);
+    let expect: Vec<u32> = cut
+        .iter()
+        .copied()
+        .filter(|&i| resident[i as usize] && visible(&cam, &nodes[i as usize]))
+        .collect();
+    assert_eq!(sel.draw, expect);
+    assert!(!expect.is_empty());
+    assert_eq!(sel.wanted.len(), cut.len() / 2);
+    let touched: Vec<u32> = cut.iter().copied().step_by(2).collect();
+    assert_eq!(
+        sel.touched, touched,
+        "resident nodes of the cut are kept, culled or not"
+    );
+    // Converged: the whole cut resident, the visible part drawn; the budgets
+    // policy with the same budgets draws the root alone.
+    let (res, sel, rounds) =
+        select_converged_policy(&nodes, &cam, &tiny, Policy::Level { level: 1 });
+    assert_eq!(rounds, 2);
+    let on: Vec<u32> = (0..nodes.len() as u32)
+        .filter(|&i| res[i as usize])
+        .collect();
+    assert_eq!(on, cut);
+    assert_eq!(sel.draw.len(), cut.len() - invisible);
+    assert_cut(&nodes, &sel);
+    let (_, by_budget, _) = select_converged(&nodes, &cam, &tiny);
+    assert_eq!(by_budget.draw, [0]);
+}
+
+#[test]
+fn level_policy_draws_the_nearest_intact_ancestor_of_a_damaged_node() {
+    let nodes = quadtree(3);
+    let cut = level_cut(&nodes, 0);
+    let p = parents(&nodes);
+    let victim = cut[5];
+    let parent = p[victim as usize].unwrap() as u32;
+    let mut damaged = vec![false; nodes.len()];
+    damaged[victim as usize] = true;
+    let intact = intact_cut(&nodes, &cut, &damaged);
+    // The parent stands in for its four children, the damaged one among them.
+    let siblings: Vec<u32> = nodes[parent as usize]
+        .children()
+        .map(|c| c as u32)
+        .collect();
+    assert!(intact.contains(&parent));
+    assert!(siblings.iter().all(|c| !intact.contains(c)));
+    assert_eq!(intact.len(), cut.len() - 4 + 1);
+    let mut sel = Selection::default();
+    let cam = view(&nodes, 8.0, 8.0, 40.0);
+    select_cut_into(&nodes, &cam, &cut, 0, &all(nodes.len()), &damaged, &mut sel);
+    assert_eq!(sel.draw, intact, "all visible from afar");
+    assert_cut(&nodes, &sel);
+    // The parent damaged too: the grandparent stands in, for all of its leaves.
+    damaged[parent as usize] = true;
+    let grand = p[parent as usize].unwrap() as u32;
+    let intact = intact_cut(&nodes, &cut, &damaged);
+    assert!(intact.contains(&grand) && !intact.contains(&parent));
+    assert_eq!(intact.len(), cut.len() - 16 + 1);
+    // Not resident: the stand-in is wanted, the damaged never.
+    select_cut_into(&nodes, &cam, &cut, 0, &[], &damaged, &mut sel);
+    let wanted: Vec<u32> = sel.wanted.iter().map(|w| w.node).collect();
+    assert!(wanted.contains(&grand));
+    assert!(!wanted.contains(&victim) && !wanted.contains(&parent));
+}
+
+#[test]
+fn level_vram_refuses_a_cut_that_does_not_fit_naming_the_figures() {
+    use octasplat_player::lod::{DEFAULT_CUT_OVERHEAD_CAP, level_vram};
+    let nodes = quadtree(3);
+    let cut = level_cut(&nodes, 0);
+    let need = level_fit(&nodes, &cut, 4096).total_bytes();
+    let f = Path::new("q.osplat");
+    assert_eq!(
+        level_vram(&nodes, &cut, 0, 4096, Some(need), f).unwrap(),
+        need
+    );
+    assert_eq!(
+        level_vram(&nodes, &cut, 0, 4096, None, f).unwrap(),
+        need,
+        "default: what it needs"
+    );
+    let e = level_vram(&nodes, &cut, 0, 4096, Some(need - 1), f).unwrap_err();
+    assert_eq!(
+        (e.nodes, e.splats, e.vram, e.default_vram),
+        (64, 6400, need - 1, false)
+    );
+    assert_eq!(e.needed_bytes(), need);
+    let m = e.to_string();
+    assert!(
+        m.contains("q.osplat")
+            && m.contains("level 0 is 64 nodes of 6400 splats")
+            && m.contains("--vram"),
+        "{m}"
+    );
+    // Without --vram, a per-node overhead past 1 GiB is refused.
+    let huge = DEFAULT_CUT_OVERHEAD_CAP / 64 + 1;
+    let e = level_vram(&nodes, &cut, 0, huge, None, f).unwrap_err();
+    assert!(
+        e.default_vram && e.to_string().contains("default for --level"),
+        "{e}"
+    );
+}
+
+#[test]
+fn dump_selection_of_a_level_is_its_cut() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("grid.osplat");
+    write_grid(&path);
+    let out = dir.path().join("level.json");
+    let run = octaplay()
+        .arg(&path)
+        .arg("--dump-selection")
+        .arg(&out)
+        .args([
+            "--level", "2", "--eye", "8,8,40", "--target", "8,8,0", "--up", "0,1,0",
+        ])
+        .env("WGPU_BACKEND", "none-at-all")
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(
+        v["policy"],
+        serde_json::json!({"kind": "level", "level": 2})
+    );
+    let dump: SelectionDump = serde_json::from_str(&text).unwrap();
+    let cut = level_cut(&dump.nodes, 2);
+    assert_eq!(cut.len(), 16);
+    assert_eq!(dump.resident, cut);
+    assert_eq!(dump.selection.draw, cut, "the whole grid in view");
+    assert_eq!(
+        dump.budgets.bytes,
+        level_fit(&dump.nodes, &cut, dump.budgets.node_overhead).total_bytes()
+    );
+    // A dump without `policy` (written before it existed) reads as the budgets policy.
+    let mut old: serde_json::Value = serde_json::from_str(&text).unwrap();
+    old.as_object_mut().unwrap().remove("policy");
+    let old: SelectionDump = serde_json::from_value(old).unwrap();
+    assert_eq!(old.policy, Policy::Budgets);
+    // --budget and --sse with --level are refused by the command line, naming them.
+    for extra in [["--budget", "100"], ["--sse", "3"]] {
+        let run = octaplay()
+            .arg(&path)
+            .arg("--dump-selection")
+            .arg(dir.path().join("x.json"))
+            .args(["--level", "2"])
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{err}");
+        assert!(err.contains(extra[0]) && err.contains("--level"), "{err}");
+    }
+    // A --vram too small for the cut: the error names the figures.
+    let run = octaplay()
+        .arg(&path)
+        .arg("--dump-selection")
+        .arg(dir.path().join("y.json"))
+        .args(["--level", "0", "--vram", "100K"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("grid.osplat")
+            && err.contains("level 0 is 256 nodes")
+            && err.contains("--vram"),
+        "{err}"
+    );
+    assert!(!dir.path().join("y.json").exists());
 }

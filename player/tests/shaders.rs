@@ -82,20 +82,17 @@ fn splat_record_layout_covers_the_record_exactly() {
             wgpu::VertexFormat::Uint32x2,
         ]
     );
-    // The colour layout reads 4 bytes at its offset inside its stride.
-    let c = ColorLayout {
+    // The attribute layout reads each attribute at its offset inside its stride.
+    let c = AttrLayout {
         stride: 8,
-        offset: 4,
+        rgba: 4,
+        intensity: 0,
+        classification: 2,
+        mask: 7,
     };
     assert!(c.is_direct());
-    assert!(
-        !ColorLayout {
-            stride: 8,
-            offset: 1
-        }
-        .is_direct()
-    );
-    let attrs = c.attribute();
+    assert!(!AttrLayout { rgba: 1, ..c }.is_direct());
+    let attrs = c.attributes();
     let l = c.buffer_layout(&attrs);
     assert_eq!((l.array_stride, l.attributes[0].offset), (8, 4));
     assert_eq!(l.step_mode, wgpu::VertexStepMode::Instance);
@@ -173,14 +170,12 @@ fn layout_inputs(
 fn wgsl_vertex_inputs_match_the_rust_layouts() {
     let module = validate(octasplat_player::render::SHADER_SOURCE, "render.wgsl");
     assert_eq!(inputs(&module, "vs_splat"), layout_inputs(&[SPLAT_LAYOUT]));
-    let c = ColorLayout {
-        stride: 4,
-        offset: 0,
-    };
-    let attrs = c.attribute();
-    assert_eq!(
-        inputs(&module, "vs_splat_color"),
-        layout_inputs(&[SPLAT_LAYOUT, c.buffer_layout(&attrs)])
+    assert!(
+        !module
+            .entry_points
+            .iter()
+            .any(|e| e.name == "vs_splat_color"),
+        "one vertex entry point per attribute path: vs_splat_attrs"
     );
     for a in [
         octasplat_player::layout::AttrLayout::REPACKED,

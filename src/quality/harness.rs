@@ -6,7 +6,7 @@ use super::mesh::{LocalMesh, Mesh};
 use super::metrics::{Renders, Scores, score};
 use glam::Vec3;
 use octasplat_bake::BakeOptions;
-use octasplat_player::{Camera, GpuOptions, Headless, Image, Shading, Style};
+use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Shading, Style};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -292,9 +292,8 @@ impl Prepared {
             (&self.curved, &[false, true][..]),
             (&self.flat, &[false][..]),
         ] {
-            let mapped = octasplat_player::headless::open_file(path)?;
-            let file = octasplat_player::headless::parse_file(path, mapped.bytes())?;
-            headless.load(&file)?;
+            // Level 0 (every input point's splat) whole, through the viewer users run.
+            headless.load(path, LodOptions::level(0))?;
             for &half in halves {
                 let mut rs = Vec::new();
                 for cam in cameras {
