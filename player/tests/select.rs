@@ -779,7 +779,7 @@ fn select_cut(
 }
 
 #[test]
-fn level_cut_is_every_node_of_the_level_or_a_leaf_above_it() {
+fn level_cut_is_every_node_of_the_level_under_a_coarser_parent() {
     let nodes = quadtree(4);
     for level in 0..=4u8 {
         let cut = level_cut(&nodes, level);
@@ -792,16 +792,29 @@ fn level_cut_is_every_node_of_the_level_or_a_leaf_above_it() {
         [0],
         "above the root's level: the root"
     );
-    // A leaf coarser than the level asked stays in the cut (replacement
-    // refinement: the cut covers the whole model).
-    let mut t = quadtree(2);
-    t[1].child_count = 0;
+    // The format's rule (`SplatFile::level_cut`, compared on a written file in
+    // `node_tables_from_a_written_file`): nodes of level <= L under a parent of
+    // a level above L. A root of level 2 over a leaf of level 1 (node 1) and a
+    // node of level 1 (node 2) over two leaves: the level-1 leaf is not in
+    // level 0's cut (the baker puts every leaf at level 0).
+    let q = quadtree(2);
+    let node = |level: u8, first_child: u32, child_count: u16| SelectNode {
+        level,
+        first_child,
+        child_count,
+        ..q[0]
+    };
+    let t = vec![
+        node(2, 1, 2),
+        node(1, 0, 0),
+        node(1, 3, 2),
+        node(0, 0, 0),
+        node(0, 0, 0),
+    ];
     let cut = level_cut(&t, 0);
-    assert!(cut.contains(&1), "{cut:?}");
-    assert!(
-        !cut.iter()
-            .any(|&i| (t[1].first_child..t[1].first_child + 4).contains(&i))
-    );
+    assert_eq!(cut, [3, 4]);
+    assert_eq!(level_cut(&t, 1), [1, 2]);
+    assert_eq!(level_cut(&t, 2), [0]);
     let cost = level_fit(&t, &cut, 100);
     assert_eq!(cost.nodes, cut.len());
     assert_eq!(cost.splats, cut.len() as u64 * u64::from(SPLATS));
