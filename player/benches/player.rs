@@ -80,7 +80,7 @@ fn upload_throughput(h: &mut Headless, path: &Path) {
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        wait();
+        wait(h);
         let t = Instant::now();
         let (mut o, mut since) = (0u64, 0u64);
         for &i in &cut {
