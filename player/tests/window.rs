@@ -90,4 +90,54 @@ fn window_mode_draws_the_model_and_saves_a_screenshot() {
         "sphere covers {:.1}% of the window",
         frac * 100.0
     );
+    // The same viewer with `--level 0`: the whole finest cut, coloured by --color.
+    let run = |extra: &[&str], shot: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_octaplay"))
+            .arg(&file)
+            .args(extra)
+            .arg("--screenshot-after-frames")
+            .arg("3")
+            .arg(shot)
+            .env("DISPLAY", &display)
+            .env_remove("WAYLAND_DISPLAY")
+            .env("OCTASPLAT_ADAPTER", "cpu")
+            .output()
+            .unwrap()
+    };
+    let level_shot = dir.path().join("level.png");
+    let out = run(&["--level", "0", "--color", "normal"], &level_shot);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "octaplay --level 0 window mode failed: {err}"
+    );
+    assert!(err.contains("level 0 whole"), "{err}");
+    let level = Image::load_png(&level_shot).unwrap();
+    let bg = level.pixel(0, 0);
+    let drawn: Vec<[u8; 4]> = level
+        .pixels()
+        .map(|(_, _, p)| p)
+        .filter(|p| p[..3] != bg[..3])
+        .collect();
+    assert!(drawn.len() as f64 > 0.05 * f64::from(level.width * level.height));
+    // `normal` colours by direction: not the grey of the default (`none`) image.
+    let coloured = drawn
+        .iter()
+        .filter(|p| p[..3].iter().max().unwrap() - p[..3].iter().min().unwrap() > 60)
+        .count();
+    assert!(
+        coloured * 4 > drawn.len(),
+        "{coloured} of {} coloured",
+        drawn.len()
+    );
+    // A --vram too small for the cut: an error naming the figures, no screenshot.
+    let small_shot = dir.path().join("small.png");
+    let out = run(&["--level", "0", "--vram", "64K"], &small_shot);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("sphere.osplat") && err.contains("level 0 is") && err.contains("--vram"),
+        "{err}"
+    );
+    assert!(!small_shot.exists());
 }
