@@ -300,6 +300,14 @@ pub enum OptionError {
         /// The device's largest texture side.
         max: u32,
     },
+    /// An image with no pixels.
+    #[error("the image size must be positive, got {width}x{height}")]
+    EmptyImage {
+        /// Width asked.
+        width: u32,
+        /// Height asked.
+        height: u32,
+    },
     /// A field of view outside (0, 180) degrees.
     #[error("--fov wants degrees strictly between 0 and 180, got {0}")]
     Fov(f32),

@@ -710,10 +710,9 @@ pub struct DumpOptions {
 pub fn selection_dump(file: &Path, opts: &DumpOptions) -> Result<SelectionDump, PlayerError> {
     use crate::lod::{AdapterClass, default_vram, node_overhead_bytes};
     if opts.width == 0 || opts.height == 0 {
-        return Err(crate::OptionError::ImageSize {
+        return Err(crate::OptionError::EmptyImage {
             width: opts.width,
             height: opts.height,
-            max: u32::MAX,
         }
         .into());
     }
