@@ -3,7 +3,9 @@
 //!
 //! `cargo bench -p octasplat-format --bench open_verify`
 //! Environment: `OSPLAT_BENCH_DIR` (where the temporary file goes, default the
-//! system temp dir), `OSPLAT_BENCH_MIB` (file size, default 1100 MiB).
+//! system temp dir), `OSPLAT_BENCH_MIB` (file size, default 1100 MiB),
+//! `OSPLAT_BENCH_FILE` (a path to keep the file at: written only if it does not
+//! exist, and not removed, so that two builds can be timed on the same file).
 //! The file was just written, so all reads are from the page cache: the raw
 //! read figure is the memory-bandwidth ceiling the other two are compared to.
 
@@ -23,7 +25,17 @@ fn peak_rss() -> Option<u64> {
     Some(kb * 1024)
 }
 
-fn median(mut v: Vec<Duration>) -> Duration {
+/// The median time of `runs` runs of `f` (what it returns is dropped after the clock stops).
+fn timed<T>(runs: usize, mut f: impl FnMut() -> T) -> Duration {
+    let mut v: Vec<Duration> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            let kept = f();
+            let e = t.elapsed();
+            drop(kept);
+            e
+        })
+        .collect();
     v.sort();
     v[v.len() / 2]
 }
@@ -54,7 +66,14 @@ fn main() {
         .unwrap_or(1100);
     let dir = std::env::var_os("OSPLAT_BENCH_DIR").map_or_else(std::env::temp_dir, Into::into);
     let tmp = tempfile::tempdir_in(&dir).expect("temporary directory");
-    let path = tmp.path().join("bench.osplat");
+    let kept = std::env::var_os("OSPLAT_BENCH_FILE").map(std::path::PathBuf::from);
+    let path = kept
+        .clone()
+        .unwrap_or_else(|| tmp.path().join("bench.osplat"));
+    if kept.is_some() && path.exists() {
+        measure(&path);
+        return;
+    }
     // Level 0 plus 1/3 for the coarse levels, 56 + 4 bytes per splat.
     let splats = mib * (1 << 20) * 3 / 4 / (RECORD_BYTES as u64 + 4);
     const NODE: usize = 8192;
@@ -169,21 +188,23 @@ fn main() {
             bytes as f64 / 1048576.0
         );
     }
+    measure(&path);
+    // `tmp` is removed here.
+}
+
+/// Read, open, validate and verify the file at `path`, printing the figures.
+fn measure(path: &std::path::Path) {
+    let bytes = std::fs::metadata(path).expect("the bench file").len();
+    let gb = bytes as f64 / 1e9;
 
     // Raw read bandwidth: the whole file into a buffer, 3 runs.
     let mut buf = vec![0u8; bytes as usize];
-    let raw = median(
-        (0..3)
-            .map(|_| {
-                let t = Instant::now();
-                std::fs::File::open(&path)
-                    .unwrap()
-                    .read_exact(&mut buf)
-                    .unwrap();
-                t.elapsed()
-            })
-            .collect(),
-    );
+    let raw = timed(3, || {
+        std::fs::File::open(path)
+            .unwrap()
+            .read_exact(&mut buf)
+            .unwrap();
+    });
     drop(buf);
     let raw_gbs = gb / raw.as_secs_f64();
     println!(
@@ -192,17 +213,13 @@ fn main() {
     );
 
     // Open (map) + parse/validate, 11 runs.
-    let open = median(
-        (0..11)
-            .map(|_| {
-                let t = Instant::now();
-                let map = MappedFile::open(&path).unwrap();
-                let f = SplatFile::parse(map.bytes()).unwrap();
-                std::hint::black_box(f.node_count());
-                t.elapsed()
-            })
-            .collect(),
-    );
+    let open = timed(11, || {
+        let map = MappedFile::open(path).unwrap();
+        let f = SplatFile::parse(map.bytes()).unwrap();
+        std::hint::black_box(f.node_count());
+        drop(f);
+        map // unmapped after the clock stops
+    });
     println!(
         "open + validate (mmap):      {:>9.3} ms  ({:.5} of the raw read time)",
         open.as_secs_f64() * 1e3,
@@ -210,52 +227,51 @@ fn main() {
     );
 
     // Checksums only (the integrity part of verify), over the mapped file.
-    let map0 = MappedFile::open(&path).unwrap();
+    let map0 = MappedFile::open(path).unwrap();
     let f0 = SplatFile::parse(map0.bytes()).unwrap();
-    let sums = median(
-        (0..3)
-            .map(|_| {
-                let t = Instant::now();
-                let mut acc = 0u64;
-                for i in 0..f0.node_count() {
-                    acc ^= xxhash_rust::xxh3::xxh3_64(f0.node_block(i));
-                }
-                std::hint::black_box(acc);
-                t.elapsed()
-            })
-            .collect(),
-    );
+    let sums = timed(3, || {
+        let mut acc = 0u64;
+        for i in 0..f0.node_count() {
+            acc ^= xxhash_rust::xxh3::xxh3_64(f0.node_block(i));
+        }
+        std::hint::black_box(acc);
+    });
     println!(
         "node checksums only (mmap):  {:>9.3} ms  {:6.2} GB/s",
         sums.as_secs_f64() * 1e3,
         gb / sums.as_secs_f64()
     );
+    verify_figures(path, &f0, gb, raw_gbs, gb / sums.as_secs_f64());
+}
 
+/// `verify` on all cores and on one over `f0` (mapped), the validation alone
+/// and `verify` over an in-memory copy of `path`.
+fn verify_figures(
+    path: &std::path::Path,
+    f0: &SplatFile<'_>,
+    gb: f64,
+    raw_gbs: f64,
+    sums_gbs: f64,
+) {
     // Full verify on all cores (what `octabake verify` does: verify_node per node in parallel).
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let par = median(
-        (0..3)
-            .map(|_| {
-                let t = Instant::now();
-                f0.verify_sections().unwrap();
-                let next = std::sync::atomic::AtomicUsize::new(0);
-                std::thread::scope(|s| {
-                    for _ in 0..threads {
-                        s.spawn(|| {
-                            loop {
-                                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                                if i >= f0.node_count() {
-                                    break;
-                                }
-                                f0.verify_node(i).unwrap();
-                            }
-                        });
+    let par = timed(3, || {
+        f0.verify_sections().unwrap();
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..threads {
+                s.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        if i >= f0.node_count() {
+                            break;
+                        }
+                        f0.verify_node(i).unwrap();
                     }
                 });
-                t.elapsed()
-            })
-            .collect(),
-    );
+            }
+        });
+    });
     let par_gbs = gb / par.as_secs_f64();
     println!(
         "verify, {threads} threads (mmap):    {:>9.3} ms  {par_gbs:6.2} GB/s",
@@ -263,17 +279,11 @@ fn main() {
     );
 
     // verify (one thread: checksums + decoding every vertex for the bounds) over the mapped file, 3 runs.
-    let map = MappedFile::open(&path).unwrap();
+    let map = MappedFile::open(path).unwrap();
     let f = SplatFile::parse(map.bytes()).unwrap();
-    let ver = median(
-        (0..3)
-            .map(|_| {
-                let t = Instant::now();
-                f.verify().unwrap();
-                t.elapsed()
-            })
-            .collect(),
-    );
+    let ver = timed(3, || {
+        f.verify().unwrap();
+    });
     let ver_gbs = gb / ver.as_secs_f64();
     println!(
         "verify, 1 thread (mmap):     {:>9.3} ms  {ver_gbs:6.2} GB/s ({:.2}x raw read bandwidth)",
@@ -282,27 +292,32 @@ fn main() {
     );
     println!(
         "ratios to the raw read: checksums {:.2}x, verify {threads} threads {:.2}x",
-        gb / sums.as_secs_f64() / raw_gbs,
+        sums_gbs / raw_gbs,
         par_gbs / raw_gbs
     );
 
     // verify over an in-memory copy: hashing speed without page-fault cost.
-    let mem = AlignedBytes::read(&path).unwrap();
-    let fm = SplatFile::parse(mem.bytes()).unwrap();
-    let verm = median(
-        (0..1)
-            .map(|_| {
-                let t = Instant::now();
-                fm.verify().unwrap();
-                t.elapsed()
-            })
-            .collect(),
+    let mem = AlignedBytes::read(path).unwrap();
+    // Validate only (no mapping, no system calls), 401 runs.
+    let parse = timed(401, || {
+        let f = SplatFile::parse(mem.bytes()).unwrap();
+        std::hint::black_box(f.node_count());
+        f // freed after the clock stops
+    });
+    println!(
+        "validate only (in memory):   {:>9.4} ms  ({} nodes, {:.1} ns a node)",
+        parse.as_secs_f64() * 1e3,
+        f0.node_count(),
+        parse.as_secs_f64() * 1e9 / f0.node_count() as f64
     );
+    let fm = SplatFile::parse(mem.bytes()).unwrap();
+    let verm = timed(1, || {
+        fm.verify().unwrap();
+    });
     let verm_gbs = gb / verm.as_secs_f64();
     println!(
         "verify (in-memory buffer):   {:>9.3} ms  {verm_gbs:6.2} GB/s ({:.2}x raw read bandwidth)",
         verm.as_secs_f64() * 1e3,
         verm_gbs / raw_gbs
     );
-    // `tmp` is removed here.
 }

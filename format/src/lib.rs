@@ -6,6 +6,20 @@
 //! maps files) and writes files atomically, deterministically and in memory
 //! bounded by the node count.
 //!
+//! # Reading: validate, then view
+//! - [`Layout::validate`] checks the structure of a file's bytes once (header,
+//!   section table, attribute table, node table and tree, metadata; time
+//!   proportional to the node count) and returns an owned [`Layout`]: the
+//!   [`Header`], the sections, the attributes, the node table's and every node
+//!   block's byte range, the metadata text.
+//! - [`SplatFile`] is a view over the bytes and a layout: [`SplatFile::view`]
+//!   makes one in O(1), [`SplatFile::parse`] validates and views in one call.
+//!   Node data is checked per node ([`SplatFile::check_node`] at memory speed,
+//!   [`SplatFile::verify_node`] in full).
+//! - [`MappedSplatFile`] owns a mapping ([`mmap::MappedFile`]) and the layout
+//!   validated from it, so an opened file is validated once by construction;
+//!   it is `Send + Sync`, to share in an `Arc` between threads.
+//!
 //! # Contract used by `octasplat-bake` and `octasplat-player`
 //! - A splat ([`Splat`]) is a centre, a tangent frame, four octagon extents ω,
 //!   eight ring lifts and nine vertex normals; its 9 vertices
@@ -25,6 +39,8 @@
 pub mod atomic;
 mod codec;
 mod error;
+mod layout;
+mod mapped;
 pub mod mmap;
 pub mod morton;
 mod reader;
@@ -40,7 +56,9 @@ pub use codec::{
     Splat, SplatRecord, VERTS_PER_SPLAT, dequantize_axis, quantize_axis, ring, scale_of,
 };
 pub use error::FormatError;
-pub use reader::{AlignedBytes, Attribute, LevelSummary, SectionInfo, SplatFile};
+pub use layout::{Attribute, Header, Layout, SectionIndex, SectionInfo};
+pub use mapped::MappedSplatFile;
+pub use reader::{AlignedBytes, LevelSummary, SplatFile};
 pub use writer::{
     AttributeDesc, EncodedNode, NodeId, SplatWriter, WriteSummary, WriterOptions, encode_node,
 };

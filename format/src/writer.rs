@@ -277,34 +277,24 @@ impl SplatWriter {
         node: EncodedNode,
         children: &[NodeId],
     ) -> Result<NodeId, FormatError> {
-        let EncodedNode {
-            block,
-            checksum,
-            qmin,
-            qmax,
-            bmin,
-            bmax,
-            splat_count,
-            ..
-        } = node;
-        let block_len = block.len() as u64;
+        let block_len = node.block.len() as u64;
         self.spool
-            .write_all(&block)
+            .write_all(&node.block)
             .map_err(|e| self.out.error(e))?;
         let record = NodeRecord {
-            bounds_min: bmin,
+            bounds_min: node.bmin,
             geometric_error,
-            bounds_max: bmax,
-            splat_count,
-            quant_min: qmin,
+            bounds_max: node.bmax,
+            splat_count: node.splat_count,
+            quant_min: node.qmin,
             level,
             flags: 0,
             child_count: children.len() as u16,
-            quant_max: qmax,
+            quant_max: node.qmax,
             first_child: 0,
             first_splat: 0,
             data_offset: 0,
-            checksum,
+            checksum: node.checksum,
             reserved: 0,
         };
         for c in children {
@@ -370,20 +360,20 @@ impl SplatWriter {
         Ok(())
     }
 
-    /// Order the tree root first, write the file and rename it into place.
-    /// The hierarchy must have exactly one root (one node without a parent).
-    pub fn finish(mut self) -> Result<WriteSummary, FormatError> {
-        let bad = |reason: String| FormatError::InvalidHierarchy { reason };
+    /// The nodes in breadth-first order from the root (children contiguous,
+    /// parents first); the hierarchy must have exactly one root.
+    fn root_first(&self) -> Result<Vec<u32>, FormatError> {
         let roots: Vec<usize> = (0..self.nodes.len())
             .filter(|&i| !self.nodes[i].has_parent)
             .collect();
         if roots.len() != 1 {
-            return Err(bad(format!(
-                "{} nodes without a parent (expected exactly one root)",
-                roots.len()
-            )));
+            return Err(FormatError::InvalidHierarchy {
+                reason: format!(
+                    "{} nodes without a parent (expected exactly one root)",
+                    roots.len()
+                ),
+            });
         }
-        // Breadth-first order from the root: children contiguous, parents first.
         let mut order = vec![roots[0] as u32];
         let mut i = 0;
         while i < order.len() {
@@ -392,6 +382,53 @@ impl SplatWriter {
             i += 1;
         }
         debug_assert_eq!(order.len(), self.nodes.len());
+        Ok(order)
+    }
+
+    /// The header and section table (`entries`: kind, offset, length and
+    /// checksum of every section, in table order) with its checksum.
+    fn head(&self, t: &Totals, entries: &[(u32, u64, u64, u64)]) -> Vec<u8> {
+        let section_count = entries.len();
+        let table_end = HEADER_BYTES + SECTION_ENTRY_BYTES * section_count;
+        let (bmin, bmax) = t.bounds;
+        let mut head = vec![0u8; table_end];
+        head[0..8].copy_from_slice(&MAGIC);
+        head[8..10].copy_from_slice(&VERSION_MAJOR.to_le_bytes());
+        head[10..12].copy_from_slice(&VERSION_MINOR.to_le_bytes());
+        head[12..16].copy_from_slice(&(HEADER_BYTES as u32).to_le_bytes());
+        head[16..20].copy_from_slice(&0u32.to_le_bytes());
+        head[20..24].copy_from_slice(&(section_count as u32).to_le_bytes());
+        head[24..32].copy_from_slice(&t.file_len.to_le_bytes());
+        head[32..40].copy_from_slice(&t.splats.to_le_bytes());
+        head[40..44].copy_from_slice(&t.nodes.to_le_bytes());
+        head[44..48].copy_from_slice(&t.max_node.to_le_bytes());
+        for a in 0..3 {
+            head[48 + 8 * a..56 + 8 * a].copy_from_slice(&self.options.origin[a].to_le_bytes());
+            head[72 + 4 * a..76 + 4 * a].copy_from_slice(&bmin[a].to_le_bytes());
+            head[84 + 4 * a..88 + 4 * a].copy_from_slice(&bmax[a].to_le_bytes());
+        }
+        head[96..98].copy_from_slice(&(RECORD_BYTES as u16).to_le_bytes());
+        head[98..100].copy_from_slice(&(self.stride as u16).to_le_bytes());
+        head[100] = t.level_count as u8;
+        head[101] = self.options.up_axis.code();
+        head[104..108].copy_from_slice(&(self.attributes.len() as u32).to_le_bytes());
+        for (i, (kind, off, len, sum)) in entries.iter().enumerate() {
+            let e = HEADER_BYTES + SECTION_ENTRY_BYTES * i;
+            head[e..e + 4].copy_from_slice(&kind.to_le_bytes());
+            head[e + 8..e + 16].copy_from_slice(&off.to_le_bytes());
+            head[e + 16..e + 24].copy_from_slice(&len.to_le_bytes());
+            head[e + 24..e + 32].copy_from_slice(&sum.to_le_bytes());
+        }
+        let sum = header_checksum(&head, table_end);
+        head[120..128].copy_from_slice(&sum.to_le_bytes());
+        head
+    }
+
+    /// Order the tree root first, write the file and rename it into place.
+    /// The hierarchy must have exactly one root (one node without a parent).
+    pub fn finish(mut self) -> Result<WriteSummary, FormatError> {
+        let bad = |reason: String| FormatError::InvalidHierarchy { reason };
+        let order = self.root_first()?;
         let mut table: Vec<NodeRecord> = Vec::with_capacity(order.len());
         let mut next_child = 1u32;
         let mut first_splat = 0u64;
@@ -454,37 +491,15 @@ impl SplatWriter {
             xxhash_rust::xxh3::xxh3_64(node_bytes),
         ));
         entries.push((SECTION_NODE_DATA, data_offset, data_end - data_offset, 0));
-        // Header.
-        let mut head = vec![0u8; table_end];
-        head[0..8].copy_from_slice(&MAGIC);
-        head[8..10].copy_from_slice(&VERSION_MAJOR.to_le_bytes());
-        head[10..12].copy_from_slice(&VERSION_MINOR.to_le_bytes());
-        head[12..16].copy_from_slice(&(HEADER_BYTES as u32).to_le_bytes());
-        head[16..20].copy_from_slice(&0u32.to_le_bytes());
-        head[20..24].copy_from_slice(&(section_count as u32).to_le_bytes());
-        head[24..32].copy_from_slice(&data_end.to_le_bytes());
-        head[32..40].copy_from_slice(&first_splat.to_le_bytes());
-        head[40..44].copy_from_slice(&(table.len() as u32).to_le_bytes());
-        head[44..48].copy_from_slice(&max_node.to_le_bytes());
-        for a in 0..3 {
-            head[48 + 8 * a..56 + 8 * a].copy_from_slice(&self.options.origin[a].to_le_bytes());
-            head[72 + 4 * a..76 + 4 * a].copy_from_slice(&bmin[a].to_le_bytes());
-            head[84 + 4 * a..88 + 4 * a].copy_from_slice(&bmax[a].to_le_bytes());
-        }
-        head[96..98].copy_from_slice(&(RECORD_BYTES as u16).to_le_bytes());
-        head[98..100].copy_from_slice(&(self.stride as u16).to_le_bytes());
-        head[100] = level_count as u8;
-        head[101] = self.options.up_axis.code();
-        head[104..108].copy_from_slice(&(self.attributes.len() as u32).to_le_bytes());
-        for (i, (kind, off, len, sum)) in entries.iter().enumerate() {
-            let e = HEADER_BYTES + SECTION_ENTRY_BYTES * i;
-            head[e..e + 4].copy_from_slice(&kind.to_le_bytes());
-            head[e + 8..e + 16].copy_from_slice(&off.to_le_bytes());
-            head[e + 16..e + 24].copy_from_slice(&len.to_le_bytes());
-            head[e + 24..e + 32].copy_from_slice(&sum.to_le_bytes());
-        }
-        let sum = header_checksum(&head, table_end);
-        head[120..128].copy_from_slice(&sum.to_le_bytes());
+        let totals = Totals {
+            file_len: data_end,
+            splats: first_splat,
+            nodes: table.len() as u32,
+            max_node,
+            bounds: (bmin, bmax),
+            level_count,
+        };
+        let head = self.head(&totals, &entries);
         // Write it all out.
         let mut pos = 0u64;
         let pad_to = |out: &mut AtomicFile, pos: &mut u64, to: u64| -> io::Result<()> {
@@ -528,6 +543,22 @@ impl SplatWriter {
             bounds: (bmin, bmax),
         })
     }
+}
+
+/// What the header states about the node table.
+struct Totals {
+    /// The file's length.
+    file_len: u64,
+    /// Splats over all nodes.
+    splats: u64,
+    /// Nodes.
+    nodes: u32,
+    /// Most splats in a node.
+    max_node: u32,
+    /// The union of the node bounds.
+    bounds: ([f32; 3], [f32; 3]),
+    /// The root's level + 1.
+    level_count: u32,
 }
 
 impl std::fmt::Debug for SplatWriter {
