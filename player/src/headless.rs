@@ -276,12 +276,11 @@ impl Headless {
     pub fn load_lod(&mut self, path: &Path, opts: LodOptions) -> Result<(), PlayerError> {
         self.scene = None;
         self.lod = None;
-        let mapped = Arc::new(open_file(path)?);
-        self.lod = Some(Lod::new(
+        let index = FileIndex::open(path)?;
+        self.lod = Some(Lod::with_index(
             &self.gpu,
             self.shared.clone(),
-            mapped,
-            &path.display().to_string(),
+            index,
             opts,
         )?);
         Ok(())

@@ -19,7 +19,7 @@ use crate::select::{Budgets, SelectCamera, SelectNode, Selection};
 use crate::{Camera, Gpu};
 use glam::Vec3;
 use octasplat_format::{
-    AttrType, NodeRecord, RECORD_BYTES, SplatFile, UpAxis, attr, mmap::MappedFile,
+    AttrType, MappedSplatFile, NodeRecord, RECORD_BYTES, SplatFile, UpAxis, attr,
 };
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -145,11 +145,9 @@ struct GpuNode {
 
 /// A file streamed within budgets; see the module docs.
 pub struct Lod {
-    mapped: Arc<MappedFile>,
-    nodes: Vec<NodeRecord>,
+    mapped: Arc<MappedSplatFile>,
     table: Vec<SelectNode>,
     parent: Vec<u32>,
-    stride: usize,
     attrs: Option<AttrSource>,
     shared: Arc<Shared>,
     /// How splats are coloured (the C key cycles; default [`default_color_mode`]).
@@ -289,23 +287,12 @@ pub fn default_color_mode(file: &SplatFile<'_>) -> ColorMode {
     }
 }
 
-fn touch_pages(bytes: &[u8]) -> u8 {
-    let mut acc = 0u8;
-    for b in bytes.iter().step_by(4096) {
-        acc ^= *b;
-    }
-    acc ^ bytes.last().copied().unwrap_or(0)
-}
-
-/// What a session needs of a file, parsed and validated once: the mapping
-/// and a copy of the validated node table, parents, block ranges and
-/// attribute layout.
+/// What a session needs of a file, validated once: the mapped file with its
+/// layout (node table, block ranges: [`MappedSplatFile`]), the parents and
+/// the attribute layout.
 pub struct FileIndex {
-    mapped: Arc<MappedFile>,
-    nodes: Vec<NodeRecord>,
+    mapped: Arc<MappedSplatFile>,
     parent: Vec<u32>,
-    blocks: Vec<(usize, usize)>,
-    stride: usize,
     attrs: Option<AttrSource>,
     /// Bounds of all nodes (local frame).
     pub bounds: (Vec3, Vec3),
@@ -347,7 +334,7 @@ impl FileIndex {
     /// The node table as the selection sees it ([`crate::select::node_table`],
     /// with the attribute stride on the GPU).
     pub fn select_nodes(&self) -> Vec<SelectNode> {
-        crate::select::node_table(&self.nodes, self.attrs.map(|a| a.gpu.stride))
+        crate::select::node_table(self.mapped.nodes(), self.attrs.map(|a| a.gpu.stride))
     }
 
     /// Bytes per splat on the GPU: the record and its attributes.
@@ -355,26 +342,25 @@ impl FileIndex {
         RECORD_BYTES as u64 + self.attrs.map_or(0, |a| a.gpu.stride)
     }
 
-    /// The mapping.
-    pub fn mapping(&self) -> Arc<MappedFile> {
+    /// The mapped file.
+    pub fn mapping(&self) -> Arc<MappedSplatFile> {
         self.mapped.clone()
     }
 
-    /// Map, parse and validate `path` (once).
+    /// Map and validate `path` (once).
     pub fn open(path: &std::path::Path) -> Result<Self, PlayerError> {
-        let mapped = Arc::new(crate::headless::open_file(path)?);
-        let file = crate::headless::parse_file(path, mapped.bytes())?;
-        Self::from_file(&file, mapped.clone(), &path.display().to_string())
+        let mapped = MappedSplatFile::open(path).map_err(|source| PlayerError::File {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_mapped(Arc::new(mapped), &path.display().to_string())
     }
 
-    /// The index of `file`, parsed from `mapped.bytes()`.
-    pub fn from_file(
-        file: &SplatFile<'_>,
-        mapped: Arc<MappedFile>,
-        name: &str,
-    ) -> Result<Self, PlayerError> {
-        let nodes = file.nodes().to_vec();
-        if nodes.is_empty() || file.splat_count() == 0 {
+    /// The index of the validated `mapped` file.
+    pub fn from_mapped(mapped: Arc<MappedSplatFile>, name: &str) -> Result<Self, PlayerError> {
+        let file = mapped.file();
+        let file = &file;
+        if file.nodes().is_empty() || file.splat_count() == 0 {
             return Err(PlayerError::Empty(name.to_string()));
         }
         let parent = file
@@ -382,19 +368,9 @@ impl FileIndex {
             .into_iter()
             .map(|p| p.unwrap_or(NO_PARENT))
             .collect();
-        let base = mapped.bytes().as_ptr() as usize;
-        let blocks = (0..nodes.len())
-            .map(|i| {
-                let b = file.node_block(i);
-                (b.as_ptr() as usize - base, b.len())
-            })
-            .collect();
         let (bmin, bmax) = file.bounds();
         Ok(Self {
-            nodes,
             parent,
-            blocks,
-            stride: file.attribute_stride(),
             attrs: attr_source(file),
             bounds: (Vec3::from(bmin), Vec3::from(bmax)),
             up_axis: file.up_axis(),
@@ -402,41 +378,22 @@ impl FileIndex {
             color_mode: default_color_mode(file),
             intensity_max: intensity_max(file),
             name: name.to_string(),
-            mapped,
+            mapped: mapped.clone(),
         })
     }
 }
 
 impl Lod {
-    /// Stream the file mapped in `mapped` (parsed and validated here, once)
-    /// on `gpu`. `name` names the file in messages.
+    /// Stream the validated `mapped` file on `gpu`. `name` names the file in
+    /// messages.
     pub fn new(
         gpu: &Gpu,
         shared: Arc<Shared>,
-        mapped: Arc<MappedFile>,
+        mapped: Arc<MappedSplatFile>,
         name: &str,
         opts: LodOptions,
     ) -> Result<Self, PlayerError> {
-        let file = SplatFile::parse(mapped.bytes()).map_err(|source| PlayerError::File {
-            path: mapped.path().to_path_buf(),
-            source,
-        })?;
-        if file.nodes().is_empty() || file.splat_count() == 0 {
-            return Err(PlayerError::Empty(name.to_string()));
-        }
-        Self::from_file(gpu, shared, &file, mapped.clone(), name, opts)
-    }
-
-    /// Like [`Lod::new`] for a file already parsed from `mapped.bytes()`.
-    pub fn from_file(
-        gpu: &Gpu,
-        shared: Arc<Shared>,
-        file: &SplatFile<'_>,
-        mapped: Arc<MappedFile>,
-        name: &str,
-        opts: LodOptions,
-    ) -> Result<Self, PlayerError> {
-        let index = FileIndex::from_file(file, mapped, name)?;
+        let index = FileIndex::from_mapped(mapped, name)?;
         Self::with_index(gpu, shared, index, opts)
     }
 
@@ -449,10 +406,7 @@ impl Lod {
     ) -> Result<Self, PlayerError> {
         let FileIndex {
             mapped,
-            nodes,
             parent,
-            blocks,
-            stride,
             attrs,
             bounds,
             up_axis,
@@ -463,8 +417,8 @@ impl Lod {
         } = index;
         let limits = gpu.device.limits();
         let bytes_per_splat = RECORD_BYTES as u64 + attrs.map_or(0, |a| a.gpu.stride);
-        for (i, n) in nodes.iter().enumerate() {
-            let b = u64::from(n.splat_count) * RECORD_BYTES as u64;
+        for i in 0..mapped.node_count() {
+            let b = (mapped.node_splats(i) * RECORD_BYTES) as u64;
             if b > limits.max_buffer_size {
                 return Err(PlayerError::NodeTooLarge {
                     file: name,
@@ -486,22 +440,11 @@ impl Lod {
         let loader = std::thread::Builder::new()
             .name("octaplay-loader".into())
             .spawn(move || {
-                // Parsed again here (it was validated once already) so that each node
-                // is verified where its pages are read, off the render thread.
-                let file = SplatFile::parse(m.bytes());
                 for i in req_rx {
-                    let (start, len) = blocks[i as usize];
-                    // Verifying reads (faults in) every page of the node, here, not on the
-                    // render thread.
-                    let check = match &file {
-                        Ok(f) => f.check_node(i as usize),
-                        // The bytes changed since they were validated (the file shrank):
-                        // no node of them can be trusted; parse says why.
-                        Err(_) => {
-                            std::hint::black_box(touch_pages(&m.bytes()[start..start + len]));
-                            SplatFile::parse(m.bytes()).and_then(|f| f.check_node(i as usize))
-                        }
-                    };
+                    // Checking reads (faults in) every page of the node, here, not on the
+                    // render thread; bytes changed since they were validated (the file
+                    // shrank) fail the checksum.
+                    let check = m.check_node(i as usize);
                     if !delay.is_zero() {
                         std::thread::sleep(delay);
                     }
@@ -511,14 +454,12 @@ impl Lod {
                 }
             })
             .map_err(|e| PlayerError::Device(format!("cannot start the loader thread: {e}")))?;
-        let n = nodes.len();
-        let table = crate::select::node_table(&nodes, attrs.map(|a| a.gpu.stride));
+        let n = mapped.node_count();
+        let table = crate::select::node_table(mapped.nodes(), attrs.map(|a| a.gpu.stride));
         Ok(Self {
             mapped,
-            nodes,
             table,
             parent,
-            stride,
             attrs,
             shared,
             color_mode,
@@ -588,7 +529,7 @@ impl Lod {
 
     /// The file's node table.
     pub fn nodes(&self) -> &[NodeRecord] {
-        &self.nodes
+        self.mapped.nodes()
     }
 
     /// Whether node `i` is on the GPU.
@@ -614,7 +555,7 @@ impl Lod {
     }
 
     fn node_bytes(&self, i: usize) -> (u64, u64) {
-        let n = u64::from(self.nodes[i].splat_count);
+        let n = self.mapped.node_splats(i) as u64;
         let c = self
             .attrs
             .map_or(0, |a| (n * a.gpu.stride).next_multiple_of(4));
@@ -831,7 +772,8 @@ impl Lod {
             self.damaged_list.push(i);
             eprintln!(
                 "warning: {}: node {i} (level {}) is damaged, not drawn (its parent is drawn instead): {e}",
-                self.name, self.nodes[i].level
+                self.name,
+                self.nodes()[i].level
             );
         }
         Ok(())
@@ -863,7 +805,7 @@ impl Lod {
         use wgpu::util::DeviceExt;
         let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("node uniforms"),
-            contents: bytemuck::bytes_of(&NodeUniforms::of(&self.nodes[i])),
+            contents: bytemuck::bytes_of(&NodeUniforms::of(&self.nodes()[i])),
             usage: wgpu::BufferUsages::UNIFORM,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -873,15 +815,11 @@ impl Lod {
             )));
         }
         let bind_group = self.shared.node_bind_group(device, &uniforms);
-        let n = &self.nodes[i];
-        let start = n.data_offset as usize;
-        let count = n.splat_count as usize;
-        let bytes = self.mapped.bytes();
-        let rec = &bytes[start..start + count * RECORD_BYTES];
-        gpu.queue.write_buffer(&records, 0, rec);
+        let count = self.mapped.node_splats(i);
+        gpu.queue
+            .write_buffer(&records, 0, self.mapped.node_record_bytes(i));
         if let (Some(a), Some(buf)) = (self.attrs, &colors) {
-            let a0 = start + count * RECORD_BYTES;
-            let src = &bytes[a0..a0 + count * self.stride];
+            let src = self.mapped.node_attribute_bytes(i);
             let data: &[u8] = if a.direct {
                 src
             } else {
@@ -889,7 +827,7 @@ impl Lod {
                 self.repacked.clear();
                 self.repacked.resize(count * 8, 0);
                 for (rec, out) in src
-                    .chunks_exact(self.stride)
+                    .chunks_exact(self.mapped.attribute_stride())
                     .zip(self.repacked.chunks_exact_mut(8))
                 {
                     if f.mask & ATTR_RGBA != 0 {
@@ -974,7 +912,7 @@ impl Lod {
             pass.draw_indexed(
                 0..octasplat_format::SPLAT_INDICES.len() as u32,
                 0,
-                0..self.nodes[i as usize].splat_count,
+                0..self.mapped.node_splats(i as usize) as u32,
             );
             drawn += 1;
         }

@@ -6,7 +6,7 @@ use crate::lod::{DEFAULT_UPLOAD_BYTES_PER_FRAME, FileIndex, Lod, LodOptions};
 use crate::render::{Globals, Renderer, Shared, Targets};
 use crate::scene::{LoadLimits, Scene};
 use crate::{Camera, Gpu, GpuOptions, PlayerError, Style};
-use octasplat_format::mmap::MappedFile;
+use octasplat_format::{MappedSplatFile, mmap::MappedFile};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -104,7 +104,7 @@ pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<(), PlayerErr
 
 struct App {
     path: PathBuf,
-    mapped: Arc<MappedFile>,
+    mapped: Arc<MappedSplatFile>,
     index: Option<FileIndex>,
     opts: WindowOptions,
     state: Option<State>,
@@ -533,7 +533,9 @@ impl ApplicationHandler for App {
                 Ok(())
             }
             WindowEvent::RedrawRequested => {
-                let r = st.upload(&self.mapped, &self.path).and_then(|()| st.draw());
+                let r = st
+                    .upload(self.mapped.mapping(), &self.path)
+                    .and_then(|()| st.draw());
                 if r.is_ok() && st.complete() && !st.warned {
                     st.warned = true;
                     let w = st.scene.as_ref().and_then(|s| s.warning.as_ref());
