@@ -68,7 +68,7 @@ impl MappedFile {
         // the new end faults with SIGBUS: the handler of this module maps a zero
         // page there and marks the mapping shrunk (see the module docs), and
         // `check_intact` reports it. Bytes rewritten in place are caught by the
-        // checksums. Nothing in the mapped bytes is trusted: `SplatFile::parse`
+        // checksums. Nothing in the mapped bytes is trusted: `Layout::validate`
         // validates them before any typed view.
         let map = unsafe { memmap2::Mmap::map(&file) }.map_err(|e| {
             io_err(std::io::Error::new(

@@ -358,8 +358,7 @@ impl FileIndex {
 
     /// The index of the validated `mapped` file.
     pub fn from_mapped(mapped: Arc<MappedSplatFile>, name: &str) -> Result<Self, PlayerError> {
-        let file = mapped.file();
-        let file = &file;
+        let file = &mapped.file();
         if file.nodes().is_empty() || file.splat_count() == 0 {
             return Err(PlayerError::Empty(name.to_string()));
         }
