@@ -9,7 +9,6 @@ use crate::render::{
     Globals, HEADLESS_FORMAT, MeshBuffers, Renderer, Shared, Targets, readback_texture,
 };
 use crate::{Camera, Gpu, GpuError, GpuOptions, Image, OptionError, PlayerError, Style, Warning};
-use octasplat_format::{SplatFile, mmap::MappedFile};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -363,22 +362,6 @@ pub(crate) fn read_back(
         width,
         height,
         rgba,
-    })
-}
-
-/// Open, validate and map `path`.
-pub fn open_file(path: &Path) -> Result<MappedFile, PlayerError> {
-    MappedFile::open(path).map_err(|source| PlayerError::File {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Parse mapped bytes, naming `path` in errors.
-pub fn parse_file<'a>(path: &Path, bytes: &'a [u8]) -> Result<SplatFile<'a>, PlayerError> {
-    SplatFile::parse(bytes).map_err(|source| PlayerError::File {
-        path: path.to_path_buf(),
-        source,
     })
 }
 
