@@ -179,7 +179,7 @@ vec3 decode_normal(inout uint w_3[14], mat3x3 frame, uint j) {
     return (((frame[0] * local_4.x) + (frame[1] * local_4.y)) + (frame[2] * local_4.z));
 }
 
-Decoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_3) {
+Decoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_2) {
     Decoded out_1 = Decoded(vec3(0.0), vec3(0.0), vec3(0.0));
     vec2 xy = vec2(0.0);
     float ranges[16] = LIFT_RANGE;
@@ -191,10 +191,10 @@ Decoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_3) {
     mat3x3 _e22 = decode_frame(w_4);
     vec3 _e26 = decode_normal(w_4, _e22, 0u);
     out_1.centre_normal = _e26;
-    vec3 _e28 = decode_normal(w_4, _e22, vi_3);
+    vec3 _e28 = decode_normal(w_4, _e22, vi_2);
     out_1.normal = _e28;
     out_1.position = centre;
-    if ((vi_3 == 0u)) {
+    if ((vi_2 == 0u)) {
         Decoded _e32 = out_1;
         return _e32;
     }
@@ -208,7 +208,7 @@ Decoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_3) {
     float w3_ = ((float(_e55) / OMEGA_MAX) * scale);
     uint _e62 = get_bits(w_4, 165u, OMEGA_BITS);
     float w4_ = ((float(_e62) / OMEGA_MAX) * scale);
-    switch(vi_3) {
+    switch(vi_2) {
         case 1u: {
             xy = vec2(w1_, (-0.41421357 * w4_));
             break;
@@ -245,7 +245,7 @@ Decoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_3) {
     uint _e100 = get_bits(w_4, BIT_LIFT_RANGE, LIFT_RANGE_BITS);
     float _e102 = ranges[_e100];
     float range = (_e102 * scale);
-    int _e111 = get_signed(w_4, (BIT_LIFT + (LIFT_BITS * (vi_3 - 1u))), LIFT_BITS);
+    int _e111 = get_signed(w_4, (BIT_LIFT + (LIFT_BITS * (vi_2 - 1u))), LIFT_BITS);
     float lift = (max((float(_e111) / LIFT_MAX), -1.0) * range);
     float _e120 = xy.x;
     float _e125 = xy.y;
@@ -254,8 +254,8 @@ Decoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_3) {
     return _e132;
 }
 
-uint[14] record_words(SplatRecord r_3) {
-    return uint[14](r_3.w0_.x, r_3.w0_.y, r_3.w0_.z, r_3.w0_.w, r_3.w1_.x, r_3.w1_.y, r_3.w1_.z, r_3.w1_.w, r_3.w2_.x, r_3.w2_.y, r_3.w2_.z, r_3.w2_.w, r_3.w3_.x, r_3.w3_.y);
+uint[14] record_words(SplatRecord r_2) {
+    return uint[14](r_2.w0_.x, r_2.w0_.y, r_2.w0_.z, r_2.w0_.w, r_2.w1_.x, r_2.w1_.y, r_2.w1_.z, r_2.w1_.w, r_2.w2_.x, r_2.w2_.y, r_2.w2_.z, r_2.w2_.w, r_2.w3_.x, r_2.w3_.y);
 }
 
 vec3 srgb_to_linear(vec3 c) {
@@ -295,7 +295,7 @@ vec3 class_color(uint c_2) {
     return _e88;
 }
 
-vec4 splat_color(vec3 pos, vec3 normal, vec4 rgba_2, uint intensity_1, uint classification_1) {
+vec4 splat_color(vec3 pos, vec3 normal, vec4 rgba_1, uint intensity_1, uint classification_1) {
     bool local_1 = false;
     bool local_2 = false;
     bool local_3 = false;
@@ -308,7 +308,7 @@ vec4 splat_color(vec3 pos, vec3 normal, vec4 rgba_2, uint intensity_1, uint clas
     }
     bool _e20 = local_1;
     if (_e20) {
-        return rgba_2;
+        return rgba_1;
     }
     if ((m == COLOR_MODE_INTENSITY)) {
         uint _e27 = _group_0_binding_0_vs.attr_mask;
@@ -350,20 +350,20 @@ vec4 splat_color(vec3 pos, vec3 normal, vec4 rgba_2, uint intensity_1, uint clas
     return _e96;
 }
 
-VertexOutput splat_common(SplatRecord r_4, uint vi_4, vec4 color, uint intensity_2, uint classification_2) {
+VertexOutput splat_common(SplatRecord r_3, uint vi_3, vec4 color, uint intensity_2, uint classification_2) {
     uint w_5[14] = uint[14](0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
     VertexOutput out_2 = VertexOutput(vec4(0.0), vec3(0.0), vec3(0.0), vec3(0.0), 0.0, vec4(0.0));
-    uint _e5[14] = record_words(r_4);
+    uint _e5[14] = record_words(r_3);
     w_5 = _e5;
     vec4 _e9 = _group_1_binding_0_vs.quant_min;
     vec4 _e13 = _group_1_binding_0_vs.quant_max;
-    Decoded _e15 = decode_vertex(w_5, _e9.xyz, _e13.xyz, vi_4);
+    Decoded _e15 = decode_vertex(w_5, _e9.xyz, _e13.xyz, vi_3);
     mat4x4 _e20 = _group_0_binding_0_vs.view_proj;
     out_2.clip = (_e20 * vec4(_e15.position, 1.0));
     out_2.world_pos = _e15.position;
     out_2.normal = _e15.normal;
     out_2.centre_normal = _e15.centre_normal;
-    out_2.centre_weight = ((vi_4 == 0u) ? 1.0 : 0.0);
+    out_2.centre_weight = ((vi_3 == 0u) ? 1.0 : 0.0);
     vec4 _e40 = splat_color(_e15.position, _e15.normal, color, intensity_2, classification_2);
     out_2.color = _e40;
     VertexOutput _e41 = out_2;
@@ -371,13 +371,13 @@ VertexOutput splat_common(SplatRecord r_4, uint vi_4, vec4 color, uint intensity
 }
 
 void main() {
-    SplatRecord r_2 = SplatRecord(_p2vs_location0, _p2vs_location1, _p2vs_location2, _p2vs_location3);
-    vec4 rgba_1 = _p2vs_location4;
+    SplatRecord r_1 = SplatRecord(_p2vs_location0, _p2vs_location1, _p2vs_location2, _p2vs_location3);
+    vec4 rgba = _p2vs_location4;
     uint intensity = _p2vs_location5;
     uint classification = _p2vs_location6;
-    uint vi_2 = uint(gl_VertexID);
-    vec3 _e6 = srgb_to_linear(rgba_1.xyz);
-    VertexOutput _e9 = splat_common(r_2, vi_2, vec4(_e6, rgba_1.w), intensity, classification);
+    uint vi_1 = uint(gl_VertexID);
+    vec3 _e6 = srgb_to_linear(rgba.xyz);
+    VertexOutput _e9 = splat_common(r_1, vi_1, vec4(_e6, rgba.w), intensity, classification);
     gl_Position = _e9.clip;
     _vs2fs_location0 = _e9.world_pos;
     _vs2fs_location1 = _e9.normal;
