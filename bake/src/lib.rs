@@ -47,6 +47,7 @@ mod output;
 mod pipeline;
 mod stage;
 pub mod tiled;
+mod union_find;
 
 pub use output::{merge_to_file, merge_to_memory, up_axis_of};
 pub use pipeline::{bake_cloud, bake_cloud_to_file, bake_files, default_work};

@@ -8,6 +8,7 @@
 
 use crate::knn::{NONE, Neighbours};
 use crate::normals::{Frame, Kind};
+use crate::union_find::UnionFind;
 use rayon::prelude::*;
 
 /// Result of orientation.
@@ -22,48 +23,14 @@ pub struct Orientation {
     pub component: Vec<u32>,
 }
 
-struct Dsu {
-    parent: Vec<u32>,
-    size: Vec<u32>,
-}
-
-impl Dsu {
-    fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-            size: vec![1; n],
-        }
-    }
-    fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let p = self.parent[x as usize];
-            self.parent[x as usize] = self.parent[p as usize];
-            x = p;
-        }
-        x
-    }
-    fn union(&mut self, a: u32, b: u32) -> bool {
-        let (mut a, mut b) = (self.find(a), self.find(b));
-        if a == b {
-            return false;
-        }
-        if self.size[a as usize] < self.size[b as usize] {
-            std::mem::swap(&mut a, &mut b);
-        }
-        self.parent[b as usize] = a;
-        self.size[a as usize] += self.size[b as usize];
-        true
-    }
-}
-
 fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Connected components of the symmetric k-NN graph (outliers excluded).
-pub fn components(nb: &Neighbours) -> u64 {
+/// The sets of the symmetric k-NN graph's connected components (outliers alone).
+fn graph_sets(nb: &Neighbours) -> UnionFind {
     let n = nb.h.len();
-    let mut dsu = Dsu::new(n);
+    let mut dsu = UnionFind::new(n);
     for i in 0..n {
         if nb.outlier[i] {
             continue;
@@ -72,6 +39,13 @@ pub fn components(nb: &Neighbours) -> u64 {
             dsu.union(i as u32, j as u32);
         }
     }
+    dsu
+}
+
+/// Connected components of the symmetric k-NN graph (outliers excluded).
+pub fn components(nb: &Neighbours) -> u64 {
+    let n = nb.h.len();
+    let mut dsu = graph_sets(nb);
     (0..n)
         .filter(|&i| !nb.outlier[i] && dsu.find(i as u32) == i as u32)
         .count() as u64
@@ -81,15 +55,7 @@ pub fn components(nb: &Neighbours) -> u64 {
 /// component's lowest point index); [`NONE`] for outliers.
 pub fn labels(nb: &Neighbours) -> Vec<u32> {
     let n = nb.h.len();
-    let mut dsu = Dsu::new(n);
-    for i in 0..n {
-        if nb.outlier[i] {
-            continue;
-        }
-        for (j, _) in nb.of(i) {
-            dsu.union(i as u32, j as u32);
-        }
-    }
+    let mut dsu = graph_sets(nb);
     let mut low = vec![NONE; n];
     let mut out = vec![NONE; n];
     for i in 0..n {
@@ -162,7 +128,7 @@ pub fn mst(
     }
     drop(bucket);
     progress(total as u64 / 2);
-    let mut dsu = Dsu::new(n);
+    let mut dsu = UnionFind::<()>::new(n);
     // Kruskal over every edge (a spanning forest of every component; a separate
     // components pass to stop early would cost as much as the rest of the edges).
     let mut tree: Vec<(u32, u32)> = Vec::with_capacity(n);

@@ -2,13 +2,15 @@
 //! write the file.
 
 use super::result::{
-    Footer, NodeRec, SplatRow, TileCounts, TopRow, VoteRow, read_footer, read_rows, row_to_splat,
+    Footer, NodeRec, SplatRow, TileCounts, TileSeconds, TopRow, VoteRow, read_footer, read_rows,
+    row_to_splat,
 };
 use super::tile::{coarse_splat, fit_params, hand_up, orient_used};
 use super::{Manifest, TiledError, WorkDir};
 use crate::fit::flipped;
 use crate::lod::{self, Cell};
 use crate::stage::{NodeOut, NodeSink};
+use crate::union_find::UnionFind;
 use crate::summary::{BakeParams, BakeSummary, FitCounts, PointCounts};
 use crate::{BakeError, BakeOptions, Orient};
 use rayon::prelude::*;
@@ -30,56 +32,6 @@ pub(crate) struct VoteStats {
 
 /// Agree and disagree counts of the votes between two pieces (`a < b`, global piece ids).
 type Edges = HashMap<(u32, u32), (u64, u64)>;
-
-/// Union-find with the parity of each node relative to its root.
-struct ParityDsu {
-    parent: Vec<u32>,
-    parity: Vec<bool>,
-}
-
-impl ParityDsu {
-    fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n as u32).collect(),
-            parity: vec![false; n],
-        }
-    }
-    fn find(&mut self, x: u32) -> (u32, bool) {
-        let mut path = Vec::new();
-        let mut r = x;
-        while self.parent[r as usize] != r {
-            path.push(r);
-            r = self.parent[r as usize];
-        }
-        // Compress: parities to the root, from the top of the path down.
-        let mut acc = false;
-        for &p in path.iter().rev() {
-            acc ^= self.parity[p as usize];
-            self.parity[p as usize] = acc;
-            self.parent[p as usize] = r;
-        }
-        (
-            r,
-            if path.is_empty() {
-                false
-            } else {
-                self.parity[x as usize]
-            },
-        )
-    }
-    /// Join with `a ⊕ b = rel`; false when already joined.
-    fn union(&mut self, a: u32, b: u32, rel: bool) -> bool {
-        let (ra, pa) = self.find(a);
-        let (rb, pb) = self.find(b);
-        if ra == rb {
-            return false;
-        }
-        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
-        self.parent[hi as usize] = lo;
-        self.parity[hi as usize] = pa ^ pb ^ rel;
-        true
-    }
-}
 
 fn load_footers(wd: &WorkDir, m: &Manifest) -> Result<Vec<Footer>, BakeError> {
     let hash = m.hash();
@@ -262,10 +214,10 @@ fn resolve(
             .then(x.2.cmp(&y.2))
             .then(x.3.cmp(&y.3))
     });
-    let mut dsu = ParityDsu::new(total);
+    let mut dsu = UnionFind::<bool>::new(total);
     for (_, _, a, b, flip) in list {
         if a != b {
-            dsu.union(a, b, flip);
+            dsu.union_rel(a, b, flip);
         }
     }
     // Each surface's seed: its highest point (ties: the lowest id), as the in-core MST.
@@ -273,7 +225,7 @@ fn resolve(
     for (t, f) in footers.iter().enumerate() {
         for (c, s) in f.seeds.iter().enumerate() {
             let Some(s) = s else { continue };
-            let (root, par) = dsu.find(base[t] + c as u32);
+            let (root, par) = dsu.find_rel(base[t] + c as u32);
             let nz = if par { -s.nz } else { s.nz };
             let e = best.entry(root).or_insert((s.z, s.id, nz < 0.0));
             if s.z > e.0 || (s.z == e.0 && s.id < e.1) {
@@ -286,7 +238,7 @@ fn resolve(
     for (t, f) in footers.iter().enumerate() {
         let mut v = Vec::with_capacity(f.seeds.len());
         for c in 0..f.seeds.len() {
-            let (root, par) = dsu.find(base[t] + c as u32);
+            let (root, par) = dsu.find_rel(base[t] + c as u32);
             let group = best.get(&root).is_some_and(|b| b.2);
             v.push(orient == Orient::Mst && (par ^ group));
         }
@@ -360,7 +312,7 @@ pub(crate) fn merge(
     let mut ids: Vec<u32> = Vec::new();
     let mut fit = FitCounts::default();
     let mut counts = TileCounts::default();
-    let mut secs = [0f64; 6];
+    let mut secs = TileSeconds::default();
     let mut halo_pts = 0u64;
     let tile_splats: u64 = footers
         .iter()
@@ -428,9 +380,7 @@ pub(crate) fn merge(
         counts.used += c.used;
         counts.coarse_splats += c.coarse_splats;
         add_fit(&mut fit, &f.fit);
-        for (a, b) in secs.iter_mut().zip(&f.seconds) {
-            *a += b;
-        }
+        secs.add(&f.seconds);
         halo_pts += f.halo.first().copied().unwrap_or(0);
     }
     // The upper levels, in memory: the top points are at most about one tile.
@@ -510,20 +460,13 @@ pub(crate) fn merge(
         tiles: Some(m.tiles.len() as u64),
         merge_votes: Some(votes.total),
         merge_votes_peak: Some(votes.peak),
-        stages: [
-            "tile read",
-            "neighbours",
-            "normals",
-            "orientation",
-            "fit",
-            "coarse",
-        ]
-        .iter()
-        .zip(secs)
-        .map(|(name, seconds)| {
-            let items = if *name == "tile read" {
+        stages: secs
+            .named()
+            .into_iter()
+            .map(|(name, seconds)| {
+            let items = if name == "tile read" {
                 counts.points + halo_pts
-            } else if *name == "coarse" {
+            } else if name == "coarse" {
                 counts.coarse_splats
             } else {
                 counts.points

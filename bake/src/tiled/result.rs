@@ -216,11 +216,79 @@ pub(crate) struct Footer {
     /// Halo width used per level (local units), and halo points per level.
     pub widths: Vec<f64>,
     pub halo: Vec<u64>,
-    /// Seconds in: gather (reading the tile and its halo), neighbours, normals,
-    /// orientation, fit, coarse levels. With MST orientation the MST runs beside the
-    /// level-0 fit: orientation is the pieces plus the MST's own time, fit the wall
-    /// time of both together, so the two overlap.
-    pub seconds: [f64; 6],
+    /// The tile's stage timings.
+    pub seconds: TileSeconds,
+}
+
+/// Seconds a tile spent per stage (in its footer as an array in this order). With
+/// MST orientation the MST runs beside the level-0 fit: `orientation` is the pieces
+/// plus the MST's own time, `fit` the wall time of both together, so the two overlap.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "[f64; 6]", into = "[f64; 6]")]
+pub(crate) struct TileSeconds {
+    /// Gathering: reading the tile's points and its halo.
+    pub read: f64,
+    /// k-NN (of every halo tried), exactness, outliers.
+    pub neighbours: f64,
+    /// Covariance frames.
+    pub normals: f64,
+    /// Pieces, the level-0 leaves and the MST.
+    pub orientation: f64,
+    /// The level-0 fit, its signs, seeds, links and votes.
+    pub fit: f64,
+    /// The coarse levels inside the tile.
+    pub coarse: f64,
+}
+
+impl TileSeconds {
+    /// The stage names, in footer order (the summary prints them so).
+    pub const NAMES: [&'static str; 6] = [
+        "tile read",
+        "neighbours",
+        "normals",
+        "orientation",
+        "fit",
+        "coarse",
+    ];
+
+    /// Each stage with its name, in footer order.
+    pub fn named(&self) -> [(&'static str, f64); 6] {
+        let s: [f64; 6] = (*self).into();
+        std::array::from_fn(|i| (Self::NAMES[i], s[i]))
+    }
+
+    /// The sum of two tiles' timings, stage by stage.
+    pub fn add(&mut self, o: &TileSeconds) {
+        let (a, b): ([f64; 6], [f64; 6]) = ((*self).into(), (*o).into());
+        *self = std::array::from_fn(|i| a[i] + b[i]).into();
+    }
+}
+
+impl From<[f64; 6]> for TileSeconds {
+    fn from(s: [f64; 6]) -> Self {
+        let [read, neighbours, normals, orientation, fit, coarse] = s;
+        Self {
+            read,
+            neighbours,
+            normals,
+            orientation,
+            fit,
+            coarse,
+        }
+    }
+}
+
+impl From<TileSeconds> for [f64; 6] {
+    fn from(s: TileSeconds) -> Self {
+        [
+            s.read,
+            s.neighbours,
+            s.normals,
+            s.orientation,
+            s.fit,
+            s.coarse,
+        ]
+    }
 }
 
 fn layout_1() -> u32 {

@@ -1,9 +1,10 @@
 //! `octabake tile`: bake one tile with its halo into a tile result.
 
+use super::fs::io_at;
 use super::result::{
-    Footer, Link, NodeRec, Seed, SplatRow, TILE_KIND, TILE_LAYOUT, TileCounts, TopNode, TopRow,
-    VoteRange, VoteRow, hash_rows, read_footer, row_to_splat, splat_to_row, verify_result,
-    write_footer,
+    Footer, Link, NodeRec, Seed, SplatRow, TILE_KIND, TILE_LAYOUT, TileCounts, TileSeconds,
+    TopNode, TopRow, VoteRange, VoteRow, hash_rows, read_footer, row_to_splat, splat_to_row,
+    verify_result, write_footer,
 };
 use super::spool::{NO_VIEWPOINT, PointRec, for_each_chunk, read_all};
 use super::{Manifest, TiledError, WorkDir, point_level};
@@ -12,6 +13,7 @@ use crate::knn::{self, Neighbours};
 use crate::lod::{self, Cell};
 use crate::normals::{Frame, Kind};
 use crate::summary::FitCounts;
+use crate::union_find::UnionFind;
 use crate::{BakeError, BakeOptions, Orient};
 use bytemuck::Zeroable;
 use octasplat_format::Splat;
@@ -42,38 +44,27 @@ fn edge_cost(a: &Frame, b: &Frame) -> f32 {
 
 /// Pieces of confident orientation: components of the k-NN graph over the
 /// non-outlier points with exact frames, joined by edges whose normals agree
-/// within [`PIECE_ANGLE_DEG`]. Label: the piece's lowest index; `NONE` elsewhere.
+/// within [`PIECE_ANGLE_DEG`]. Label: one point of the piece (the caller numbers
+/// pieces by first appearance, so which one does not matter); `NONE` elsewhere.
 fn pieces(nb: &Neighbours, frames: &[Frame], exact: &[bool]) -> Vec<u32> {
     let n = frames.len();
     let usable = |i: usize| !nb.outlier[i] && exact[i];
     let limit = 1.0 - PIECE_ANGLE_DEG.to_radians().cos();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            let g = p[p[x as usize] as usize];
-            p[x as usize] = g;
-            x = g;
-        }
-        x
-    }
+    let mut sets = UnionFind::<()>::new(n);
     for i in 0..n {
         if !usable(i) {
             continue;
         }
         for (j, _) in nb.of(i) {
             if usable(j) && edge_cost(&frames[i], &frames[j]) < limit {
-                let (a, b) = (find(&mut parent, i as u32), find(&mut parent, j as u32));
-                if a != b {
-                    let (lo, hi) = (a.min(b), a.max(b));
-                    parent[hi as usize] = lo;
-                }
+                sets.union(i as u32, j as u32);
             }
         }
     }
     (0..n)
         .map(|i| {
             if usable(i) {
-                find(&mut parent, i as u32)
+                sets.find(i as u32)
             } else {
                 knn::NONE
             }
@@ -460,7 +451,704 @@ pub fn bake_tile(
     })
 }
 
+/// What a tile bakes from, fixed for the whole tile.
+struct TileJob<'a> {
+    wd: &'a WorkDir,
+    m: &'a Manifest,
+    index: usize,
+    /// The manifest's hash: the result carries it.
+    hash: u64,
+    opts: &'a BakeOptions,
+    params: FitParams,
+    /// The orientation used (`Auto` resolved).
+    orient: Orient,
+    /// Distances below this are rounding: 1e-7 of the cloud's extent.
+    tol: f64,
+    /// The tile cell's largest side.
+    side: f64,
+}
+
+impl TileJob<'_> {
+    /// The viewpoint (local) of an own point: its scanner's, else `--viewpoint`'s.
+    fn viewpoint(&self, r: &PointRec) -> Option<[f64; 3]> {
+        let m = self.m;
+        let user = self
+            .opts
+            .viewpoint
+            .map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]));
+        if r.vp == NO_VIEWPOINT {
+            user
+        } else {
+            m.viewpoints
+                .get(r.vp as usize)
+                .map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]))
+                .or(user)
+        }
+    }
+}
+
+/// Wall-clock laps into a tile's [`TileSeconds`].
+struct Laps {
+    clock: Instant,
+    secs: TileSeconds,
+}
+
+impl Laps {
+    fn new() -> Self {
+        Self {
+            clock: Instant::now(),
+            secs: TileSeconds::default(),
+        }
+    }
+
+    /// The time since the last lap, added to the stage `stage` picks.
+    fn lap(&mut self, stage: impl FnOnce(&mut TileSeconds) -> &mut f64) {
+        *stage(&mut self.secs) += self.clock.elapsed().as_secs_f64();
+        self.clock = Instant::now();
+    }
+}
+
+/// The tile's own points: its point file's records and their local positions and ids.
+struct OwnPoints {
+    recs: Vec<PointRec>,
+    local: Vec<([f32; 3], u64)>,
+}
+
+fn read_own(job: &TileJob<'_>) -> Result<OwnPoints, BakeError> {
+    let (m, index) = (job.m, job.index);
+    let path = job.wd.tile_points(index);
+    let recs: Vec<PointRec> = read_all(&path, Some(m.tile_expect(index)))?;
+    in_cell(m, index, &path, &recs)?;
+    let local = recs.iter().map(|r| (local(m, r.pos), r.id)).collect();
+    Ok(OwnPoints { recs, local })
+}
+
+/// Level 0's point set (own and halo), its neighbours (outliers marked) and which
+/// points' frames are those of the whole cloud; the halo width that gave them.
+struct Halo0 {
+    set: PointSet,
+    nb: Neighbours,
+    /// Per set point: its k-NN, and those of its neighbours' neighbours, are exact.
+    exact: Vec<bool>,
+    width: f64,
+}
+
+/// Grow the level-0 halo (doubling) until every own point's splat inputs are
+/// complete. The first width assumes a flat sheet across the cell; two hops of k-NN
+/// reach about 3 k-th-neighbour distances beyond a point (the widths that sufficed
+/// were 2.8–4.5 times the own points' median on the torus, bunny, Igea and Autzen),
+/// so the widths of the doubling below [`HALO_START`] times that median are skipped:
+/// each would cost a k-NN of the whole set only to fail. The width it stops at, hence
+/// the tile, is the same unless the median overshoots it.
+fn grow_halo(job: &TileJob<'_>, own: &OwnPoints, laps: &mut Laps) -> Result<Halo0, BakeError> {
+    let k = job.opts.k;
+    let mut w = (6.0 * job.side / (own.recs.len().max(1) as f64).sqrt()).max(job.tol);
+    let own_pos: Vec<[f32; 3]> = own.local.iter().map(|o| o.0).collect();
+    let start = HALO_START * f64::from(knn::median_kth_distance(&own_pos, k, HALO_SAMPLE));
+    drop(own_pos);
+    while w < start {
+        w *= 2.0;
+    }
+    loop {
+        let set = gather(job.wd, job.m, job.index, &own.local, w, 0)?;
+        laps.lap(|s| &mut s.read);
+        let nb = knn::neighbours_raw(&set.pos, k, &|_| {});
+        let exact = spread(&spread(&exact_knn(&set, &nb, k, job.tol), &nb), &nb);
+        // A halo too narrow costs its k-NN: counted as neighbours, not as reading.
+        laps.lap(|s| &mut s.neighbours);
+        if set.own.clone().all(|i| exact[i]) {
+            let mut h = Halo0 {
+                set,
+                nb,
+                exact,
+                width: w,
+            };
+            knn::remove_outliers(&mut h.nb, job.opts.outlier_ratio);
+            laps.lap(|s| &mut s.neighbours);
+            return Ok(h);
+        }
+        w *= 2.0;
+    }
+}
+
+/// Per set point, its dense piece id (in order of first appearance; `u32::MAX` for
+/// none), and the number of pieces.
+///
+/// With MST orientation the merge decides how pieces join, not the tile: a tile's MST
+/// only sees part of the surface, so where the global tree would route around an
+/// ambiguous band (overlapping scans, thin parts) it may have to cross it. So the tile
+/// keeps only its confident orientation (pieces joined by edges whose normals agree
+/// within [`PIECE_ANGLE_DEG`]) and hands the merge, per pair of touching pieces, the
+/// cheapest edge between them ([`links`]): the merge runs Kruskal over pieces, votes
+/// and these links together, as the in-core MST runs over edges. Otherwise a piece is
+/// a connected component of the k-NN graph.
+struct Pieces {
+    comp: Vec<u32>,
+    count: usize,
+}
+
+fn orient_pieces(job: &TileJob<'_>, h: &Halo0, frames: &[Frame]) -> Pieces {
+    let label = if job.orient == Orient::Mst {
+        pieces(&h.nb, frames, &h.exact)
+    } else {
+        crate::orient::labels(&h.nb)
+    };
+    let mut dense: HashMap<u32, u32> = HashMap::new();
+    let mut comp = vec![u32::MAX; label.len()];
+    for (c, &l) in comp.iter_mut().zip(&label) {
+        if l != knn::NONE {
+            let d = dense.len() as u32;
+            *c = *dense.entry(l).or_insert(d);
+        }
+    }
+    Pieces {
+        comp,
+        count: dense.len(),
+    }
+}
+
+/// The own points that get a splat (indices into the set, Morton order) and the
+/// level-0 leaves over them.
+struct Used {
+    used: Vec<u32>,
+    leaves: Vec<Cell>,
+}
+
+fn used_points(job: &TileJob<'_>, h: &Halo0) -> Used {
+    let used: Vec<u32> = h
+        .set
+        .own
+        .clone()
+        .filter(|&i| !h.nb.outlier[i])
+        .map(|i| i as u32)
+        .collect();
+    let (lmin, lmax) = (job.m.lmin, job.m.lmax);
+    let keys: Vec<u64> = used
+        .iter()
+        .map(|&i| octasplat_format::morton::key(h.set.pos[i as usize], lmin, lmax))
+        .collect();
+    let leaves = lod::leaves(&keys, job.opts.node_splats as usize);
+    Used { used, leaves }
+}
+
+/// The stored rows of the tile's own points: their records and pieces.
+struct Rows<'a> {
+    own: &'a OwnPoints,
+    set: &'a PointSet,
+    comp: &'a [u32],
+}
+
+impl Rows<'_> {
+    /// The record of own point `i` (a set index).
+    fn rec(&self, i: u32) -> &PointRec {
+        &self.own.recs[self.set.own_src[i as usize - self.set.own.start] as usize]
+    }
+
+    /// The stored row of own point `i`'s splat `s` (any level).
+    fn splat(&self, i: u32, s: &Splat) -> SplatRow {
+        let rec = self.rec(i);
+        SplatRow {
+            s: splat_to_row(s),
+            comp: self.comp[i as usize],
+            rgba: rec.rgba,
+            intensity: rec.intensity,
+            class: rec.class,
+            ret: rec.ret,
+            id: self.set.id[i as usize],
+        }
+    }
+}
+
+/// The result file being written and the rows in it so far.
+struct Out<'a> {
+    file: AtomicFile,
+    path: &'a Path,
+    rows: u64,
+}
+
+impl Out<'_> {
+    /// Append `rows`: a node's splats.
+    fn splats(&mut self, rows: &[SplatRow]) -> Result<(), TiledError> {
+        self.rows += rows.len() as u64;
+        self.file
+            .write_all(bytemuck::cast_slice(rows))
+            .map_err(io_at(self.path))
+    }
+}
+
+/// The level-0 fit of every leaf, each splat fitted with its point's sign (`sign`)
+/// when that is known, else as its covariance frame has it (the MST's signs are
+/// applied afterwards, [`fit_oriented`]).
+fn fit_level0(
+    job: &TileJob<'_>,
+    h: &Halo0,
+    frames: &[Frame],
+    rows: &Rows<'_>,
+    u: &Used,
+    sign: Option<&[bool]>,
+    out: &mut Out<'_>,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Level0, TiledError> {
+    let (set, nb) = (&h.set, &h.nb);
+    let mut l = Level0 {
+        nodes: Vec::new(),
+        refn: vec![[0.0; 3]; u.used.len()],
+        fit: FitCounts::default(),
+        repaired: 0,
+        rows: 0,
+    };
+    for leaf in &u.leaves {
+        let pts = &u.used[leaf.points.clone()];
+        let fitted: Vec<(Splat, FitInfo)> = pts
+            .par_iter()
+            .map(|&i| {
+                let f = sign.is_some_and(|f| f[i as usize]);
+                let (s, mut info) =
+                    splat_of(&set.pos, nb, &frames[i as usize], f, i as usize, &job.params);
+                if job.orient == Orient::Viewpoint
+                    && let Some(v) = job.viewpoint(rows.rec(i))
+                    && crate::stage::faces_away(&s, v)
+                {
+                    info.viewpoint_flipped = true;
+                    return (flipped(&s), info);
+                }
+                (s, info)
+            })
+            .collect();
+        let mut node_rows = Vec::with_capacity(pts.len());
+        for ((s, info), (&i, r)) in fitted
+            .iter()
+            .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
+        {
+            tally(&mut l.fit, info);
+            l.repaired += info.repaired as u64;
+            *r = s.normals[0];
+            node_rows.push(rows.splat(i, s));
+        }
+        let err = crate::stage::geometric_error(
+            pts.iter().map(|&i| nb.h[i as usize]),
+            &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
+        );
+        l.nodes.push(NodeRec {
+            level: 0,
+            geometric_error: err,
+            start: l.rows,
+            len: node_rows.len() as u64,
+            children: Vec::new(),
+            xxh3: 0,
+        });
+        l.rows += node_rows.len() as u64;
+        out.splats(&node_rows)?;
+        progress(pts.len() as u64);
+    }
+    Ok(l)
+}
+
+/// Each set point's sign and the level-0 fit with it. The MST (one core, most of it
+/// sequential) runs beside the level-0 fit, which takes the other cores; the rows
+/// whose sign the MST turns over are then rewritten in place (`fit::flipped` is the
+/// fit with the other sign).
 #[allow(clippy::too_many_arguments)]
+fn fit_oriented(
+    job: &TileJob<'_>,
+    h: &Halo0,
+    frames: &[Frame],
+    rows: &Rows<'_>,
+    u: &Used,
+    out: &mut Out<'_>,
+    laps: &mut Laps,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<bool>, Level0), TiledError> {
+    let n = h.set.pos.len();
+    match job.orient {
+        Orient::Mst => {
+            let (mst, l0) = rayon::join(
+                || {
+                    let t = Instant::now();
+                    let o = crate::orient::mst(&h.set.pos, &h.nb, frames, &|_| {});
+                    (o.flip, t.elapsed().as_secs_f64())
+                },
+                || fit_level0(job, h, frames, rows, u, None, out, progress),
+            );
+            let ((flip, mst_seconds), mut l0) = (mst, l0?);
+            laps.secs.orientation += mst_seconds;
+            let row_flip: Vec<bool> = u
+                .leaves
+                .iter()
+                .flat_map(|leaf| u.used[leaf.points.clone()].iter())
+                .map(|&i| flip[i as usize])
+                .collect();
+            let file = out.file.flushed_file().map_err(io_at(out.path))?;
+            flip_rows(file, &row_flip).map_err(io_at(out.path))?;
+            for (r, &f) in l0.refn.iter_mut().zip(&row_flip) {
+                if f {
+                    *r = r.map(|c| -c);
+                }
+            }
+            Ok((flip, l0))
+        }
+        Orient::Viewpoint => {
+            let mut vps: Vec<Option<[f64; 3]>> = vec![None; n];
+            for i in h.set.own.clone() {
+                vps[i] = job.viewpoint(rows.rec(i as u32));
+            }
+            let flip = crate::orient::towards(&h.set.pos, frames, &vps);
+            let l0 = fit_level0(job, h, frames, rows, u, Some(&flip), out, progress)?;
+            Ok((flip, l0))
+        }
+        Orient::None | Orient::Auto => {
+            let flip = vec![false; n];
+            let l0 = fit_level0(job, h, frames, rows, u, Some(&flip), out, progress)?;
+            Ok((flip, l0))
+        }
+    }
+}
+
+/// A set point's normal with its sign.
+fn oriented(frames: &[Frame], flip: &[bool], i: usize) -> [f32; 3] {
+    let f = frames[i].n;
+    if flip[i] { [-f[0], -f[1], -f[2]] } else { f }
+}
+
+/// Per piece, its highest own point (ties: the lowest id); the own points' outlier
+/// and degenerate counts into `counts`.
+fn seeds(
+    h: &Halo0,
+    frames: &[Frame],
+    flip: &[bool],
+    pieces: &Pieces,
+    counts: &mut TileCounts,
+) -> Vec<Option<Seed>> {
+    let (set, nb) = (&h.set, &h.nb);
+    let mut seeds: Vec<Option<Seed>> = vec![None; pieces.count];
+    for i in set.own.clone() {
+        if nb.outlier[i] {
+            counts.outliers += 1;
+            continue;
+        }
+        match frames[i].kind {
+            Kind::Collinear => counts.degenerate_collinear += 1,
+            Kind::Coincident => counts.degenerate_coincident += 1,
+            Kind::Surface => {}
+        }
+        let c = pieces.comp[i] as usize;
+        let z = set.pos[i][2];
+        let better = seeds[c].is_none_or(|s| z > s.z || (z == s.z && set.id[i] < s.id));
+        if better {
+            seeds[c] = Some(Seed {
+                z,
+                id: set.id[i],
+                nz: oriented(frames, flip, i)[2],
+            });
+        }
+    }
+    seeds
+}
+
+/// Links between touching pieces: the cheapest edge (MST cost) and its sign.
+fn links(h: &Halo0, frames: &[Frame], flip: &[bool], pieces: &Pieces) -> Vec<Link> {
+    let comp = &pieces.comp;
+    let mut best: HashMap<(u32, u32), (f32, bool)> = HashMap::new();
+    for i in 0..comp.len() {
+        if comp[i] == u32::MAX {
+            continue;
+        }
+        for (j, _) in h.nb.of(i) {
+            let (a, b) = (comp[i], comp[j]);
+            if b == u32::MAX || a == b {
+                continue;
+            }
+            let cost = edge_cost(&frames[i], &frames[j]);
+            let agree = dot(oriented(frames, flip, i), oriented(frames, flip, j)) > 0.0;
+            let e = best.entry((a.min(b), a.max(b))).or_insert((cost, agree));
+            if cost < e.0 {
+                *e = (cost, agree);
+            }
+        }
+    }
+    let mut links: Vec<Link> = best
+        .into_iter()
+        .map(|((a, b), (cost, agree))| Link { a, b, cost, agree })
+        .collect();
+    links.sort_unstable_by_key(|l| (l.a, l.b));
+    links
+}
+
+/// Votes: halo points whose frame is exact here, grouped by the tile that owns the
+/// point (sorted by owner, then id), so the merge reads the votes about one tile's
+/// points at a time; and the range of each owner's votes.
+fn votes(
+    h: &Halo0,
+    frames: &[Frame],
+    flip: &[bool],
+    pieces: &Pieces,
+) -> (Vec<VoteRow>, Vec<VoteRange>) {
+    let set = &h.set;
+    let mut voters: Vec<(u32, VoteRow)> = (0..set.pos.len())
+        .filter(|&i| !set.own.contains(&i) && h.exact[i] && !h.nb.outlier[i])
+        .map(|i| {
+            let row = VoteRow {
+                id: set.id[i],
+                n: oriented(frames, flip, i),
+                comp: pieces.comp[i],
+            };
+            (set.owner[i], row)
+        })
+        .collect();
+    voters.sort_unstable_by_key(|(owner, r)| (*owner, r.id));
+    let mut owners: Vec<VoteRange> = Vec::new();
+    for (i, (owner, _)) in voters.iter().enumerate() {
+        match owners.last_mut() {
+            Some(r) if r.owner == *owner => r.len += 1,
+            _ => owners.push(VoteRange {
+                owner: *owner,
+                start: i as u64,
+                len: 1,
+                xxh3: 0,
+            }),
+        }
+    }
+    let votes: Vec<VoteRow> = voters.into_iter().map(|(_, r)| r).collect();
+    for r in &mut owners {
+        let rows = &votes[r.start as usize..(r.start + r.len) as usize];
+        r.xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(rows));
+    }
+    (votes, owners)
+}
+
+/// What level 0 hands to the coarse levels: the used own points' positions and ids,
+/// their level-0 normals, and the leaves with their node ids.
+struct Fine<'a> {
+    set: &'a PointSet,
+    /// The used own points (set indices).
+    used: &'a [u32],
+    /// Per used point, its level-0 splat's centre normal.
+    refn: &'a [[f32; 3]],
+}
+
+impl Fine<'_> {
+    /// Used point `j`'s position.
+    fn pos(&self, j: u32) -> [f32; 3] {
+        self.set.pos[self.used[j as usize] as usize]
+    }
+
+    /// Used point `j`'s id.
+    fn id(&self, j: u32) -> u64 {
+        self.set.id[self.used[j as usize] as usize]
+    }
+}
+
+/// The nodes the coarse levels end with, and the points they hold, for the merge.
+struct Coarse {
+    /// Cells of the last level baked and their node ids.
+    cells: Vec<Cell>,
+    ids: Vec<u32>,
+    /// That level's points, indices into the used points.
+    list: Vec<u32>,
+}
+
+/// Coarse levels inside the tile, 1 .. `merge_level`: each level's points (handed up
+/// from the level below) with a halo grown as at level 0 (from twice the width per
+/// level) until their neighbours are exact, coarse splats fitted and appended.
+#[allow(clippy::too_many_arguments)]
+fn coarse_levels(
+    job: &TileJob<'_>,
+    fine: &Fine<'_>,
+    rows: &Rows<'_>,
+    leaves: Vec<Cell>,
+    nodes: &mut Vec<NodeRec>,
+    w0: f64,
+    halo: &mut Halo,
+    out: &mut Out<'_>,
+    counts: &mut TileCounts,
+) -> Result<Coarse, BakeError> {
+    let (k, max) = (job.opts.k, job.opts.node_splats as usize);
+    let mut c = Coarse {
+        ids: (0..nodes.len() as u32).collect(),
+        list: (0..fine.used.len() as u32).collect(),
+        cells: leaves,
+    };
+    let upos = |j: u32| fine.pos(j);
+    for level in 1..job.m.merge_level {
+        let (next, per_node) = hand_up(&c.cells, &c.list, upos, level);
+        let groups = lod::parents_counted(&c.cells, &per_node, max);
+        let own_l: Vec<([f32; 3], u64)> = next
+            .iter()
+            .map(|&j| (upos(j), fine.id(j)))
+            .collect();
+        let mut wl = w0 * f64::from(1u32 << level);
+        let (cset, cnb) = loop {
+            let cset = gather(job.wd, job.m, job.index, &own_l, wl, level)?;
+            let cnb = knn::neighbours_raw(&cset.pos, k, &|_| {});
+            let exact = exact_knn(&cset, &cnb, k, job.tol);
+            if cset.own.clone().all(|i| exact[i]) {
+                break (cset, cnb);
+            }
+            wl *= 2.0;
+        };
+        halo.widths.push(wl);
+        halo.points.push(cset.halo() as u64);
+        let cframes = crate::normals::frames(&cset.pos, &cnb, job.opts.centroid, &|_| {});
+        // Own coarse point t (index into `next`) sits at set index cset.own.start + its
+        // rank: `own_src` maps set order back to `own_l` order (both Morton: identity).
+        let mut nids = Vec::with_capacity(groups.len());
+        for (cell, children) in &groups {
+            let range = cell.points.clone();
+            let splats: Vec<Splat> = range
+                .clone()
+                .into_par_iter()
+                .map(|t| {
+                    let ci = cset.own.start + t;
+                    debug_assert_eq!(cset.own_src[t] as usize, t);
+                    let r = fine.refn[next[t] as usize];
+                    coarse_splat(&cset.pos, &cnb, &cframes[ci], ci, r, &job.params)
+                })
+                .collect();
+            let err = crate::stage::geometric_error(
+                range.clone().map(|t| cnb.h[cset.own.start + t]),
+                &splats,
+            );
+            let node_rows: Vec<SplatRow> = range
+                .clone()
+                .zip(&splats)
+                .map(|(t, s)| rows.splat(fine.used[next[t] as usize], s))
+                .collect();
+            counts.coarse_splats += node_rows.len() as u64;
+            nodes.push(NodeRec {
+                level,
+                geometric_error: err,
+                start: out.rows,
+                len: node_rows.len() as u64,
+                children: c.ids[children.clone()].to_vec(),
+                xxh3: 0,
+            });
+            out.splats(&node_rows)?;
+            nids.push((nodes.len() - 1) as u32);
+        }
+        c.ids = nids;
+        c.cells = groups.into_iter().map(|(c, _)| c).collect();
+        c.list = next;
+    }
+    Ok(c)
+}
+
+/// The halo width and halo points per level.
+#[derive(Default)]
+struct Halo {
+    widths: Vec<f64>,
+    points: Vec<u64>,
+}
+
+/// The points handed to the merge: each last-level node's points of level
+/// `merge_level` (or its first), with their level-0 normals and attributes.
+fn top_points(
+    job: &TileJob<'_>,
+    fine: &Fine<'_>,
+    rows: &Rows<'_>,
+    c: &Coarse,
+) -> (Vec<TopNode>, Vec<TopRow>) {
+    let (top_pts, per_node) = hand_up(
+        &c.cells,
+        &c.list,
+        |j| fine.pos(j),
+        job.m.merge_level,
+    );
+    let mut top_nodes = Vec::with_capacity(c.cells.len());
+    let mut at = 0u64;
+    for ((cell, &cnt), &node) in c.cells.iter().zip(&per_node).zip(&c.ids) {
+        top_nodes.push(TopNode {
+            node,
+            prefix: cell.prefix,
+            depth: cell.depth,
+            start: at,
+            len: cnt as u64,
+        });
+        at += cnt as u64;
+    }
+    let top = top_pts
+        .iter()
+        .map(|&j| {
+            let i = fine.used[j as usize];
+            let rec = rows.rec(i);
+            TopRow {
+                pos: fine.pos(j),
+                refn: fine.refn[j as usize],
+                comp: rows.comp[i as usize],
+                rgba: rec.rgba,
+                intensity: rec.intensity,
+                class: rec.class,
+                ret: rec.ret,
+                pad: 0,
+                id: fine.id(j),
+            }
+        })
+        .collect();
+    (top_nodes, top)
+}
+
+/// What a tile result holds besides its splat rows.
+struct Sections {
+    nodes: Vec<NodeRec>,
+    top_nodes: Vec<TopNode>,
+    top: Vec<TopRow>,
+    seeds: Vec<Option<Seed>>,
+    links: Vec<Link>,
+    votes: Vec<VoteRow>,
+    vote_owners: Vec<VoteRange>,
+    counts: TileCounts,
+    fit: FitCounts,
+    halo: Halo,
+    seconds: TileSeconds,
+}
+
+/// Write the result's vote and top sections after its splat rows, each node's
+/// checksum over its rows as they are on disk (the MST's flips rewrote some in
+/// place), then the footer, and commit the file.
+fn write_result(job: &TileJob<'_>, mut out: Out<'_>, s: Sections) -> Result<(), BakeError> {
+    let io = io_at(out.path);
+    let splats_total = out.rows;
+    let votes_at = splats_total * 224;
+    out.file
+        .write_all(bytemuck::cast_slice(&s.votes))
+        .map_err(&io)?;
+    let top_at = votes_at + s.votes.len() as u64 * 24;
+    out.file.write_all(bytemuck::cast_slice(&s.top)).map_err(&io)?;
+    let top_xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&s.top));
+    let file = out.file.flushed_file().map_err(&io)?;
+    let mut nodes = s.nodes;
+    for n in &mut nodes {
+        n.xxh3 = hash_rows(file, n.start * 224, n.len, 224).map_err(&io)?;
+    }
+    let footer = Footer {
+        kind: TILE_KIND.into(),
+        layout: TILE_LAYOUT,
+        manifest: job.hash,
+        index: job.index,
+        nodes,
+        top_nodes: s.top_nodes,
+        seeds: s.seeds,
+        links: s.links,
+        splats_at: 0,
+        splats: splats_total,
+        votes_at,
+        votes: s.votes.len() as u64,
+        vote_owners: s.vote_owners,
+        top_at,
+        top: s.top.len() as u64,
+        top_xxh3,
+        counts: s.counts,
+        fit: s.fit,
+        widths: s.halo.widths,
+        halo: s.halo.points,
+        seconds: s.seconds,
+    };
+    write_footer(&mut out.file, &footer).map_err(&io)?;
+    out.file.commit().map_err(TiledError::from)?;
+    Ok(())
+}
+
+/// Bake one tile: the named steps in order (read, grow the halo, level-0 frames,
+/// orient pieces, fit, seeds, links and votes, coarse levels, write the result).
 fn bake_tile_inner(
     wd: &WorkDir,
     m: &Manifest,
@@ -472,485 +1160,106 @@ fn bake_tile_inner(
 ) -> Result<TileOutcome, BakeError> {
     let t0 = Instant::now();
     let tile = &m.tiles[index];
-    let pts_path = wd.tile_points(index);
-    let recs: Vec<PointRec> = read_all(&pts_path, Some(m.tile_expect(index)))?;
-    in_cell(m, index, &pts_path, &recs)?;
-    let own_in: Vec<([f32; 3], u64)> = recs.iter().map(|r| (local(m, r.pos), r.id)).collect();
     let ext = (0..3)
         .map(|a| f64::from(m.lmax[a]) - f64::from(m.lmin[a]))
         .fold(0.0, f64::max);
-    let side = (0..3).map(|a| tile.hi[a] - tile.lo[a]).fold(0.0, f64::max);
-    let tol = 1e-7 * ext.max(1e-30);
-    let k = opts.k;
-    // Level 0: grow the halo (doubling) until every own point's splat inputs are
-    // complete. The first width assumes a flat sheet across the cell; two hops of
-    // k-NN reach about 3 k-th-neighbour distances beyond a point (the widths that
-    // sufficed were 2.8–4.5 times the own points' median on the torus, bunny, Igea
-    // and Autzen), so the widths of the doubling below HALO_START times that median
-    // are skipped: each would cost a k-NN of the whole set only to fail. The width
-    // it stops at, hence the tile, is the same unless the median overshoots it.
-    let mut w = (6.0 * side / (recs.len().max(1) as f64).sqrt()).max(tol);
-    let own_pos: Vec<[f32; 3]> = own_in.iter().map(|o| o.0).collect();
-    let start = HALO_START * f64::from(knn::median_kth_distance(&own_pos, k, HALO_SAMPLE));
-    drop(own_pos);
-    while w < start {
-        w *= 2.0;
-    }
-    let mut secs = [0f64; 6];
-    let mut clock = Instant::now();
-    let mut lap = |i: usize, secs: &mut [f64; 6]| {
-        secs[i] += clock.elapsed().as_secs_f64();
-        clock = Instant::now();
+    let job = TileJob {
+        wd,
+        m,
+        index,
+        hash,
+        opts,
+        params: fit_params(opts),
+        orient: orient_used(m),
+        tol: 1e-7 * ext.max(1e-30),
+        side: (0..3).map(|a| tile.hi[a] - tile.lo[a]).fold(0.0, f64::max),
     };
-    let (set, mut nb, e2) = loop {
-        let set = gather(wd, m, index, &own_in, w, 0)?;
-        lap(0, &mut secs);
-        let nb = knn::neighbours_raw(&set.pos, k, &|_| {});
-        let e0 = exact_knn(&set, &nb, k, tol);
-        let e1 = spread(&e0, &nb);
-        let e2 = spread(&e1, &nb);
-        // A halo too narrow costs its k-NN: counted as neighbours, not as reading.
-        lap(1, &mut secs);
-        if set.own.clone().all(|i| e2[i]) {
-            break (set, nb, e2);
-        }
-        w *= 2.0;
-    };
-    let mut widths = vec![w];
-    let mut halo = vec![set.halo() as u64];
-    knn::remove_outliers(&mut nb, opts.outlier_ratio);
-    lap(1, &mut secs);
-    let frames = crate::normals::frames(&set.pos, &nb, opts.centroid, &|_| {});
-    lap(2, &mut secs);
-    let orient = orient_used(m);
-    let n = set.pos.len();
-    // Each own point's viewpoint (local), for viewpoint orientation.
-    let user_vp = opts
-        .viewpoint
-        .map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]));
-    let vp_of = |src: u32| {
-        let r = &recs[src as usize];
-        if r.vp == NO_VIEWPOINT {
-            user_vp
-        } else {
-            m.viewpoints
-                .get(r.vp as usize)
-                .map(|v| [0, 1, 2].map(|a| v[a] - m.origin[a]))
-                .or(user_vp)
-        }
-    };
-    // With MST orientation the merge decides how pieces join, not the tile: a tile's
-    // MST only sees part of the surface, so where the global tree would route around
-    // an ambiguous band (overlapping scans, thin parts) it may have to cross it. So
-    // the tile keeps only its confident orientation (pieces joined by edges whose
-    // normals agree within PIECE_ANGLE_DEG) and hands the merge, per pair of
-    // touching pieces, the cheapest edge between them: the merge runs Kruskal over
-    // pieces, votes and these links together, as the in-core MST runs over edges.
-    let label = if orient == Orient::Mst {
-        pieces(&nb, &frames, &e2)
-    } else {
-        crate::orient::labels(&nb)
-    };
-    // Dense component ids, in order of first appearance.
-    let mut dense: HashMap<u32, u32> = HashMap::new();
-    let mut comp = vec![u32::MAX; n];
-    for i in 0..n {
-        if label[i] != knn::NONE {
-            let d = dense.len() as u32;
-            comp[i] = *dense.entry(label[i]).or_insert(d);
-        }
-    }
+    let own = read_own(&job)?;
+    let mut laps = Laps::new();
+    let h = grow_halo(&job, &own, &mut laps)?;
+    let frames = crate::normals::frames(&h.set.pos, &h.nb, opts.centroid, &|_| {});
+    laps.lap(|s| &mut s.normals);
+    let pieces = orient_pieces(&job, &h, &frames);
     let mut counts = TileCounts {
-        points: recs.len() as u64,
-        duplicates_merged: set.duplicates_own,
+        points: own.recs.len() as u64,
+        duplicates_merged: h.set.duplicates_own,
         ..Default::default()
-    };
-    let io_res = |e| TiledError::Io {
-        path: res.to_path_buf(),
-        source: e,
     };
     // Creating it sweeps the temporaries of this tile's killed writers (their locks
     // are free; a copy running now, on any node, keeps its own).
     // Read and write: the MST orientation turns rows over in place (`flip_rows`).
-    let mut out = AtomicFile::create(res).map_err(TiledError::from)?;
-    let write_rows = |out: &mut AtomicFile, rows: &[SplatRow], n: &mut u64| {
-        *n += rows.len() as u64;
-        out.write_all(bytemuck::cast_slice(rows))
+    let mut out = Out {
+        file: AtomicFile::create(res).map_err(TiledError::from)?,
+        path: res,
+        rows: 0,
     };
-    let params = fit_params(opts);
-    let max = opts.node_splats as usize;
-    // The used own points (indices into the set), in Morton order.
-    let used: Vec<u32> = set
-        .own
-        .clone()
-        .filter(|&i| !nb.outlier[i])
-        .map(|i| i as u32)
-        .collect();
-    let keys: Vec<u64> = used
-        .iter()
-        .map(|&i| octasplat_format::morton::key(set.pos[i as usize], m.lmin, m.lmax))
-        .collect();
-    let leaves = lod::leaves(&keys, max);
-    drop(keys);
-    counts.used = used.len() as u64;
-    let rec_of = |i: u32| &recs[set.own_src[i as usize - set.own.start] as usize];
-    // The stored row of own point `i`'s splat `s` (any level).
-    let row_of = |i: u32, s: &Splat| {
-        let rec = rec_of(i);
-        SplatRow {
-            s: splat_to_row(s),
-            comp: comp[i as usize],
-            rgba: rec.rgba,
-            intensity: rec.intensity,
-            class: rec.class,
-            ret: rec.ret,
-            id: set.id[i as usize],
-        }
+    let u = used_points(&job, &h);
+    counts.used = u.used.len() as u64;
+    let rows = Rows {
+        own: &own,
+        set: &h.set,
+        comp: &pieces.comp,
     };
-    // Level 0, each splat fitted with its point's sign (`flip`) when that is known,
-    // else as its covariance frame has it (the MST's signs are applied afterwards).
-    let level0 = |flip: Option<&[bool]>, out: &mut AtomicFile| -> Result<Level0, TiledError> {
-        let mut l = Level0 {
-            nodes: Vec::new(),
-            refn: vec![[0.0; 3]; used.len()],
-            fit: FitCounts::default(),
-            repaired: 0,
-            rows: 0,
-        };
-        for leaf in &leaves {
-            let pts = &used[leaf.points.clone()];
-            let fitted: Vec<(Splat, FitInfo)> = pts
-                .par_iter()
-                .map(|&i| {
-                    let i = i as usize;
-                    let f = flip.is_some_and(|f| f[i]);
-                    let (s, mut info) = splat_of(&set.pos, &nb, &frames[i], f, i, &params);
-                    let src = set.own_src[i - set.own.start];
-                    if orient == Orient::Viewpoint
-                        && let Some(v) = vp_of(src)
-                        && crate::stage::faces_away(&s, v)
-                    {
-                        info.viewpoint_flipped = true;
-                        return (flipped(&s), info);
-                    }
-                    (s, info)
-                })
-                .collect();
-            let mut rows = Vec::with_capacity(pts.len());
-            for ((s, info), (&i, r)) in fitted
-                .iter()
-                .zip(pts.iter().zip(&mut l.refn[leaf.points.clone()]))
-            {
-                tally(&mut l.fit, info);
-                l.repaired += info.repaired as u64;
-                *r = s.normals[0];
-                rows.push(row_of(i, s));
-            }
-            let err = crate::stage::geometric_error(
-                pts.iter().map(|&i| nb.h[i as usize]),
-                &fitted.iter().map(|f| f.0).collect::<Vec<_>>(),
-            );
-            l.nodes.push(NodeRec {
-                level: 0,
-                geometric_error: err,
-                start: l.rows,
-                len: rows.len() as u64,
-                children: Vec::new(),
-                xxh3: 0,
-            });
-            write_rows(out, &rows, &mut l.rows).map_err(io_res)?;
-            progress(pts.len() as u64);
-        }
-        Ok(l)
+    laps.lap(|s| &mut s.orientation);
+    let (flip, l0) = fit_oriented(&job, &h, &frames, &rows, &u, &mut out, &mut laps, progress)?;
+    counts.nonfinite_repaired += l0.repaired;
+    let seeds = seeds(&h, &frames, &flip, &pieces, &mut counts);
+    let links = if job.orient == Orient::Mst {
+        links(&h, &frames, &flip, &pieces)
+    } else {
+        Vec::new()
     };
-    lap(3, &mut secs);
-    let (flip, l0) = match orient {
-        // The MST (one core, most of it sequential) runs beside the level-0 fit, which
-        // takes the other cores; the rows whose sign the MST turns over are then
-        // rewritten in place (`fit::flipped` is the fit with the other sign).
-        Orient::Mst => {
-            let (mst, l0) = rayon::join(
-                || {
-                    let t = Instant::now();
-                    let o = crate::orient::mst(&set.pos, &nb, &frames, &|_| {});
-                    (o.flip, t.elapsed().as_secs_f64())
-                },
-                || level0(None, &mut out),
-            );
-            let ((flip, mst_seconds), mut l0) = (mst, l0?);
-            secs[3] += mst_seconds;
-            let row_flip: Vec<bool> = leaves
-                .iter()
-                .flat_map(|leaf| used[leaf.points.clone()].iter())
-                .map(|&i| flip[i as usize])
-                .collect();
-            flip_rows(out.flushed_file().map_err(io_res)?, &row_flip).map_err(io_res)?;
-            for (r, &f) in l0.refn.iter_mut().zip(&row_flip) {
-                if f {
-                    *r = r.map(|c| -c);
-                }
-            }
-            (flip, l0)
-        }
-        Orient::Viewpoint => {
-            let mut vps: Vec<Option<[f64; 3]>> = vec![None; n];
-            for (t, i) in set.own.clone().enumerate() {
-                vps[i] = vp_of(set.own_src[t]);
-            }
-            let flip = crate::orient::towards(&set.pos, &frames, &vps);
-            let l0 = level0(Some(&flip), &mut out)?;
-            (flip, l0)
-        }
-        Orient::None | Orient::Auto => {
-            let flip = vec![false; n];
-            let l0 = level0(Some(&flip), &mut out)?;
-            (flip, l0)
-        }
-    };
-    let Level0 {
-        mut nodes,
-        refn,
-        fit,
-        repaired,
-        rows: mut rows_written,
-    } = l0;
-    counts.nonfinite_repaired += repaired;
-    let mut seeds: Vec<Option<Seed>> = vec![None; dense.len()];
-    let oriented = |i: usize| {
-        let f = frames[i].n;
-        if flip[i] { [-f[0], -f[1], -f[2]] } else { f }
-    };
-    for i in set.own.clone() {
-        if nb.outlier[i] {
-            counts.outliers += 1;
-            continue;
-        }
-        match frames[i].kind {
-            Kind::Collinear => counts.degenerate_collinear += 1,
-            Kind::Coincident => counts.degenerate_coincident += 1,
-            Kind::Surface => {}
-        }
-        let c = comp[i] as usize;
-        let z = set.pos[i][2];
-        let better = seeds[c].is_none_or(|s| z > s.z || (z == s.z && set.id[i] < s.id));
-        if better {
-            seeds[c] = Some(Seed {
-                z,
-                id: set.id[i],
-                nz: oriented(i)[2],
-            });
-        }
-    }
-    // Links between touching pieces: the cheapest edge (MST cost) and its sign.
-    let mut links: Vec<Link> = Vec::new();
-    if orient == Orient::Mst {
-        let mut best: HashMap<(u32, u32), (f32, bool)> = HashMap::new();
-        for i in 0..n {
-            if comp[i] == u32::MAX {
-                continue;
-            }
-            for (j, _) in nb.of(i) {
-                let (a, b) = (comp[i], comp[j]);
-                if b == u32::MAX || a == b {
-                    continue;
-                }
-                let cost = edge_cost(&frames[i], &frames[j]);
-                let agree = dot(oriented(i), oriented(j)) > 0.0;
-                let key = (a.min(b), a.max(b));
-                let e = best.entry(key).or_insert((cost, agree));
-                if cost < e.0 {
-                    *e = (cost, agree);
-                }
-            }
-        }
-        links = best
-            .into_iter()
-            .map(|((a, b), (cost, agree))| Link { a, b, cost, agree })
-            .collect();
-        links.sort_unstable_by_key(|l| (l.a, l.b));
-    }
-    // Votes: halo points whose frame is exact here, grouped by the tile that owns the
-    // point (sorted by owner, then id), so the merge reads the votes about one tile's
-    // points at a time.
-    let mut voters: Vec<(u32, VoteRow)> = (0..n)
-        .filter(|&i| !set.own.contains(&i) && e2[i] && !nb.outlier[i])
-        .map(|i| {
-            let row = VoteRow {
-                id: set.id[i],
-                n: oriented(i),
-                comp: comp[i],
-            };
-            (set.owner[i], row)
-        })
-        .collect();
-    drop(e2);
-    voters.sort_unstable_by_key(|(owner, r)| (*owner, r.id));
-    let mut vote_owners: Vec<VoteRange> = Vec::new();
-    for (i, (owner, _)) in voters.iter().enumerate() {
-        match vote_owners.last_mut() {
-            Some(r) if r.owner == *owner => r.len += 1,
-            _ => vote_owners.push(VoteRange {
-                owner: *owner,
-                start: i as u64,
-                len: 1,
-                xxh3: 0,
-            }),
-        }
-    }
-    let votes: Vec<VoteRow> = voters.into_iter().map(|(_, r)| r).collect();
-    for r in &mut vote_owners {
-        let rows = &votes[r.start as usize..(r.start + r.len) as usize];
-        r.xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(rows));
-    }
+    let (votes, vote_owners) = votes(&h, &frames, &flip, &pieces);
     // The tile's points that get no splat (merged duplicates, outliers) are done too:
     // the reports add up to the tile's points.
-    progress((recs.len() as u64).saturating_sub(used.len() as u64));
-    let halo0 = set.halo() as u64;
-    lap(4, &mut secs);
+    progress((own.recs.len() as u64).saturating_sub(u.used.len() as u64));
+    let halo0 = h.set.halo() as u64;
+    let mut halo = Halo {
+        widths: vec![h.width],
+        points: vec![halo0],
+    };
+    laps.lap(|s| &mut s.fit);
     // The level-0 neighbours are no longer needed.
-    drop(nb);
+    drop(h.nb);
+    drop(h.exact);
     drop(frames);
-    // Coarse levels inside the tile: 1 .. merge_level.
-    // `list`: the current level's points, as indices into `used`.
-    let mut cells: Vec<Cell> = leaves;
-    let mut list: Vec<u32> = (0..used.len() as u32).collect();
-    let mut ids: Vec<u32> = (0..nodes.len() as u32).collect();
-    let upos = |j: u32| set.pos[used[j as usize] as usize];
-    for level in 1..m.merge_level {
-        let (next, per_node) = hand_up(&cells, &list, upos, level);
-        let groups = lod::parents_counted(&cells, &per_node, max);
-        let own_l: Vec<([f32; 3], u64)> = next
-            .iter()
-            .map(|&j| (upos(j), set.id[used[j as usize] as usize]))
-            .collect();
-        let mut wl = w * f64::from(1u32 << level);
-        let (cset, cnb) = loop {
-            let cset = gather(wd, m, index, &own_l, wl, level)?;
-            let cnb = knn::neighbours_raw(&cset.pos, k, &|_| {});
-            let e0 = exact_knn(&cset, &cnb, k, tol);
-            if cset.own.clone().all(|i| e0[i]) {
-                break (cset, cnb);
-            }
-            wl *= 2.0;
-        };
-        widths.push(wl);
-        halo.push(cset.halo() as u64);
-        let cframes = crate::normals::frames(&cset.pos, &cnb, opts.centroid, &|_| {});
-        // Own coarse point t (index into `next`) sits at set index cset.own.start + its rank.
-        // `own_src` maps set order back to `own_l` order (both are Morton order: identity).
-        let mut nids = Vec::with_capacity(groups.len());
-        for (cell, children) in &groups {
-            let range = cell.points.clone();
-            let splats: Vec<Splat> = range
-                .clone()
-                .into_par_iter()
-                .map(|t| {
-                    let ci = cset.own.start + t;
-                    debug_assert_eq!(cset.own_src[t] as usize, t);
-                    let r = refn[next[t] as usize];
-                    coarse_splat(&cset.pos, &cnb, &cframes[ci], ci, r, &params)
-                })
-                .collect();
-            let err = crate::stage::geometric_error(
-                range.clone().map(|t| cnb.h[cset.own.start + t]),
-                &splats,
-            );
-            let rows: Vec<SplatRow> = range
-                .clone()
-                .zip(&splats)
-                .map(|(t, s)| row_of(used[next[t] as usize], s))
-                .collect();
-            counts.coarse_splats += rows.len() as u64;
-            nodes.push(NodeRec {
-                level,
-                geometric_error: err,
-                start: rows_written,
-                len: rows.len() as u64,
-                children: ids[children.clone()].to_vec(),
-                xxh3: 0,
-            });
-            write_rows(&mut out, &rows, &mut rows_written).map_err(io_res)?;
-            nids.push((nodes.len() - 1) as u32);
-        }
-        ids = nids;
-        cells = groups.into_iter().map(|(c, _)| c).collect();
-        list = next;
-    }
-    lap(5, &mut secs);
-    // The points handed to the merge.
-    let (top_pts, per_node) = hand_up(&cells, &list, upos, m.merge_level);
-    let mut top_nodes = Vec::with_capacity(cells.len());
-    let mut at = 0u64;
-    for ((c, &cnt), &node) in cells.iter().zip(&per_node).zip(&ids) {
-        top_nodes.push(TopNode {
-            node,
-            prefix: c.prefix,
-            depth: c.depth,
-            start: at,
-            len: cnt as u64,
-        });
-        at += cnt as u64;
-    }
-    let top: Vec<TopRow> = top_pts
-        .iter()
-        .map(|&j| {
-            let i = used[j as usize];
-            let rec = rec_of(i);
-            TopRow {
-                pos: set.pos[i as usize],
-                refn: refn[j as usize],
-                comp: comp[i as usize],
-                rgba: rec.rgba,
-                intensity: rec.intensity,
-                class: rec.class,
-                ret: rec.ret,
-                pad: 0,
-                id: set.id[i as usize],
-            }
-        })
-        .collect();
-    let splats_total = rows_written;
-    let votes_at = splats_total * 224;
-    out.write_all(bytemuck::cast_slice(&votes))
-        .map_err(io_res)?;
-    let top_at = votes_at + votes.len() as u64 * 24;
-    out.write_all(bytemuck::cast_slice(&top)).map_err(io_res)?;
-    let top_xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&top));
-    // Each node's checksum over its rows as they are on disk (the MST's flips rewrote
-    // some in place).
-    let file = out.flushed_file().map_err(io_res)?;
-    for n in &mut nodes {
-        n.xxh3 = hash_rows(file, n.start * 224, n.len, 224).map_err(io_res)?;
-    }
-    let footer = Footer {
-        kind: TILE_KIND.into(),
-        layout: TILE_LAYOUT,
-        manifest: hash,
-        index,
+    let fine = Fine {
+        set: &h.set,
+        used: &u.used,
+        refn: &l0.refn,
+    };
+    let mut nodes = l0.nodes;
+    let coarse = coarse_levels(
+        &job,
+        &fine,
+        &rows,
+        u.leaves,
+        &mut nodes,
+        h.width,
+        &mut halo,
+        &mut out,
+        &mut counts,
+    )?;
+    laps.lap(|s| &mut s.coarse);
+    let (top_nodes, top) = top_points(&job, &fine, &rows, &coarse);
+    let sections = Sections {
         nodes,
         top_nodes,
+        top,
         seeds,
         links,
-        splats_at: 0,
-        splats: splats_total,
-        votes_at,
-        votes: votes.len() as u64,
+        votes,
         vote_owners,
-        top_at,
-        top: top.len() as u64,
-        top_xxh3,
         counts,
-        fit,
-        widths,
+        fit: l0.fit,
         halo,
-        seconds: secs,
+        seconds: laps.secs,
     };
-    write_footer(&mut out, &footer).map_err(io_res)?;
-    out.commit().map_err(TiledError::from)?;
+    write_result(&job, out, sections)?;
     Ok(TileOutcome::Baked {
-        points: recs.len() as u64,
+        points: own.recs.len() as u64,
         halo: halo0,
-        halo_width: w / side.max(1e-30),
+        halo_width: h.width / job.side.max(1e-30),
         seconds: t0.elapsed().as_secs_f64(),
     })
 }
