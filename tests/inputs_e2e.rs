@@ -310,7 +310,10 @@ fn merged_scans_orient_each_point_towards_its_own_scanner() {
         };
         // --viewpoint gives the PLY (which knows no scanner) its scanner; the E57 scans keep their poses.
         let o = BakeOptions {
-            viewpoint: Some(s.v),
+            recipe: octasplat_bake::Recipe {
+                viewpoint: Some(s.v),
+                ..opts().recipe
+            },
             ..opts()
         };
         let b = bake_verify_export(&inputs, dir.path(), "merged", &o);
@@ -363,7 +366,10 @@ fn merged_scans_orient_each_point_towards_its_own_scanner() {
             dir.path(),
             "mst",
             &BakeOptions {
-                orient: Orient::Mst,
+                recipe: octasplat_bake::Recipe {
+                    orient: Orient::Mst,
+                    ..o.recipe.clone()
+                },
                 ..o.clone()
             },
         );
@@ -547,7 +553,10 @@ fn truncated_and_mislabelled_files_give_errors_naming_the_file_and_no_output() {
         assert!(err.contains(&format!("--format {actual}")), "{err}");
         // The override reads it as what it is.
         let o = BakeOptions {
-            format: Some(actual.parse::<InputFormat>().unwrap()),
+            recipe: octasplat_bake::Recipe {
+                format: Some(actual.parse::<InputFormat>().unwrap()),
+                ..opts().recipe
+            },
             ..opts()
         };
         let s = bake_files(&[bad], &case.path().join("ok.osplat"), &o).unwrap();
@@ -655,7 +664,10 @@ fn at_grazing_view_every_splat_still_faces_its_viewpoint() {
     write_ply(&path, &pts, None, true, false);
     let v = [6.0, 0.5, 0.03];
     let o = BakeOptions {
-        viewpoint: Some(v),
+        recipe: octasplat_bake::Recipe {
+            viewpoint: Some(v),
+            ..opts().recipe
+        },
         ..opts()
     };
     let b = bake_verify_export(&[path], dir.path(), "grazing", &o);

@@ -58,10 +58,7 @@ fn bake(dir: &Path) -> PathBuf {
     let input = repo().join("assets/bunny.ply");
     assert!(input.exists(), "missing {}", input.display());
     let out = dir.join("bunny.osplat");
-    let opts = BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    };
+    let opts = BakeOptions::quiet();
     bake_files(&[input], &out, &opts).unwrap_or_else(|e| panic!("bake: {e}"));
     out
 }

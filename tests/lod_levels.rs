@@ -97,10 +97,7 @@ fn repo() -> PathBuf {
 }
 
 fn default_options() -> BakeOptions {
-    BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    }
+    BakeOptions::quiet()
 }
 
 /// A triangle mesh in the file's local frame.

@@ -59,7 +59,10 @@ fn check_colours(
     what: &str,
 ) -> (usize, usize) {
     let o = BakeOptions {
-        project_center: false,
+        recipe: octasplat_bake::Recipe {
+            project_center: false,
+            ..opts().recipe
+        },
         ..opts()
     };
     let b = bake_verify_export(&[path.to_path_buf()], dir, "colour", &o);
@@ -179,7 +182,10 @@ fn raw_bunny_scan_with_viewpoint_at_the_origin_faces_the_origin() {
     let path = shared_data_dir().join("bunny/raw/bun000.ply");
     let out = tempfile::tempdir().unwrap();
     let o = BakeOptions {
-        viewpoint: Some([0.0; 3]),
+        recipe: octasplat_bake::Recipe {
+            viewpoint: Some([0.0; 3]),
+            ..opts().recipe
+        },
         ..opts()
     };
     let b = bake_verify_export(&[path], out.path(), "bun000", &o);

@@ -112,9 +112,12 @@ fn tiled_bakes_render_like_in_core_bakes() {
                     &cloud,
                     &p,
                     &BakeOptions {
-                        quiet: true,
-                        memory: Some(memory),
-                        ..BakeOptions::default()
+                        run: octasplat_bake::RunOptions {
+                            quiet: true,
+                            memory: octasplat_bake::MemoryBudget::new(memory).unwrap(),
+                            ..Default::default()
+                        },
+                        ..Default::default()
                     },
                 )
                 .unwrap();

@@ -74,10 +74,7 @@ fn baked_bunny_file_renders_like_its_unquantized_octagons() {
     });
     let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bunny.ply");
     let cloud = octasplat_bake::io::read(&input, None, &|_, _| {}).unwrap();
-    let opts = BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    };
+    let opts = BakeOptions::quiet();
     let baked = bake_cloud(&cloud, &opts).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bunny.osplat");

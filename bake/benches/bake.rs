@@ -133,10 +133,7 @@ fn main() {
     let want = |name: &str| filter.is_empty() || filter.iter().any(|f| name.contains(f.as_str()));
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("bench.osplat");
-    let opts = BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    };
+    let opts = BakeOptions::quiet();
     println!(
         "octabake bench: {} threads, k = {}",
         rayon::current_num_threads(),

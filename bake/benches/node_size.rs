@@ -106,9 +106,14 @@ fn main() {
     for &node in &sizes {
         let out = dir.path().join(format!("torus-{node}.osplat"));
         let o = BakeOptions {
-            node_splats: node,
-            quiet: true,
-            ..Default::default()
+            recipe: octasplat_bake::Recipe {
+                node_splats: node,
+                ..Default::default()
+            },
+            run: octasplat_bake::RunOptions {
+                quiet: true,
+                ..Default::default()
+            },
         };
         let s = bake_cloud_to_file(&torus.cloud, &out, &o).unwrap();
         measure("torus 1M", &out, node, s.points.used);
@@ -126,9 +131,14 @@ fn main() {
         for &node in &sizes {
             let out = dir.path().join(format!("{name}-{node}.osplat"));
             let o = BakeOptions {
-                node_splats: node,
-                quiet: true,
-                ..Default::default()
+                recipe: octasplat_bake::Recipe {
+                    node_splats: node,
+                    ..Default::default()
+                },
+                run: octasplat_bake::RunOptions {
+                    quiet: true,
+                    ..Default::default()
+                },
             };
             let s = bake_files(std::slice::from_ref(&input), &out, &o).unwrap();
             measure(name, &out, node, s.points.used);

@@ -18,7 +18,7 @@
 //!    lower-degree fallback, ω1…ω4 with bounds, the eight curved vertices and
 //!    their normals (eqs. 4 and 5).
 //! 6. **hierarchy** ([`lod`]): leaves are octree cells of at most
-//!    [`BakeOptions::node_splats`] splats; each coarser node re-runs stages 2–5 on
+//!    [`Recipe::node_splats`] splats; each coarser node re-runs stages 2–5 on
 //!    every 4th point of its children (twice the spacing), so every level alone
 //!    covers the surface (replacement refinement).
 //! 7. **write**: node by node through [`octasplat_format::SplatWriter`], colour as
@@ -44,15 +44,17 @@ pub mod synth;
 
 pub mod lod;
 mod output;
+mod params;
 mod pipeline;
 mod stage;
 pub mod tiled;
 mod union_find;
 
 pub use output::{merge_to_file, merge_to_memory, up_axis_of};
+pub use params::{BakeOptions, BakeParams, MemoryBudget, Recipe, RunOptions};
 pub use pipeline::{bake_cloud, bake_cloud_to_file, bake_files, default_work};
 pub use stage::{Baked, BakedNode, MAX_NODE_SPLATS, MIN_NODE_SPLATS};
-pub use summary::{BakeParams, BakeSummary, FitCounts, PointCounts, StageStat};
+pub use summary::{BakeSummary, FitCounts, PointCounts, StageStat};
 
 /// The largest side of a cloud's box (in its own units) the bake accepts: its fits
 /// work in f32 on powers of local offsets up to the sixth over a neighbourhood, and a
@@ -89,76 +91,6 @@ pub enum Axes {
     Covariance,
     /// The principal curvature directions of a quadratic MLS fit in the covariance frame.
     Curvature,
-}
-
-/// Every parameter of a bake. `Default` gives the measured defaults (see `bake/README.md`).
-#[derive(Clone, Debug)]
-pub struct BakeOptions {
-    /// Neighbours per point (at least 10: the cubic fit has 10 coefficients).
-    pub k: usize,
-    /// Orientation method.
-    pub orient: Orient,
-    /// The viewpoint (world coordinates) of every point whose file gives no scanner
-    /// position; points with a known scanner position (E57 poses, PCD `VIEWPOINT`) keep theirs.
-    pub viewpoint: Option<[f64; 3]>,
-    /// Worker threads (`None`: all cores). The output does not depend on it.
-    pub threads: Option<usize>,
-    /// Flat splats: no polynomial lift, the splat's normal on all 9 vertices.
-    pub flat: bool,
-    /// No progress on stderr (see [`progress`]).
-    pub quiet: bool,
-    /// Most splats per node of the hierarchy (256..=1 048 576): leaves are octree
-    /// cells of at most this many points, and so is every coarser node.
-    pub node_splats: u32,
-    /// Input format override (`None`: from each file's extension).
-    pub format: Option<io::InputFormat>,
-    /// Centre the covariance at the weighted centroid instead of at the point (paper).
-    pub centroid: bool,
-    /// Where the splat axes κ1, κ2 come from (see [`Axes`]).
-    pub axes: Axes,
-    /// Let the point itself enter the MLS fit (weight 1, height 0).
-    pub fit_includes_center: bool,
-    /// Move the whole splat onto the MLS surface (centre `r + p(x0)·n`) instead of through `r`.
-    pub project_center: bool,
-    /// Choose the MLS degree per point by AICc (else: always the highest well-conditioned one).
-    pub select_degree: bool,
-    /// Lower bound of ω as a multiple of `h`.
-    pub omega_min: f32,
-    /// Upper bound of ω as a multiple of `h`.
-    pub omega_max: f32,
-    /// A point whose `h` exceeds this multiple of its neighbours' median `h` is an isolated outlier.
-    pub outlier_ratio: f32,
-    /// The memory a bake may use, bytes (`None`: [`tiled::default_memory`]): it sets
-    /// the tile size.
-    pub memory: Option<u64>,
-    /// The tiled bake's work directory (`None`: a temporary one, removed at the end).
-    /// A given one is kept, so a failed or killed bake resumes from it.
-    pub work: Option<PathBuf>,
-}
-
-impl Default for BakeOptions {
-    fn default() -> Self {
-        Self {
-            k: fit::DEFAULT_K,
-            orient: Orient::Auto,
-            viewpoint: None,
-            threads: None,
-            flat: false,
-            quiet: false,
-            node_splats: 8_192,
-            format: None,
-            centroid: normals::DEFAULT_CENTROID,
-            axes: Axes::default(),
-            fit_includes_center: fit::DEFAULT_FIT_INCLUDES_CENTER,
-            project_center: fit::DEFAULT_PROJECT_CENTER,
-            select_degree: fit::DEFAULT_SELECT_DEGREE,
-            omega_min: fit::DEFAULT_OMEGA_MIN,
-            omega_max: fit::DEFAULT_OMEGA_MAX,
-            outlier_ratio: knn::DEFAULT_OUTLIER_RATIO,
-            memory: None,
-            work: None,
-        }
-    }
 }
 
 /// Everything that can make a bake fail. Every variant names the file(s) concerned.

@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use cli::inspect;
 use octasplat_bake::io::InputFormat;
 use octasplat_bake::progress::{Progress, Scope};
-use octasplat_bake::{Axes, BakeOptions, Orient, bake_files};
+use octasplat_bake::{Axes, BakeOptions, MemoryBudget, Orient, Recipe, RunOptions, bake_files};
 use std::path::PathBuf;
 
 mod cli;
@@ -56,7 +56,7 @@ enum AxesArg {
 #[derive(clap::Args)]
 struct BakeArgs {
     /// Neighbours per point (10..=64).
-    #[arg(long, default_value_t = BakeOptions::default().k)]
+    #[arg(long, default_value_t = Recipe::default().k)]
     k: usize,
     /// Normal orientation (auto: viewpoint when every point has a scanner position, else mst).
     #[arg(long, value_enum, default_value_t = OrientArg::Auto)]
@@ -73,20 +73,20 @@ struct BakeArgs {
     #[arg(long, value_enum, default_value_t = AxesArg::Covariance)]
     axes: AxesArg,
     /// Most splats per node of the level-of-detail hierarchy (256..=1048576).
-    #[arg(long, default_value_t = BakeOptions::default().node_splats)]
+    #[arg(long, default_value_t = Recipe::default().node_splats)]
     node_splats: u32,
     /// Input format (default: from each file's extension).
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
     /// Memory the bake may use (e.g. 8G, 512M; default: a quarter of the RAM). It sets
     /// the tile size: the peak stays under it for any input size.
-    #[arg(long, value_parser = octasplat_bake::tiled::parse_memory)]
-    memory: Option<u64>,
+    #[arg(long, value_parser = MemoryBudget::parse)]
+    memory: Option<MemoryBudget>,
 }
 
 impl BakeArgs {
     fn options(&self, threads: Option<usize>, quiet: bool, work: Option<PathBuf>) -> BakeOptions {
-        BakeOptions {
+        let recipe = Recipe {
             k: self.k,
             orient: match self.orient {
                 OrientArg::Auto => Orient::Auto,
@@ -95,13 +95,11 @@ impl BakeArgs {
                 OrientArg::None => Orient::None,
             },
             viewpoint: self.viewpoint,
-            threads,
             flat: self.flat,
             axes: match self.axes {
                 AxesArg::Covariance => Axes::Covariance,
                 AxesArg::Curvature => Axes::Curvature,
             },
-            quiet,
             node_splats: self.node_splats,
             format: self.format.map(|f| match f {
                 FormatArg::Ply => InputFormat::Ply,
@@ -110,10 +108,16 @@ impl BakeArgs {
                 FormatArg::E57 => InputFormat::E57,
                 FormatArg::Pcd => InputFormat::Pcd,
             }),
-            memory: self.memory,
+            ..Recipe::default()
+        };
+        let run = RunOptions {
+            threads,
+            quiet,
+            // Resolved here, once: the default reads the physical memory.
+            memory: self.memory.unwrap_or_default(),
             work,
-            ..BakeOptions::default()
-        }
+        };
+        BakeOptions { recipe, run }
     }
 }
 
@@ -364,15 +368,11 @@ fn run() -> Result<()> {
             check_threads(threads)?;
             let _ = KEPT_WORK.set(work.clone());
             let opts = bake.options(threads, quiet, Some(work.clone()));
-            let memory = opts
-                .memory
-                .unwrap_or_else(octasplat_bake::tiled::default_memory);
-            let source = octasplat_bake::tiled::Source::Files(&inputs, opts.format);
-            let progress = Progress::new(Scope::Plan, &opts);
-            let (m, reused) = octasplat_bake::tiled::plan(source, &work, &opts, memory, &|d, t| {
-                progress.plan(d, t)
-            })
-            .with_context(|| format!("planning in {}", work.display()))?;
+            let source = octasplat_bake::tiled::Source::Files(&inputs, opts.recipe.format);
+            let progress = Progress::new(Scope::Plan, &opts.run);
+            let (m, reused) =
+                octasplat_bake::tiled::plan(source, &work, &opts, &|d, t| progress.plan(d, t))
+                    .with_context(|| format!("planning in {}", work.display()))?;
             progress.finish();
             if let Some(note) = m.over_capacity_note().filter(|_| !quiet) {
                 eprintln!("{note}");
@@ -399,10 +399,10 @@ fn run() -> Result<()> {
             quiet,
         } => {
             check_threads(threads)?;
-            let opts = BakeOptions {
+            let run = RunOptions {
                 threads,
                 quiet,
-                ..BakeOptions::default()
+                ..RunOptions::default()
             };
             // The tile's size for the progress; none (and no progress) when the
             // manifest is unreadable or has no such tile: bake_tile names the problem.
@@ -412,14 +412,14 @@ fn run() -> Result<()> {
                 .and_then(|m| m.tiles.get(index).map(|t| t.points));
             let progress = Progress::new(
                 Scope::Tile,
-                &BakeOptions {
+                &RunOptions {
                     quiet: quiet || points.is_none(),
-                    ..opts.clone()
+                    ..run.clone()
                 },
             );
             progress.tile_begin(index, points.unwrap_or(0));
             let outcome =
-                octasplat_bake::tiled::bake_tile(&work, index, &opts, &|d| progress.tile_fitted(d))
+                octasplat_bake::tiled::bake_tile(&work, index, &run, &|d| progress.tile_fitted(d))
                     .with_context(|| format!("baking tile {index} of {}", work.display()));
             progress.finish();
             match outcome? {
@@ -446,12 +446,12 @@ fn run() -> Result<()> {
         } => {
             check_output_dir(&output)?;
             check_threads(threads)?;
-            let opts = BakeOptions {
+            let run = RunOptions {
                 threads,
                 quiet,
-                ..BakeOptions::default()
+                ..RunOptions::default()
             };
-            let summary = octasplat_bake::merge_to_file(&work, &output, &opts)
+            let summary = octasplat_bake::merge_to_file(&work, &output, &run)
                 .with_context(|| format!("merging {} into {}", work.display(), output.display()))?;
             if json {
                 serde_json::to_string_pretty(&summary)?

@@ -2,12 +2,13 @@
 //! nodes into the `.osplat` writer ([`merge_to_file`]) or into memory
 //! ([`merge_to_memory`]), with the file's attributes, up axis and metadata.
 
+use crate::BakeParams;
 use crate::io::InputFormat;
 use crate::progress::Progress;
 use crate::stage::{Baked, BakedNode, NodeOut};
-use crate::summary::{BakeParams, BakeSummary};
+use crate::summary::BakeSummary;
 use crate::tiled;
-use crate::{BakeError, BakeOptions};
+use crate::{BakeError, RunOptions};
 use octasplat_format::{
     AttrType, AttributeDesc, NodeId, Splat, SplatWriter, UpAxis, WriterOptions, attr,
 };
@@ -28,17 +29,12 @@ pub fn up_axis_of(sources: &[PathBuf], format: Option<InputFormat>) -> UpAxis {
 }
 
 /// The merge into memory (see [`merge_to_memory`]).
-pub(crate) fn merge_memory(
-    work: &Path,
-    opts: &BakeOptions,
-    progress: &Progress,
-) -> Result<Baked, BakeError> {
+pub(crate) fn merge_memory(work: &Path, progress: &Progress) -> Result<Baked, BakeError> {
     let mut out = Baked::default();
     let merged = {
         let out = &mut out;
         crate::tiled::merge::merge(
             work,
-            opts,
             &mut |n: NodeOut| {
                 let (list, cols) = if n.level == 0 {
                     (&mut out.splats, &mut out.colors)
@@ -79,7 +75,6 @@ pub(crate) fn merge_memory(
 pub(crate) fn merge_file(
     work: &Path,
     output: &Path,
-    opts: &BakeOptions,
     progress: &Progress,
 ) -> Result<BakeSummary, BakeError> {
     let wd = tiled::WorkDir::new(work);
@@ -94,8 +89,7 @@ pub(crate) fn merge_file(
     tiled::refuse_output_in(output, work)?;
     tiled::refuse_input_output(output, &m)?;
     octasplat_format::atomic::refuse_overwrite(output, &ins).map_err(out_err)?;
-    let format = m.options.format.as_deref().and_then(|f| f.parse().ok());
-    let up_axis = up_axis_of(&paths, format);
+    let up_axis = up_axis_of(&paths, m.options.format);
     let desc = |name: &str, ty, count| AttributeDesc {
         name: name.into(),
         ty,
@@ -153,7 +147,6 @@ pub(crate) fn merge_file(
     };
     let merged = crate::tiled::merge::merge(
         work,
-        opts,
         &mut |n: NodeOut| {
             let mut attrs = vec![0u8; stride * n.splats.len()];
             if let Some(c) = &n.colors {
@@ -271,29 +264,29 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord])
 
 /// Merge the finished tiles in `work` into the splat file `output` (atomically; a
 /// missing tile is named and nothing is written). Shows its progress on stderr unless
-/// `base.quiet` ([`crate::progress`]). The summary's total is the merge's wall time,
+/// `run.quiet` ([`crate::progress`]). The summary's total is the merge's wall time,
 /// its peak the process's.
 pub fn merge_to_file(
     work: &Path,
     output: &Path,
-    base: &BakeOptions,
+    run: &RunOptions,
 ) -> Result<BakeSummary, BakeError> {
     let t0 = std::time::Instant::now();
-    let mut summary = crate::stage::with_pool(base.threads, || {
-        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
-        merge_file(work, output, base, &progress)
+    let mut summary = crate::stage::with_pool(run.threads, || {
+        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, run);
+        merge_file(work, output, &progress)
     })?;
     stamp(&mut summary, t0);
     Ok(summary)
 }
 
 /// Merge the finished tiles in `work` into memory (progress on stderr unless
-/// `base.quiet`). The summary's total is the merge's wall time, its peak the process's.
-pub fn merge_to_memory(work: &Path, base: &BakeOptions) -> Result<crate::Baked, BakeError> {
+/// `run.quiet`). The summary's total is the merge's wall time, its peak the process's.
+pub fn merge_to_memory(work: &Path, run: &RunOptions) -> Result<crate::Baked, BakeError> {
     let t0 = std::time::Instant::now();
-    let mut baked = crate::stage::with_pool(base.threads, || {
-        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, base);
-        merge_memory(work, base, &progress)
+    let mut baked = crate::stage::with_pool(run.threads, || {
+        let progress = crate::progress::Progress::new(crate::progress::Scope::Merge, run);
+        merge_memory(work, &progress)
     })?;
     stamp(&mut baked.summary, t0);
     Ok(baked)

@@ -5,7 +5,7 @@
 use crate::io::PointCloud;
 use crate::output::{merge_file, merge_memory};
 use crate::progress::{Progress, Scope, Stages, peak_rss};
-use crate::stage::{Baked, validate, with_pool};
+use crate::stage::{Baked, with_pool};
 use crate::summary::BakeSummary;
 use crate::tiled::{self, Source, TileOutcome};
 use crate::{BakeError, BakeOptions, Orient};
@@ -48,15 +48,14 @@ fn plan_and_tiles(
     stages: &mut Stages,
     progress: &Progress,
 ) -> Result<tiled::Manifest, BakeError> {
-    let memory = opts.memory.unwrap_or_else(tiled::default_memory);
     stages.begin("plan");
     let plan_progress = |d: u64, t: u64| progress.plan(d, t);
-    let (m, reused) = match tiled::plan(source, work, opts, memory, &plan_progress) {
+    let (m, reused) = match tiled::plan(source, work, opts, &plan_progress) {
         // Our own work directory left by a crash of another command: nothing in it
         // can be resumed, so start afresh.
         Err(BakeError::Tiled(tiled::TiledError::Manifest { .. })) if own_work => {
             tiled::clear(work)?;
-            tiled::plan(source, work, opts, memory, &plan_progress)?
+            tiled::plan(source, work, opts, &plan_progress)?
         }
         r => r?,
     };
@@ -92,7 +91,7 @@ fn plan_and_tiles(
     let (mut skipped, mut halo, mut own) = (0usize, 0u64, 0u64);
     for (i, tile) in m.tiles.iter().enumerate() {
         progress.tile_begin(i, tile.points);
-        match tiled::bake_tile(work, i, opts, &|d| progress.tile_fitted(d))? {
+        match tiled::bake_tile(work, i, &opts.run, &|d| progress.tile_fitted(d))? {
             TileOutcome::Skipped => {
                 skipped += 1;
                 progress.tile_end(true);
@@ -124,21 +123,14 @@ fn plan_and_tiles(
 /// the hierarchy and the statistics (the same as [`bake_cloud_to_file`] writes).
 /// It runs the tiled bake in a private temporary work directory.
 pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeError> {
-    validate(opts)?;
+    opts.validate()?;
     let t0 = Instant::now();
-    let own = opts.work.is_none();
-    let work = match &opts.work {
-        Some(w) => w.clone(),
-        None => temp_work()?,
-    };
-    let r = with_pool(opts.threads, || {
-        tiled::fs::ensure_dir(&work)?;
-        let _lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
+    in_memory_work(opts, None, |work, own| {
         let mut stages = Stages::new();
-        let progress = Progress::new(Scope::Bake, opts);
+        let progress = Progress::new(Scope::Bake, &opts.run);
         plan_and_tiles(
             Source::Memory(cloud),
-            &work,
+            work,
             own,
             opts,
             &mut stages,
@@ -146,7 +138,7 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
         )?;
         let t = Instant::now();
         progress.merge_begin();
-        let mut baked = merge_memory(&work, opts, &progress)?;
+        let mut baked = merge_memory(work, &progress)?;
         progress.finish();
         stages.record("merge", t.elapsed().as_secs_f64(), 0, peak_rss(), false);
         let inner = std::mem::take(&mut baked.summary.stages);
@@ -155,7 +147,33 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
         baked.summary.total_seconds = t0.elapsed().as_secs_f64();
         baked.summary.peak_bytes = overall_peak(&baked.summary.stages);
         Ok(baked)
-    });
+    })
+}
+
+/// Run `f(work, own)` for a bake of a cloud in memory, in `opts.run.work` or a
+/// private temporary work directory (`own`, removed afterwards), held exclusively,
+/// on the run's worker pool; `output` is refused when it lies in the work directory.
+fn in_memory_work<T: Send>(
+    opts: &BakeOptions,
+    output: Option<&Path>,
+    f: impl FnOnce(&Path, bool) -> Result<T, BakeError> + Send,
+) -> Result<T, BakeError> {
+    let own = opts.run.work.is_none();
+    let work = match &opts.run.work {
+        Some(w) => w.clone(),
+        None => temp_work()?,
+    };
+    let r = output
+        .map_or(Ok(()), |o| {
+            tiled::refuse_output_in(o, &work).map_err(BakeError::from)
+        })
+        .and_then(|()| {
+            with_pool(opts.run.threads, || {
+                tiled::fs::ensure_dir(&work)?;
+                let _lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
+                f(&work, own)
+            })
+        });
     if own {
         let _ = std::fs::remove_dir_all(&work);
     }
@@ -166,14 +184,14 @@ pub fn bake_cloud(cloud: &PointCloud, opts: &BakeOptions) -> Result<Baked, BakeE
 /// (written atomically: on any error no output file is left behind). An `output` that
 /// is one of the `inputs` (same file through any path) or not a regular file is refused.
 ///
-/// The work directory is `opts.work`, kept afterwards, or [`default_work`], removed
+/// The work directory is `opts.run.work`, kept afterwards, or [`default_work`], removed
 /// when the bake ends (a crash leaves it, and the same command resumes from it).
 pub fn bake_files(
     inputs: &[PathBuf],
     output: &Path,
     opts: &BakeOptions,
 ) -> Result<BakeSummary, BakeError> {
-    validate(opts)?;
+    opts.validate()?;
     if inputs.is_empty() {
         return Err(BakeError::InvalidOption("no input files".into()));
     }
@@ -185,17 +203,21 @@ pub fn bake_files(
         }
     })?;
     let t0 = Instant::now();
-    let own = opts.work.is_none();
-    let work = opts.work.clone().unwrap_or_else(|| default_work(output));
+    let own = opts.run.work.is_none();
+    let work = opts
+        .run
+        .work
+        .clone()
+        .unwrap_or_else(|| default_work(output));
     tiled::refuse_output_in(output, &work)?;
     tiled::fs::ensure_dir(&work)?;
     let lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
     if own {
         tiled::remove_on_signal(&work, true);
     }
-    let r = with_pool(opts.threads, || {
+    let r = with_pool(opts.run.threads, || {
         to_file(
-            Source::Files(inputs, opts.format),
+            Source::Files(inputs, opts.recipe.format),
             &work,
             own,
             output,
@@ -208,7 +230,7 @@ pub fn bake_files(
         tiled::keep_on_signal(&work);
     }
     drop(lock);
-    if !own && r.is_err() && !opts.quiet && work.join("manifest.json").exists() {
+    if !own && r.is_err() && !opts.run.quiet && work.join("manifest.json").exists() {
         eprintln!(
             "octabake: the work directory {} is kept: run the same command again to resume",
             work.display()
@@ -223,23 +245,11 @@ pub fn bake_cloud_to_file(
     output: &Path,
     opts: &BakeOptions,
 ) -> Result<BakeSummary, BakeError> {
-    validate(opts)?;
+    opts.validate()?;
     let t0 = Instant::now();
-    let own = opts.work.is_none();
-    let work = match &opts.work {
-        Some(w) => w.clone(),
-        None => temp_work()?,
-    };
-    tiled::refuse_output_in(output, &work)?;
-    let r = with_pool(opts.threads, || {
-        tiled::fs::ensure_dir(&work)?;
-        let _lock = tiled::WorkDir::new(&work).lock(tiled::fs::LockMode::Exclusive)?;
-        to_file(Source::Memory(cloud), &work, own, output, opts, t0)
-    });
-    if own {
-        let _ = std::fs::remove_dir_all(&work);
-    }
-    r
+    in_memory_work(opts, Some(output), |work, own| {
+        to_file(Source::Memory(cloud), work, own, output, opts, t0)
+    })
 }
 
 /// Plan, bake the tiles and merge into `output`; the summary lists the tile stages
@@ -253,11 +263,11 @@ fn to_file(
     t0: Instant,
 ) -> Result<BakeSummary, BakeError> {
     let mut stages = Stages::new();
-    let progress = Progress::new(Scope::Bake, opts);
+    let progress = Progress::new(Scope::Bake, &opts.run);
     plan_and_tiles(source, work, own, opts, &mut stages, &progress)?;
     stages.begin("merge");
     progress.merge_begin();
-    let mut summary = merge_file(work, output, opts, &progress)?;
+    let mut summary = merge_file(work, output, &progress)?;
     progress.finish();
     stages.end(summary.splats_written.unwrap_or(0));
     let inner = std::mem::take(&mut summary.stages);

@@ -7,7 +7,7 @@
 //! plain line every [`DEFAULT_LINE_SECONDS`] (`OCTABAKE_PROGRESS_SECS` overrides it),
 //! nothing with `--quiet`. The ETA arithmetic is `Eta`, a pure (unit-tested) snapshot.
 
-use crate::BakeOptions;
+use crate::RunOptions;
 use crate::summary::StageStat;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::io::IsTerminal;
@@ -507,7 +507,7 @@ pub struct Progress {
 impl Progress {
     /// Progress of `scope`, shown on stderr unless `opts.quiet`: a bar on a terminal,
     /// plain lines otherwise. Threads are `opts.threads` or rayon's current pool's.
-    pub fn new(scope: Scope, opts: &BakeOptions) -> Self {
+    pub fn new(scope: Scope, opts: &RunOptions) -> Self {
         let stage = match scope {
             Scope::Bake | Scope::Plan => Stage::Plan,
             Scope::Tile => Stage::Tiles,

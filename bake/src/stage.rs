@@ -4,8 +4,8 @@
 //! geometric error of a node. It depends on no stage, so `tiled`, `output` and
 //! `pipeline` depend on it and never on each other in a circle.
 
+use crate::BakeError;
 use crate::summary::BakeSummary;
-use crate::{BakeError, BakeOptions};
 use octasplat_format::Splat;
 
 /// Smallest `--node-splats`.
@@ -107,45 +107,6 @@ pub(crate) fn faces_away(s: &Splat, v: [f64; 3]) -> bool {
         .map(|a| (v[a] - f64::from(p[a])) * f64::from(n[a]))
         .sum::<f64>()
         < 0.0
-}
-
-pub(crate) fn validate(opts: &BakeOptions) -> Result<(), BakeError> {
-    if !(10..=64).contains(&opts.k) {
-        return Err(BakeError::InvalidOption(format!(
-            "--k {}: must be between 10 (a cubic has 10 coefficients) and 64",
-            opts.k
-        )));
-    }
-    if !(MIN_NODE_SPLATS..=MAX_NODE_SPLATS).contains(&opts.node_splats) {
-        return Err(BakeError::InvalidOption(format!(
-            "--node-splats {}: must be between {MIN_NODE_SPLATS} and {MAX_NODE_SPLATS}",
-            opts.node_splats
-        )));
-    }
-    if !(opts.omega_min > 0.0 && opts.omega_max >= opts.omega_min) {
-        return Err(BakeError::InvalidOption(format!(
-            "omega bounds {}..{} (units of h): need 0 < min <= max",
-            opts.omega_min, opts.omega_max
-        )));
-    }
-    if !(opts.outlier_ratio > 1.0) {
-        return Err(BakeError::InvalidOption(
-            "outlier ratio must exceed 1".into(),
-        ));
-    }
-    if let Some(v) = opts.viewpoint
-        && !v.iter().all(|c| c.is_finite())
-    {
-        return Err(BakeError::InvalidOption(format!(
-            "--viewpoint {v:?} is not finite"
-        )));
-    }
-    if opts.threads == Some(0) {
-        return Err(BakeError::InvalidOption(
-            "--threads must be at least 1".into(),
-        ));
-    }
-    Ok(())
 }
 
 pub(crate) fn with_pool<T: Send>(

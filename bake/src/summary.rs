@@ -20,43 +20,6 @@ pub struct StageStat {
     pub peak_is_per_stage: bool,
 }
 
-/// Every bake parameter, as used.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct BakeParams {
-    /// Neighbours per point.
-    pub k: usize,
-    /// Orientation requested (`auto`, `mst`, `viewpoint`, `none`).
-    pub orient: String,
-    /// Orientation actually used.
-    pub orient_used: String,
-    /// User viewpoint (world), if any.
-    pub viewpoint: Option<[f64; 3]>,
-    /// Worker threads.
-    pub threads: usize,
-    /// Flat splats.
-    pub flat: bool,
-    /// Most splats per node.
-    pub node_splats: u32,
-    /// Covariance centred at the weighted centroid.
-    pub centroid: bool,
-    /// The point itself enters the MLS fit.
-    pub fit_includes_center: bool,
-    /// Centre vertex projected onto the MLS surface.
-    pub project_center: bool,
-    /// MLS degree chosen by AICc.
-    pub select_degree: bool,
-    /// Where the splat axes come from.
-    pub axes: crate::Axes,
-    /// ω lower bound / h.
-    pub omega_min: f32,
-    /// ω upper bound / h.
-    pub omega_max: f32,
-    /// Outlier ratio.
-    pub outlier_ratio: f32,
-    /// Which neighbour gives h (1-based).
-    pub h_neighbour: usize,
-}
-
 /// Point counts: read, skipped, repaired, used.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct PointCounts {
@@ -106,6 +69,20 @@ pub struct FitCounts {
     pub viewpoint_flipped: u64,
 }
 
+/// `$a.f += $b.f` for each field `f` named (the sums of counts over tiles).
+macro_rules! add_fields {
+    ($a:expr, $b:expr; $($f:ident),+ $(,)?) => { $( $a.$f += $b.$f; )+ };
+}
+pub(crate) use add_fields;
+
+impl FitCounts {
+    /// Add another bake's (or tile's) counts.
+    pub(crate) fn add(&mut self, o: &FitCounts) {
+        add_fields!(self, o; cubic, quadratic, linear, flat, ill_conditioned, lift_rejected,
+            empty_sectors, omega_clamped_min, omega_clamped_max, viewpoint_flipped);
+    }
+}
+
 /// The summary of a bake (what `--json` prints).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct BakeSummary {
@@ -120,7 +97,7 @@ pub struct BakeSummary {
     /// f64 origin of the local frame.
     pub origin: [f64; 3],
     /// Parameters.
-    pub params: BakeParams,
+    pub params: crate::params::BakeParams,
     /// Point counts.
     pub points: PointCounts,
     /// Connected components of the k-NN graph.
@@ -183,7 +160,7 @@ impl BakeSummary {
         let _ = writeln!(
             s,
             "orientation: {} ({} connected components, {} splats refitted to face their viewpoint); k = {}",
-            self.params.orient_used, self.components, f.viewpoint_flipped, self.params.k
+            self.params.orient_used, self.components, f.viewpoint_flipped, self.params.recipe.k
         );
         let _ = writeln!(
             s,
@@ -195,9 +172,9 @@ impl BakeSummary {
             "omega: {} empty sectors, {} raised to {}h, {} lowered to {}h",
             f.empty_sectors,
             f.omega_clamped_min,
-            self.params.omega_min,
+            self.params.recipe.omega_min,
             f.omega_clamped_max,
-            self.params.omega_max
+            self.params.recipe.omega_max
         );
         for st in &self.stages {
             let _ = writeln!(

@@ -28,10 +28,15 @@ fn mean_axis_angle(axes: Axes) -> f64 {
         ..Default::default()
     };
     let opts = BakeOptions {
-        quiet: true,
-        axes,
-        orient: Orient::Mst,
-        ..BakeOptions::default()
+        recipe: octasplat_bake::Recipe {
+            axes,
+            orient: Orient::Mst,
+            ..Default::default()
+        },
+        run: octasplat_bake::RunOptions {
+            quiet: true,
+            ..Default::default()
+        },
     };
     let baked = bake_cloud(&cloud, &opts).unwrap();
     let (mut sum, mut count) = (0.0, 0);

@@ -8,10 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn quiet() -> BakeOptions {
-    BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    }
+    BakeOptions::quiet()
 }
 
 fn write_xyz(dir: &Path, name: &str, n: usize) -> PathBuf {
@@ -62,7 +59,10 @@ fn output_is_byte_identical_for_one_and_two_threads() {
             std::slice::from_ref(&input),
             &out,
             &BakeOptions {
-                threads: Some(t),
+                run: octasplat_bake::RunOptions {
+                    threads: Some(t),
+                    ..quiet().run
+                },
                 ..quiet()
             },
         )
@@ -89,7 +89,7 @@ fn output_is_byte_identical_for_one_and_two_threads() {
     let meta: serde_json::Value = serde_json::from_str(f.metadata()).unwrap();
     assert_eq!(meta["tool"], "octabake");
     assert_eq!(meta["sources"][0], "torus.xyz");
-    assert_eq!(meta["params"]["k"], BakeOptions::default().k);
+    assert_eq!(meta["params"]["k"], octasplat_bake::Recipe::default().k);
     assert_eq!(meta["points"]["used"], 20_000);
 }
 

@@ -229,9 +229,14 @@ fn lidar_attributes_reach_every_level_of_the_bake() {
 
     let out = dir.path().join("attrs.osplat");
     let opts = octasplat_bake::BakeOptions {
-        quiet: true,
-        node_splats: 256,
-        ..Default::default()
+        recipe: octasplat_bake::Recipe {
+            node_splats: 256,
+            ..Default::default()
+        },
+        run: octasplat_bake::RunOptions {
+            quiet: true,
+            ..Default::default()
+        },
     };
     octasplat_bake::bake_files(std::slice::from_ref(&path), &out, &opts).unwrap();
     let bytes = AlignedBytes::read(&out).unwrap();

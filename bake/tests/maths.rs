@@ -4,10 +4,7 @@ use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, Orient, bake_cloud};
 
 fn opts() -> BakeOptions {
-    BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    }
+    BakeOptions::quiet()
 }
 
 fn world(origin: [f64; 3], p: [f32; 3]) -> [f64; 3] {
@@ -104,7 +101,10 @@ fn curved_octagons_follow_a_sphere_far_closer_than_flat_ones() {
     let flat = bake_cloud(
         &syn.cloud,
         &BakeOptions {
-            flat: true,
+            recipe: octasplat_bake::Recipe {
+                flat: true,
+                ..opts().recipe
+            },
             ..opts()
         },
     )
@@ -197,8 +197,12 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// frame recovered from its vertices, and in each 90° sector with a neighbour the
 /// octagon must extend at least as far as that nearest neighbour.
 fn check_reach(surface: Surface, density_ratio: f64) {
+    // Flat: a planar ring's extents can be read back exactly.
     let o = BakeOptions {
-        flat: true, // planar ring: its extents can be read back exactly
+        recipe: octasplat_bake::Recipe {
+            flat: true,
+            ..opts().recipe
+        },
         ..opts()
     };
     let syn = sample(
@@ -223,7 +227,7 @@ fn check_reach(surface: Surface, density_ratio: f64) {
             .map(|(j, q)| (d3(sub(*q, c), sub(*q, c)), j))
             .collect();
         nn.sort_by(|a, b| a.0.total_cmp(&b.0));
-        nn.truncate(o.k);
+        nn.truncate(o.recipe.k);
         let n = unit([
             sp.normals[0][0] as f64,
             sp.normals[0][1] as f64,
@@ -284,7 +288,10 @@ fn thread_count_does_not_change_the_result() {
     let one = bake_cloud(
         &syn.cloud,
         &BakeOptions {
-            threads: Some(1),
+            run: octasplat_bake::RunOptions {
+                threads: Some(1),
+                ..opts().run
+            },
             ..opts()
         },
     )
@@ -292,7 +299,10 @@ fn thread_count_does_not_change_the_result() {
     let two = bake_cloud(
         &syn.cloud,
         &BakeOptions {
-            threads: Some(2),
+            run: octasplat_bake::RunOptions {
+                threads: Some(2),
+                ..opts().run
+            },
             ..opts()
         },
     )
@@ -445,7 +455,10 @@ fn viewpoint_orientation_faces_the_viewpoint() {
     let b = bake_cloud(
         &syn.cloud,
         &BakeOptions {
-            viewpoint: Some([0.2, 0.1, -4.0]),
+            recipe: octasplat_bake::Recipe {
+                viewpoint: Some([0.2, 0.1, -4.0]),
+                ..opts().recipe
+            },
             ..opts()
         },
     )
@@ -455,7 +468,10 @@ fn viewpoint_orientation_faces_the_viewpoint() {
     let e = bake_cloud(
         &syn.cloud,
         &BakeOptions {
-            orient: Orient::Viewpoint,
+            recipe: octasplat_bake::Recipe {
+                orient: Orient::Viewpoint,
+                ..opts().recipe
+            },
             ..opts()
         },
     )
@@ -476,9 +492,12 @@ fn measure_choices() {
                     v.push((
                         format!("k={k:2} centroid={centroid:5} aicc={select_degree:5}"),
                         BakeOptions {
-                            k,
-                            centroid,
-                            select_degree,
+                            recipe: octasplat_bake::Recipe {
+                                k,
+                                centroid,
+                                select_degree,
+                                ..opts().recipe
+                            },
                             ..opts()
                         },
                     ));
@@ -489,7 +508,10 @@ fn measure_choices() {
             v.push((
                 format!("default but fit_includes_r={inc}"),
                 BakeOptions {
-                    fit_includes_center: inc,
+                    recipe: octasplat_bake::Recipe {
+                        fit_includes_center: inc,
+                        ..opts().recipe
+                    },
                     ..opts()
                 },
             ));
@@ -511,7 +533,10 @@ fn measure_choices() {
                 surface,
                 s,
                 &BakeOptions {
-                    flat: true,
+                    recipe: octasplat_bake::Recipe {
+                        flat: true,
+                        ..o.recipe.clone()
+                    },
                     ..o.clone()
                 },
             );
@@ -547,7 +572,10 @@ fn measure_center_projection() {
             let b = bake_cloud(
                 &syn.cloud,
                 &BakeOptions {
-                    project_center,
+                    recipe: octasplat_bake::Recipe {
+                        project_center,
+                        ..opts().recipe
+                    },
                     ..opts()
                 },
             )

@@ -17,20 +17,22 @@ fn bunny() -> octasplat_bake::io::PointCloud {
 
 fn opts() -> BakeOptions {
     BakeOptions {
-        quiet: true,
-        // Small nodes, so the bunny gets several levels.
-        node_splats: 4096,
-        ..BakeOptions::default()
+        recipe: octasplat_bake::Recipe {
+            // Small nodes, so the bunny gets several levels.
+            node_splats: 4096,
+            ..Default::default()
+        },
+        run: octasplat_bake::RunOptions {
+            quiet: true,
+            ..Default::default()
+        },
     }
 }
 
 /// The default bake (the larger scans get several levels at the default node size).
 #[cfg(feature = "shared-data")]
 fn default_opts() -> BakeOptions {
-    BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    }
+    BakeOptions::quiet()
 }
 
 fn dist(a: [f32; 3], b: [f32; 3]) -> f64 {

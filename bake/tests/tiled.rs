@@ -13,9 +13,12 @@ const TINY: u64 = 1 << 20;
 
 fn opts(memory: u64) -> BakeOptions {
     BakeOptions {
-        quiet: true,
-        memory: Some(memory),
-        ..BakeOptions::default()
+        run: octasplat_bake::RunOptions {
+            quiet: true,
+            memory: octasplat_bake::MemoryBudget::new(memory).unwrap(),
+            ..Default::default()
+        },
+        ..Default::default()
     }
 }
 
@@ -70,7 +73,6 @@ fn tiles_of(cloud: &PointCloud, memory: u64) -> usize {
         tiled::Source::Memory(cloud),
         dir.path(),
         &opts(memory),
-        memory,
         &|_, _| {},
     )
     .unwrap();
@@ -172,7 +174,6 @@ fn a_dense_cluster_is_planned_within_capacity_and_coincident_points_are_named() 
         tiled::Source::Memory(&cloud),
         dir.path(),
         &opts(TINY),
-        TINY,
         &|_, _| {},
     )
     .unwrap();
@@ -204,7 +205,7 @@ fn an_old_plans_over_capacity_tile_is_refused() {
     let mut m = wd.load().unwrap();
     assert_eq!(m.tiles.len(), 1);
     m.memory = 4 << 20;
-    m.tile_capacity = octasplat_bake::tiled::tile_capacity(m.memory);
+    m.tile_capacity = octasplat_bake::MemoryBudget::capacity_of(m.memory);
     m.merge_level = octasplat_bake::tiled::merge_level(m.points, m.tile_capacity);
     m.tiles[0].depth = 9;
     m.tiles[0].lo = octasplat_bake::tiled::cell_box(0, 9, m.lmin, m.lmax).0;
@@ -789,7 +790,10 @@ fn in_memory_bake_uses_a_private_work_directory() {
     write_xyz(&input, &torus(8_000, 8, 0.0));
     let work = dir.path().join("w");
     let o = BakeOptions {
-        work: Some(work.clone()),
+        run: octasplat_bake::RunOptions {
+            work: Some(work.clone()),
+            ..opts(TINY).run
+        },
         ..opts(TINY)
     };
     let out = dir.path().join("o.osplat");

@@ -135,25 +135,37 @@ fn sweep(
     let mut variants = Vec::new();
     for k in [10, 12, 16, 24, 32] {
         variants.push(BakeOptions {
-            k,
+            recipe: octasplat_bake::Recipe {
+                k,
+                ..defaults.recipe.clone()
+            },
             ..defaults.clone()
         });
     }
     for (lo, hi) in [(0.25, 1.5), (0.5, 3.0), (0.1, 3.0), (0.25, 5.0)] {
         variants.push(BakeOptions {
-            omega_min: lo,
-            omega_max: hi,
+            recipe: octasplat_bake::Recipe {
+                omega_min: lo,
+                omega_max: hi,
+                ..defaults.recipe.clone()
+            },
             ..defaults.clone()
         });
     }
     variants.push(BakeOptions {
-        centroid: !defaults.centroid,
+        recipe: octasplat_bake::Recipe {
+            centroid: !defaults.recipe.centroid,
+            ..defaults.recipe.clone()
+        },
         ..defaults.clone()
     });
     variants.push(BakeOptions {
-        axes: match defaults.axes {
-            Axes::Covariance => Axes::Curvature,
-            Axes::Curvature => Axes::Covariance,
+        recipe: octasplat_bake::Recipe {
+            axes: match defaults.recipe.axes {
+                Axes::Covariance => Axes::Curvature,
+                Axes::Curvature => Axes::Covariance,
+            },
+            ..defaults.recipe.clone()
         },
         ..defaults.clone()
     });
@@ -169,11 +181,11 @@ fn sweep(
         let p = harness::prepare(&c)?;
         let s = harness::measure_prepared(&p, &c, metric)?;
         let v = Variant::Curved;
-        let default = b.k == defaults.k
-            && b.omega_min == defaults.omega_min
-            && b.omega_max == defaults.omega_max
-            && b.centroid == defaults.centroid
-            && b.axes == defaults.axes;
+        let default = b.recipe.k == defaults.recipe.k
+            && b.recipe.omega_min == defaults.recipe.omega_min
+            && b.recipe.omega_max == defaults.recipe.omega_max
+            && b.recipe.centroid == defaults.recipe.centroid
+            && b.recipe.axes == defaults.recipe.axes;
         let _ = writeln!(
             md,
             "| {}{} | {} | {} | {} | {:?} | {} | {} | {:.2} | {:.2} | {:.4} | {:.2} | {:.2} |",

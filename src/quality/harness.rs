@@ -177,12 +177,12 @@ pub fn prepare(case: &Case) -> Result<Prepared, QualityError> {
     let flat = dir.path().join(format!("{}-flat.osplat", case.name));
     let inputs = std::slice::from_ref(&case.points);
     let mut opts = case.bake.clone();
-    opts.quiet = true;
-    opts.flat = false;
+    opts.run.quiet = true;
+    opts.recipe.flat = false;
     let t = Instant::now();
     let s = octasplat_bake::bake_files(inputs, &curved, &opts)?;
     let bake_seconds = t.elapsed().as_secs_f64();
-    opts.flat = true;
+    opts.recipe.flat = true;
     let sf = octasplat_bake::bake_files(inputs, &flat, &opts)?;
     if s.origin != sf.origin {
         return Err(QualityError::Inconsistent(format!(

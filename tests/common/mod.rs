@@ -73,10 +73,7 @@ pub fn octabake_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
 
 /// Default options, no progress bars.
 pub fn opts() -> BakeOptions {
-    BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    }
+    BakeOptions::quiet()
 }
 
 /// No-op progress callback.

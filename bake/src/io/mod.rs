@@ -282,6 +282,31 @@ impl std::str::FromStr for InputFormat {
     }
 }
 
+/// The size of `path` in bytes.
+pub(crate) fn file_len(path: &Path) -> Result<u64, InputError> {
+    Ok(std::fs::metadata(path)
+        .map_err(|e| io_error(path, e))?
+        .len())
+}
+
+/// One file's reading progress (`done` of `of`) as the progress over several files:
+/// the file spans bytes `offset .. offset + size` of `total`.
+pub(crate) fn file_progress(
+    progress: ReadProgress<'_>,
+    offset: u64,
+    size: u64,
+    total: u64,
+) -> impl Fn(u64, u64) + Sync + '_ {
+    move |done: u64, of: u64| {
+        let frac = if of == 0 {
+            1.0
+        } else {
+            (done as f64 / of as f64).min(1.0)
+        };
+        progress(offset + (frac * size as f64) as u64, total);
+    }
+}
+
 pub(crate) fn malformed(path: &Path, what: impl Into<String>) -> InputError {
     InputError::Malformed {
         path: path.to_path_buf(),
@@ -469,14 +494,7 @@ pub fn read_all(
     let mut clouds = Vec::with_capacity(paths.len());
     let mut offset = 0u64;
     for (path, &size) in paths.iter().zip(&sizes) {
-        let per_file = move |done: u64, of: u64| {
-            let frac = if of == 0 {
-                1.0
-            } else {
-                (done as f64 / of as f64).min(1.0)
-            };
-            progress(offset + (frac * size as f64) as u64, total);
-        };
+        let per_file = file_progress(progress, offset, size, total);
         let cloud = read(path, format, &per_file)?;
         offset += size;
         progress(offset, total);

@@ -314,9 +314,7 @@ pub(crate) fn stream(
     progress: ReadProgress<'_>,
     sink: Sink<'_>,
 ) -> Result<FileSummary, InputError> {
-    let file_len = std::fs::metadata(path)
-        .map_err(|e| io_error(path, e))?
-        .len();
+    let file_len = super::file_len(path)?;
     let head = super::stream::read_header(path, file_len, b"DATA")?;
     let h = parse_header(path, &head, file_len)?;
     let first_line = memchr::memchr_iter(b'\n', &head[..h.data_start]).count() as u64 + 1;
@@ -621,24 +619,17 @@ fn stream_ascii(
         if wave.is_empty() {
             break;
         }
-        let parsed: Vec<Result<Points, (usize, String)>> = wave
-            .par_iter()
-            .map(|b| parse_ascii_block(h, ntok, &wanted, color_tok, &b.data))
-            .collect();
-        for (b, r) in wave.iter().zip(parsed) {
-            match r {
-                Ok(p) => {
-                    seen += p.positions.len() as u64 + p.skipped;
-                    out.extend(p)?;
-                }
-                Err((at, what)) => {
-                    return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
-                }
-            }
-        }
-        if let Some(b) = wave.last() {
-            progress(b.offset + b.data.len() as u64, file_len);
-        }
+        text_util::parse_wave(
+            path,
+            &wave,
+            |b| parse_ascii_block(h, ntok, &wanted, color_tok, &b.data),
+            |p| {
+                seen += p.positions.len() as u64 + p.skipped;
+                out.extend(p)
+            },
+            progress,
+            file_len,
+        )?;
     }
     if seen < h.points as u64 {
         return Err(malformed(

@@ -361,9 +361,7 @@ pub(crate) fn stream(
     progress: ReadProgress<'_>,
     sink: Sink<'_>,
 ) -> Result<FileSummary, InputError> {
-    let file_len = std::fs::metadata(path)
-        .map_err(|e| io_error(path, e))?
-        .len();
+    let file_len = super::file_len(path)?;
     let head = super::stream::read_header(path, file_len, b"end_header")?;
     let header = parse_header(path, &head)?;
     drop(head);
@@ -770,21 +768,14 @@ fn stream_ascii(
         if eof && left > 0 {
             return Err(truncated(path, el, el.count - left, file_len));
         }
-        let parsed: Vec<Result<Points, (usize, String)>> = wave
-            .par_iter()
-            .map(|b| parse_ascii_block(el, layout, b))
-            .collect();
-        for (b, r) in wave.iter().zip(parsed) {
-            match r {
-                Ok(p) => out.extend(p)?,
-                Err((at, what)) => {
-                    return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
-                }
-            }
-        }
-        if let Some(b) = wave.last() {
-            progress(b.offset + b.data.len() as u64, file_len);
-        }
+        text_util::parse_wave(
+            path,
+            &wave,
+            |b| parse_ascii_block(el, layout, b),
+            |p| out.extend(p),
+            progress,
+            file_len,
+        )?;
     }
     for el in &header.elements[vi + 1..] {
         skip_ascii_element(path, el, &mut blocks, file_len)?;

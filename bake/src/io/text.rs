@@ -27,7 +27,7 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use super::text_util::{self, BLOCK_BYTES, TextBlocks};
-use super::{Emitter, FileSummary, InputError, Points, ReadProgress, Sink, io_error, malformed};
+use super::{Emitter, FileSummary, InputError, Points, ReadProgress, Sink, malformed};
 
 /// Strip a `#` comment.
 #[inline]
@@ -138,9 +138,7 @@ pub(crate) fn stream(
     progress: ReadProgress<'_>,
     sink: Sink<'_>,
 ) -> Result<FileSummary, InputError> {
-    let file_len = std::fs::metadata(path)
-        .map_err(|e| io_error(path, e))?
-        .len();
+    let file_len = super::file_len(path)?;
     let head = super::read_head(path, 3 + (1 << 16))?;
     // A UTF-8 byte-order mark (spreadsheet exports) would hide the first number.
     let start = if head.starts_with(b"\xEF\xBB\xBF") {
@@ -223,21 +221,14 @@ pub(crate) fn stream(
         if wave.is_empty() {
             break;
         }
-        let parsed: Vec<Result<Points, (usize, String)>> = wave
-            .par_iter()
-            .map(|b| parse_block(&b.data, color))
-            .collect();
-        for (b, r) in wave.iter().zip(parsed) {
-            match r {
-                Ok(p) => out.extend(p)?,
-                Err((at, what)) => {
-                    return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
-                }
-            }
-        }
-        if let Some(b) = wave.last() {
-            progress(b.offset + b.data.len() as u64, file_len);
-        }
+        text_util::parse_wave(
+            path,
+            &wave,
+            |b| parse_block(&b.data, color),
+            |p| out.extend(p),
+            progress,
+            file_len,
+        )?;
     }
     progress(file_len, file_len);
     out.finish()

@@ -16,6 +16,33 @@ pub(crate) const BLOCK_BYTES: usize = 4 << 20;
 /// A line longer than this is an error: a streaming text reader would have to hold it whole.
 pub(crate) const MAX_LINE: usize = 64 << 20;
 
+/// Parse a wave of blocks on every core (`parse`: a block's points, or the byte
+/// offset in it and what is wrong there), hand each block's points to `take` in file
+/// order, then report the progress at the wave's end. A parse error names its line.
+pub(crate) fn parse_wave(
+    path: &Path,
+    wave: &[TextBlock],
+    parse: impl Fn(&TextBlock) -> Result<super::Points, (usize, String)> + Sync,
+    mut take: impl FnMut(super::Points) -> Result<(), InputError>,
+    progress: super::ReadProgress<'_>,
+    file_len: u64,
+) -> Result<(), InputError> {
+    use rayon::prelude::*;
+    let parsed: Vec<Result<super::Points, (usize, String)>> = wave.par_iter().map(&parse).collect();
+    for (b, r) in wave.iter().zip(parsed) {
+        match r {
+            Ok(p) => take(p)?,
+            Err((at, what)) => {
+                return Err(malformed(path, format!("line {}: {what}", b.line_at(at))));
+            }
+        }
+    }
+    if let Some(b) = wave.last() {
+        progress(b.offset + b.data.len() as u64, file_len);
+    }
+    Ok(())
+}
+
 /// A block of whole lines of a text file.
 pub(crate) struct TextBlock {
     /// The bytes: whole lines (the last one may lack its line end at the end of the file).

@@ -5,14 +5,14 @@ use super::result::{
     Footer, NodeRec, SplatRow, TileCounts, TileSeconds, TopRow, VoteRow, read_footer, read_rows,
     row_to_splat,
 };
-use super::tile::{coarse_splat, fit_params, hand_up, orient_used};
+use super::tile::{coarse_splat, hand_up, orient_used};
 use super::{Manifest, TiledError, WorkDir};
 use crate::fit::flipped;
 use crate::lod::{self, Cell};
 use crate::stage::{NodeOut, NodeSink};
+use crate::summary::{BakeSummary, FitCounts, PointCounts};
 use crate::union_find::UnionFind;
-use crate::summary::{BakeParams, BakeSummary, FitCounts, PointCounts};
-use crate::{BakeError, BakeOptions, Orient};
+use crate::{BakeError, BakeParams, Orient};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::path::Path;
@@ -278,42 +278,42 @@ fn node_out(
     }
 }
 
-/// The merge, nodes to `sink` (children first, the root last). `progress(done, total)`
-/// counts the tiles' splats (every level the tiles baked) handed to the sink.
-pub(crate) fn merge(
-    work: &Path,
-    base: &BakeOptions,
+/// What the tiles handed up, after their nodes went to the sink: the top points
+/// (signs agreed), the cells holding them and their nodes' sink ids, and the tiles'
+/// counts and timings summed.
+struct Handed {
+    top: Vec<TopRow>,
+    cells: Vec<Cell>,
+    ids: Vec<u32>,
+    /// The next sink id.
+    next_id: u32,
+    fit: FitCounts,
+    counts: TileCounts,
+    secs: TileSeconds,
+    /// Level-0 halo points over all tiles.
+    halo_pts: u64,
+}
+
+/// Every tile's nodes to `sink`, their rows' signs agreed (`flips`), tile by tile
+/// (children first); the points they hand to the merge's levels collected.
+fn tile_nodes(
+    wd: &WorkDir,
+    m: &Manifest,
+    footers: &[Footer],
+    flips: &[Vec<bool>],
     sink: &mut NodeSink<'_>,
     progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<Merged, BakeError> {
-    let wd = WorkDir::new(work);
-    let _lock = wd.lock(super::fs::LockMode::Shared)?;
-    let m = wd.load()?;
-    let opts = m.options.to_options(base);
-    let footers = load_footers(&wd, &m)?;
-    let orient = orient_used(&m);
-    let t_votes = std::time::Instant::now();
-    let (flips, surfaces, votes) = resolve(&wd, &footers, orient)?;
-    // The process peak so far: the footers and the orientation votes (the merge's
-    // own stage; `bake` reset the mark when its merge began).
-    let votes_seconds = t_votes.elapsed().as_secs_f64();
-    let votes_stage = crate::summary::StageStat {
-        name: "  merge votes".into(),
-        seconds: votes_seconds,
-        items: votes.total,
-        items_per_second: votes.total as f64 / votes_seconds.max(1e-9),
-        peak_bytes: crate::progress::peak_rss(),
-        peak_is_per_stage: false,
+) -> Result<Handed, BakeError> {
+    let mut h = Handed {
+        top: Vec::new(),
+        cells: Vec::new(),
+        ids: Vec::new(),
+        next_id: 0,
+        fit: FitCounts::default(),
+        counts: TileCounts::default(),
+        secs: TileSeconds::default(),
+        halo_pts: 0,
     };
-    let mut next_id = 0u32;
-    // Top points, their cells and the sink ids of the nodes that hand them up.
-    let mut top: Vec<TopRow> = Vec::new();
-    let mut cells: Vec<Cell> = Vec::new();
-    let mut ids: Vec<u32> = Vec::new();
-    let mut fit = FitCounts::default();
-    let mut counts = TileCounts::default();
-    let mut secs = TileSeconds::default();
-    let mut halo_pts = 0u64;
     let tile_splats: u64 = footers
         .iter()
         .flat_map(|f| f.nodes.iter().map(|n| n.len))
@@ -331,7 +331,7 @@ pub(crate) fn merge(
                 .map(|&c| sink_ids[c as usize])
                 .collect();
             let out = node_out(
-                &m,
+                m,
                 node.level,
                 node.geometric_error,
                 &rows,
@@ -341,18 +341,18 @@ pub(crate) fn merge(
             sink(out)?;
             handed += rows.len() as u64;
             progress(handed, tile_splats);
-            sink_ids.push(next_id);
-            next_id += 1;
+            sink_ids.push(h.next_id);
+            h.next_id += 1;
         }
         let rows: Vec<TopRow> = read_rows(&path, f.top_at, f.top, Some(f.top_xxh3))?;
-        let offset = top.len();
+        let offset = h.top.len();
         for tn in &f.top_nodes {
-            cells.push(Cell {
+            h.cells.push(Cell {
                 prefix: tn.prefix,
                 depth: tn.depth,
                 points: offset + tn.start as usize..offset + (tn.start + tn.len) as usize,
             });
-            ids.push(sink_ids[tn.node as usize]);
+            h.ids.push(sink_ids[tn.node as usize]);
         }
         if rows
             .iter()
@@ -368,36 +368,39 @@ pub(crate) fn merge(
             if flips[t].get(r.comp as usize).copied().unwrap_or(false) {
                 r.refn = r.refn.map(|c| -c);
             }
-            top.push(r);
+            h.top.push(r);
         }
-        let c = &f.counts;
-        counts.points += c.points;
-        counts.duplicates_merged += c.duplicates_merged;
-        counts.outliers += c.outliers;
-        counts.degenerate_collinear += c.degenerate_collinear;
-        counts.degenerate_coincident += c.degenerate_coincident;
-        counts.nonfinite_repaired += c.nonfinite_repaired;
-        counts.used += c.used;
-        counts.coarse_splats += c.coarse_splats;
-        add_fit(&mut fit, &f.fit);
-        secs.add(&f.seconds);
-        halo_pts += f.halo.first().copied().unwrap_or(0);
+        h.counts.add(&f.counts);
+        h.fit.add(&f.fit);
+        h.secs.add(&f.seconds);
+        h.halo_pts += f.halo.first().copied().unwrap_or(0);
     }
-    // The upper levels, in memory: the top points are at most about one tile.
-    let params = fit_params(&opts);
+    Ok(h)
+}
+
+/// The upper levels, in memory (the top points are at most about one tile): each
+/// level's points handed up, their neighbours and frames, coarse splats per group of
+/// cells, to `sink` until one node (the root) is left.
+fn upper_levels(m: &Manifest, h: &mut Handed, sink: &mut NodeSink<'_>) -> Result<(), BakeError> {
+    let opts = &m.options;
+    let params = opts.fit_params();
     let max = opts.node_splats as usize;
+    let top = &h.top;
     let mut level = m.merge_level;
     let mut list: Vec<u32> = (0..top.len() as u32).collect();
     let pos: Vec<[f32; 3]> = top.iter().map(|r| r.pos).collect();
     let mut first = true;
-    while cells.len() > 1 {
+    while h.cells.len() > 1 {
         let (pts, per_node) = if first {
-            (list.clone(), cells.iter().map(|c| c.points.len()).collect())
+            (
+                list.clone(),
+                h.cells.iter().map(|c| c.points.len()).collect(),
+            )
         } else {
-            hand_up(&cells, &list, |i| pos[i as usize], level)
+            hand_up(&h.cells, &list, |i| pos[i as usize], level)
         };
         first = false;
-        let groups = lod::parents_counted(&cells, &per_node, max);
+        let groups = lod::parents_counted(&h.cells, &per_node, max);
         let p: Vec<[f32; 3]> = pts.iter().map(|&i| pos[i as usize]).collect();
         let nb = crate::knn::neighbours_raw(&p, opts.k, &|_| {});
         let frames = crate::normals::frames(&p, &nb, opts.centroid, &|_| {});
@@ -410,7 +413,7 @@ pub(crate) fn merge(
                 .map(|j| coarse_splat(&p, &nb, &frames[j], j, top[pts[j] as usize].refn, &params))
                 .collect();
             let err = crate::stage::geometric_error(range.clone().map(|j| nb.h[j]), &splats);
-            counts.coarse_splats += splats.len() as u64;
+            h.counts.coarse_splats += splats.len() as u64;
             let rows: Vec<&TopRow> = range.clone().map(|j| &top[pts[j] as usize]).collect();
             let out = NodeOut {
                 level,
@@ -420,23 +423,37 @@ pub(crate) fn merge(
                 lidar: m
                     .has_lidar
                     .then(|| rows.iter().map(|r| (r.intensity, r.class, r.ret)).collect()),
-                children: ids[children.clone()].to_vec(),
+                children: h.ids[children.clone()].to_vec(),
             };
             sink(out)?;
-            nids.push(next_id);
-            next_id += 1;
+            nids.push(h.next_id);
+            h.next_id += 1;
         }
-        ids = nids;
-        cells = groups.into_iter().map(|(c, _)| c).collect();
+        h.ids = nids;
+        h.cells = groups.into_iter().map(|(c, _)| c).collect();
         list = pts;
         level += 1;
     }
-    let summary = BakeSummary {
+    Ok(())
+}
+
+/// The summary of a merge: the manifest's counts and the tiles', the tiles' stage
+/// timings summed, then the merge's own vote stage.
+fn summary_of(
+    m: &Manifest,
+    orient: Orient,
+    h: Handed,
+    surfaces: u64,
+    votes: VoteStats,
+    votes_stage: crate::summary::StageStat,
+) -> BakeSummary {
+    let counts = &h.counts;
+    BakeSummary {
         tool: "octabake".into(),
         version: env!("CARGO_PKG_VERSION").into(),
         inputs: m.sources.clone(),
         origin: m.origin,
-        params: params_of(&opts, orient),
+        params: BakeParams::of(&m.options, orient),
         points: PointCounts {
             read: m.points_read,
             skipped_invalid: m.skipped_invalid,
@@ -447,7 +464,7 @@ pub(crate) fn merge(
             nonfinite_repaired: counts.nonfinite_repaired,
             // Points left without a scanner position when some have one (`--viewpoint`
             // fills in every point that has none).
-            no_viewpoint: if opts.viewpoint.is_some() || m.viewpoints.is_empty() {
+            no_viewpoint: if m.options.viewpoint.is_some() || m.viewpoints.is_empty() {
                 0
             } else {
                 m.no_viewpoint
@@ -455,74 +472,72 @@ pub(crate) fn merge(
             used: counts.used,
         },
         components: surfaces,
-        fit,
-        nodes: Some(u64::from(next_id)),
+        fit: h.fit,
+        nodes: Some(u64::from(h.next_id)),
         tiles: Some(m.tiles.len() as u64),
         merge_votes: Some(votes.total),
         merge_votes_peak: Some(votes.peak),
-        stages: secs
+        stages: h
+            .secs
             .named()
             .into_iter()
             .map(|(name, seconds)| {
-            let items = if name == "tile read" {
-                counts.points + halo_pts
-            } else if name == "coarse" {
-                counts.coarse_splats
-            } else {
-                counts.points
-            };
-            crate::summary::StageStat {
-                name: format!("  {name}"),
-                seconds,
-                items,
-                items_per_second: if seconds > 0.0 {
-                    items as f64 / seconds
+                let items = if name == "tile read" {
+                    counts.points + h.halo_pts
+                } else if name == "coarse" {
+                    counts.coarse_splats
                 } else {
-                    0.0
-                },
-                peak_bytes: None,
-                peak_is_per_stage: false,
-            }
-        })
-        .chain(std::iter::once(votes_stage))
-        .collect(),
+                    counts.points
+                };
+                crate::summary::StageStat {
+                    name: format!("  {name}"),
+                    seconds,
+                    items,
+                    items_per_second: if seconds > 0.0 {
+                        items as f64 / seconds
+                    } else {
+                        0.0
+                    },
+                    peak_bytes: None,
+                    peak_is_per_stage: false,
+                }
+            })
+            .chain(std::iter::once(votes_stage))
+            .collect(),
         ..Default::default()
-    };
-    Ok(Merged { summary })
-}
-
-fn add_fit(a: &mut FitCounts, b: &FitCounts) {
-    a.cubic += b.cubic;
-    a.quadratic += b.quadratic;
-    a.linear += b.linear;
-    a.flat += b.flat;
-    a.ill_conditioned += b.ill_conditioned;
-    a.lift_rejected += b.lift_rejected;
-    a.empty_sectors += b.empty_sectors;
-    a.omega_clamped_min += b.omega_clamped_min;
-    a.omega_clamped_max += b.omega_clamped_max;
-    a.viewpoint_flipped += b.viewpoint_flipped;
-}
-
-pub(crate) fn params_of(opts: &BakeOptions, orient: Orient) -> BakeParams {
-    BakeParams {
-        k: opts.k,
-        orient: format!("{:?}", opts.orient).to_lowercase(),
-        orient_used: format!("{orient:?}").to_lowercase(),
-        viewpoint: opts.viewpoint,
-        threads: rayon::current_num_threads(),
-        flat: opts.flat,
-        node_splats: opts.node_splats,
-        centroid: opts.centroid,
-        fit_includes_center: opts.fit_includes_center,
-        project_center: opts.project_center,
-        select_degree: opts.select_degree,
-        axes: opts.axes,
-        omega_min: opts.omega_min,
-        omega_max: opts.omega_max,
-        outlier_ratio: opts.outlier_ratio,
-        h_neighbour: crate::knn::H_NEIGHBOUR + 1,
     }
+}
+
+/// The merge, nodes to `sink` (children first, the root last): the orientation
+/// agreed across tiles, the tiles' nodes, the upper levels. `progress(done, total)`
+/// counts the tiles' splats (every level the tiles baked) handed to the sink.
+pub(crate) fn merge(
+    work: &Path,
+    sink: &mut NodeSink<'_>,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Merged, BakeError> {
+    let wd = WorkDir::new(work);
+    let _lock = wd.lock(super::fs::LockMode::Shared)?;
+    let m = wd.load()?;
+    let footers = load_footers(&wd, &m)?;
+    let orient = orient_used(&m);
+    let t_votes = std::time::Instant::now();
+    let (flips, surfaces, votes) = resolve(&wd, &footers, orient)?;
+    // The process peak so far: the footers and the orientation votes (the merge's
+    // own stage; `bake` reset the mark when its merge began).
+    let votes_seconds = t_votes.elapsed().as_secs_f64();
+    let votes_stage = crate::summary::StageStat {
+        name: "  merge votes".into(),
+        seconds: votes_seconds,
+        items: votes.total,
+        items_per_second: votes.total as f64 / votes_seconds.max(1e-9),
+        peak_bytes: crate::progress::peak_rss(),
+        peak_is_per_stage: false,
+    };
+    let mut handed = tile_nodes(&wd, &m, &footers, &flips, sink, progress)?;
+    upper_levels(&m, &mut handed, sink)?;
+    let summary = summary_of(&m, orient, handed, surfaces, votes, votes_stage);
+    Ok(Merged { summary })
 }
 
 #[cfg(test)]
@@ -584,22 +599,18 @@ mod tests {
         )
         .cloud;
         let dir = tempfile::tempdir().unwrap();
-        let opts = BakeOptions {
-            quiet: true,
-            memory: Some(1 << 20),
-            ..BakeOptions::default()
-        };
+        let mut opts = crate::BakeOptions::quiet();
+        opts.run.memory = crate::MemoryBudget::new(1 << 20).unwrap();
         let (m, _) = crate::tiled::plan(
             crate::tiled::Source::Memory(&cloud),
             dir.path(),
             &opts,
-            1 << 20,
             &|_, _| {},
         )
         .unwrap();
         assert!(m.tiles.len() >= 12, "{} tiles", m.tiles.len());
         for i in 0..m.tiles.len() {
-            crate::tiled::bake_tile(dir.path(), i, &opts, &|_| {}).unwrap();
+            crate::tiled::bake_tile(dir.path(), i, &opts.run, &|_| {}).unwrap();
         }
         let wd = WorkDir::new(dir.path());
         let m = wd.load().unwrap();

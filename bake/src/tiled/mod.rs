@@ -4,9 +4,9 @@
 //! scripts (`deploy/`) run them as separate jobs. See `docs/scale-bake-design.md`.
 //!
 //! - **Tiles** are octree cells (of the 21-bit Morton grid over the cloud's box) of
-//!   at most [`tile_capacity`] points, chosen from a histogram of the points that
+//!   at most [`MemoryBudget::tile_capacity`] points, chosen from a histogram of the points that
 //!   is refined only inside the cells above capacity and never holds more than
-//!   [`histogram_budget`] bytes (see [`Manifest::over_capacity`] for the one
+//!   [`MemoryBudget::histogram_bytes`] bytes (see [`Manifest::over_capacity`] for the one
 //!   exception: points within one key of the Morton grid).
 //! - **Tile files**: the plan's last pass writes every point to its tile's file with
 //!   at most [`GROUP`] files open at once (64 KiB of buffer each): with more tiles it
@@ -35,11 +35,11 @@ mod result;
 pub mod spool;
 mod tile;
 
-pub use plan::{FINEST_DEPTH, GROUP, Source, histogram_budget};
+pub use plan::{FINEST_DEPTH, GROUP, Source};
 pub use tile::{TileOutcome, bake_tile};
 
 use crate::io::CrsRecord;
-use crate::{Axes, BakeError, BakeOptions, Orient};
+use crate::{BakeError, BakeOptions, MemoryBudget, Recipe};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -50,22 +50,6 @@ pub const MANIFEST_KIND: &str = "octabake-work";
 /// The layout of a work directory this octabake writes (manifest fields, point-file
 /// checksums, tile results): a manifest of another layout is planned again.
 pub const WORK_LAYOUT: u32 = 3;
-
-/// Memory a tile needs per point (own and halo), measured as VmHWM over 1 M-point
-/// tiles (BENCHMARKS.md, "tile memory"), rounded up.
-pub const BYTES_PER_POINT: u64 = 640;
-
-/// Memory not available to a tile's points: the process, thread stacks, buffers.
-pub const BASE_BYTES: u64 = 48 << 20;
-
-/// Smallest tile capacity (points), whatever `--memory` says.
-pub const MIN_TILE_POINTS: u64 = 4096;
-
-/// The points per tile that keep a bake under `memory` bytes: 3/4 of what is left
-/// after [`BASE_BYTES`] at [`BYTES_PER_POINT`] (the rest is for the halo).
-pub fn tile_capacity(memory: u64) -> u64 {
-    (memory.saturating_sub(BASE_BYTES) / BYTES_PER_POINT * 3 / 4).max(MIN_TILE_POINTS)
-}
 
 /// The first level the merge bakes: the smallest `L ≥ 1` whose point count
 /// (`points / 4^L`) fits one tile.
@@ -108,85 +92,6 @@ pub fn cell_box(prefix: u64, depth: u8, lmin: [f32; 3], lmax: [f32; 3]) -> ([f64
         hi[a] = mn + (c + 1) as f64 * size;
     }
     (lo, hi)
-}
-
-/// The bake options a manifest records (everything that changes the output).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct OptionsRecord {
-    /// `--k`.
-    pub k: usize,
-    /// `--orient`.
-    pub orient: Orient,
-    /// `--viewpoint`.
-    pub viewpoint: Option<[f64; 3]>,
-    /// `--flat`.
-    pub flat: bool,
-    /// `--node-splats`.
-    pub node_splats: u32,
-    /// `--format`, by name.
-    pub format: Option<String>,
-    /// Covariance at the weighted centroid.
-    pub centroid: bool,
-    /// `--axes`.
-    pub axes: Axes,
-    /// The point enters its own fit.
-    pub fit_includes_center: bool,
-    /// Centre projected onto the fit.
-    pub project_center: bool,
-    /// Degree chosen by AICc.
-    pub select_degree: bool,
-    /// ω bounds (units of h).
-    pub omega_min: f32,
-    /// ω bounds (units of h).
-    pub omega_max: f32,
-    /// Outlier ratio.
-    pub outlier_ratio: f32,
-}
-
-impl OptionsRecord {
-    /// The record of `o`.
-    pub fn of(o: &BakeOptions) -> Self {
-        Self {
-            k: o.k,
-            orient: o.orient,
-            viewpoint: o.viewpoint,
-            flat: o.flat,
-            node_splats: o.node_splats,
-            format: o.format.map(|f| f.name().to_string()),
-            centroid: o.centroid,
-            axes: o.axes,
-            fit_includes_center: o.fit_includes_center,
-            project_center: o.project_center,
-            select_degree: o.select_degree,
-            omega_min: o.omega_min,
-            omega_max: o.omega_max,
-            outlier_ratio: o.outlier_ratio,
-        }
-    }
-
-    /// Back to options (threads and quiet from `base`).
-    pub fn to_options(&self, base: &BakeOptions) -> BakeOptions {
-        BakeOptions {
-            k: self.k,
-            orient: self.orient,
-            viewpoint: self.viewpoint,
-            flat: self.flat,
-            node_splats: self.node_splats,
-            format: self.format.as_deref().and_then(|f| f.parse().ok()),
-            centroid: self.centroid,
-            axes: self.axes,
-            fit_includes_center: self.fit_includes_center,
-            project_center: self.project_center,
-            select_degree: self.select_degree,
-            omega_min: self.omega_min,
-            omega_max: self.omega_max,
-            outlier_ratio: self.outlier_ratio,
-            threads: base.threads,
-            quiet: base.quiet,
-            memory: base.memory,
-            work: base.work.clone(),
-        }
-    }
 }
 
 /// One input file as the manifest records it.
@@ -248,8 +153,8 @@ pub struct Manifest {
     /// xxh3-64 (hex) of the manifest's JSON with this field empty.
     #[serde(default)]
     pub checksum: String,
-    /// The bake options.
-    pub options: OptionsRecord,
+    /// What the bake makes, as planned (verbatim: resuming compares it with `==`).
+    pub options: Recipe,
     /// `--memory`, bytes.
     pub memory: u64,
     /// The input files (none for an in-memory cloud).
@@ -297,7 +202,7 @@ impl Manifest {
     /// The tiles above [`Manifest::tile_capacity`]: cells of [`FINEST_DEPTH`] (one key
     /// of the Morton grid, 2^-21 of the box per axis) with more points than a tile
     /// may hold, which the plan cannot cut. Baking one needs about
-    /// [`BYTES_PER_POINT`] per point (and its halo), over `--memory`.
+    /// [`MemoryBudget::BYTES_PER_POINT`] per point (and its halo), over `--memory`.
     pub fn over_capacity(&self) -> Vec<usize> {
         (0..self.tiles.len())
             .filter(|&i| self.tiles[i].points > self.tile_capacity)
@@ -316,7 +221,7 @@ impl Manifest {
             tile_list(&over),
             self.tile_capacity,
             self.memory as f64 / (1u64 << 30) as f64,
-            (BASE_BYTES + most * BYTES_PER_POINT * 4 / 3) as f64 / (1u64 << 30) as f64,
+            MemoryBudget::for_tile(most) as f64 / (1u64 << 30) as f64,
         ))
     }
 }
@@ -586,8 +491,9 @@ impl Manifest {
     /// Every value in range, as the CLI checks its flags, and the tiles a partition of
     /// the points: what a tile and the merge may then trust.
     pub fn check(&self) -> Result<(), String> {
-        let opts = self.options.to_options(&BakeOptions::default());
-        crate::stage::validate(&opts).map_err(|e| format!("options: {e}"))?;
+        self.options
+            .validate()
+            .map_err(|e| format!("options: {e}"))?;
         if self.memory < 1 << 20 {
             return Err(format!("memory {} bytes, under 1 MiB", self.memory));
         }
@@ -601,12 +507,12 @@ impl Manifest {
         if !self.viewpoints.iter().all(|v| finite(v)) {
             return Err("a viewpoint is not finite".into());
         }
-        if self.tile_capacity != tile_capacity(self.memory) {
+        if self.tile_capacity != MemoryBudget::capacity_of(self.memory) {
             return Err(format!(
                 "tile capacity {}, but --memory {} gives {}",
                 self.tile_capacity,
                 self.memory,
-                tile_capacity(self.memory)
+                MemoryBudget::capacity_of(self.memory)
             ));
         }
         if self.merge_level != merge_level(self.points, self.tile_capacity) {
@@ -714,10 +620,9 @@ pub fn plan(
     source: Source<'_>,
     work: &Path,
     opts: &BakeOptions,
-    memory: u64,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Manifest, bool), BakeError> {
-    plan_grouped(source, work, opts, memory, progress, plan::GROUP)
+    plan_grouped(source, work, opts, progress, plan::GROUP)
 }
 
 /// [`plan`] with at most `group` tile or bucket files open at once (at least 2; the
@@ -726,11 +631,10 @@ pub(crate) fn plan_grouped(
     source: Source<'_>,
     work: &Path,
     opts: &BakeOptions,
-    memory: u64,
     progress: &(dyn Fn(u64, u64) + Sync),
     group: usize,
 ) -> Result<(Manifest, bool), BakeError> {
-    crate::stage::validate(opts)?;
+    opts.validate()?;
     let wd = WorkDir::new(work);
     fs::ensure_dir(work)?;
     let _lock = wd.lock(fs::LockMode::Exclusive)?;
@@ -748,7 +652,7 @@ pub(crate) fn plan_grouped(
             }
             Source::Memory(_) => false,
         };
-        if same_inputs && m.options == OptionsRecord::of(opts) && m.memory == memory {
+        if same_inputs && m.options == opts.recipe && m.memory == opts.run.memory.bytes() {
             return Ok((m, true));
         }
         return Err(TiledError::Manifest {
@@ -766,13 +670,13 @@ pub(crate) fn plan_grouped(
     let stale = octasplat_format::atomic::sweep_stale(work, None)
         + octasplat_format::atomic::sweep_stale(&wd.tiles_dir(), None);
     let _ = std::fs::remove_file(wd.spool());
-    if stale > 0 && !opts.quiet {
+    if stale > 0 && !opts.run.quiet {
         eprintln!(
             "octabake: removed {stale} temporary file(s) of an interrupted plan in {}",
             work.display()
         );
     }
-    let m = plan::plan(source, &wd, opts, memory, progress, group)?;
+    let m = plan::plan(source, &wd, opts, progress, group)?;
     wd.store(&m)?;
     // Read back as every later command will: what was written is what they trust.
     let m = wd.load()?;
@@ -841,30 +745,4 @@ pub(crate) fn clear(work: &Path) -> Result<(), TiledError> {
         r.map_err(io(p))?;
     }
     Ok(())
-}
-
-/// The default `--memory`: a quarter of the physical memory (the page cache, the
-/// tile files and other programs need the rest), at least 256 MiB.
-pub fn default_memory() -> u64 {
-    let total = std::fs::read_to_string("/proc/meminfo")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("MemTotal:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|v| v.parse::<u64>().ok())
-        })
-        .map_or(8 << 30, |kb| kb * 1024);
-    (total / 4).max(256 << 20)
-}
-
-/// Parse `--memory`: a size in the project's one grammar
-/// ([`octasplat_format::size::parse_bytes`]: `512M`, `8G`, `1.5GiB`, `2000000000`),
-/// at least 1 MiB.
-pub fn parse_memory(s: &str) -> Result<u64, String> {
-    let b = octasplat_format::size::parse_bytes(s)?;
-    if b < 1 << 20 {
-        return Err(format!("{s:?}: at least 1M"));
-    }
-    Ok(b)
 }

@@ -2,24 +2,19 @@
 //! tiles of bounded point count, write every point to its tile's file and return the
 //! manifest. Its memory does not grow with the input: the far-outlier sample is
 //! bounded by a share of `--memory` ([`sample_points`]), the histogram by
-//! [`histogram_budget`], and the last pass keeps at most [`GROUP`] files open
+//! [`MemoryBudget::histogram_bytes`], and the last pass keeps at most [`GROUP`] files open
 //! (distributing the points through buckets when there are more tiles).
 
 use super::spool::{Expect, NO_VIEWPOINT, PointRec, RecWriter, for_each_chunk};
 use super::{Manifest, ManifestInput, TileDesc, TiledError, WorkDir};
 use crate::io::{InputFormat, LidarAttributes, PointCloud};
-use crate::{BakeError, BakeOptions};
+use crate::{BakeError, BakeOptions, MemoryBudget};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// The finest octree depth of a tile: one key of the 21-bit Morton grid (2^-21 of the
 /// box per axis). Only a cell at this depth may hold more than the tile capacity.
 pub const FINEST_DEPTH: u8 = crate::lod::DEPTH;
-
-/// Most bytes the plan's histogram takes: a sixteenth of `--memory`, at least 1 MiB.
-pub fn histogram_budget(memory: u64) -> u64 {
-    (memory / 16).max(1 << 20)
-}
 
 /// Most points kept for the far-outlier quantiles (an evenly strided sample) at a
 /// `--memory` of 1.5 GiB or more; see [`sample_points`].
@@ -39,11 +34,9 @@ pub const GROUP: usize = 256;
 /// than 2^18 points nor more than 2^20 (2^20, 48 MiB of sample, from a `--memory` of
 /// 1.5 GiB; 2^18, 12 MiB, at 384 MiB and below). The floor keeps the quantiles of
 /// clouds of fewer than 2^19 points exact (the sample holds them all) at any `--memory`.
-fn sample_points(memory: u64) -> usize {
+fn sample_points(memory: MemoryBudget) -> usize {
     let per_point = 2 * std::mem::size_of::<[f64; 3]>() as u64;
-    usize::try_from(memory / 32 / per_point)
-        .unwrap_or(SAMPLE)
-        .clamp(MIN_SAMPLE, SAMPLE)
+    memory.sample_points(per_point, MIN_SAMPLE, SAMPLE)
 }
 
 /// What to plan: files, or a cloud already in memory.
@@ -237,17 +230,33 @@ pub(crate) fn unchanged(input: &ManifestInput) -> Result<(), TiledError> {
     Ok(())
 }
 
-/// Spool every input point, choose the frame and the tiles, write the tile files
-/// (at most `group` open at once: [`GROUP`] but in tests) and return the manifest.
-pub(crate) fn plan(
+/// What pass 1 (spooling every input point) found.
+struct Spooled {
+    /// The spool's record count and checksum.
+    expect: Expect,
+    sample: Sample,
+    viewpoints: Vec<[f64; 3]>,
+    all_color: bool,
+    all_lidar: bool,
+    /// Invalid points skipped (by the readers and here).
+    skipped_invalid: u64,
+    no_viewpoint: u64,
+    inputs: Vec<ManifestInput>,
+    sources: Vec<PathBuf>,
+    crs: Vec<crate::io::CrsRecord>,
+    /// Finite points spooled (their ids are `0..n_finite`).
+    n_finite: u64,
+}
+
+/// Pass 1: every input point (finite) to the spool at `spool_path`, with its id,
+/// attributes and viewpoint, and into the far-outlier sample.
+fn spool_inputs(
     source: Source<'_>,
-    work: &WorkDir,
-    opts: &BakeOptions,
-    memory: u64,
+    spool_path: &Path,
+    memory: MemoryBudget,
     progress: &(dyn Fn(u64, u64) + Sync),
-    group: usize,
-) -> Result<Manifest, BakeError> {
-    let spool_path = work.spool();
+) -> Result<Spooled, BakeError> {
+    let spool_path = spool_path.to_path_buf();
     let mut spool = RecWriter::create(&spool_path)?;
     let mut sample = Sample::new(sample_points(memory));
     let mut viewpoints: Vec<[f64; 3]> = Vec::new();
@@ -321,14 +330,7 @@ pub(crate) fn plan(
             let total: u64 = sizes.iter().sum();
             let mut offset = 0u64;
             for (path, &size) in paths.iter().zip(&sizes) {
-                let per_file = move |done: u64, of: u64| {
-                    let frac = if of == 0 {
-                        1.0
-                    } else {
-                        (done as f64 / of as f64).min(1.0)
-                    };
-                    progress(offset + (frac * size as f64) as u64, total);
-                };
+                let per_file = crate::io::file_progress(progress, offset, size, total);
                 let watched = watch(path)?;
                 let mut fc = true;
                 let mut fl = true;
@@ -379,22 +381,39 @@ pub(crate) fn plan(
             }
         }
     }
-    let n_finite = next_id;
-    let skipped_invalid = skipped_invalid + reader_skipped;
     // The spool lives only until the tile files are written: no sync.
-    let spool_expect = Some(spool.finish(false)?);
-    // Until the tile files hold its points, a signal removes it with the temporaries.
-    super::remove_on_signal(&spool_path, false);
-    let _forget_spool = Forget(&spool_path);
-    let names: Vec<String> = if sources.is_empty() {
-        vec!["<memory>".into()]
-    } else {
-        sources.iter().map(|p| p.display().to_string()).collect()
-    };
-    let far = sample.far_limit();
-    let is_near =
-        |p: &[f64; 3]| far.is_none_or(|(m, lim)| (0..3).all(|a| (p[a] - m[a]).abs() <= lim));
-    // Pass 2: the bounds of the kept points.
+    let expect = spool.finish(false)?;
+    Ok(Spooled {
+        expect,
+        sample,
+        viewpoints,
+        all_color,
+        all_lidar,
+        skipped_invalid: skipped_invalid + reader_skipped,
+        no_viewpoint,
+        inputs,
+        sources,
+        crs,
+        n_finite: next_id,
+    })
+}
+
+/// Pass 2's frame: the kept (near) points, their box and the local origin.
+struct Bounds {
+    near: u64,
+    origin: [f64; 3],
+    lmin: [f32; 3],
+    lmax: [f32; 3],
+}
+
+/// Pass 2: the bounds of the kept points (`is_near`) in the spool and the local
+/// frame; a cloud beyond f32 range or [`crate::MAX_EXTENT`] is refused.
+fn bounds(
+    spool_path: &Path,
+    spool_expect: Option<Expect>,
+    is_near: &dyn Fn(&[f64; 3]) -> bool,
+    names: &[String],
+) -> Result<Bounds, BakeError> {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let mut near = 0u64;
     for_each_chunk(&spool_path, spool_expect, |c| {
@@ -407,7 +426,6 @@ pub(crate) fn plan(
         }
         Ok(())
     })?;
-    let far_outliers = n_finite - near;
     let origin = if near > 0 {
         [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]))
     } else {
@@ -444,10 +462,62 @@ pub(crate) fn plan(
             extent,
         });
     }
+    Ok(Bounds {
+        near,
+        origin,
+        lmin,
+        lmax,
+    })
+}
+
+/// Spool every input point, choose the frame and the tiles, write the tile files
+/// (at most `group` open at once: [`GROUP`] but in tests) and return the manifest.
+pub(crate) fn plan(
+    source: Source<'_>,
+    work: &WorkDir,
+    opts: &BakeOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+    group: usize,
+) -> Result<Manifest, BakeError> {
+    let memory = opts.run.memory;
+    let spool_path = work.spool();
+    let sp = spool_inputs(source, &spool_path, memory, progress)?;
+    let spool_expect = Some(sp.expect);
+    let Spooled {
+        viewpoints,
+        all_color,
+        all_lidar,
+        skipped_invalid,
+        no_viewpoint,
+        inputs,
+        sources,
+        crs,
+        n_finite,
+        ..
+    } = sp;
+    // Until the tile files hold its points, a signal removes it with the temporaries.
+    super::remove_on_signal(&spool_path, false);
+    let _forget_spool = Forget(&spool_path);
+    let names: Vec<String> = if sources.is_empty() {
+        vec!["<memory>".into()]
+    } else {
+        sources.iter().map(|p| p.display().to_string()).collect()
+    };
+    let far = sp.sample.far_limit();
+    let is_near =
+        |p: &[f64; 3]| far.is_none_or(|(m, lim)| (0..3).all(|a| (p[a] - m[a]).abs() <= lim));
+    let Bounds {
+        near,
+        origin,
+        lmin,
+        lmax,
+    } = bounds(&spool_path, spool_expect, &is_near, &names)?;
+    let far_outliers = n_finite - near;
+    let local = |p: [f64; 3]| [0, 1, 2].map(|a| (p[a] - origin[a]) as f32);
     // Pass 3 (and more where needed): the tiles, from histograms of the points per
     // octree cell, refined only inside the cells above capacity.
-    let capacity = super::tile_capacity(memory);
-    let budget = histogram_budget(memory);
+    let capacity = memory.tile_capacity();
+    let budget = memory.histogram_bytes();
     let (mut tiles, _passes) = choose_tiles(near, capacity, budget, |open, depth, step| {
         let shift = 3 * u32::from(crate::lod::DEPTH - depth - step);
         let per = 1usize << (3 * u32::from(step));
@@ -493,8 +563,8 @@ pub(crate) fn plan(
         version: env!("CARGO_PKG_VERSION").into(),
         layout: super::WORK_LAYOUT,
         checksum: String::new(),
-        options: super::OptionsRecord::of(opts),
-        memory,
+        options: opts.recipe.clone(),
+        memory: memory.bytes(),
         inputs,
         sources: names,
         crs,
@@ -955,7 +1025,7 @@ mod tests {
 
     /// A noisy 120 k-point torus and the options of a `--memory 1M` plan (tiles of
     /// at most 4 096 points: dozens of them).
-    fn many_tiles() -> (PointCloud, BakeOptions, u64) {
+    fn many_tiles() -> (PointCloud, BakeOptions) {
         use crate::synth::{Sampling, Surface, sample};
         let cloud = sample(
             Surface::Torus {
@@ -970,23 +1040,18 @@ mod tests {
             },
         )
         .cloud;
-        let memory = 1 << 20;
-        let opts = BakeOptions {
-            quiet: true,
-            memory: Some(memory),
-            ..BakeOptions::default()
-        };
-        (cloud, opts, memory)
+        let mut opts = BakeOptions::quiet();
+        opts.run.memory = MemoryBudget::new(1 << 20).unwrap();
+        (cloud, opts)
     }
 
     fn plan_in(
         cloud: &PointCloud,
         dir: &Path,
         opts: &BakeOptions,
-        memory: u64,
         group: usize,
     ) -> Result<Manifest, BakeError> {
-        super::super::plan_grouped(Source::Memory(cloud), dir, opts, memory, &|_, _| {}, group)
+        super::super::plan_grouped(Source::Memory(cloud), dir, opts, &|_, _| {}, group)
             .map(|(m, _)| m)
     }
 
@@ -1001,9 +1066,9 @@ mod tests {
 
     #[test]
     fn buckets_give_the_tile_files_of_one_pass_and_leave_nothing_behind() {
-        let (cloud, opts, memory) = many_tiles();
+        let (cloud, opts) = many_tiles();
         let one = tempfile::tempdir().unwrap();
-        let want = plan_in(&cloud, one.path(), &opts, memory, GROUP).unwrap();
+        let want = plan_in(&cloud, one.path(), &opts, GROUP).unwrap();
         let n = want.tiles.len();
         // More than 4² tiles (120 here): at group 4, three levels of buckets (of 30,
         // 8 and 2 tiles) before the tiles; at 3, four; at 2, six.
@@ -1017,7 +1082,7 @@ mod tests {
         assert_eq!(files_under(one.path()), names);
         for group in [4, 3, 2] {
             let dir = tempfile::tempdir().unwrap();
-            let got = plan_in(&cloud, dir.path(), &opts, memory, group).unwrap();
+            let got = plan_in(&cloud, dir.path(), &opts, group).unwrap();
             assert_eq!(got, want, "group {group}: the manifest");
             assert_eq!(files_under(dir.path()), names, "group {group}: files left");
             for i in 0..n {
@@ -1034,7 +1099,7 @@ mod tests {
 
     #[test]
     fn a_plan_removes_the_temporary_files_of_a_killed_plan() {
-        let (cloud, opts, memory) = many_tiles();
+        let (cloud, opts) = many_tiles();
         let dir = tempfile::tempdir().unwrap();
         let wd = WorkDir::new(dir.path());
         std::fs::create_dir_all(wd.tiles_dir()).unwrap();
@@ -1051,7 +1116,7 @@ mod tests {
         }
         let holder = std::fs::File::open(&live).unwrap();
         holder.try_lock().unwrap();
-        plan_in(&cloud, dir.path(), &opts, memory, GROUP).unwrap();
+        plan_in(&cloud, dir.path(), &opts, GROUP).unwrap();
         for p in &dead {
             assert!(!p.exists(), "{} left", p.display());
         }
@@ -1060,12 +1125,12 @@ mod tests {
 
     #[test]
     fn a_failed_distribution_names_the_file_and_removes_its_buckets() {
-        let (cloud, opts, memory) = many_tiles();
+        let (cloud, opts) = many_tiles();
         let dir = tempfile::tempdir().unwrap();
         // A directory (not empty) where tile 5's file goes: its rename fails.
         let blocker = WorkDir::new(dir.path()).tile_points(5);
         std::fs::create_dir_all(blocker.join("x")).unwrap();
-        let err = plan_in(&cloud, dir.path(), &opts, memory, 4).unwrap_err();
+        let err = plan_in(&cloud, dir.path(), &opts, 4).unwrap_err();
         let msg = err.to_string();
         println!("{msg}");
         assert!(msg.contains(&blocker.display().to_string()), "{msg}");
@@ -1079,14 +1144,26 @@ mod tests {
 
     #[test]
     fn the_sample_is_bounded_by_memory_within_its_floor_and_ceiling() {
-        assert_eq!(sample_points(1 << 20), MIN_SAMPLE);
-        assert_eq!(sample_points(256 << 20), MIN_SAMPLE);
-        assert_eq!(sample_points(384 << 20), MIN_SAMPLE);
-        assert_eq!(sample_points(512 << 20), (512 << 20) / 32 / 48);
-        assert_eq!(sample_points(3 << 29), SAMPLE);
-        assert_eq!(sample_points(u64::MAX), SAMPLE);
+        assert_eq!(
+            sample_points(MemoryBudget::new(1 << 20).unwrap()),
+            MIN_SAMPLE
+        );
+        assert_eq!(
+            sample_points(MemoryBudget::new(256 << 20).unwrap()),
+            MIN_SAMPLE
+        );
+        assert_eq!(
+            sample_points(MemoryBudget::new(384 << 20).unwrap()),
+            MIN_SAMPLE
+        );
+        assert_eq!(
+            sample_points(MemoryBudget::new(512 << 20).unwrap()),
+            (512 << 20) / 32 / 48
+        );
+        assert_eq!(sample_points(MemoryBudget::new(3 << 29).unwrap()), SAMPLE);
+        assert_eq!(sample_points(MemoryBudget::new(u64::MAX).unwrap()), SAMPLE);
         for memory in [1 << 20, 1 << 30, 8 << 30] {
-            let bytes = 2 * sample_points(memory) as u64 * 24;
+            let bytes = 2 * sample_points(MemoryBudget::new(memory).unwrap()) as u64 * 24;
             assert!(bytes <= (memory / 32).max(12 << 20), "{memory}: {bytes} B");
         }
         // The strided sample keeps every step-th point, the step doubling when full.

@@ -183,6 +183,14 @@ pub(crate) struct TileCounts {
     pub coarse_splats: u64,
 }
 
+impl TileCounts {
+    /// Add another tile's counts.
+    pub fn add(&mut self, o: &TileCounts) {
+        crate::summary::add_fields!(self, o; points, duplicates_merged, outliers,
+            degenerate_collinear, degenerate_coincident, nonfinite_repaired, used, coarse_splats);
+    }
+}
+
 /// The footer of a tile result (JSON), followed by its length (u64 LE) and [`MAGIC`].
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct Footer {

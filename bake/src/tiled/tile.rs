@@ -14,7 +14,7 @@ use crate::lod::{self, Cell};
 use crate::normals::{Frame, Kind};
 use crate::summary::FitCounts;
 use crate::union_find::UnionFind;
-use crate::{BakeError, BakeOptions, Orient};
+use crate::{BakeError, Orient, Recipe, RunOptions};
 use bytemuck::Zeroable;
 use octasplat_format::Splat;
 use octasplat_format::atomic::AtomicFile;
@@ -279,18 +279,6 @@ pub(crate) fn orient_used(m: &Manifest) -> Orient {
     }
 }
 
-pub(crate) fn fit_params(o: &BakeOptions) -> FitParams {
-    FitParams {
-        flat: o.flat,
-        include_center: o.fit_includes_center,
-        project_center: o.project_center,
-        omega_min: o.omega_min,
-        omega_max: o.omega_max,
-        select_degree: o.select_degree,
-        curvature_axes: o.axes == crate::Axes::Curvature,
-    }
-}
-
 pub(crate) fn tally(f: &mut FitCounts, info: &FitInfo) {
     match info.degree {
         3 => f.cubic += 1,
@@ -417,7 +405,7 @@ pub(crate) fn hand_up(
 pub fn bake_tile(
     work: &Path,
     index: usize,
-    base: &BakeOptions,
+    run: &RunOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<TileOutcome, BakeError> {
     let wd = WorkDir::new(work);
@@ -445,9 +433,8 @@ pub fn bake_tile(
     {
         return Ok(TileOutcome::Skipped);
     }
-    let opts = m.options.to_options(base);
-    crate::stage::with_pool(opts.threads, || {
-        bake_tile_inner(&wd, &m, hash, index, &opts, &res, progress)
+    crate::stage::with_pool(run.threads, || {
+        bake_tile_inner(&wd, &m, hash, index, &res, progress)
     })
 }
 
@@ -458,7 +445,8 @@ struct TileJob<'a> {
     index: usize,
     /// The manifest's hash: the result carries it.
     hash: u64,
-    opts: &'a BakeOptions,
+    /// What the tile makes: the manifest's recipe.
+    opts: &'a Recipe,
     params: FitParams,
     /// The orientation used (`Auto` resolved).
     orient: Orient,
@@ -676,19 +664,32 @@ impl Out<'_> {
     }
 }
 
+/// What the level-0 fit reads: the tile, its level-0 set with neighbours and frames,
+/// the rows' sources and the used points with their leaves.
+struct FitInput<'a> {
+    job: &'a TileJob<'a>,
+    h: &'a Halo0,
+    frames: &'a [Frame],
+    rows: &'a Rows<'a>,
+    u: &'a Used,
+}
+
 /// The level-0 fit of every leaf, each splat fitted with its point's sign (`sign`)
 /// when that is known, else as its covariance frame has it (the MST's signs are
 /// applied afterwards, [`fit_oriented`]).
 fn fit_level0(
-    job: &TileJob<'_>,
-    h: &Halo0,
-    frames: &[Frame],
-    rows: &Rows<'_>,
-    u: &Used,
+    fi: &FitInput<'_>,
     sign: Option<&[bool]>,
     out: &mut Out<'_>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Level0, TiledError> {
+    let FitInput {
+        job,
+        h,
+        frames,
+        rows,
+        u,
+    } = *fi;
     let (set, nb) = (&h.set, &h.nb);
     let mut l = Level0 {
         nodes: Vec::new(),
@@ -703,8 +704,14 @@ fn fit_level0(
             .par_iter()
             .map(|&i| {
                 let f = sign.is_some_and(|f| f[i as usize]);
-                let (s, mut info) =
-                    splat_of(&set.pos, nb, &frames[i as usize], f, i as usize, &job.params);
+                let (s, mut info) = splat_of(
+                    &set.pos,
+                    nb,
+                    &frames[i as usize],
+                    f,
+                    i as usize,
+                    &job.params,
+                );
                 if job.orient == Orient::Viewpoint
                     && let Some(v) = job.viewpoint(rows.rec(i))
                     && crate::stage::faces_away(&s, v)
@@ -748,17 +755,19 @@ fn fit_level0(
 /// sequential) runs beside the level-0 fit, which takes the other cores; the rows
 /// whose sign the MST turns over are then rewritten in place (`fit::flipped` is the
 /// fit with the other sign).
-#[allow(clippy::too_many_arguments)]
 fn fit_oriented(
-    job: &TileJob<'_>,
-    h: &Halo0,
-    frames: &[Frame],
-    rows: &Rows<'_>,
-    u: &Used,
+    fi: &FitInput<'_>,
     out: &mut Out<'_>,
     laps: &mut Laps,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Vec<bool>, Level0), TiledError> {
+    let FitInput {
+        job,
+        h,
+        frames,
+        rows,
+        u,
+    } = *fi;
     let n = h.set.pos.len();
     match job.orient {
         Orient::Mst => {
@@ -768,7 +777,7 @@ fn fit_oriented(
                     let o = crate::orient::mst(&h.set.pos, &h.nb, frames, &|_| {});
                     (o.flip, t.elapsed().as_secs_f64())
                 },
-                || fit_level0(job, h, frames, rows, u, None, out, progress),
+                || fit_level0(fi, None, out, progress),
             );
             let ((flip, mst_seconds), mut l0) = (mst, l0?);
             laps.secs.orientation += mst_seconds;
@@ -793,12 +802,12 @@ fn fit_oriented(
                 vps[i] = job.viewpoint(rows.rec(i as u32));
             }
             let flip = crate::orient::towards(&h.set.pos, frames, &vps);
-            let l0 = fit_level0(job, h, frames, rows, u, Some(&flip), out, progress)?;
+            let l0 = fit_level0(fi, Some(&flip), out, progress)?;
             Ok((flip, l0))
         }
         Orient::None | Orient::Auto => {
             let flip = vec![false; n];
-            let l0 = fit_level0(job, h, frames, rows, u, Some(&flip), out, progress)?;
+            let l0 = fit_level0(fi, Some(&flip), out, progress)?;
             Ok((flip, l0))
         }
     }
@@ -972,10 +981,7 @@ fn coarse_levels(
     for level in 1..job.m.merge_level {
         let (next, per_node) = hand_up(&c.cells, &c.list, upos, level);
         let groups = lod::parents_counted(&c.cells, &per_node, max);
-        let own_l: Vec<([f32; 3], u64)> = next
-            .iter()
-            .map(|&j| (upos(j), fine.id(j)))
-            .collect();
+        let own_l: Vec<([f32; 3], u64)> = next.iter().map(|&j| (upos(j), fine.id(j))).collect();
         let mut wl = w0 * f64::from(1u32 << level);
         let (cset, cnb) = loop {
             let cset = gather(job.wd, job.m, job.index, &own_l, wl, level)?;
@@ -1047,12 +1053,7 @@ fn top_points(
     rows: &Rows<'_>,
     c: &Coarse,
 ) -> (Vec<TopNode>, Vec<TopRow>) {
-    let (top_pts, per_node) = hand_up(
-        &c.cells,
-        &c.list,
-        |j| fine.pos(j),
-        job.m.merge_level,
-    );
+    let (top_pts, per_node) = hand_up(&c.cells, &c.list, |j| fine.pos(j), job.m.merge_level);
     let mut top_nodes = Vec::with_capacity(c.cells.len());
     let mut at = 0u64;
     for ((cell, &cnt), &node) in c.cells.iter().zip(&per_node).zip(&c.ids) {
@@ -1112,7 +1113,9 @@ fn write_result(job: &TileJob<'_>, mut out: Out<'_>, s: Sections) -> Result<(), 
         .write_all(bytemuck::cast_slice(&s.votes))
         .map_err(&io)?;
     let top_at = votes_at + s.votes.len() as u64 * 24;
-    out.file.write_all(bytemuck::cast_slice(&s.top)).map_err(&io)?;
+    out.file
+        .write_all(bytemuck::cast_slice(&s.top))
+        .map_err(&io)?;
     let top_xxh3 = xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&s.top));
     let file = out.file.flushed_file().map_err(&io)?;
     let mut nodes = s.nodes;
@@ -1154,7 +1157,6 @@ fn bake_tile_inner(
     m: &Manifest,
     hash: u64,
     index: usize,
-    opts: &BakeOptions,
     res: &Path,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<TileOutcome, BakeError> {
@@ -1168,8 +1170,8 @@ fn bake_tile_inner(
         m,
         index,
         hash,
-        opts,
-        params: fit_params(opts),
+        opts: &m.options,
+        params: m.options.fit_params(),
         orient: orient_used(m),
         tol: 1e-7 * ext.max(1e-30),
         side: (0..3).map(|a| tile.hi[a] - tile.lo[a]).fold(0.0, f64::max),
@@ -1177,7 +1179,7 @@ fn bake_tile_inner(
     let own = read_own(&job)?;
     let mut laps = Laps::new();
     let h = grow_halo(&job, &own, &mut laps)?;
-    let frames = crate::normals::frames(&h.set.pos, &h.nb, opts.centroid, &|_| {});
+    let frames = crate::normals::frames(&h.set.pos, &h.nb, job.opts.centroid, &|_| {});
     laps.lap(|s| &mut s.normals);
     let pieces = orient_pieces(&job, &h, &frames);
     let mut counts = TileCounts {
@@ -1201,7 +1203,14 @@ fn bake_tile_inner(
         comp: &pieces.comp,
     };
     laps.lap(|s| &mut s.orientation);
-    let (flip, l0) = fit_oriented(&job, &h, &frames, &rows, &u, &mut out, &mut laps, progress)?;
+    let fi = FitInput {
+        job: &job,
+        h: &h,
+        frames: &frames,
+        rows: &rows,
+        u: &u,
+    };
+    let (flip, l0) = fit_oriented(&fi, &mut out, &mut laps, progress)?;
     counts.nonfinite_repaired += l0.repaired;
     let seeds = seeds(&h, &frames, &flip, &pieces, &mut counts);
     let links = if job.orient == Orient::Mst {
