@@ -176,7 +176,12 @@ fn sweep(
         };
         eprintln!(
             "sweep {}: k {} ω {}..{} centroid {} axes {:?}",
-            case.name, b.k, b.omega_min, b.omega_max, b.centroid, b.axes
+            case.name,
+            b.recipe.k,
+            b.recipe.omega_min,
+            b.recipe.omega_max,
+            b.recipe.centroid,
+            b.recipe.axes
         );
         let p = harness::prepare(&c)?;
         let s = harness::measure_prepared(&p, &c, metric)?;
@@ -189,16 +194,16 @@ fn sweep(
         let _ = writeln!(
             md,
             "| {}{} | {} | {} | {} | {:?} | {} | {} | {:.2} | {:.2} | {:.4} | {:.2} | {:.2} |",
-            b.k,
+            b.recipe.k,
             if default { " (default)" } else { "" },
-            b.omega_min,
-            b.omega_max,
-            if b.centroid {
+            b.recipe.omega_min,
+            b.recipe.omega_max,
+            if b.recipe.centroid {
                 "weighted centroid"
             } else {
                 "the point"
             },
-            b.axes,
+            b.recipe.axes,
             pct(s.max(v, |s| s.hole_fraction)),
             pct(s.mean(v, |s| s.blob_fraction)),
             s.mean(v, |s| s.psnr_db),
