@@ -137,7 +137,7 @@ fn main() {
     println!(
         "octabake bench: {} threads, k = {}",
         rayon::current_num_threads(),
-        opts.k
+        opts.recipe.k
     );
     let mut sizes = vec![100_000usize, 1_000_000];
     if std::env::var("OCTABAKE_BENCH_10M").is_ok_and(|v| v == "1") {

@@ -416,7 +416,7 @@ fn bounds(
 ) -> Result<Bounds, BakeError> {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     let mut near = 0u64;
-    for_each_chunk(&spool_path, spool_expect, |c| {
+    for_each_chunk(spool_path, spool_expect, |c| {
         for r in c.iter().filter(|r| is_near(&r.pos)) {
             near += 1;
             for a in 0..3 {
@@ -440,7 +440,7 @@ fn bounds(
     if near > 0 && !lmin.iter().chain(&lmax).all(|c| c.is_finite()) {
         // Count the points beyond f32 range for the message.
         let mut count = 0usize;
-        for_each_chunk(&spool_path, spool_expect, |c| {
+        for_each_chunk(spool_path, spool_expect, |c| {
             count += c
                 .iter()
                 .filter(|r| is_near(&r.pos) && !local(r.pos).iter().all(|c| c.is_finite()))
