@@ -133,14 +133,11 @@ fn main() {
     let want = |name: &str| filter.is_empty() || filter.iter().any(|f| name.contains(f.as_str()));
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("bench.osplat");
-    let opts = BakeOptions {
-        quiet: true,
-        ..BakeOptions::default()
-    };
+    let opts = BakeOptions::quiet();
     println!(
         "octabake bench: {} threads, k = {}",
         rayon::current_num_threads(),
-        opts.k
+        opts.recipe.k
     );
     let mut sizes = vec![100_000usize, 1_000_000];
     if std::env::var("OCTABAKE_BENCH_10M").is_ok_and(|v| v == "1") {
