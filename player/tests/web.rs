@@ -64,11 +64,8 @@ fn npm(args: &[&str], envs: &[(&str, &Path)]) {
 /// The bunny baked with 2048-splat nodes (a tree deep enough to stream at a 10 k budget).
 fn bake_bunny(dir: &Path) -> PathBuf {
     let out = dir.join("bunny.osplat");
-    let opts = BakeOptions {
-        quiet: true,
-        node_splats: 2048,
-        ..BakeOptions::default()
-    };
+    let mut opts = BakeOptions::quiet();
+    opts.recipe.node_splats = 2048;
     bake_files(&[repo().join("assets/bunny.ply")], &out, &opts)
         .unwrap_or_else(|e| panic!("bake assets/bunny.ply: {e}"));
     out
