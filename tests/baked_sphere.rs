@@ -3,25 +3,13 @@
 //! analytic silhouette (eroded by 2 px) and none outside it (dilated by 3 px).
 
 use glam::Vec3;
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::check::Mask;
-use octasplat_player::{Camera, GpuOptions, Headless, Style};
+use octasplat_player::{Camera, Style};
+use octasplat_testkit::synth::{Sampling, Surface, sample};
+use octasplat_testkit::{Mask, headless};
 
-const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
-
-fn headless(test: &str, w: u32, h: u32) -> Option<Headless> {
-    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
-        println!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
-        return None;
-    }
-    match Headless::with_options(w, h, GpuOptions::testing()) {
-        Ok(h) => Some(h),
-        Err(e) => panic!("{test}: no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests"),
-    }
-}
 
 /// `max_hole_fraction`: the share of the eroded silhouette allowed to show background.
 fn check_views(test: &str, density_ratio: f64, noise: f64, max_hole_fraction: f64) {

@@ -5,7 +5,7 @@
 //! `octabake bake` calls), the `octabake verify` and `octabake export` commands and a
 //! read-back.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use octasplat_bake::io::InputFormat;
@@ -45,18 +45,6 @@ fn f32_loss(pts: &[[f64; 3]]) -> f64 {
     pts.iter()
         .flat_map(|p| p.iter().map(|&v| (v - f64::from(v as f32)).abs()))
         .fold(0.0, f64::max)
-}
-
-fn bbox(pts: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in pts {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
-    (lo, hi)
 }
 
 /// `octabake info` (JSON and text) restores the world frame: the origin lies inside the

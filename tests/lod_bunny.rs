@@ -18,11 +18,10 @@
 use glam::Vec3;
 use octasplat_bake::{BakeOptions, bake_files};
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::check::{BLESS_ENV, CHANNEL_TOLERANCE, Mask};
-use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Style};
+use octasplat_player::{Camera, Headless, Image, LodOptions, Style};
+use octasplat_testkit::{BLESS_ENV, Mask, differing, hole_fraction};
 use std::path::{Path, PathBuf};
 
-const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 /// Holes allowed, as a fraction of the (eroded) reference silhouette.
 const MAX_HOLES: f64 = 0.0005;
@@ -31,15 +30,7 @@ const H: u32 = 200;
 const BUDGETS_PCT: [u64; 5] = [1, 5, 20, 50, 100];
 
 fn headless(test: &str) -> Option<Headless> {
-    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
-        println!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
-        eprintln!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
-        return None;
-    }
-    match Headless::with_options(W, H, GpuOptions::testing()) {
-        Ok(h) => Some(h),
-        Err(e) => panic!("{test}: no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests"),
-    }
+    octasplat_testkit::headless(test, W, H)
 }
 
 fn style() -> Style {
@@ -111,29 +102,7 @@ fn inner_for(silhouette: &Mask, sse_px: f32) -> Mask {
 
 /// Background pixels of `img` inside the `inner` mask, as a fraction of it.
 fn holes(img: &Image, inner: &Mask) -> f64 {
-    let drawn = Mask::not_background(img, MAGENTA);
-    let n = inner
-        .bits
-        .iter()
-        .zip(&drawn.bits)
-        .filter(|&(&i, &d)| i && !d)
-        .count();
-    n as f64 / inner.count().max(1) as f64
-}
-
-/// Pixels differing by more than [`CHANNEL_TOLERANCE`], as a fraction of the image.
-fn differing(a: &Image, b: &Image) -> f64 {
-    let n = a
-        .rgba
-        .chunks_exact(4)
-        .zip(b.rgba.chunks_exact(4))
-        .filter(|(p, q)| {
-            p.iter()
-                .zip(*q)
-                .any(|(x, y)| x.abs_diff(*y) > CHANNEL_TOLERANCE)
-        })
-        .count();
-    n as f64 / (a.width * a.height) as f64
+    hole_fraction(&Mask::not_background(img, MAGENTA), inner)
 }
 
 /// A map of `img` against `inner`, scaled 3×: holes red, drawn grey, the
@@ -162,9 +131,7 @@ fn save_holes(img: &Image, inner: &Mask, name: &str) -> PathBuf {
 }
 
 fn save(img: &Image, name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(name);
-    img.save_png(&p).unwrap();
-    p
+    octasplat_testkit::save_temp_png(img, name)
 }
 
 /// Images side by side.

@@ -24,7 +24,7 @@
 //! ring vertex normals (the curved octagon's shading) are measured and printed
 //! too, each against the mesh's normal nearest that vertex.
 //!
-//! Cases: the analytic sphere (`octasplat_bake::synth`, silhouette exact,
+//! Cases: the analytic sphere (`octasplat_testkit::synth`, silhouette exact,
 //! mesh a fine tessellation, normals exact) and the embedded bunny (no mesh
 //! in the repository: its silhouette is level 0 drawn alone, as in
 //! `tests/lod_bunny.rs`) in the default suite; the bunny against
@@ -55,16 +55,15 @@
 
 use glam::Vec3;
 use octasplat::quality::metrics::psnr;
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::check::Mask;
 use octasplat_player::{Camera, GpuOptions, Headless, Image, Style};
+use octasplat_testkit::Mask;
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 const WHITE: [u8; 3] = [255, 255, 255];
 const SIZE: u32 = 192;
@@ -81,15 +80,7 @@ const MAX_PSNR_LOSS_DB: f64 = 1.5;
 const MAX_NORMAL_DEG: f64 = 2.0;
 
 fn headless(test: &str) -> Option<Headless> {
-    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
-        println!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
-        eprintln!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
-        return None;
-    }
-    match Headless::with_options(SIZE, SIZE, GpuOptions::testing()) {
-        Ok(h) => Some(h),
-        Err(e) => panic!("{test}: no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests"),
-    }
+    octasplat_testkit::headless(test, SIZE, SIZE)
 }
 
 fn repo() -> PathBuf {
@@ -198,30 +189,16 @@ fn style(background: [u8; 3]) -> Style {
 
 /// Pixels of `inner` the image leaves as background, over `inner`'s pixels.
 fn holes(drawn: &Mask, inner: &Mask) -> f64 {
-    let n = inner
-        .bits
-        .iter()
-        .zip(&drawn.bits)
-        .filter(|&(&i, &d)| i && !d)
-        .count();
-    n as f64 / inner.count().max(1) as f64
+    octasplat_testkit::hole_fraction(drawn, inner)
 }
 
 /// Pixels drawn outside `outer`, over the silhouette's pixels.
 fn blobs(drawn: &Mask, outer: &Mask, silhouette: &Mask) -> f64 {
-    let n = outer
-        .bits
-        .iter()
-        .zip(&drawn.bits)
-        .filter(|&(&o, &d)| !o && d)
-        .count();
-    n as f64 / silhouette.count().max(1) as f64
+    drawn.count_outside(outer) as f64 / silhouette.count().max(1) as f64
 }
 
 fn save(img: &Image, name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(name);
-    img.save_png(&p).unwrap();
-    p
+    octasplat_testkit::save_temp_png(img, name)
 }
 
 /// A uniform grid over the mesh vertices for nearest-vertex queries.

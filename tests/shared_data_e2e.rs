@@ -7,43 +7,23 @@
 
 #![cfg(feature = "shared-data")]
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use octasplat_bake::BakeOptions;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// `../shared/data` beside the project root; panics when it is missing.
-fn shared_data_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    assert!(
-        dir.join("PROVENANCE.md").is_file(),
-        "the `shared-data` feature is on but {} is missing (expected ../shared/data beside the \
-         project root, with PROVENANCE.md); run without --features shared-data or provide it",
-        dir.display()
-    );
-    dir
-}
-
 /// Every point file under `dir`, recursively, sorted.
 fn point_files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if let Some(ext) = p.extension().and_then(|e| e.to_str())
-                && ["ply", "las", "laz", "e57", "pcd"].contains(&ext.to_ascii_lowercase().as_str())
-            {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
+    files_under(dir)
+        .into_iter()
+        .filter(|p| {
+            p.extension().and_then(|e| e.to_str()).is_some_and(|ext| {
+                ["ply", "las", "laz", "e57", "pcd"].contains(&ext.to_ascii_lowercase().as_str())
+            })
+        })
+        .collect()
 }
 
 /// Colour of every splat equals that of its own input point. The default bake moves a
@@ -64,14 +44,7 @@ fn check_colours(
     };
     let b = bake_verify_export(&[path.to_path_buf()], dir, "colour", &o);
     b.assert_count(what);
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in input {
-        for a in 0..3 {
-            lo[a] = lo[a].min(p[a]);
-            hi[a] = hi[a].max(p[a]);
-        }
-    }
+    let (lo, hi) = bbox(input);
     let diag = dist2(lo, hi).sqrt();
     // Centres are quantized to 2^-21 of a node's box (at most the whole cloud's).
     let tol = 1e-6 * diag;

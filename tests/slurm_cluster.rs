@@ -7,7 +7,7 @@
 
 #![cfg(feature = "slurm")]
 
-mod common;
+use octasplat_testkit as common;
 
 use std::path::Path;
 use std::process::Command;

@@ -5,61 +5,19 @@
 
 use glam::Vec3;
 use octasplat_bake::io::PointCloud;
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::check::Mask;
 use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Style};
+use octasplat_testkit::synth::{Sampling, Surface, sample};
+use octasplat_testkit::{enclosed_holes, psnr};
 use std::path::Path;
 
 const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 
-fn psnr(a: &Image, b: &Image) -> f64 {
-    let all = Mask {
-        width: a.width,
-        height: a.height,
-        bits: vec![true; (a.width * a.height) as usize],
-    };
-    octasplat::quality::metrics::psnr(a, b, &all)
-}
-
 /// Background pixels enclosed by drawn ones (not reachable from the border).
 fn holes(img: &Image) -> usize {
-    let (w, h) = (img.width as usize, img.height as usize);
-    let bg = |i: usize| img.rgba[4 * i..4 * i + 3] == MAGENTA;
-    let mut seen = vec![false; w * h];
-    let mut stack: Vec<usize> = (0..w * h)
-        .filter(|&i| {
-            let (x, y) = (i % w, i / w);
-            (x == 0 || y == 0 || x == w - 1 || y == h - 1) && bg(i)
-        })
-        .collect();
-    for &i in &stack {
-        seen[i] = true;
-    }
-    while let Some(i) = stack.pop() {
-        let (x, y) = (i % w, i / w);
-        let mut visit = |j: usize| {
-            if !seen[j] && bg(j) {
-                seen[j] = true;
-                stack.push(j);
-            }
-        };
-        if x > 0 {
-            visit(i - 1);
-        }
-        if x + 1 < w {
-            visit(i + 1);
-        }
-        if y > 0 {
-            visit(i - w);
-        }
-        if y + 1 < h {
-            visit(i + w);
-        }
-    }
-    (0..w * h).filter(|&i| bg(i) && !seen[i]).count()
+    enclosed_holes(img, MAGENTA)
 }
 
 fn torus() -> PointCloud {
@@ -143,10 +101,14 @@ fn tiled_bakes_render_like_in_core_bakes() {
             worst = worst.min(db);
             println!("{name} {what}: PSNR {db:.2} dB, holes in-core {ha} tiled {hb}");
             if db < 40.0 || hb > ha + ha / 10 + 2 {
-                let pa = std::env::temp_dir().join(format!("octasplat-tiled-{name}-incore.png"));
-                let pb = std::env::temp_dir().join(format!("octasplat-tiled-{name}-tiled.png"));
-                a.save_png(&pa).unwrap();
-                b.save_png(&pb).unwrap();
+                let pa = octasplat_testkit::save_temp_png(
+                    a,
+                    &format!("octasplat-tiled-{name}-incore.png"),
+                );
+                let pb = octasplat_testkit::save_temp_png(
+                    b,
+                    &format!("octasplat-tiled-{name}-tiled.png"),
+                );
                 panic!(
                     "{name} {what}: PSNR {db:.2} dB (need 40), holes {ha} vs {hb}; images {} and {}",
                     pa.display(),

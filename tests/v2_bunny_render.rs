@@ -6,60 +6,16 @@
 use glam::Vec3;
 use octasplat_bake::{BakeOptions, bake_cloud, bake_cloud_to_file};
 use octasplat_format::{SPLAT_INDICES, SplatFile, mmap::MappedFile};
-use octasplat_player::check::Mask;
 use octasplat_player::{Camera, GpuOptions, Headless, Image, Shading, Style};
-use std::collections::VecDeque;
+use octasplat_testkit::{enclosed_holes, psnr};
 use std::path::Path;
 
 const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 
-/// PSNR over the whole image (the harness's metric with an all-pixels mask).
-fn psnr(a: &Image, b: &Image) -> f64 {
-    let all = Mask {
-        width: a.width,
-        height: a.height,
-        bits: vec![true; (a.width * a.height) as usize],
-    };
-    octasplat::quality::metrics::psnr(a, b, &all)
-}
-
-/// Background pixels that the image border cannot reach through background:
-/// holes enclosed by the drawn surface.
+/// Background pixels enclosed by drawn ones (not reachable from the border).
 fn holes(img: &Image) -> usize {
-    let (w, h) = (img.width as usize, img.height as usize);
-    let bg = |i: usize| img.rgba[4 * i..4 * i + 3] == MAGENTA;
-    let mut seen = vec![false; w * h];
-    let mut queue = VecDeque::new();
-    for (i, s) in seen.iter_mut().enumerate() {
-        let (x, y) = (i % w, i / w);
-        if (x == 0 || y == 0 || x == w - 1 || y == h - 1) && bg(i) {
-            *s = true;
-            queue.push_back(i);
-        }
-    }
-    while let Some(i) = queue.pop_front() {
-        let (x, y) = (i % w, i / w);
-        let mut visit = |j: usize| {
-            if !seen[j] && bg(j) {
-                seen[j] = true;
-                queue.push_back(j);
-            }
-        };
-        if x > 0 {
-            visit(i - 1);
-        }
-        if x + 1 < w {
-            visit(i + 1);
-        }
-        if y > 0 {
-            visit(i - w);
-        }
-        if y + 1 < h {
-            visit(i + w);
-        }
-    }
-    (0..w * h).filter(|&i| bg(i) && !seen[i]).count()
+    enclosed_holes(img, MAGENTA)
 }
 
 #[test]
@@ -124,10 +80,10 @@ fn baked_bunny_file_renders_like_its_unquantized_octagons() {
         worst = worst.min(db);
         println!("view {i} ({shading:?}): PSNR {db:.2} dB, holes file {ha} mesh {hb}");
         if db < 45.0 || ha != hb {
-            let pa = std::env::temp_dir().join(format!("octasplat-bunny-v2-file-{i}.png"));
-            let pb = std::env::temp_dir().join(format!("octasplat-bunny-v2-mesh-{i}.png"));
-            a.save_png(&pa).unwrap();
-            b.save_png(&pb).unwrap();
+            let pa =
+                octasplat_testkit::save_temp_png(&a, &format!("octasplat-bunny-v2-file-{i}.png"));
+            let pb =
+                octasplat_testkit::save_temp_png(&b, &format!("octasplat-bunny-v2-mesh-{i}.png"));
             panic!(
                 "view {i}: PSNR {db:.2} dB (need 45), holes {ha} vs {hb}; images {} and {}",
                 pa.display(),

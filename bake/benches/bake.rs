@@ -3,8 +3,8 @@
 //! points per second, peak memory; Open3D beside the 1M torus when it is installed
 //! (`OCTABAKE_BENCH_OPEN3D=0` skips it).
 
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, BakeSummary, bake_cloud_to_file, bake_files};
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -71,7 +71,7 @@ fn report(name: &str, s: &BakeSummary, cpu: f64) {
     );
 }
 
-fn torus(n: usize) -> octasplat_bake::synth::Synthetic {
+fn torus(n: usize) -> octasplat_testkit::synth::Synthetic {
     sample(
         Surface::Torus {
             major: 1.0,

@@ -11,10 +11,10 @@
 //! nodes cull well but cost draw calls, checksums and node-table bytes; the
 //! per-node costs are independent of the size, so the table shows the trade.
 
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_cloud_to_file, bake_files};
 use octasplat_format::SplatFile;
 use octasplat_format::mmap::MappedFile;
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

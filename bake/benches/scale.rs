@@ -7,7 +7,6 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn parse(s: &str) -> u64 {
     let (n, m) = match s.chars().last() {
@@ -27,7 +26,7 @@ fn generate(path: &Path, n: u64) {
         "ply\nformat binary_little_endian 1.0\nelement vertex {n}\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
     )
     .unwrap();
-    let mut rng = octasplat_bake::synth::Rng::new(7);
+    let mut rng = octasplat_testkit::synth::Rng::new(7);
     let (rr, r) = (1.0f64, 0.35f64);
     let mut done = 0u64;
     while done < n {
@@ -86,17 +85,17 @@ fn main() {
         println!("generated {n} points in {:.1} s", t.elapsed().as_secs_f64());
         let out = dir.join(format!("torus-{n}.osplat"));
         let t = std::time::Instant::now();
-        let o = Command::new(&exe)
-            .args([
+        let o = octasplat_testkit::run(
+            &exe,
+            &[
                 "bake",
                 input.to_str().unwrap(),
                 "-o",
                 out.to_str().unwrap(),
                 "--json",
                 "-q",
-            ])
-            .output()
-            .unwrap();
+            ],
+        );
         let wall = t.elapsed().as_secs_f64();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

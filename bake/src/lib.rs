@@ -40,7 +40,6 @@ pub mod orient;
 pub mod prepare;
 pub mod progress;
 mod summary;
-pub mod synth;
 
 pub mod lod;
 mod output;

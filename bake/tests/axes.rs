@@ -3,8 +3,8 @@
 //! randomly sampled points.
 
 use octasplat_bake::io::PointCloud;
-use octasplat_bake::synth::Rng;
 use octasplat_bake::{Axes, BakeOptions, Orient, bake_cloud};
+use octasplat_testkit::synth::Rng;
 
 /// Mean angle (degrees, folded into 0..45) between each interior splat's κ1 and the
 /// cylinder axis `a`, for a random patch of the unit cylinder around `a`.

@@ -1,11 +1,10 @@
 //! Bakes from files: determinism of the written bytes, bad input, the CLI, the shared scans.
 
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, bake_files};
 use octasplat_format::{AlignedBytes, SplatFile};
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn quiet() -> BakeOptions {
     BakeOptions {
@@ -140,8 +139,9 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
     let input = write_xyz(dir.path(), "t.xyz", 3000);
     let out = dir.path().join("t.osplat");
     let exe = env!("CARGO_BIN_EXE_octabake");
-    let r = Command::new(exe)
-        .args([
+    let r = octasplat_testkit::run(
+        exe,
+        &[
             "bake",
             input.to_str().unwrap(),
             "-o",
@@ -149,9 +149,8 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
             "--json",
             "--k",
             "12",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let v: serde_json::Value =
         serde_json::from_slice(&r.stdout).expect("stdout is the JSON summary");
@@ -167,16 +166,16 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
     )
     .unwrap();
     let out2 = dir.path().join("bad.osplat");
-    let r = Command::new(exe)
-        .args([
+    let r = octasplat_testkit::run(
+        exe,
+        &[
             "bake",
             bad.to_str().unwrap(),
             "-o",
             out2.to_str().unwrap(),
             "-q",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(!r.status.success());
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(
@@ -187,10 +186,7 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
 }
 
 fn octabake(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_octabake"))
-        .args(args)
-        .output()
-        .unwrap()
+    octasplat_testkit::run(env!("CARGO_BIN_EXE_octabake"), args)
 }
 
 #[test]

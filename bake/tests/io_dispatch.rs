@@ -2,7 +2,7 @@
 //! unknown extensions, missing files, merging with per-point viewpoints and
 //! the colour rule.
 
-mod io_common;
+use octasplat_testkit as io_common;
 
 use std::path::PathBuf;
 
@@ -199,9 +199,9 @@ fn random_byte_corruption_never_panics() {
         );
         for _ in 0..250 {
             let mut bad = good.clone();
-            for _ in 0..1 + (rng.next_f64() * 4.0) as usize {
-                let at = (rng.next_f64() * bad.len() as f64) as usize;
-                bad[at] = (rng.next_f64() * 256.0) as u8;
+            for _ in 0..1 + (rng.uniform() * 4.0) as usize {
+                let at = (rng.uniform() * bad.len() as f64) as usize;
+                bad[at] = (rng.uniform() * 256.0) as u8;
             }
             let path = write(dir.path(), name, &bad);
             if let Err(e) = io::read(&path, None, &quiet()) {

@@ -1,54 +1,15 @@
 //! E57 reader: several scans, each with its pose applied, Cartesian and
 //! spherical coordinates, invalid points, colour, per-scan viewpoints.
 
-mod io_common;
+use octasplat_testkit as io_common;
 
 use std::path::Path;
 
-use e57::{
-    E57Writer, Quaternion, Record, RecordDataType, RecordName, RecordValue, Transform, Translation,
+use e57::{E57Writer, Record, RecordDataType, RecordName, RecordValue};
+use io_common::{
+    assert_positions, e57_pose as transform, quiet, read_err, rotate, truncations_never_panic,
 };
-use io_common::{assert_positions, quiet, read_err, truncations_never_panic};
 use octasplat_bake::io;
-
-/// Rotate `p` by the unit quaternion `(w, x, y, z)`.
-fn rotate(q: [f64; 4], p: [f64; 3]) -> [f64; 3] {
-    let [w, x, y, z] = q;
-    let r = [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ];
-    [0, 1, 2].map(|i| r[i][0] * p[0] + r[i][1] * p[1] + r[i][2] * p[2])
-}
-
-fn transform(q: [f64; 4], t: [f64; 3]) -> Transform {
-    Transform {
-        rotation: Quaternion {
-            w: q[0],
-            x: q[1],
-            y: q[2],
-            z: q[3],
-        },
-        translation: Translation {
-            x: t[0],
-            y: t[1],
-            z: t[2],
-        },
-    }
-}
 
 struct Expected {
     world: Vec<[f64; 3]>,

@@ -3,21 +3,8 @@
 //! naming the file and the field. (The seeded mutation tests in `mutation.rs` cover the
 //! classes in bulk; these pin the reported cases.)
 
+use octasplat_testkit::read_err;
 use std::path::{Path, PathBuf};
-
-fn read_err(path: &Path) -> String {
-    match octasplat_bake::io::read(path, None, &|_, _| {}) {
-        Ok(c) => panic!("{} read as {} points", path.display(), c.positions.len()),
-        Err(e) => {
-            let msg = e.to_string();
-            assert!(
-                msg.contains(&path.display().to_string()),
-                "the error does not name the file: {msg}"
-            );
-            msg
-        }
-    }
-}
 
 fn pcd(
     dir: &Path,
@@ -229,7 +216,7 @@ fn a_laszip_vlr_disagreeing_with_the_record_length_is_an_error() {
 
 #[test]
 fn e57_pose_nan_is_an_error_naming_the_field() {
-    use e57::{E57Writer, Quaternion, Record, RecordValue, Transform, Translation};
+    use e57::{E57Writer, Record, RecordValue};
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("pose.e57");
     let mut w = E57Writer::from_file(&p, "octasplat-test").unwrap();
@@ -239,19 +226,10 @@ fn e57_pose_nan_is_an_error_naming_the_field() {
         Record::CARTESIAN_Z_F64,
     ];
     let mut pc = w.add_pointcloud("station", proto).unwrap();
-    pc.set_transform(Some(Transform {
-        rotation: Quaternion {
-            w: 1.0,
-            x: 0.0,
-            y: 0.0,
-            z: 0.0,
-        },
-        translation: Translation {
-            x: f64::NAN,
-            y: 0.0,
-            z: 0.0,
-        },
-    }));
+    pc.set_transform(Some(octasplat_testkit::e57_pose(
+        [1.0, 0.0, 0.0, 0.0],
+        [f64::NAN, 0.0, 0.0],
+    )));
     for i in 0..100 {
         let t = f64::from(i);
         pc.add_point(vec![

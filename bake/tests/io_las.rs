@@ -2,7 +2,7 @@
 //! 8-bit-in-16-bit colour, formats without colour, LAS 1.2 and 1.4, LAZ,
 //! truncated files.
 
-mod io_common;
+use octasplat_testkit as io_common;
 
 use std::path::Path;
 
@@ -14,20 +14,7 @@ use octasplat_bake::io;
 fn builder(version: (u8, u8), format: u8) -> las::Builder {
     let mut b = las::Builder::from(version);
     b.point_format = las::point::Format::new(format).unwrap();
-    b.transforms = las::Vector {
-        x: las::Transform {
-            scale: 0.001,
-            offset: 1_000_000.0,
-        },
-        y: las::Transform {
-            scale: 0.001,
-            offset: 5_000_000.0,
-        },
-        z: las::Transform {
-            scale: 0.001,
-            offset: 0.0,
-        },
-    };
+    b.transforms = octasplat_testkit::las_transforms(0.001, [1_000_000.0, 5_000_000.0, 0.0]);
     b
 }
 

@@ -2,9 +2,11 @@
 //! trips with packed colour and extra multi-count fields, organized clouds
 //! with NaN pixels, viewpoints, and malformed / truncated files.
 
-mod io_common;
+use octasplat_testkit as io_common;
 
-use io_common::{assert_positions, quiet, read_err, sphere, truncations_never_panic, write};
+use io_common::{
+    assert_positions, point_sphere as sphere, quiet, read_err, truncations_never_panic, write,
+};
 
 use octasplat_bake::io;
 

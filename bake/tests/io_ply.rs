@@ -2,9 +2,11 @@
 //! properties, list properties and extra elements in any order; malformed and
 //! truncated files.
 
-mod io_common;
+use octasplat_testkit as io_common;
 
-use io_common::{assert_positions, quiet, read_err, sphere, truncations_never_panic, write};
+use io_common::{
+    assert_positions, point_sphere as sphere, quiet, read_err, truncations_never_panic, write,
+};
 use octasplat_bake::io::{self, InputFormat};
 
 #[derive(Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@
 
 #![cfg(feature = "shared-data")]
 
-mod io_common;
+use octasplat_testkit as io_common;
 
 use io_common::{quiet, shared_data_dir};
 use octasplat_bake::io;
@@ -138,20 +138,14 @@ fn every_shared_file_reads_with_its_documented_count() {
 fn every_listed_file_is_covered() {
     // A new file in shared/data must get an entry here (and in PROVENANCE.md).
     let dir = shared_data_dir();
-    let mut found = Vec::new();
-    let mut stack = vec![dir.clone()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if io::InputFormat::from_path(&p).is_ok()
+    let mut found: Vec<String> = io_common::files_under(&dir)
+        .into_iter()
+        .filter(|p| {
+            io::InputFormat::from_path(p).is_ok()
                 && !p.extension().is_some_and(|e| e == "txt" || e == "csv")
-            {
-                found.push(p.strip_prefix(&dir).unwrap().to_string_lossy().into_owned());
-            }
-        }
-    }
+        })
+        .map(|p| p.strip_prefix(&dir).unwrap().to_string_lossy().into_owned())
+        .collect();
     found.sort();
     let mut listed: Vec<String> = FILES.iter().map(|f| f.0.to_string()).collect();
     listed.sort();

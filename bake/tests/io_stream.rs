@@ -11,8 +11,6 @@
 //!   with the file: at most a quarter of the whole-read difference between a
 //!   1.2 M-point and a 3.6 M-point file (streaming: ~0).
 
-mod io_common;
-
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -239,20 +237,7 @@ fn write_las(path: &Path, n: usize, laz: bool) {
     let mut b = las::Builder::from((1, 2));
     b.point_format = las::point::Format::new(3).unwrap();
     b.point_format.is_compressed = laz;
-    b.transforms = las::Vector {
-        x: las::Transform {
-            scale: 0.001,
-            offset: 1_000_000.0,
-        },
-        y: las::Transform {
-            scale: 0.001,
-            offset: 5_000_000.0,
-        },
-        z: las::Transform {
-            scale: 0.001,
-            offset: 0.0,
-        },
-    };
+    b.transforms = octasplat_testkit::las_transforms(0.001, [1_000_000.0, 5_000_000.0, 0.0]);
     let mut w = las::Writer::from_path(path, b.into_header().unwrap()).unwrap();
     for i in 0..n {
         let p = point(i);
@@ -276,10 +261,7 @@ fn write_las(path: &Path, n: usize, laz: bool) {
 
 /// Two posed scans (colour, a few invalid points) of `n` points in all.
 fn write_e57(path: &Path, n: usize) {
-    use e57::{
-        E57Writer, Quaternion, Record, RecordDataType, RecordName, RecordValue, Transform,
-        Translation,
-    };
+    use e57::{E57Writer, Record, RecordDataType, RecordName, RecordValue};
     let mut w = E57Writer::from_file(path, "stream-guid").unwrap();
     let color = |name| Record {
         name,
@@ -299,19 +281,7 @@ fn write_e57(path: &Path, n: usize) {
             color(RecordName::ColorBlue),
         ];
         let mut pc = w.add_pointcloud(&format!("scan-{s}"), proto).unwrap();
-        pc.set_transform(Some(Transform {
-            rotation: Quaternion {
-                w: 1.0,
-                x: 0.0,
-                y: 0.0,
-                z: 0.0,
-            },
-            translation: Translation {
-                x: t[0],
-                y: t[1],
-                z: t[2],
-            },
-        }));
+        pc.set_transform(Some(octasplat_testkit::e57_pose([1.0, 0.0, 0.0, 0.0], t)));
         for i in s * n / 2..(s + 1) * n / 2 {
             let p = point(i);
             let c = self::color(i);

@@ -1,9 +1,11 @@
 //! XYZ / PTS / TXT / CSV reader: separators, comments, count lines, headers,
 //! the colour-column rule, invalid points and malformed lines.
 
-mod io_common;
+use octasplat_testkit as io_common;
 
-use io_common::{assert_positions, quiet, read_err, sphere, truncations_never_panic, write};
+use io_common::{
+    assert_positions, point_sphere as sphere, quiet, read_err, truncations_never_panic, write,
+};
 use octasplat_bake::io;
 
 fn read(path: &std::path::Path) -> io::PointCloud {

@@ -1,7 +1,7 @@
 //! The maths of the pipeline on analytic surfaces, through `bake_cloud` (no readers needed).
 
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, Orient, bake_cloud};
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 
 fn opts() -> BakeOptions {
     BakeOptions {

@@ -8,19 +8,14 @@
 //! (default 2000; each runs three commands, about 2 ms each).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 fn octabake() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_octabake"))
 }
 
 fn run(dir: &Path, args: &[&str]) -> Output {
-    Command::new(octabake())
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap()
+    octasplat_testkit::run_in(&octabake(), dir, args)
 }
 
 /// The outputs a mutant is compared by: `verify`'s verdict (its first words, without

@@ -15,6 +15,7 @@
 //!
 //! `harness = false`: `main` is the parent, or a worker when the variable is set.
 
+use octasplat_testkit::Rng;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -97,20 +98,6 @@ fn main() {
     println!("mutation tests: ok");
 }
 
-/// xorshift64*: seeded, no crate.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 fn worker(format: &str, dir: &Path) {
     let (name, seed, header_len) = seed_file(format, dir);
     let status = dir.join("current");
@@ -183,23 +170,23 @@ const HUGE_BIN: [u64; 10] = [
 
 fn mutate(seed: &[u8], header_len: usize, format: &str, rng: &mut Rng) -> (Vec<u8>, String) {
     let mut b = seed.to_vec();
-    let what = match rng.below(3) {
+    let what = match rng.index(3) {
         0 => {
-            let cut = rng.below(b.len());
+            let cut = rng.index(b.len());
             b.truncate(cut);
             format!("truncated to {cut} bytes")
         }
         1 => {
-            let flips = 1 + rng.below(4);
+            let flips = 1 + rng.index(4);
             let mut at = Vec::new();
             for _ in 0..flips {
                 // Half the flips in the header, where they matter most.
-                let i = if rng.below(2) == 0 {
-                    rng.below(header_len)
+                let i = if rng.index(2) == 0 {
+                    rng.index(header_len)
                 } else {
-                    rng.below(b.len())
+                    rng.index(b.len())
                 };
-                b[i] ^= 1 << rng.below(8);
+                b[i] ^= 1 << rng.index(8);
                 at.push(i);
             }
             format!("bits flipped at {at:?}")
@@ -207,28 +194,28 @@ fn mutate(seed: &[u8], header_len: usize, format: &str, rng: &mut Rng) -> (Vec<u
         _ if is_text_header(format) => {
             // Replace one number of the header text.
             let runs = number_runs(&b[..header_len]);
-            let (s, e) = runs[rng.below(runs.len())];
-            let v = HUGE[rng.below(HUGE.len())];
+            let (s, e) = runs[rng.index(runs.len())];
+            let v = HUGE[rng.index(HUGE.len())];
             let old = String::from_utf8_lossy(&b[s..e]).into_owned();
             b.splice(s..e, v.bytes());
             format!("header number {old:?} at {s} replaced by {v}")
         }
         _ => {
             // A binary field: header region or the file's tail (LAZ chunk table, E57 XML).
-            let width = [2usize, 4, 8][rng.below(3)];
-            let v = HUGE_BIN[rng.below(HUGE_BIN.len())];
-            let region = if rng.below(3) == 0 {
+            let width = [2usize, 4, 8][rng.index(3)];
+            let v = HUGE_BIN[rng.index(HUGE_BIN.len())];
+            let region = if rng.index(3) == 0 {
                 b.len().saturating_sub(256)..b.len()
             } else {
                 0..header_len
             };
-            let i = region.start + rng.below(region.len());
+            let i = region.start + rng.index(region.len());
             let i = i.min(b.len().saturating_sub(width));
             b[i..i + width].copy_from_slice(&v.to_le_bytes()[..width]);
             format!("{width}-byte field at {i} set to {v:#x}")
         }
     };
-    if format == "e57" && rng.below(4) != 0 {
+    if format == "e57" && rng.index(4) != 0 {
         // The E57 pages carry CRCs: mostly fix them, so the lies reach the parser.
         fix_e57_crcs(&mut b);
     }
@@ -404,7 +391,7 @@ fn write_seed(format: &str, dir: &Path) -> (String, Vec<u8>, usize) {
             return (format!("seed.{format}"), b, h);
         }
         "e57" => {
-            use e57::{E57Writer, Quaternion, Record, RecordValue, Transform, Translation};
+            use e57::{E57Writer, Record, RecordValue};
             let path = dir.join("seed.e57");
             let mut w = E57Writer::from_file(&path, "octasplat-mutation").unwrap();
             let proto = vec![
@@ -416,19 +403,10 @@ fn write_seed(format: &str, dir: &Path) -> (String, Vec<u8>, usize) {
                 Record::COLOR_BLUE_U8,
             ];
             let mut pc = w.add_pointcloud("scan", proto).unwrap();
-            pc.set_transform(Some(Transform {
-                rotation: Quaternion {
-                    w: 1.0,
-                    x: 0.0,
-                    y: 0.0,
-                    z: 0.0,
-                },
-                translation: Translation {
-                    x: 0.5,
-                    y: 0.0,
-                    z: 0.0,
-                },
-            }));
+            pc.set_transform(Some(octasplat_testkit::e57_pose(
+                [1.0, 0.0, 0.0, 0.0],
+                [0.5, 0.0, 0.0],
+            )));
             for (i, p) in pts.iter().enumerate() {
                 let mut v = vec![
                     RecordValue::Double(p[0]),

@@ -4,7 +4,7 @@
 //! level of the hierarchy alone covering the surface.
 
 #[cfg(feature = "shared-data")]
-mod io_common;
+use octasplat_testkit as io_common;
 
 use octasplat_bake::{BakeOptions, Baked, bake_cloud, bake_cloud_to_file};
 use octasplat_format::{AlignedBytes, Splat, SplatFile, attr};

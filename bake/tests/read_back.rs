@@ -5,26 +5,14 @@
 
 use octasplat_format::mmap::MappedFile;
 use octasplat_format::{RECORD_BYTES, Splat, SplatFile, SplatWriter, UpAxis, WriterOptions};
+use octasplat_testkit::flat_splat as splat;
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
 
 fn octabake(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octabake"))
-        .args(args)
-        .output()
-        .expect("run octabake")
-}
-
-fn splat(c: [f32; 3], r: f32) -> Splat {
-    Splat {
-        centre: c,
-        frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        omega: [r; 4],
-        lift: [0.0; 8],
-        normals: [[0.0, 0.0, 1.0]; 9],
-    }
+    octasplat_testkit::run(env!("CARGO_BIN_EXE_octabake"), args)
 }
 
 /// `leaves` leaves of `per_leaf` splats on a grid (level 0), under parents of 8

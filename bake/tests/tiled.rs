@@ -3,8 +3,8 @@
 //! forces dozens of tiles with a tiny `--memory`.
 
 use octasplat_bake::io::PointCloud;
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::{BakeOptions, Baked, bake_cloud, bake_files, tiled};
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -160,7 +160,7 @@ fn tiled_equals_in_core_per_point() {
 #[test]
 fn a_dense_cluster_is_planned_within_capacity_and_coincident_points_are_named() {
     let mut cloud = torus(20_000, 6, 0.1);
-    let mut rng = octasplat_bake::synth::Rng::new(1);
+    let mut rng = octasplat_testkit::synth::Rng::new(1);
     cloud
         .positions
         .extend((0..30_000).map(|_| [0, 1, 2].map(|_| 1e-4 * rng.uniform())));
@@ -301,11 +301,7 @@ fn flipping_a_splat_equals_fitting_it_the_other_way() {
 }
 
 fn write_xyz(path: &Path, cloud: &PointCloud) {
-    let mut s = String::new();
-    for p in &cloud.positions {
-        s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
-    }
-    std::fs::write(path, s).unwrap();
+    octasplat_testkit::write_xyz(path, &cloud.positions);
 }
 
 fn octabake() -> PathBuf {
@@ -330,7 +326,7 @@ fn planned_small_torus() -> (tempfile::TempDir, PathBuf, PathBuf) {
 }
 
 fn run(args: &[&str]) -> std::process::Output {
-    let out = Command::new(octabake()).args(args).output().unwrap();
+    let out = octasplat_testkit::run(octabake(), args);
     assert!(
         out.status.success(),
         "octabake {args:?}: {}",
@@ -341,7 +337,7 @@ fn run(args: &[&str]) -> std::process::Output {
 
 /// `octabake ARGS`, which must fail; returns its stderr.
 fn run_failing(args: &[&str]) -> String {
-    let out = Command::new(octabake()).args(args).output().unwrap();
+    let out = octasplat_testkit::run(octabake(), args);
     assert!(!out.status.success(), "octabake {args:?} succeeded");
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
@@ -827,29 +823,11 @@ fn tiled_equals_in_core_on_the_merged_raw_bunny_scans() {
         }
         let v: Vec<f64> = f[2..9].iter().map(|x| x.parse().unwrap()).collect();
         let (t, [qx, qy, qz, qw]) = ([v[0], v[1], v[2]], [v[3], v[4], v[5], v[6]]);
-        let r = [
-            [
-                1.0 - 2.0 * (qy * qy + qz * qz),
-                2.0 * (qx * qy - qz * qw),
-                2.0 * (qx * qz + qy * qw),
-            ],
-            [
-                2.0 * (qx * qy + qz * qw),
-                1.0 - 2.0 * (qx * qx + qz * qz),
-                2.0 * (qy * qz - qx * qw),
-            ],
-            [
-                2.0 * (qx * qz - qy * qw),
-                2.0 * (qy * qz + qx * qw),
-                1.0 - 2.0 * (qx * qx + qy * qy),
-            ],
-        ];
         let scan = octasplat_bake::io::read(&path, None, &|_, _| {}).unwrap();
-        cloud.positions.extend(
-            scan.positions.iter().map(|p| {
-                [0, 1, 2].map(|a| r[a][0] * p[0] + r[a][1] * p[1] + r[a][2] * p[2] + t[a])
-            }),
-        );
+        cloud.positions.extend(scan.positions.iter().map(|p| {
+            let r = octasplat_testkit::rotate([qw, qx, qy, qz], *p);
+            [0, 1, 2].map(|a| r[a] + t[a])
+        }));
     }
     assert!(
         cloud.positions.len() > 100_000,

@@ -3,8 +3,8 @@
 //! before it (the merge overwrote the input, two plans shared one directory, links were
 //! followed, damaged files panicked or baked a different file).
 
-use octasplat_bake::synth::{Sampling, Surface, sample};
 use octasplat_bake::tiled::WorkDir;
+use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -27,20 +27,11 @@ fn torus_xyz(path: &Path, n: usize, seed: u64) {
         },
     )
     .cloud;
-    let mut s = String::with_capacity(n * 40);
-    for p in &cloud.positions {
-        s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
-    }
-    std::fs::write(path, s).unwrap();
+    octasplat_testkit::write_xyz(path, &cloud.positions);
 }
 
 fn octabake_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(octabake())
-        .current_dir(dir)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .unwrap()
+    octasplat_testkit::run_in(&octabake(), dir, args)
 }
 
 fn ok(out: &Output, what: &str) {

@@ -7,27 +7,12 @@
 //!
 //! `OCTASPLAT_WORKDIR_FUZZ=N` sets the number of cases (default 160).
 
+use octasplat_testkit::Rng;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 fn octabake() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_octabake"))
-}
-
-/// splitmix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n.max(1)
-    }
 }
 
 /// `octabake ARGS` in `dir` under the caps; its exit code (signals as 128 + n).

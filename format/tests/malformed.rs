@@ -1,8 +1,8 @@
 //! One test per kind of malformed file: each gives its own typed error, never a panic.
 
-mod common;
 use common::*;
 use octasplat_format::{AlignedBytes, FormatError, SplatFile};
+use octasplat_testkit as common;
 
 /// A named edit of a file's bytes.
 type Edit = Box<dyn Fn(&mut Vec<u8>)>;

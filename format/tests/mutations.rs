@@ -1,9 +1,9 @@
 //! Robustness: random and mutated byte strings never panic the reader, and
 //! every single corrupted byte of a valid file is caught by parse or verify.
 
-mod common;
 use common::{Rng, fix_header_checksum, section, tree_bytes};
 use octasplat_format::{AlignedBytes, SplatFile};
+use octasplat_testkit as common;
 
 /// Recompute every section checksum and the header checksum (as if a writer
 /// had produced the edited bytes), where the section table still makes sense.

@@ -9,9 +9,9 @@
 //!
 //! `OCTASPLAT_RANDOM_PLACES=N` sets the number of mutants.
 
-mod common;
 use common::{Rng, tree_bytes};
 use octasplat_format::{AlignedBytes, SplatFile};
+use octasplat_testkit as common;
 
 #[test]
 fn a_hundred_thousand_random_places_are_each_refused() {

@@ -4,10 +4,10 @@
 //! refused by `parse`, and a mapped file truncated while it is read is an error
 //! naming it, never SIGBUS.
 
-mod common;
 use common::*;
 use octasplat_format::mmap::MappedFile;
 use octasplat_format::{AlignedBytes, FormatError, RECORD_BYTES, SplatFile, spec::NODE_BYTES};
+use octasplat_testkit as common;
 
 /// Byte offset of the node table.
 fn node_table(b: &[u8]) -> usize {

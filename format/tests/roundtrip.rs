@@ -1,8 +1,8 @@
 //! Write → parse → verify → decode round trips, error bounds, determinism.
 
-mod common;
 use common::*;
 use octasplat_format::{AlignedBytes, Splat, SplatFile, UpAxis, attr};
+use octasplat_testkit as common;
 use proptest::prelude::*;
 
 fn angle_deg(a: [f32; 3], b: [f32; 3]) -> f64 {

@@ -7,8 +7,7 @@
 //! with `OCTASPLAT_REGEN_VECTOR=1`.
 
 use octasplat_format::{
-    AlignedBytes, AttrType, AttributeDesc, Splat, SplatFile, SplatWriter, UpAxis, WriterOptions,
-    attr,
+    AlignedBytes, AttrType, Splat, SplatFile, SplatWriter, UpAxis, WriterOptions, attr,
 };
 use serde_json::{Value, json};
 use std::path::PathBuf;
@@ -59,16 +58,8 @@ fn write(path: &std::path::Path) {
         origin: [1000.0, 2000.0, 3000.5],
         up_axis: UpAxis::PosZ,
         attributes: vec![
-            AttributeDesc {
-                name: attr::RGBA8.into(),
-                ty: AttrType::U8,
-                count: 4,
-            },
-            AttributeDesc {
-                name: attr::INTENSITY.into(),
-                ty: AttrType::U16,
-                count: 1,
-            },
+            octasplat_testkit::attr_desc(attr::RGBA8, AttrType::U8, 4),
+            octasplat_testkit::attr_desc(attr::INTENSITY, AttrType::U16, 1),
         ],
         metadata: r#"{"tool":"octasplat test vector"}"#.into(),
     };

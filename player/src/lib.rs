@@ -19,13 +19,12 @@
 //! [`octasplat_format::SplatFile::bounds`]; world = `origin()` + local.
 
 pub mod camera;
-#[doc(hidden)]
-pub mod check;
 pub mod gpu;
 pub mod headless;
 pub mod image;
 pub mod layout;
 pub mod lod;
+mod mask;
 pub mod render;
 pub mod scene;
 pub mod select;
@@ -37,6 +36,7 @@ pub use gpu::{Gpu, GpuOptions};
 pub use headless::{Headless, LoadReport, RenderOptions, render_file_to_png};
 pub use image::Image;
 pub use lod::{AdapterClass, Lod, LodOptions, LodStats};
+pub use mask::Mask;
 pub use render::{ColorMode, Shading, Style};
 pub use window::run_window;
 

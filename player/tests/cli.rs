@@ -1,19 +1,15 @@
 //! The `octaplay` binary: headless PNG output and bad input.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 
 use octasplat_player::Image;
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn octaplay(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octaplay"))
-        .args(args)
-        .env("OCTASPLAT_ADAPTER", "cpu")
-        .output()
-        .expect("run octaplay")
+    run_cpu(env!("CARGO_BIN_EXE_octaplay"), args)
 }
 
 fn assert_clean_failure(out: &Output, png: &Path, expect: &[&str]) {
@@ -233,14 +229,10 @@ fn eye_and_target_are_world_coordinates_and_level_selects_the_cut() {
     // A sphere file whose local frame sits at a large world origin.
     let dir = tempfile::tempdir().unwrap();
     let origin = [500_000.25f64, 4_200_000.5, 120.0];
-    let (fine, coarse) = octasplat_player::check::sphere_levels(
-        3000,
-        SPHERE_CENTRE,
-        SPHERE_RADIUS,
-        3.0 / 3000f32.sqrt(),
-    );
+    let (fine, coarse) =
+        octasplat_testkit::sphere_levels(3000, SPHERE_CENTRE, SPHERE_RADIUS, 3.0 / 3000f32.sqrt());
     let file = dir.path().join("geo.osplat");
-    octasplat_player::check::write_splat_file(
+    octasplat_testkit::write_splat_file(
         &file,
         &fine,
         &coarse,

@@ -2,25 +2,17 @@
 //! intensity and elevation through the viridis ramp, defaults per file,
 //! attributes uploaded directly or repacked.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_format::{AttrType, AttributeDesc, UpAxis, WriterOptions, attr};
-use octasplat_player::check::write_sphere_hierarchy;
+use octasplat_format::{AttrType, UpAxis, WriterOptions, attr};
 use octasplat_player::{Camera, ColorMode, Image, LodOptions, Style};
+use octasplat_testkit::{attr_desc as desc, write_sphere_hierarchy};
 use std::path::{Path, PathBuf};
 
 const W: u32 = 96;
 const H: u32 = 96;
-
-fn desc(name: &str, ty: AttrType, count: u8) -> AttributeDesc {
-    AttributeDesc {
-        name: name.into(),
-        ty,
-        count,
-    }
-}
 
 /// Classification 6 (building) above the centre, 2 (ground) below; intensity
 /// rising with x from 0 to 65535. `aligned`: class at 0, intensity at 2

@@ -245,16 +245,8 @@ fn rust_constants() -> Vec<(&'static str, &'static str, Vec<Scalar>)> {
     constants
 }
 
-fn parse(src: &str, name: &str) -> Module {
-    let module = naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    module
+fn parse(src: &str, name: &str) -> naga::Module {
+    octasplat_testkit::validate_wgsl(src, name)
 }
 
 /// The production module and the test module (production + decode test).

@@ -3,8 +3,8 @@
 use octasplat_format::{
     AlignedBytes, AttrType, AttributeDesc, SplatFile, SplatWriter, WriterOptions, attr,
 };
-use octasplat_player::check::sphere_splats;
 use octasplat_player::lod::intensity_max;
+use octasplat_testkit::sphere_splats;
 
 fn file_with_intensities(values: impl Fn(usize) -> u16) -> Vec<u8> {
     let dir = tempfile::tempdir().unwrap();

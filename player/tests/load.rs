@@ -1,13 +1,13 @@
 //! Loading: buffer segmentation, partial fit, drawing while loading, meshes.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use glam::Vec3;
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::check::Mask;
 use octasplat_player::scene::LoadLimits;
 use octasplat_player::{Camera, Shading, Style};
+use octasplat_testkit::Mask;
 
 fn sphere_camera(aspect: f32) -> Camera {
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);

@@ -1,12 +1,12 @@
 //! Level of detail within budgets, on the CPU adapter: holes at every budget,
 //! never holes while streaming, frustum culling, splat and memory budgets.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_player::check::{Mask, write_sphere_hierarchy};
 use octasplat_player::{Camera, Image, LodOptions, Style};
+use octasplat_testkit::{Mask, write_sphere_hierarchy};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -62,19 +62,11 @@ fn views() -> Vec<Camera> {
 fn holes(img: &Image, cam: &Camera) -> (f64, usize) {
     let inner = Mask::sphere(cam, img.width, img.height, SPHERE_CENTRE, SPHERE_RADIUS).eroded(2);
     let drawn = Mask::not_background(img, MAGENTA);
-    let n = inner
-        .bits
-        .iter()
-        .zip(&drawn.bits)
-        .filter(|&(&i, &d)| i && !d)
-        .count();
-    (n as f64 / inner.count().max(1) as f64, inner.count())
+    (hole_fraction(&drawn, &inner), inner.count())
 }
 
 fn save(img: &Image, name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(name);
-    img.save_png(&p).unwrap();
-    p
+    octasplat_testkit::save_temp_png(img, name)
 }
 
 #[test]
@@ -315,12 +307,10 @@ fn a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets() {
     // player does not create tens of thousands of buffers.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tiny.osplat");
-    let fine = octasplat_player::check::sphere_splats(60_000, SPHERE_CENTRE, SPHERE_RADIUS, 0.012);
-    let coarse = octasplat_player::check::sphere_splats(2000, SPHERE_CENTRE, SPHERE_RADIUS, 0.07);
-    octasplat_player::check::write_splat_file(&path, &fine, &coarse, 1, Default::default(), |_| {
-        [0; 4]
-    })
-    .unwrap();
+    let fine = octasplat_testkit::sphere_splats(60_000, SPHERE_CENTRE, SPHERE_RADIUS, 0.012);
+    let coarse = octasplat_testkit::sphere_splats(2000, SPHERE_CENTRE, SPHERE_RADIUS, 0.07);
+    octasplat_testkit::write_splat_file(&path, &fine, &coarse, 1, Default::default(), |_| [0; 4])
+        .unwrap();
     let vram = 32u64 << 20;
     h.load_lod(
         &path,

@@ -7,8 +7,8 @@
 //! `OCTASPLAT_MUTATED_RENDERS=N` sets the number of mutants (default 80; each is a
 //! lavapipe render of about a third of a second).
 
-mod common;
 use common::{Colour, write_sphere};
+use octasplat_testkit as common;
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};

@@ -4,10 +4,10 @@
 //! it (never SIGBUS), an attribute stride beyond what a vertex buffer binds is refused
 //! at open, a headless render probes no display, and a closed stdout ends quietly.
 
-mod common;
 use common::{Colour, write_sphere};
 use octasplat_format::mmap::MappedFile;
 use octasplat_format::{RECORD_BYTES, SplatFile};
+use octasplat_testkit as common;
 use std::os::unix::process::ExitStatusExt;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};

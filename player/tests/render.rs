@@ -1,12 +1,12 @@
 //! Rendering tests on the CPU adapter: silhouettes, backgrounds, references.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use glam::Vec3;
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::check::{Mask, compare_to_reference};
 use octasplat_player::{Camera, Shading, Style};
+use octasplat_testkit::{Mask, compare_to_reference};
 
 fn load(h: &mut octasplat_player::Headless, path: &std::path::Path) -> MappedFile {
     let m = MappedFile::open(path).unwrap();
@@ -133,7 +133,7 @@ fn reference(name: &str, mode: Colour, style: Style, dir_v: Vec3) {
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
     let cam = Camera::fit_from(lo, hi, 1.0, dir_v, Vec3::Y);
     let img = h.render(&cam, &style).unwrap();
-    if let Err(e) = compare_to_reference(&img, &data(&format!("{name}.png"))) {
+    if let Err(e) = compare_to_reference(&img, &player_data(&format!("{name}.png"))) {
         panic!("{e}");
     }
 }
@@ -217,12 +217,8 @@ fn a_v2_file_renders_like_its_unquantized_octagons_drawn_as_a_mesh() {
     let path = write_sphere(dir.path(), "s.osplat", n, Colour::None, 1024);
     let _m = load(&mut h, &path);
     // The same fine splats, unquantized, as a plain triangle mesh.
-    let fine = octasplat_player::check::sphere_splats(
-        n,
-        SPHERE_CENTRE,
-        SPHERE_RADIUS,
-        3.0 / (n as f32).sqrt(),
-    );
+    let fine =
+        octasplat_testkit::sphere_splats(n, SPHERE_CENTRE, SPHERE_RADIUS, 3.0 / (n as f32).sqrt());
     let (mut p, mut nrm, mut idx) = (Vec::new(), Vec::new(), Vec::new());
     for (s, splat) in fine.iter().enumerate() {
         p.extend(splat.vertices());
@@ -274,10 +270,8 @@ fn a_v2_file_renders_like_its_unquantized_octagons_drawn_as_a_mesh() {
         let db = psnr(&a, &b);
         println!("view {i} ({shading:?}, msaa {msaa}): PSNR {db:.2} dB, holes file {ha} mesh {hb}");
         if db < 45.0 || ha != hb {
-            let pa = std::env::temp_dir().join(format!("octasplat-v2-file-{i}.png"));
-            let pb = std::env::temp_dir().join(format!("octasplat-v2-mesh-{i}.png"));
-            a.save_png(&pa).unwrap();
-            b.save_png(&pb).unwrap();
+            let pa = octasplat_testkit::save_temp_png(&a, &format!("octasplat-v2-file-{i}.png"));
+            let pb = octasplat_testkit::save_temp_png(&b, &format!("octasplat-v2-mesh-{i}.png"));
             panic!(
                 "view {i}: PSNR {db:.2} dB (need 45), holes {ha} vs {hb}; images {} and {}",
                 pa.display(),

@@ -2,19 +2,11 @@
 //! the input (any spelling), a directory given as the file says so, and every cause of
 //! an error appears once.
 
-use std::process::{Command, Output};
+use octasplat_testkit::failure_stderr as stderr;
+use std::process::Output;
 
 fn octaplay(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_octaplay"))
-        .args(args)
-        .env("OCTASPLAT_ADAPTER", "cpu")
-        .output()
-        .expect("run octaplay")
-}
-
-fn stderr(out: &Output) -> String {
-    assert!(!out.status.success(), "expected a failure");
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    octasplat_testkit::run_cpu(env!("CARGO_BIN_EXE_octaplay"), args)
 }
 
 #[test]

@@ -4,13 +4,13 @@
 //! tables from a file, and `octaplay --dump-selection`.
 
 use glam::Vec3;
-use octasplat_format::{NodeId, Splat, SplatWriter, UpAxis, WriterOptions};
 use octasplat_player::Camera;
 use octasplat_player::render::{aabb_in_frustum, frustum_planes};
 use octasplat_player::select::{
     Budgets, SelectCamera, SelectNode, Selection, SelectionDump, node_table, select,
     select_converged,
 };
+use octasplat_testkit::write_flat_tree;
 use std::path::Path;
 use std::process::Command;
 
@@ -518,25 +518,9 @@ fn a_deep_tree_converges_to_a_cut_at_the_threshold() {
     assert_cut(&nodes, &sel);
 }
 
-fn splat(c: [f32; 3], r: f32) -> Splat {
-    Splat {
-        centre: c,
-        frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        omega: [r; 4],
-        lift: [0.0; 8],
-        normals: [[0.0, 0.0, 1.0]; 9],
-    }
-}
-
 /// A 16 × 16 grid of one-splat leaves under parents of 4 children, up to the root
 /// (85 + 256 nodes... a quadtree of 341 nodes), written with the format's writer.
 fn write_grid(path: &Path) {
-    let options = WriterOptions {
-        up_axis: UpAxis::PosZ,
-        metadata: "{}".into(),
-        ..Default::default()
-    };
-    let mut w = SplatWriter::create(path, options).unwrap();
     // Leaves in quadtree (Morton) order so that groups of 4 are squares.
     let morton = |k: usize| {
         let (mut x, mut y) = (0, 0);
@@ -546,27 +530,8 @@ fn write_grid(path: &Path) {
         }
         [x as f32, y as f32, 0.0]
     };
-    let mut level_nodes: Vec<(NodeId, [f32; 3])> = (0..256)
-        .map(|k| {
-            let c = morton(k);
-            (w.add_node(0, 0.5, &[splat(c, 0.6)], &[], &[]).unwrap(), c)
-        })
-        .collect();
-    let (mut level, mut r) = (0u8, 0.6f32);
-    while level_nodes.len() > 1 {
-        level += 1;
-        r *= 2.0;
-        level_nodes = level_nodes
-            .chunks(4)
-            .map(|g| {
-                let ids: Vec<NodeId> = g.iter().map(|x| x.0).collect();
-                let c = g[0].1;
-                let e = 0.5 * 2f32.powi(i32::from(level));
-                (w.add_node(level, e, &[splat(c, r)], &[], &ids).unwrap(), c)
-            })
-            .collect();
-    }
-    w.finish().unwrap();
+    let centres: Vec<[f32; 3]> = (0..256).map(morton).collect();
+    write_flat_tree(path, &centres, 4, 2.0);
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! test-only `shaders/decode_test.wgsl`) equals the CPU's `SplatRecord::decode`.
 //! Constants and uniform layouts: `gpu_contract.rs`.
 
-mod common;
+use octasplat_testkit as common;
 
 use octasplat_format::{RECORD_BYTES, RECORD_WORDS, SplatRecord};
 use octasplat_player::layout::*;
@@ -28,15 +28,7 @@ fn decode_test_module_source() -> String {
 }
 
 fn validate(src: &str, name: &str) -> naga::Module {
-    let module = naga::front::wgsl::parse_str(src)
-        .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::default(),
-    )
-    .validate(&module)
-    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    module
+    octasplat_testkit::validate_wgsl(src, name)
 }
 
 #[test]
@@ -217,10 +209,8 @@ fn wgsl_vertex_inputs_match_the_rust_layouts() {
 /// normals), extreme and random-but-valid splats, in one node box.
 fn test_records() -> (Vec<SplatRecord>, [f32; 3], [f32; 3]) {
     let centre = glam::Vec3::new(0.5, -0.25, 2.0);
-    let mut splats = octasplat_player::check::sphere_splats(2000, centre, 1.0, 0.07);
-    splats.extend(octasplat_player::check::sphere_splats(
-        300, centre, 1.0, 0.5,
-    ));
+    let mut splats = octasplat_testkit::sphere_splats(2000, centre, 1.0, 0.07);
+    splats.extend(octasplat_testkit::sphere_splats(300, centre, 1.0, 0.5));
     // Flat, anisotropic, tiny and large ones.
     let mut state = 0x9E37_79B9_7F4A_7C15u64;
     let mut next = || {

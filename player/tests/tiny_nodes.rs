@@ -5,52 +5,19 @@
 //! overhead per node and plays within the budgets, and a `--level` cut that cannot
 //! fit is refused at once.
 
-use octasplat_format::{NodeId, Splat, SplatWriter, UpAxis, WriterOptions};
+use octasplat_testkit::write_flat_tree;
 use std::path::Path;
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-fn splat(c: [f32; 3], r: f32) -> Splat {
-    Splat {
-        centre: c,
-        frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        omega: [r; 4],
-        lift: [0.0; 8],
-        normals: [[0.0, 0.0, 1.0]; 9],
-    }
-}
-
 /// `n` one-splat leaves on a grid under parents of 16 children, level by level,
 /// up to one root (a valid file: about 170 bytes a node).
 fn write_tiny(path: &Path, n: usize) {
-    let options = WriterOptions {
-        up_axis: UpAxis::PosZ,
-        metadata: "{}".into(),
-        ..Default::default()
-    };
-    let mut w = SplatWriter::create(path, options).unwrap();
     let side = (n as f32).sqrt().ceil() as usize;
-    let mut level_nodes: Vec<(NodeId, [f32; 3])> = (0..n)
-        .map(|k| {
-            let c = [(k % side) as f32, (k / side) as f32, 0.0];
-            (w.add_node(0, 0.5, &[splat(c, 0.6)], &[], &[]).unwrap(), c)
-        })
+    let centres: Vec<[f32; 3]> = (0..n)
+        .map(|k| [(k % side) as f32, (k / side) as f32, 0.0])
         .collect();
-    let (mut level, mut r) = (0u8, 0.6f32);
-    while level_nodes.len() > 1 {
-        level += 1;
-        r *= 4.0;
-        level_nodes = level_nodes
-            .chunks(16)
-            .map(|g| {
-                let ids: Vec<NodeId> = g.iter().map(|x| x.0).collect();
-                let c = g[0].1;
-                let e = 0.5 * 4f32.powi(i32::from(level));
-                (w.add_node(level, e, &[splat(c, r)], &[], &ids).unwrap(), c)
-            })
-            .collect();
-    }
-    w.finish().unwrap();
+    write_flat_tree(path, &centres, 16, 4.0);
 }
 
 /// Run octaplay on the CPU adapter under a 6 GiB address-space cap (lavapipe

@@ -4,7 +4,7 @@
 //! Needs `Xvfb` (Debian: `xvfb`); CI installs it. Without it the test fails
 //! with a message, unless OCTASPLAT_SKIP_WINDOW_TESTS=1 is set explicitly.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 

@@ -3,7 +3,7 @@
 //! between decoded normal passes.
 
 use octasplat_player::Image;
-use octasplat_player::check::Mask;
+use octasplat_player::Mask;
 
 /// Silhouette tolerance in pixels: holes are counted inside the reference
 /// silhouette eroded by this much, blobs outside it dilated by this much, so
@@ -56,13 +56,7 @@ pub fn hole_fraction(reference: &Mask, candidate: &Mask) -> f64 {
     if total == 0 {
         return 0.0;
     }
-    let holes = inner
-        .bits
-        .iter()
-        .zip(&candidate.bits)
-        .filter(|&(&r, &c)| r && !c)
-        .count();
-    holes as f64 / total as f64
+    inner.count_outside(candidate) as f64 / total as f64
 }
 
 /// Object pixels of `candidate` outside the dilated `reference`, over the reference's pixels.
@@ -72,13 +66,7 @@ pub fn blob_fraction(reference: &Mask, candidate: &Mask) -> f64 {
     if total == 0 {
         return 0.0;
     }
-    let blobs = outer
-        .bits
-        .iter()
-        .zip(&candidate.bits)
-        .filter(|&(&r, &c)| !r && c)
-        .count();
-    blobs as f64 / total as f64
+    candidate.count_outside(&outer) as f64 / total as f64
 }
 
 fn check_sizes(a: &Image, b: &Image, mask: &Mask) {

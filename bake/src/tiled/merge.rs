@@ -585,7 +585,7 @@ pub(crate) fn params_of(opts: &BakeOptions, orient: Orient) -> BakeParams {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::{Sampling, Surface, sample};
+    use octasplat_testkit::synth::{Sampling, Surface, sample};
 
     /// The votes as the merge counted them before it went owner by owner: every vote
     /// of every tile in one map by point id, then every tile's level-0 rows.
@@ -627,19 +627,25 @@ mod tests {
     /// counts exactly the edges it counted with every vote in memory at once.
     #[test]
     fn the_merge_holds_the_votes_about_one_tile_at_a_time() {
-        let cloud = sample(
-            Surface::Torus {
-                major: 1.0,
-                minor: 0.35,
-            },
-            Sampling {
-                n: 60_000,
-                density_ratio: 4.0,
-                noise: 0.1,
-                seed: 17,
-            },
-        )
-        .cloud;
+        // The test kit's cloud is the bake library's type as the kit's dependency, not
+        // this test build's: move the positions over.
+        let cloud = crate::io::PointCloud {
+            positions: sample(
+                Surface::Torus {
+                    major: 1.0,
+                    minor: 0.35,
+                },
+                Sampling {
+                    n: 60_000,
+                    density_ratio: 4.0,
+                    noise: 0.1,
+                    seed: 17,
+                },
+            )
+            .cloud
+            .positions,
+            ..Default::default()
+        };
         let dir = tempfile::tempdir().unwrap();
         let opts = BakeOptions {
             quiet: true,

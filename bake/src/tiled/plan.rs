@@ -748,7 +748,7 @@ fn split(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::synth::Rng;
+    use octasplat_testkit::Rng;
     use std::collections::HashMap;
 
     /// (prefix, depth, points) of each tile.
@@ -956,20 +956,26 @@ mod tests {
     /// A noisy 120 k-point torus and the options of a `--memory 1M` plan (tiles of
     /// at most 4 096 points: dozens of them).
     fn many_tiles() -> (PointCloud, BakeOptions, u64) {
-        use crate::synth::{Sampling, Surface, sample};
-        let cloud = sample(
-            Surface::Torus {
-                major: 1.0,
-                minor: 0.35,
-            },
-            Sampling {
-                n: 120_000,
-                density_ratio: 4.0,
-                noise: 0.1,
-                seed: 23,
-            },
-        )
-        .cloud;
+        use octasplat_testkit::synth::{Sampling, Surface, sample};
+        // The test kit's cloud is the bake library's type as the kit's dependency, not
+        // this test build's: move the positions over.
+        let cloud = crate::io::PointCloud {
+            positions: sample(
+                Surface::Torus {
+                    major: 1.0,
+                    minor: 0.35,
+                },
+                Sampling {
+                    n: 120_000,
+                    density_ratio: 4.0,
+                    noise: 0.1,
+                    seed: 23,
+                },
+            )
+            .cloud
+            .positions,
+            ..Default::default()
+        };
         let memory = 1 << 20;
         let opts = BakeOptions {
             quiet: true,

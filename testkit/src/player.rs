@@ -1,216 +1,95 @@
-//! Image checks shared by this crate's tests, the root crate's tests and the
-//! quality harness: reference comparison with ONE tolerance, and analytic
-//! sphere silhouettes with erosion / dilation, and analytic sphere splat files.
+//! Analytic sphere splats and the sphere files the player tests draw (exact
+//! lifts and normals, a known silhouette), and the player tests' GPU switch.
 
-use crate::{Camera, Image};
+use crate::format::attr_desc;
 use glam::Vec3;
+use octasplat_format::{AttrType, WriterOptions};
+use octasplat_player::{GpuOptions, Headless};
 use std::path::{Path, PathBuf};
 
-/// A channel differing by more than this (0..=255) marks a pixel as different.
-pub const CHANNEL_TOLERANCE: u8 = 24;
-/// A comparison fails when more than this fraction of pixels differ.
-pub const MAX_DIFFERENT_FRACTION: f64 = 0.01;
-/// Set to `1` to (re)write missing or failing reference images.
-pub const BLESS_ENV: &str = "OCTASPLAT_BLESS";
+/// The only switch that skips GPU tests; CI never sets it.
+pub const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 
-/// Paths written beside a reference on failure: `NAME.actual.png`, `NAME.diff.png`.
-pub fn failure_paths(reference: &Path) -> (PathBuf, PathBuf) {
-    let stem = reference
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let dir = reference.parent().unwrap_or(Path::new("."));
-    (
-        dir.join(format!("{stem}.actual.png")),
-        dir.join(format!("{stem}.diff.png")),
-    )
+/// A headless renderer on the CPU adapter (lavapipe) when present, with
+/// validation; `None` only when `OCTASPLAT_SKIP_GPU_TESTS=1` (printed).
+/// Any other failure to get an adapter fails the test.
+pub fn headless(test: &str, w: u32, h: u32) -> Option<Headless> {
+    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
+        println!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
+        eprintln!("SKIPPED GPU test {test}: {SKIP_ENV}=1");
+        return None;
+    }
+    match Headless::with_options(w, h, GpuOptions::testing()) {
+        Ok(h) => Some(h),
+        Err(e) => panic!("{test}: no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests"),
+    }
 }
 
-/// Compare `actual` with the PNG at `reference` using [`CHANNEL_TOLERANCE`]
-/// and [`MAX_DIFFERENT_FRACTION`]. A missing reference is an error (set
-/// `OCTASPLAT_BLESS=1` to write it). On failure the actual image and a
-/// difference image (red where pixels differ) are written beside the reference.
-pub fn compare_to_reference(actual: &Image, reference: &Path) -> Result<(), String> {
-    let bless = std::env::var(BLESS_ENV).is_ok_and(|v| v == "1");
-    let (actual_path, diff_path) = failure_paths(reference);
-    if bless {
-        actual
-            .save_png(reference)
-            .map_err(|e| format!("blessing failed: {e}"))?;
-        eprintln!("blessed {}", reference.display());
-        let _ = std::fs::remove_file(&actual_path);
-        let _ = std::fs::remove_file(&diff_path);
-        return Ok(());
-    }
-    if !reference.exists() {
-        return Err(format!(
-            "missing reference image {}: run the test with {BLESS_ENV}=1 to create it, \
-             look at it, and commit it",
-            reference.display()
-        ));
-    }
-    let expected = Image::load_png(reference).map_err(|e| e.to_string())?;
-    let write_failure = |diff: &Image| {
-        let a = actual.save_png(&actual_path);
-        let d = diff.save_png(&diff_path);
-        format!(
-            "actual image: {} ({}), difference: {} ({})",
-            actual_path.display(),
-            a.map_or_else(|e| e.to_string(), |_| "written".into()),
-            diff_path.display(),
-            d.map_or_else(|e| e.to_string(), |_| "written".into()),
-        )
+/// Dense sphere splats: `n` splats, angular radius 3 / sqrt(n) (the octagon
+/// inradius, 0.8 of the Fibonacci spacing, exceeds the covering radius 0.58).
+pub fn sphere(n: usize, centre: Vec3, radius: f32) -> Vec<octasplat_format::Splat> {
+    sphere_splats(n, centre, radius, 3.0 / (n as f32).sqrt())
+}
+
+/// A colour that depends on the direction from the sphere centre to the splat centre (sRGB).
+pub fn direction_color(s: &octasplat_format::Splat, centre: Vec3) -> [u8; 4] {
+    let d = (Vec3::from(s.centre) - centre).normalize();
+    let c = d * 0.5 + 0.5;
+    [
+        (c.x * 255.0) as u8,
+        (c.y * 255.0) as u8,
+        (c.z * 255.0) as u8,
+        255,
+    ]
+}
+
+/// Whether a test sphere file carries the `rgba8` attribute.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Colour {
+    /// No attributes.
+    None,
+    /// `rgba8` ([`direction_color`]), 4-byte records.
+    Rgba8,
+    /// `classification` (u8) then `rgba8`: a 5-byte record with the colour at
+    /// offset 1, which the player cannot bind directly and repacks.
+    Unaligned,
+}
+
+/// Write a sphere file into `dir`: `n` fine splats in leaves of at most
+/// `leaf_size` (Morton order) under one coarse root (every 4th splat, twice
+/// the angular radius; see `write_splat_file`).
+pub fn write_sphere(dir: &Path, name: &str, n: usize, colour: Colour, leaf_size: usize) -> PathBuf {
+    let centre = SPHERE_CENTRE;
+    let (fine, coarse) = sphere_levels(n, centre, SPHERE_RADIUS, 3.0 / (n as f32).sqrt());
+    let path = dir.join(name);
+    let rgba = attr_desc(octasplat_format::attr::RGBA8, AttrType::U8, 4);
+    let attributes = match colour {
+        Colour::None => vec![],
+        Colour::Rgba8 => vec![rgba],
+        Colour::Unaligned => vec![
+            attr_desc(octasplat_format::attr::CLASSIFICATION, AttrType::U8, 1),
+            rgba,
+        ],
     };
-    if (expected.width, expected.height) != (actual.width, actual.height) {
-        let msg = write_failure(actual);
-        return Err(format!(
-            "{}: reference is {}x{}, actual {}x{}; {msg}",
-            reference.display(),
-            expected.width,
-            expected.height,
-            actual.width,
-            actual.height
-        ));
-    }
-    let mut diff = Image::filled(actual.width, actual.height, [0, 0, 0, 255]);
-    let mut different = 0usize;
-    for (i, (a, e)) in actual
-        .rgba
-        .chunks_exact(4)
-        .zip(expected.rgba.chunks_exact(4))
-        .enumerate()
-    {
-        let d = a
-            .iter()
-            .zip(e)
-            .map(|(x, y)| x.abs_diff(*y))
-            .max()
-            .unwrap_or(0);
-        let o = &mut diff.rgba[i * 4..i * 4 + 4];
-        if d > CHANNEL_TOLERANCE {
-            different += 1;
-            o.copy_from_slice(&[255, 0, 0, 255]);
-        } else {
-            let g = e[0] / 4 + e[1] / 4 + e[2] / 4;
-            o.copy_from_slice(&[g, g, g, 255]);
-        }
-    }
-    let total = (actual.width * actual.height) as usize;
-    let fraction = different as f64 / total as f64;
-    if fraction > MAX_DIFFERENT_FRACTION {
-        let msg = write_failure(&diff);
-        return Err(format!(
-            "{}: {different} of {total} pixels ({:.2}%) differ by more than {CHANNEL_TOLERANCE} \
-             (allowed {:.2}%); {msg}",
-            reference.display(),
-            fraction * 100.0,
-            MAX_DIFFERENT_FRACTION * 100.0
-        ));
-    }
-    Ok(())
+    write_splat_file(
+        &path,
+        &fine,
+        &coarse,
+        leaf_size,
+        WriterOptions {
+            attributes,
+            ..Default::default()
+        },
+        |s| direction_color(s, centre),
+    )
+    .expect("write sphere file");
+    path
 }
 
-/// A boolean per pixel, row-major from the top left.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Mask {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height` flags.
-    pub bits: Vec<bool>,
-}
-
-impl Mask {
-    /// Flag of pixel (`x`, `y`).
-    pub fn get(&self, x: u32, y: u32) -> bool {
-        self.bits[(y * self.width + x) as usize]
-    }
-
-    /// Pixels whose centre ray hits the sphere (the analytic silhouette).
-    pub fn sphere(camera: &Camera, width: u32, height: u32, centre: Vec3, radius: f32) -> Self {
-        let mut bits = Vec::with_capacity((width * height) as usize);
-        for y in 0..height {
-            for x in 0..width {
-                let (o, d) = camera.pixel_ray(x as f32, y as f32, width, height);
-                let oc = o - centre;
-                let b = oc.dot(d);
-                let c = oc.length_squared() - radius * radius;
-                bits.push(b * b - c >= 0.0 && (-b + (b * b - c).max(0.0).sqrt()) > 0.0);
-            }
-        }
-        Self {
-            width,
-            height,
-            bits,
-        }
-    }
-
-    /// Pixels of `image` that are not exactly `background`.
-    pub fn not_background(image: &Image, background: [u8; 3]) -> Self {
-        Self {
-            width: image.width,
-            height: image.height,
-            bits: image
-                .rgba
-                .chunks_exact(4)
-                .map(|p| p[..3] != background)
-                .collect(),
-        }
-    }
-
-    fn morph(&self, r: i32, all: bool) -> Self {
-        let (w, h) = (self.width as i32, self.height as i32);
-        let mut bits = vec![false; self.bits.len()];
-        for y in 0..h {
-            for x in 0..w {
-                let mut acc = all;
-                'n: for dy in -r..=r {
-                    for dx in -r..=r {
-                        if dx * dx + dy * dy > r * r {
-                            continue;
-                        }
-                        let (nx, ny) = (x + dx, y + dy);
-                        let v = nx >= 0
-                            && ny >= 0
-                            && nx < w
-                            && ny < h
-                            && self.get(nx as u32, ny as u32);
-                        if all && !v {
-                            acc = false;
-                            break 'n;
-                        }
-                        if !all && v {
-                            acc = true;
-                            break 'n;
-                        }
-                    }
-                }
-                bits[(y * w + x) as usize] = acc;
-            }
-        }
-        Self {
-            width: self.width,
-            height: self.height,
-            bits,
-        }
-    }
-
-    /// Erosion by a disk of radius `r` pixels (outside the image counts as unset).
-    pub fn eroded(&self, r: u32) -> Self {
-        self.morph(r as i32, true)
-    }
-
-    /// Dilation by a disk of radius `r` pixels.
-    pub fn dilated(&self, r: u32) -> Self {
-        self.morph(r as i32, false)
-    }
-
-    /// Number of set pixels.
-    pub fn count(&self) -> usize {
-        self.bits.iter().filter(|&&b| b).count()
-    }
-}
+/// The sphere of [`write_sphere`].
+pub const SPHERE_CENTRE: Vec3 = Vec3::new(0.5, -0.25, 2.0);
+/// Its radius.
+pub const SPHERE_RADIUS: f32 = 1.0;
 
 /// Splats tiling a sphere analytically: `n` centres on a Fibonacci sphere,
 /// each a curved octagon in the tangent frame of the sphere normal (any
@@ -313,7 +192,7 @@ pub fn write_splat_file(
     use octasplat_format::NodeId;
     let mut options = options;
     if options.metadata.is_empty() {
-        options.metadata = r#"{"generator":"octasplat_player::check"}"#.into();
+        options.metadata = r#"{"generator":"octasplat_testkit::write_splat_file"}"#.into();
     }
     let mut w = octasplat_format::SplatWriter::create(path, options)?;
     let stride = w.attribute_stride();
@@ -379,8 +258,7 @@ pub fn write_sphere_hierarchy(
     use octasplat_format::{NodeId, Splat};
     let mut options = options;
     if options.metadata.is_empty() {
-        options.metadata =
-            r#"{"generator":"octasplat_player::check::write_sphere_hierarchy"}"#.into();
+        options.metadata = r#"{"generator":"octasplat_testkit::write_sphere_hierarchy"}"#.into();
     }
     let mut w = octasplat_format::SplatWriter::create(path, options)?;
     let stride = w.attribute_stride();

@@ -1,59 +1,13 @@
-//! Shared helpers of the format integration tests.
-#![allow(dead_code)]
+//! Random curved octagons, the lidar attribute records and small hierarchies
+//! written with the format crate's writer (the format tests' fixtures), and the
+//! section-table helpers that the hostile-file tests edit files with.
 
+use crate::geom::{cross, normalize};
+use crate::rng::Rng;
 use octasplat_format::{
     AttrType, AttributeDesc, NodeId, Splat, SplatWriter, UpAxis, WriteSummary, WriterOptions, attr,
 };
 use std::path::Path;
-
-/// SplitMix64: a small deterministic generator for test data.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.f64()
-    }
-    pub fn below(&mut self, n: u64) -> u64 {
-        self.next_u64() % n
-    }
-    /// Uniform unit vector.
-    pub fn unit(&mut self) -> [f64; 3] {
-        loop {
-            let v = [
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-            ];
-            let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            if l > 1e-3 && l <= 1.0 {
-                return v.map(|c| c / l);
-            }
-        }
-    }
-}
-
-pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-pub fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    a.map(|c| c / l)
-}
 
 /// A plausible curved octagon: centre in `[-half, half]^3`, extents around
 /// `r` (0.25r..3r, uneven as at scan borders), ring bent along the normal by a
@@ -99,29 +53,22 @@ pub fn random_splat(rng: &mut Rng, half: f64, r: f64) -> Splat {
     }
 }
 
+/// An attribute declaration: `count` components of `ty` named `name`.
+pub fn attr_desc(name: &str, ty: AttrType, count: u8) -> AttributeDesc {
+    AttributeDesc {
+        name: name.into(),
+        ty,
+        count,
+    }
+}
+
 /// The attributes the tests write: colour and the three lidar attributes.
 pub fn lidar_attributes() -> Vec<AttributeDesc> {
     vec![
-        AttributeDesc {
-            name: attr::RGBA8.into(),
-            ty: AttrType::U8,
-            count: 4,
-        },
-        AttributeDesc {
-            name: attr::INTENSITY.into(),
-            ty: AttrType::U16,
-            count: 1,
-        },
-        AttributeDesc {
-            name: attr::CLASSIFICATION.into(),
-            ty: AttrType::U8,
-            count: 1,
-        },
-        AttributeDesc {
-            name: attr::RETURN_NUMBER.into(),
-            ty: AttrType::U8,
-            count: 1,
-        },
+        attr_desc(attr::RGBA8, AttrType::U8, 4),
+        attr_desc(attr::INTENSITY, AttrType::U16, 1),
+        attr_desc(attr::CLASSIFICATION, AttrType::U8, 1),
+        attr_desc(attr::RETURN_NUMBER, AttrType::U8, 1),
     ]
 }
 
@@ -247,4 +194,56 @@ pub fn section(b: &[u8], kind: u32) -> Option<(usize, usize)> {
             )
         })
     })
+}
+
+/// A flat square-ish octagon at `c` facing +z, every extent `r`: the simplest valid splat.
+pub fn flat_splat(c: [f32; 3], r: f32) -> Splat {
+    Splat {
+        centre: c,
+        frame: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        omega: [r; 4],
+        lift: [0.0; 8],
+        normals: [[0.0, 0.0, 1.0]; 9],
+    }
+}
+
+/// A tree of one-splat nodes: a leaf ([`flat_splat`] of extent 0.6, error 0.5) at
+/// each of `centres` (level 0), then level by level parents of up to `fanout`
+/// consecutive nodes, each one splat at its first child's centre with the extent
+/// and the error `growth` times those of the level below, up to one root.
+pub fn write_flat_tree(path: &Path, centres: &[[f32; 3]], fanout: usize, growth: f32) {
+    let options = WriterOptions {
+        up_axis: UpAxis::PosZ,
+        metadata: "{}".into(),
+        ..Default::default()
+    };
+    let mut w = SplatWriter::create(path, options).unwrap();
+    let mut level_nodes: Vec<(NodeId, [f32; 3])> = centres
+        .iter()
+        .map(|&c| {
+            (
+                w.add_node(0, 0.5, &[flat_splat(c, 0.6)], &[], &[]).unwrap(),
+                c,
+            )
+        })
+        .collect();
+    let (mut level, mut r) = (0u8, 0.6f32);
+    while level_nodes.len() > 1 {
+        level += 1;
+        r *= growth;
+        level_nodes = level_nodes
+            .chunks(fanout)
+            .map(|g| {
+                let ids: Vec<NodeId> = g.iter().map(|x| x.0).collect();
+                let c = g[0].1;
+                let e = 0.5 * growth.powi(i32::from(level));
+                (
+                    w.add_node(level, e, &[flat_splat(c, r)], &[], &ids)
+                        .unwrap(),
+                    c,
+                )
+            })
+            .collect();
+    }
+    w.finish().unwrap();
 }
