@@ -4,12 +4,12 @@
 //! SPEC.md (the committed test vector and a freshly written file); a mapped file
 //! that shrinks is still an error naming it.
 
-mod common;
 use common::*;
 use octasplat_format::spec::{NODE_BYTES, SECTION_ENTRY_BYTES};
 use octasplat_format::{
     AlignedBytes, FormatError, Layout, MappedSplatFile, NodeRecord, RECORD_BYTES, SplatFile,
 };
+use octasplat_testkit as common;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 

@@ -21,14 +21,13 @@
 //! [`octasplat_format::SplatFile::bounds`]; world = `origin()` + local.
 
 pub mod camera;
-#[doc(hidden)]
-pub mod check;
 pub mod error;
 pub mod gpu;
 pub mod headless;
 pub mod image;
 pub mod layout;
 pub mod lod;
+mod mask;
 pub mod render;
 pub mod select;
 pub mod serve;
@@ -43,6 +42,7 @@ pub use gpu::{Gpu, GpuOptions};
 pub use headless::{Headless, RenderOptions, render_file_to_png};
 pub use image::Image;
 pub use lod::{AdapterClass, Lod, LodOptions, LodStats};
+pub use mask::Mask;
 pub use render::{ColorMode, Shading, Style};
 pub use window::run_window;
 

@@ -2,12 +2,12 @@
 //! not fit in `--vram` is refused with its figures, drawing while loading,
 //! meshes against splats, coarse levels.
 
-mod common;
+use octasplat_testkit as common;
 
 use common::*;
 use glam::Vec3;
-use octasplat_player::check::Mask;
 use octasplat_player::{Camera, LodOptions, PlayerError, Shading, Style};
+use octasplat_testkit::Mask;
 
 fn sphere_camera(aspect: f32) -> Camera {
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
