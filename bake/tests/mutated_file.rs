@@ -15,7 +15,7 @@ fn octabake() -> PathBuf {
 }
 
 fn run(dir: &Path, args: &[&str]) -> Output {
-    octasplat_testkit::run_in(&octabake(), dir, args)
+    octasplat_testkit::run_in(octabake(), dir, args)
 }
 
 /// The outputs a mutant is compared by: `verify`'s verdict (its first words, without

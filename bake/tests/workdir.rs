@@ -31,7 +31,7 @@ fn torus_xyz(path: &Path, n: usize, seed: u64) {
 }
 
 fn octabake_in(dir: &Path, args: &[&str]) -> Output {
-    octasplat_testkit::run_in(&octabake(), dir, args)
+    octasplat_testkit::run_in(octabake(), dir, args)
 }
 
 fn ok(out: &Output, what: &str) {
