@@ -3,7 +3,9 @@
 //! (`npm test`: the reader and xxh3 against the format's test vector, the
 //! selection against `octaplay --dump-selection` at 24 cameras, the page in
 //! headless Chromium with WebGPU and WebGL2 against `octaplay --png`,
-//! streaming, hostile files), and that the committed build `web/dist` (which
+//! streaming, hostile files, all served by this build's `octaplay serve`
+//! (`OSPLAT_OCTAPLAY`); its printed URL opened as it is; `export-web` on a
+//! static host), and that the committed build `web/dist` (which
 //! `octaplay serve` embeds) is a fresh build of `web/src`.
 //!
 //! Needs `npm ci --prefix web` and Debian's `chromium` (`apt-get install -y

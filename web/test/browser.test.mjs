@@ -5,6 +5,9 @@
 // hole-free cut of the tree, the first frame from the first response);
 // hostile files and servers (truncated, a bad node checksum, a node table
 // that lies, a 404, a server that ignores Range, one that closes mid-body).
+// The page and the files come from the real `octaplay serve` (OSPLAT_OCTAPLAY),
+// the streaming test through a delaying proxy in front of it; only the
+// misbehaving servers (Range ignored, closed mid-body) are the Node server's.
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
@@ -162,7 +165,7 @@ before(async () => {
     files["liarsum.osplat"],
     lie(bytes, (v, table) => v.setBigUint64(table + 96 * victim + 80, 12345n, true)),
   );
-  server = await startServer({ files });
+  server = await startServer({ files, octaplay: octaplay() });
 });
 
 /** `bytes` with the node table changed by `edit`, then its section checksum and the header checksum recomputed. */
@@ -197,9 +200,11 @@ function pageUrl(file, cam, kind, extra = "") {
   const q =
     `file=${file}&renderer=${kind}&budget=${BUDGET}${kind === "webgpu" ? "&present=0" : ""}` +
     (cam ? `&eye=${csv(cam.eye)}&target=${csv(cam.target)}&up=${csv(cam.up)}&fov=${cam.fov}` : "");
-  // Misbehaving routes are the Node server's (a cross-origin file when another server serves the page).
-  const base = /^\/(norange|close|delay)\//.test(file) ? server.nodeUrl : server.url;
-  return `${server.url}/?${q.replace(`file=${file}`, `file=${base}${file}`)}${extra}`;
+  // Misbehaving routes are the Node server's (a cross-origin file: the page is octaplay serve's).
+  if (/^\/(norange|close)\//.test(file)) {
+    return `${server.url}/?${q.replace(`file=${file}`, `file=${server.nodeUrl}${file}`)}${extra}`;
+  }
+  return `${server.url}/?${q}${extra}`;
 }
 
 async function open(browser, url) {
@@ -359,7 +364,61 @@ function checkCut(draw, viewProj) {
   return null;
 }
 
-test("webgl2: streaming with 150 ms per request: the first frame from the first response, every frame a hole-free cut", async () => {
+/** A frame's foreground (not the white background) as a bit mask, packed and base64-encoded in the page. */
+function unpack(b64) {
+  const bits = Buffer.from(b64, "base64");
+  const m = new Uint8Array(SIZE * SIZE);
+  for (let i = 0; i < m.length; i++) m[i] = (bits[i >> 3] >> (i & 7)) & 1;
+  return m;
+}
+
+/** `m` eroded by a (2r+1)² square: set where every pixel within r is set. */
+function erode(m, r) {
+  const rows = new Uint8Array(m.length);
+  for (let y = 0; y < SIZE; y++)
+    for (let x = 0; x < SIZE; x++) {
+      let all = 1;
+      for (let d = -r; d <= r && all; d++) {
+        const xx = x + d;
+        all = xx >= 0 && xx < SIZE && m[y * SIZE + xx] ? 1 : 0;
+      }
+      rows[y * SIZE + x] = all;
+    }
+  const out = new Uint8Array(m.length);
+  for (let y = 0; y < SIZE; y++)
+    for (let x = 0; x < SIZE; x++) {
+      let all = 1;
+      for (let d = -r; d <= r && all; d++) {
+        const yy = y + d;
+        all = yy >= 0 && yy < SIZE && rows[yy * SIZE + x] ? 1 : 0;
+      }
+      out[y * SIZE + x] = all;
+    }
+  return out;
+}
+
+/**
+ * Pixels of a hole where a parent was drawn: covered well inside (2 px from
+ * any edge) the previous frame's picture and in the converged picture, but
+ * background in this frame. (The converged picture's own gaps are the
+ * native's, checked against it elsewhere; a child drawn before its siblings
+ * are resident would show here as the siblings' area gone.)
+ */
+function holePixels(prev, cur, last) {
+  const inner = erode(prev, 2);
+  let holes = 0;
+  let area = 0;
+  for (let i = 0; i < cur.length; i++) {
+    if (!inner[i] || !last[i]) continue;
+    area++;
+    if (!cur[i]) holes++;
+  }
+  return { holes, area };
+}
+
+test("webgl2: streaming from octaplay serve with 150 ms per request: the first frame from the first response, within the prefix, no frame with a hole where a parent was drawn", async () => {
+  const DELAY = 150;
+  const proxy = await server.delayed(DELAY);
   const browser = await launch("webgl2");
   try {
     const page = await browser.newPage({
@@ -372,11 +431,28 @@ test("webgl2: streaming with 150 ms per request: the first frame from the first 
         const v = window.osplatViewer;
         if (!v) return;
         clearInterval(poll);
-        v.addEventListener("frame", (e) => window.__frames.push(e.detail));
+        // The WebGL2 canvas keeps its drawing buffer: read each frame as it is drawn.
+        const o = new OffscreenCanvas(v.canvas.width, v.canvas.height);
+        const g = o.getContext("2d", { willReadFrequently: true });
+        v.addEventListener("frame", (e) => {
+          g.clearRect(0, 0, o.width, o.height);
+          g.drawImage(v.canvas, 0, 0);
+          const px = g.getImageData(0, 0, o.width, o.height).data;
+          const bits = new Uint8Array(Math.ceil(px.length / 32));
+          for (let i = 0; i < px.length / 4; i++) {
+            const fg = px[4 * i] < 250 || px[4 * i + 1] < 250 || px[4 * i + 2] < 250;
+            if (fg) bits[i >> 3] |= 1 << (i & 7);
+          }
+          let s = "";
+          for (let i = 0; i < bits.length; i += 8192)
+            s += String.fromCharCode(...bits.subarray(i, i + 8192));
+          window.__frames.push({ ...e.detail, mask: btoa(s), w: o.width });
+        });
       }, 1);
     });
-    const start = server.log.length;
-    await page.goto(pageUrl("/delay/150/files/bunny.osplat", cams[1], "webgl2"));
+    await page.goto(
+      pageUrl("/files/bunny.osplat", cams[1], "webgl2").replace(server.url, proxy.url),
+    );
     await page.waitForFunction(
       () => ["converged", "error"].includes(document.documentElement.dataset.state),
       null,
@@ -395,17 +471,48 @@ test("webgl2: streaming with 150 ms per request: the first frame from the first 
       const bad = checkCut(f.draw, f.viewProj);
       assert.equal(bad, null, `frame ${k} (${f.draw}): ${bad}`);
     }
-    assert.equal(stats.firstFrameResponses, 1, "the first frame comes from the first response");
-    assert.ok(
-      stats.firstFrameBytes <= 262144,
-      `${stats.firstFrameBytes} bytes for the first frame`,
-    );
-    const reqs = server.log.slice(start).filter((e) => e.path.endsWith("bunny.osplat"));
+    const reqs = proxy.log.filter((e) => e.path.endsWith("bunny.osplat"));
     assert.ok(
       reqs.every((e) => e.status === 206 && /^bytes=\d+-\d+$/.test(e.range)),
       JSON.stringify(reqs),
     );
+    // The first request is the prefix; the first frame was drawn from it alone.
+    assert.equal(reqs[0].range, "bytes=0-262143");
+    assert.equal(stats.firstFrameResponses, 1, "the first frame comes from the first response");
+    assert.ok(
+      stats.firstFrameBytes <= reqs[0].bytes && reqs[0].bytes <= 262144,
+      `${stats.firstFrameBytes} bytes for the first frame, a prefix of ${reqs[0].bytes}`,
+    );
+    assert.ok(frames[0].draw.length > 0, "the first frame draws");
+    assert.ok(frames[0].bytesFetched <= reqs[0].bytes, `${frames[0].bytesFetched} bytes`);
+    // The page took at least one delayed round trip before its first frame: the delay was real.
+    assert.ok(stats.firstFrameMs >= DELAY, `first frame after ${stats.firstFrameMs} ms`);
     assert.deepEqual(frames.at(-1).draw, cams[1].native.draw);
+    // In pixels: nothing a parent drew disappears while its children stream in.
+    assert.ok(frames.every((f) => f.w === SIZE));
+    const masks = frames.map((f) => unpack(f.mask));
+    const last = masks.at(-1);
+    const fg0 = masks[0].reduce((a, b) => a + b, 0);
+    assert.ok(fg0 > 0.05 * SIZE * SIZE, `the first frame shows the bunny (${fg0} pixels)`);
+    const holes = [];
+    for (let k = 1; k < masks.length; k++) {
+      const { holes: n, area } = holePixels(masks[k - 1], masks[k], last);
+      holes.push(n);
+      assert.ok(
+        n <= 0.002 * area,
+        `frame ${k}: ${n} of ${area} pixels a parent drew are background`,
+      );
+    }
+    // The check sees a hole: the last frame with a 24-pixel square cleared in the bunny's middle.
+    const cut = last.slice();
+    let cleared = 0;
+    const [cx, cy] = centroid(last);
+    for (let y = cy - 12; y < cy + 12; y++)
+      for (let x = cx - 12; x < cx + 12; x++)
+        if (cut[y * SIZE + x]) ((cut[y * SIZE + x] = 0), cleared++);
+    assert.ok(cleared > 300, `${cleared} pixels cleared`);
+    const seen = holePixels(last, cut, last);
+    assert.ok(seen.holes > 0.002 * seen.area, `a cleared square: ${seen.holes} of ${seen.area}`);
     // Adjacent nodes come coalesced: some request spans whole blocks of two or more nodes.
     const spans = reqs.slice(1).map((e) => {
       const [a, b] = e.range.slice(6).split("-").map(Number);
@@ -417,11 +524,13 @@ test("webgl2: streaming with 150 ms per request: the first frame from the first 
       reqs.every((e) => e.bytes <= 4 << 20),
       "requests stay within 4 MiB",
     );
-    // No cross-origin isolation (no COOP/COEP from this server), so no SharedArrayBuffer either.
+    // No cross-origin isolation (no COOP/COEP from octaplay serve), so no SharedArrayBuffer either.
     assert.equal(await page.evaluate(() => window.crossOriginIsolated), false);
     figures.streaming = {
-      delay_ms: 150,
+      server: "octaplay serve + delay proxy",
+      delay_ms: DELAY,
       frames: frames.length,
+      hole_pixels_per_frame: holes,
       requests: reqs.length,
       bytes_per_request: reqs.map((e) => e.bytes),
       nodes_per_request: spans,
@@ -433,6 +542,20 @@ test("webgl2: streaming with 150 ms per request: the first frame from the first 
     await browser.close();
   }
 });
+
+/** The centre of a mask's set pixels, rounded. */
+function centroid(m) {
+  let sx = 0;
+  let sy = 0;
+  let n = 0;
+  for (let i = 0; i < m.length; i++)
+    if (m[i]) {
+      sx += i % SIZE;
+      sy += Math.floor(i / SIZE);
+      n++;
+    }
+  return [Math.round(sx / n), Math.round(sy / n)];
+}
 
 test("webgl2: hostile files and servers show a message and draw nothing garbage", async () => {
   const browser = await launch("webgl2");

@@ -1,50 +1,134 @@
-// The server the browser tests talk to. By default the Node Range server in
-// server.mjs (in this process, with switchable delays and misbehaving
-// routes). OSPLAT_WEB_SERVER switches the well-behaved routes to another
-// server command, e.g. `octaplay serve`: a command line whose words `{files}`
-// and `{port}` are replaced by the files to serve and a free port, which
-// must serve the page at / and each file at /files/NAME (the misbehaving
-// routes, /norange/, /close/ and /delay/, stay on the Node server).
+// The servers the browser tests talk to:
+// - `startOctaplay`: the real `octaplay serve FILE... --port 0` (the binary
+//   cargo built, OSPLAT_OCTAPLAY), at the URL it prints;
+// - `startDelayProxy`: a delaying HTTP proxy in front of any server (every
+//   request waits `delayMs`, then is forwarded as it is, Range and If-Range
+//   included; the answer comes back as the server sent it), which logs each
+//   request (path, Range, status, body bytes);
+// - `startServer`: both of the above for `files`, and the Node Range server
+//   of server.mjs for the routes that misbehave on purpose (/norange/,
+//   /close/), which `octaplay serve` never does.
 import { spawn } from "node:child_process";
-import { createServer } from "node:net";
+import { request, createServer } from "node:http";
 import { startNodeServer } from "./server.mjs";
 
-async function freePort() {
+/**
+ * Run `octaplay serve ...files --port 0 ...extra`; resolves to
+ * { url: origin, printed: [the URLs it printed], close } once it printed a URL.
+ */
+export async function startOctaplay(octaplay, files, extra = []) {
+  const child = spawn(octaplay, ["serve", ...files, "--port", "0", ...extra], {
+    stdio: ["ignore", "pipe", "pipe"],
+  });
+  let out = "";
+  let err = "";
+  child.stderr.on("data", (d) => (err += d));
+  const printed = await new Promise((resolve, reject) => {
+    const t = setTimeout(
+      () => reject(new Error(`octaplay serve printed no URL within 30 s; stderr: ${err}`)),
+      30000,
+    );
+    child.stdout.on("data", (d) => {
+      out += d;
+      const lines = out.split("\n");
+      const urls = lines.slice(0, -1).filter((l) => /^http:\/\//.test(l));
+      if (urls.length >= files.length) {
+        clearTimeout(t);
+        resolve(urls);
+      }
+    });
+    child.on("exit", (c) => {
+      clearTimeout(t);
+      reject(new Error(`octaplay serve exited with ${c}; stderr: ${err}`));
+    });
+  });
+  child.removeAllListeners("exit");
+  return {
+    url: new URL(printed[0]).origin,
+    printed,
+    stderr: () => err,
+    close: () =>
+      new Promise((r) => {
+        if (child.exitCode !== null) return r();
+        child.once("exit", () => r());
+        child.kill("SIGTERM");
+      }),
+  };
+}
+
+/** A proxy on 127.0.0.1 that delays every request by `delayMs` and forwards it to `target` (an origin). */
+export function startDelayProxy(target, delayMs) {
+  const t = new URL(target);
+  const log = [];
+  const server = createServer((req, res) => {
+    const entry = {
+      path: req.url.split("?")[0],
+      range: req.headers.range ?? null,
+      status: 0,
+      bytes: 0,
+      t: Date.now(),
+    };
+    log.push(entry);
+    setTimeout(() => {
+      const headers = { ...req.headers, host: t.host };
+      const up = request(
+        { host: t.hostname, port: t.port, method: req.method, path: req.url, headers },
+        (ur) => {
+          entry.status = ur.statusCode;
+          res.writeHead(ur.statusCode, ur.headers);
+          ur.on("data", (d) => (entry.bytes += d.length));
+          ur.pipe(res);
+          ur.on("error", () => res.destroy());
+        },
+      );
+      up.on("error", (e) => {
+        entry.status = 502;
+        res.writeHead(502, { "Content-Type": "text/plain" });
+        res.end(`proxy: ${e.message}\n`);
+      });
+      req.pipe(up);
+    }, delayMs);
+  });
   return new Promise((resolve) => {
-    const s = createServer().listen(0, "127.0.0.1", () => {
-      const p = s.address().port;
-      s.close(() => resolve(p));
+    server.listen(0, "127.0.0.1", () => {
+      resolve({
+        url: `http://127.0.0.1:${server.address().port}`,
+        log,
+        close: () =>
+          new Promise((r) => {
+            server.closeAllConnections();
+            server.close(r);
+          }),
+      });
     });
   });
 }
 
-/** Start the server for `files` (name → path). Resolves to { url, log, setDelay, close }. */
-export async function startServer({ files, delayMs = 0 }) {
-  const node = await startNodeServer({ files, delayMs });
-  const cmd = process.env.OSPLAT_WEB_SERVER;
-  if (!cmd) return { ...node, nodeUrl: node.url };
-  const port = await freePort();
-  const words = cmd
-    .split(/\s+/)
-    .filter(Boolean)
-    .flatMap((w) => (w === "{files}" ? Object.values(files) : [w.replace("{port}", String(port))]));
-  const child = spawn(words[0], words.slice(1), { stdio: ["ignore", "pipe", "inherit"] });
-  await new Promise((resolve, reject) => {
-    const t = setTimeout(() => reject(new Error(`${cmd}: printed no URL within 30 s`)), 30000);
-    child.stdout.on("data", (d) => {
-      if (/http:\/\//.test(String(d))) {
-        clearTimeout(t);
-        resolve();
-      }
-    });
-    child.on("exit", (c) => reject(new Error(`${cmd} exited with ${c}`)));
-  });
+/**
+ * `octaplay serve` for `files` (name → path; each served at /files/NAME, so a
+ * name must be its path's file name) and the Node server for the misbehaving
+ * routes. Resolves to { url (octaplay), nodeUrl, printed, delayed(ms), close }.
+ */
+export async function startServer({ files, octaplay }) {
+  for (const [name, path] of Object.entries(files)) {
+    if (!path.endsWith(`/${name}`)) throw new Error(`${path} is served as ${name}: rename it`);
+  }
+  const node = await startNodeServer({ files });
+  const real = await startOctaplay(octaplay, Object.values(files));
+  const proxies = [];
   return {
-    ...node,
+    url: real.url,
     nodeUrl: node.url,
-    url: `http://127.0.0.1:${port}`,
+    printed: real.printed,
+    /** A delaying proxy in front of `octaplay serve` (closed with the rest). */
+    delayed: async (ms) => {
+      const p = await startDelayProxy(real.url, ms);
+      proxies.push(p);
+      return p;
+    },
     close: async () => {
-      child.kill();
+      for (const p of proxies) await p.close();
+      await real.close();
       await node.close();
     },
   };

@@ -10,7 +10,7 @@ import { existsSync, mkdirSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
 import { chromium } from "playwright-core";
 import { OUTPUT, bunny, octaplay } from "./env.mjs";
-import { startServer } from "./harness.mjs";
+import { startNodeServer } from "./server.mjs";
 
 const SIZE = 384;
 const out = join(OUTPUT, "page");
@@ -38,7 +38,7 @@ before(async () => {
       stdio: ["ignore", "ignore", "inherit"],
     },
   );
-  server = await startServer({ files: { "bunny.osplat": bunny(), "native_home.png": png } });
+  server = await startNodeServer({ files: { "bunny.osplat": bunny(), "native_home.png": png } });
   browser = await chromium.launch({
     executablePath: chromiumPath(),
     headless: true,

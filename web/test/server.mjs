@@ -6,11 +6,13 @@
 //   /close/files/NAME      sends the headers and half the body, then closes
 // A global per-request delay (`delayMs`) can be switched at run time with
 // `server.setDelay(ms)`. Every request is logged (`server.log`).
+// With `root`, it is a plain static host instead: any file under that
+// directory at its path (/ is index.html), with the same Range support.
 //
 // Run alone: node test/server.mjs [--port P] [--delay MS] NAME=PATH...
 import { createServer } from "node:http";
 import { readFileSync, statSync } from "node:fs";
-import { extname, join } from "node:path";
+import { extname, join, resolve, sep } from "node:path";
 import { WEB } from "./env.mjs";
 
 const TYPES = {
@@ -25,6 +27,7 @@ export function startNodeServer({
   port = 0,
   delayMs = 0,
   dist = join(WEB, "dist"),
+  root = null,
 } = {}) {
   let delay = delayMs;
   const log = [];
@@ -62,13 +65,16 @@ export function startNodeServer({
     log.push(entry);
     if (wait > 0) await new Promise((r) => setTimeout(r, wait));
     let file = null;
-    if (path.startsWith("/files/")) file = files[path.slice(7)] ?? null;
+    if (root) {
+      const p = resolve(root, `.${path === "/" ? "/index.html" : path}`);
+      file = p.startsWith(resolve(root) + sep) ? p : null;
+    } else if (path.startsWith("/files/")) file = files[path.slice(7)] ?? null;
     else if (path === "/" || path === "/index.html") file = join(dist, "index.html");
     else if (path === "/osplat-viewer.js") file = join(dist, "osplat-viewer.js");
     else if (path === "/embed.html") file = join(WEB, "test/embed.html");
     let size;
     try {
-      size = file ? statSync(file).size : -1;
+      size = file && statSync(file).isFile() ? statSync(file).size : -1;
     } catch {
       size = -1;
     }
