@@ -93,11 +93,8 @@ fn web_stream_bench() {
     std::fs::create_dir_all(&dir).expect("bench dir");
     let bunny = dir.join("bunny.osplat");
     if !bunny.exists() {
-        let opts = BakeOptions {
-            quiet: true,
-            node_splats: 2048,
-            ..BakeOptions::default()
-        };
+        let mut opts = BakeOptions::quiet();
+        opts.recipe.node_splats = 2048;
         bake_files(&[repo.join("assets/bunny.ply")], &bunny, &opts).expect("bake the bunny");
     }
     let mbs = std::env::var("OSPLAT_WEB_BENCH_MB").unwrap_or_else(|_| "100,1000".into());
