@@ -39,7 +39,7 @@ fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
         let end = (start + LEAF).min(n);
         buf.clear();
         buf.extend(
-            (start..end).map(|i| octasplat_player::check::sphere_splat(i, n, Vec3::ZERO, 1.0, a0)),
+            (start..end).map(|i| octasplat_testkit::sphere_splat(i, n, Vec3::ZERO, 1.0, a0)),
         );
         let id = w.add_node(0, a0, &buf, &[], &[]).unwrap();
         prev.push((id, z_of(start, n), z_of(end - 1, n)));
@@ -61,7 +61,7 @@ fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
             buf.clear();
             buf.extend(
                 (i0..=i1.max(i0))
-                    .map(|i| octasplat_player::check::sphere_splat(i, m, Vec3::ZERO, 1.0, a)),
+                    .map(|i| octasplat_testkit::sphere_splat(i, m, Vec3::ZERO, 1.0, a)),
             );
             let kids: Vec<_> = g.iter().map(|x| x.0).collect();
             let id = w.add_node(level, a, &buf, &[], &kids).unwrap();
