@@ -66,7 +66,8 @@ impl Camera {
         }
     }
 
-    /// The default view: the bounding sphere fills the view, seen from
+    /// The base that `--eye` or `--target` amend (the default view with
+    /// neither is [`Camera::fit_box`]): the bounding sphere fills the view, seen from
     /// [`HOME_ELEVATION_DEG`] above the horizon of the file's up axis and
     /// [`HOME_AZIMUTH_DEG`] round from the [`Camera::fit_up`] side view.
     pub fn home(
@@ -75,6 +76,13 @@ impl Camera {
         aspect: f32,
         up: octasplat_format::UpAxis,
     ) -> Camera {
+        let (dir, up) = Self::home_direction(up);
+        Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+    }
+
+    /// The direction of the [`Camera::home`] view (eye side, not normalised)
+    /// and its screen-up.
+    fn home_direction(up: octasplat_format::UpAxis) -> (Vec3, Vec3) {
         let (side, up) = Self::side_and_up(up);
         let right = up.cross(side);
         let (el, az) = (
@@ -82,7 +90,77 @@ impl Camera {
             HOME_AZIMUTH_DEG.to_radians(),
         );
         let dir = (side * az.cos() + right * az.sin()) * el.cos() + up * el.sin();
-        Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
+        (dir, up)
+    }
+
+    /// The default view (`octaplay` with no `--eye`/`--target`, and the web
+    /// player's `fitBox`): from the [`Camera::home`] direction, the nearest
+    /// eye at which all 8 corners of the box project within 98% of the frame
+    /// at this aspect and vertical field of view (degrees), so the projected
+    /// box fills the frame along its tighter axis, shifted in the view plane
+    /// so the projected box is centred. The rounds of centring run in f64, as
+    /// the web's do in JavaScript numbers; a test keeps the two equal.
+    pub fn fit_box(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        up: octasplat_format::UpAxis,
+        fov_y_deg: f32,
+    ) -> Camera {
+        use glam::DVec3;
+        let (dir, upv) = Self::home_direction(up);
+        let dir = dir.normalize();
+        let right = (-dir).cross(upv).normalize();
+        let u = right.cross(-dir);
+        let (dir, right, u) = (dir.as_dvec3(), right.as_dvec3(), u.as_dvec3());
+        let ty = (f64::from(fov_y_deg) * std::f64::consts::PI / 360.0).tan();
+        let tx = ty * f64::from(aspect);
+        let (lo, hi) = (bounds_min.as_dvec3(), bounds_max.as_dvec3());
+        let centre = (lo + hi) / 2.0;
+        let rel: Vec<[f64; 3]> = (0..8)
+            .map(|k| {
+                let p = DVec3::new(
+                    if k & 1 != 0 { hi.x } else { lo.x },
+                    if k & 2 != 0 { hi.y } else { lo.y },
+                    if k & 4 != 0 { hi.z } else { lo.z },
+                );
+                let d = p - centre;
+                [d.dot(right), d.dot(u), d.dot(dir)]
+            })
+            .collect();
+        // The eye on the home direction, shifted in the view plane by (sx, sy)
+        // and at distance `dist` from the box centre's plane: every corner
+        // within 98% of the frame, the tighter axis touched, the projected box
+        // centred (a fixed point, reached in a few rounds).
+        let m = 0.98;
+        let (mut sx, mut sy, mut dist) = (0.0f64, 0.0f64, 1e-6f64);
+        for _ in 0..32 {
+            dist = 1e-6;
+            for &[x, y, z] in &rel {
+                dist = dist
+                    .max(z + (x - sx).abs() / (tx * m))
+                    .max(z + (y - sy).abs() / (ty * m));
+            }
+            let (mut xmin, mut xmax) = (f64::INFINITY, f64::NEG_INFINITY);
+            let (mut ymin, mut ymax) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &[x, y, z] in &rel {
+                let depth = dist - z;
+                xmin = xmin.min((x - sx) / depth);
+                xmax = xmax.max((x - sx) / depth);
+                ymin = ymin.min((y - sy) / depth);
+                ymax = ymax.max((y - sy) / depth);
+            }
+            sx += (xmin + xmax) / 2.0 * dist;
+            sy += (ymin + ymax) / 2.0 * dist;
+        }
+        let target = centre + right * sx + u * sy;
+        let target = target.as_vec3();
+        Camera {
+            eye: (target.as_dvec3() + dir * dist).as_vec3(),
+            target,
+            up: upv,
+            fov_y_deg,
+        }
     }
 
     /// Looking straight down the file's up axis at the bounding sphere, the
@@ -205,7 +283,8 @@ pub fn fit_check(camera: &Camera, bounds_min: Vec3, bounds_max: Vec3, aspect: f3
 
 /// A camera given on the command line: eye and target in WORLD coordinates
 /// (the file's origin + local, f64), up and field of view; what is not given
-/// comes from [`Camera::home`].
+/// comes from [`Camera::fit_box`] (neither eye nor target given) or
+/// [`Camera::home`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CameraSpec {
     /// Eye, world coordinates.
@@ -219,7 +298,7 @@ pub struct CameraSpec {
 }
 
 impl CameraSpec {
-    /// Whether nothing is given (the home view).
+    /// Whether nothing is given (the [`Camera::fit_box`] default view).
     pub fn is_empty(&self) -> bool {
         *self == Self::default()
     }
@@ -234,7 +313,16 @@ impl CameraSpec {
         up_axis: octasplat_format::UpAxis,
         aspect: f32,
     ) -> Result<Camera, crate::PlayerError> {
-        let mut c = Camera::home(bounds.0, bounds.1, aspect, up_axis);
+        // As the web player's initial camera: with neither eye nor target the
+        // projected box fills the frame (at the given field of view); either
+        // one amends the sphere-framed home view.
+        let mut c = if self.eye.is_none() && self.target.is_none() {
+            // (A --fov outside 0..180 is refused below.)
+            let fov = self.fov_y_deg.unwrap_or(DEFAULT_FOV_Y_DEG);
+            Camera::fit_box(bounds.0, bounds.1, aspect, up_axis, fov)
+        } else {
+            Camera::home(bounds.0, bounds.1, aspect, up_axis)
+        };
         let local = |w: [f64; 3]| {
             Vec3::new(
                 (w[0] - origin[0]) as f32,

@@ -42,8 +42,10 @@ struct Args {
     #[arg(long, value_name = "WxH", default_value = "1024x768", value_parser = parse_size)]
     size: (u32, u32),
     /// Eye position X,Y,Z in WORLD coordinates (the scan's own coordinates:
-    /// the file's origin + local; converted in f64). Default: the bounding
-    /// sphere fills the view, seen obliquely from above with the file's up axis up.
+    /// the file's origin + local; converted in f64). Default (neither --eye
+    /// nor --target): the projected bounding box fills the frame, seen
+    /// obliquely from above with the file's up axis up; either one alone
+    /// amends the view in which the bounding sphere fills the frame.
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
     eye: Option<[f64; 3]>,
     /// Point looked at X,Y,Z in WORLD coordinates (default: the centre of the bounds).
