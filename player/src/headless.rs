@@ -22,7 +22,7 @@ pub struct RenderOptions {
     /// Camera in the local frame; `None`: [`RenderOptions::world_camera`].
     pub camera: Option<Camera>,
     /// Camera in world coordinates, resolved against the file (empty: the
-    /// [`Camera::home`] view); used when `camera` is `None`.
+    /// [`Camera::fit_box`] default view); used when `camera` is `None`.
     pub world_camera: CameraSpec,
     /// Background, half splats, MSAA, shading.
     pub style: Style,

@@ -29,7 +29,7 @@ pub struct WindowOptions {
     pub height: u32,
     /// Initial camera in the local frame (`None`: `world_camera`; `R` returns to it).
     pub camera: Option<Camera>,
-    /// Initial camera in world coordinates (empty: [`Camera::home`]).
+    /// Initial camera in world coordinates (empty: [`Camera::fit_box`]).
     pub world_camera: crate::camera::CameraSpec,
     /// Initial style (`H` toggles half splats).
     pub style: Style,
