@@ -195,7 +195,7 @@ test("LRU eviction keeps the resident nodes within the byte budget when the view
     [Math.PI, 0.6],
     [Math.PI / 2, 0.8],
   ]) {
-    await page.evaluate(
+    const before = await page.evaluate(
       ([yaw, zoom]) => {
         const v = window.osplatViewer;
         const c = v.camera;
@@ -205,10 +205,19 @@ test("LRU eviction keeps the resident nodes within the byte budget when the view
         const r = [o[0] * cs + o[2] * sn, o[1], -o[0] * sn + o[2] * cs].map((x) => x * zoom);
         c.eye = r.map((x, a) => Math.fround(x + c.target[a]));
         v.invalidate();
+        return v.frameNo;
       },
       [yaw, zoom],
     );
-    await page.waitForTimeout(50);
+    // A frame has selected for the new camera (on a loaded machine the next
+    // animation frame can come later than any fixed wait) before "converged" counts.
+    await page.waitForFunction(
+      (n) => window.osplatViewer.frameNo > n && !window.osplatViewer.drawing,
+      before,
+      {
+        timeout: 60000,
+      },
+    );
     await settled(page);
   }
   const last = await page.evaluate(() => ({ ...window.osplatViewer.stats }));
