@@ -348,3 +348,72 @@ pub fn write_sphere_hierarchy(
     }
     Ok((w.finish()?, per_level))
 }
+
+/// Splats of the root of every bench file, whatever its size, so that time
+/// to first frame measures what the file's size does, not its root's.
+pub const ROOT_SPLATS: usize = 4096;
+
+/// A level-of-detail sphere of `n` leaf splats, streamed to bound memory:
+/// leaves of `LEAF` consecutive Fibonacci indices (latitude bands, since the
+/// Fibonacci z is monotonic in the index); each parent groups 4 consecutive
+/// nodes and holds the coarse level's splats (`max(n / 4^l, ROOT_SPLATS)`,
+/// angular radius `3 / sqrt(m)` for `m` splats on the sphere) whose z falls
+/// in its children's band grown by one coarse splat radius. Levels are
+/// added until one node of exactly [`ROOT_SPLATS`] remains (a level of one
+/// node over one child where the grouping alone would stop with a larger
+/// root).
+pub fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
+    const LEAF: usize = 16_384;
+    let path = dir.join(name);
+    if path.exists() {
+        return path;
+    }
+    let t = std::time::Instant::now();
+    let mut w = octasplat_format::SplatWriter::create(&path, WriterOptions::default()).unwrap();
+    let a0 = 3.0 / (n as f32).sqrt();
+    let z_of = |i: usize, m: usize| 1.0 - (2.0 * i as f64 + 1.0) / m as f64;
+    // (id, z max, z min) per node of the previous level.
+    let mut prev = Vec::new();
+    let mut buf = Vec::with_capacity(LEAF);
+    for start in (0..n).step_by(LEAF) {
+        let end = (start + LEAF).min(n);
+        buf.clear();
+        buf.extend((start..end).map(|i| sphere_splat(i, n, Vec3::ZERO, 1.0, a0)));
+        let id = w.add_node(0, a0, &buf, &[], &[]).unwrap();
+        prev.push((id, z_of(start, n), z_of(end - 1, n)));
+    }
+    let mut level = 0u8;
+    let mut top = n;
+    while prev.len() > 1 || top > ROOT_SPLATS {
+        level += 1;
+        let m = (n >> (2 * u32::from(level))).max(ROOT_SPLATS);
+        top = m;
+        let a = (3.0 / (m as f32).sqrt()).min(1.0);
+        let mut next = Vec::new();
+        for g in prev.chunks(4) {
+            let zhi = (g[0].1 + f64::from(a)).min(1.0);
+            let zlo = (g[g.len() - 1].2 - f64::from(a)).max(-1.0);
+            // z_i = 1 - (2i + 1) / m  =>  i = ((1 - z) m - 1) / 2
+            let i0 = (((1.0 - zhi) * m as f64 - 1.0) / 2.0).floor().max(0.0) as usize;
+            let i1 = ((((1.0 - zlo) * m as f64 - 1.0) / 2.0).ceil() as usize).min(m - 1);
+            buf.clear();
+            buf.extend((i0..=i1.max(i0)).map(|i| sphere_splat(i, m, Vec3::ZERO, 1.0, a)));
+            let kids: Vec<_> = g.iter().map(|x| x.0).collect();
+            let id = w.add_node(level, a, &buf, &[], &kids).unwrap();
+            next.push((id, g[0].1, g[g.len() - 1].2));
+        }
+        prev = next;
+    }
+    let sum = w.finish().unwrap();
+    assert_eq!(top, ROOT_SPLATS.min(n), "root of {}", path.display());
+    eprintln!(
+        "  wrote {} ({} splats, {} nodes, {} levels, {:.0} MiB) in {:.1} s",
+        path.display(),
+        sum.splat_count,
+        sum.node_count,
+        sum.level_count,
+        sum.file_len as f64 / (1 << 20) as f64,
+        t.elapsed().as_secs_f64()
+    );
+    path
+}
