@@ -107,8 +107,22 @@ impl Camera {
         up: octasplat_format::UpAxis,
         fov_y_deg: f32,
     ) -> Camera {
-        use glam::DVec3;
         let (dir, upv) = Self::home_direction(up);
+        Self::fit_box_from(bounds_min, bounds_max, aspect, dir, upv, fov_y_deg)
+    }
+
+    /// Like [`Camera::fit_box`], looking along `-dir` (the eye on the `dir`
+    /// side, `upv` up on screen, not parallel to `dir`): the web player's
+    /// `fitBoxFrom`.
+    pub fn fit_box_from(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        aspect: f32,
+        dir: Vec3,
+        upv: Vec3,
+        fov_y_deg: f32,
+    ) -> Camera {
+        use glam::DVec3;
         let dir = dir.normalize();
         let right = (-dir).cross(upv).normalize();
         let u = right.cross(-dir);
@@ -163,9 +177,10 @@ impl Camera {
         }
     }
 
-    /// Looking straight down the file's up axis at the bounding sphere, the
-    /// far side of the [`Camera::fit_up`] view at the top of the screen
-    /// (z-up: north up).
+    /// The T key: looking straight down the file's up axis, the far side of
+    /// the [`Camera::fit_up`] view at the top of the screen (z-up: north up),
+    /// the projected box filling the frame as in [`Camera::fit_box`] (the
+    /// web player's `top`).
     pub fn top(
         bounds_min: Vec3,
         bounds_max: Vec3,
@@ -173,7 +188,7 @@ impl Camera {
         up: octasplat_format::UpAxis,
     ) -> Camera {
         let (side, up) = Self::side_and_up(up);
-        Self::fit_from(bounds_min, bounds_max, aspect, up, -side)
+        Self::fit_box_from(bounds_min, bounds_max, aspect, up, -side, DEFAULT_FOV_Y_DEG)
     }
 
     /// Like [`Camera::fit`], looking along `-dir` (the eye sits on the `dir` side).

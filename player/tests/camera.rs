@@ -137,7 +137,13 @@ fn home_is_oblique_from_above_and_top_looks_down_the_up_axis() {
                 (down + up).length() < 1e-5,
                 "{axis:?}: top looks along {down}"
             );
-            assert!(fit_check(&t, lo, hi, aspect));
+            // The projected box fills the frame along its tighter axis, centred.
+            let (w, h, cx, cy) = projected_span(&t, lo, hi, aspect);
+            assert!(
+                w.max(h) >= 0.97 && w <= 1.0 && h <= 1.0,
+                "{axis:?}: top fills {w} x {h}"
+            );
+            assert!(cx.abs() < 0.02 && cy.abs() < 0.02, "{axis:?}: top centred");
         }
     }
 }
@@ -246,7 +252,8 @@ fn default_view_fills_the_frame_with_the_projected_box() {
 }
 
 /// `Camera::fit_box` and the web player's `fitBox` (`web/src/camera.ts`, run
-/// under node after an esbuild bundle) give the same camera.
+/// under node after an esbuild bundle) give the same camera; so do the T
+/// key's `Camera::top` and the web's `top`.
 #[test]
 fn default_view_equals_the_web_players_fit_box() {
     let web = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../web");
@@ -262,10 +269,10 @@ fn default_view_equals_the_web_players_fit_box() {
     std::fs::write(
         &entry,
         format!(
-            "import {{ fitBox }} from {:?};\n\
+            "import {{ fitBox, top }} from {:?};\n\
              import {{ readFileSync }} from \"node:fs\";\n\
              const cases = JSON.parse(readFileSync(0, \"utf8\"));\n\
-             const out = cases.map(([lo, hi, aspect, up, fov]) => fitBox(lo, hi, Math.fround(aspect), up, fov));\n\
+             const out = cases.map(([lo, hi, aspect, up, fov]) => ({{ box: fitBox(lo, hi, Math.fround(aspect), up, fov), top: top(lo, hi, Math.fround(aspect), up) }}));\n\
              process.stdout.write(JSON.stringify(out));\n",
             camera_ts.to_str().unwrap()
         ),
@@ -310,18 +317,33 @@ fn default_view_equals_the_web_players_fit_box() {
     let v3 =
         |v: &serde_json::Value| Vec3::from_array([0, 1, 2].map(|i| v[i].as_f64().unwrap() as f32));
     for ((lo, hi, aspect, up, fov), w) in cases.iter().zip(&web_cams) {
-        let c = Camera::fit_box(*lo, *hi, *aspect, *up, *fov);
         let scale = (*hi - *lo).length();
-        for (name, native, web) in [
-            ("eye", c.eye, v3(&w["eye"])),
-            ("target", c.target, v3(&w["target"])),
-            ("up", c.up, v3(&w["up"])),
+        // The default view (fitBox) and the T key's top view (top).
+        for (view, c, w, fov) in [
+            (
+                "fit_box",
+                Camera::fit_box(*lo, *hi, *aspect, *up, *fov),
+                &w["box"],
+                *fov,
+            ),
+            (
+                "top",
+                Camera::top(*lo, *hi, *aspect, *up),
+                &w["top"],
+                octasplat_player::camera::DEFAULT_FOV_Y_DEG,
+            ),
         ] {
-            assert!(
-                (native - web).length() <= 1e-5 * scale.max(1.0),
-                "{lo} {hi} {up:?} {aspect}: {name} {native} (native) vs {web} (web)"
-            );
+            for (name, native, web) in [
+                ("eye", c.eye, v3(&w["eye"])),
+                ("target", c.target, v3(&w["target"])),
+                ("up", c.up, v3(&w["up"])),
+            ] {
+                assert!(
+                    (native - web).length() <= 1e-5 * scale.max(1.0),
+                    "{view} {lo} {hi} {up:?} {aspect}: {name} {native} (native) vs {web} (web)"
+                );
+            }
+            assert_eq!(w["fovYDeg"].as_f64().unwrap() as f32, fov);
         }
-        assert_eq!(w["fovYDeg"].as_f64().unwrap() as f32, *fov);
     }
 }

@@ -172,7 +172,22 @@ export function fitBox(
   up: UpAxis,
   fovYDeg = DEFAULT_FOV_Y_DEG,
 ): Camera {
-  const [dirRaw, upv] = homeDirection(up);
+  const [dir, upv] = homeDirection(up);
+  return fitBoxFrom(lo, hi, aspect, dir, upv, fovYDeg);
+}
+
+/**
+ * Like `fitBox`, looking along `-dirRaw` (the eye on its side, `upv` up on
+ * screen): `Camera::fit_box_from`.
+ */
+export function fitBoxFrom(
+  lo: Vec3,
+  hi: Vec3,
+  aspect: number,
+  dirRaw: Vec3,
+  upv: Vec3,
+  fovYDeg = DEFAULT_FOV_Y_DEG,
+): Camera {
   const dir = normalize(dirRaw);
   const fw: Vec3 = [-dir[0], -dir[1], -dir[2]];
   const right = normalize(cross(fw, upv));
@@ -229,10 +244,10 @@ export function fitBox(
   return { eye, target, up: upv, fovYDeg };
 }
 
-/** Looking down the up axis (the T key, `Camera::top`). */
+/** Looking down the up axis, the projected box filling the frame (the T key, `Camera::top`). */
 export function top(lo: Vec3, hi: Vec3, aspect: number, up: UpAxis): Camera {
   const [side, upv] = sideAndUp(up);
-  return fitSphere(lo, hi, aspect, upv, [-side[0], -side[1], -side[2]]);
+  return fitBoxFrom(lo, hi, aspect, upv, [-side[0], -side[1], -side[2]]);
 }
 
 /** Rotate `v` about the unit axis `a` by `angle` radians (Rodrigues). */

@@ -1,9 +1,10 @@
 // The web's default view fits the projected bounding box: on a flat lidar-like
 // tile (z up) the box's projected corners span the frame along the tighter
-// axis, where the native sphere fit spans about half of it.
+// axis, where the native sphere fit spans about half of it; so does the T
+// key's top view (player/tests/camera.rs keeps both equal to native).
 import { test } from "node:test";
 import assert from "node:assert/strict";
-import { fitBox, home, viewProj } from "../.test-build/lib.mjs";
+import { fitBox, home, top, viewProj } from "../.test-build/lib.mjs";
 
 /** The extent of the box's 8 projected corners in NDC (−1..1): [width, height] / 2. */
 function projectedSpan(c, lo, hi, aspect) {
@@ -37,6 +38,14 @@ for (const [name, lo, hi, up, aspect] of [
     assert.ok(
       fill >= Math.max(sphere.w, sphere.h) - 1e-6,
       `at least the sphere fit's ${JSON.stringify(sphere)}`,
+    );
+    // The T key's top view fills the frame the same way, looking down the up axis.
+    const t = top(lo, hi, aspect, up);
+    const st = projectedSpan(t, lo, hi, aspect);
+    assert.ok(Math.max(st.w, st.h) >= 0.97 && st.w <= 1 && st.h <= 1, `top ${JSON.stringify(st)}`);
+    assert.ok(
+      Math.abs(st.cx) < 0.02 && Math.abs(st.cy) < 0.02,
+      `top centred ${JSON.stringify(st)}`,
     );
     if (name.includes("lidar")) {
       assert.ok(
