@@ -73,12 +73,26 @@ fn bake_bunny(dir: &Path) -> PathBuf {
     out
 }
 
+/// A file whose node table is longer than the web's 256 kB first request:
+/// 12 000 random splats in 4-splat leaves, parents of 4 (4001 nodes, a
+/// 384 kB table; `octasplat_testkit::format::tree_bytes`).
+fn big_table(dir: &Path) -> PathBuf {
+    let out = dir.join("bigtable.osplat");
+    std::fs::write(
+        &out,
+        octasplat_testkit::format::tree_bytes(12_000, 4, false, 20),
+    )
+    .unwrap_or_else(|e| panic!("write {}: {e}", out.display()));
+    out
+}
+
 #[test]
 fn web_check_and_test_suite_pass() {
     require_tools();
     npm(&["run", "check"], &[]);
     let dir = tempfile::tempdir().expect("temp dir");
     let bunny = bake_bunny(dir.path());
+    let big = big_table(dir.path());
     let output = repo().join("target/web-test");
     std::fs::create_dir_all(&output).expect("target/web-test");
     npm(
@@ -86,6 +100,7 @@ fn web_check_and_test_suite_pass() {
         &[
             ("OSPLAT_OCTAPLAY", Path::new(env!("CARGO_BIN_EXE_octaplay"))),
             ("OSPLAT_BUNNY", &bunny),
+            ("OSPLAT_BIG_TABLE", &big),
             ("OSPLAT_WEB_OUTPUT", &output),
         ],
     );
@@ -135,5 +150,177 @@ fn web_dist_is_a_fresh_build_of_web_src() {
             fresh == old,
             "web/dist/{name} differs from a fresh build of web/src: run `npm run build --prefix web` and commit web/dist"
         );
+    }
+}
+
+/// The scans of ../shared/data the shared-data suite plays (path under it).
+#[cfg(feature = "shared-data")]
+const SHARED_SCANS: &[&str] = &[
+    "bunny/bunny_points_34834.ply",
+    "igea/igea.ply",
+    "lidar/autzen_trim.laz",
+    "e57/bunnyFloat.e57",
+    "pcd/milk.pcd",
+    "pcd/rs1.pcd",
+];
+
+/// Bake `input` into `dir` with 1024-splat nodes (several levels even for the
+/// smallest scan) under a 128 MiB memory budget (`octabake --memory 128M
+/// --node-splats 1024`: the larger scans bake in several tiles).
+#[cfg(feature = "shared-data")]
+fn bake_shared(input: &Path, dir: &Path) -> PathBuf {
+    let stem = input.file_stem().expect("file name").to_string_lossy();
+    let out = dir.join(format!("{stem}.osplat"));
+    let mut opts = BakeOptions::quiet();
+    opts.recipe.node_splats = 1024;
+    opts.run.memory = octasplat_bake::MemoryBudget::parse("128M").expect("128M");
+    bake_files(&[input.to_path_buf()], &out, &opts)
+        .unwrap_or_else(|e| panic!("bake {}: {e}", input.display()));
+    out
+}
+
+/// The web suite over ../shared/data (`npm run test:shared`): the web's
+/// selection equals `octaplay --dump-selection` on each shared scan at 24
+/// world cameras; and the "same picture as native" frames of the bunny
+/// (WebGPU, WebGL2 and `octaplay --png` at the browser test's cameras) have
+/// equal hole counts against `bun_zipper.ply`, counted here with the quality
+/// harness's rule (background inside the mesh's silhouette eroded by
+/// [`RIM_PIXELS`](octasplat::quality::metrics::RIM_PIXELS)), and PSNR >= 35 dB
+/// against native.
+#[cfg(feature = "shared-data")]
+#[test]
+fn web_shared_data_suite_passes() {
+    use octasplat::quality::Mesh;
+    use octasplat::quality::metrics::{RIM_PIXELS, hole_fraction, psnr};
+    use octasplat_player::{Headless, Image, Mask, Style, camera::CameraSpec};
+
+    require_tools();
+    let data = octasplat_testkit::shared_data_dir();
+    let dir = tempfile::tempdir().expect("temp dir");
+    let files: Vec<PathBuf> = SHARED_SCANS
+        .iter()
+        .map(|s| bake_shared(&data.join(s), dir.path()))
+        .collect();
+    let list = files
+        .iter()
+        .map(|p| p.to_str().expect("utf-8 temp path"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let list_file = dir.path().join("shared-files.txt");
+    std::fs::write(&list_file, &list).expect("write the list");
+    let output = repo().join("target/web-test");
+    std::fs::create_dir_all(&output).expect("target/web-test");
+    let mut cmd = Command::new("npm");
+    cmd.args(["run", "test:shared"])
+        .current_dir(web())
+        .env("OSPLAT_OCTAPLAY", env!("CARGO_BIN_EXE_octaplay"))
+        .env("OSPLAT_SHARED_FILES", &list)
+        .env("OSPLAT_SHARED_BUNNY", &files[0])
+        .env("OSPLAT_WEB_OUTPUT", &output);
+    let status = cmd.status().expect("run npm run test:shared");
+    assert!(
+        status.success(),
+        "npm run test:shared in web/ failed: {status}"
+    );
+
+    // Hole counts against the mesh, one rule for all three pictures.
+    let out = output.join("shared-picture");
+    let manifest: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(out.join("manifest.json")).expect("shared-picture/manifest.json"),
+    )
+    .expect("manifest.json");
+    let bytes = std::fs::read(&files[0]).expect("read the bunny bake");
+    let file = octasplat_format::SplatFile::parse(&bytes).expect("parse the bunny bake");
+    let (lo, hi) = file.bounds();
+    let bounds = (lo.into(), hi.into());
+    let mesh = Mesh::read_ply(&data.join("bunny/bun_zipper.ply"))
+        .expect("read bun_zipper.ply")
+        .to_local(file.origin());
+    let cams = manifest.as_array().expect("a list of cameras");
+    assert_eq!(cams.len(), 2, "{manifest}");
+    let v3 = |v: &serde_json::Value| -> [f64; 3] {
+        let a = v.as_array().expect("a 3-vector");
+        [0, 1, 2].map(|k| a[k].as_f64().expect("a number"))
+    };
+    for (k, c) in cams.iter().enumerate() {
+        let size = c["size"].as_u64().expect("size") as u32;
+        let spec = CameraSpec {
+            eye: Some(v3(&c["eye"])),
+            target: Some(v3(&c["target"])),
+            up: Some(v3(&c["up"])),
+            fov_y_deg: Some(c["fov"].as_f64().expect("fov") as f32),
+        };
+        let camera = spec
+            .resolve(bounds, file.origin(), file.up_axis(), 1.0)
+            .expect("resolve the camera");
+        let mut h = Headless::new(size, size).expect("a headless renderer");
+        let style = Style::default();
+        let reference = h
+            .render_mesh(
+                &mesh.positions,
+                &mesh.normals,
+                &mesh.indices,
+                &camera,
+                &style,
+            )
+            .expect("render the mesh");
+        let silhouette = Mask::not_background(&reference, style.background);
+        let inner = silhouette.eroded(RIM_PIXELS).count();
+        assert!(
+            inner > (size * size / 20) as usize,
+            "camera {k}: the mesh covers {inner} pixels"
+        );
+        let path = |key: &str| PathBuf::from(c[key].as_str().unwrap_or_else(|| panic!("{key}")));
+        let native = Image::load_png(&path("native")).expect("octaplay's PNG");
+        let holes = |img: &Image| {
+            let f = hole_fraction(&silhouette, &Mask::not_background(img, style.background));
+            (f * inner as f64).round() as usize
+        };
+        let native_holes = holes(&native);
+        for kind in ["webgpu", "webgl2"] {
+            let rgba = std::fs::read(path(kind)).expect("the web frame");
+            assert_eq!(rgba.len(), (size * size * 4) as usize, "{kind} frame size");
+            let web = Image {
+                width: size,
+                height: size,
+                rgba,
+            };
+            let web_holes = holes(&web);
+            let everywhere = Mask {
+                width: size,
+                height: size,
+                bits: vec![true; (size * size) as usize],
+            };
+            let db = psnr(&web, &native, &everywhere);
+            eprintln!(
+                "camera {k} {kind}: holes against the mesh {web_holes} (native {native_holes}) of {inner} pixels; PSNR {db:.2} dB against octaplay --png"
+            );
+            assert!(db >= 35.0, "camera {k} {kind}: PSNR {db:.2} dB");
+            assert_eq!(
+                web_holes, native_holes,
+                "camera {k} {kind}: hole counts against the mesh (of {inner} pixels)"
+            );
+            // The count sees a hole: the web frame with a 16-pixel square of
+            // background at the silhouette's centre counts at least 200 more.
+            let (mut sx, mut sy, mut n) = (0u64, 0u64, 0u64);
+            for (i, _) in silhouette.bits.iter().enumerate().filter(|(_, b)| **b) {
+                sx += (i as u64) % u64::from(size);
+                sy += (i as u64) / u64::from(size);
+                n += 1;
+            }
+            let (cx, cy) = ((sx / n) as u32, (sy / n) as u32);
+            let mut cut = web.clone();
+            for y in cy - 8..cy + 8 {
+                for x in cx - 8..cx + 8 {
+                    let i = 4 * (y * size + x) as usize;
+                    cut.rgba[i..i + 3].copy_from_slice(&style.background);
+                }
+            }
+            let cut_holes = holes(&cut);
+            assert!(
+                cut_holes >= web_holes + 200,
+                "camera {k} {kind}: a cleared square counts {cut_holes} holes, the frame {web_holes}"
+            );
+        }
     }
 }

@@ -318,7 +318,10 @@ function home(lo, hi, aspect, up) {
   return fitSphere(lo, hi, aspect, dir, upv);
 }
 function fitBox(lo, hi, aspect, up, fovYDeg = DEFAULT_FOV_Y_DEG) {
-  const [dirRaw, upv] = homeDirection(up);
+  const [dir, upv] = homeDirection(up);
+  return fitBoxFrom(lo, hi, aspect, dir, upv, fovYDeg);
+}
+function fitBoxFrom(lo, hi, aspect, dirRaw, upv, fovYDeg = DEFAULT_FOV_Y_DEG) {
   const dir = normalize(dirRaw);
   const fw = [-dir[0], -dir[1], -dir[2]];
   const right = normalize(cross(fw, upv));
@@ -372,7 +375,7 @@ function fitBox(lo, hi, aspect, up, fovYDeg = DEFAULT_FOV_Y_DEG) {
 }
 function top(lo, hi, aspect, up) {
   const [side, upv] = sideAndUp(up);
-  return fitSphere(lo, hi, aspect, upv, [-side[0], -side[1], -side[2]]);
+  return fitBoxFrom(lo, hi, aspect, upv, [-side[0], -side[1], -side[2]]);
 }
 function rotate(v, a, angle) {
   const c = Math.cos(angle);
@@ -993,6 +996,27 @@ function prefixNeeded(bytes) {
     end = Math.max(end, e);
   }
   return end;
+}
+function firstFrameNeeded(bytes) {
+  const tables = prefixNeeded(bytes);
+  if (tables === null || bytes.length < HEADER_BYTES) return tables;
+  const v = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const headerBytes = v.getUint32(12, true);
+  const count = Math.min(v.getUint32(20, true), MAX_SECTIONS);
+  if (bytes.length < headerBytes + SECTION_ENTRY_BYTES * count) return tables;
+  const fileLength = Number(v.getBigUint64(24, true));
+  const stride = v.getUint16(98, true);
+  for (let i = 0; i < count; i++) {
+    const o = headerBytes + SECTION_ENTRY_BYTES * i;
+    if (v.getUint32(o, true) !== SECTION_NODE_TABLE) continue;
+    const root = Number(v.getBigUint64(o + 8, true));
+    if (root + NODE_BYTES > bytes.length) return tables;
+    const start = Number(v.getBigUint64(root + 72, true));
+    const end = start + v.getUint32(root + 28, true) * (RECORD_BYTES2 + stride);
+    if (start > tables + 4096 || end > fileLength) return tables;
+    return Math.max(tables, end);
+  }
+  return tables;
 }
 function f32(v, o) {
   return v.getFloat32(o, true);
@@ -2120,7 +2144,7 @@ var Viewer = class extends EventTarget {
     const prefixBytes = this.options.prefixBytes ?? 262144;
     const rendererP = this.makeRenderer();
     let prefix = await this.fetchRange(0, prefixBytes);
-    let need = prefixNeeded(prefix);
+    const need = firstFrameNeeded(prefix);
     if (need !== null && need > prefix.length && prefix.length === prefixBytes) {
       const rest = await this.fetchRange(prefix.length, need);
       const all = new Uint8Array(prefix.length + rest.length);
@@ -2195,14 +2219,13 @@ var Viewer = class extends EventTarget {
     }
     return base;
   }
-  /** Back to the default view (the R key). */
+  /** Back to the initial view, the options' or the default (the R key, as native's home). */
   resetView() {
     if (!this.header) return;
-    const h = this.header;
-    this.camera = fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis);
+    this.camera = this.initialCamera();
     this.invalidate();
   }
-  /** Looking down the up axis (the T key). */
+  /** Looking down the up axis, the projected box filling the frame (the T key, `Camera::top`). */
   topView() {
     if (!this.header) return;
     const h = this.header;

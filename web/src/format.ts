@@ -142,6 +142,36 @@ export function prefixNeeded(bytes: Uint8Array): number | null {
   return end;
 }
 
+/**
+ * What the first frame needs from the file's start: `prefixNeeded(bytes)`
+ * and, when the node table's first entry is within `bytes`, the root's block
+ * too (stored root first, just after the tables), so one range reads the
+ * rest of both. The root counts only where its block starts within 4 KiB of
+ * the tables' end (alignment) and ends within the file: a table that lies
+ * cannot make this one range read the file. `null` as `prefixNeeded`.
+ */
+export function firstFrameNeeded(bytes: Uint8Array): number | null {
+  const tables = prefixNeeded(bytes);
+  if (tables === null || bytes.length < HEADER_BYTES) return tables;
+  const v = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+  const headerBytes = v.getUint32(12, true);
+  const count = Math.min(v.getUint32(20, true), MAX_SECTIONS);
+  if (bytes.length < headerBytes + SECTION_ENTRY_BYTES * count) return tables;
+  const fileLength = Number(v.getBigUint64(24, true));
+  const stride = v.getUint16(98, true);
+  for (let i = 0; i < count; i++) {
+    const o = headerBytes + SECTION_ENTRY_BYTES * i;
+    if (v.getUint32(o, true) !== SECTION_NODE_TABLE) continue;
+    const root = Number(v.getBigUint64(o + 8, true));
+    if (root + NODE_BYTES > bytes.length) return tables;
+    const start = Number(v.getBigUint64(root + 72, true));
+    const end = start + v.getUint32(root + 28, true) * (RECORD_BYTES + stride);
+    if (start > tables + 4096 || end > fileLength) return tables;
+    return Math.max(tables, end);
+  }
+  return tables;
+}
+
 function f32(v: DataView, o: number): number {
   return v.getFloat32(o, true);
 }

@@ -13,7 +13,7 @@ import * as cam from "./camera.js";
 import {
   checkNode,
   parsePrefix,
-  prefixNeeded,
+  firstFrameNeeded,
   upVector,
   type Attribute,
   type OsplatHeader,
@@ -288,9 +288,10 @@ export class Viewer extends EventTarget {
     const prefixBytes = this.options.prefixBytes ?? 262144;
     const rendererP = this.makeRenderer();
     let prefix = await this.fetchRange(0, prefixBytes);
-    let need = prefixNeeded(prefix);
+    const need = firstFrameNeeded(prefix);
     if (need !== null && need > prefix.length && prefix.length === prefixBytes) {
-      // The tables are longer than the first request: read the rest (the header's own count).
+      // The tables and the root are longer than the first request: read the
+      // rest of both in one range (the header's own count, the root's entry).
       const rest = await this.fetchRange(prefix.length, need);
       const all = new Uint8Array(prefix.length + rest.length);
       all.set(prefix);
@@ -369,15 +370,14 @@ export class Viewer extends EventTarget {
     return base;
   }
 
-  /** Back to the default view (the R key). */
+  /** Back to the initial view, the options' or the default (the R key, as native's home). */
   resetView(): void {
     if (!this.header) return;
-    const h = this.header;
-    this.camera = cam.fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis);
+    this.camera = this.initialCamera();
     this.invalidate();
   }
 
-  /** Looking down the up axis (the T key). */
+  /** Looking down the up axis, the projected box filling the frame (the T key, `Camera::top`). */
   topView(): void {
     if (!this.header) return;
     const h = this.header;

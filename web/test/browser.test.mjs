@@ -11,11 +11,11 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
-import { existsSync, mkdirSync, readFileSync, writeFileSync } from "node:fs";
+import { mkdirSync, readFileSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { chromium } from "playwright-core";
-import { OUTPUT, REPO, bunny, octaplay } from "./env.mjs";
+import { OUTPUT, REPO, bigTable, bunny, octaplay } from "./env.mjs";
 import { startServer } from "./harness.mjs";
+import { bunnyCameras, cameraFlags, launch, open as openPage } from "./browser.mjs";
 import {
   parsePrefix,
   prefixNeeded,
@@ -27,26 +27,6 @@ import {
 const SIZE = 512;
 /** Splat budget of every rendered view: SwiftShader draws about 10 k splats a second. */
 const BUDGET = 10000;
-const FLAGS = {
-  webgpu: ["--enable-unsafe-webgpu"],
-  webgl2: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-};
-
-function chromiumPath() {
-  const candidates = [
-    process.env.CHROMIUM,
-    "/usr/lib/chromium/chromium",
-    "/usr/bin/chromium",
-  ].filter(Boolean);
-  const found = candidates.find((p) => existsSync(p));
-  if (!found) {
-    throw new Error(
-      "no Chromium: install Debian's (apt-get install -y chromium) or set CHROMIUM to its binary",
-    );
-  }
-  return found;
-}
-
 const out = join(OUTPUT, "browser");
 let server;
 let h;
@@ -55,9 +35,6 @@ let vectorCam;
 const COLORS = ["rgb", "intensity", "classification", "elevation", "normal", "none"];
 const figures = {};
 
-function world(p) {
-  return p.map((x, a) => x + h.origin[a]);
-}
 const csv = (v) => v.map((x) => String(x)).join(",");
 
 before(async () => {
@@ -65,35 +42,10 @@ before(async () => {
   const file = bunny();
   const bytes = new Uint8Array(readFileSync(file));
   h = parsePrefix(bytes.subarray(0, prefixNeeded(bytes.subarray(0, 65536))));
-  const lo = h.boundsMin;
-  const hi = h.boundsMax;
-  const c = [0, 1, 2].map((a) => (lo[a] + hi[a]) / 2);
-  const r = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) / 2;
-  cams = [
-    { eye: world([c[0], c[1], c[2] + 2.9 * r]), target: world(c), up: [0, 1, 0], fov: 40 },
-    {
-      eye: world([c[0] + 1.9 * r, c[1] + 1.2 * r, c[2] + 1.6 * r]),
-      target: world(c),
-      up: [0, 1, 0],
-      fov: 40,
-    },
-  ];
+  cams = bunnyCameras(h);
   const files = { "bunny.osplat": file };
   cams.forEach((cam, k) => {
-    const flags = [
-      "--size",
-      `${SIZE}x${SIZE}`,
-      "--eye",
-      csv(cam.eye),
-      "--target",
-      csv(cam.target),
-      "--up",
-      csv(cam.up),
-      "--fov",
-      String(cam.fov),
-      "--budget",
-      String(BUDGET),
-    ];
+    const flags = cameraFlags(cam, SIZE, BUDGET);
     const png = join(out, `native${k}.png`);
     execFileSync(octaplay(), [file, "--png", png, ...flags], {
       stdio: ["ignore", "ignore", "inherit"],
@@ -165,6 +117,7 @@ before(async () => {
     files["liarsum.osplat"],
     lie(bytes, (v, table) => v.setBigUint64(table + 96 * victim + 80, 12345n, true)),
   );
+  files["bigtable.osplat"] = bigTable();
   server = await startServer({ files, octaplay: octaplay() });
 });
 
@@ -191,10 +144,6 @@ after(async () => {
   console.log("web figures:", JSON.stringify(figures));
 });
 
-async function launch(kind) {
-  return chromium.launch({ executablePath: chromiumPath(), headless: true, args: FLAGS[kind] });
-}
-
 function pageUrl(file, cam, kind, extra = "") {
   // WebGPU draws offscreen and copies in 2D: headless Chromium cannot present WebGPU to a canvas with these flags.
   const q =
@@ -207,25 +156,7 @@ function pageUrl(file, cam, kind, extra = "") {
   return `${server.url}/?${q}${extra}`;
 }
 
-async function open(browser, url) {
-  const page = await browser.newPage({
-    viewport: { width: SIZE, height: SIZE },
-    deviceScaleFactor: 1,
-  });
-  const logs = [];
-  page.on("console", (m) => logs.push(m.text()));
-  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
-  await page.goto(url);
-  await page.waitForFunction(
-    () => ["converged", "error"].includes(document.documentElement.dataset.state),
-    null,
-    {
-      timeout: 240000,
-    },
-  );
-  const state = await page.evaluate(() => document.documentElement.dataset.state);
-  return { page, state, logs };
-}
+const open = (browser, url) => openPage(browser, url, SIZE);
 
 /** PSNR of the viewer's offscreen frame against a PNG on the server, and the share of non-background pixels. */
 async function compare(page, png) {
@@ -536,6 +467,61 @@ test("webgl2: streaming from octaplay serve with 150 ms per request: the first f
       nodes_per_request: spans,
       first_frame_bytes: stats.firstFrameBytes,
       first_frame_ms: Math.round(stats.firstFrameMs),
+    };
+    await page.close();
+  } finally {
+    await browser.close();
+  }
+});
+
+test("webgl2: a node table longer than the first request: the second request reads the rest of the tables and the root, the first frame from those 2 responses", async () => {
+  const DELAY = 100;
+  const proxy = await server.delayed(DELAY);
+  const bytes = new Uint8Array(readFileSync(bigTable()));
+  const bh = parsePrefix(bytes);
+  const v = new DataView(bytes.buffer);
+  const count = v.getUint32(20, true);
+  let tablesEnd = 0;
+  for (let i = 0; i < count; i++) {
+    const o = 128 + 32 * i;
+    if (v.getUint32(o, true) === 2) continue; // node data
+    tablesEnd = Math.max(
+      tablesEnd,
+      Number(v.getBigUint64(o + 8, true) + v.getBigUint64(o + 16, true)),
+    );
+  }
+  const root = bh.nodes[0];
+  const rootEnd = root.dataOffset + root.blockBytes;
+  assert.ok(tablesEnd > 262144, `the tables end at ${tablesEnd}: longer than the first request`);
+  assert.ok(rootEnd > tablesEnd, `the root (${root.dataOffset}..${rootEnd}) lies after the tables`);
+  const browser = await launch("webgl2");
+  try {
+    const { page, state, logs } = await open(
+      browser,
+      pageUrl("/files/bigtable.osplat", null, "webgl2").replace(server.url, proxy.url),
+    );
+    assert.equal(state, "converged", logs.join("\n"));
+    const st = await page.evaluate(() => ({ ...window.osplatViewer.stats }));
+    const reqs = proxy.log.filter((e) => e.path.endsWith("bigtable.osplat"));
+    assert.ok(reqs.length >= 2, JSON.stringify(reqs));
+    assert.equal(reqs[0].range, "bytes=0-262143");
+    assert.equal(reqs[0].bytes, 262144);
+    // One range for the rest of the tables and the whole root.
+    assert.equal(reqs[1].range, `bytes=262144-${rootEnd - 1}`);
+    assert.equal(reqs[1].bytes, rootEnd - 262144);
+    assert.equal(st.firstFrameResponses, 2, "the first frame comes from 2 responses");
+    assert.equal(st.firstFrameBytes, rootEnd, "the first frame's bytes: the tables and the root");
+    assert.ok(st.firstFrameMs >= 2 * DELAY, `first frame after ${st.firstFrameMs} ms`);
+    figures.big_table = {
+      file_bytes: bytes.length,
+      nodes: bh.nodes.length,
+      tables_end: tablesEnd,
+      root_end: rootEnd,
+      first_frame_responses: st.firstFrameResponses,
+      first_frame_bytes: st.firstFrameBytes,
+      first_frame_ms: Math.round(st.firstFrameMs),
+      requests: reqs.length,
+      first_requests: reqs.slice(0, 3).map((e) => `${e.range} ${e.status} ${e.bytes}`),
     };
     await page.close();
   } finally {

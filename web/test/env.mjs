@@ -24,5 +24,8 @@ export function need(name, what) {
 export const octaplay = () => need("OSPLAT_OCTAPLAY", "the octaplay binary");
 /** The baked bunny (OSPLAT_BUNNY). */
 export const bunny = () => need("OSPLAT_BUNNY", "a baked assets/bunny.ply (.osplat)");
+/** A file whose node table is longer than the web's 256 kB first request (OSPLAT_BIG_TABLE). */
+export const bigTable = () =>
+  need("OSPLAT_BIG_TABLE", "an .osplat whose node table is longer than 256 kB");
 /** Where tests write what they leave behind (screenshots, dumps). */
 export const OUTPUT = process.env.OSPLAT_WEB_OUTPUT || join(WEB, ".test-output");

@@ -4,8 +4,15 @@ import { test } from "node:test";
 import assert from "node:assert/strict";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
-import { REPO, bunny } from "./env.mjs";
-import { xxh3, parsePrefix, prefixNeeded, checkNode, FormatError } from "../.test-build/lib.mjs";
+import { REPO, bigTable, bunny } from "./env.mjs";
+import {
+  xxh3,
+  parsePrefix,
+  prefixNeeded,
+  firstFrameNeeded,
+  checkNode,
+  FormatError,
+} from "../.test-build/lib.mjs";
 
 const vectorBytes = () =>
   new Uint8Array(readFileSync(join(REPO, "format/tests/data/vector.osplat")));
@@ -82,4 +89,34 @@ test("a v1 file and a foreign file are refused with clear messages", () => {
   assert.throws(() => parsePrefix(b), /v1\.0 file.*Re-bake/);
   assert.throws(() => parsePrefix(new TextEncoder().encode("<html>not found</html>")), /bad magic/);
   assert.throws(() => parsePrefix(new Uint8Array(0)), /empty/);
+});
+
+test("firstFrameNeeded: the tables and the root, from the first 256 kB; a lying root entry adds nothing", () => {
+  for (const [file, long] of [
+    [bigTable(), true],
+    [bunny(), false],
+    [join(REPO, "format/tests/data/vector.osplat"), false],
+  ]) {
+    const bytes = new Uint8Array(readFileSync(file));
+    const first = bytes.subarray(0, 262144);
+    const h = parsePrefix(bytes);
+    const root = h.nodes[0];
+    const rootEnd = root.dataOffset + root.blockBytes;
+    const tables = prefixNeeded(bytes);
+    if (long) assert.ok(rootEnd > tables, `${file}: the root follows the tables`);
+    assert.equal(firstFrameNeeded(first), Math.max(tables, rootEnd), file);
+    assert.equal(tables > 262144, long, `${file}: tables end at ${tables}`);
+    // A root entry that points far beyond the tables (or past the end) counts for nothing.
+    const v = new DataView(bytes.buffer, bytes.byteOffset, bytes.byteLength);
+    let entry = -1;
+    for (let i = 0; i < v.getUint32(20, true); i++)
+      if (v.getUint32(128 + 32 * i, true) === 1)
+        entry = Number(v.getBigUint64(128 + 32 * i + 8, true));
+    for (const lie of [BigInt(tables + 8192), BigInt(h.fileLength)]) {
+      const b = bytes.slice(0, 262144);
+      new DataView(b.buffer).setBigUint64(entry + 72, lie, true);
+      assert.equal(firstFrameNeeded(b), tables, `${file}: root at ${lie}`);
+    }
+  }
+  assert.equal(firstFrameNeeded(new Uint8Array(10)), null);
 });

@@ -6,26 +6,17 @@
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { execFileSync } from "node:child_process";
-import { existsSync, mkdirSync, writeFileSync } from "node:fs";
+import { mkdirSync, writeFileSync } from "node:fs";
 import { join } from "node:path";
-import { chromium } from "playwright-core";
 import { OUTPUT, bunny, octaplay } from "./env.mjs";
 import { startNodeServer } from "./server.mjs";
+import { launch } from "./browser.mjs";
 
 const SIZE = 384;
 const out = join(OUTPUT, "page");
 let server;
 let browser;
 const figures = {};
-
-function chromiumPath() {
-  const c = [process.env.CHROMIUM, "/usr/lib/chromium/chromium", "/usr/bin/chromium"].filter(
-    Boolean,
-  );
-  const found = c.find((p) => existsSync(p));
-  if (!found) throw new Error("no Chromium: apt-get install -y chromium (or set CHROMIUM)");
-  return found;
-}
 
 before(async () => {
   mkdirSync(out, { recursive: true });
@@ -39,11 +30,7 @@ before(async () => {
     },
   );
   server = await startNodeServer({ files: { "bunny.osplat": bunny(), "native_home.png": png } });
-  browser = await chromium.launch({
-    executablePath: chromiumPath(),
-    headless: true,
-    args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-  });
+  browser = await launch("webgl2");
 });
 
 after(async () => {
