@@ -6,7 +6,11 @@
 // lavapipe (`octaplay --png --frames`-free: the median of timed
 // `octaplay --png` runs minus a 1-splat-budget run of the same file).
 //
-//   node bench/stream.mjs --octaplay PATH [--budget N] [--runs R] FILE.osplat...
+//   node bench/stream.mjs --octaplay PATH [--budget N] [--runs R] [--frame-file F] [FILE.osplat...]
+//
+// (With only --frame-file, only the frame time; player/tests/web_bench.rs's
+// web_frame_time_bench runs it so and times the native renderer on lavapipe
+// in the same run.)
 //
 // Requests go through a zero-delay logging proxy in front of octaplay serve
 // (web/test/harness.mjs) to count bytes per request. Prints a JSON line per
@@ -31,9 +35,9 @@ for (let i = 0; i < args.length; i++) {
   else if (args[i] === "--frame-file") frameFile = args[++i];
   else files.push(args[i]);
 }
-if (!octaplay || files.length === 0) {
+if (!octaplay || (files.length === 0 && !frameFile)) {
   console.error(
-    "usage: node bench/stream.mjs --octaplay PATH [--budget N] [--runs R] [--frame-file F] FILE.osplat...",
+    "usage: node bench/stream.mjs --octaplay PATH [--budget N] [--runs R] [--frame-file F] [FILE.osplat...]",
   );
   process.exit(2);
 }
@@ -63,11 +67,14 @@ async function openPage(browser, url) {
 }
 
 const rows = [];
-const browser = await chromium.launch({
-  executablePath: chromiumPath,
-  headless: true,
-  args: FLAGS.webgl2,
-});
+const browser =
+  files.length === 0
+    ? null
+    : await chromium.launch({
+        executablePath: chromiumPath,
+        headless: true,
+        args: FLAGS.webgl2,
+      });
 for (const file of files) {
   const size = statSync(file).size;
   const served = await startOctaplay(octaplay, [file]);
@@ -115,12 +122,14 @@ for (const file of files) {
   rows.push(row);
   console.log(JSON.stringify(row));
 }
-await browser.close();
+await browser?.close();
 
-console.log(
-  "\n| file | file bytes | nodes | first frame (ms) | bytes for first frame | responses | bytes to converge | requests | bytes/request mean / max | converge (ms) |",
-);
-console.log("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+if (rows.length > 0) {
+  console.log(
+    "\n| file | file bytes | nodes | first frame (ms) | bytes for first frame | responses | bytes to converge | requests | bytes/request mean / max | converge (ms) |",
+  );
+  console.log("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+}
 for (const r of rows) {
   console.log(
     `| ${r.file.split("/").pop()} | ${r.file_bytes} | ${r.nodes} | ${r.first_frame_ms.toFixed(0)} | ${r.first_frame_bytes} (${((100 * r.first_frame_bytes) / r.file_bytes).toFixed(3)} %) | ${r.first_frame_responses} | ${r.converge_bytes} | ${r.requests} | ${r.bytes_per_request_mean} / ${r.bytes_per_request_max} | ${r.converge_ms} |`,
