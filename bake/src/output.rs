@@ -105,6 +105,7 @@ pub(crate) fn merge_file(
         attributes.push(desc(attr::RETURN_NUMBER, AttrType::U8, 1));
     }
     let crs: Vec<crate::io::CrsRecord> = m.crs.clone();
+    let scanners: Vec<crate::io::ScannerPose> = m.scanners.clone();
     let wopts = WriterOptions {
         origin: m.origin,
         up_axis,
@@ -188,7 +189,7 @@ pub(crate) fn merge_file(
         });
     }
     writer
-        .set_metadata(&metadata_json(&summary, up_axis, &crs))
+        .set_metadata(&metadata_json(&summary, up_axis, &crs, &scanners))
         .map_err(out_err)?;
     let ws = writer.finish().map_err(out_err)?;
     summary.output = Some(output.display().to_string());
@@ -203,7 +204,14 @@ pub(crate) fn merge_file(
 
 /// The metadata JSON stored in the file. Deterministic: no timings, no memory figures,
 /// no thread count (so `--threads 1` and `--threads 2` give byte-identical files).
-fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord]) -> String {
+/// `scanners` (E57 poses, PCD `VIEWPOINT`s, world coordinates) follow `crs`,
+/// and like it are left out when empty, so files of other inputs are unchanged.
+fn metadata_json(
+    s: &BakeSummary,
+    up_axis: UpAxis,
+    crs: &[crate::io::CrsRecord],
+    scanners: &[crate::io::ScannerPose],
+) -> String {
     #[derive(serde::Serialize)]
     struct Meta<'a> {
         tool: &'a str,
@@ -213,6 +221,8 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord])
         up_axis: &'a str,
         #[serde(skip_serializing_if = "Vec::is_empty")]
         crs: Vec<Crs<'a>>,
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        scanners: Vec<Scanner>,
         params: BakeParams,
         points: &'a crate::summary::PointCounts,
         components: u64,
@@ -222,6 +232,12 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord])
         source: String,
         kind: &'a str,
         value: &'a str,
+    }
+    #[derive(serde::Serialize)]
+    struct Scanner {
+        source: String,
+        position: [f64; 3],
+        rotation: [f64; 4],
     }
     let name = |p: &Path| {
         p.file_name()
@@ -234,6 +250,14 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord])
             source: name(&c.source),
             kind: &c.kind,
             value: &c.value,
+        })
+        .collect();
+    let scanners = scanners
+        .iter()
+        .map(|p| Scanner {
+            source: name(&p.source),
+            position: p.position,
+            rotation: p.rotation,
         })
         .collect();
     let mut params = s.params.clone();
@@ -255,6 +279,7 @@ fn metadata_json(s: &BakeSummary, up_axis: UpAxis, crs: &[crate::io::CrsRecord])
         origin: s.origin,
         up_axis: up_axis.name(),
         crs,
+        scanners,
         params,
         points: &s.points,
         components: s.components,

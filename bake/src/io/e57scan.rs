@@ -11,6 +11,9 @@
 //! cloud, like the libE57 reference bunny, whose local origin is just a point
 //! below the model) records no viewpoint, so orientation falls back to the
 //! viewpoint-free method instead of being pointed at an arbitrary origin.
+//! The same scans record their scanner pose (the summary's `scanners`, the
+//! baked file's metadata): the pose itself, in the file's coordinates, where
+//! the points are after the pose is applied.
 //!
 //! Colour: normalized by the scan's colour limits to 0..1, then to 0..255. It is
 //! kept only if every scan has colour; a point whose colour is flagged invalid
@@ -53,6 +56,7 @@ pub(crate) fn stream(
     let mut out = Emitter::new(&mut sink, all_color, false);
     out.reserve(total.min(file_len))?;
     let mut done = 0u64;
+    let mut scanners = Vec::new();
     for (si, scan) in scans.iter().enumerate() {
         let name = scan.name.clone().unwrap_or_else(|| format!("#{si}"));
         if let Some(t) = &scan.transform {
@@ -73,10 +77,14 @@ pub(crate) fn stream(
                 ));
             }
         }
-        let viewpoint = (scan.transform.is_some() || scan.has_spherical()).then(|| {
+        let station = scan.transform.is_some() || scan.has_spherical();
+        let viewpoint = station.then(|| {
             let t = scan.transform.clone().unwrap_or_default().translation;
             [t.x, t.y, t.z]
         });
+        if station {
+            scanners.push(scanner_pose(path, &name, scan.transform.as_ref())?);
+        }
         out.begin_segment(u32::try_from(si).unwrap_or(u32::MAX), viewpoint)?;
         let mut iter = reader
             .pointcloud_simple(scan)
@@ -106,7 +114,36 @@ pub(crate) fn stream(
     }
     let mut summary = out.finish()?;
     summary.crs = crs;
+    summary.scanners = scanners;
     Ok(summary)
+}
+
+/// The scanner pose of a station scan: its pose (the identity when it has
+/// none), the quaternion normalized; the points are read with this pose
+/// applied, so it is in their (world) frame.
+fn scanner_pose(
+    path: &Path,
+    name: &str,
+    transform: Option<&e57::Transform>,
+) -> Result<super::ScannerPose, InputError> {
+    let t = transform.cloned().unwrap_or_default();
+    let (q, v) = (&t.rotation, &t.translation);
+    let q = [q.w, q.x, q.y, q.z];
+    let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if !(norm.is_finite() && norm > 1e-12) {
+        return Err(malformed(
+            path,
+            format!(
+                "E57 scan {name}: pose rotation has length {norm}, which cannot be normalized \
+                 to a rotation"
+            ),
+        ));
+    }
+    Ok(super::ScannerPose {
+        source: path.to_path_buf(),
+        position: [v.x, v.y, v.z],
+        rotation: q.map(|c| c / norm),
+    })
 }
 
 #[inline]

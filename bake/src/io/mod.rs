@@ -105,6 +105,23 @@ pub struct PointCloud {
     pub lidar: Option<LidarAttributes>,
     /// Coordinate reference system records found in the sources, in file order.
     pub crs: Vec<CrsRecord>,
+    /// Scanner poses recorded by the sources (E57 poses, PCD `VIEWPOINT`), in file order.
+    pub scanners: Vec<ScannerPose>,
+}
+
+/// Where a scanner stood, as its input file records it: an E57 scan's pose, a
+/// PCD header's `VIEWPOINT`. In the scan's WORLD coordinates (the frame the
+/// reader delivers points in), so the scanner sits where it stood relative to
+/// the points.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ScannerPose {
+    /// The file it came from (its name, in the metadata).
+    pub source: PathBuf,
+    /// The scanner's position (world coordinates).
+    pub position: [f64; 3],
+    /// The scanner's orientation, a unit quaternion `[w, x, y, z]` that turns
+    /// the scanner's own axes into world axes.
+    pub rotation: [f64; 4],
 }
 
 /// One coordinate reference system record of an input file, kept verbatim.
@@ -540,6 +557,7 @@ pub fn read_all(
         merged.skipped_invalid += c.skipped_invalid;
         merged.sources.extend(c.sources);
         merged.crs.extend(c.crs);
+        merged.scanners.extend(c.scanners);
     }
     merged.colors = colors;
     merged.viewpoint_index = vindex;

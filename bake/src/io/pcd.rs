@@ -14,9 +14,12 @@
 //!   second field, and so on.
 //! - Organized clouds (`HEIGHT > 1`) hold NaN points for pixels without a
 //!   return; like every NaN/Inf point those are skipped and counted.
-//! - `VIEWPOINT` is recorded as the cloud's scanner position only when it is
-//!   not the default `0 0 0 1 0 0 0` (PCL writes that default for every
-//!   cloud, registered or not, so it carries no information).
+//! - `VIEWPOINT` is recorded as the cloud's scanner position for orientation
+//!   only when it is not the default `0 0 0 1 0 0 0` (PCL writes that default
+//!   for every cloud, registered or not, so it carries no information there);
+//!   any `VIEWPOINT` line is recorded as the file's scanner pose (the summary's
+//!   `scanners`, the baked file's metadata), in the points' own frame, its
+//!   quaternion normalized.
 //!
 //! Streaming: `ascii` is parsed in 4 MiB newline-aligned blocks, a few at a time
 //! in parallel; `binary` in blocks of at most a quarter [`BATCH_POINTS`] records (16 MiB).
@@ -92,26 +95,70 @@ struct Header {
     point_size: usize,
     data: Data,
     data_start: usize,
+    /// The scanner position for orientation: `VIEWPOINT`'s translation, unless
+    /// the line is PCL's default.
     viewpoint: Option<[f64; 3]>,
+    /// `VIEWPOINT` as a pose (translation, unit quaternion `[w, x, y, z]`),
+    /// whenever the header has the line, default or not.
+    pose: Option<([f64; 3], [f64; 4])>,
     xyz: [usize; 3],
     color: Option<(usize, bool)>,
 }
 
+/// What the header's keyword lines said, before the `DATA` line checks it whole.
+#[derive(Default)]
+struct Keywords {
+    names: Vec<String>,
+    sizes: Vec<usize>,
+    types: Vec<Ty>,
+    counts: Option<Vec<usize>>,
+    width: Option<usize>,
+    height: Option<usize>,
+    npoints: Option<usize>,
+    pose: Option<([f64; 3], [f64; 4])>,
+}
+
+/// The header, line by line ([`Keywords::line`]) up to `DATA`, then checked
+/// whole ([`fields_of`], [`Header`]).
 fn parse_header(path: &Path, data: &[u8], file_len: u64) -> Result<Header, InputError> {
-    let mut names: Vec<String> = Vec::new();
-    let mut sizes: Vec<usize> = Vec::new();
-    let mut types: Vec<Ty> = Vec::new();
-    let mut counts: Option<Vec<usize>> = None;
-    let (mut width, mut height, mut npoints) = (None::<usize>, 1usize, None::<usize>);
-    let mut viewpoint = None;
+    let mut kw = Keywords::default();
     for (lineno, (start, line)) in text_util::lines(data).enumerate() {
-        let lineno = lineno + 1;
         let text = String::from_utf8_lossy(line);
         let t = text.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
-        let bad = |what: &str| malformed(path, format!("PCD header line {lineno}: {what}: {t:?}"));
+        let bad = |what: &str| {
+            malformed(
+                path,
+                format!("PCD header line {}: {what}: {t:?}", lineno + 1),
+            )
+        };
+        if let Some(kind) = kw.line(t, &bad)? {
+            let mut data_start = start + line.len();
+            if data.get(data_start) == Some(&b'\r') {
+                data_start += 1;
+            }
+            if data.get(data_start) == Some(&b'\n') {
+                data_start += 1;
+            }
+            return kw.finish(path, file_len, kind, data_start);
+        }
+    }
+    Err(malformed(
+        path,
+        "PCD header has no DATA line (file truncated or not PCD)",
+    ))
+}
+
+impl Keywords {
+    /// Take one keyword line (`t`, trimmed, not a comment); `Some` at `DATA`.
+    /// `bad` makes the error naming the file and the line.
+    fn line(
+        &mut self,
+        t: &str,
+        bad: &dyn Fn(&str) -> InputError,
+    ) -> Result<Option<Data>, InputError> {
         let mut words = t.split_ascii_whitespace();
         let key = words.next().unwrap_or_default();
         let rest: Vec<&str> = words.collect();
@@ -120,12 +167,15 @@ fn parse_header(path: &Path, data: &[u8], file_len: u64) -> Result<Header, Input
                 .map(|w| w.parse().map_err(|_| bad("expected integers")))
                 .collect()
         };
+        let first = || -> Result<usize, InputError> {
+            nums()?.first().copied().ok_or_else(|| bad("missing value"))
+        };
         match key {
             "VERSION" => {}
-            "FIELDS" | "COLUMNS" => names = rest.iter().map(|s| s.to_string()).collect(),
-            "SIZE" => sizes = nums()?,
+            "FIELDS" | "COLUMNS" => self.names = rest.iter().map(|s| s.to_string()).collect(),
+            "SIZE" => self.sizes = nums()?,
             "TYPE" => {
-                types = rest
+                self.types = rest
                     .iter()
                     .map(|w| match *w {
                         "I" => Ok(Ty::I),
@@ -135,172 +185,184 @@ fn parse_header(path: &Path, data: &[u8], file_len: u64) -> Result<Header, Input
                     })
                     .collect::<Result<_, _>>()?
             }
-            "COUNT" => counts = Some(nums()?),
-            "WIDTH" => {
-                width = Some(
-                    nums()?
-                        .first()
-                        .copied()
-                        .ok_or_else(|| bad("missing value"))?,
-                )
-            }
-            "HEIGHT" => {
-                height = nums()?
-                    .first()
-                    .copied()
-                    .ok_or_else(|| bad("missing value"))?
-            }
-            "POINTS" => {
-                npoints = Some(
-                    nums()?
-                        .first()
-                        .copied()
-                        .ok_or_else(|| bad("missing value"))?,
-                )
-            }
-            "VIEWPOINT" => {
-                let v: Vec<f64> = rest
-                    .iter()
-                    .map(|w| w.parse().map_err(|_| bad("expected 7 numbers")))
-                    .collect::<Result<_, _>>()?;
-                if v.len() != 7 {
-                    return Err(bad("expected 7 numbers (tx ty tz qw qx qy qz)"));
-                }
-                if let Some(k) = v.iter().position(|c| !c.is_finite()) {
-                    let name = ["tx", "ty", "tz", "qw", "qx", "qy", "qz"][k];
-                    return Err(bad(&format!(
-                        "VIEWPOINT {name} is {}, expected a finite number",
-                        v[k]
-                    )));
-                }
-                if v != [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0] {
-                    viewpoint = Some([v[0], v[1], v[2]]);
-                }
-            }
+            "COUNT" => self.counts = Some(nums()?),
+            "WIDTH" => self.width = Some(first()?),
+            "HEIGHT" => self.height = Some(first()?),
+            "POINTS" => self.npoints = Some(first()?),
+            "VIEWPOINT" => self.pose = Some(viewpoint(&rest, bad)?),
             "DATA" => {
-                let kind = match rest.first().copied() {
-                    Some("ascii") => Data::Ascii,
-                    Some("binary") => Data::Binary,
-                    Some("binary_compressed") => Data::Compressed,
-                    _ => return Err(bad("DATA must be ascii, binary or binary_compressed")),
+                return match rest.first().copied() {
+                    Some("ascii") => Ok(Some(Data::Ascii)),
+                    Some("binary") => Ok(Some(Data::Binary)),
+                    Some("binary_compressed") => Ok(Some(Data::Compressed)),
+                    _ => Err(bad("DATA must be ascii, binary or binary_compressed")),
                 };
-                let mut data_start = start + line.len();
-                if data.get(data_start) == Some(&b'\r') {
-                    data_start += 1;
-                }
-                if data.get(data_start) == Some(&b'\n') {
-                    data_start += 1;
-                }
-                let n = names.len();
-                if n == 0 {
-                    return Err(malformed(path, "PCD header has no FIELDS line"));
-                }
-                let counts = counts.clone().unwrap_or_else(|| vec![1; n]);
-                if sizes.len() != n || types.len() != n || counts.len() != n {
-                    return Err(malformed(
-                        path,
-                        format!(
-                            "PCD header: FIELDS has {n} entries but SIZE has {}, TYPE {}, COUNT {}",
-                            sizes.len(),
-                            types.len(),
-                            counts.len()
-                        ),
-                    ));
-                }
-                // A point record much larger than the whole file cannot be present even
-                // once: this caps every size computed from the header by the file length
-                // (with slack, so a header-only file with wide fields stays valid).
-                let limit = (file_len as usize).saturating_add(1 << 20);
-                let mut fields = Vec::with_capacity(n);
-                let mut offset = 0usize;
-                for i in 0..n {
-                    let ok = match types[i] {
-                        Ty::F => matches!(sizes[i], 4 | 8),
-                        _ => matches!(sizes[i], 1 | 2 | 4 | 8),
-                    };
-                    if counts[i] > limit {
-                        return Err(malformed(
-                            path,
-                            format!(
-                                "PCD header: field {:?} has COUNT {}, which exceeds what the \
-                                 file's {} bytes could hold",
-                                names[i], counts[i], file_len
-                            ),
-                        ));
-                    }
-                    if !ok || counts[i] == 0 {
-                        return Err(malformed(
-                            path,
-                            format!(
-                                "PCD header: field {:?} has an unsupported TYPE/SIZE/COUNT {:?}/{}/{}",
-                                names[i], types[i], sizes[i], counts[i]
-                            ),
-                        ));
-                    }
-                    fields.push(Field {
-                        name: names[i].clone(),
-                        size: sizes[i],
-                        ty: types[i],
-                        count: counts[i],
-                        offset,
-                    });
-                    offset = sizes[i]
-                        .checked_mul(counts[i])
-                        .and_then(|b| offset.checked_add(b))
-                        .filter(|&o| o <= limit)
-                        .ok_or_else(|| {
-                            malformed(
-                                path,
-                                format!(
-                                    "PCD header: SIZE x COUNT of the fields up to {:?} exceeds \
-                                     the file's {} bytes (one point cannot be that large)",
-                                    names[i], file_len
-                                ),
-                            )
-                        })?;
-                }
-                let find = |name: &str| fields.iter().position(|f| f.name == name);
-                let mut xyz = [0; 3];
-                for (k, name) in ["x", "y", "z"].iter().enumerate() {
-                    xyz[k] = find(name).ok_or_else(|| {
-                        malformed(path, format!("PCD header: FIELDS has no {name:?}"))
-                    })?;
-                }
-                let color = match (find("rgb"), find("rgba")) {
-                    (Some(i), _) => Some((i, false)),
-                    (None, Some(i)) => Some((i, true)),
-                    _ => None,
-                }
-                .filter(|&(i, _)| fields[i].size == 4);
-                let w = width.ok_or_else(|| malformed(path, "PCD header has no WIDTH"))?;
-                let wh = w
-                    .checked_mul(height)
-                    .ok_or_else(|| malformed(path, "PCD header: WIDTH*HEIGHT overflows"))?;
-                let points = npoints.unwrap_or(wh);
-                if points != wh {
-                    return Err(malformed(
-                        path,
-                        format!("PCD header: POINTS {points} != WIDTH*HEIGHT {w}*{height}"),
-                    ));
-                }
-                return Ok(Header {
-                    fields,
-                    points,
-                    point_size: offset,
-                    data: kind,
-                    data_start,
-                    viewpoint,
-                    xyz,
-                    color,
-                });
             }
             _ => return Err(bad("unknown PCD header keyword (not a PCD file?)")),
         }
+        Ok(None)
     }
-    Err(malformed(
-        path,
-        "PCD header has no DATA line (file truncated or not PCD)",
-    ))
+
+    /// The header, at its `DATA` line: fields, xyz and colour, point count.
+    fn finish(
+        self,
+        path: &Path,
+        file_len: u64,
+        data: Data,
+        data_start: usize,
+    ) -> Result<Header, InputError> {
+        let (fields, point_size) = fields_of(path, &self, file_len)?;
+        let find = |name: &str| fields.iter().position(|f| f.name == name);
+        let mut xyz = [0; 3];
+        for (k, name) in ["x", "y", "z"].iter().enumerate() {
+            xyz[k] = find(name)
+                .ok_or_else(|| malformed(path, format!("PCD header: FIELDS has no {name:?}")))?;
+        }
+        let color = match (find("rgb"), find("rgba")) {
+            (Some(i), _) => Some((i, false)),
+            (None, Some(i)) => Some((i, true)),
+            _ => None,
+        }
+        .filter(|&(i, _)| fields[i].size == 4);
+        let w = self
+            .width
+            .ok_or_else(|| malformed(path, "PCD header has no WIDTH"))?;
+        let height = self.height.unwrap_or(1);
+        let wh = w
+            .checked_mul(height)
+            .ok_or_else(|| malformed(path, "PCD header: WIDTH*HEIGHT overflows"))?;
+        let points = self.npoints.unwrap_or(wh);
+        if points != wh {
+            return Err(malformed(
+                path,
+                format!("PCD header: POINTS {points} != WIDTH*HEIGHT {w}*{height}"),
+            ));
+        }
+        // PCL writes the default for every cloud, registered or not: as a
+        // viewpoint for orientation it carries no information.
+        let viewpoint = self
+            .pose
+            .filter(|&(t, q)| t != [0.0; 3] || q != [1.0, 0.0, 0.0, 0.0])
+            .map(|(t, _)| t);
+        Ok(Header {
+            fields,
+            points,
+            point_size,
+            data,
+            data_start,
+            viewpoint,
+            pose: self.pose,
+            xyz,
+            color,
+        })
+    }
+}
+
+/// `VIEWPOINT tx ty tz qw qx qy qz`: the translation and the quaternion,
+/// normalized (a quaternion of length 0, or too small or large to normalize,
+/// is an error).
+fn viewpoint(
+    rest: &[&str],
+    bad: &dyn Fn(&str) -> InputError,
+) -> Result<([f64; 3], [f64; 4]), InputError> {
+    let v: Vec<f64> = rest
+        .iter()
+        .map(|w| w.parse().map_err(|_| bad("expected 7 numbers")))
+        .collect::<Result<_, _>>()?;
+    if v.len() != 7 {
+        return Err(bad("expected 7 numbers (tx ty tz qw qx qy qz)"));
+    }
+    if let Some(k) = v.iter().position(|c| !c.is_finite()) {
+        let name = ["tx", "ty", "tz", "qw", "qx", "qy", "qz"][k];
+        return Err(bad(&format!(
+            "VIEWPOINT {name} is {}, expected a finite number",
+            v[k]
+        )));
+    }
+    let q = [v[3], v[4], v[5], v[6]];
+    let norm = q.iter().map(|c| c * c).sum::<f64>().sqrt();
+    if !(norm.is_finite() && norm > 1e-12) {
+        return Err(bad(&format!(
+            "VIEWPOINT quaternion (qw qx qy qz) has length {norm}, which cannot be \
+             normalized to a rotation"
+        )));
+    }
+    Ok(([v[0], v[1], v[2]], q.map(|c| c / norm)))
+}
+
+/// The fields' layout in a row-major point record, and the record's size,
+/// every size capped by what the file could hold.
+fn fields_of(path: &Path, kw: &Keywords, file_len: u64) -> Result<(Vec<Field>, usize), InputError> {
+    let (names, sizes, types) = (&kw.names, &kw.sizes, &kw.types);
+    let n = names.len();
+    if n == 0 {
+        return Err(malformed(path, "PCD header has no FIELDS line"));
+    }
+    let counts = kw.counts.clone().unwrap_or_else(|| vec![1; n]);
+    if sizes.len() != n || types.len() != n || counts.len() != n {
+        return Err(malformed(
+            path,
+            format!(
+                "PCD header: FIELDS has {n} entries but SIZE has {}, TYPE {}, COUNT {}",
+                sizes.len(),
+                types.len(),
+                counts.len()
+            ),
+        ));
+    }
+    // A point record much larger than the whole file cannot be present even
+    // once: this caps every size computed from the header by the file length
+    // (with slack, so a header-only file with wide fields stays valid).
+    let limit = (file_len as usize).saturating_add(1 << 20);
+    let mut fields = Vec::with_capacity(n);
+    let mut offset = 0usize;
+    for i in 0..n {
+        let ok = match types[i] {
+            Ty::F => matches!(sizes[i], 4 | 8),
+            _ => matches!(sizes[i], 1 | 2 | 4 | 8),
+        };
+        if counts[i] > limit {
+            return Err(malformed(
+                path,
+                format!(
+                    "PCD header: field {:?} has COUNT {}, which exceeds what the \
+                     file's {} bytes could hold",
+                    names[i], counts[i], file_len
+                ),
+            ));
+        }
+        if !ok || counts[i] == 0 {
+            return Err(malformed(
+                path,
+                format!(
+                    "PCD header: field {:?} has an unsupported TYPE/SIZE/COUNT {:?}/{}/{}",
+                    names[i], types[i], sizes[i], counts[i]
+                ),
+            ));
+        }
+        fields.push(Field {
+            name: names[i].clone(),
+            size: sizes[i],
+            ty: types[i],
+            count: counts[i],
+            offset,
+        });
+        offset = sizes[i]
+            .checked_mul(counts[i])
+            .and_then(|b| offset.checked_add(b))
+            .filter(|&o| o <= limit)
+            .ok_or_else(|| {
+                malformed(
+                    path,
+                    format!(
+                        "PCD header: SIZE x COUNT of the fields up to {:?} exceeds \
+                         the file's {} bytes (one point cannot be that large)",
+                        names[i], file_len
+                    ),
+                )
+            })?;
+    }
+    Ok((fields, offset))
 }
 
 #[inline]
@@ -347,7 +409,19 @@ pub(crate) fn stream(
         Data::Compressed => stream_compressed(path, &h, body_len, &mut out)?,
     }
     progress(file_len, file_len);
-    out.finish()
+    let mut summary = out.finish()?;
+    // The reader applies no transform to the points: VIEWPOINT is already in
+    // their frame (as PCL's normal estimation takes it).
+    summary.scanners = h
+        .pose
+        .map(|(position, rotation)| super::ScannerPose {
+            source: path.to_path_buf(),
+            position,
+            rotation,
+        })
+        .into_iter()
+        .collect();
+    Ok(summary)
 }
 
 /// Rows of binary data decoded per block, at most this many bytes (and at most

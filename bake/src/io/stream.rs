@@ -38,6 +38,8 @@ pub struct FileSummary {
     pub has_lidar: bool,
     /// CRS records, as PointCloud::crs has them today.
     pub crs: Vec<CrsRecord>,
+    /// Scanner poses, as PointCloud::scanners has them.
+    pub scanners: Vec<super::ScannerPose>,
 }
 
 /// Stream one file in batches to `sink`, in file order, without holding the file in memory.
@@ -309,6 +311,7 @@ pub(crate) fn read_via_stream(
     cloud.viewpoint_index = vindex;
     cloud.skipped_invalid = summary.skipped_invalid;
     cloud.crs = summary.crs;
+    cloud.scanners = summary.scanners;
     cloud.sources = vec![path.to_path_buf()];
     Ok(cloud)
 }

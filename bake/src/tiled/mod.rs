@@ -163,6 +163,9 @@ pub struct Manifest {
     pub sources: Vec<String>,
     /// CRS records of the inputs.
     pub crs: Vec<CrsRecord>,
+    /// Scanner poses of the inputs (absent when none, so such manifests are unchanged).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub scanners: Vec<crate::io::ScannerPose>,
     /// Points the readers delivered, invalid ones included.
     pub points_read: u64,
     /// Invalid points skipped.

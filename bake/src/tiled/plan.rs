@@ -244,6 +244,7 @@ struct Spooled {
     inputs: Vec<ManifestInput>,
     sources: Vec<PathBuf>,
     crs: Vec<crate::io::CrsRecord>,
+    scanners: Vec<crate::io::ScannerPose>,
     /// Finite points spooled (their ids are `0..n_finite`).
     n_finite: u64,
 }
@@ -266,6 +267,7 @@ fn spool_inputs(
     let mut inputs = Vec::new();
     let mut sources: Vec<PathBuf> = Vec::new();
     let mut crs = Vec::new();
+    let mut scanners = Vec::new();
     let mut next_id = 0u64;
     let mut reader_skipped = 0u64;
     let mut push_block =
@@ -321,6 +323,7 @@ fn spool_inputs(
             push_block(block, 0, &mut spool)?;
             sources.extend(cloud.sources.iter().cloned());
             crs.extend(cloud.crs.iter().cloned());
+            scanners.extend(cloud.scanners.iter().cloned());
         }
         Source::Files(paths, format) => {
             let sizes: Vec<u64> = paths
@@ -377,6 +380,7 @@ fn spool_inputs(
                 progress(offset, total);
                 sources.push(path.clone());
                 crs.extend(summary.crs);
+                scanners.extend(summary.scanners);
                 inputs.push(watched.fingerprint()?);
             }
         }
@@ -394,6 +398,7 @@ fn spool_inputs(
         inputs,
         sources,
         crs,
+        scanners,
         n_finite: next_id,
     })
 }
@@ -492,6 +497,7 @@ pub(crate) fn plan(
         inputs,
         sources,
         crs,
+        scanners,
         n_finite,
         ..
     } = sp;
@@ -568,6 +574,7 @@ pub(crate) fn plan(
         inputs,
         sources: names,
         crs,
+        scanners,
         points_read: n_finite + skipped_invalid,
         skipped_invalid,
         far_outliers,
