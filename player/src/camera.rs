@@ -163,6 +163,62 @@ impl Camera {
         }
     }
 
+    /// The view from a scanner (`--view scanner`, the web's `view=scanner`):
+    /// the eye at the scanner's `position` (local frame), looking at the
+    /// centre of the box, with the file's up axis up; where the file's up axis
+    /// is unknown (PCD), the sensor's −y axis (`rotation`, `[w, x, y, z]`, turned
+    /// into the local frame) is up, PCL's camera convention (x right, y down,
+    /// z forward), so a depth camera's cloud is upright as the sensor saw it.
+    ///
+    /// One rule for both kinds of scan: a depth camera (PCD) looks at what it
+    /// recorded, so the box centre lies ahead of it, along its +z; a terrestrial
+    /// station (E57) stands inside its scan, whose own z axis is up (looking
+    /// along it would show the ceiling), and the box centre is a direction that
+    /// holds part of the scan. Where the eye is at the centre (within 0.1% of the
+    /// box diagonal) or the centre lies straight along the up direction, the view
+    /// looks along the home view's direction ([`Camera::home`]) instead.
+    /// Computed in f64 from the f32 bounds and home direction, rounded once, as
+    /// the web's `scannerView` does; a test keeps the two equal.
+    pub fn scanner(
+        bounds_min: Vec3,
+        bounds_max: Vec3,
+        up_axis: octasplat_format::UpAxis,
+        position: Vec3,
+        rotation: [f64; 4],
+        fov_y_deg: f32,
+    ) -> Camera {
+        use glam::DVec3;
+        let (lo, hi) = (bounds_min.as_dvec3(), bounds_max.as_dvec3());
+        let centre = (lo + hi) / 2.0;
+        let radius = ((hi - lo).length() / 2.0).max(1e-6);
+        let eye = position.as_dvec3();
+        let up = if up_axis == octasplat_format::UpAxis::Unknown {
+            // −(R · ŷ): minus the second column of the rotation matrix.
+            let [w, x, y, z] = rotation;
+            DVec3::new(
+                -2.0 * (x * y - w * z),
+                -(1.0 - 2.0 * (x * x + z * z)),
+                -2.0 * (y * z + w * x),
+            )
+        } else {
+            Self::side_and_up(up_axis).1.as_dvec3()
+        };
+        let to_centre = centre - eye;
+        let dist = to_centre.length();
+        let target = if dist < 2e-3 * radius || to_centre.cross(up).length() < 1e-6 * dist {
+            let dir = Self::home_direction(up_axis).0.as_dvec3();
+            eye - dir / dir.length() * radius
+        } else {
+            centre
+        };
+        Camera {
+            eye: position,
+            target: target.as_vec3(),
+            up: up.as_vec3(),
+            fov_y_deg,
+        }
+    }
+
     /// Looking straight down the file's up axis at the bounding sphere, the
     /// far side of the [`Camera::fit_up`] view at the top of the screen
     /// (z-up: north up).
@@ -281,6 +337,49 @@ pub fn fit_check(camera: &Camera, bounds_min: Vec3, bounds_max: Vec3, aspect: f3
     angular <= half * 1.01 && angular >= half * 0.99
 }
 
+/// A scanner position the file records (its metadata's `scanners`: E57
+/// poses, PCD `VIEWPOINT`s, written by the bake), WORLD coordinates.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct Scanner {
+    /// The input file it came from.
+    pub source: String,
+    /// The scanner's position.
+    pub position: [f64; 3],
+    /// The scanner's orientation, a unit quaternion `[w, x, y, z]` (scanner axes to world).
+    pub rotation: [f64; 4],
+}
+
+/// The scanners in a file's metadata JSON (`scanners`; none when it has no
+/// such list). A list that is not an array of finite poses is an error (its
+/// text), so a damaged record is never silently a view.
+pub fn scanners_of(metadata: &str) -> Result<Vec<Scanner>, String> {
+    #[derive(serde::Deserialize)]
+    struct Meta {
+        #[serde(default)]
+        scanners: Option<serde_json::Value>,
+    }
+    let Ok(Meta {
+        scanners: Some(list),
+    }) = serde_json::from_str::<Meta>(metadata)
+    else {
+        return Ok(Vec::new());
+    };
+    let list: Vec<Scanner> = serde_json::from_value(list)
+        .map_err(|e| format!("the metadata's \"scanners\" is not a list of poses: {e}"))?;
+    for (i, s) in list.iter().enumerate() {
+        let finite = s.position.iter().chain(&s.rotation).all(|v| v.is_finite());
+        let norm = s.rotation.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !finite || (norm - 1.0).abs() > 1e-6 {
+            return Err(format!(
+                "the metadata's scanner {i} ({}) has a non-finite position or a rotation that \
+                 is not a unit quaternion",
+                s.source
+            ));
+        }
+    }
+    Ok(list)
+}
+
 /// A camera given on the command line: eye and target in WORLD coordinates
 /// (the file's origin + local, f64), up and field of view; what is not given
 /// comes from [`Camera::fit_box`] (neither eye nor target given) or
@@ -295,6 +394,9 @@ pub struct CameraSpec {
     pub up: Option<[f64; 3]>,
     /// Vertical field of view, degrees.
     pub fov_y_deg: Option<f32>,
+    /// `--view scanner:N`: the view from the file's N-th scanner (0-based,
+    /// [`Camera::scanner`]) instead of the default view.
+    pub scanner: Option<usize>,
 }
 
 impl CameraSpec {
@@ -303,32 +405,58 @@ impl CameraSpec {
         *self == Self::default()
     }
 
-    /// The camera in the local frame of a file with these `bounds` (local),
-    /// `origin` and up axis, at `aspect`: world minus origin in f64, rounded
-    /// once to f32.
+    /// The camera in the local frame of `file` (its bounds, origin, up axis
+    /// and scanners) at `aspect`: world minus origin in f64, rounded once to f32.
     pub fn resolve(
         &self,
-        bounds: (Vec3, Vec3),
-        origin: [f64; 3],
-        up_axis: octasplat_format::UpAxis,
+        file: &crate::lod::FileIndex,
         aspect: f32,
     ) -> Result<Camera, crate::PlayerError> {
-        // As the web player's initial camera: with neither eye nor target the
-        // projected box fills the frame (at the given field of view); either
-        // one amends the sphere-framed home view.
-        let mut c = if self.eye.is_none() && self.target.is_none() {
-            // (A --fov outside 0..180 is refused below.)
-            let fov = self.fov_y_deg.unwrap_or(DEFAULT_FOV_Y_DEG);
-            Camera::fit_box(bounds.0, bounds.1, aspect, up_axis, fov)
-        } else {
-            Camera::home(bounds.0, bounds.1, aspect, up_axis)
-        };
+        let (bounds, origin, up_axis) = (file.bounds, file.origin, file.up_axis);
         let local = |w: [f64; 3]| {
             Vec3::new(
                 (w[0] - origin[0]) as f32,
                 (w[1] - origin[1]) as f32,
                 (w[2] - origin[2]) as f32,
             )
+        };
+        // As the web player's initial camera: with neither eye nor target the
+        // projected box fills the frame (at the given field of view); either
+        // one amends the sphere-framed home view.
+        let mut c = if let Some(n) = self.scanner {
+            let scanners = file
+                .scanners
+                .as_ref()
+                .map_err(|e| crate::OptionError::Scanner {
+                    file: file.name.clone(),
+                    reason: e.clone(),
+                })?;
+            let s = scanners.get(n).ok_or_else(|| crate::OptionError::Scanner {
+                file: file.name.clone(),
+                reason: match scanners.len() {
+                    0 => "it records no scanner position (E57 pose or PCD VIEWPOINT)".into(),
+                    1 => "it records 1 scanner position (scanner:0)".into(),
+                    k => format!(
+                        "it records {k} scanner positions (scanner:0 .. scanner:{})",
+                        k - 1
+                    ),
+                },
+            })?;
+            let fov = self.fov_y_deg.unwrap_or(DEFAULT_FOV_Y_DEG);
+            Camera::scanner(
+                bounds.0,
+                bounds.1,
+                up_axis,
+                local(s.position),
+                s.rotation,
+                fov,
+            )
+        } else if self.eye.is_none() && self.target.is_none() {
+            // (A --fov outside 0..180 is refused below.)
+            let fov = self.fov_y_deg.unwrap_or(DEFAULT_FOV_Y_DEG);
+            Camera::fit_box(bounds.0, bounds.1, aspect, up_axis, fov)
+        } else {
+            Camera::home(bounds.0, bounds.1, aspect, up_axis)
         };
         if let Some(e) = self.eye {
             c.eye = local(e);

@@ -316,6 +316,14 @@ pub enum OptionError {
         "--eye, --target and --up: the eye must differ from the target and --up must not be parallel to the view direction"
     )]
     DegenerateCamera,
+    /// `--view scanner:N` on a file without that scanner.
+    #[error("--view scanner: {file}: {reason}")]
+    Scanner {
+        /// The file.
+        file: String,
+        /// What it records instead.
+        reason: String,
+    },
     /// A screen-space error threshold that is not a positive number.
     #[error("--sse wants a positive number, got {0}")]
     Sse(f32),

@@ -380,9 +380,7 @@ pub fn render_file_to_png(
     let index = FileIndex::open(file)?;
     let camera = match opts.camera {
         Some(c) => c,
-        None => opts
-            .world_camera
-            .resolve(index.bounds, index.origin, index.up_axis, aspect)?,
+        None => opts.world_camera.resolve(&index, aspect)?,
     };
     let mut h = Headless::new(opts.width, opts.height)?;
     h.load_index(index, opts.lod)?;

@@ -383,6 +383,9 @@ pub struct FileIndex {
     pub intensity_max: f32,
     /// The file's name in messages.
     pub name: String,
+    /// The scanner positions its metadata records ([`crate::camera::scanners_of`];
+    /// the error when its list is damaged).
+    pub scanners: Result<Vec<crate::camera::Scanner>, String>,
 }
 
 /// The top of the intensity ramp: the 99th percentile of the root node's
@@ -456,6 +459,7 @@ impl FileIndex {
             color_mode: default_color_mode(file),
             intensity_max: intensity_max(file),
             name: name.to_string(),
+            scanners: crate::camera::scanners_of(file.metadata()),
             mapped: mapped.clone(),
         })
     }
@@ -492,6 +496,7 @@ impl Lod {
             color_mode,
             intensity_max,
             name: _,
+            scanners: _,
         } = index;
         let path = mapped.path().to_path_buf();
         let limits = gpu.device.limits();

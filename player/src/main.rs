@@ -51,6 +51,13 @@ struct Args {
     /// Point looked at X,Y,Z in WORLD coordinates (default: the centre of the bounds).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
     target: Option<[f64; 3]>,
+    /// The initial view: `default`, or `scanner` / `scanner:N` (0-based) for
+    /// the view from a scanner position the file records (an E57 scan's pose
+    /// or a PCD VIEWPOINT, kept by the bake): the eye at the scanner, looking
+    /// at the centre of the bounds, the file's up axis up (where unknown, the
+    /// sensor's -y, PCL's camera convention). V cycles these views in the window.
+    #[arg(long, value_name = "VIEW", value_parser = parse_view, conflicts_with_all = ["eye", "target"])]
+    view: Option<View>,
     /// Up direction X,Y,Z (default: the file's up axis, +Y when unknown).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_vec3)]
     up: Option<[f64; 3]>,
@@ -128,6 +135,26 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
     Ok(out)
 }
 
+/// `--view`: the default view or the view from scanner N.
+#[derive(Clone, Copy, Debug)]
+enum View {
+    Default,
+    Scanner(usize),
+}
+
+/// `default`, `scanner` (scanner 0) or `scanner:N`.
+fn parse_view(s: &str) -> Result<View, String> {
+    match s.split_once(':') {
+        None if s == "default" => Ok(View::Default),
+        None if s == "scanner" => Ok(View::Scanner(0)),
+        Some(("scanner", n)) => n
+            .parse::<usize>()
+            .map(View::Scanner)
+            .map_err(|_| format!("scanner:N wants a scanner index 0, 1, ..., got `{n}`")),
+        _ => Err(format!("wants default, scanner or scanner:N, got `{s}`")),
+    }
+}
+
 fn parse_rgb(s: &str) -> Result<[u8; 3], String> {
     let vals: Option<Vec<u8>> = s.split(',').map(|p| p.trim().parse::<u8>().ok()).collect();
     match vals.as_deref() {
@@ -193,6 +220,10 @@ fn run(args: Args) -> Result<()> {
         target: args.target,
         up: args.up,
         fov_y_deg: args.fov,
+        scanner: match args.view {
+            Some(View::Scanner(n)) => Some(n),
+            Some(View::Default) | None => None,
+        },
     };
     if let Some(out) = &args.dump_selection {
         let opts = DumpOptions {

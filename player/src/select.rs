@@ -721,9 +721,7 @@ pub fn selection_dump(file: &Path, opts: &DumpOptions) -> Result<SelectionDump, 
     }
     let index = FileIndex::open(file)?;
     let aspect = opts.width as f32 / opts.height as f32;
-    let camera = opts
-        .world_camera
-        .resolve(index.bounds, index.origin, index.up_axis, aspect)?;
+    let camera = opts.world_camera.resolve(&index, aspect)?;
     let nodes = index.select_nodes();
     let class = AdapterClass::Cpu;
     let splats = opts.budget.unwrap_or(class.default_budget()).max(1);

@@ -1,4 +1,5 @@
-//! Window mode (winit 0.30): orbit / zoom / pan, R reset, T top view, P
+//! Window mode (winit 0.30): orbit / zoom / pan, R reset, T top view, V
+//! the scanner views the file records then the default view again, P
 //! screenshot, H half splats; the file streams in while frames are drawn. A
 //! thin front end over the streaming viewer ([`Lod`]), like headless mode:
 //! the same selection (budgets or `--level`), uploads, colours and draw.
@@ -18,7 +19,7 @@ use winit::window::{Window, WindowId};
 
 /// The keys, printed once at start.
 pub const KEYS_HELP: &str = "keys: drag orbit, right-drag or shift-drag pan, wheel zoom, \
-R reset view, T top view, C cycle colour, H half splats, P screenshot, Q/Esc quit";
+R reset view, T top view, V scanner views (and back), C cycle colour, H half splats, P screenshot, Q/Esc quit";
 
 /// Options of [`run_window_with`].
 #[derive(Clone, Debug)]
@@ -69,8 +70,7 @@ pub fn run_window_with(file: &Path, opts: WindowOptions) -> Result<Vec<Warning>,
     // Map, parse and validate before opening a window (once: the viewer keeps this index).
     let index = FileIndex::open(file)?;
     let aspect = opts.width as f32 / opts.height.max(1) as f32;
-    opts.world_camera
-        .resolve(index.bounds, index.origin, index.up_axis, aspect)?;
+    opts.world_camera.resolve(&index, aspect)?;
     let event_loop = EventLoop::new().map_err(WindowError::NoDisplay)?;
     event_loop.set_control_flow(ControlFlow::Poll);
     let mut app = App {
@@ -115,6 +115,10 @@ struct State {
     up_axis: octasplat_format::UpAxis,
     camera: Camera,
     home: Camera,
+    /// The default view, then one per scanner the file records (the V key).
+    views: Vec<(String, Camera)>,
+    /// The entry of `views` shown last.
+    view: usize,
     style: Style,
     cursor: Option<(f64, f64)>,
     left: bool,
@@ -125,6 +129,43 @@ struct State {
     fps_start: Instant,
     fps: f64,
     screenshot_requested: bool,
+}
+
+/// The views the V key cycles: the default view (the options' own camera
+/// without its `--view scanner`), then the view from each scanner `index`
+/// records (with the options' `--up` and `--fov`); and which of them `home` is.
+fn views(
+    index: &FileIndex,
+    opts: &WindowOptions,
+    home: Camera,
+    aspect: f32,
+) -> Result<(Vec<(String, Camera)>, usize), PlayerError> {
+    let spec = opts.world_camera;
+    let default = match (opts.camera, spec.scanner) {
+        (Some(c), _) => c,
+        (None, Some(_)) => crate::camera::CameraSpec {
+            scanner: None,
+            ..spec
+        }
+        .resolve(index, aspect)?,
+        (None, None) => home,
+    };
+    let mut views = vec![("default view".to_string(), default)];
+    for (i, s) in index.scanners.iter().flatten().enumerate() {
+        let scanner = crate::camera::CameraSpec {
+            scanner: Some(i),
+            up: spec.up,
+            fov_y_deg: spec.fov_y_deg,
+            ..Default::default()
+        };
+        let name = format!("view scanner:{i} ({})", s.source);
+        views.push((name, scanner.resolve(index, aspect)?));
+    }
+    let at = match (opts.camera, spec.scanner) {
+        (None, Some(n)) => n + 1,
+        _ => 0,
+    };
+    Ok((views, at))
 }
 
 impl App {
@@ -180,7 +221,13 @@ impl App {
             samples,
         );
         let index = self.index.take().ok_or(PlayerError::NothingLoaded)?;
-        let (bounds, up_axis, origin) = (index.bounds, index.up_axis, index.origin);
+        let (bounds, up_axis) = (index.bounds, index.up_axis);
+        let aspect = config.width as f32 / config.height as f32;
+        let home = match self.opts.camera {
+            Some(c) => c,
+            None => self.opts.world_camera.resolve(&index, aspect)?,
+        };
+        let (views, view) = views(&index, &self.opts, home, aspect)?;
         let lod = Lod::with_index(&gpu, shared.clone(), index, self.opts.lod)?;
         eprintln!("octaplay: {} on {}", self.path.display(), gpu.describe());
         match lod.policy {
@@ -196,14 +243,6 @@ impl App {
             ),
         }
         eprintln!("{KEYS_HELP}");
-        let aspect = config.width as f32 / config.height as f32;
-        let home = match self.opts.camera {
-            Some(c) => c,
-            None => self
-                .opts
-                .world_camera
-                .resolve(bounds, origin, up_axis, aspect)?,
-        };
         Ok(State {
             window,
             surface,
@@ -217,6 +256,8 @@ impl App {
             up_axis,
             camera: home,
             home,
+            views,
+            view,
             style: self.opts.style,
             cursor: None,
             left: false,
@@ -353,6 +394,15 @@ impl State {
                 let l = &mut self.lod;
                 l.color_mode = l.color_mode.next();
                 eprintln!("octaplay: colour {}", l.color_mode.name());
+            }
+            KeyCode::KeyV if self.views.len() < 2 => {
+                eprintln!("octaplay: the file records no scanner position (V has nothing to show)");
+            }
+            KeyCode::KeyV => {
+                self.view = (self.view + 1) % self.views.len();
+                let (name, camera) = &self.views[self.view];
+                self.camera = *camera;
+                eprintln!("octaplay: {name}");
             }
             KeyCode::KeyH => self.style.half_splats = !self.style.half_splats,
             KeyCode::KeyP => self.screenshot_requested = true,
