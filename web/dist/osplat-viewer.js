@@ -432,6 +432,71 @@ function resolveCamera(spec, origin, base) {
   }
   return c;
 }
+function scannersOf(metadata) {
+  let meta;
+  try {
+    meta = JSON.parse(metadata);
+  } catch {
+    return [];
+  }
+  const list = meta?.scanners;
+  if (list === void 0 || list === null) return [];
+  const nums = (v, n) => Array.isArray(v) && v.length === n && v.every((x) => typeof x === "number" && isFinite(x));
+  if (!Array.isArray(list)) throw new Error(`the metadata's "scanners" is not a list of poses`);
+  return list.map((s, i) => {
+    const r = s;
+    const ok = r !== null && typeof r === "object" && typeof r.source === "string" && nums(r.position, 3) && nums(r.rotation, 4) && Math.abs(Math.hypot(...r.rotation) - 1) <= 1e-6;
+    if (!ok) {
+      throw new Error(
+        `the metadata's scanner ${i} has a non-finite position or a rotation that is not a unit quaternion`
+      );
+    }
+    return { source: r.source, position: r.position, rotation: r.rotation };
+  });
+}
+function scannerView(lo, hi, up, position, rotation, fovYDeg = DEFAULT_FOV_Y_DEG) {
+  const centre = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
+  const len = (a) => Math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  const radius = Math.max(len([hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]]) / 2, 1e-6);
+  const [w, x, y, z] = rotation;
+  const upv = up === 0 ? [-2 * (x * y - w * z), -(1 - 2 * (x * x + z * z)), -2 * (y * z + w * x)] : sideAndUp(up)[1];
+  const d = [centre[0] - position[0], centre[1] - position[1], centre[2] - position[2]];
+  const dist = len(d);
+  const side = len([
+    d[1] * upv[2] - upv[1] * d[2],
+    d[2] * upv[0] - upv[2] * d[0],
+    d[0] * upv[1] - upv[0] * d[1]
+  ]);
+  let target = centre;
+  if (dist < 2e-3 * radius || side < 1e-6 * dist) {
+    const dir = homeDirection(up)[0];
+    const l = len(dir);
+    target = [0, 1, 2].map((k) => position[k] - dir[k] / l * radius);
+  }
+  return {
+    eye: position,
+    target: target.map(f2),
+    up: upv.map(f2),
+    fovYDeg: f2(fovYDeg)
+  };
+}
+function scannerCamera(h, n, file, fovYDeg = DEFAULT_FOV_Y_DEG) {
+  let list;
+  try {
+    list = scannersOf(h.metadata);
+  } catch (e) {
+    throw new Error(`view=scanner: ${file}: ${e instanceof Error ? e.message : String(e)}`);
+  }
+  const s = list[n];
+  if (!s) {
+    throw new Error(
+      `view=scanner: ${file}: ` + (list.length === 0 ? "it records no scanner position (E57 pose or PCD VIEWPOINT)" : list.length === 1 ? "it records 1 scanner position (scanner:0)" : `it records ${list.length} scanner positions (scanner:0 .. scanner:${list.length - 1})`)
+    );
+  }
+  const o = h.origin;
+  const local = [f2(s.position[0] - o[0]), f2(s.position[1] - o[1]), f2(s.position[2] - o[2])];
+  return scannerView(h.boundsMin, h.boundsMax, h.upAxis, local, s.rotation, fovYDeg);
+}
 
 // src/controls.ts
 function attachControls(viewer, keyTarget = viewer.canvas) {
@@ -500,6 +565,9 @@ function attachControls(viewer, keyTarget = viewer.canvas) {
         break;
       case "t":
         viewer.topView();
+        break;
+      case "v":
+        viewer.nextView();
         break;
       case "c":
         viewer.cycleColor();
@@ -2182,6 +2250,11 @@ var Viewer = class extends EventTarget {
   initialCamera() {
     const h = this.header;
     const o = this.options;
+    if (o.view !== void 0) {
+      const c = scannerCamera(h, o.view, this.url, o.fov ?? DEFAULT_FOV_Y_DEG);
+      this.scannerView = o.view;
+      return resolveCamera({ up: o.up }, h.origin, c);
+    }
     const base = fitBox(
       h.boundsMin,
       h.boundsMax,
@@ -2201,6 +2274,19 @@ var Viewer = class extends EventTarget {
     const h = this.header;
     this.camera = fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis);
     this.invalidate();
+  }
+  /** The scanner view shown last (-1: the default view), for the V key. */
+  scannerView = -1;
+  /** The next scanner view the file records, then the default view again (the V key); false when it records none. */
+  nextView() {
+    if (!this.header) return false;
+    const h = this.header;
+    const n = scannersOf(h.metadata).length;
+    if (n === 0) return false;
+    this.scannerView = this.scannerView + 1 < n ? this.scannerView + 1 : -1;
+    this.camera = this.scannerView < 0 ? fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis) : scannerCamera(h, this.scannerView, this.url);
+    this.invalidate();
+    return true;
   }
   /** Looking down the up axis (the T key). */
   topView() {
@@ -2581,6 +2667,14 @@ function parseOptions(get) {
     if (!(f3 > 0 && f3 < 180))
       throw new Error(`fov wants degrees strictly between 0 and 180, got "${fov}"`);
     o.fov = f3;
+  }
+  const view = get("view");
+  if (view && view !== "default") {
+    const m = /^scanner(?::(\d+))?$/.exec(view);
+    if (!m) throw new Error(`view wants default, scanner or scanner:N, got "${view}"`);
+    if (o.eye || o.target)
+      throw new Error("view=scanner sets the eye and target: give one or the other");
+    o.view = Number(m[1] ?? 0);
   }
   const color = get("color");
   if (color) {

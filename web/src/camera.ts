@@ -315,3 +315,119 @@ export function resolveCamera(spec: CameraSpec, origin: Vec3, base: Camera): Cam
   }
   return c;
 }
+
+/** A scanner position a file records (its metadata's `scanners`), WORLD coordinates. */
+export interface Scanner {
+  source: string;
+  position: [number, number, number];
+  /** Unit quaternion [w, x, y, z], scanner axes to world. */
+  rotation: [number, number, number, number];
+}
+
+/** `scanners_of`: the metadata's `scanners` (none without the list); throws on a damaged list. */
+export function scannersOf(metadata: string): Scanner[] {
+  let meta: unknown;
+  try {
+    meta = JSON.parse(metadata);
+  } catch {
+    return [];
+  }
+  const list = (meta as { scanners?: unknown } | null)?.scanners;
+  if (list === undefined || list === null) return [];
+  const nums = (v: unknown, n: number) =>
+    Array.isArray(v) && v.length === n && v.every((x) => typeof x === "number" && isFinite(x));
+  if (!Array.isArray(list)) throw new Error('the metadata\'s "scanners" is not a list of poses');
+  return list.map((s: unknown, i) => {
+    const r = s as Partial<Scanner> | null;
+    const ok =
+      r !== null &&
+      typeof r === "object" &&
+      typeof r.source === "string" &&
+      nums(r.position, 3) &&
+      nums(r.rotation, 4) &&
+      Math.abs(Math.hypot(...r.rotation!) - 1) <= 1e-6;
+    if (!ok) {
+      throw new Error(
+        `the metadata's scanner ${i} has a non-finite position or a rotation that is not a unit quaternion`,
+      );
+    }
+    return { source: r.source!, position: r.position!, rotation: r.rotation! };
+  });
+}
+
+/**
+ * `Camera::scanner`: the eye at the scanner (`position`, local frame),
+ * looking at the centre of the box, the file's up axis up (where unknown, the
+ * sensor's −y turned by `rotation`: PCL's camera convention); where the eye
+ * is at the centre or the centre lies along up, along the home direction.
+ * In f64 from the f32 inputs, rounded once, as native.
+ */
+export function scannerView(
+  lo: Vec3,
+  hi: Vec3,
+  up: UpAxis,
+  position: Vec3,
+  rotation: [number, number, number, number],
+  fovYDeg = DEFAULT_FOV_Y_DEG,
+): Camera {
+  const centre: Vec3 = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
+  const len = (a: Vec3) => Math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+  const radius = Math.max(len([hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]]) / 2, 1e-6);
+  const [w, x, y, z] = rotation;
+  const upv: Vec3 =
+    up === 0
+      ? [-2 * (x * y - w * z), -(1 - 2 * (x * x + z * z)), -2 * (y * z + w * x)]
+      : sideAndUp(up)[1];
+  const d: Vec3 = [centre[0] - position[0], centre[1] - position[1], centre[2] - position[2]];
+  const dist = len(d);
+  const side = len([
+    d[1] * upv[2] - upv[1] * d[2],
+    d[2] * upv[0] - upv[2] * d[0],
+    d[0] * upv[1] - upv[0] * d[1],
+  ]);
+  let target = centre;
+  if (dist < 2e-3 * radius || side < 1e-6 * dist) {
+    const dir = homeDirection(up)[0];
+    const l = len(dir);
+    target = [0, 1, 2].map((k) => position[k]! - (dir[k]! / l) * radius) as Vec3;
+  }
+  return {
+    eye: position,
+    target: target.map(f) as Vec3,
+    up: upv.map(f) as Vec3,
+    fovYDeg: f(fovYDeg),
+  };
+}
+
+/**
+ * The view from scanner `n` of a file (`--view scanner:N`): its world
+ * position made local (minus `origin` in f64, rounded once); throws, naming
+ * `file`, when the file records no such scanner.
+ */
+export function scannerCamera(
+  h: { boundsMin: Vec3; boundsMax: Vec3; upAxis: UpAxis; origin: Vec3; metadata: string },
+  n: number,
+  file: string,
+  fovYDeg = DEFAULT_FOV_Y_DEG,
+): Camera {
+  let list: Scanner[];
+  try {
+    list = scannersOf(h.metadata);
+  } catch (e) {
+    throw new Error(`view=scanner: ${file}: ${e instanceof Error ? e.message : String(e)}`);
+  }
+  const s = list[n];
+  if (!s) {
+    throw new Error(
+      `view=scanner: ${file}: ` +
+        (list.length === 0
+          ? "it records no scanner position (E57 pose or PCD VIEWPOINT)"
+          : list.length === 1
+            ? "it records 1 scanner position (scanner:0)"
+            : `it records ${list.length} scanner positions (scanner:0 .. scanner:${list.length - 1})`),
+    );
+  }
+  const o = h.origin;
+  const local: Vec3 = [f(s.position[0] - o[0]), f(s.position[1] - o[1]), f(s.position[2] - o[2])];
+  return scannerView(h.boundsMin, h.boundsMax, h.upAxis, local, s.rotation, fovYDeg);
+}

@@ -1,5 +1,6 @@
 // Orbit / pan / zoom with mouse, wheel and touch (pointer events), and the
-// native window's keys: R reset, T top view, C cycle colour, H half splats.
+// native window's keys: R reset, T top view, V scanner views, C cycle colour,
+// H half splats.
 // Left-drag orbits, right- or shift-drag pans, the wheel zooms (0.9 per
 // notch, as native); one finger orbits, two fingers pinch-zoom and pan.
 
@@ -73,6 +74,9 @@ export function attachControls(viewer: Viewer, keyTarget: EventTarget = viewer.c
         break;
       case "t":
         viewer.topView();
+        break;
+      case "v":
+        viewer.nextView();
         break;
       case "c":
         viewer.cycleColor();

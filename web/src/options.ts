@@ -1,5 +1,5 @@
 // Viewer options from a query string or element attributes, named as the
-// native flags: file, eye, target, up, fov, color, budget, sse, background
+// native flags: file, eye, target, up, fov, view, color, budget, sse, background
 // (world coordinates), plus renderer (auto, webgpu, webgl2).
 
 import { COLOR_MODES, type ColorMode, type ViewerOptions } from "./viewer.js";
@@ -27,6 +27,14 @@ export function parseOptions(get: (name: string) => string | null): ViewerOption
     if (!(f > 0 && f < 180))
       throw new Error(`fov wants degrees strictly between 0 and 180, got "${fov}"`);
     o.fov = f;
+  }
+  const view = get("view");
+  if (view && view !== "default") {
+    const m = /^scanner(?::(\d+))?$/.exec(view);
+    if (!m) throw new Error(`view wants default, scanner or scanner:N, got "${view}"`);
+    if (o.eye || o.target)
+      throw new Error("view=scanner sets the eye and target: give one or the other");
+    o.view = Number(m[1] ?? 0);
   }
   const color = get("color");
   if (color) {

@@ -46,6 +46,8 @@ export interface ViewerOptions {
   target?: [number, number, number];
   up?: [number, number, number];
   fov?: number;
+  /** The initial view from the file's scanner N (`view=scanner:N`, native `--view`); absent: the default view. */
+  view?: number;
   color?: ColorMode;
   /** Most splats drawn (default 2 000 000). */
   budget?: number;
@@ -354,6 +356,11 @@ export class Viewer extends EventTarget {
   private initialCamera(): cam.Camera {
     const h = this.header!;
     const o = this.options;
+    if (o.view !== undefined) {
+      const c = cam.scannerCamera(h, o.view, this.url, o.fov ?? cam.DEFAULT_FOV_Y_DEG);
+      this.scannerView = o.view;
+      return cam.resolveCamera({ up: o.up }, h.origin, c);
+    }
     const base = cam.fitBox(
       h.boundsMin,
       h.boundsMax,
@@ -375,6 +382,24 @@ export class Viewer extends EventTarget {
     const h = this.header;
     this.camera = cam.fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis);
     this.invalidate();
+  }
+
+  /** The scanner view shown last (-1: the default view), for the V key. */
+  private scannerView = -1;
+
+  /** The next scanner view the file records, then the default view again (the V key); false when it records none. */
+  nextView(): boolean {
+    if (!this.header) return false;
+    const h = this.header;
+    const n = cam.scannersOf(h.metadata).length;
+    if (n === 0) return false;
+    this.scannerView = this.scannerView + 1 < n ? this.scannerView + 1 : -1;
+    this.camera =
+      this.scannerView < 0
+        ? cam.fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis)
+        : cam.scannerCamera(h, this.scannerView, this.url);
+    this.invalidate();
+    return true;
   }
 
   /** Looking down the up axis (the T key). */
