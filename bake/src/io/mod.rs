@@ -189,18 +189,22 @@ impl InputFormat {
             .and_then(|e| e.to_str())
             .unwrap_or("")
             .to_ascii_lowercase();
-        Ok(match ext.as_str() {
+        Self::from_name(&ext).ok_or_else(|| InputError::UnknownFormat {
+            path: path.to_path_buf(),
+            ext,
+        })
+    }
+
+    /// The format of an extension or `--format` name (case-insensitive): `ply`,
+    /// `xyz` (also `pts`, `txt`, `csv`), `las` (also `laz`), `e57`, `pcd`.
+    fn from_name(name: &str) -> Option<Self> {
+        Some(match name.to_ascii_lowercase().as_str() {
             "ply" => Self::Ply,
             "xyz" | "pts" | "txt" | "csv" => Self::Xyz,
             "las" | "laz" => Self::Las,
             "e57" => Self::E57,
             "pcd" => Self::Pcd,
-            _ => {
-                return Err(InputError::UnknownFormat {
-                    path: path.to_path_buf(),
-                    ext,
-                });
-            }
+            _ => return None,
         })
     }
 }
@@ -267,17 +271,8 @@ impl std::str::FromStr for InputFormat {
     /// Parse a `--format` value: `ply`, `xyz` (also `pts`, `txt`, `csv`),
     /// `las` (also `laz`), `e57`, `pcd`; case-insensitive.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Ok(match s.to_ascii_lowercase().as_str() {
-            "ply" => Self::Ply,
-            "xyz" | "pts" | "txt" | "csv" => Self::Xyz,
-            "las" | "laz" => Self::Las,
-            "e57" => Self::E57,
-            "pcd" => Self::Pcd,
-            _ => {
-                return Err(format!(
-                    "unknown input format {s:?}; expected one of ply, xyz, las, e57, pcd"
-                ));
-            }
+        Self::from_name(s).ok_or_else(|| {
+            format!("unknown input format {s:?}; expected one of ply, xyz, las, e57, pcd")
         })
     }
 }

@@ -278,6 +278,26 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
+/// The decimal digits of `t` from `*i` on, appended to the digit value `m`
+/// (`sig`: its significant digits so far; `*i` moves past them): how many there
+/// were, or `None` past 19 significant digits (`m` could overflow).
+#[inline]
+fn take_digits(t: &[u8], i: &mut usize, m: &mut u64, sig: &mut u32) -> Option<i32> {
+    let mut taken = 0;
+    while *i < t.len() && t[*i].is_ascii_digit() {
+        if *m != 0 || t[*i] != b'0' {
+            *sig += 1;
+            if *sig > 19 {
+                return None;
+            }
+        }
+        *m = *m * 10 + u64::from(t[*i] - b'0');
+        taken += 1;
+        *i += 1;
+    }
+    Some(taken)
+}
+
 /// Clinger's fast path for the plain decimal tokens point files are made of
 /// (`-12.345`, `1.5e-3`): with at most 2^53 as the digit value and a power of
 /// ten up to 10^22, both are exact in f64 and one IEEE multiply or divide is
@@ -301,32 +321,12 @@ fn fast_f64(t: &[u8]) -> Option<f64> {
     let mut m: u64 = 0;
     let mut sig = 0u32; // significant digits taken into m
     let mut exp: i32 = 0;
-    let mut any = false;
-    while i < t.len() && t[i].is_ascii_digit() {
-        if m != 0 || t[i] != b'0' {
-            sig += 1;
-            if sig > 19 {
-                return None;
-            }
-        }
-        m = m * 10 + u64::from(t[i] - b'0');
-        any = true;
-        i += 1;
-    }
+    let mut any = take_digits(t, &mut i, &mut m, &mut sig)? > 0;
     if i < t.len() && t[i] == b'.' {
         i += 1;
-        while i < t.len() && t[i].is_ascii_digit() {
-            if m != 0 || t[i] != b'0' {
-                sig += 1;
-                if sig > 19 {
-                    return None;
-                }
-            }
-            m = m * 10 + u64::from(t[i] - b'0');
-            exp -= 1;
-            any = true;
-            i += 1;
-        }
+        let fraction = take_digits(t, &mut i, &mut m, &mut sig)?;
+        exp -= fraction;
+        any |= fraction > 0;
     }
     if !any {
         return None;
