@@ -60,18 +60,13 @@ impl Stages {
 
     /// Record a stage measured elsewhere (the interleaved fit and write).
     pub fn record(&mut self, name: &str, seconds: f64, items: u64, peak: Option<u64>, reset: bool) {
-        self.stats.push(StageStat {
-            name: name.to_string(),
+        self.stats.push(StageStat::new(
+            name.to_string(),
             seconds,
             items,
-            items_per_second: if seconds > 0.0 {
-                items as f64 / seconds
-            } else {
-                0.0
-            },
-            peak_bytes: peak,
-            peak_is_per_stage: reset,
-        });
+            peak,
+            reset,
+        ));
     }
 }
 

@@ -20,6 +20,30 @@ pub struct StageStat {
     pub peak_is_per_stage: bool,
 }
 
+impl StageStat {
+    /// A stage of `items` in `seconds` (its rate 0 when no time was measured).
+    pub fn new(
+        name: String,
+        seconds: f64,
+        items: u64,
+        peak_bytes: Option<u64>,
+        peak_is_per_stage: bool,
+    ) -> Self {
+        Self {
+            name,
+            seconds,
+            items,
+            items_per_second: if seconds > 0.0 {
+                items as f64 / seconds
+            } else {
+                0.0
+            },
+            peak_bytes,
+            peak_is_per_stage,
+        }
+    }
+}
+
 /// Point counts: read, skipped, repaired, used.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct PointCounts {

@@ -489,18 +489,7 @@ fn summary_of(
                 } else {
                     counts.points
                 };
-                crate::summary::StageStat {
-                    name: format!("  {name}"),
-                    seconds,
-                    items,
-                    items_per_second: if seconds > 0.0 {
-                        items as f64 / seconds
-                    } else {
-                        0.0
-                    },
-                    peak_bytes: None,
-                    peak_is_per_stage: false,
-                }
+                crate::summary::StageStat::new(format!("  {name}"), seconds, items, None, false)
             })
             .chain(std::iter::once(votes_stage))
             .collect(),
@@ -543,7 +532,6 @@ pub(crate) fn merge(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use octasplat_testkit::synth::{Sampling, Surface, sample};
 
     /// The votes as the merge counted them before it went owner by owner: every vote
     /// of every tile in one map by point id, then every tile's level-0 rows.
@@ -585,25 +573,7 @@ mod tests {
     /// counts exactly the edges it counted with every vote in memory at once.
     #[test]
     fn the_merge_holds_the_votes_about_one_tile_at_a_time() {
-        // The test kit's cloud is the bake library's type as the kit's dependency, not
-        // this test build's: move the positions over.
-        let cloud = crate::io::PointCloud {
-            positions: sample(
-                Surface::Torus {
-                    major: 1.0,
-                    minor: 0.35,
-                },
-                Sampling {
-                    n: 60_000,
-                    density_ratio: 4.0,
-                    noise: 0.1,
-                    seed: 17,
-                },
-            )
-            .cloud
-            .positions,
-            ..Default::default()
-        };
+        let cloud = crate::tiled::noisy_torus(60_000, 17);
         let dir = tempfile::tempdir().unwrap();
         let mut opts = crate::BakeOptions::quiet();
         opts.run.memory = crate::MemoryBudget::new(1 << 20).unwrap();

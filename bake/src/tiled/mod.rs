@@ -746,3 +746,28 @@ pub(crate) fn clear(work: &Path) -> Result<(), TiledError> {
     }
     Ok(())
 }
+
+/// A noisy torus of `n` points for the tests that want dozens of tiles (with a
+/// `--memory 1M` plan): the test kit's cloud is the bake library's type as the kit's
+/// dependency, not this test build's, so its positions are moved over.
+#[cfg(test)]
+pub(crate) fn noisy_torus(n: usize, seed: u64) -> crate::io::PointCloud {
+    use octasplat_testkit::synth::{Sampling, Surface, sample};
+    crate::io::PointCloud {
+        positions: sample(
+            Surface::Torus {
+                major: 1.0,
+                minor: 0.35,
+            },
+            Sampling {
+                n,
+                density_ratio: 4.0,
+                noise: 0.1,
+                seed,
+            },
+        )
+        .cloud
+        .positions,
+        ..Default::default()
+    }
+}

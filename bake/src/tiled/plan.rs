@@ -1026,26 +1026,7 @@ mod tests {
     /// A noisy 120 k-point torus and the options of a `--memory 1M` plan (tiles of
     /// at most 4 096 points: dozens of them).
     fn many_tiles() -> (PointCloud, BakeOptions) {
-        use octasplat_testkit::synth::{Sampling, Surface, sample};
-        // The test kit's cloud is the bake library's type as the kit's dependency, not
-        // this test build's: move the positions over.
-        let cloud = crate::io::PointCloud {
-            positions: sample(
-                Surface::Torus {
-                    major: 1.0,
-                    minor: 0.35,
-                },
-                Sampling {
-                    n: 120_000,
-                    density_ratio: 4.0,
-                    noise: 0.1,
-                    seed: 23,
-                },
-            )
-            .cloud
-            .positions,
-            ..Default::default()
-        };
+        let cloud = crate::tiled::noisy_torus(120_000, 23);
         let mut opts = BakeOptions::quiet();
         opts.run.memory = MemoryBudget::new(1 << 20).unwrap();
         (cloud, opts)
