@@ -5,8 +5,10 @@ use clap::{Parser, Subcommand};
 use cli::inspect;
 use octasplat_bake::io::InputFormat;
 use octasplat_bake::progress::{Progress, Scope};
-use octasplat_bake::{Axes, BakeOptions, MemoryBudget, Orient, Recipe, RunOptions, bake_files};
-use std::path::PathBuf;
+use octasplat_bake::{
+    Axes, BakeOptions, BakeSummary, MemoryBudget, Orient, Recipe, RunOptions, bake_files,
+};
+use std::path::{Path, PathBuf};
 
 mod cli;
 
@@ -85,7 +87,8 @@ struct BakeArgs {
 }
 
 impl BakeArgs {
-    fn options(&self, threads: Option<usize>, quiet: bool, work: Option<PathBuf>) -> BakeOptions {
+    /// The bake's options: this recipe, `run` with this memory budget and `work`.
+    fn options(&self, run: RunOptions, work: Option<PathBuf>) -> BakeOptions {
         let recipe = Recipe {
             k: self.k,
             orient: match self.orient {
@@ -111,13 +114,40 @@ impl BakeArgs {
             ..Recipe::default()
         };
         let run = RunOptions {
-            threads,
-            quiet,
             // Resolved here, once: the default reads the physical memory.
             memory: self.memory.unwrap_or_default(),
             work,
+            ..run
         };
         BakeOptions { recipe, run }
+    }
+}
+
+/// The options of every command that runs worker threads (`bake`, `plan`, `tile`, `merge`).
+#[derive(clap::Args)]
+struct JobArgs {
+    /// Worker threads (default: all cores). The output does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress on stderr (a bar on a terminal, else a line every 15 s).
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+impl JobArgs {
+    /// The run's options (the default memory budget and no work directory), after
+    /// checking `--threads`.
+    fn run_options(&self) -> Result<RunOptions> {
+        if let Some(t) = self.threads
+            && !(1..=MAX_THREADS).contains(&t)
+        {
+            bail!("--threads {t}: expected 1 to {MAX_THREADS} worker threads");
+        }
+        Ok(RunOptions {
+            threads: self.threads,
+            quiet: self.quiet,
+            ..RunOptions::default()
+        })
     }
 }
 
@@ -138,15 +168,11 @@ enum Cmd {
         /// the end; a killed bake leaves it and the same command resumes from it).
         #[arg(long)]
         work: Option<PathBuf>,
-        /// Worker threads (default: all cores). The output does not depend on it.
-        #[arg(long)]
-        threads: Option<usize>,
+        #[command(flatten)]
+        job: JobArgs,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
-        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
-        #[arg(short, long)]
-        quiet: bool,
     },
     /// The counting pass of a split bake: spool the inputs into tiles under --work and
     /// write its manifest; prints `tiles N`.
@@ -159,12 +185,8 @@ enum Cmd {
         work: PathBuf,
         #[command(flatten)]
         bake: BakeArgs,
-        /// Worker threads.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        job: JobArgs,
     },
     /// Bake tile I of the plan in --work (idempotent: a finished tile is skipped).
     Tile {
@@ -174,12 +196,8 @@ enum Cmd {
         /// The tile (0-based).
         #[arg(long)]
         index: usize,
-        /// Worker threads.
-        #[arg(long)]
-        threads: Option<usize>,
-        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        job: JobArgs,
     },
     /// Merge the baked tiles in --work into the splat file (refuses while any is missing).
     Merge {
@@ -189,15 +207,11 @@ enum Cmd {
         /// Output .osplat file.
         #[arg(short, long)]
         output: PathBuf,
-        /// Worker threads.
-        #[arg(long)]
-        threads: Option<usize>,
+        #[command(flatten)]
+        job: JobArgs,
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
-        /// No progress on stderr (a bar on a terminal, else a line every 15 s).
-        #[arg(short, long)]
-        quiet: bool,
     },
     /// Describe a splat file.
     Info {
@@ -311,16 +325,7 @@ static SIGNALLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool:
 /// A `--work` directory the user asked for: kept (and named) when a signal stops the bake.
 static KEPT_WORK: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
 
-fn check_threads(threads: Option<usize>) -> Result<()> {
-    if let Some(t) = threads
-        && !(1..=MAX_THREADS).contains(&t)
-    {
-        bail!("--threads {t}: expected 1 to {MAX_THREADS} worker threads");
-    }
-    Ok(())
-}
-
-fn check_output_dir(output: &std::path::Path) -> Result<()> {
+fn check_output_dir(output: &Path) -> Result<()> {
     if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty())
         && !dir.is_dir()
     {
@@ -338,126 +343,27 @@ fn run() -> Result<()> {
             output,
             bake,
             work,
-            threads,
+            job,
             json,
-            quiet,
-        } => {
-            check_output_dir(&output)?;
-            check_threads(threads)?;
-            let ins: Vec<&std::path::Path> = inputs.iter().map(|p| p.as_path()).collect();
-            octasplat_format::atomic::refuse_overwrite(&output, &ins)?;
-            if let Some(w) = &work {
-                let _ = KEPT_WORK.set(w.clone());
-            }
-            let opts = bake.options(threads, quiet, work);
-            let summary = bake_files(&inputs, &output, &opts)
-                .with_context(|| format!("baking {}", output.display()))?;
-            if json {
-                serde_json::to_string_pretty(&summary)?
-            } else {
-                summary.to_text()
-            }
-        }
+        } => cmd_bake(&inputs, &output, &bake, work, &job, json)?,
         Cmd::Plan {
             inputs,
             work,
             bake,
-            threads,
-            quiet,
-        } => {
-            check_threads(threads)?;
-            let _ = KEPT_WORK.set(work.clone());
-            let opts = bake.options(threads, quiet, Some(work.clone()));
-            let source = octasplat_bake::tiled::Source::Files(&inputs, opts.recipe.format);
-            let progress = Progress::new(Scope::Plan, &opts.run);
-            let (m, reused) =
-                octasplat_bake::tiled::plan(source, &work, &opts, &|d, t| progress.plan(d, t))
-                    .with_context(|| format!("planning in {}", work.display()))?;
-            progress.finish();
-            if let Some(note) = m.over_capacity_note().filter(|_| !quiet) {
-                eprintln!("{note}");
-            }
-            format!(
-                "{} {} points in {} tiles of at most {} (memory {:.2} GiB), levels below {} in the tiles\ntiles {}",
-                if reused {
-                    "plan already there:"
-                } else {
-                    "planned:"
-                },
-                m.points,
-                m.tiles.len(),
-                m.tile_capacity,
-                m.memory as f64 / (1u64 << 30) as f64,
-                m.merge_level,
-                m.tiles.len()
-            )
-        }
-        Cmd::Tile {
-            work,
-            index,
-            threads,
-            quiet,
-        } => {
-            check_threads(threads)?;
-            let run = RunOptions {
-                threads,
-                quiet,
-                ..RunOptions::default()
-            };
-            // The tile's size for the progress; none (and no progress) when the
-            // manifest is unreadable or has no such tile: bake_tile names the problem.
-            let points = octasplat_bake::tiled::WorkDir::new(&work)
-                .load()
-                .ok()
-                .and_then(|m| m.tiles.get(index).map(|t| t.points));
-            let progress = Progress::new(
-                Scope::Tile,
-                &RunOptions {
-                    quiet: quiet || points.is_none(),
-                    ..run.clone()
-                },
-            );
-            progress.tile_begin(index, points.unwrap_or(0));
-            let outcome =
-                octasplat_bake::tiled::bake_tile(&work, index, &run, &|d| progress.tile_fitted(d))
-                    .with_context(|| format!("baking tile {index} of {}", work.display()));
-            progress.finish();
-            match outcome? {
-                octasplat_bake::tiled::TileOutcome::Skipped => {
-                    format!("tile {index}: already baked")
-                }
-                octasplat_bake::tiled::TileOutcome::Baked {
-                    points,
-                    halo,
-                    halo_width,
-                    seconds,
-                } => format!(
-                    "tile {index}: {points} points, halo {halo} points ({:.2} % of the tile's size), {seconds:.2} s",
-                    100.0 * halo_width
-                ),
-            }
-        }
+            job,
+        } => cmd_plan(&inputs, work, &bake, &job)?,
+        Cmd::Tile { work, index, job } => cmd_tile(&work, index, &job)?,
         Cmd::Merge {
             work,
             output,
-            threads,
+            job,
             json,
-            quiet,
         } => {
             check_output_dir(&output)?;
-            check_threads(threads)?;
-            let run = RunOptions {
-                threads,
-                quiet,
-                ..RunOptions::default()
-            };
+            let run = job.run_options()?;
             let summary = octasplat_bake::merge_to_file(&work, &output, &run)
                 .with_context(|| format!("merging {} into {}", work.display(), output.display()))?;
-            if json {
-                serde_json::to_string_pretty(&summary)?
-            } else {
-                summary.to_text()
-            }
+            summary_text(&summary, json)?
         }
         Cmd::Info { file, json } => inspect::info(&file, json)?,
         Cmd::Verify { file } => inspect::verify(&file)?,
@@ -479,4 +385,101 @@ fn run() -> Result<()> {
         writeln!(out, "{text}").and_then(|()| out.flush())?;
     }
     Ok(())
+}
+
+/// What `bake` and `merge` print: the summary as text, or as JSON with `--json`.
+fn summary_text(summary: &BakeSummary, json: bool) -> Result<String> {
+    Ok(if json {
+        serde_json::to_string_pretty(summary)?
+    } else {
+        summary.to_text()
+    })
+}
+
+/// `octabake bake`: plan, every tile and merge in one process.
+fn cmd_bake(
+    inputs: &[PathBuf],
+    output: &Path,
+    bake: &BakeArgs,
+    work: Option<PathBuf>,
+    job: &JobArgs,
+    json: bool,
+) -> Result<String> {
+    check_output_dir(output)?;
+    let run = job.run_options()?;
+    let ins: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    octasplat_format::atomic::refuse_overwrite(output, &ins)?;
+    if let Some(w) = &work {
+        let _ = KEPT_WORK.set(w.clone());
+    }
+    let opts = bake.options(run, work);
+    let summary = bake_files(inputs, output, &opts)
+        .with_context(|| format!("baking {}", output.display()))?;
+    summary_text(&summary, json)
+}
+
+/// `octabake plan`: spool the inputs into the tiles under `work`; says how many.
+fn cmd_plan(inputs: &[PathBuf], work: PathBuf, bake: &BakeArgs, job: &JobArgs) -> Result<String> {
+    let run = job.run_options()?;
+    let _ = KEPT_WORK.set(work.clone());
+    let opts = bake.options(run, Some(work.clone()));
+    let source = octasplat_bake::tiled::Source::Files(inputs, opts.recipe.format);
+    let progress = Progress::new(Scope::Plan, &opts.run);
+    let (m, reused) =
+        octasplat_bake::tiled::plan(source, &work, &opts, &|d, t| progress.plan(d, t))
+            .with_context(|| format!("planning in {}", work.display()))?;
+    progress.finish();
+    if let Some(note) = m.over_capacity_note().filter(|_| !job.quiet) {
+        eprintln!("{note}");
+    }
+    Ok(format!(
+        "{} {} points in {} tiles of at most {} (memory {:.2} GiB), levels below {} in the tiles\ntiles {}",
+        if reused {
+            "plan already there:"
+        } else {
+            "planned:"
+        },
+        m.points,
+        m.tiles.len(),
+        m.tile_capacity,
+        m.memory as f64 / (1u64 << 30) as f64,
+        m.merge_level,
+        m.tiles.len()
+    ))
+}
+
+/// `octabake tile`: bake tile `index` of the plan in `work` (a finished one is skipped).
+fn cmd_tile(work: &Path, index: usize, job: &JobArgs) -> Result<String> {
+    let run = job.run_options()?;
+    // The tile's size for the progress; none (and no progress) when the
+    // manifest is unreadable or has no such tile: bake_tile names the problem.
+    let points = octasplat_bake::tiled::WorkDir::new(work)
+        .load()
+        .ok()
+        .and_then(|m| m.tiles.get(index).map(|t| t.points));
+    let progress = Progress::new(
+        Scope::Tile,
+        &RunOptions {
+            quiet: job.quiet || points.is_none(),
+            ..run.clone()
+        },
+    );
+    progress.tile_begin(index, points.unwrap_or(0));
+    let outcome = octasplat_bake::tiled::bake_tile(work, index, &run, &|d| progress.tile_fitted(d))
+        .with_context(|| format!("baking tile {index} of {}", work.display()));
+    progress.finish();
+    Ok(match outcome? {
+        octasplat_bake::tiled::TileOutcome::Skipped => {
+            format!("tile {index}: already baked")
+        }
+        octasplat_bake::tiled::TileOutcome::Baked {
+            points,
+            halo,
+            halo_width,
+            seconds,
+        } => format!(
+            "tile {index}: {points} points, halo {halo} points ({:.2} % of the tile's size), {seconds:.2} s",
+            100.0 * halo_width
+        ),
+    })
 }
