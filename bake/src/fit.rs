@@ -310,6 +310,38 @@ pub fn splat_of(
     let mut info = FitInfo::default();
     let r = pos[i];
     let h = nb.h[i] as f64;
+    let axes = splat_axes(pos, nb, frame, flip, i, h, p);
+    let (samples, m, omega) = local_samples(pos, nb, i, h, axes, p.include_center);
+    let samples = &samples[..m];
+    let omega = clamp_extents(omega, h as f32, p, &mut info);
+    let ring2 = ring(omega);
+    let wmax = omega.iter().fold(0f32, |a, &b| a.max(b)) as f64;
+    // The polynomial: highest degree that is well conditioned and has a sane lift.
+    info.degree = 0;
+    let poly = if !p.flat && frame.kind == Kind::Surface {
+        fit_poly(samples, &ring2, h, wmax, p, &mut info)
+    } else {
+        Poly::default()
+    };
+    let s = lifted_splat(r, h, axes, omega, &ring2, &poly, p.project_center);
+    let s = repaired(s, r, h as f32, axes, &mut info);
+    debug_assert!(s.invalid().is_none(), "{:?}: {s:?}", s.invalid());
+    (s, info)
+}
+
+/// The frame `(n, κ1, κ2)` splat `i` is fitted in and stored with: the oriented
+/// normal, κ1 from the frame (or the principal curvature direction with
+/// `curvature_axes`), made orthonormal and right-handed to f32 precision (κ1
+/// re-projected off n in f64, κ2 = n × κ1).
+fn splat_axes(
+    pos: &[[f32; 3]],
+    nb: &Neighbours,
+    frame: &Frame,
+    flip: bool,
+    i: usize,
+    h: f64,
+    p: &FitParams,
+) -> ([f32; 3], [f32; 3], [f32; 3]) {
     let n = if flip {
         [-frame.n[0], -frame.n[1], -frame.n[2]]
     } else {
@@ -321,14 +353,26 @@ pub fn splat_of(
     } else {
         k1
     };
-    // The frame the splat is fitted in and stored with: orthonormal and right-handed
-    // to f32 precision (κ1 re-projected off n in f64, κ2 = n × κ1).
-    let (n, k1, k2) = orthonormal(n, k1);
+    orthonormal(n, k1)
+}
+
+/// The local samples of point `i` in its frame `(n, κ1, κ2)` — `(x, y)` in the
+/// tangent plane, `f` the height (all over `h`), `w` the weight (unscaled); with
+/// `include_center` the point itself last — how many there are, and the extent of
+/// each 90° sector (centred on +κ1, +κ2, −κ1, −κ2) along its axis: its nearest
+/// neighbour's, NaN for an empty sector.
+fn local_samples(
+    pos: &[[f32; 3]],
+    nb: &Neighbours,
+    i: usize,
+    h: f64,
+    (n, k1, k2): ([f32; 3], [f32; 3], [f32; 3]),
+    include_center: bool,
+) -> ([[f64; 4]; 65], usize, [f32; 4]) {
+    let r = pos[i];
     let r64 = [r[0] as f64, r[1] as f64, r[2] as f64];
-    // Local samples: (x, y) in the tangent plane, f the height, w the weight (unscaled).
     let mut samples = [[0f64; 4]; 65];
     let mut m = 0;
-    // Sector nearest neighbours: extent along the sector's axis.
     let mut omega = [f32::NAN; 4];
     for (j, d) in nb.of(i).take(64) {
         let q = pos[j];
@@ -352,15 +396,19 @@ pub fn splat_of(
             omega[sector] = ext as f32;
         }
     }
-    if p.include_center {
+    if include_center {
         samples[m] = [0.0, 0.0, 0.0, 1.0];
         m += 1;
     }
-    let samples = &samples[..m];
-    let hf = h as f32;
+    (samples, m, omega)
+}
+
+/// The sector extents `omega` filled and clamped to `[omega_min, omega_max]·hf`
+/// (counted in `info`). An empty sector (scan border, hole) takes the smallest ω of
+/// the other sectors, so a border splat reaches about as far outwards as its
+/// tightest neighbour spacing.
+fn clamp_extents(mut omega: [f32; 4], hf: f32, p: &FitParams, info: &mut FitInfo) -> [f32; 4] {
     let (lo, hi) = (p.omega_min * hf, p.omega_max * hf);
-    // Empty sector (scan border, hole): the smallest ω of the other sectors, so a
-    // border splat reaches about as far outwards as its tightest neighbour spacing.
     let fill = omega
         .iter()
         .filter(|w| !w.is_nan())
@@ -379,49 +427,72 @@ pub fn splat_of(
             *w = hi;
         }
     }
-    let ring2 = ring(omega);
-    let wmax = omega.iter().fold(0f32, |a, &b| a.max(b)) as f64;
+    omega
+}
 
-    // The polynomial: highest degree that is well conditioned and has a sane lift.
+/// The height polynomial of a surface splat: of the highest degree (3 down to 1)
+/// that is well conditioned and lifts no ring vertex (nor, with `project_center`,
+/// the centre) beyond [`MAX_LIFT_RATIO`] of the largest extent `wmax`; with
+/// `select_degree` the one of the best [`aicc`] among those. Sets `info.degree`
+/// (left as it is when none fits) and counts the rejections.
+fn fit_poly(
+    samples: &[[f64; 4]],
+    ring2: &[[f32; 2]],
+    h: f64,
+    wmax: f64,
+    p: &FitParams,
+    info: &mut FitInfo,
+) -> Poly {
     let mut poly = Poly::default();
-    info.degree = 0;
-    if !p.flat && frame.kind == Kind::Surface {
-        let (a, b) = normal_equations(samples);
-        let mut best = f64::INFINITY;
-        for deg in (1..=3usize).rev() {
-            if samples.len() < NCOEF[deg] {
-                info.ill_conditioned += 1;
-                continue;
-            }
-            match solve_degree(&a, &b, deg) {
-                None => info.ill_conditioned += 1,
-                Some(c) => {
-                    let c0 = c.eval(0.0, 0.0);
-                    // The projected centre must stay within the splat's own extent too.
-                    let ok = (!p.project_center || (h * c0).abs() <= wmax)
-                        && ring2.iter().all(|x| {
-                            let lift = h * (c.eval(x[0] as f64 / h, x[1] as f64 / h) - c0);
-                            lift.abs() <= MAX_LIFT_RATIO * wmax
-                        });
-                    if !ok {
-                        info.lift_rejected += 1;
-                        continue;
-                    }
-                    if !p.select_degree {
-                        poly = c;
-                        info.degree = deg as u8;
-                        break;
-                    }
-                    let score = aicc(samples, &c, deg);
-                    if score < best {
-                        best = score;
-                        poly = c;
-                        info.degree = deg as u8;
-                    }
+    let (a, b) = normal_equations(samples);
+    let mut best = f64::INFINITY;
+    for deg in (1..=3usize).rev() {
+        if samples.len() < NCOEF[deg] {
+            info.ill_conditioned += 1;
+            continue;
+        }
+        match solve_degree(&a, &b, deg) {
+            None => info.ill_conditioned += 1,
+            Some(c) => {
+                let c0 = c.eval(0.0, 0.0);
+                // The projected centre must stay within the splat's own extent too.
+                let ok = (!p.project_center || (h * c0).abs() <= wmax)
+                    && ring2.iter().all(|x| {
+                        let lift = h * (c.eval(x[0] as f64 / h, x[1] as f64 / h) - c0);
+                        lift.abs() <= MAX_LIFT_RATIO * wmax
+                    });
+                if !ok {
+                    info.lift_rejected += 1;
+                    continue;
+                }
+                if !p.select_degree {
+                    poly = c;
+                    info.degree = deg as u8;
+                    break;
+                }
+                let score = aicc(samples, &c, deg);
+                if score < best {
+                    best = score;
+                    poly = c;
+                    info.degree = deg as u8;
                 }
             }
         }
     }
+    poly
+}
+
+/// The splat of point `r` in its frame with extents `omega` (ring vertices `ring2`)
+/// lifted by `poly`, and its normals.
+fn lifted_splat(
+    r: [f32; 3],
+    h: f64,
+    (n, k1, k2): ([f32; 3], [f32; 3], [f32; 3]),
+    omega: [f32; 4],
+    ring2: &[[f32; 2]],
+    poly: &Poly,
+    project_center: bool,
+) -> Splat {
     let c0 = poly.eval(0.0, 0.0);
     let normal_at = |u: f64, v: f64| {
         let (pu, pv) = poly.grad(u, v);
@@ -435,7 +506,8 @@ pub fn splat_of(
     // vertex at (x, y) is `r + x·κ1 + y·κ2 + h·(p(x/h, y/h) − base)·n` with base 0
     // (projected) or p(0) (through r): either way its lift above the centre is
     // `h·(p(u, v) − p(0))`.
-    let centre = if p.project_center {
+    let centre = if project_center {
+        let r64 = [r[0] as f64, r[1] as f64, r[2] as f64];
         let z = h * c0;
         [0, 1, 2].map(|a| (r64[a] + z * n[a] as f64) as f32)
     } else {
@@ -453,6 +525,19 @@ pub fn splat_of(
         s.lift[t] = (h * (poly.eval(u, v) - c0)) as f32;
         s.normals[t + 1] = normal_at(u, v);
     }
+    s
+}
+
+/// `s`, or where any of its numbers is not finite (never NaN in the output) a flat
+/// octagon of half-`hf` extents at `r` in a valid frame (`axes` if finite), marked
+/// repaired in `info`.
+fn repaired(
+    s: Splat,
+    r: [f32; 3],
+    hf: f32,
+    (n, k1, k2): ([f32; 3], [f32; 3], [f32; 3]),
+    info: &mut FitInfo,
+) -> Splat {
     let finite = s
         .centre
         .iter()
@@ -461,30 +546,28 @@ pub fn splat_of(
         .chain(&s.lift)
         .chain(s.normals.iter().flatten())
         .all(|c| c.is_finite());
-    if !finite {
-        // Never NaN in the output: a flat octagon of half-h extents in a valid frame.
-        info.repaired = true;
-        info.degree = 0;
-        let (n, k1, k2) = if n.iter().chain(&k1).chain(&k2).all(|c| c.is_finite()) {
-            (n, k1, k2)
-        } else {
-            ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-        };
-        let w = if hf.is_finite() && hf > 0.0 {
-            0.5 * hf
-        } else {
-            1e-6
-        };
-        s = Splat {
-            centre: r,
-            frame: [k1, k2, n],
-            omega: [w; 4],
-            lift: [0.0; 8],
-            normals: [n; 9],
-        };
+    if finite {
+        return s;
     }
-    debug_assert!(s.invalid().is_none(), "{:?}: {s:?}", s.invalid());
-    (s, info)
+    info.repaired = true;
+    info.degree = 0;
+    let (n, k1, k2) = if n.iter().chain(&k1).chain(&k2).all(|c| c.is_finite()) {
+        (n, k1, k2)
+    } else {
+        ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    };
+    let w = if hf.is_finite() && hf > 0.0 {
+        0.5 * hf
+    } else {
+        1e-6
+    };
+    Splat {
+        centre: r,
+        frame: [k1, k2, n],
+        omega: [w; 4],
+        lift: [0.0; 8],
+        normals: [n; 9],
+    }
 }
 
 /// `(n, κ1, κ2)`: `n` normalized, `κ1` made perpendicular to it and normalized,
