@@ -1400,6 +1400,13 @@ function packGlobals(g, viewProj2 = g.viewProj) {
   fl.set([g.ramp[0], g.ramp[1], g.ramp[2], 0], 48);
   return buf;
 }
+function packNodeUniforms(n) {
+  const [a, b] = [n.quantMin, n.quantMax];
+  return new Float32Array([a[0], a[1], a[2], 0, b[0], b[1], b[2], 0]);
+}
+function uploadBytes(n) {
+  return n.records.byteLength + (n.attrs?.byteLength ?? 0);
+}
 
 // src/generated/vs_splat.vert.glsl
 var vs_splat_vert_default = "#version 300 es\n\nprecision highp float;\nprecision highp int;\n\nstruct Globals {\n    mat4x4 view_proj;\n    mat4x4 view;\n    vec4 eye;\n    vec4 base_color;\n    uint mode;\n    uint half_splats;\n    uint color_mode;\n    uint attr_mask;\n    vec4 up;\n    vec4 ramp;\n};\nstruct Node {\n    vec4 quant_min;\n    vec4 quant_max;\n};\nstruct SplatRecord {\n    uvec4 w0_;\n    uvec4 w1_;\n    uvec4 w2_;\n    uvec2 w3_;\n};\nstruct VertexOutput {\n    vec4 clip;\n    vec3 world_pos;\n    vec3 normal;\n    vec3 centre_normal;\n    float centre_weight;\n    vec4 color;\n};\nstruct Decoded {\n    vec3 position;\n    vec3 normal;\n    vec3 centre_normal;\n};\nconst uint SHADING_LIT = 0u;\nconst uint SHADING_WORLD_NORMALS = 1u;\nconst uint SHADING_VIEW_NORMALS = 2u;\nconst uint COLOR_MODE_RGB = 0u;\nconst uint COLOR_MODE_INTENSITY = 1u;\nconst uint COLOR_MODE_CLASSIFICATION = 2u;\nconst uint COLOR_MODE_ELEVATION = 3u;\nconst uint COLOR_MODE_NORMAL = 4u;\nconst uint COLOR_MODE_NONE = 5u;\nconst uint ATTR_RGBA = 1u;\nconst uint ATTR_INTENSITY = 2u;\nconst uint ATTR_CLASSIFICATION = 4u;\nconst uint RECORD_WORDS = 14u;\nconst uint BIT_POSITION[3] = uint[3](0u, 21u, 42u);\nconst uint POSITION_BITS[3] = uint[3](21u, 21u, 22u);\nconst vec3 POSITION_MAX = vec3(2097151.0, 2097151.0, 4194303.0);\nconst uint BIT_QUAT_IDX = 64u;\nconst uint QUAT_IDX_BITS = 2u;\nconst uint BIT_QUAT = 66u;\nconst uint QUAT_BITS = 16u;\nconst float QUAT_MAX = 32767.0;\nconst float QUAT_SCALE = 0.70710677;\nconst uint BIT_SCALE = 114u;\nconst uint SCALE_BITS = 12u;\nconst uint SCALE_SHIFT = 19u;\nconst uint BIT_OMEGA = 126u;\nconst uint OMEGA_BITS = 13u;\nconst float OMEGA_MAX = 8191.0;\nconst uint BIT_LIFT_RANGE = 178u;\nconst uint LIFT_RANGE_BITS = 4u;\nconst uint BIT_LIFT = 182u;\nconst uint LIFT_BITS = 13u;\nconst float LIFT_MAX = 4095.0;\nconst uint BIT_NORMAL = 286u;\nconst uint NORMAL_BITS = 9u;\nconst float NORMAL_MAX = 255.0;\nconst float LIFT_RANGE[16] = float[16](2.0, 1.5874012, 1.259921, 1.0, 0.7937005, 0.6299605, 0.5, 0.39685026, 0.31498027, 0.25, 0.19842513, 0.15749013, 0.125, 0.099212565, 0.07874506, 0.0625);\nconst float S = 0.41421357;\n\nlayout(std140) uniform Globals_block_0Vertex { Globals _group_0_binding_0_vs; };\n\nlayout(std140) uniform Node_block_1Vertex { Node _group_1_binding_0_vs; };\n\nlayout(location = 0) in uvec4 _p2vs_location0;\nlayout(location = 1) in uvec4 _p2vs_location1;\nlayout(location = 2) in uvec4 _p2vs_location2;\nlayout(location = 3) in uvec2 _p2vs_location3;\nsmooth out vec3 _vs2fs_location0;\nsmooth out vec3 _vs2fs_location1;\nflat out vec3 _vs2fs_location2;\nsmooth out float _vs2fs_location3;\nsmooth out vec4 _vs2fs_location4;\n\nuint get_bits(inout uint w[14], uint bit, uint width) {\n    uint v = 0u;\n    bool local = false;\n    uint i = (bit >> 5u);\n    uint s = (bit & 31u);\n    uint _e8 = w[i];\n    v = (_e8 >> s);\n    if ((s != 0u)) {\n        local = ((s + width) > 32u);\n    } else {\n        local = false;\n    }\n    bool _e19 = local;\n    if (_e19) {\n        uint _e20 = v;\n        uint _e24 = w[(i + 1u)];\n        v = (_e20 | (_e24 << (32u - s)));\n    }\n    if ((width == 32u)) {\n        uint _e31 = v;\n        return _e31;\n    }\n    uint _e32 = v;\n    return (_e32 & ((1u << width) - 1u));\n}\n\nint get_signed(inout uint w_1[14], uint bit_1, uint width_1) {\n    uint _e3 = get_bits(w_1, bit_1, width_1);\n    return (int((_e3 << (32u - width_1))) >> (32u - width_1));\n}\n\nmat3x3 decode_frame(inout uint w_2[14]) {\n    vec4 q = vec4(0.0);\n    uint _e3 = get_bits(w_2, BIT_QUAT_IDX, QUAT_IDX_BITS);\n    int _e6 = get_signed(w_2, BIT_QUAT, QUAT_BITS);\n    float a = (max((float(_e6) / QUAT_MAX), -1.0) * QUAT_SCALE);\n    int _e16 = get_signed(w_2, 82u, QUAT_BITS);\n    float b = (max((float(_e16) / QUAT_MAX), -1.0) * QUAT_SCALE);\n    int _e26 = get_signed(w_2, 98u, QUAT_BITS);\n    float c_3 = (max((float(_e26) / QUAT_MAX), -1.0) * QUAT_SCALE);\n    float big = sqrt(max((((1.0 - (a * a)) - (b * b)) - (c_3 * c_3)), 0.0));\n    if ((_e3 == 0u)) {\n        q = vec4(big, a, b, c_3);\n    } else {\n        if ((_e3 == 1u)) {\n            q = vec4(a, big, b, c_3);\n        } else {\n            if ((_e3 == 2u)) {\n                q = vec4(a, b, big, c_3);\n            } else {\n                q = vec4(a, b, c_3, big);\n            }\n        }\n    }\n    vec4 _e55 = q;\n    float _e57 = q.x;\n    float _e59 = q.x;\n    float _e62 = q.y;\n    float _e64 = q.y;\n    float _e68 = q.z;\n    float _e70 = q.z;\n    float _e74 = q.w;\n    float _e76 = q.w;\n    q = (_e55 / vec4(sqrt(((((_e57 * _e59) + (_e62 * _e64)) + (_e68 * _e70)) + (_e74 * _e76)))));\n    float x = q.x;\n    float y = q.y;\n    float z = q.z;\n    float qw = q.w;\n    return mat3x3(vec3((1.0 - (2.0 * ((y * y) + (z * z)))), (2.0 * ((x * y) + (qw * z))), (2.0 * ((x * z) - (qw * y)))), vec3((2.0 * ((x * y) - (qw * z))), (1.0 - (2.0 * ((x * x) + (z * z)))), (2.0 * ((y * z) + (qw * x)))), vec3((2.0 * ((x * z) + (qw * y))), (2.0 * ((y * z) - (qw * x))), (1.0 - (2.0 * ((x * x) + (y * y))))));\n}\n\nvec3 decode_normal(inout uint w_3[14], mat3x3 frame, uint j) {\n    uint bit_2 = (BIT_NORMAL + (18u * j));\n    int _e8 = get_signed(w_3, bit_2, NORMAL_BITS);\n    float u = max((float(_e8) / NORMAL_MAX), -1.0);\n    int _e17 = get_signed(w_3, (bit_2 + NORMAL_BITS), NORMAL_BITS);\n    float v_1 = max((float(_e17) / NORMAL_MAX), -1.0);\n    float px = (0.5 * (u + v_1));\n    float py = (0.5 * (u - v_1));\n    float pz = ((1.0 - abs(px)) - abs(py));\n    float l = sqrt((((px * px) + (py * py)) + (pz * pz)));\n    vec3 local_4 = vec3((px / l), (py / l), (pz / l));\n    return (((frame[0] * local_4.x) + (frame[1] * local_4.y)) + (frame[2] * local_4.z));\n}\n\nDecoded decode_vertex(inout uint w_4[14], vec3 qmin, vec3 qmax, uint vi_2) {\n    Decoded out_1 = Decoded(vec3(0.0), vec3(0.0), vec3(0.0));\n    vec2 xy = vec2(0.0);\n    float ranges[16] = LIFT_RANGE;\n    uint _e6 = get_bits(w_4, 0u, 21u);\n    uint _e10 = get_bits(w_4, 21u, 21u);\n    uint _e14 = get_bits(w_4, 42u, 22u);\n    vec3 q_1 = vec3(float(_e6), float(_e10), float(_e14));\n    vec3 centre = (qmin + ((q_1 * (qmax - qmin)) / POSITION_MAX));\n    mat3x3 _e22 = decode_frame(w_4);\n    vec3 _e26 = decode_normal(w_4, _e22, 0u);\n    out_1.centre_normal = _e26;\n    vec3 _e28 = decode_normal(w_4, _e22, vi_2);\n    out_1.normal = _e28;\n    out_1.position = centre;\n    if ((vi_2 == 0u)) {\n        Decoded _e32 = out_1;\n        return _e32;\n    }\n    uint _e35 = get_bits(w_4, BIT_SCALE, SCALE_BITS);\n    float scale = uintBitsToFloat((_e35 << SCALE_SHIFT));\n    uint _e41 = get_bits(w_4, BIT_OMEGA, OMEGA_BITS);\n    float w1_ = ((float(_e41) / OMEGA_MAX) * scale);\n    uint _e48 = get_bits(w_4, 139u, OMEGA_BITS);\n    float w2_ = ((float(_e48) / OMEGA_MAX) * scale);\n    uint _e55 = get_bits(w_4, 152u, OMEGA_BITS);\n    float w3_ = ((float(_e55) / OMEGA_MAX) * scale);\n    uint _e62 = get_bits(w_4, 165u, OMEGA_BITS);\n    float w4_ = ((float(_e62) / OMEGA_MAX) * scale);\n    switch(vi_2) {\n        case 1u: {\n            xy = vec2(w1_, (-0.41421357 * w4_));\n            break;\n        }\n        case 2u: {\n            xy = vec2(w1_, (S * w2_));\n            break;\n        }\n        case 3u: {\n            xy = vec2((S * w1_), w2_);\n            break;\n        }\n        case 4u: {\n            xy = vec2((-0.41421357 * w3_), w2_);\n            break;\n        }\n        case 5u: {\n            xy = vec2(-(w3_), (S * w2_));\n            break;\n        }\n        case 6u: {\n            xy = vec2(-(w3_), (-0.41421357 * w4_));\n            break;\n        }\n        case 7u: {\n            xy = vec2((-0.41421357 * w3_), -(w4_));\n            break;\n        }\n        default: {\n            xy = vec2((S * w1_), -(w4_));\n            break;\n        }\n    }\n    uint _e100 = get_bits(w_4, BIT_LIFT_RANGE, LIFT_RANGE_BITS);\n    float _e102 = ranges[_e100];\n    float range = (_e102 * scale);\n    int _e111 = get_signed(w_4, (BIT_LIFT + (LIFT_BITS * (vi_2 - 1u))), LIFT_BITS);\n    float lift = (max((float(_e111) / LIFT_MAX), -1.0) * range);\n    float _e120 = xy.x;\n    float _e125 = xy.y;\n    out_1.position = (((centre + (_e120 * _e22[0])) + (_e125 * _e22[1])) + (lift * _e22[2]));\n    Decoded _e132 = out_1;\n    return _e132;\n}\n\nuint[14] record_words(SplatRecord r_2) {\n    return uint[14](r_2.w0_.x, r_2.w0_.y, r_2.w0_.z, r_2.w0_.w, r_2.w1_.x, r_2.w1_.y, r_2.w1_.z, r_2.w1_.w, r_2.w2_.x, r_2.w2_.y, r_2.w2_.z, r_2.w2_.w, r_2.w3_.x, r_2.w3_.y);\n}\n\nvec3 srgb_to_linear(vec3 c) {\n    vec3 lo = (c / vec3(12.92));\n    vec3 hi = pow(((c + vec3(0.055)) / vec3(1.055)), vec3(2.4));\n    return mix(hi, lo, lessThanEqual(c, vec3(0.04045)));\n}\n\nvec3 linear_to_srgb(vec3 c_1) {\n    vec3 lo_1 = (c_1 * 12.92);\n    vec3 hi_1 = ((1.055 * pow(c_1, vec3(0.41666666))) - vec3(0.055));\n    return mix(hi_1, lo_1, lessThanEqual(c_1, vec3(0.0031308)));\n}\n\nvec3 viridis(float t_in) {\n    float t = clamp(t_in, 0.0, 1.0);\n    vec3 c0_ = vec3(0.27772734, 0.0054073445, 0.3340998);\n    vec3 c1_ = vec3(0.10509304, 1.4046135, 1.3845901);\n    vec3 c2_ = vec3(-0.33086184, 0.21484756, 0.095095165);\n    vec3 c3_ = vec3(-4.6342306, -5.799101, -19.332441);\n    vec3 c4_ = vec3(6.22827, 14.179934, 56.69055);\n    vec3 c5_ = vec3(4.776385, -13.745146, -65.353035);\n    vec3 c6_ = vec3(-5.435456, 4.6458526, 26.312435);\n    vec3 srgb = (c0_ + (t * (c1_ + (t * (c2_ + (t * (c3_ + (t * (c4_ + (t * (c5_ + (t * c6_))))))))))));\n    vec3 _e49 = srgb_to_linear(clamp(srgb, vec3(0.0), vec3(1.0)));\n    return _e49;\n}\n\nvec3 class_color(uint c_2) {\n    vec3 lut[19] = vec3[19](vec3(0.75, 0.75, 0.75), vec3(0.6, 0.6, 0.6), vec3(0.63, 0.42, 0.22), vec3(0.55, 0.85, 0.35), vec3(0.2, 0.7, 0.2), vec3(0.05, 0.45, 0.1), vec3(0.9, 0.3, 0.2), vec3(1.0, 0.0, 1.0), vec3(1.0, 0.0, 0.0), vec3(0.15, 0.4, 0.95), vec3(0.45, 0.3, 0.45), vec3(0.3, 0.3, 0.3), vec3(1.0, 1.0, 0.0), vec3(0.95, 0.8, 0.4), vec3(1.0, 0.6, 0.0), vec3(0.8, 0.6, 0.9), vec3(0.95, 0.9, 0.6), vec3(0.5, 0.35, 0.25), vec3(0.85, 0.1, 0.55));\n    if ((c_2 < 19u)) {\n        vec3 _e82 = lut[c_2];\n        vec3 _e83 = srgb_to_linear(_e82);\n        return _e83;\n    }\n    vec3 _e88 = srgb_to_linear(vec3(0.3, 0.6, 0.6));\n    return _e88;\n}\n\nvec4 splat_color(vec3 pos, vec3 normal, vec4 rgba_1, uint intensity_1, uint classification_1) {\n    bool local_1 = false;\n    bool local_2 = false;\n    bool local_3 = false;\n    uint m = _group_0_binding_0_vs.color_mode;\n    if ((m == COLOR_MODE_RGB)) {\n        uint _e14 = _group_0_binding_0_vs.attr_mask;\n        local_1 = ((_e14 & ATTR_RGBA) != 0u);\n    } else {\n        local_1 = false;\n    }\n    bool _e20 = local_1;\n    if (_e20) {\n        return rgba_1;\n    }\n    if ((m == COLOR_MODE_INTENSITY)) {\n        uint _e27 = _group_0_binding_0_vs.attr_mask;\n        local_2 = ((_e27 & ATTR_INTENSITY) != 0u);\n    } else {\n        local_2 = false;\n    }\n    bool _e33 = local_2;\n    if (_e33) {\n        float _e38 = _group_0_binding_0_vs.ramp.z;\n        vec3 _e40 = viridis((float(intensity_1) * _e38));\n        return vec4(_e40, 1.0);\n    }\n    if ((m == COLOR_MODE_CLASSIFICATION)) {\n        uint _e49 = _group_0_binding_0_vs.attr_mask;\n        local_3 = ((_e49 & ATTR_CLASSIFICATION) != 0u);\n    } else {\n        local_3 = false;\n    }\n    bool _e55 = local_3;\n    if (_e55) {\n        vec3 _e56 = class_color(classification_1);\n        return vec4(_e56, 1.0);\n    }\n    if ((m == COLOR_MODE_ELEVATION)) {\n        vec4 _e63 = _group_0_binding_0_vs.up;\n        float e = dot(pos, _e63.xyz);\n        float _e69 = _group_0_binding_0_vs.ramp.x;\n        float _e74 = _group_0_binding_0_vs.ramp.y;\n        float _e78 = _group_0_binding_0_vs.ramp.x;\n        vec3 _e81 = viridis(((e - _e69) / (_e74 - _e78)));\n        return vec4(_e81, 1.0);\n    }\n    if ((m == COLOR_MODE_NORMAL)) {\n        vec3 _e91 = srgb_to_linear(((normal * 0.5) + vec3(0.5)));\n        return vec4(_e91, 1.0);\n    }\n    vec4 _e96 = _group_0_binding_0_vs.base_color;\n    return _e96;\n}\n\nVertexOutput splat_common(SplatRecord r_3, uint vi_3, vec4 color, uint intensity_2, uint classification_2) {\n    uint w_5[14] = uint[14](0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);\n    VertexOutput out_2 = VertexOutput(vec4(0.0), vec3(0.0), vec3(0.0), vec3(0.0), 0.0, vec4(0.0));\n    uint _e5[14] = record_words(r_3);\n    w_5 = _e5;\n    vec4 _e9 = _group_1_binding_0_vs.quant_min;\n    vec4 _e13 = _group_1_binding_0_vs.quant_max;\n    Decoded _e15 = decode_vertex(w_5, _e9.xyz, _e13.xyz, vi_3);\n    mat4x4 _e20 = _group_0_binding_0_vs.view_proj;\n    out_2.clip = (_e20 * vec4(_e15.position, 1.0));\n    out_2.world_pos = _e15.position;\n    out_2.normal = _e15.normal;\n    out_2.centre_normal = _e15.centre_normal;\n    out_2.centre_weight = ((vi_3 == 0u) ? 1.0 : 0.0);\n    vec4 _e40 = splat_color(_e15.position, _e15.normal, color, intensity_2, classification_2);\n    out_2.color = _e40;\n    VertexOutput _e41 = out_2;\n    return _e41;\n}\n\nvoid main() {\n    SplatRecord r = SplatRecord(_p2vs_location0, _p2vs_location1, _p2vs_location2, _p2vs_location3);\n    uint vi = uint(gl_VertexID);\n    vec4 _e4 = _group_0_binding_0_vs.base_color;\n    VertexOutput _e7 = splat_common(r, vi, _e4, 0u, 0u);\n    gl_Position = _e7.clip;\n    _vs2fs_location0 = _e7.world_pos;\n    _vs2fs_location1 = _e7.normal;\n    _vs2fs_location2 = _e7.centre_normal;\n    _vs2fs_location3 = _e7.centre_weight;\n    _vs2fs_location4 = _e7.color;\n    return;\n}\n\n";
@@ -1488,7 +1495,8 @@ var WebGl2Renderer = class _WebGl2Renderer {
     bind("Node_block_1Vertex", 1);
     return p;
   }
-  upload(records, attrs, quantMin, quantMax, splatCount) {
+  upload(n) {
+    const { records, attrs } = n;
     const gl = this.gl;
     const vao = gl.createVertexArray();
     gl.bindVertexArray(vao);
@@ -1496,9 +1504,9 @@ var WebGl2Renderer = class _WebGl2Renderer {
     gl.bindBuffer(gl.ARRAY_BUFFER, rec);
     gl.bufferData(gl.ARRAY_BUFFER, records, gl.STATIC_DRAW);
     const words = [4, 4, 4, 2];
-    words.forEach((n, loc) => {
+    words.forEach((n2, loc) => {
       gl.enableVertexAttribArray(loc);
-      gl.vertexAttribIPointer(loc, n, gl.UNSIGNED_INT, 56, 16 * loc);
+      gl.vertexAttribIPointer(loc, n2, gl.UNSIGNED_INT, 56, 16 * loc);
       gl.vertexAttribDivisor(loc, 1);
     });
     let att = null;
@@ -1520,23 +1528,10 @@ var WebGl2Renderer = class _WebGl2Renderer {
     gl.bindVertexArray(null);
     const uniforms = gl.createBuffer();
     gl.bindBuffer(gl.UNIFORM_BUFFER, uniforms);
-    gl.bufferData(
-      gl.UNIFORM_BUFFER,
-      new Float32Array([
-        quantMin[0],
-        quantMin[1],
-        quantMin[2],
-        0,
-        quantMax[0],
-        quantMax[1],
-        quantMax[2],
-        0
-      ]),
-      gl.STATIC_DRAW
-    );
+    gl.bufferData(gl.UNIFORM_BUFFER, packNodeUniforms(n), gl.STATIC_DRAW);
     const node = {
-      splatCount,
-      bytes: records.byteLength + (attrs?.byteLength ?? 0),
+      splatCount: n.splatCount,
+      bytes: uploadBytes(n),
       vao,
       records: rec,
       attrs: att,
@@ -1582,7 +1577,8 @@ var WebGl2Renderer = class _WebGl2Renderer {
     this.fbo = { w, h, ms, resolve, rbs: [color, depth, single] };
     return this.fbo;
   }
-  async draw(globals, background, nodes, withAttrs, width, height, readback) {
+  async draw(req) {
+    const { globals, background, nodes, withAttrs, width, height, readback } = req;
     const gl = this.gl;
     if (gl.isContextLost()) throw new Error("the WebGL2 context was lost");
     const fbo = this.ensureFbo(width, height);
@@ -1769,7 +1765,8 @@ var WebGpuRenderer = class _WebGpuRenderer {
     }
     return p;
   }
-  upload(records, attrs, quantMin, quantMax, splatCount) {
+  upload(n) {
+    const { records, attrs } = n;
     const d = this.device;
     const mk = (data, usage) => {
       const b = d.createBuffer({
@@ -1790,27 +1787,14 @@ var WebGpuRenderer = class _WebGpuRenderer {
       size: NODE_UNIFORM_BYTES,
       usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST
     });
-    d.queue.writeBuffer(
-      uniforms,
-      0,
-      new Float32Array([
-        quantMin[0],
-        quantMin[1],
-        quantMin[2],
-        0,
-        quantMax[0],
-        quantMax[1],
-        quantMax[2],
-        0
-      ])
-    );
+    d.queue.writeBuffer(uniforms, 0, packNodeUniforms(n));
     const bindGroup = d.createBindGroup({
       layout: this.nodeLayout,
       entries: [{ binding: 0, resource: { buffer: uniforms } }]
     });
     const node = {
-      splatCount,
-      bytes: records.byteLength + (attrs?.byteLength ?? 0),
+      splatCount: n.splatCount,
+      bytes: uploadBytes(n),
       records: rec,
       attrs: att,
       uniforms,
@@ -1849,13 +1833,14 @@ var WebGpuRenderer = class _WebGpuRenderer {
     };
     return this.targets;
   }
-  async draw(globals, background, nodes, withAttrs, width, height, readback) {
+  async draw(req) {
+    const { globals, background, nodes, withAttrs, width, height, readback } = req;
     if (this.lost) throw new Error(this.lost);
     const d = this.device;
     const toCanvas = !readback && this.context !== null;
     if (!readback && !toCanvas) {
       if (!this.canvas2d) return null;
-      const px = await this.draw(globals, background, nodes, withAttrs, width, height, true);
+      const px = await this.draw({ ...req, readback: true });
       this.canvas2d.putImageData(
         new ImageData(new Uint8ClampedArray(px.buffer), width, height),
         0,
@@ -2055,15 +2040,7 @@ var Viewer = class extends EventTarget {
     if (this.state === "error") return;
     this.stopped = true;
     if (this.renderer && this.header && this.camera) {
-      void this.renderer.draw(
-        this.globals(),
-        this.background,
-        [],
-        this.attrs !== null,
-        this.canvas.width,
-        this.canvas.height,
-        false
-      ).catch(() => void 0);
+      void this.drawFrame([], false).catch(() => void 0);
     }
     this.state = "loading";
     this.setState("error");
@@ -2311,13 +2288,8 @@ var Viewer = class extends EventTarget {
       const s = this.selectNow();
       const from = { bytes: this.stats.bytesFetched, responses: this.stats.responses };
       this.pump(s);
-      await this.renderer.draw(
-        this.globals(),
-        this.background,
+      await this.drawFrame(
         s.draw.map((i) => this.gpu[i]).filter((g) => g !== null),
-        this.attrs !== null,
-        this.canvas.width,
-        this.canvas.height,
         false
       );
       this.stats.drawnNodes = s.draw.length;
@@ -2351,16 +2323,23 @@ var Viewer = class extends EventTarget {
   async readPixels() {
     if (!this.renderer || !this.camera || !this.header) throw new Error("nothing loaded");
     const s = this.selection ?? this.selectNow();
-    const px = await this.renderer.draw(
-      this.globals(),
-      this.background,
+    const px = await this.drawFrame(
       this.stopped ? [] : s.draw.map((i) => this.gpu[i]).filter((g) => g !== null),
-      this.attrs !== null,
-      this.canvas.width,
-      this.canvas.height,
       true
     );
     return px;
+  }
+  /** Draw `nodes` in the current view, over the background, at the canvas's size. */
+  drawFrame(nodes, readback) {
+    return this.renderer.draw({
+      globals: this.globals(),
+      background: this.background,
+      nodes,
+      withAttrs: this.attrs !== null,
+      width: this.canvas.width,
+      height: this.canvas.height,
+      readback
+    });
   }
   globals() {
     const h = this.header;
@@ -2489,7 +2468,13 @@ var Viewer = class extends EventTarget {
       attrs = repack(block.subarray(recBytes), n.splatCount, h.attributeStride, this.attrs);
       if (i === 0 && this.attrs.intensity) this.intensityMax = intensityMax(attrs, n.splatCount);
     }
-    this.gpu[i] = this.renderer.upload(records, attrs, n.quantMin, n.quantMax, n.splatCount);
+    this.gpu[i] = this.renderer.upload({
+      records,
+      attrs,
+      quantMin: n.quantMin,
+      quantMax: n.quantMax,
+      splatCount: n.splatCount
+    });
     this.resident[i] = true;
     this.stats.residentNodes++;
     this.stats.residentBytes += this.table[i].bytes + NODE_OVERHEAD_BYTES;

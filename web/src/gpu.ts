@@ -67,27 +67,49 @@ export interface RendererInfo {
   isFallbackAdapter: boolean;
 }
 
+/** A node's data as a backend uploads it. */
+export interface NodeUpload {
+  /** The node records, 56 bytes per splat. */
+  records: Uint8Array;
+  /** The repacked attributes, 8 bytes per splat, or none. */
+  attrs: Uint8Array | null;
+  /** The corners of the node's quantization box. */
+  quantMin: number[];
+  quantMax: number[];
+  splatCount: number;
+}
+
+/** The per-node uniform block (WGSL `Node`): the quantization box as two `vec4`s. */
+export function packNodeUniforms(n: NodeUpload): Float32Array<ArrayBuffer> {
+  const [a, b] = [n.quantMin, n.quantMax];
+  return new Float32Array([a[0]!, a[1]!, a[2]!, 0, b[0]!, b[1]!, b[2]!, 0]);
+}
+
+/** The bytes of a node's buffers (`GpuNode.bytes`): records and attributes. */
+export function uploadBytes(n: NodeUpload): number {
+  return n.records.byteLength + (n.attrs?.byteLength ?? 0);
+}
+
+/** One frame to draw. */
+export interface DrawRequest {
+  globals: Globals;
+  /** The background, 0..255. */
+  background: [number, number, number];
+  nodes: GpuNode[];
+  withAttrs: boolean;
+  width: number;
+  height: number;
+  /** Return the RGBA pixels, top row first (else draw to the canvas and return null). */
+  readback: boolean;
+}
+
 /** A drawing backend. */
 export interface Renderer {
   readonly info: RendererInfo;
-  /** Upload node records (56 bytes per splat) and repacked attributes (8 bytes per splat), or none. */
-  upload(
-    records: Uint8Array,
-    attrs: Uint8Array | null,
-    quantMin: number[],
-    quantMax: number[],
-    splatCount: number,
-  ): GpuNode;
+  /** Upload a node's records and attributes. */
+  upload(node: NodeUpload): GpuNode;
   release(node: GpuNode): void;
-  /** Draw `nodes` with `globals` over `background` (0..255) to the canvas (`readback` false) or return the RGBA pixels, top row first. */
-  draw(
-    globals: Globals,
-    background: [number, number, number],
-    nodes: GpuNode[],
-    withAttrs: boolean,
-    width: number,
-    height: number,
-    readback: boolean,
-  ): Promise<Uint8Array | null>;
+  /** Draw a frame to the canvas, or read it back (`DrawRequest.readback`). */
+  draw(req: DrawRequest): Promise<Uint8Array | null>;
   destroy(): void;
 }

@@ -4,6 +4,8 @@
 // same node table, camera and budgets it picks the same nodes. Checked
 // against `octaplay --dump-selection` by web/test/select.test.ts.
 
+import type { NodeRecord } from "./format.js";
+
 const f = Math.fround;
 
 /** What the selection needs of one node (`SelectNode`). */
@@ -282,15 +284,16 @@ const RECORD_BYTES = 56;
  * buffer rounded up to 4 bytes.
  */
 export function nodeTable(
-  nodes: {
-    level: number;
-    boundsMin: [number, number, number];
-    boundsMax: [number, number, number];
-    geometricError: number;
-    splatCount: number;
-    firstChild: number;
-    childCount: number;
-  }[],
+  nodes: Pick<
+    NodeRecord,
+    | "level"
+    | "boundsMin"
+    | "boundsMax"
+    | "geometricError"
+    | "splatCount"
+    | "firstChild"
+    | "childCount"
+  >[],
   attrStride: number | null,
 ): SelectNode[] {
   return nodes.map((n) => ({

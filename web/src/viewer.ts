@@ -217,17 +217,7 @@ export class Viewer extends EventTarget {
     // Stopped: the canvas shows the background only.
     this.stopped = true;
     if (this.renderer && this.header && this.camera) {
-      void this.renderer
-        .draw(
-          this.globals(),
-          this.background,
-          [],
-          this.attrs !== null,
-          this.canvas.width,
-          this.canvas.height,
-          false,
-        )
-        .catch(() => undefined);
+      void this.drawFrame([], false).catch(() => undefined);
     }
     this.state = "loading";
     this.setState("error");
@@ -502,13 +492,8 @@ export class Viewer extends EventTarget {
       // What this frame is drawn from, before it asks for more.
       const from = { bytes: this.stats.bytesFetched, responses: this.stats.responses };
       this.pump(s);
-      await this.renderer.draw(
-        this.globals(),
-        this.background,
+      await this.drawFrame(
         s.draw.map((i) => this.gpu[i]!).filter((g) => g !== null),
-        this.attrs !== null,
-        this.canvas.width,
-        this.canvas.height,
         false,
       );
       this.stats.drawnNodes = s.draw.length;
@@ -543,16 +528,24 @@ export class Viewer extends EventTarget {
   async readPixels(): Promise<Uint8Array> {
     if (!this.renderer || !this.camera || !this.header) throw new Error("nothing loaded");
     const s = this.selection ?? this.selectNow();
-    const px = await this.renderer.draw(
-      this.globals(),
-      this.background,
+    const px = await this.drawFrame(
       this.stopped ? [] : s.draw.map((i) => this.gpu[i]!).filter((g) => g !== null),
-      this.attrs !== null,
-      this.canvas.width,
-      this.canvas.height,
       true,
     );
     return px!;
+  }
+
+  /** Draw `nodes` in the current view, over the background, at the canvas's size. */
+  private drawFrame(nodes: GpuNode[], readback: boolean): Promise<Uint8Array | null> {
+    return this.renderer!.draw({
+      globals: this.globals(),
+      background: this.background,
+      nodes,
+      withAttrs: this.attrs !== null,
+      width: this.canvas.width,
+      height: this.canvas.height,
+      readback,
+    });
   }
 
   private globals(): Globals {
@@ -687,7 +680,13 @@ export class Viewer extends EventTarget {
       attrs = repack(block.subarray(recBytes), n.splatCount, h.attributeStride, this.attrs);
       if (i === 0 && this.attrs.intensity) this.intensityMax = intensityMax(attrs, n.splatCount);
     }
-    this.gpu[i] = this.renderer!.upload(records, attrs, n.quantMin, n.quantMax, n.splatCount);
+    this.gpu[i] = this.renderer!.upload({
+      records,
+      attrs,
+      quantMin: n.quantMin,
+      quantMax: n.quantMax,
+      splatCount: n.splatCount,
+    });
     this.resident[i] = true;
     this.stats.residentNodes++;
     this.stats.residentBytes += this.table[i]!.bytes + NODE_OVERHEAD_BYTES;

@@ -14,11 +14,10 @@ import {
   SAMPLES,
   SPLAT_INDICES,
   packGlobals,
-  type Globals,
-  type GpuNode,
-  type Renderer,
-  type RendererInfo,
+  packNodeUniforms,
+  uploadBytes,
 } from "./gpu.js";
+import type { DrawRequest, GpuNode, NodeUpload, Renderer, RendererInfo } from "./gpu.js";
 
 interface GlNode extends GpuNode {
   vao: WebGLVertexArrayObject;
@@ -117,13 +116,8 @@ export class WebGl2Renderer implements Renderer {
     return p;
   }
 
-  upload(
-    records: Uint8Array,
-    attrs: Uint8Array | null,
-    quantMin: number[],
-    quantMax: number[],
-    splatCount: number,
-  ): GpuNode {
+  upload(n: NodeUpload): GpuNode {
+    const { records, attrs } = n;
     const gl = this.gl;
     const vao = gl.createVertexArray()!;
     gl.bindVertexArray(vao);
@@ -155,23 +149,10 @@ export class WebGl2Renderer implements Renderer {
     gl.bindVertexArray(null);
     const uniforms = gl.createBuffer()!;
     gl.bindBuffer(gl.UNIFORM_BUFFER, uniforms);
-    gl.bufferData(
-      gl.UNIFORM_BUFFER,
-      new Float32Array([
-        quantMin[0]!,
-        quantMin[1]!,
-        quantMin[2]!,
-        0,
-        quantMax[0]!,
-        quantMax[1]!,
-        quantMax[2]!,
-        0,
-      ]),
-      gl.STATIC_DRAW,
-    );
+    gl.bufferData(gl.UNIFORM_BUFFER, packNodeUniforms(n), gl.STATIC_DRAW);
     const node: GlNode = {
-      splatCount,
-      bytes: records.byteLength + (attrs?.byteLength ?? 0),
+      splatCount: n.splatCount,
+      bytes: uploadBytes(n),
       vao,
       records: rec,
       attrs: att,
@@ -221,15 +202,8 @@ export class WebGl2Renderer implements Renderer {
     return this.fbo;
   }
 
-  async draw(
-    globals: Globals,
-    background: [number, number, number],
-    nodes: GpuNode[],
-    withAttrs: boolean,
-    width: number,
-    height: number,
-    readback: boolean,
-  ): Promise<Uint8Array | null> {
+  async draw(req: DrawRequest): Promise<Uint8Array | null> {
+    const { globals, background, nodes, withAttrs, width, height, readback } = req;
     const gl = this.gl;
     if (gl.isContextLost()) throw new Error("the WebGL2 context was lost");
     const fbo = this.ensureFbo(width, height);

@@ -11,11 +11,10 @@ import {
   SAMPLES,
   SPLAT_INDICES,
   packGlobals,
-  type Globals,
-  type GpuNode,
-  type Renderer,
-  type RendererInfo,
+  packNodeUniforms,
+  uploadBytes,
 } from "./gpu.js";
+import type { DrawRequest, GpuNode, NodeUpload, Renderer, RendererInfo } from "./gpu.js";
 
 interface WebGpuNode extends GpuNode {
   records: GPUBuffer;
@@ -175,13 +174,8 @@ export class WebGpuRenderer implements Renderer {
     return p;
   }
 
-  upload(
-    records: Uint8Array,
-    attrs: Uint8Array | null,
-    quantMin: number[],
-    quantMax: number[],
-    splatCount: number,
-  ): GpuNode {
+  upload(n: NodeUpload): GpuNode {
+    const { records, attrs } = n;
     const d = this.device;
     const mk = (data: Uint8Array, usage: number) => {
       const b = d.createBuffer({
@@ -202,27 +196,14 @@ export class WebGpuRenderer implements Renderer {
       size: NODE_UNIFORM_BYTES,
       usage: GPUBufferUsage.UNIFORM | GPUBufferUsage.COPY_DST,
     });
-    d.queue.writeBuffer(
-      uniforms,
-      0,
-      new Float32Array([
-        quantMin[0]!,
-        quantMin[1]!,
-        quantMin[2]!,
-        0,
-        quantMax[0]!,
-        quantMax[1]!,
-        quantMax[2]!,
-        0,
-      ]),
-    );
+    d.queue.writeBuffer(uniforms, 0, packNodeUniforms(n));
     const bindGroup = d.createBindGroup({
       layout: this.nodeLayout,
       entries: [{ binding: 0, resource: { buffer: uniforms } }],
     });
     const node: WebGpuNode = {
-      splatCount,
-      bytes: records.byteLength + (attrs?.byteLength ?? 0),
+      splatCount: n.splatCount,
+      bytes: uploadBytes(n),
       records: rec,
       attrs: att,
       uniforms,
@@ -264,22 +245,15 @@ export class WebGpuRenderer implements Renderer {
     return this.targets;
   }
 
-  async draw(
-    globals: Globals,
-    background: [number, number, number],
-    nodes: GpuNode[],
-    withAttrs: boolean,
-    width: number,
-    height: number,
-    readback: boolean,
-  ): Promise<Uint8Array | null> {
+  async draw(req: DrawRequest): Promise<Uint8Array | null> {
+    const { globals, background, nodes, withAttrs, width, height, readback } = req;
     if (this.lost) throw new Error(this.lost);
     const d = this.device;
     const toCanvas = !readback && this.context !== null;
     if (!readback && !toCanvas) {
       // No presentation (headless browsers): offscreen, then onto the canvas in 2D.
       if (!this.canvas2d) return null;
-      const px = await this.draw(globals, background, nodes, withAttrs, width, height, true);
+      const px = await this.draw({ ...req, readback: true });
       this.canvas2d.putImageData(
         new ImageData(new Uint8ClampedArray(px!.buffer as ArrayBuffer), width, height),
         0,
