@@ -1,11 +1,14 @@
 // Build the web player: web/src → web/dist (an ES module and the page),
 // deterministically (no timestamps, no source maps, fixed input order), so
 // that `web/dist` can be compared with a fresh build (player/tests/web.rs).
+// The page's files are minified: the module by esbuild, the page's style sheet
+// by esbuild and its lines unindented. No source map: it would be larger than
+// the module itself, and the readable sources are web/src.
 // `--tests` also builds the pure modules for the node tests into .test-build/
 // (`--tests-only`: only those; `npm test` tests the committed dist/),
 // `--out DIR` writes the page to DIR instead of dist/ (the freshness check).
 import * as esbuild from "esbuild";
-import { mkdirSync, copyFileSync, rmSync } from "node:fs";
+import { mkdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
@@ -37,8 +40,26 @@ if (!testsOnly) {
     entryPoints: [join(here, "src/index.ts")],
     outfile: join(out, "osplat-viewer.js"),
     platform: "browser",
+    minify: true,
   });
-  copyFileSync(join(here, "src/index.html"), join(out, "index.html"));
+  writeFileSync(join(out, "index.html"), await minifyPage(join(here, "src/index.html")));
+}
+
+/** The page at `path` with its `<style>` minified and every line unindented (a
+ * newline stays where there was white space, so the page renders the same). */
+async function minifyPage(path) {
+  const html = readFileSync(path, "utf8");
+  const style = html.match(/<style>([^<]*)<\/style>/);
+  if (!style) throw new Error(`${path}: no <style> element to minify`);
+  const css = (await esbuild.transform(style[1], { loader: "css", minify: true })).code;
+  return (
+    html
+      .replace(style[0], `<style>${css.trim()}</style>`)
+      .split("\n")
+      .map((line) => line.trim())
+      .filter((line) => line !== "")
+      .join("\n") + "\n"
+  );
 }
 
 if (testsOnly || args.includes("--tests")) {
