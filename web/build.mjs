@@ -1,8 +1,9 @@
 // Build the web player: web/src → web/dist (an ES module and the page),
 // deterministically (no timestamps, no source maps, fixed input order), so
 // that `web/dist` can be compared with a fresh build (player/tests/web.rs).
-// The page's files are minified: the module by esbuild, the page's style sheet
-// by esbuild and its lines unindented. No source map: it would be larger than
+// The page's files are minified: the module by esbuild (the shader texts it
+// bundles without their comments and line breaks), the page's style sheet by
+// esbuild and the page onto one line. No source map: it would be larger than
 // the module itself, and the readable sources are web/src.
 // `--tests` also builds the pure modules for the node tests into .test-build/
 // (`--tests-only`: only those; `npm test` tests the committed dist/),
@@ -29,7 +30,35 @@ const common = {
   // the GLSL that naga generates from it (web/src/generated, kept equal to
   // naga's output by player/tests/web_glsl.rs).
   loader: { ".wgsl": "text", ".glsl": "text" },
+  plugins: [
+    {
+      name: "shader-text",
+      setup(build) {
+        build.onLoad({ filter: /\.(wgsl|glsl)$/ }, ({ path }) => ({
+          contents: minifyShader(readFileSync(path, "utf8")),
+          loader: "text",
+        }));
+      },
+    },
+  ],
 };
+
+/** WGSL or GLSL without its `//` comments (neither language has string literals)
+ * and its line breaks, but for those that end a GLSL preprocessor line
+ * (`#version` must stand alone on the first line). */
+function minifyShader(src) {
+  if (src.includes("/*"))
+    throw new Error("a shader with a block comment: minifyShader keeps only // comments out");
+  let out = "";
+  for (const raw of src.split("\n")) {
+    const line = raw.replace(/\/\/.*$/, "").trim();
+    if (line === "") continue;
+    const directive = line.startsWith("#");
+    if (out !== "" && !out.endsWith("\n")) out += directive ? "\n" : " ";
+    out += directive ? `${line}\n` : line;
+  }
+  return `${out}\n`;
+}
 
 const testsOnly = args.includes("--tests-only");
 if (!testsOnly) {
@@ -45,8 +74,9 @@ if (!testsOnly) {
   writeFileSync(join(out, "index.html"), await minifyPage(join(here, "src/index.html")));
 }
 
-/** The page at `path` with its `<style>` minified and every line unindented (a
- * newline stays where there was white space, so the page renders the same). */
+/** The page at `path` with its `<style>` minified and its lines joined by single
+ * spaces (white space between tags stays white space, so the page renders the same;
+ * its inline script ends every statement with a semicolon). */
 async function minifyPage(path) {
   const html = readFileSync(path, "utf8");
   const style = html.match(/<style>([^<]*)<\/style>/);
@@ -58,7 +88,7 @@ async function minifyPage(path) {
       .split("\n")
       .map((line) => line.trim())
       .filter((line) => line !== "")
-      .join("\n") + "\n"
+      .join(" ") + "\n"
   );
 }
 
