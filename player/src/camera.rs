@@ -41,15 +41,7 @@ impl Camera {
         aspect: f32,
         up: octasplat_format::UpAxis,
     ) -> Camera {
-        use octasplat_format::UpAxis as U;
-        let (dir, up) = match up {
-            U::Unknown | U::PosY => (Vec3::Z, Vec3::Y),
-            U::NegY => (-Vec3::Z, -Vec3::Y),
-            U::PosZ => (-Vec3::Y, Vec3::Z),
-            U::NegZ => (Vec3::Y, -Vec3::Z),
-            U::PosX => (-Vec3::Z, Vec3::X),
-            U::NegX => (Vec3::Z, -Vec3::X),
-        };
+        let (dir, up) = Self::side_and_up(up);
         Self::fit_from(bounds_min, bounds_max, aspect, dir, up)
     }
 

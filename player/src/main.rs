@@ -222,18 +222,18 @@ fn run(args: Args) -> Result<()> {
         color: args.color,
         ..Default::default()
     };
+    let view = RenderOptions {
+        width,
+        height,
+        camera: None,
+        world_camera,
+        style,
+        lod,
+    };
     match &args.png {
         Some(out) => {
             octasplat_format::atomic::refuse_overwrite(out, &[&args.file])?;
-            let opts = RenderOptions {
-                width,
-                height,
-                camera: None,
-                world_camera,
-                style,
-                lod,
-            };
-            let warnings = render_file_to_png(&args.file, out, &opts).with_context(|| {
+            let warnings = render_file_to_png(&args.file, out, &view).with_context(|| {
                 format!("rendering {} to {}", args.file.display(), out.display())
             })?;
             warnings.iter().for_each(print_warning);
@@ -250,14 +250,9 @@ fn run(args: Args) -> Result<()> {
             window::run_window_with(
                 &args.file,
                 window::WindowOptions {
-                    width,
-                    height,
-                    camera: None,
-                    world_camera,
-                    style,
-                    lod,
                     screenshot_after_frames: screenshot,
                     on_warning: Some(print_warning),
+                    ..view.into()
                 },
             )
             .with_context(|| format!("showing {}", args.file.display()))?

@@ -174,6 +174,18 @@ pub struct Selection {
     pub working_set_bytes: u64,
 }
 
+impl Selection {
+    /// Empty it for the next selection, keeping its buffers.
+    fn clear(&mut self) {
+        self.draw.clear();
+        self.wanted.clear();
+        self.touched.clear();
+        self.culled_nodes = 0;
+        self.drawn_splats = 0;
+        self.working_set_bytes = 0;
+    }
+}
+
 /// Distance from `p` to the box (0 inside).
 fn box_distance(p: Vec3, lo: Vec3, hi: Vec3) -> f32 {
     (lo - p).max(p - hi).max(Vec3::ZERO).length()
@@ -222,12 +234,7 @@ pub fn select_into(
     damaged: &[bool],
     out: &mut Selection,
 ) {
-    out.draw.clear();
-    out.wanted.clear();
-    out.touched.clear();
-    out.culled_nodes = 0;
-    out.drawn_splats = 0;
-    out.working_set_bytes = 0;
+    out.clear();
     if nodes.is_empty() {
         return;
     }
@@ -564,12 +571,7 @@ pub fn select_cut_into(
     damaged: &[bool],
     out: &mut Selection,
 ) {
-    out.draw.clear();
-    out.wanted.clear();
-    out.touched.clear();
-    out.culled_nodes = 0;
-    out.drawn_splats = 0;
-    out.working_set_bytes = 0;
+    out.clear();
     let is_resident = |i: u32| resident.get(i as usize).copied().unwrap_or(false);
     let intact;
     let cut = if damaged.iter().any(|&d| d) {

@@ -58,6 +58,22 @@ impl Default for WindowOptions {
     }
 }
 
+impl From<crate::RenderOptions> for WindowOptions {
+    /// The window that shows what the options render headless (no screenshot; the
+    /// warnings returned when it closes).
+    fn from(o: crate::RenderOptions) -> Self {
+        Self {
+            width: o.width,
+            height: o.height,
+            camera: o.camera,
+            world_camera: o.world_camera,
+            style: o.style,
+            lod: o.lod,
+            ..Self::default()
+        }
+    }
+}
+
 /// Open a window showing `file` (see the module docs for the controls);
 /// returns the warnings of the session when it closes.
 pub fn run_window(file: &Path) -> Result<Vec<Warning>, PlayerError> {
