@@ -376,38 +376,15 @@ fn require(path: PathBuf) -> Result<PathBuf, QualityError> {
 /// The Stanford bunny: the paper's 34,834 points against `bun_zipper.ply`; six views around it.
 pub fn bunny(data: &Path, bake: &BakeOptions) -> Result<Case, QualityError> {
     let mesh = Mesh::read_ply(&require(data.join("bunny/bun_zipper.ply"))?)?;
-    Ok(Case {
-        name: "bunny".into(),
-        points: require(data.join("bunny/bunny_points_34834.ply"))?,
-        mesh,
-        up: Vec3::Y,
-        front: Vec3::Z,
-        views: ViewSet {
-            count: 6,
-            azimuth_span_deg: 360.0,
-            elevation_deg: 20.0,
-        },
-        bake: bake.clone(),
-    })
+    let points = require(data.join("bunny/bunny_points_34834.ply"))?;
+    Ok(stanford_case("bunny", points, mesh, 360.0, 20.0, bake))
 }
 
 /// Igea (134,345 points): its PLY's `tristrips` element is the reference mesh.
 pub fn igea(data: &Path, bake: &BakeOptions) -> Result<Case, QualityError> {
     let path = require(data.join("igea/igea.ply"))?;
     let mesh = Mesh::read_ply(&path)?;
-    Ok(Case {
-        name: "igea".into(),
-        points: path,
-        mesh,
-        up: Vec3::Y,
-        front: Vec3::Z,
-        views: ViewSet {
-            count: 6,
-            azimuth_span_deg: 360.0,
-            elevation_deg: 10.0,
-        },
-        bake: bake.clone(),
-    })
+    Ok(stanford_case("igea", path, mesh, 360.0, 10.0, bake))
 }
 
 /// The raw range scan `bun000.ply` (one view of the bunny, scanner noise)
@@ -415,17 +392,31 @@ pub fn igea(data: &Path, bake: &BakeOptions) -> Result<Case, QualityError> {
 /// with the identity); six views within ±60° of the scanner's side (+z).
 pub fn raw_bunny(data: &Path, bake: &BakeOptions) -> Result<Case, QualityError> {
     let mesh = Mesh::read_ply(&require(data.join("bunny/bun_zipper.ply"))?)?;
-    Ok(Case {
-        name: "bun000".into(),
-        points: require(data.join("bunny/raw/bun000.ply"))?,
+    let points = require(data.join("bunny/raw/bun000.ply"))?;
+    Ok(stanford_case("bun000", points, mesh, 120.0, 10.0, bake))
+}
+
+/// A scan of the Stanford repository's frame (y up, seen from +z) with six views
+/// spread over `azimuth_span_deg` at `elevation_deg`.
+fn stanford_case(
+    name: &str,
+    points: PathBuf,
+    mesh: Mesh,
+    azimuth_span_deg: f32,
+    elevation_deg: f32,
+    bake: &BakeOptions,
+) -> Case {
+    Case {
+        name: name.into(),
+        points,
         mesh,
         up: Vec3::Y,
         front: Vec3::Z,
         views: ViewSet {
             count: 6,
-            azimuth_span_deg: 120.0,
-            elevation_deg: 10.0,
+            azimuth_span_deg,
+            elevation_deg,
         },
         bake: bake.clone(),
-    })
+    }
 }

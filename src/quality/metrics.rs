@@ -129,24 +129,25 @@ fn blur(v: &[f64], w: usize, h: usize) -> Vec<f64> {
         .collect();
     let ks: f64 = k.iter().sum();
     let k: Vec<f64> = k.iter().map(|x| x / ks).collect();
-    let mut tmp = vec![0f64; v.len()];
-    for y in 0..h {
-        for x in 0..w {
-            let mut s = 0.0;
-            for (i, kv) in k.iter().enumerate() {
-                let xx = (x + i).saturating_sub(R).min(w - 1);
-                s += kv * v[y * w + xx];
-            }
-            tmp[y * w + x] = s;
-        }
-    }
+    let tmp = blur_pass(v, w, h, &k, true);
+    blur_pass(&tmp, w, h, &k, false)
+}
+
+/// One pass of a separable blur with the kernel `k` (of radius `k.len() / 2`) along
+/// x (`along_x`) or y, edges clamped.
+fn blur_pass(v: &[f64], w: usize, h: usize, k: &[f64], along_x: bool) -> Vec<f64> {
+    let r = k.len() / 2;
     let mut out = vec![0f64; v.len()];
     for y in 0..h {
         for x in 0..w {
             let mut s = 0.0;
             for (i, kv) in k.iter().enumerate() {
-                let yy = (y + i).saturating_sub(R).min(h - 1);
-                s += kv * tmp[yy * w + x];
+                let at = if along_x {
+                    y * w + (x + i).saturating_sub(r).min(w - 1)
+                } else {
+                    (y + i).saturating_sub(r).min(h - 1) * w + x
+                };
+                s += kv * v[at];
             }
             out[y * w + x] = s;
         }
