@@ -66,6 +66,17 @@ pub fn octabake_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
     String::from_utf8(out.stdout).expect("octabake writes UTF-8")
 }
 
+/// The arguments `bake INPUT -o OUTPUT EXTRA...` of `octabake` (both paths UTF-8).
+pub fn bake_args<'a>(input: &'a Path, output: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let utf8 = |p: &'a Path| {
+        p.to_str()
+            .unwrap_or_else(|| panic!("{} is not UTF-8", p.display()))
+    };
+    let mut args = vec!["bake", utf8(input), "-o", utf8(output)];
+    args.extend_from_slice(extra);
+    args
+}
+
 /// What a failed run printed, for the checks of [`assert_clean_failure`].
 pub fn stderr_of(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
@@ -94,6 +105,22 @@ pub fn assert_clean_failure(out: &Output, file: &Path) -> String {
         "the message does not name {}:\n{err}",
         file.display()
     );
+    err
+}
+
+/// Assert that `out` is an error exit: code 1 (not a panic, abort or signal) and a
+/// stderr that starts with `error: ` and has no panic in it. `what` names the case in
+/// the failure. Returns stderr.
+pub fn assert_error_exit(out: &Output, what: &str) -> String {
+    let err = stderr_of(out);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{what}: expected a clean failure, got {:?} (a panic, abort or signal): {err}",
+        out.status
+    );
+    assert!(err.starts_with("error: "), "{what}: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
     err
 }
 
@@ -127,21 +154,35 @@ pub fn run_in(bin: impl AsRef<Path>, dir: &Path, args: &[&str]) -> Output {
 
 /// Run `bin ARGS` to completion (stdout and stderr captured).
 pub fn run<S: AsRef<OsStr>>(bin: impl AsRef<Path>, args: &[S]) -> Output {
-    let bin = bin.as_ref();
-    Command::new(bin)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("run {}: {e}", bin.display()))
+    output_of(Command::new(bin.as_ref()).args(args))
 }
 
 /// Run `bin ARGS` on the CPU adapter (`OCTASPLAT_ADAPTER=cpu`), to completion.
 pub fn run_cpu<S: AsRef<OsStr>>(bin: impl AsRef<Path>, args: &[S]) -> Output {
-    let bin = bin.as_ref();
-    Command::new(bin)
-        .args(args)
+    output_of(
+        Command::new(bin.as_ref())
+            .args(args)
+            .env("OCTASPLAT_ADAPTER", "cpu"),
+    )
+}
+
+/// `cmd` on the CPU adapter (`OCTASPLAT_ADAPTER=cpu`), with no Wayland display and
+/// the X display `display` (`None`: `DISPLAY` removed), as the headless and window
+/// tests run the binaries.
+pub fn on_cpu_adapter<'a>(cmd: &'a mut Command, display: Option<&str>) -> &'a mut Command {
+    match display {
+        Some(d) => cmd.env("DISPLAY", d),
+        None => cmd.env_remove("DISPLAY"),
+    };
+    cmd.env_remove("WAYLAND_DISPLAY")
         .env("OCTASPLAT_ADAPTER", "cpu")
-        .output()
-        .unwrap_or_else(|e| panic!("run {}: {e}", bin.display()))
+}
+
+/// Run `cmd` to completion (stdout and stderr captured); a failure to start it
+/// panics naming the program.
+pub fn output_of(cmd: &mut Command) -> Output {
+    cmd.output()
+        .unwrap_or_else(|e| panic!("run {}: {e}", Path::new(cmd.get_program()).display()))
 }
 
 /// The stderr of `out`, which must be a failure (a non-zero exit).

@@ -15,6 +15,13 @@ pub fn opts() -> BakeOptions {
     BakeOptions::quiet()
 }
 
+/// Default options, no progress bars, nodes of at most `node_splats` splats.
+pub fn opts_with_nodes(node_splats: u32) -> BakeOptions {
+    let mut o = BakeOptions::quiet();
+    o.recipe.node_splats = node_splats;
+    o
+}
+
 /// Read a file with the baker's own readers (format from the extension).
 pub fn read(path: &Path) -> PointCloud {
     io::read(path, None, &quiet()).unwrap_or_else(|e| panic!("{}: {e}", path.display()))

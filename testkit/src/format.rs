@@ -53,6 +53,12 @@ pub fn random_splat(rng: &mut Rng, half: f64, r: f64) -> Splat {
     }
 }
 
+/// `n` random splats ([`random_splat`] with `half` and `r`) from the generator seeded `seed`.
+pub fn random_splats(seed: u64, n: usize, half: f64, r: f64) -> Vec<Splat> {
+    let mut rng = Rng(seed);
+    (0..n).map(|_| random_splat(&mut rng, half, r)).collect()
+}
+
 /// An attribute declaration: `count` components of `ty` named `name`.
 pub fn attr_desc(name: &str, ty: AttrType, count: u8) -> AttributeDesc {
     AttributeDesc {
@@ -151,10 +157,8 @@ pub fn write_tree(
 
 /// Random splats, written as a tree; returns the file bytes.
 pub fn tree_bytes(n: usize, leaf: usize, attributes: bool, seed: u64) -> Vec<u8> {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("t.osplat");
-    let mut rng = Rng(seed);
-    let splats: Vec<Splat> = (0..n).map(|_| random_splat(&mut rng, 1.0, 0.02)).collect();
+    let (_dir, path) = crate::temp_path("t.osplat");
+    let splats = random_splats(seed, n, 1.0, 0.02);
     write_tree(&path, &splats, leaf, attributes, [1000.0, -2000.0, 5.0]);
     std::fs::read(&path).unwrap()
 }

@@ -88,20 +88,25 @@ pub fn write_las(
         y: t(offset[1]),
         z: t(offset[2]),
     };
+    write_las_with(path, b, pts, rgb);
+}
+
+/// Write `pts` (on the builder's scale grid) under the header of `b`: point `i` gets
+/// the colour `rgb[i]` when given, and GPS time `i` when the point format has one.
+pub fn write_las_with(path: &Path, b: las::Builder, pts: &[[f64; 3]], rgb: Option<&[[u16; 3]]>) {
     let header = b.into_header().unwrap();
+    let gps = header.point_format().has_gps_time;
     let mut w = las::Writer::from_path(path, header).unwrap();
     for (i, p) in pts.iter().enumerate() {
-        let mut q = las::Point {
+        w.write_point(las::Point {
             x: p[0],
             y: p[1],
             z: p[2],
-            gps_time: Some(i as f64),
+            gps_time: gps.then_some(i as f64),
+            color: rgb.map(|c| las::Color::new(c[i][0], c[i][1], c[i][2])),
             ..Default::default()
-        };
-        if let Some(rgb) = rgb {
-            q.color = Some(las::Color::new(rgb[i][0], rgb[i][1], rgb[i][2]));
-        }
-        w.write_point(q).unwrap();
+        })
+        .unwrap();
     }
     w.close().unwrap();
 }
@@ -257,4 +262,20 @@ pub fn write_xyz(path: &Path, positions: &[[f64; 3]]) {
         s.push_str(&format!("{} {} {}\n", p[0], p[1], p[2]));
     }
     std::fs::write(path, s).unwrap();
+}
+
+/// XYZ text (one `x y z` line a point) of the torus of major radius 1 and minor
+/// radius 0.35 at the angles `(u, v)`: around its axis, around its tube.
+pub fn torus_xyz_text(angles: impl IntoIterator<Item = (f64, f64)>) -> String {
+    let mut s = String::new();
+    for (u, v) in angles {
+        let r = 1.0 + 0.35 * v.cos();
+        s.push_str(&format!(
+            "{} {} {}\n",
+            r * u.cos(),
+            r * u.sin(),
+            0.35 * v.sin()
+        ));
+    }
+    s
 }

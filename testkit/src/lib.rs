@@ -15,7 +15,7 @@
 //! | [`cli`] | running `octabake` / `octaplay` and asserting a clean failure |
 //! | [`e2e`] | the bake → verify → export → read-back step of the root tests |
 //! | [`wgsl`] | WGSL parsed and validated with naga (no GPU) |
-//! | [`paths`] | the shared scans and the player's reference images |
+//! | [`paths`] | the shared scans, the player's reference images, temporary paths |
 //!
 //! Everything is also re-exported at the crate root (`use octasplat_testkit::*`).
 //! Helpers panic with a message on failure: they are for tests only.

@@ -1,4 +1,5 @@
-//! Paths of the workspace's test data: the shared scans and the player's reference images.
+//! Paths of the workspace's test data: the shared scans, the player's reference images
+//! and temporary files.
 
 use std::path::{Path, PathBuf};
 
@@ -41,4 +42,12 @@ pub fn files_under(dir: &Path) -> Vec<PathBuf> {
     }
     out.sort();
     out
+}
+
+/// A fresh temporary directory and the path `name` inside it (not created). Keep the
+/// directory guard alive while the path is in use: it removes the directory on drop.
+pub fn temp_path(name: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("create a temporary directory");
+    let path = dir.path().join(name);
+    (dir, path)
 }

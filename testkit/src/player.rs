@@ -86,6 +86,18 @@ pub fn write_sphere(dir: &Path, name: &str, n: usize, colour: Colour, leaf_size:
     path
 }
 
+/// [`write_sphere`] into a fresh temporary directory: (the directory, the file).
+pub fn temp_sphere(
+    name: &str,
+    n: usize,
+    colour: Colour,
+    leaf_size: usize,
+) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("create a temporary directory");
+    let path = write_sphere(dir.path(), name, n, colour, leaf_size);
+    (dir, path)
+}
+
 /// The sphere of [`write_sphere`].
 pub const SPHERE_CENTRE: Vec3 = Vec3::new(0.5, -0.25, 2.0);
 /// Its radius.
@@ -416,4 +428,52 @@ pub fn write_lod_sphere(dir: &Path, name: &str, n: usize) -> PathBuf {
         t.elapsed().as_secs_f64()
     );
     path
+}
+
+/// Assert that the cut of `lod` keeps the splat `budget`: at most `budget` splats
+/// drawn, or the root alone when the root (`root_splats`) exceeds it. `what` names
+/// the case in the failure.
+pub fn assert_budget_kept(
+    lod: &octasplat_player::lod::Lod,
+    budget: u64,
+    root_splats: u64,
+    what: &str,
+) {
+    if root_splats > budget {
+        assert_eq!(lod.draw_list(), &[0], "{what}: root alone");
+    } else {
+        let drawn = lod.stats().drawn_splats;
+        assert!(
+            drawn <= budget,
+            "{what}: {drawn} splats drawn, budget {budget}"
+        );
+    }
+}
+
+/// A UV sphere mesh with exact radial normals: `rings` × `segs` quads, two
+/// triangles each; (positions, normals, triangle indices).
+pub fn uv_sphere(
+    centre: Vec3,
+    r: f32,
+    rings: u32,
+    segs: u32,
+) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
+    let (mut p, mut n, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..=rings {
+        let th = std::f32::consts::PI * i as f32 / rings as f32;
+        for j in 0..=segs {
+            let ph = std::f32::consts::TAU * j as f32 / segs as f32;
+            let d = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
+            p.push((centre + d * r).to_array());
+            n.push(d.to_array());
+        }
+    }
+    for i in 0..rings {
+        for j in 0..segs {
+            let a = i * (segs + 1) + j;
+            let b = a + segs + 1;
+            idx.extend([a, b, a + 1, a + 1, b, b + 1]);
+        }
+    }
+    (p, n, idx)
 }
