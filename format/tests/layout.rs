@@ -204,8 +204,7 @@ fn a_view_refuses_bytes_the_layout_was_not_validated_from() {
 
 #[test]
 fn a_bad_file_does_not_open_and_the_error_is_validations() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("bad.osplat");
+    let (dir, p) = octasplat_testkit::temp_path("bad.osplat");
     let mut b = tree_bytes(500, 64, false, 4);
     b[200] ^= 0x40; // in the section table: the header checksum fails
     std::fs::write(&p, &b).unwrap();
@@ -220,8 +219,7 @@ fn a_bad_file_does_not_open_and_the_error_is_validations() {
 
 #[test]
 fn a_mapped_splat_file_that_shrinks_reports_it_and_reads_only_its_ranges() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("shrinking.osplat");
+    let (_dir, p) = octasplat_testkit::temp_path("shrinking.osplat");
     std::fs::write(&p, tree_bytes(20_000, 512, true, 9)).unwrap();
     let file = std::sync::Arc::new(MappedSplatFile::open(&p).unwrap());
     let ranges: Vec<_> = (0..file.node_count())

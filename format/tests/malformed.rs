@@ -4,8 +4,6 @@ use common::*;
 use octasplat_format::{AlignedBytes, FormatError, SplatFile};
 use octasplat_testkit as common;
 
-/// A named edit of a file's bytes.
-type Edit = Box<dyn Fn(&mut Vec<u8>)>;
 /// An edit given the attribute table's offset.
 type AttrEdit = Box<dyn Fn(&mut Vec<u8>, usize)>;
 
@@ -23,6 +21,30 @@ fn put_f32(b: &mut [u8], o: usize, v: f32) {
 }
 fn get_u64(b: &[u8], o: usize) -> u64 {
     u64::from_le_bytes(b[o..o + 8].try_into().unwrap())
+}
+
+/// A value written at a byte offset (little-endian), or a `u64` there incremented.
+#[derive(Clone, Copy, Debug)]
+enum Put {
+    U8(u8),
+    U16(u16),
+    U32(u32),
+    U64(u64),
+    F32(f32),
+    AddU64(u64),
+}
+
+impl Put {
+    fn write(self, b: &mut [u8], o: usize) {
+        match self {
+            Put::U8(v) => b[o] = v,
+            Put::U16(v) => put_u16(b, o, v),
+            Put::U32(v) => put_u32(b, o, v),
+            Put::U64(v) => put_u64(b, o, v),
+            Put::F32(v) => put_f32(b, o, v),
+            Put::AddU64(d) => put_u64(b, o, get_u64(b, o) + d),
+        }
+    }
 }
 
 /// Section table entry `i`'s byte offset.
@@ -61,6 +83,15 @@ fn parse(b: &[u8]) -> Result<(), FormatError> {
 fn parse_verify(b: &[u8]) -> Result<(), FormatError> {
     let a = AlignedBytes::from_slice(b);
     SplatFile::parse(a.bytes())?.verify()
+}
+
+/// Assert that `b` is refused for a reserved byte that is not zero.
+fn assert_reserved_nonzero(b: &[u8]) {
+    let r = parse(b);
+    assert!(
+        matches!(r, Err(FormatError::ReservedNonZero { .. })),
+        "{r:?}"
+    );
 }
 
 /// Edit the node table, re-seal its checksum and the header's, and parse.
@@ -125,10 +156,7 @@ fn newer_minor_is_read_and_its_extensions_ignored() {
     // The same edits in a v2.0 file are errors.
     put_u16(&mut b, 10, 0);
     fix_header_checksum(&mut b);
-    assert!(matches!(
-        parse(&b),
-        Err(FormatError::ReservedNonZero { .. })
-    ));
+    assert_reserved_nonzero(&b);
 }
 
 #[test]
@@ -295,174 +323,62 @@ fn node_checksum_names_the_node() {
 
 #[test]
 fn header_fields() {
-    let cases: Vec<(&str, Edit)> = vec![
-        ("node_count 0", Box::new(|b| put_u32(b, 40, 0))),
-        ("node_count +1", Box::new(|b| put_u32(b, 40, 9))),
-        ("max_node_splats 0", Box::new(|b| put_u32(b, 44, 0))),
-        ("max_node_splats too big", Box::new(|b| put_u32(b, 44, 9))),
+    // (field, header offset, the values refused there)
+    let cases: &[(&str, usize, &[Put])] = &[
+        ("node_count", 40, &[Put::U32(0), Put::U32(9)]),
         (
-            "max_node_splats huge",
-            Box::new(|b| put_u32(b, 44, u32::MAX)),
+            "max_node_splats",
+            44,
+            &[Put::U32(0), Put::U32(9), Put::U32(u32::MAX)],
         ),
-        ("splat_count", Box::new(|b| put_u64(b, 32, 41))),
-        (
-            "origin NaN",
-            Box::new(|b| put_u64(b, 48, f64::NAN.to_bits())),
-        ),
-        ("bounds", Box::new(|b| put_f32(b, 72, -1e9))),
-        ("bounds inverted", Box::new(|b| put_f32(b, 84, -1e9))),
-        ("record_bytes", Box::new(|b| put_u16(b, 96, 108))),
-        ("attribute_stride", Box::new(|b| put_u16(b, 98, 12))),
-        ("level_count 0", Box::new(|b| b[100] = 0)),
-        ("level_count", Box::new(|b| b[100] = 4)),
-        ("up_axis", Box::new(|b| b[101] = 9)),
-        ("attribute_count", Box::new(|b| put_u32(b, 104, 3))),
-        (
-            "attribute_count huge",
-            Box::new(|b| put_u32(b, 104, u32::MAX)),
-        ),
-        ("reserved", Box::new(|b| b[108] = 1)),
-        ("header_bytes", Box::new(|b| put_u32(b, 12, 136))),
+        ("splat_count", 32, &[Put::U64(41)]),
+        ("origin x", 48, &[Put::U64(f64::NAN.to_bits())]),
+        ("bounds min x", 72, &[Put::F32(-1e9)]),
+        ("bounds max x (inverted)", 84, &[Put::F32(-1e9)]),
+        ("record_bytes", 96, &[Put::U16(108)]),
+        ("attribute_stride", 98, &[Put::U16(12)]),
+        ("level_count", 100, &[Put::U8(0), Put::U8(4)]),
+        ("up_axis", 101, &[Put::U8(9)]),
+        ("attribute_count", 104, &[Put::U32(3), Put::U32(u32::MAX)]),
+        ("reserved", 108, &[Put::U8(1)]),
+        ("header_bytes", 12, &[Put::U32(136)]),
     ];
-    for (what, edit) in cases {
-        let r = header_edit(|b| edit(b));
-        assert!(r.is_err(), "{what}: accepted");
+    for &(what, o, puts) in cases {
+        for &put in puts {
+            let r = header_edit(|b| put.write(b, o));
+            assert!(r.is_err(), "{what} = {put:?}: accepted");
+        }
     }
 }
 
 #[test]
 fn node_records() {
-    let cases: Vec<(&str, Edit)> = vec![
-        (
-            "splat_count 0",
-            Box::new(|b| {
-                let o = node(b, 3, 28);
-                put_u32(b, o, 0)
-            }),
-        ),
-        (
-            "splat_count +1",
-            Box::new(|b| {
-                let o = node(b, 3, 28);
-                put_u32(b, o, 9)
-            }),
-        ),
-        (
-            "level above parent",
-            Box::new(|b| {
-                let o = node(b, 3, 44);
-                b[o] = 2
-            }),
-        ),
-        (
-            "root level",
-            Box::new(|b| {
-                let o = node(b, 0, 44);
-                b[o] = 1
-            }),
-        ),
-        (
-            "geometric error 0",
-            Box::new(|b| {
-                let o = node(b, 1, 12);
-                put_f32(b, o, 0.0)
-            }),
-        ),
-        (
-            "geometric error NaN",
-            Box::new(|b| {
-                let o = node(b, 1, 12);
-                put_f32(b, o, f32::NAN)
-            }),
-        ),
-        (
-            "bounds inverted",
-            Box::new(|b| {
-                let o = node(b, 4, 0);
-                put_f32(b, o, 1e9)
-            }),
-        ),
-        (
-            "quant box NaN",
-            Box::new(|b| {
-                let o = node(b, 4, 48);
-                put_f32(b, o, f32::NAN)
-            }),
-        ),
-        (
-            "first child",
-            Box::new(|b| {
-                let o = node(b, 0, 60);
-                put_u32(b, o, 2)
-            }),
-        ),
-        (
-            "self child",
-            Box::new(|b| {
-                let o = node(b, 0, 60);
-                put_u32(b, o, 0)
-            }),
-        ),
-        (
-            "child count",
-            Box::new(|b| {
-                let o = node(b, 0, 46);
-                put_u16(b, o, 3)
-            }),
-        ),
-        (
-            "child count huge",
-            Box::new(|b| {
-                let o = node(b, 0, 46);
-                put_u16(b, o, u16::MAX)
-            }),
-        ),
-        (
-            "leaf with first child",
-            Box::new(|b| {
-                let o = node(b, 7, 60);
-                put_u32(b, o, 5)
-            }),
-        ),
-        (
-            "first splat",
-            Box::new(|b| {
-                let o = node(b, 2, 64);
-                put_u64(b, o, 1)
-            }),
-        ),
-        (
-            "data offset",
-            Box::new(|b| {
-                let o = node(b, 2, 72);
-                let v = get_u64(b, o);
-                put_u64(b, o, v + 64)
-            }),
-        ),
-        (
-            "data offset huge",
-            Box::new(|b| {
-                let o = node(b, 2, 72);
-                put_u64(b, o, u64::MAX - 3)
-            }),
-        ),
-        (
-            "reserved",
-            Box::new(|b| {
-                let o = node(b, 2, 88);
-                b[o] = 1
-            }),
-        ),
-        (
-            "flags",
-            Box::new(|b| {
-                let o = node(b, 2, 45);
-                b[o] = 1
-            }),
-        ),
+    // (what, node, field offset, value written there)
+    let cases: &[(&str, usize, usize, Put)] = &[
+        ("splat_count 0", 3, 28, Put::U32(0)),
+        ("splat_count +1", 3, 28, Put::U32(9)),
+        ("level above parent", 3, 44, Put::U8(2)),
+        ("root level", 0, 44, Put::U8(1)),
+        ("geometric error 0", 1, 12, Put::F32(0.0)),
+        ("geometric error NaN", 1, 12, Put::F32(f32::NAN)),
+        ("bounds inverted", 4, 0, Put::F32(1e9)),
+        ("quant box NaN", 4, 48, Put::F32(f32::NAN)),
+        ("first child", 0, 60, Put::U32(2)),
+        ("self child", 0, 60, Put::U32(0)),
+        ("child count", 0, 46, Put::U16(3)),
+        ("child count huge", 0, 46, Put::U16(u16::MAX)),
+        ("leaf with first child", 7, 60, Put::U32(5)),
+        ("first splat", 2, 64, Put::U64(1)),
+        ("data offset", 2, 72, Put::AddU64(64)),
+        ("data offset huge", 2, 72, Put::U64(u64::MAX - 3)),
+        ("reserved", 2, 88, Put::U8(1)),
+        ("flags", 2, 45, Put::U8(1)),
     ];
-    for (what, edit) in cases {
-        let r = node_edit(|b| edit(b));
+    for &(what, i, field, put) in cases {
+        let r = node_edit(|b| {
+            let o = node(b, i, field);
+            put.write(b, o)
+        });
         assert!(r.is_err(), "{what}: accepted");
     }
     // Bounds that are not the decoded vertices' min/max are caught by verify.
@@ -537,17 +453,11 @@ fn padding_must_be_zero() {
     assert!(end < n[i + 1].data_offset as usize);
     let mut m = b.clone();
     m[end] = 1;
-    assert!(matches!(
-        parse(&m),
-        Err(FormatError::ReservedNonZero { .. })
-    ));
+    assert_reserved_nonzero(&m);
     // After the section table.
     let mut m = b.clone();
     m[128 + 32 * f.sections().len()] = 1;
-    assert!(matches!(
-        parse(&m),
-        Err(FormatError::ReservedNonZero { .. })
-    ));
+    assert_reserved_nonzero(&m);
 }
 
 #[test]

@@ -102,8 +102,7 @@ fn verify_rejects_an_infinite_scale() {
 #[test]
 fn verify_rejects_nan_in_an_f32_attribute() {
     use octasplat_format::{AttrType, AttributeDesc, SplatWriter, UpAxis, WriterOptions};
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("w.osplat");
+    let (_dir, p) = octasplat_testkit::temp_path("w.osplat");
     let options = WriterOptions {
         origin: [0.0; 3],
         up_axis: UpAxis::PosZ,
@@ -114,8 +113,7 @@ fn verify_rejects_nan_in_an_f32_attribute() {
         }],
         metadata: "{}".into(),
     };
-    let mut rng = Rng(3);
-    let splats: Vec<_> = (0..8).map(|_| random_splat(&mut rng, 1.0, 0.02)).collect();
+    let splats = random_splats(3, 8, 1.0, 0.02);
     let mut attrs: Vec<u8> = Vec::new();
     for k in 0..8 {
         let v = if k == 5 { [1.0, f32::NAN] } else { [1.0, 2.0] };
@@ -137,8 +135,7 @@ fn verify_rejects_nan_in_an_f32_attribute() {
 
 #[test]
 fn a_mapped_file_truncated_while_read_is_an_error_naming_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("shrinking.osplat");
+    let (_dir, p) = octasplat_testkit::temp_path("shrinking.osplat");
     std::fs::write(&p, tree_bytes(20_000, 512, true, 9)).unwrap();
     let m = MappedFile::open(&p).unwrap();
     let f = SplatFile::parse(m.bytes()).unwrap();

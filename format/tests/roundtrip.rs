@@ -70,13 +70,9 @@ fn errors(file: &SplatFile, splats: &[Splat], held: &[(u8, Vec<usize>)]) -> (f64
 
 #[test]
 fn decoded_splats_meet_the_error_bounds() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("e.osplat");
-    let mut rng = Rng(7);
+    let (_dir, path) = octasplat_testkit::temp_path("e.osplat");
     // 20 000 splats of radius ~1/100 of a unit cube: like a 10⁴-point scan.
-    let splats: Vec<Splat> = (0..20_000)
-        .map(|_| random_splat(&mut rng, 0.5, 0.005))
-        .collect();
+    let splats = random_splats(7, 20_000, 0.5, 0.005);
     let (summary, held) = write_tree(&path, &splats, 2048, true, [0.0; 3]);
     let bytes = AlignedBytes::read(&path).unwrap();
     let file = SplatFile::parse(bytes.bytes()).unwrap();
@@ -96,12 +92,8 @@ fn decoded_splats_meet_the_error_bounds() {
 
 #[test]
 fn attributes_and_header_fields_round_trip() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("a.osplat");
-    let mut rng = Rng(3);
-    let splats: Vec<Splat> = (0..700)
-        .map(|_| random_splat(&mut rng, 1.0, 0.02))
-        .collect();
+    let (_dir, path) = octasplat_testkit::temp_path("a.osplat");
+    let splats = random_splats(3, 700, 1.0, 0.02);
     let origin = [515_000.25, 4_200_000.5, -12.0];
     let (_, held) = write_tree(&path, &splats, 100, true, origin);
     let bytes = AlignedBytes::read(&path).unwrap();
@@ -202,8 +194,7 @@ fn flat_splat_decodes_exactly_flat() {
 #[test]
 fn writer_refuses_what_it_cannot_encode() {
     use octasplat_format::{FormatError, SplatWriter, WriterOptions};
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("x.osplat");
+    let (dir, path) = octasplat_testkit::temp_path("x.osplat");
     let mut rng = Rng(1);
     let good = random_splat(&mut rng, 1.0, 0.02);
     let mut w = SplatWriter::create(&path, WriterOptions::default()).unwrap();
@@ -245,10 +236,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
     #[test]
     fn round_trip(n in 1usize..400, leaf in 1usize..120, attrs: bool, seed: u64) {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("p.osplat");
-        let mut rng = Rng(seed);
-        let splats: Vec<Splat> = (0..n).map(|_| random_splat(&mut rng, 10.0, 0.3)).collect();
+        let (_dir, path) = octasplat_testkit::temp_path("p.osplat");
+        let splats = random_splats(seed, n, 10.0, 0.3);
         let (summary, held) = write_tree(&path, &splats, leaf, attrs, [0.5, 0.25, 0.125]);
         let bytes = AlignedBytes::read(&path).unwrap();
         let file = SplatFile::parse(bytes.bytes()).unwrap();

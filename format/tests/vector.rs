@@ -68,28 +68,20 @@ fn write(path: &std::path::Path) {
     let b = splat([0.25, 0.0, 0.0], 0.5, 0.25, [0.1, 0.12, 0.08, 0.1], 1.0);
     let c = splat([0.0, 0.3, 0.1], 2.0, -0.5, [0.05, 0.1, 0.15, 0.2], -2.0);
     let d = splat([0.3, 0.3, 0.2], -1.0, 1.2, [0.1, 0.1, 0.1, 0.1], 0.5);
-    let attrs = |rgb: [u8; 3], int: u16| {
-        let i = int.to_le_bytes();
-        [rgb[0], rgb[1], rgb[2], 255, i[0], i[1], 0, 0]
+    // Each splat's attribute record: its colour and intensity.
+    let attrs = |records: &[([u8; 3], u16)]| -> Vec<u8> {
+        let record = |&(rgb, int): &([u8; 3], u16)| {
+            let i = u16::to_le_bytes(int);
+            [rgb[0], rgb[1], rgb[2], 255, i[0], i[1], 0, 0]
+        };
+        records.iter().flat_map(record).collect()
     };
-    let leaf0 = w
-        .add_node(
-            0,
-            0.1,
-            &[a, b],
-            &[attrs([255, 0, 0], 100), attrs([0, 255, 0], 200)].concat(),
-            &[],
-        )
-        .unwrap();
-    let leaf1 = w
-        .add_node(
-            0,
-            0.1,
-            &[c, d],
-            &[attrs([0, 0, 255], 300), attrs([9, 99, 199], 65535)].concat(),
-            &[],
-        )
-        .unwrap();
+    // The two leaves: level 0, geometric error 0.1, no children.
+    let mut leaf = |splats: &[Splat], attributes: Vec<u8>| {
+        w.add_node(0, 0.1, splats, &attributes, &[]).unwrap()
+    };
+    let leaf0 = leaf(&[a, b], attrs(&[([255, 0, 0], 100), ([0, 255, 0], 200)]));
+    let leaf1 = leaf(&[c, d], attrs(&[([0, 0, 255], 300), ([9, 99, 199], 65535)]));
     let mut coarse = a;
     coarse.omega = [0.3; 4];
     coarse.centre = [0.15, 0.15, 0.1];
@@ -97,7 +89,7 @@ fn write(path: &std::path::Path) {
         1,
         0.3,
         &[coarse],
-        &attrs([128, 128, 128], 150),
+        &attrs(&[([128, 128, 128], 150)]),
         &[leaf0, leaf1],
     )
     .unwrap();
@@ -185,8 +177,7 @@ fn same(a: &Value, b: &Value, at: &str) {
 
 #[test]
 fn test_vector_decodes_to_its_expected_values() {
-    let dir = tempfile::tempdir().unwrap();
-    let fresh = dir.path().join("vector.osplat");
+    let (_dir, fresh) = octasplat_testkit::temp_path("vector.osplat");
     write(&fresh);
     let fresh = std::fs::read(&fresh).unwrap();
     if std::env::var_os("OCTASPLAT_REGEN_VECTOR").is_some() {
