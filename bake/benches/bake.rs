@@ -131,8 +131,7 @@ fn main() {
         .filter(|a| !a.starts_with("--"))
         .collect();
     let want = |name: &str| filter.is_empty() || filter.iter().any(|f| name.contains(f.as_str()));
-    let dir = tempfile::tempdir().expect("temp dir");
-    let out = dir.path().join("bench.osplat");
+    let (dir, out) = octasplat_testkit::temp_path("bench.osplat");
     let opts = BakeOptions::quiet();
     println!(
         "octabake bench: {} threads, k = {}",

@@ -11,7 +11,7 @@
 //! nodes cull well but cost draw calls, checksums and node-table bytes; the
 //! per-node costs are independent of the size, so the table shows the trade.
 
-use octasplat_bake::{BakeOptions, bake_cloud_to_file, bake_files};
+use octasplat_bake::{bake_cloud_to_file, bake_files};
 use octasplat_format::SplatFile;
 use octasplat_format::mmap::MappedFile;
 use octasplat_testkit::synth::{Sampling, Surface, sample};
@@ -105,16 +105,7 @@ fn main() {
     );
     for &node in &sizes {
         let out = dir.path().join(format!("torus-{node}.osplat"));
-        let o = BakeOptions {
-            recipe: octasplat_bake::Recipe {
-                node_splats: node,
-                ..Default::default()
-            },
-            run: octasplat_bake::RunOptions {
-                quiet: true,
-                ..Default::default()
-            },
-        };
+        let o = octasplat_testkit::opts_with_nodes(node);
         let s = bake_cloud_to_file(&torus.cloud, &out, &o).unwrap();
         measure("torus 1M", &out, node, s.points.used);
     }
@@ -130,16 +121,7 @@ fn main() {
         }
         for &node in &sizes {
             let out = dir.path().join(format!("{name}-{node}.osplat"));
-            let o = BakeOptions {
-                recipe: octasplat_bake::Recipe {
-                    node_splats: node,
-                    ..Default::default()
-                },
-                run: octasplat_bake::RunOptions {
-                    quiet: true,
-                    ..Default::default()
-                },
-            };
+            let o = octasplat_testkit::opts_with_nodes(node);
             let s = bake_files(std::slice::from_ref(&input), &out, &o).unwrap();
             measure(name, &out, node, s.points.used);
         }

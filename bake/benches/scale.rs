@@ -5,6 +5,7 @@
 //! resident memory (the bake's own VmHWM), tiles, and the ratios against the 1M bake
 //! measured in the same run.
 
+use octasplat_testkit::bake_args;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -85,17 +86,7 @@ fn main() {
         println!("generated {n} points in {:.1} s", t.elapsed().as_secs_f64());
         let out = dir.join(format!("torus-{n}.osplat"));
         let t = std::time::Instant::now();
-        let o = octasplat_testkit::run(
-            &exe,
-            &[
-                "bake",
-                input.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-                "--json",
-                "-q",
-            ],
-        );
+        let o = octasplat_testkit::run(&exe, &bake_args(&input, &out, &["--json", "-q"]));
         let wall = t.elapsed().as_secs_f64();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();

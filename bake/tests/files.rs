@@ -2,6 +2,7 @@
 
 use octasplat_bake::{BakeOptions, bake_files};
 use octasplat_format::{AlignedBytes, SplatFile};
+use octasplat_testkit::bake_args;
 use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -139,18 +140,7 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
     let input = write_xyz(dir.path(), "t.xyz", 3000);
     let out = dir.path().join("t.osplat");
     let exe = env!("CARGO_BIN_EXE_octabake");
-    let r = octasplat_testkit::run(
-        exe,
-        &[
-            "bake",
-            input.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-            "--json",
-            "--k",
-            "12",
-        ],
-    );
+    let r = octasplat_testkit::run(exe, &bake_args(&input, &out, &["--json", "--k", "12"]));
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let v: serde_json::Value =
         serde_json::from_slice(&r.stdout).expect("stdout is the JSON summary");
@@ -166,16 +156,7 @@ fn cli_bakes_prints_json_and_fails_with_nonzero_exit() {
     )
     .unwrap();
     let out2 = dir.path().join("bad.osplat");
-    let r = octasplat_testkit::run(
-        exe,
-        &[
-            "bake",
-            bad.to_str().unwrap(),
-            "-o",
-            out2.to_str().unwrap(),
-            "-q",
-        ],
-    );
+    let r = octasplat_testkit::run(exe, &bake_args(&bad, &out2, &["-q"]));
     assert!(!r.status.success());
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(

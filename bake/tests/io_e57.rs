@@ -157,8 +157,7 @@ fn write_three_scans(path: &Path) -> Expected {
 
 #[test]
 fn every_scan_posed_with_viewpoints_and_colour() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("scans.e57");
+    let (_dir, path) = octasplat_testkit::temp_path("scans.e57");
     let e = write_three_scans(&path);
     let c = io::read(&path, None, &quiet()).unwrap();
     assert_eq!(c.skipped_invalid, e.invalid);
@@ -188,8 +187,7 @@ fn every_scan_posed_with_viewpoints_and_colour() {
 
 #[test]
 fn nan_points_skipped_and_no_colour_without_colour_records() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("nc.e57");
+    let (_dir, path) = octasplat_testkit::temp_path("nc.e57");
     let mut w = E57Writer::from_file(&path, "g").unwrap();
     {
         let proto = vec![
@@ -226,8 +224,7 @@ fn nan_points_skipped_and_no_colour_without_colour_records() {
 
 #[test]
 fn corrupt_e57_is_an_error_never_a_panic() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("s.e57");
+    let (dir, path) = octasplat_testkit::temp_path("s.e57");
     write_three_scans(&path);
     let bytes = std::fs::read(&path).unwrap();
     let bad = dir.path().join("bad.e57");

@@ -95,8 +95,7 @@ fn pcd_header_lies_are_errors() {
 
 #[test]
 fn pcd_viewpoint_must_be_finite() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("v.pcd");
+    let (_dir, p) = octasplat_testkit::temp_path("v.pcd");
     std::fs::write(
         &p,
         "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n\
@@ -217,8 +216,7 @@ fn a_laszip_vlr_disagreeing_with_the_record_length_is_an_error() {
 #[test]
 fn e57_pose_nan_is_an_error_naming_the_field() {
     use e57::{E57Writer, Record, RecordValue};
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("pose.e57");
+    let (_dir, p) = octasplat_testkit::temp_path("pose.e57");
     let mut w = E57Writer::from_file(&p, "octasplat-test").unwrap();
     let proto = vec![
         Record::CARTESIAN_X_F64,

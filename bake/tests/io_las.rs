@@ -27,29 +27,14 @@ fn write_las(
     pts: &[[f64; 3]],
     rgb: Option<&[[u16; 3]]>,
 ) {
-    let b = builder(version, format);
-    let header = b.into_header().unwrap();
-    let mut w = las::Writer::from_path(path, header).unwrap();
-    for (i, p) in pts.iter().enumerate() {
-        let mut q = las::Point {
-            x: p[0],
-            y: p[1],
-            z: p[2],
-            ..Default::default()
-        };
-        if let Some(rgb) = rgb {
-            q.color = Some(las::Color::new(rgb[i][0], rgb[i][1], rgb[i][2]));
-        }
-        if b_has_gps(format) {
-            q.gps_time = Some(i as f64);
-        }
-        w.write_point(q).unwrap();
-    }
-    w.close().unwrap();
+    io_common::write_las_with(path, builder(version, format), pts, rgb);
 }
 
-fn b_has_gps(format: u8) -> bool {
-    matches!(format, 1 | 3 | 4 | 5 | 6..=10)
+/// Read `path` back: its positions must be exactly `pts`.
+fn read_exact(path: &Path, pts: &[[f64; 3]]) -> io::PointCloud {
+    let c = io::read(path, None, &quiet()).unwrap();
+    assert_mm_exact(&c.positions, pts);
+    c
 }
 
 /// Georeferenced points around (1e6 + 123.456, 5e6 + 789.012, 45.6), 1 mm apart.
@@ -80,7 +65,7 @@ fn assert_mm_exact(got: &[[f64; 3]], want: &[[f64; 3]]) {
 
 #[test]
 fn las12_format3_sixteen_bit_colour_and_large_offsets() {
-    let dir = tempfile::tempdir().unwrap();
+    let (_dir, path) = octasplat_testkit::temp_path("a.las");
     let pts = georef(5000);
     let rgb: Vec<[u16; 3]> = (0..5000u32)
         .map(|i| {
@@ -91,10 +76,8 @@ fn las12_format3_sixteen_bit_colour_and_large_offsets() {
             ]
         })
         .collect();
-    let path = dir.path().join("a.las");
     write_las(&path, (1, 2), 3, &pts, Some(&rgb));
-    let c = io::read(&path, None, &quiet()).unwrap();
-    assert_mm_exact(&c.positions, &pts);
+    let c = read_exact(&path, &pts);
     let cols = c.colors.unwrap();
     for (i, col) in cols.iter().enumerate() {
         let want = [(rgb[i][0] >> 8) as u8, (rgb[i][1] >> 8) as u8, 255, 255];
@@ -105,15 +88,13 @@ fn las12_format3_sixteen_bit_colour_and_large_offsets() {
 
 #[test]
 fn laz14_format7_and_eight_bit_colour_in_sixteen_bit_fields() {
-    let dir = tempfile::tempdir().unwrap();
+    let (_dir, path) = octasplat_testkit::temp_path("b.laz");
     let pts = georef(120_000); // > 2 LAZ chunks of 50 000
     let rgb: Vec<[u16; 3]> = (0..pts.len() as u32)
         .map(|i| [(i % 256) as u16, 7, 255])
         .collect();
-    let path = dir.path().join("b.laz");
     write_las(&path, (1, 4), 7, &pts, Some(&rgb));
-    let c = io::read(&path, None, &quiet()).unwrap();
-    assert_mm_exact(&c.positions, &pts);
+    let c = read_exact(&path, &pts);
     let cols = c.colors.unwrap();
     for (i, col) in cols.iter().enumerate() {
         assert_eq!(
@@ -131,8 +112,7 @@ fn formats_without_colour() {
     for (v, f) in [((1, 0), 1u8), ((1, 2), 0), ((1, 4), 6)] {
         let path = dir.path().join(format!("nc{f}.las"));
         write_las(&path, v, f, &pts, None);
-        let c = io::read(&path, None, &quiet()).unwrap();
-        assert_mm_exact(&c.positions, &pts);
+        let c = read_exact(&path, &pts);
         assert!(c.colors.is_none(), "format {f}");
     }
 }
@@ -163,8 +143,7 @@ fn truncated_and_garbage_files_are_errors() {
 #[test]
 fn lidar_attributes_reach_every_level_of_the_bake() {
     use octasplat_format::{AlignedBytes, SplatFile, UpAxis, attr};
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("attrs.las");
+    let (dir, path) = octasplat_testkit::temp_path("attrs.las");
     // A gently curved 48 × 48 grid, 1 mm quantized, with a per-point signature.
     let mut pts = Vec::new();
     for i in 0..48 {
@@ -215,16 +194,7 @@ fn lidar_attributes_reach_every_level_of_the_bake() {
     }
 
     let out = dir.path().join("attrs.osplat");
-    let opts = octasplat_bake::BakeOptions {
-        recipe: octasplat_bake::Recipe {
-            node_splats: 256,
-            ..Default::default()
-        },
-        run: octasplat_bake::RunOptions {
-            quiet: true,
-            ..Default::default()
-        },
-    };
+    let opts = octasplat_testkit::opts_with_nodes(256);
     octasplat_bake::bake_files(std::slice::from_ref(&path), &out, &opts).unwrap();
     let bytes = AlignedBytes::read(&out).unwrap();
     let f = SplatFile::parse(bytes.bytes()).unwrap();

@@ -27,21 +27,6 @@ struct Seen {
     export: Result<Vec<u8>, String>,
 }
 
-fn clean_failure(what: &str, out: &Output) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(1),
-        "{what}: {:?} (a panic, abort or signal): {err}",
-        out.status
-    );
-    assert!(
-        err.starts_with("error: ") && !err.contains("panicked"),
-        "{what}: {err}"
-    );
-    err
-}
-
 fn seen(dir: &Path, file: &str, what: &str) -> Seen {
     let v = run(dir, &["verify", file]);
     let verify = if v.status.success() {
@@ -51,7 +36,10 @@ fn seen(dir: &Path, file: &str, what: &str) -> Seen {
         let verdict = s.split_once(": ").map_or(s.as_str(), |x| x.1);
         Ok(verdict.split(" (").next().unwrap_or("").to_string())
     } else {
-        Err(clean_failure(&format!("{what}: verify"), &v))
+        Err(octasplat_testkit::assert_error_exit(
+            &v,
+            &format!("{what}: verify"),
+        ))
     };
     let i = run(dir, &["info", file, "--json"]);
     let info = if i.status.success() {
@@ -60,7 +48,10 @@ fn seen(dir: &Path, file: &str, what: &str) -> Seen {
         j.as_object_mut().map(|o| o.remove("file"));
         Ok(j.to_string())
     } else {
-        Err(clean_failure(&format!("{what}: info"), &i))
+        Err(octasplat_testkit::assert_error_exit(
+            &i,
+            &format!("{what}: info"),
+        ))
     };
     let _ = std::fs::remove_file(dir.join("out.ply"));
     let e = run(dir, &["export", file, "--ply", "out.ply", "--mesh"]);
@@ -79,7 +70,7 @@ fn seen(dir: &Path, file: &str, what: &str) -> Seen {
         out.extend_from_slice(&ply[end..]);
         Ok(out)
     } else {
-        let err = clean_failure(&format!("{what}: export"), &e);
+        let err = octasplat_testkit::assert_error_exit(&e, &format!("{what}: export"));
         let left: Vec<_> = std::fs::read_dir(dir)
             .unwrap()
             .flatten()
@@ -164,25 +155,14 @@ fn random_places_of_a_baked_file_read_back_or_fail_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     // A baked torus with several nodes and levels.
-    let mut s = String::new();
     let mut x = 7u64;
-    for _ in 0..6_000 {
+    let mut angle = || {
         x = x
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
-        let u = (x >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU;
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let v = (x >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU;
-        let r = 1.0 + 0.35 * v.cos();
-        s.push_str(&format!(
-            "{} {} {}\n",
-            r * u.cos(),
-            r * u.sin(),
-            0.35 * v.sin()
-        ));
-    }
+        (x >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU
+    };
+    let s = octasplat_testkit::torus_xyz_text((0..6_000).map(|_| (angle(), angle())));
     std::fs::write(d.join("t.xyz"), s).unwrap();
     let b = run(
         d,

@@ -16,17 +16,8 @@ fn bunny() -> octasplat_bake::io::PointCloud {
 }
 
 fn opts() -> BakeOptions {
-    BakeOptions {
-        recipe: octasplat_bake::Recipe {
-            // Small nodes, so the bunny gets several levels.
-            node_splats: 4096,
-            ..Default::default()
-        },
-        run: octasplat_bake::RunOptions {
-            quiet: true,
-            ..Default::default()
-        },
-    }
+    // Small nodes, so the bunny gets several levels.
+    octasplat_testkit::opts_with_nodes(4096)
 }
 
 /// The default bake (the larger scans get several levels at the default node size).
@@ -58,20 +49,25 @@ fn bunny_bake_keeps_the_v2_precision_promises() {
     precision("bunny", &bunny(), &opts(), 3);
 }
 
+/// [`precision`] of the default bake of the shared scan `rel` (under ../shared/data),
+/// with at least 3 levels.
+#[cfg(feature = "shared-data")]
+fn shared_scan_precision(name: &str, rel: &str) {
+    let path = io_common::shared_data_dir().join(rel);
+    let cloud = octasplat_bake::io::read(&path, None, &|_, _| {}).expect(rel);
+    precision(name, &cloud, &default_opts(), 3);
+}
+
 #[cfg(feature = "shared-data")]
 #[test]
 fn igea_bake_keeps_the_v2_precision_promises() {
-    let path = io_common::shared_data_dir().join("igea/igea.ply");
-    let cloud = octasplat_bake::io::read(&path, None, &|_, _| {}).expect("igea.ply");
-    precision("Igea", &cloud, &default_opts(), 3);
+    shared_scan_precision("Igea", "igea/igea.ply");
 }
 
 #[cfg(feature = "shared-data")]
 #[test]
 fn lidar_bake_keeps_the_v2_precision_promises() {
-    let path = io_common::shared_data_dir().join("lidar/autzen_trim.laz");
-    let cloud = octasplat_bake::io::read(&path, None, &|_, _| {}).expect("autzen_trim.laz");
-    precision("Autzen lidar", &cloud, &default_opts(), 3);
+    shared_scan_precision("Autzen lidar", "lidar/autzen_trim.laz");
 }
 
 /// Bake `cloud` in memory and to a file, and hold every decoded vertex and
@@ -81,8 +77,7 @@ fn precision(name: &str, cloud: &octasplat_bake::io::PointCloud, o: &BakeOptions
     for (k, s) in all_splats(&baked).enumerate() {
         assert!(s.invalid().is_none(), "splat {k}: {:?}", s.invalid());
     }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("bunny.osplat");
+    let (_dir, out) = octasplat_testkit::temp_path("bunny.osplat");
     let summary = bake_cloud_to_file(cloud, &out, o).unwrap();
     let bytes = AlignedBytes::read(&out).unwrap();
     let f = SplatFile::parse(bytes.bytes()).unwrap();

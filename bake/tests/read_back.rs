@@ -70,8 +70,7 @@ fn leftovers(dir: &Path) -> Vec<String> {
 
 #[test]
 fn export_and_info_refuse_a_damaged_node_naming_file_node_and_level() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("damaged.osplat");
+    let (dir, p) = octasplat_testkit::temp_path("damaged.osplat");
     write(&p, 12, 50);
     let ply = dir.path().join("out.ply");
     let ok = octabake(&[
@@ -144,8 +143,7 @@ fn export_and_info_refuse_a_damaged_node_naming_file_node_and_level() {
 
 #[test]
 fn export_refuses_a_nan_scale_instead_of_writing_nan_coordinates() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("nan.osplat");
+    let (dir, p) = octasplat_testkit::temp_path("nan.osplat");
     write(&p, 3, 40);
     // Leaf node 4 (root 0, parent 1, leaves 2..5), splat 20: an interior splat.
     let (at, _) = node(&p, 4);
@@ -204,8 +202,7 @@ fn rechecksum(b: &mut [u8], i: usize) {
 
 #[test]
 fn a_file_truncated_while_verify_or_export_reads_it_is_an_error_never_sigbus() {
-    let dir = tempfile::tempdir().unwrap();
-    let pristine = dir.path().join("pristine.osplat");
+    let (dir, pristine) = octasplat_testkit::temp_path("pristine.osplat");
     // About 60 MB: long enough to read that a truncation lands mid-read.
     write(&pristine, 128, 8192);
     let len = std::fs::metadata(&pristine).unwrap().len();

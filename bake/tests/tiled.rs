@@ -4,6 +4,7 @@
 
 use octasplat_bake::io::PointCloud;
 use octasplat_bake::{BakeOptions, Baked, bake_cloud, bake_files, tiled};
+use octasplat_testkit::bake_args;
 use octasplat_testkit::synth::{Sampling, Surface, sample};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -219,23 +220,15 @@ fn an_old_plans_over_capacity_tile_is_refused() {
 /// counts it as not baked, `tile` bakes it again, and the merge then gives the bytes.
 #[test]
 fn a_tile_result_of_another_layout_is_baked_again() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(12_000, 2, 0.1));
+    let (dir, input) = torus_input("torus.xyz", 12_000, 2, 0.1);
     let work = dir.path().join("work");
     let w = work.to_str().unwrap();
     let a = dir.path().join("a.osplat");
-    run(&[
-        "bake",
-        input.to_str().unwrap(),
-        "-o",
-        a.to_str().unwrap(),
-        "--memory",
-        "1M",
-        "--work",
-        w,
-        "-q",
-    ]);
+    run(&bake_args(
+        &input,
+        &a,
+        &["--memory", "1M", "--work", w, "-q"],
+    ));
     // Rewritten as layout 2 ended: the footer (its layout 2) and its length, then
     // the marker "OCTATILE" (layout 3 puts the footer's checksum before its own).
     let res = work.join("tiles").join("000001.tile");
@@ -305,6 +298,24 @@ fn write_xyz(path: &Path, cloud: &PointCloud) {
     octasplat_testkit::write_xyz(path, &cloud.positions);
 }
 
+/// [`torus`]`(n, seed, noise)` written as XYZ to `name` in a fresh temporary
+/// directory: (the directory, the input).
+fn torus_input(name: &str, n: usize, seed: u64, noise: f64) -> (tempfile::TempDir, PathBuf) {
+    let (dir, input) = octasplat_testkit::temp_path(name);
+    write_xyz(&input, &torus(n, seed, noise));
+    (dir, input)
+}
+
+/// The tile count of `octabake plan`'s stdout: its last line, `tiles N`.
+fn planned_tiles(stdout: &str) -> usize {
+    stdout
+        .lines()
+        .last()
+        .and_then(|l| l.strip_prefix("tiles "))
+        .and_then(|v| v.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no `tiles N` line in {stdout}"))
+}
+
 fn octabake() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_octabake"))
 }
@@ -312,9 +323,7 @@ fn octabake() -> PathBuf {
 /// A 5 000-point torus written as XYZ and planned (`octabake plan`) into `work`
 /// in a fresh temporary directory: (the directory, the input, the work directory).
 fn planned_small_torus() -> (tempfile::TempDir, PathBuf, PathBuf) {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(5_000, 2, 0.0));
+    let (dir, input) = torus_input("torus.xyz", 5_000, 2, 0.0);
     let work = dir.path().join("work");
     run(&[
         "plan",
@@ -345,9 +354,7 @@ fn run_failing(args: &[&str]) -> String {
 
 #[test]
 fn same_bytes_for_any_tile_order_threads_and_reruns() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(40_000, 3, 0.1));
+    let (dir, input) = torus_input("torus.xyz", 40_000, 3, 0.1);
     split_run_equals_bake(dir.path(), &[input], "1M");
 }
 
@@ -393,13 +400,7 @@ fn split_run_equals_bake(dir: &Path, inputs: &[PathBuf], memory: &str) {
     args.extend(&ins);
     args.extend(["--work", w, "--memory", memory, "-q"]);
     let out = run(&args);
-    let text = String::from_utf8_lossy(&out.stdout);
-    let n: usize = text
-        .lines()
-        .last()
-        .and_then(|l| l.strip_prefix("tiles "))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or_else(|| panic!("no `tiles N` line in {text}"));
+    let n = planned_tiles(&String::from_utf8_lossy(&out.stdout));
     assert!(n >= 8, "{n} tiles");
     let mut order: Vec<usize> = (0..n).collect();
     // A fixed shuffle.
@@ -470,20 +471,9 @@ fn split_run_equals_bake(dir: &Path, inputs: &[PathBuf], memory: &str) {
 
 #[test]
 fn a_killed_bake_resumes_to_the_same_bytes() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(60_000, 4, 0.1));
-    let inp = input.to_str().unwrap();
+    let (dir, input) = torus_input("torus.xyz", 60_000, 4, 0.1);
     let reference = dir.path().join("ref.osplat");
-    run(&[
-        "bake",
-        inp,
-        "-o",
-        reference.to_str().unwrap(),
-        "--memory",
-        "1M",
-        "-q",
-    ]);
+    run(&bake_args(&input, &reference, &["--memory", "1M", "-q"]));
     let want = std::fs::read(&reference).unwrap();
     let out = dir.path().join("out.osplat");
     let work = octasplat_bake::default_work(&out);
@@ -502,15 +492,7 @@ fn a_killed_bake_resumes_to_the_same_bytes() {
     let mut killed_at = Vec::new();
     for target in [0usize, 1, 5, 12] {
         let mut child = Command::new(octabake())
-            .args([
-                "bake",
-                inp,
-                "-o",
-                out.to_str().unwrap(),
-                "--memory",
-                "1M",
-                "-q",
-            ])
+            .args(bake_args(&input, &out, &["--memory", "1M", "-q"]))
             .spawn()
             .unwrap();
         let t0 = std::time::Instant::now();
@@ -532,7 +514,7 @@ fn a_killed_bake_resumes_to_the_same_bytes() {
     }
     println!("killed with {killed_at:?} tiles done");
     assert!(work.exists(), "a killed bake leaves its work directory");
-    let r = run(&["bake", inp, "-o", out.to_str().unwrap(), "--memory", "1M"]);
+    let r = run(&bake_args(&input, &out, &["--memory", "1M"]));
     let err = String::from_utf8_lossy(&r.stderr);
     assert!(err.contains("resuming"), "{err}");
     assert!(std::fs::read(&out).unwrap() == want, "resumed bake differs");
@@ -568,19 +550,12 @@ fn progress_lines(err: &str) -> Vec<&str> {
 /// prints none.
 #[test]
 fn a_logged_bake_prints_tiles_rate_and_a_whole_bake_eta_at_the_interval() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(30_000, 5, 0.1));
+    let (dir, input) = torus_input("torus.xyz", 30_000, 5, 0.1);
     let inp = input.to_str().unwrap();
     let work = dir.path().join("work");
     let w = work.to_str().unwrap();
     let (plan, _) = run_logged(&["plan", inp, "--work", w, "--memory", "1M", "-q"], "0");
-    let n: usize = plan
-        .lines()
-        .last()
-        .and_then(|l| l.strip_prefix("tiles "))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or_else(|| panic!("no `tiles N` line in {plan}"));
+    let n = planned_tiles(&plan);
     assert!(n >= 4, "{n} tiles");
     // Two tiles baked beforehand; `tile` reports the points it fits (interval 0: every event).
     run_logged(&["tile", "--work", w, "--index", "0", "-q"], "0");
@@ -597,8 +572,10 @@ fn a_logged_bake_prints_tiles_rate_and_a_whole_bake_eta_at_the_interval() {
 
     // The bake resumes the plan and the two tiles.
     let out = dir.path().join("out.osplat");
-    let o = out.to_str().unwrap();
-    let (_, err) = run_logged(&["bake", inp, "-o", o, "--memory", "1M", "--work", w], "0");
+    let (_, err) = run_logged(
+        &bake_args(&input, &out, &["--memory", "1M", "--work", w]),
+        "0",
+    );
     let lines = progress_lines(&err);
     assert!(err.contains("resuming the bake"), "{err}");
     assert!(
@@ -667,49 +644,24 @@ fn a_logged_bake_prints_tiles_rate_and_a_whole_bake_eta_at_the_interval() {
     // A long interval: no line in a bake this short (not one per tile), the summary
     // line as before; --quiet: nothing at all.
     let again = dir.path().join("again.osplat");
-    let (_, err) = run_logged(
-        &["bake", inp, "-o", again.to_str().unwrap(), "--memory", "1M"],
-        "3600",
-    );
+    let (_, err) = run_logged(&bake_args(&input, &again, &["--memory", "1M"]), "3600");
     assert!(progress_lines(&err).is_empty(), "{err}");
     assert!(
         err.contains(&format!("{n} tiles (0 already baked)")),
         "{err}"
     );
     let quiet = dir.path().join("quiet.osplat");
-    let (_, err) = run_logged(
-        &[
-            "bake",
-            inp,
-            "-o",
-            quiet.to_str().unwrap(),
-            "--memory",
-            "1M",
-            "-q",
-        ],
-        "0",
-    );
+    let (_, err) = run_logged(&bake_args(&input, &quiet, &["--memory", "1M", "-q"]), "0");
     assert!(err.is_empty(), "{err}");
 }
 
 #[test]
 fn sigint_and_sigterm_leave_no_temporary_output() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("torus.xyz");
-    write_xyz(&input, &torus(60_000, 6, 0.1));
-    let inp = input.to_str().unwrap();
+    let (dir, input) = torus_input("torus.xyz", 60_000, 6, 0.1);
     for (sig, keep) in [("INT", false), ("TERM", false), ("INT", true)] {
         let out = dir.path().join("out.osplat");
         let kept = dir.path().join("kept");
-        let mut args = vec![
-            "bake",
-            inp,
-            "-o",
-            out.to_str().unwrap(),
-            "--memory",
-            "1M",
-            "-q",
-        ];
+        let mut args = bake_args(&input, &out, &["--memory", "1M", "-q"]);
         if keep {
             args.extend(["--work", kept.to_str().unwrap()]);
         }
@@ -781,9 +733,7 @@ fn another_versions_manifest_is_refused() {
 #[test]
 fn in_memory_bake_uses_a_private_work_directory() {
     // bake_files with an explicit work dir keeps it; the same call again resumes.
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("t.xyz");
-    write_xyz(&input, &torus(8_000, 8, 0.0));
+    let (dir, input) = torus_input("t.xyz", 8_000, 8, 0.0);
     let work = dir.path().join("w");
     let o = BakeOptions {
         run: octasplat_bake::RunOptions {

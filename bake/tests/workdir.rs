@@ -42,20 +42,6 @@ fn ok(out: &Output, what: &str) {
     );
 }
 
-/// A failure with a message on stderr (never a panic, abort or signal); its stderr.
-fn failed_cleanly(out: &Output, what: &str) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert_eq!(
-        out.status.code(),
-        Some(1),
-        "{what}: expected a clean failure, got {:?}: {err}",
-        out.status
-    );
-    assert!(err.starts_with("error: "), "{what}: {err}");
-    assert!(!err.contains("panicked"), "{what}: {err}");
-    err
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -64,8 +50,7 @@ fn s(p: &Path) -> &str {
 /// plan recorded it as typed, relative to the plan's folder).
 #[test]
 fn merge_never_writes_over_an_input_named_from_another_folder() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("data");
+    let (dir, data) = octasplat_testkit::temp_path("data");
     let other = dir.path().join("other");
     std::fs::create_dir_all(&data).unwrap();
     std::fs::create_dir_all(&other).unwrap();
@@ -81,12 +66,12 @@ fn merge_never_writes_over_an_input_named_from_another_folder() {
     );
     for target in ["../data/scan.xyz", "../data/./scan.xyz"] {
         let out = octabake_in(&other, &["merge", "--work", "../w", "-o", target, "-q"]);
-        let err = failed_cleanly(&out, target);
+        let err = octasplat_testkit::assert_error_exit(&out, target);
         assert!(err.contains("is the input"), "{err}");
     }
     // A hard link to the input: the same file under another name.
     std::fs::hard_link(data.join("scan.xyz"), other.join("link.xyz")).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(&other, &["merge", "--work", "../w", "-o", "link.xyz", "-q"]),
         "hard link",
     );
@@ -119,13 +104,13 @@ fn merge_and_bake_refuse_outputs_inside_the_work_directory() {
     let manifest = std::fs::read(d.join("w/manifest.json")).unwrap();
     let result = std::fs::read(d.join("w/tiles/000000.tile")).unwrap();
     for target in ["w/manifest.json", "w/tiles/000000.tile", "./w/new.osplat"] {
-        let err = failed_cleanly(
+        let err = octasplat_testkit::assert_error_exit(
             &octabake_in(d, &["merge", "--work", "w", "-o", target, "-q"]),
             target,
         );
         assert!(err.contains("inside the work directory"), "{err}");
     }
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(
             d,
             &["bake", "scan.xyz", "--work", "w", "-o", "w/x.osplat", "-q"],
@@ -161,7 +146,7 @@ fn a_work_directory_in_use_is_refused() {
         &["merge", "--work", "w", "-o", "o.osplat", "-q"],
         &["bake", "b.xyz", "--work", "w", "-o", "o.osplat", "-q"],
     ] {
-        let err = failed_cleanly(&octabake_in(d, args), &args.join(" "));
+        let err = octasplat_testkit::assert_error_exit(&octabake_in(d, args), &args.join(" "));
         assert!(err.contains("in use"), "{args:?}: {err}");
         assert!(err.contains('w'), "names the directory: {err}");
     }
@@ -172,7 +157,7 @@ fn a_work_directory_in_use_is_refused() {
         &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
         "tile beside a tile",
     );
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["plan", "b.xyz", "--work", "w", "-q"]),
         "plan beside a tile",
     );
@@ -200,7 +185,7 @@ fn an_input_changed_since_the_plan_is_named() {
     let text = std::fs::read_to_string(d.join("scan.xyz")).unwrap();
     let half: String = text.lines().take(3_000).map(|l| format!("{l}\n")).collect();
     std::fs::write(d.join("scan.xyz"), &half).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
         "tile",
     );
@@ -228,7 +213,7 @@ fn links_at_or_in_the_work_directory_are_refused() {
     std::fs::create_dir(&victim).unwrap();
     // At the default work directory.
     std::os::unix::fs::symlink(&victim, d.join(".out.osplat.work")).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["bake", "scan.xyz", "-o", "out.osplat", "-q"]),
         "default work is a link",
     );
@@ -242,7 +227,7 @@ fn links_at_or_in_the_work_directory_are_refused() {
     let pts = d.join("w/tiles/000000.pts");
     std::fs::rename(&pts, d.join("moved.pts")).unwrap();
     std::os::unix::fs::symlink("/dev/zero", &pts).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
         "points are a link",
     );
@@ -254,7 +239,7 @@ fn links_at_or_in_the_work_directory_are_refused() {
     let manifest = d.join("w/manifest.json");
     std::fs::rename(&manifest, d.join("moved.json")).unwrap();
     std::os::unix::fs::symlink(d.join("moved.json"), &manifest).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
         "manifest is a link",
     );
@@ -344,7 +329,7 @@ fn a_manifest_out_of_range_is_refused_at_once() {
         lie(&mut m);
         wd.store(&m).unwrap();
         let t0 = std::time::Instant::now();
-        let err = failed_cleanly(
+        let err = octasplat_testkit::assert_error_exit(
             &octabake_in(d, &["tile", "--work", "w", "--index", "1", "-q"]),
             what,
         );
@@ -363,7 +348,7 @@ fn a_manifest_out_of_range_is_refused_at_once() {
     let path = d.join("w/manifest.json");
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::write(&path, text.replacen("\"k\": 24", "\"k\": 25", 1)).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
         "edited",
     );
@@ -397,7 +382,7 @@ fn damaged_point_files_are_named_not_baked_into_a_hole() {
     for (what, ca, cb) in cases {
         std::fs::write(&a, &ca).unwrap();
         std::fs::write(&b, &cb).unwrap();
-        let err = failed_cleanly(
+        let err = octasplat_testkit::assert_error_exit(
             &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
             what,
         );
@@ -406,7 +391,7 @@ fn damaged_point_files_are_named_not_baked_into_a_hole() {
     // A FIFO where a tile's points were: refused, not waited on.
     std::fs::remove_file(&a).unwrap();
     assert!(Command::new("mkfifo").arg(&a).status().unwrap().success());
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["tile", "--work", "w", "--index", "0", "-q"]),
         "fifo",
     );
@@ -465,7 +450,7 @@ fn a_cloud_at_a_huge_scale_is_named_as_such() {
         ));
     }
     std::fs::write(d.join("huge.xyz"), s).unwrap();
-    let err = failed_cleanly(
+    let err = octasplat_testkit::assert_error_exit(
         &octabake_in(d, &["bake", "huge.xyz", "-o", "out.osplat", "-q"]),
         "huge",
     );

@@ -134,21 +134,9 @@ fn a_damaged_work_directory_never_panics_hangs_or_bakes_another_file() {
     let root = tempfile::tempdir().unwrap();
     let d = root.path();
     // A torus cut into several tiles, baked once cleanly.
-    let mut s = String::new();
     let mut rng = Rng(25);
-    for _ in 0..16_000 {
-        let (u, v) = (
-            rng.below(1 << 20) as f64 / (1u64 << 20) as f64 * std::f64::consts::TAU,
-            rng.below(1 << 20) as f64 / (1u64 << 20) as f64 * std::f64::consts::TAU,
-        );
-        let r = 1.0 + 0.35 * v.cos();
-        s.push_str(&format!(
-            "{} {} {}\n",
-            r * u.cos(),
-            r * u.sin(),
-            0.35 * v.sin()
-        ));
-    }
+    let mut angle = || rng.below(1 << 20) as f64 / (1u64 << 20) as f64 * std::f64::consts::TAU;
+    let s = octasplat_testkit::torus_xyz_text((0..16_000).map(|_| (angle(), angle())));
     std::fs::write(d.join("scan.xyz"), s).unwrap();
     let clean = d.join("clean");
     let (code, err) = capped(
