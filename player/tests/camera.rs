@@ -11,12 +11,7 @@ fn fitted_camera_sees_the_whole_box_inside_the_clip_volume() {
         for (dir, up) in [(Vec3::Z, Vec3::Y), (Vec3::new(1.0, -2.0, 0.3), Vec3::Z)] {
             let c = Camera::fit_from(lo, hi, aspect, dir, up);
             let vp = c.view_proj(aspect, lo, hi);
-            for i in 0..8 {
-                let p = Vec3::new(
-                    if i & 1 == 0 { lo.x } else { hi.x },
-                    if i & 2 == 0 { lo.y } else { hi.y },
-                    if i & 4 == 0 { lo.z } else { hi.z },
-                );
+            for p in corners(lo, hi) {
                 let q = vp * p.extend(1.0);
                 let n = q.xyz() / q.w;
                 assert!(q.w > 0.0, "corner behind the eye");
@@ -175,17 +170,23 @@ fn fit_box_cases() -> Vec<(Vec3, Vec3, f32, octasplat_format::UpAxis, f32)> {
     out
 }
 
+/// The 8 corners of the box `lo..hi`.
+fn corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// The extent of the box's 8 projected corners in NDC: (half width, half
 /// height, centre x, centre y).
 fn projected_span(c: &Camera, lo: Vec3, hi: Vec3, aspect: f32) -> (f32, f32, f32, f32) {
     let vp = c.view_proj(aspect, lo, hi);
     let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-    for k in 0..8 {
-        let p = Vec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
+    for p in corners(lo, hi) {
         let q = vp * p.extend(1.0);
         assert!(q.w > 0.0, "corner {p} behind the eye");
         let (x, y) = (q.x / q.w, q.y / q.w);
@@ -256,8 +257,7 @@ fn default_view_equals_the_web_players_fit_box() {
         "this test runs web/src/camera.ts under node: it needs Node.js and web/node_modules \
          (`npm ci --prefix web`)"
     );
-    let dir = tempfile::tempdir().unwrap();
-    let entry = dir.path().join("fit.ts");
+    let (dir, entry) = octasplat_testkit::temp_path("fit.ts");
     let camera_ts = web.join("src/camera.ts").canonicalize().unwrap();
     std::fs::write(
         &entry,

@@ -28,8 +28,7 @@ fn assert_clean_failure(out: &Output, png: &Path, expect: &[&str]) {
 
 #[test]
 fn missing_truncated_and_corrupt_files_fail_cleanly() {
-    let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("out.png");
+    let (dir, png) = octasplat_testkit::temp_path("out.png");
     let png_s = png.to_str().unwrap();
     let missing = dir.path().join("nope.osplat");
     let out = octaplay(&[missing.to_str().unwrap(), "--png", png_s]);
@@ -81,8 +80,7 @@ fn missing_truncated_and_corrupt_files_fail_cleanly() {
 
 #[test]
 fn bad_option_values_fail_cleanly() {
-    let dir = tempfile::tempdir().unwrap();
-    let good = write_sphere(dir.path(), "good.osplat", 300, Colour::None, 128);
+    let (dir, good) = octasplat_testkit::temp_sphere("good.osplat", 300, Colour::None, 128);
     let png = dir.path().join("out.png");
     let (g, o) = (good.to_str().unwrap(), png.to_str().unwrap());
     for (args, expect) in [
@@ -113,18 +111,22 @@ fn png_mode_writes_the_requested_image() {
         println!("SKIPPED GPU test png_mode_writes_the_requested_image: {SKIP_ENV}=1");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let file = write_sphere(dir.path(), "s.osplat", 3000, Colour::None, 512);
+    let (dir, file) = octasplat_testkit::temp_sphere("s.osplat", 3000, Colour::None, 512);
     let png = dir.path().join("out.png");
     let (f, o) = (file.to_str().unwrap(), png.to_str().unwrap());
-    let out = octaplay(&[f, "--png", o, "--size", "80x50", "--background", "10,20,30"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), o);
-    let img = Image::load_png(&png).unwrap();
+    // `octaplay FILE --png OUT ARGS`, which must succeed: the image and stdout.
+    let render = |args: &[&str]| {
+        let out = octaplay(&[&[f, "--png", o][..], args].concat());
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+        (Image::load_png(&png).unwrap(), stdout)
+    };
+    let (img, stdout) = render(&["--size", "80x50", "--background", "10,20,30"]);
+    assert_eq!(stdout.trim(), o);
     assert_eq!((img.width, img.height), (80, 50));
     // Fitted: background in the corners (exactly), the model in the centre.
     for (x, y) in [(0, 0), (79, 0), (0, 49), (79, 49)] {
@@ -132,59 +134,29 @@ fn png_mode_writes_the_requested_image() {
     }
     assert_ne!(img.pixel(40, 25), [10, 20, 30, 255]);
 
-    // Camera options pointing away from the model: pure background.
+    // Camera options: 40×40 on a 1,2,3 background from `eye` towards `target`, and `more`.
     let c = SPHERE_CENTRE;
     let eye = format!("{},{},{}", c.x, c.y, c.z + 4.0);
-    let target = format!("{},{},{}", c.x, c.y, c.z + 8.0);
-    let out = octaplay(&[
-        f,
-        "--png",
-        o,
-        "--size",
-        "40x40",
-        "--background",
-        "1,2,3",
-        "--eye",
-        &eye,
-        "--target",
-        &target,
-        "--up",
-        "0,1,0",
-        "--fov",
-        "60",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let img = Image::load_png(&png).unwrap();
+    let from_eye = |target: &str, more: &[&str]| {
+        let view: [&str; 8] = [
+            "--size",
+            "40x40",
+            "--background",
+            "1,2,3",
+            "--eye",
+            &eye,
+            "--target",
+            target,
+        ];
+        render(&[&view[..], more].concat()).0
+    };
+    // Pointing away from the model: pure background.
+    let away = format!("{},{},{}", c.x, c.y, c.z + 8.0);
+    let img = from_eye(&away, &["--up", "0,1,0", "--fov", "60"]);
     assert!(img.pixels().all(|(_, _, p)| p == [1, 2, 3, 255]));
     // The same eye looking at the model sees it (and -values parse).
     let target = format!("{},{},{}", c.x, c.y, c.z);
-    let out = octaplay(&[
-        f,
-        "--png",
-        o,
-        "--size",
-        "40x40",
-        "--background",
-        "1,2,3",
-        "--eye",
-        &eye,
-        "--target",
-        &target,
-        "--half",
-        "--normals",
-        "world",
-        "--no-msaa",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let img = Image::load_png(&png).unwrap();
+    let img = from_eye(&target, &["--half", "--normals", "world", "--no-msaa"]);
     let drawn = img
         .pixels()
         .filter(|&(_, _, p)| p != [1, 2, 3, 255])
@@ -194,8 +166,7 @@ fn png_mode_writes_the_requested_image() {
 
 #[test]
 fn a_v1_file_is_refused_once_with_the_rebake_hint() {
-    let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("out.png");
+    let (dir, png) = octasplat_testkit::temp_path("out.png");
     // A v1 header: the magic, then version 1.0, then the old header's bytes.
     let mut v1 = b"\x89OSPLAT\n".to_vec();
     v1.extend_from_slice(&1u16.to_le_bytes());
@@ -287,8 +258,7 @@ fn eye_and_target_are_world_coordinates_and_level_selects_the_cut() {
 
 #[test]
 fn png_refuses_to_overwrite_its_input() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = write_sphere(dir.path(), "in.osplat", 300, Colour::None, 128);
+    let (dir, f) = octasplat_testkit::temp_sphere("in.osplat", 300, Colour::None, 128);
     let before = std::fs::read(&f).unwrap();
     // The same file, named two ways.
     let other = dir.path().join(".").join("in.osplat");
@@ -307,8 +277,7 @@ fn budgets_and_colour_flags_render() {
         println!("SKIPPED GPU test budgets_and_colour_flags_render: {SKIP_ENV}=1");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let f = write_sphere(dir.path(), "s.osplat", 3000, Colour::Rgba8, 512);
+    let (dir, f) = octasplat_testkit::temp_sphere("s.osplat", 3000, Colour::Rgba8, 512);
     let png = dir.path().join("out.png");
     let (fs, o) = (f.to_str().unwrap(), png.to_str().unwrap());
     let mut counts = Vec::new();
@@ -342,9 +311,8 @@ fn level_honours_color_and_vram_and_refuses_budget_and_sse() {
         println!("SKIPPED GPU test level_honours_color_and_vram: {SKIP_ENV}=1");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
     // 2000 fine splats coloured by direction, in 4 leaves of 512 under a root.
-    let file = write_sphere(dir.path(), "coloured.osplat", 2000, Colour::Rgba8, 512);
+    let (dir, file) = octasplat_testkit::temp_sphere("coloured.osplat", 2000, Colour::Rgba8, 512);
     let f = file.to_str().unwrap();
     let bg = [1u8, 2, 3];
     let render = |name: &str, extra: &[&str]| -> (Output, std::path::PathBuf) {

@@ -135,38 +135,21 @@ fn declared_constants(src: &str) -> BTreeSet<String> {
 trait Values {
     fn values(&self) -> Vec<Scalar>;
 }
-impl Values for u32 {
-    fn values(&self) -> Vec<Scalar> {
-        vec![Scalar {
-            ty: "u32",
-            value: f64::from(*self),
-        }]
-    }
+/// `Values` of scalar types: one scalar, named by its type (every value of these
+/// constants is exact as an `f64`).
+macro_rules! scalar_values {
+    ($($t:ty),*) => {$(
+        impl Values for $t {
+            fn values(&self) -> Vec<Scalar> {
+                vec![Scalar {
+                    ty: stringify!($t),
+                    value: *self as f64,
+                }]
+            }
+        }
+    )*};
 }
-impl Values for i32 {
-    fn values(&self) -> Vec<Scalar> {
-        vec![Scalar {
-            ty: "i32",
-            value: f64::from(*self),
-        }]
-    }
-}
-impl Values for f32 {
-    fn values(&self) -> Vec<Scalar> {
-        vec![Scalar {
-            ty: "f32",
-            value: f64::from(*self),
-        }]
-    }
-}
-impl Values for usize {
-    fn values(&self) -> Vec<Scalar> {
-        vec![Scalar {
-            ty: "usize",
-            value: *self as f64,
-        }]
-    }
-}
+scalar_values!(u32, i32, f32, usize);
 impl<T: Values, const N: usize> Values for [T; N] {
     fn values(&self) -> Vec<Scalar> {
         self.iter().flat_map(Values::values).collect()

@@ -7,8 +7,7 @@ use octasplat_player::lod::intensity_max;
 use octasplat_testkit::sphere_splats;
 
 fn file_with_intensities(values: impl Fn(usize) -> u16) -> Vec<u8> {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("i.osplat");
+    let (_dir, path) = octasplat_testkit::temp_path("i.osplat");
     let splats = sphere_splats(500, glam::Vec3::ZERO, 1.0, 0.09);
     let options = WriterOptions {
         attributes: vec![AttributeDesc {

@@ -24,8 +24,7 @@ fn a_level_that_does_not_fit_in_vram_is_refused_with_the_figures() {
     ) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "big.osplat", 8000, Colour::None, 1000);
+    let (_dir, path) = octasplat_testkit::temp_sphere("big.osplat", 8000, Colour::None, 1000);
     let overhead = octasplat_player::lod::node_overhead_bytes(octasplat_player::AdapterClass::of(
         &h.gpu().adapter.get_info(),
     ));
@@ -89,8 +88,7 @@ fn frames_drawn_while_loading_show_the_loaded_nodes() {
     let Some(mut h) = headless("frames_drawn_while_loading_show_the_loaded_nodes", 96, 96) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 6000, Colour::Rgba8, 500);
+    let (_dir, path) = octasplat_testkit::temp_sphere("s.osplat", 6000, Colour::Rgba8, 500);
     let cam = sphere_camera(1.0);
     let style = Style::default();
     let slow = LodOptions {
@@ -118,33 +116,6 @@ fn frames_drawn_while_loading_show_the_loaded_nodes() {
     assert_eq!(h.render(&cam, &style).unwrap(), last);
 }
 
-/// A UV sphere mesh with exact radial normals.
-fn uv_sphere(
-    centre: Vec3,
-    r: f32,
-    rings: u32,
-    segs: u32,
-) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
-    let (mut p, mut n, mut idx) = (Vec::new(), Vec::new(), Vec::new());
-    for i in 0..=rings {
-        let th = std::f32::consts::PI * i as f32 / rings as f32;
-        for j in 0..=segs {
-            let ph = std::f32::consts::TAU * j as f32 / segs as f32;
-            let d = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
-            p.push((centre + d * r).to_array());
-            n.push(d.to_array());
-        }
-    }
-    for i in 0..rings {
-        for j in 0..segs {
-            let a = i * (segs + 1) + j;
-            let b = a + segs + 1;
-            idx.extend([a, b, a + 1, a + 1, b, b + 1]);
-        }
-    }
-    (p, n, idx)
-}
-
 fn decode(p: [u8; 4]) -> Vec3 {
     (Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32) / 255.0 * 2.0 - 1.0).normalize()
 }
@@ -154,8 +125,7 @@ fn splats_and_a_mesh_of_the_same_sphere_give_the_same_normals_and_shading() {
     let Some(mut h) = headless("splats_and_a_mesh_of_the_same_sphere", 128, 128) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 20_000, Colour::None, 4096);
+    let (_dir, path) = octasplat_testkit::temp_sphere("s.osplat", 20_000, Colour::None, 4096);
     h.load(&path, LodOptions::level(0)).unwrap();
     let (p, n, idx) = uv_sphere(SPHERE_CENTRE, SPHERE_RADIUS, 96, 192);
     let cam = sphere_camera(1.0);
@@ -247,8 +217,7 @@ fn level_one_draws_the_coarse_root_without_holes() {
     let Some(mut h) = headless("level_one_draws_the_coarse_root_without_holes", 128, 128) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 8000, Colour::None, 1000);
+    let (_dir, path) = octasplat_testkit::temp_sphere("s.osplat", 8000, Colour::None, 1000);
     let cam = sphere_camera(1.0);
     let bg = [255, 0, 255];
     let style = Style {

@@ -6,7 +6,7 @@ use octasplat_testkit as common;
 use common::*;
 use glam::Vec3;
 use octasplat_player::{Camera, Image, LodOptions, Style};
-use octasplat_testkit::{Mask, write_sphere_hierarchy};
+use octasplat_testkit::{Mask, assert_budget_kept, write_sphere_hierarchy};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -97,15 +97,7 @@ fn budgets_from_1_to_100_percent_leave_no_holes_and_are_respected() {
             let s = lod.stats();
             assert!(lod.converged());
             // The budget holds, unless the root alone exceeds it (then the root alone is drawn).
-            if root_splats > budget {
-                assert_eq!(lod.draw_list(), &[0], "view {v}, {pct}%: root alone");
-            } else {
-                assert!(
-                    s.drawn_splats <= budget,
-                    "view {v}, {pct}%: {} splats drawn, budget {budget}",
-                    s.drawn_splats
-                );
-            }
+            assert_budget_kept(lod, budget, root_splats, &format!("view {v}, {pct}%"));
             let (frac, sil) = holes(&img, cam);
             assert!(sil > 3000, "silhouette of {sil} px");
             if frac > MAX_HOLES {
@@ -305,8 +297,7 @@ fn a_file_of_tens_of_thousands_of_one_splat_nodes_stays_within_the_budgets() {
     // A root of 2000 splats over 60 000 one-splat leaves: the per-node cost
     // (buffers, bind groups) is charged to the GPU memory budget, so the
     // player does not create tens of thousands of buffers.
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("tiny.osplat");
+    let (_dir, path) = octasplat_testkit::temp_path("tiny.osplat");
     let fine = octasplat_testkit::sphere_splats(60_000, SPHERE_CENTRE, SPHERE_RADIUS, 0.012);
     let coarse = octasplat_testkit::sphere_splats(2000, SPHERE_CENTRE, SPHERE_RADIUS, 0.07);
     octasplat_testkit::write_splat_file(&path, &fine, &coarse, 1, Default::default(), |_| [0; 4])

@@ -4,7 +4,7 @@
 //! it (never SIGBUS), an attribute stride beyond what a vertex buffer binds is refused
 //! at open, a headless render probes no display, and a closed stdout ends quietly.
 
-use common::{Colour, write_sphere};
+use common::Colour;
 use octasplat_format::mmap::MappedFile;
 use octasplat_format::{RECORD_BYTES, SplatFile};
 use octasplat_testkit as common;
@@ -50,9 +50,8 @@ fn damage(path: &Path, i: usize) -> u8 {
 
 #[test]
 fn a_damaged_node_is_skipped_once_with_a_warning_and_its_parent_drawn() {
-    let dir = tempfile::tempdir().unwrap();
     // Root (node 0, level 1) over leaves 1..=8 (level 0).
-    let intact = write_sphere(dir.path(), "intact.osplat", 4000, Colour::Rgba8, 500);
+    let (dir, intact) = octasplat_testkit::temp_sphere("intact.osplat", 4000, Colour::Rgba8, 500);
     let bad = dir.path().join("damaged.osplat");
     std::fs::copy(&intact, &bad).unwrap();
     assert_eq!(damage(&bad, 3), 0);
@@ -116,8 +115,7 @@ fn a_damaged_node_is_skipped_once_with_a_warning_and_its_parent_drawn() {
 
 #[test]
 fn an_attribute_stride_over_the_limit_is_refused_at_open_naming_file_stride_and_limit() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = write_sphere(dir.path(), "wide.osplat", 500, Colour::Rgba8, 500);
+    let (dir, f) = octasplat_testkit::temp_sphere("wide.osplat", 500, Colour::Rgba8, 500);
     let mut b = std::fs::read(&f).unwrap();
     // 2308 bytes per splat: over the SPEC's 252 and wgpu's 2048-byte vertex stride.
     b[98..100].copy_from_slice(&2308u16.to_le_bytes());
@@ -143,8 +141,7 @@ fn an_attribute_stride_over_the_limit_is_refused_at_open_naming_file_stride_and_
 
 #[test]
 fn a_headless_render_probes_no_display() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = write_sphere(dir.path(), "s.osplat", 500, Colour::None, 500);
+    let (dir, f) = octasplat_testkit::temp_sphere("s.osplat", 500, Colour::None, 500);
     let png = dir.path().join("s.png");
     let mut c = octaplay(&f, &png, &[]);
     c.env_remove("XDG_RUNTIME_DIR")
@@ -157,8 +154,7 @@ fn a_headless_render_probes_no_display() {
 
 #[test]
 fn a_closed_stdout_ends_quietly_without_a_panic() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = write_sphere(dir.path(), "s.osplat", 500, Colour::None, 500);
+    let (dir, f) = octasplat_testkit::temp_sphere("s.osplat", 500, Colour::None, 500);
     let png = dir.path().join("s.png");
     let runs: Vec<Command> = vec![
         octaplay(&f, &png, &[]),
@@ -195,9 +191,9 @@ fn a_closed_stdout_ends_quietly_without_a_panic() {
 
 #[test]
 fn a_file_truncated_while_octaplay_reads_it_is_an_error_never_sigbus() {
-    let dir = tempfile::tempdir().unwrap();
     // About 25 MB in leaves of 4096: long enough to read on the CPU adapter.
-    let pristine = write_sphere(dir.path(), "pristine.osplat", 400_000, Colour::Rgba8, 4096);
+    let (dir, pristine) =
+        octasplat_testkit::temp_sphere("pristine.osplat", 400_000, Colour::Rgba8, 4096);
     let len = std::fs::metadata(&pristine).unwrap().len();
     let work = dir.path().join("shrinking.osplat");
     let png = dir.path().join("out.png");

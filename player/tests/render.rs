@@ -23,8 +23,7 @@ fn dense_sphere_fills_its_silhouette_from_every_side() {
     ) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "sphere.osplat", 20_000, Colour::None, 4096);
+    let (_dir, path) = octasplat_testkit::temp_sphere("sphere.osplat", 20_000, Colour::None, 4096);
     load(&mut h, &path);
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
@@ -85,8 +84,7 @@ fn camera_off_model_gives_pure_background() {
     let Some(mut h) = headless("camera_off_model_gives_pure_background", 64, 48) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 2000, Colour::Rgba8, 512);
+    let (_dir, path) = octasplat_testkit::temp_sphere("s.osplat", 2000, Colour::Rgba8, 512);
     load(&mut h, &path);
     let bg = [12, 200, 77];
     let style = Style {
@@ -121,8 +119,7 @@ fn reference(name: &str, mode: Colour, style: Style, dir_v: Vec3) {
     let Some(mut h) = headless(name, 128, 128) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", 3000, mode, 1024);
+    let (_dir, path) = octasplat_testkit::temp_sphere("s.osplat", 3000, mode, 1024);
     load(&mut h, &path);
     let lo = SPHERE_CENTRE - Vec3::splat(SPHERE_RADIUS);
     let hi = SPHERE_CENTRE + Vec3::splat(SPHERE_RADIUS);
@@ -208,8 +205,7 @@ fn a_v2_file_renders_like_its_unquantized_octagons_drawn_as_a_mesh() {
         return;
     };
     let n = 6000;
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_sphere(dir.path(), "s.osplat", n, Colour::None, 1024);
+    let (_dir, path) = octasplat_testkit::temp_sphere("s.osplat", n, Colour::None, 1024);
     load(&mut h, &path);
     // The same fine splats, unquantized, as a plain triangle mesh.
     let fine =

@@ -11,8 +11,7 @@ fn octaplay(args: &[&std::ffi::OsStr]) -> Output {
 
 #[test]
 fn png_output_never_replaces_the_input() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("scene.osplat");
+    let (dir, file) = octasplat_testkit::temp_path("scene.osplat");
     std::fs::write(&file, b"not really a splat file, but it must survive").unwrap();
     let before = std::fs::read(&file).unwrap();
     std::fs::hard_link(&file, dir.path().join("hard.png")).unwrap();
@@ -35,8 +34,7 @@ fn png_output_never_replaces_the_input() {
 
 #[test]
 fn a_directory_as_the_file_says_so_and_each_cause_appears_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let png = dir.path().join("out.png");
+    let (dir, png) = octasplat_testkit::temp_path("out.png");
     let sub = dir.path().join("d.osplat");
     std::fs::create_dir(&sub).unwrap();
     let err = stderr(&octaplay(&[

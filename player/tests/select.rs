@@ -182,21 +182,18 @@ fn refines_while_the_error_projects_above_the_threshold() {
         }
     }
     // A larger threshold draws fewer nodes; a huge one the root alone.
-    let coarse = select(
-        &nodes,
-        &cam,
-        &Budgets { sse_px: 4.0, ..b },
-        &all(nodes.len()),
-        &[],
-    );
+    let at_sse = |sse_px| {
+        select(
+            &nodes,
+            &cam,
+            &Budgets { sse_px, ..b },
+            &all(nodes.len()),
+            &[],
+        )
+    };
+    let coarse = at_sse(4.0);
     assert!(coarse.draw.len() < sel.draw.len());
-    let root = select(
-        &nodes,
-        &cam,
-        &Budgets { sse_px: 1e9, ..b },
-        &all(nodes.len()),
-        &[],
-    );
+    let root = at_sse(1e9);
     assert_eq!(root.draw, [0]);
     assert_eq!(sel.drawn_splats, sel.draw.len() as u64 * u64::from(SPLATS));
 }
@@ -538,8 +535,7 @@ fn write_grid(path: &Path) {
 
 #[test]
 fn node_tables_from_a_written_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("grid.osplat");
+    let (_dir, path) = octasplat_testkit::temp_path("grid.osplat");
     write_grid(&path);
     let bytes = std::fs::read(&path).unwrap();
     let file = octasplat_format::SplatFile::parse(&bytes).unwrap();
@@ -595,26 +591,34 @@ fn octaplay() -> Command {
     Command::new(env!("CARGO_BIN_EXE_octaplay"))
 }
 
-#[test]
-fn dump_selection_writes_inputs_and_outputs_as_json() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("grid.osplat");
-    write_grid(&path);
-    let out = dir.path().join("sel.json");
-    let run = octaplay()
-        .arg(&path)
-        .arg("--dump-selection")
-        .arg(&out)
-        .args(["--size", "640x480", "--budget", "200", "--sse", "1.5"])
-        .env("WGPU_BACKEND", "none-at-all")
-        .output()
-        .unwrap();
+/// `octaplay FILE --dump-selection OUT ARGS`.
+fn dump_selection(file: &Path, out: &Path, args: &[&str]) -> Command {
+    let mut c = octaplay();
+    c.arg(file).arg("--dump-selection").arg(out).args(args);
+    c
+}
+
+/// Run `cmd`, which must succeed, and read the selection dump it wrote to `out`.
+fn dumped(cmd: &mut Command, out: &Path) -> String {
+    let run = cmd.output().unwrap();
     assert!(
         run.status.success(),
-        "{}",
+        "{cmd:?}: {}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let text = std::fs::read_to_string(&out).unwrap();
+    std::fs::read_to_string(out).unwrap()
+}
+
+#[test]
+fn dump_selection_writes_inputs_and_outputs_as_json() {
+    let (dir, path) = octasplat_testkit::temp_path("grid.osplat");
+    write_grid(&path);
+    let out = dir.path().join("sel.json");
+    let args = ["--size", "640x480", "--budget", "200", "--sse", "1.5"];
+    let text = dumped(
+        dump_selection(&path, &out, &args).env("WGPU_BACKEND", "none-at-all"),
+        &out,
+    );
     // Plain JSON, naming the nodes by index.
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["format"], "octasplat-selection");
@@ -669,21 +673,11 @@ fn dump_selection_writes_inputs_and_outputs_as_json() {
     assert_eq!(dump.nodes, node_table(file.nodes(), None));
     // A camera from the command line is used (world coordinates; origin 0 here).
     let out2 = dir.path().join("sel2.json");
-    let run = octaplay()
-        .arg(&path)
-        .arg("--dump-selection")
-        .arg(&out2)
-        .args([
-            "--eye", "2,2,3", "--target", "2,2,0", "--up", "0,1,0", "--fov", "30",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let d2: SelectionDump = serde_json::from_str(&std::fs::read_to_string(&out2).unwrap()).unwrap();
+    let args = [
+        "--eye", "2,2,3", "--target", "2,2,0", "--up", "0,1,0", "--fov", "30",
+    ];
+    let d2: SelectionDump =
+        serde_json::from_str(&dumped(&mut dump_selection(&path, &out2, &args), &out2)).unwrap();
     assert_eq!(d2.camera.eye, [2.0, 2.0, 3.0]);
     assert_eq!(d2.camera.select.fov_y_deg, 30.0);
     assert_ne!(d2.selection.draw, dump.selection.draw);
@@ -691,19 +685,13 @@ fn dump_selection_writes_inputs_and_outputs_as_json() {
 
 #[test]
 fn dump_selection_refuses_bad_outputs_naming_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("grid.osplat");
+    let (dir, path) = octasplat_testkit::temp_path("grid.osplat");
     write_grid(&path);
     let sub = dir.path().join("a_directory");
     std::fs::create_dir(&sub).unwrap();
     let missing = dir.path().join("no_such_dir").join("sel.json");
     for bad in [sub.clone(), missing.clone(), path.clone()] {
-        let run = octaplay()
-            .arg(&path)
-            .arg("--dump-selection")
-            .arg(&bad)
-            .output()
-            .unwrap();
+        let run = dump_selection(&path, &bad, &[]).output().unwrap();
         let err = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(1), "{}: {err}", bad.display());
         assert!(
@@ -719,10 +707,7 @@ fn dump_selection_refuses_bad_outputs_naming_them() {
     // A bad input file is an error naming it, not a panic.
     let junk = dir.path().join("junk.osplat");
     std::fs::write(&junk, b"not a splat file").unwrap();
-    let run = octaplay()
-        .arg(&junk)
-        .arg("--dump-selection")
-        .arg(dir.path().join("x.json"))
+    let run = dump_selection(&junk, &dir.path().join("x.json"), &[])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
@@ -944,26 +929,16 @@ fn level_vram_refuses_a_cut_that_does_not_fit_naming_the_figures() {
 
 #[test]
 fn dump_selection_of_a_level_is_its_cut() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("grid.osplat");
+    let (dir, path) = octasplat_testkit::temp_path("grid.osplat");
     write_grid(&path);
     let out = dir.path().join("level.json");
-    let run = octaplay()
-        .arg(&path)
-        .arg("--dump-selection")
-        .arg(&out)
-        .args([
-            "--level", "2", "--eye", "8,8,40", "--target", "8,8,0", "--up", "0,1,0",
-        ])
-        .env("WGPU_BACKEND", "none-at-all")
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let args = [
+        "--level", "2", "--eye", "8,8,40", "--target", "8,8,0", "--up", "0,1,0",
+    ];
+    let text = dumped(
+        dump_selection(&path, &out, &args).env("WGPU_BACKEND", "none-at-all"),
+        &out,
     );
-    let text = std::fs::read_to_string(&out).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(
         v["policy"],
@@ -985,11 +960,7 @@ fn dump_selection_of_a_level_is_its_cut() {
     assert_eq!(old.policy, Policy::Budgets);
     // --budget and --sse with --level are refused by the command line, naming them.
     for extra in [["--budget", "100"], ["--sse", "3"]] {
-        let run = octaplay()
-            .arg(&path)
-            .arg("--dump-selection")
-            .arg(dir.path().join("x.json"))
-            .args(["--level", "2"])
+        let run = dump_selection(&path, &dir.path().join("x.json"), &["--level", "2"])
             .args(extra)
             .output()
             .unwrap();
@@ -998,11 +969,8 @@ fn dump_selection_of_a_level_is_its_cut() {
         assert!(err.contains(extra[0]) && err.contains("--level"), "{err}");
     }
     // A --vram too small for the cut: the error names the figures.
-    let run = octaplay()
-        .arg(&path)
-        .arg("--dump-selection")
-        .arg(dir.path().join("y.json"))
-        .args(["--level", "0", "--vram", "100K"])
+    let args = ["--level", "0", "--vram", "100K"];
+    let run = dump_selection(&path, &dir.path().join("y.json"), &args)
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&run.stderr);

@@ -1026,18 +1026,26 @@ fn export_web_writes_the_page_and_refuses_to_overwrite() {
     );
 }
 
+/// A connection to `addr` that has sent `GET F` (closing after the response), reads
+/// timing out after `timeout_secs`.
+fn get_file(addr: SocketAddr, timeout_secs: u64) -> TcpStream {
+    let mut c = TcpStream::connect(addr).unwrap();
+    c.write_all(
+        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").as_bytes(),
+    )
+    .unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(timeout_secs)))
+        .unwrap();
+    c
+}
+
 #[test]
 fn a_file_truncated_mid_response_ends_it_without_wrong_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let big = pattern(32 << 20, 13);
     let f = write(dir.path(), "scan.osplat", &big);
     let srv = Srv::start(&[&f], &[]);
-    let mut c = TcpStream::connect(srv.addr).unwrap();
-    c.write_all(
-        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").as_bytes(),
-    )
-    .unwrap();
-    c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let mut c = get_file(srv.addr, 10);
     let mut first = vec![0u8; 4096];
     c.read_exact(&mut first).unwrap();
     std::fs::OpenOptions::new()
@@ -1065,18 +1073,12 @@ fn a_file_truncated_mid_response_ends_it_without_wrong_bytes() {
 
 #[test]
 fn a_large_file_is_streamed_in_bounded_memory() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = dir.path().join("scan.osplat");
+    let (_dir, f) = octasplat_testkit::temp_path("scan.osplat");
     // 1 GiB, sparse: the server reads it like any file, the disk holds nothing.
     let len: u64 = 1 << 30;
     std::fs::File::create(&f).unwrap().set_len(len).unwrap();
     let srv = Srv::start(&[&f], &[]);
-    let mut c = TcpStream::connect(srv.addr).unwrap();
-    c.write_all(
-        format!("GET {F} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").as_bytes(),
-    )
-    .unwrap();
-    c.set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut c = get_file(srv.addr, 20);
     let t = Instant::now();
     let mut buf = vec![0u8; 1 << 20];
     let mut total = 0u64;

@@ -45,8 +45,7 @@ fn octaplay(file: &Path, png: &Path, extra: &[&str]) -> (Option<i32>, String, f6
 
 #[test]
 fn a_file_of_65536_one_splat_nodes_plays_within_the_budgets_or_is_refused_at_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let f = dir.path().join("tiny.osplat");
+    let (dir, f) = octasplat_testkit::temp_path("tiny.osplat");
     write_tiny(&f, 65_536);
     let png = dir.path().join("tiny.png");
     // The default view streams within --vram: the per-node overhead bounds the nodes.

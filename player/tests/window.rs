@@ -56,20 +56,19 @@ fn window_mode_draws_the_model_and_saves_a_screenshot() {
         println!("SKIPPED window test: skip switch set");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let file = write_sphere(dir.path(), "sphere.osplat", 5_000, Colour::None, 1024);
+    let (dir, file) = octasplat_testkit::temp_sphere("sphere.osplat", 5_000, Colour::None, 1024);
     let shot = dir.path().join("shot.png");
     let (_x, display) = start_xvfb();
-    let out = Command::new(env!("CARGO_BIN_EXE_octaplay"))
-        .arg(&file)
-        .arg("--screenshot-after-frames")
-        .arg("3")
-        .arg(&shot)
-        .env("DISPLAY", &display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env("OCTASPLAT_ADAPTER", "cpu")
-        .output()
-        .unwrap();
+    // The viewer with EXTRA options, on the CPU adapter: a screenshot after 3 frames.
+    let run = |extra: &[&str], shot: &std::path::Path| {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_octaplay"));
+        cmd.arg(&file)
+            .args(extra)
+            .args(["--screenshot-after-frames", "3"])
+            .arg(shot);
+        output_of(on_cpu_adapter(&mut cmd, Some(&display)))
+    };
+    let out = run(&[], &shot);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "octaplay window mode failed: {err}");
     // The keys are printed once at start.
@@ -91,19 +90,6 @@ fn window_mode_draws_the_model_and_saves_a_screenshot() {
         frac * 100.0
     );
     // The same viewer with `--level 0`: the whole finest cut, coloured by --color.
-    let run = |extra: &[&str], shot: &std::path::Path| {
-        Command::new(env!("CARGO_BIN_EXE_octaplay"))
-            .arg(&file)
-            .args(extra)
-            .arg("--screenshot-after-frames")
-            .arg("3")
-            .arg(shot)
-            .env("DISPLAY", &display)
-            .env_remove("WAYLAND_DISPLAY")
-            .env("OCTASPLAT_ADAPTER", "cpu")
-            .output()
-            .unwrap()
-    };
     let level_shot = dir.path().join("level.png");
     let out = run(&["--level", "0", "--color", "normal"], &level_shot);
     let err = String::from_utf8_lossy(&out.stderr);
