@@ -27,8 +27,7 @@ fn check_views(test: &str, density_ratio: f64, noise: f64, max_hole_fraction: f6
             seed: 7,
         },
     );
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("sphere.osplat");
+    let (_dir, path) = octasplat_testkit::temp_path("sphere.osplat");
     let opts = BakeOptions::quiet();
     let summary = bake_cloud_to_file(&synth.cloud, &path, &opts).unwrap();
     assert_eq!(summary.points.used, 25_000);

@@ -19,8 +19,8 @@ use glam::Vec3;
 use octasplat_bake::{BakeOptions, bake_files};
 use octasplat_format::{SplatFile, mmap::MappedFile};
 use octasplat_player::{Camera, Headless, Image, LodOptions, Style};
-use octasplat_testkit::{BLESS_ENV, Mask, differing, hole_fraction};
-use std::path::{Path, PathBuf};
+use octasplat_testkit::{BLESS_ENV, Mask, assert_budget_kept, differing, hole_fraction};
+use std::path::PathBuf;
 
 const MAGENTA: [u8; 3] = [255, 0, 255];
 /// Holes allowed, as a fraction of the (eroded) reference silhouette.
@@ -44,14 +44,16 @@ fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Bake the bunny with default options into `dir`.
-fn bake(dir: &Path) -> PathBuf {
+/// The bunny baked with default options into a fresh temporary directory, and the
+/// file mapped: (the directory, the file, its mapping).
+fn baked_bunny() -> (tempfile::TempDir, PathBuf, MappedFile) {
     let input = repo().join("assets/bunny.ply");
     assert!(input.exists(), "missing {}", input.display());
-    let out = dir.join("bunny.osplat");
+    let (dir, out) = octasplat_testkit::temp_path("bunny.osplat");
     let opts = BakeOptions::quiet();
     bake_files(&[input], &out, &opts).unwrap_or_else(|e| panic!("bake: {e}"));
-    out
+    let map = MappedFile::open(&out).unwrap();
+    (dir, out, map)
 }
 
 /// Views in the file's local frame: front, side, oblique, from above and
@@ -154,9 +156,7 @@ fn baked_bunny_at_budgets_from_1_to_100_percent_has_no_holes_and_more_detail_wit
     let Some(mut h) = headless(test) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = bake(dir.path());
-    let map = MappedFile::open(&path).unwrap();
+    let (_dir, path, map) = baked_bunny();
     let file = SplatFile::parse(map.bytes()).unwrap();
     let levels = file.levels();
     let fine = levels[0].splats;
@@ -213,15 +213,7 @@ fn baked_bunny_at_budgets_from_1_to_100_percent_has_no_holes_and_more_detail_wit
             let lod = h.viewer().unwrap();
             assert!(lod.converged());
             let s = lod.stats();
-            if root_splats > budget {
-                assert_eq!(lod.draw_list(), &[0], "view {v}, {pct}%: root alone");
-            } else {
-                assert!(
-                    s.drawn_splats <= budget,
-                    "view {v}, {pct}%: {} splats drawn, budget {budget}",
-                    s.drawn_splats
-                );
-            }
+            assert_budget_kept(lod, budget, root_splats, &format!("view {v}, {pct}%"));
             let sse = drawn_sse_px(lod, cam);
             let inner = &inner_for(silhouette, sse);
             let edge = holes(&img, &silhouette.eroded(2));
@@ -297,9 +289,7 @@ fn baked_bunny_has_no_holes_at_any_screen_space_error_threshold() {
     let Some(mut h) = headless(test) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let path = bake(dir.path());
-    let map = MappedFile::open(&path).unwrap();
+    let (_dir, path, map) = baked_bunny();
     let file = SplatFile::parse(map.bytes()).unwrap();
     let (lo, hi) = file.bounds();
     let cams = views(Vec3::from(lo), Vec3::from(hi));

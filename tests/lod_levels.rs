@@ -285,26 +285,12 @@ impl Grid {
 /// A UV sphere of `centre` and `radius` with exact normals, fine enough
 /// (768 × 384 quads) that its facets are far below a pixel here.
 fn sphere_mesh(centre: Vec3, radius: f32) -> MeshRef {
-    let (nu, nv) = (768u32, 384u32);
-    let mut positions = Vec::new();
-    let mut normals = Vec::new();
-    for j in 0..=nv {
-        let th = std::f32::consts::PI * j as f32 / nv as f32;
-        for i in 0..=nu {
-            let ph = std::f32::consts::TAU * i as f32 / nu as f32;
-            let n = Vec3::new(th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin());
-            positions.push((centre + n * radius).to_array());
-            normals.push(n.to_array());
-        }
-    }
-    let mut indices = Vec::new();
-    for j in 0..nv {
-        for i in 0..nu {
-            let a = j * (nu + 1) + i;
-            let b = a + nu + 1;
-            indices.extend_from_slice(&[a, a + 1, b, a + 1, b + 1, b]);
-        }
-    }
+    let (positions, normals, triangles) = octasplat_testkit::uv_sphere(centre, radius, 384, 768);
+    // This mesh winds its triangles the other way round.
+    let indices = triangles
+        .chunks(3)
+        .flat_map(|t| [t[0], t[2], t[1]])
+        .collect();
     MeshRef {
         positions,
         normals,

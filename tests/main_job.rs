@@ -10,20 +10,14 @@ fn main_job_bakes_the_embedded_bunny_and_renders_a_png() {
         println!("SKIPPED GPU test main_job: OCTASPLAT_SKIP_GPU_TESTS=1");
         return;
     }
-    let dir = tempfile::tempdir().unwrap();
-    let osplat = dir.path().join("bunny.osplat");
+    let (dir, osplat) = octasplat_testkit::temp_path("bunny.osplat");
     let png = dir.path().join("bunny.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_octasplat"))
-        .arg("--headless")
-        .arg("--output")
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_octasplat"));
+    cmd.args(["--headless", "--output"])
         .arg(&osplat)
         .arg("--png")
-        .arg(&png)
-        .env_remove("DISPLAY")
-        .env_remove("WAYLAND_DISPLAY")
-        .env("OCTASPLAT_ADAPTER", "cpu")
-        .output()
-        .unwrap();
+        .arg(&png);
+    let out = octasplat_testkit::output_of(octasplat_testkit::on_cpu_adapter(&mut cmd, None));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "main job failed: {stderr}");
     // It prints the PNG's path on stdout.

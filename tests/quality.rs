@@ -62,29 +62,23 @@ fn assert_curved_beats_flat(scores: &CaseScores) {
             w.view,
             c.object_pixels
         );
-        assert!(
-            c.psnr_db > f.psnr_db,
-            "{} {}: curved PSNR {:.2} dB is not above flat {:.2} dB",
-            scores.case,
-            w.view,
-            c.psnr_db,
-            f.psnr_db
-        );
-        assert!(
-            c.ssim > f.ssim,
-            "{} {}: curved SSIM {:.4} is not above flat {:.4}",
-            scores.case,
-            w.view,
-            c.ssim,
-            f.ssim
-        );
-        assert!(
-            c.normal_mean_deg < f.normal_mean_deg,
-            "{} {}: curved normals ({:.2}°) are not closer to the mesh's than flat ones ({:.2}°)",
-            scores.case,
-            w.view,
-            c.normal_mean_deg,
-            f.normal_mean_deg
+        // Each metric: whether curved is better, and both values.
+        let better = |what: &str, is_better: bool, curved: f64, flat: f64| {
+            assert!(
+                is_better,
+                "{} {}: curved {what} {curved:.4} is not better than flat {flat:.4}",
+                scores.case, w.view
+            );
+        };
+        better("PSNR (dB)", c.psnr_db > f.psnr_db, c.psnr_db, f.psnr_db);
+        better("SSIM", c.ssim > f.ssim, c.ssim, f.ssim);
+        let (curved_deg, flat_deg) = (c.normal_mean_deg, f.normal_mean_deg);
+        let closer = curved_deg < flat_deg;
+        better(
+            "mean normal error to the mesh's (°)",
+            closer,
+            curved_deg,
+            flat_deg,
         );
     }
 }
@@ -103,20 +97,23 @@ fn assert_few_holes(scores: &CaseScores) {
     }
 }
 
-#[test]
-fn bunny_curved_octagons_beat_flat_splats_in_every_view() {
-    let case = harness::bunny(&data(), &BakeOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+/// Measure `case`: curved octagons beat flat splats in every view and leave few holes.
+fn assert_curved_beats_flat_with_few_holes(case: harness::Case) {
     let scores = run(case);
     assert_curved_beats_flat(&scores);
     assert_few_holes(&scores);
 }
 
 #[test]
+fn bunny_curved_octagons_beat_flat_splats_in_every_view() {
+    let case = harness::bunny(&data(), &BakeOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+    assert_curved_beats_flat_with_few_holes(case);
+}
+
+#[test]
 fn igea_curved_octagons_beat_flat_splats_in_every_view() {
     let case = harness::igea(&data(), &BakeOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-    let scores = run(case);
-    assert_curved_beats_flat(&scores);
-    assert_few_holes(&scores);
+    assert_curved_beats_flat_with_few_holes(case);
 }
 
 #[test]

@@ -7,12 +7,11 @@ use glam::Vec3;
 use octasplat_bake::io::PointCloud;
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};
 use octasplat_format::{SplatFile, mmap::MappedFile};
-use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Style};
+use octasplat_player::{Camera, Image, LodOptions, Style};
 use octasplat_testkit::synth::{Sampling, Surface, sample};
 use octasplat_testkit::{enclosed_holes, psnr};
 use std::path::Path;
 
-const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 
 /// Background pixels enclosed by drawn ones (not reachable from the border).
@@ -51,14 +50,10 @@ fn style() -> Style {
 
 #[test]
 fn tiled_bakes_render_like_in_core_bakes() {
-    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
-        println!("SKIPPED GPU test: {SKIP_ENV}=1");
+    let test = "tiled_bakes_render_like_in_core_bakes";
+    let Some(mut h) = octasplat_testkit::headless(test, 256, 256) else {
         return;
-    }
-    let (w, hgt) = (256, 256);
-    let mut h = Headless::with_options(w, hgt, GpuOptions::testing()).unwrap_or_else(|e| {
-        panic!("no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests")
-    });
+    };
     let dir = tempfile::tempdir().unwrap();
     let mut worst = f64::INFINITY;
     for (name, cloud) in [("torus", torus()), ("bunny", bunny())] {

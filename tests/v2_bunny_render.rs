@@ -6,11 +6,10 @@
 use glam::Vec3;
 use octasplat_bake::{BakeOptions, bake_cloud, bake_cloud_to_file};
 use octasplat_format::{SPLAT_INDICES, SplatFile, mmap::MappedFile};
-use octasplat_player::{Camera, GpuOptions, Headless, Image, LodOptions, Shading, Style};
+use octasplat_player::{Camera, Image, LodOptions, Shading, Style};
 use octasplat_testkit::{enclosed_holes, psnr};
 use std::path::Path;
 
-const SKIP_ENV: &str = "OCTASPLAT_SKIP_GPU_TESTS";
 const MAGENTA: [u8; 3] = [255, 0, 255];
 
 /// Background pixels enclosed by drawn ones (not reachable from the border).
@@ -20,20 +19,15 @@ fn holes(img: &Image) -> usize {
 
 #[test]
 fn baked_bunny_file_renders_like_its_unquantized_octagons() {
-    if std::env::var(SKIP_ENV).is_ok_and(|v| v == "1") {
-        println!("SKIPPED GPU test: {SKIP_ENV}=1");
+    let test = "baked_bunny_file_renders_like_its_unquantized_octagons";
+    let Some(mut h) = octasplat_testkit::headless(test, 256, 256) else {
         return;
-    }
-    let (w, hgt) = (256, 256);
-    let mut h = Headless::with_options(w, hgt, GpuOptions::testing()).unwrap_or_else(|e| {
-        panic!("no usable GPU adapter ({e}); set {SKIP_ENV}=1 to skip GPU tests")
-    });
+    };
     let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/bunny.ply");
     let cloud = octasplat_bake::io::read(&input, None, &|_, _| {}).unwrap();
     let opts = BakeOptions::quiet();
     let baked = bake_cloud(&cloud, &opts).unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("bunny.osplat");
+    let (_dir, path) = octasplat_testkit::temp_path("bunny.osplat");
     bake_cloud_to_file(&cloud, &path, &opts).unwrap();
     let map = MappedFile::open(&path).unwrap();
     let file = SplatFile::parse(map.bytes()).unwrap();
