@@ -192,7 +192,7 @@ fn bake_shared(input: &Path, dir: &Path) -> PathBuf {
 fn web_shared_data_suite_passes() {
     use octasplat::quality::Mesh;
     use octasplat::quality::metrics::{RIM_PIXELS, hole_fraction, psnr};
-    use octasplat_player::{Headless, Image, Mask, Style, camera::CameraSpec};
+    use octasplat_player::{Headless, Image, Mask, Style, camera::CameraSpec, lod::FileIndex};
 
     require_tools();
     let data = octasplat_testkit::shared_data_dir();
@@ -229,13 +229,10 @@ fn web_shared_data_suite_passes() {
         &std::fs::read(out.join("manifest.json")).expect("shared-picture/manifest.json"),
     )
     .expect("manifest.json");
-    let bytes = std::fs::read(&files[0]).expect("read the bunny bake");
-    let file = octasplat_format::SplatFile::parse(&bytes).expect("parse the bunny bake");
-    let (lo, hi) = file.bounds();
-    let bounds = (lo.into(), hi.into());
+    let index = FileIndex::open(&files[0]).expect("index the bunny bake");
     let mesh = Mesh::read_ply(&data.join("bunny/bun_zipper.ply"))
         .expect("read bun_zipper.ply")
-        .to_local(file.origin());
+        .to_local(index.origin);
     let cams = manifest.as_array().expect("a list of cameras");
     assert_eq!(cams.len(), 2, "{manifest}");
     let v3 = |v: &serde_json::Value| -> [f64; 3] {
@@ -249,9 +246,10 @@ fn web_shared_data_suite_passes() {
             target: Some(v3(&c["target"])),
             up: Some(v3(&c["up"])),
             fov_y_deg: Some(c["fov"].as_f64().expect("fov") as f32),
+            ..Default::default()
         };
         let camera = spec
-            .resolve(bounds, file.origin(), file.up_axis(), 1.0)
+            .resolve(&index, 1.0)
             .expect("resolve the camera");
         let mut h = Headless::new(size, size).expect("a headless renderer");
         let style = Style::default();

@@ -87,11 +87,9 @@ fn web_frame_time_bench() {
     };
     let mut h = Headless::with_options(size, size, gpu).expect("a headless renderer");
     let adapter = h.gpu().describe();
-    let bytes = std::fs::read(&bunny).expect("read the bake");
-    let file = octasplat_format::SplatFile::parse(&bytes).expect("parse the bake");
-    let (lo, hi) = file.bounds();
+    let index = octasplat_player::lod::FileIndex::open(&bunny).expect("index the bake");
     let camera = CameraSpec::default()
-        .resolve((lo.into(), hi.into()), file.origin(), file.up_axis(), 1.0)
+        .resolve(&index, 1.0)
         .expect("the default view");
     h.load(
         &bunny,
