@@ -11,7 +11,9 @@ use std::sync::OnceLock;
 /// test's target directory (`target/PROFILE/octabake`), built with cargo first (once
 /// per test process; a no-op when it is up to date, and `cargo test --workspace` has
 /// built it already). A root test cannot name it with `CARGO_BIN_EXE_*`: it belongs
-/// to another package.
+/// to another package. Built with `--workspace`, so its dependencies' features are
+/// resolved as in `cargo test --workspace` (with `-p` they differ, and cargo would
+/// rebuild the dependencies, and then the binary again for the next workspace run).
 pub fn octabake() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
@@ -26,7 +28,7 @@ pub fn octabake() -> &'static Path {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| env!("CARGO").into());
         let mut build = Command::new(cargo);
         build
-            .args(["build", "-p", "octasplat-bake", "--bin", "octabake"])
+            .args(["build", "--workspace", "--bin", "octabake"])
             .arg("--target-dir")
             .arg(target_dir)
             .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
@@ -36,7 +38,7 @@ pub fn octabake() -> &'static Path {
         let status = build.status().expect("run cargo build for octabake");
         assert!(
             status.success(),
-            "cargo build -p octasplat-bake --bin octabake failed"
+            "cargo build --workspace --bin octabake failed"
         );
         let bin = profile_dir.join(format!("octabake{}", std::env::consts::EXE_SUFFIX));
         assert!(bin.is_file(), "no octabake at {}", bin.display());
