@@ -31,17 +31,7 @@ fn pcd(dir: &Path, name: &str, viewpoint: Option<&str>) -> PathBuf {
 
 /// Bake `inputs` (small nodes) and return the file's metadata.
 fn baked_metadata(inputs: &[PathBuf], out: &Path) -> serde_json::Value {
-    let opts = octasplat_bake::BakeOptions {
-        recipe: octasplat_bake::Recipe {
-            node_splats: 512,
-            ..Default::default()
-        },
-        run: octasplat_bake::RunOptions {
-            quiet: true,
-            ..Default::default()
-        },
-    };
-    octasplat_bake::bake_files(inputs, out, &opts).unwrap();
+    octasplat_bake::bake_files(inputs, out, &octasplat_testkit::opts_with_nodes(512)).unwrap();
     let bytes = AlignedBytes::read(out).unwrap();
     let f = SplatFile::parse(bytes.bytes()).unwrap();
     serde_json::from_str(f.metadata()).unwrap()

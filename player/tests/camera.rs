@@ -257,40 +257,15 @@ fn default_view_fills_the_frame_with_the_projected_box() {
 /// key's `Camera::top` and the web's `top`.
 #[test]
 fn default_view_equals_the_web_players_fit_box() {
-    let web = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../web");
-    let esbuild = web.join("node_modules/.bin/esbuild");
-    assert!(
-        esbuild.exists(),
-        "this test runs web/src/camera.ts under node: it needs Node.js and web/node_modules \
-         (`npm ci --prefix web`)"
-    );
-    let (dir, entry) = octasplat_testkit::temp_path("fit.ts");
-    let camera_ts = web.join("src/camera.ts").canonicalize().unwrap();
-    std::fs::write(
-        &entry,
-        format!(
-            "import {{ fitBox, top }} from {:?};\n\
+    let camera_ts = octasplat_testkit::web::web_src().join("camera.ts");
+    let script = format!(
+        "import {{ fitBox, top }} from {:?};\n\
              import {{ readFileSync }} from \"node:fs\";\n\
              const cases = JSON.parse(readFileSync(0, \"utf8\"));\n\
              const out = cases.map(([lo, hi, aspect, up, fov]) => ({{ box: fitBox(lo, hi, Math.fround(aspect), up, fov), top: top(lo, hi, Math.fround(aspect), up) }}));\n\
              process.stdout.write(JSON.stringify(out));\n",
-            camera_ts.to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let bundle = dir.path().join("fit.mjs");
-    let built = std::process::Command::new(&esbuild)
-        .arg(&entry)
-        .args([
-            "--bundle",
-            "--platform=node",
-            "--format=esm",
-            "--log-level=warning",
-        ])
-        .arg(format!("--outfile={}", bundle.display()))
-        .status()
-        .expect("run esbuild");
-    assert!(built.success(), "esbuild failed: {built}");
+        camera_ts.to_str().unwrap()
+    );
     let cases = fit_box_cases();
     let input: Vec<serde_json::Value> = cases
         .iter()
@@ -298,21 +273,9 @@ fn default_view_equals_the_web_players_fit_box() {
             serde_json::json!([lo.to_array(), hi.to_array(), aspect, up.code(), fov])
         })
         .collect();
-    let mut node = std::process::Command::new("node")
-        .arg(&bundle)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("run node (Node.js 20 or later: apt-get install -y nodejs)");
-    use std::io::Write;
-    node.stdin
-        .take()
-        .unwrap()
-        .write_all(serde_json::to_string(&input).unwrap().as_bytes())
-        .unwrap();
-    let out = node.wait_with_output().unwrap();
-    assert!(out.status.success(), "node failed: {}", out.status);
-    let web_cams: Vec<serde_json::Value> = serde_json::from_slice(&out.stdout).unwrap();
+    let out =
+        octasplat_testkit::web::run_ts(&script, serde_json::to_string(&input).unwrap().as_bytes());
+    let web_cams: Vec<serde_json::Value> = serde_json::from_slice(&out).unwrap();
     assert_eq!(web_cams.len(), cases.len());
     let v3 =
         |v: &serde_json::Value| Vec3::from_array([0, 1, 2].map(|i| v[i].as_f64().unwrap() as f32));

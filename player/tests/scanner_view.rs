@@ -13,17 +13,7 @@ use octasplat_testkit::{E57Scan, point_sphere, write_e57, write_pcd};
 use std::path::{Path, PathBuf};
 
 fn bake(inputs: &[PathBuf], out: &Path) {
-    let opts = octasplat_bake::BakeOptions {
-        recipe: octasplat_bake::Recipe {
-            node_splats: 512,
-            ..Default::default()
-        },
-        run: octasplat_bake::RunOptions {
-            quiet: true,
-            ..Default::default()
-        },
-    };
-    octasplat_bake::bake_files(inputs, out, &opts).unwrap();
+    octasplat_bake::bake_files(inputs, out, &octasplat_testkit::opts_with_nodes(512)).unwrap();
 }
 
 /// A PCD (a point sphere about (1, -2, 3)) with this VIEWPOINT, baked.
@@ -158,45 +148,8 @@ fn view_scanner_resolves_from_the_metadata_in_world_coordinates() {
 /// Bundle `script` (importing web/src/*.ts by absolute path; `{src}` is
 /// replaced by web/src) with esbuild and run it under node with `input` on stdin.
 fn run_web(script: &str, input: &serde_json::Value) -> serde_json::Value {
-    let web = Path::new(env!("CARGO_MANIFEST_DIR")).join("../web");
-    let esbuild = web.join("node_modules/.bin/esbuild");
-    assert!(
-        esbuild.exists(),
-        "this test runs web/src/camera.ts under node: it needs Node.js and web/node_modules \
-         (`npm ci --prefix web`)"
-    );
-    let dir = tempfile::tempdir().unwrap();
-    let entry = dir.path().join("scanner.ts");
-    let src = web.join("src").canonicalize().unwrap();
-    std::fs::write(&entry, script.replace("{src}", src.to_str().unwrap())).unwrap();
-    let bundle = dir.path().join("scanner.mjs");
-    let built = std::process::Command::new(&esbuild)
-        .arg(&entry)
-        .args([
-            "--bundle",
-            "--platform=node",
-            "--format=esm",
-            "--log-level=warning",
-        ])
-        .arg(format!("--outfile={}", bundle.display()))
-        .status()
-        .expect("run esbuild");
-    assert!(built.success(), "esbuild failed: {built}");
-    let mut node = std::process::Command::new("node")
-        .arg(&bundle)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .expect("run node (Node.js 20 or later: apt-get install -y nodejs)");
-    use std::io::Write;
-    node.stdin
-        .take()
-        .unwrap()
-        .write_all(input.to_string().as_bytes())
-        .unwrap();
-    let out = node.wait_with_output().unwrap();
-    assert!(out.status.success(), "node failed: {}", out.status);
-    serde_json::from_slice(&out.stdout).unwrap()
+    let out = octasplat_testkit::web::run_ts(script, input.to_string().as_bytes());
+    serde_json::from_slice(&out).unwrap()
 }
 
 fn assert_same(native: &Camera, web: &serde_json::Value, scale: f32, what: &str) {

@@ -248,9 +248,7 @@ fn web_shared_data_suite_passes() {
             fov_y_deg: Some(c["fov"].as_f64().expect("fov") as f32),
             ..Default::default()
         };
-        let camera = spec
-            .resolve(&index, 1.0)
-            .expect("resolve the camera");
+        let camera = spec.resolve(&index, 1.0).expect("resolve the camera");
         let mut h = Headless::new(size, size).expect("a headless renderer");
         let style = Style::default();
         let reference = h

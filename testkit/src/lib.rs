@@ -14,6 +14,7 @@
 //! | [`image`] | reference-image comparison, PSNR, hole fractions |
 //! | [`cli`] | running `octabake` / `octaplay` and asserting a clean failure |
 //! | [`e2e`] | the bake → verify → export → read-back step of the root tests |
+//! | [`web`] | the web player's TypeScript run under node (esbuild bundle), to compare with its native twin |
 //! | [`wgsl`] | WGSL parsed and validated with naga (no GPU) |
 //! | [`paths`] | the shared scans, the player's reference images, temporary paths |
 //!
@@ -31,6 +32,7 @@ pub mod paths;
 pub mod player;
 pub mod rng;
 pub mod synth;
+pub mod web;
 pub mod wgsl;
 
 pub use cli::*;
