@@ -86,6 +86,20 @@ pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync
         ImmutableKdTree::new_from_slice(pos).expect("the k-d tree accepts any finite points");
     let mut idx = vec![NONE; n * k];
     let mut dist = vec![0f32; n * k];
+    fill(&tree, pos, k, &mut idx, &mut dist, &|_| true, progress);
+    finish(k, idx, dist)
+}
+
+/// The lists of the points `want` picks, queried in `tree` over `pos` (self excluded).
+fn fill(
+    tree: &ImmutableKdTree<f32, 3>,
+    pos: &[[f32; 3]],
+    k: usize,
+    idx: &mut [u32],
+    dist: &mut [f32],
+    want: &(dyn Fn(usize) -> bool + Sync),
+    progress: &(dyn Fn(u64) + Sync),
+) {
     let q = NonZeroUsize::new(k + 1).expect("k + 1 > 0");
     const BLOCK: usize = 1024;
     idx.par_chunks_mut(BLOCK * k)
@@ -96,11 +110,16 @@ pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync
             let mut scratch = tree.create_scratch::<SquaredEuclidean<f32>>();
             for (li, (il, dl)) in ib.chunks_mut(k).zip(db.chunks_mut(k)).enumerate() {
                 let i = first + li;
+                if !want(i) {
+                    continue;
+                }
                 let res = tree
                     .query(&pos[i])
                     .nearest_n::<SquaredEuclidean<f32>>(q)
                     .with_scratch(&mut scratch)
                     .execute();
+                il.fill(NONE);
+                dl.fill(0.0);
                 let mut s = 0;
                 for r in res {
                     if r.item as usize == i || s == k {
@@ -113,11 +132,16 @@ pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync
             }
             progress((ib.len() / k) as u64);
         });
+}
+
+/// The neighbours of the lists `idx`, `dist` (`k` per point): kernel widths, no outliers.
+fn finish(k: usize, idx: Vec<u32>, dist: Vec<f32>) -> Neighbours {
     let h: Vec<f32> = idx
         .par_chunks(k)
         .zip(dist.par_chunks(k))
         .map(|(i, d)| kernel_width(i, d))
         .collect();
+    let n = h.len();
     Neighbours {
         k,
         idx,
@@ -126,6 +150,83 @@ pub fn neighbours_raw(pos: &[[f32; 3]], k: usize, progress: &(dyn Fn(u64) + Sync
         outlier: vec![false; n],
         outliers: 0,
     }
+}
+
+/// The raw k-NN of `pos`, a set grown from the points of `prev` (raw lists, as
+/// [`neighbours_raw`] gave them): `old[t]` is point `t`'s index in `prev`'s set, or
+/// [`NONE`] for a point added since. Only the lists an added point may enter (it lies
+/// within the list's last distance) and the added points' lists are queried; the others
+/// are `prev`'s, renumbered. Deterministic for any thread count.
+pub fn neighbours_grown(pos: &[[f32; 3]], k: usize, prev: &Neighbours, old: &[u32]) -> Neighbours {
+    let n = pos.len();
+    let kk = k.min(n.saturating_sub(1)).max(1);
+    let added: Vec<[f32; 3]> = (0..n).filter(|&t| old[t] == NONE).map(|t| pos[t]).collect();
+    if prev.k != kk || n == 0 {
+        return neighbours_raw(pos, k, &|_| {});
+    }
+    let mut new_of = vec![NONE; prev.h.len()];
+    for (t, &p) in old.iter().enumerate() {
+        if p != NONE {
+            new_of[p as usize] = t as u32;
+        }
+    }
+    let near_added: Vec<bool> = if added.is_empty() {
+        vec![false; n]
+    } else {
+        let small: ImmutableKdTree<f32, 3> = ImmutableKdTree::new_from_slice(&added)
+            .expect("the k-d tree accepts any finite points");
+        (0..n)
+            .into_par_iter()
+            .map(|t| {
+                let p = old[t];
+                if p == NONE {
+                    return true;
+                }
+                let s = p as usize * kk;
+                if prev.idx[s + kk - 1] == NONE {
+                    return true;
+                }
+                let last = f64::from(prev.dist[s + kk - 1]);
+                let d = small
+                    .query(&pos[t])
+                    .nearest_one::<SquaredEuclidean<f32>>()
+                    .execute()
+                    .distance;
+                // Generous: a list queried again though unchanged costs only time.
+                f64::from(d).sqrt() <= last * (1.0 + 1e-5) + 1e-30
+            })
+            .collect()
+    };
+    let mut idx = vec![NONE; n * kk];
+    let mut dist = vec![0f32; n * kk];
+    idx.par_chunks_mut(kk)
+        .zip(dist.par_chunks_mut(kk))
+        .enumerate()
+        .for_each(|(t, (il, dl))| {
+            if near_added[t] {
+                return;
+            }
+            let s = old[t] as usize * kk;
+            for j in 0..kk {
+                let q = prev.idx[s + j];
+                il[j] = if q == NONE { NONE } else { new_of[q as usize] };
+                dl[j] = prev.dist[s + j];
+            }
+        });
+    if near_added.iter().any(|&x| x) {
+        let tree: ImmutableKdTree<f32, 3> =
+            ImmutableKdTree::new_from_slice(pos).expect("the k-d tree accepts any finite points");
+        fill(
+            &tree,
+            pos,
+            kk,
+            &mut idx,
+            &mut dist,
+            &|t| near_added[t],
+            &|_| {},
+        );
+    }
+    finish(kk, idx, dist)
 }
 
 /// The median distance to the `k`-th nearest neighbour over an evenly strided

@@ -16,6 +16,7 @@ use crate::summary::FitCounts;
 use crate::union_find::UnionFind;
 use crate::{BakeError, Orient, Recipe, RunOptions};
 use bytemuck::Zeroable;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use octasplat_format::Splat;
 use octasplat_format::atomic::AtomicFile;
 use rayon::prelude::*;
@@ -105,6 +106,9 @@ struct PointSet {
     hi: [f64; 3],
     covered: bool,
     duplicates_own: u64,
+    /// Spot balls: per point id, the radius around that point within which every
+    /// point of the cloud (of the set's level) is in the set.
+    spots: HashMap<u64, f64>,
 }
 
 impl PointSet {
@@ -112,6 +116,10 @@ impl PointSet {
         self.pos.len() - self.own.len()
     }
 }
+
+/// One entry of a set being assembled: Morton key, position, id, own index (or
+/// `u32::MAX` for a halo point) and the tile whose point file it came from.
+type Entry = (u64, [f32; 3], u64, u32, u32);
 
 /// Gather the set: `own` (local position, id; already Morton-ordered when `sorted`)
 /// plus every point of the other tiles of level ≥ `level` inside the tile's box
@@ -129,13 +137,12 @@ fn gather(
     let hi = [0, 1, 2].map(|a| t.hi[a] + w);
     let covered = (0..3).all(|a| lo[a] <= f64::from(m.lmin[a]) && hi[a] >= f64::from(m.lmax[a]));
     let key = |p: [f32; 3]| octasplat_format::morton::key(p, m.lmin, m.lmax);
-    // (key, position, id, own index or u32::MAX, owner tile)
-    let mut all: Vec<(u64, [f32; 3], u64, u32, u32)> = own
+    let mut all: Vec<Entry> = own
         .iter()
         .enumerate()
         .map(|(i, &(p, id))| (key(p), p, id, i as u32, index as u32))
         .collect();
-    let inside = |p: [f32; 3]| (0..3).all(|a| f64::from(p[a]) >= lo[a] && f64::from(p[a]) <= hi[a]);
+    let inside = |p: [f32; 3]| in_box(&lo, &hi, p);
     for (j, o) in m.tiles.iter().enumerate() {
         if j == index || (0..3).any(|a| o.hi[a] < lo[a] || o.lo[a] > hi[a]) {
             continue;
@@ -154,6 +161,29 @@ fn gather(
             Ok(())
         })?;
     }
+    let set = PointSet {
+        pos: Vec::new(),
+        id: Vec::new(),
+        owner: Vec::new(),
+        own: 0..0,
+        own_src: Vec::new(),
+        lo,
+        hi,
+        covered,
+        duplicates_own: 0,
+        spots: HashMap::new(),
+    };
+    Ok(assemble(all, set))
+}
+
+/// The point `p` lies in the box `lo..=hi`.
+fn in_box(lo: &[f64; 3], hi: &[f64; 3], p: [f32; 3]) -> bool {
+    (0..3).all(|a| f64::from(p[a]) >= lo[a] && f64::from(p[a]) <= hi[a])
+}
+
+/// The set of the entries `all` (Morton-sorted, equal positions merged: the first of
+/// the sort, the lowest id, is kept), with `base`'s box, cover and spot balls.
+fn assemble(mut all: Vec<Entry>, base: PointSet) -> PointSet {
     all.par_sort_unstable_by(|a, b| {
         a.0.cmp(&b.0)
             .then_with(|| a.1[0].total_cmp(&b.1[0]))
@@ -166,16 +196,14 @@ fn gather(
         id: Vec::with_capacity(all.len()),
         owner: Vec::with_capacity(all.len()),
         own: 0..0,
-        own_src: Vec::with_capacity(own.len()),
-        lo,
-        hi,
-        covered,
-        duplicates_own: 0,
+        own_src: Vec::new(),
+        ..base
     };
     let (mut first, mut last) = (usize::MAX, 0);
     for e in &all {
         if set.pos.last() == Some(&e.1) {
-            if e.3 != u32::MAX {
+            // The same point gathered twice (by two spot balls) is no duplicate.
+            if e.3 != u32::MAX && set.id.last() != Some(&e.2) {
                 set.duplicates_own += 1;
             }
             continue;
@@ -199,7 +227,200 @@ fn gather(
         set.own_src.len(),
         "own points are contiguous"
     );
-    Ok(set)
+    set
+}
+
+/// A position as bits, `-0.0` as `0.0` (the set merges positions that compare equal).
+fn position_bits(p: [f32; 3]) -> [u32; 3] {
+    p.map(|c| (c + 0.0).to_bits())
+}
+
+/// A spot gather's candidates from one other tile: its points of the level outside
+/// the set's box and not in the set yet, equal positions merged (the lowest id, as
+/// the set has them), and a k-d tree over them.
+struct Candidates {
+    tile: u32,
+    pos: Vec<[f32; 3]>,
+    id: Vec<u64>,
+    tree: ImmutableKdTree<f32, 3>,
+}
+
+/// For each other tile that a ball of `balls` reaches, its [`Candidates`] and the
+/// balls (indices) that reach it, one tile at a time (at most one tile's capacity held).
+fn for_candidates(
+    job: &TileJob<'_>,
+    set: &PointSet,
+    have: &std::collections::HashSet<[u32; 3]>,
+    balls: &[([f32; 3], f64)],
+    level: u8,
+    mut each: impl FnMut(&Candidates, &[usize]),
+) -> Result<(), BakeError> {
+    let m = job.m;
+    let key = |p: [f32; 3]| octasplat_format::morton::key(p, m.lmin, m.lmax);
+    for (j, o) in m.tiles.iter().enumerate() {
+        if j == job.index {
+            continue;
+        }
+        let near: Vec<usize> = (0..balls.len())
+            .filter(|&b| {
+                let (c, r) = balls[b];
+                let r = r + job.tol;
+                (0..3).all(|a| f64::from(c[a]) + r >= o.lo[a] && f64::from(c[a]) - r <= o.hi[a])
+            })
+            .collect();
+        if near.is_empty() {
+            continue;
+        }
+        // Only the points in the bounding box of the balls that reach the tile.
+        let (mut blo, mut bhi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for &b in &near {
+            let (c, r) = balls[b];
+            for a in 0..3 {
+                blo[a] = blo[a].min(f64::from(c[a]) - r * (1.0 + 1e-5));
+                bhi[a] = bhi[a].max(f64::from(c[a]) + r * (1.0 + 1e-5));
+            }
+        }
+        let mut cand: Vec<(u64, [f32; 3], u64)> = Vec::new();
+        for_each_chunk(&job.wd.tile_points(j), Some(m.tile_expect(j)), |c| {
+            for r in c {
+                let p = local(m, r.pos);
+                if in_box(&blo, &bhi, p)
+                    && !in_box(&set.lo, &set.hi, p)
+                    && (level == 0 || point_level(p) >= level)
+                    && !have.contains(&position_bits(p))
+                {
+                    cand.push((key(p), p, r.id));
+                }
+            }
+            Ok(())
+        })?;
+        if cand.is_empty() {
+            continue;
+        }
+        cand.sort_unstable_by(|a, b| {
+            a.0.cmp(&b.0)
+                .then_with(|| a.1[0].total_cmp(&b.1[0]))
+                .then_with(|| a.1[1].total_cmp(&b.1[1]))
+                .then_with(|| a.1[2].total_cmp(&b.1[2]))
+                .then_with(|| a.2.cmp(&b.2))
+        });
+        cand.dedup_by(|b, a| a.1 == b.1);
+        let pos: Vec<[f32; 3]> = cand.iter().map(|c| c.1).collect();
+        let id: Vec<u64> = cand.iter().map(|c| c.2).collect();
+        let tree =
+            ImmutableKdTree::new_from_slice(&pos).expect("the k-d tree accepts any finite points");
+        each(
+            &Candidates {
+                tile: j as u32,
+                pos,
+                id,
+                tree,
+            },
+            &near,
+        );
+    }
+    Ok(())
+}
+
+/// Spot gathers for the set points `wanted` (set index, the radius its k-NN in the
+/// set reach, and a factor): first each one's true k-th neighbour distance (its k
+/// nearest in the set and in the other tiles' points within that radius), then every
+/// point within the factor times that distance (so its neighbours' neighbourhoods are
+/// mostly inside too). Returns the set with them and each ball's radius: every point
+/// of the cloud at the level within it of its centre is in the set.
+fn spot_gather(
+    job: &TileJob<'_>,
+    set: PointSet,
+    nb: &Neighbours,
+    wanted: &[(usize, f64, f64)],
+    level: u8,
+) -> Result<(PointSet, Vec<f64>), BakeError> {
+    let (m, k, tol) = (job.m, job.opts.k, job.tol);
+    let key = |p: [f32; 3]| octasplat_format::morton::key(p, m.lmin, m.lmax);
+    // The positions of the set beyond its box (earlier spot gathers): their points,
+    // and every copy of them (merged into one), are in the set already.
+    let have: std::collections::HashSet<[u32; 3]> = (0..set.pos.len())
+        .filter(|&i| !set.own.contains(&i) && !in_box(&set.lo, &set.hi, set.pos[i]))
+        .map(|i| position_bits(set.pos[i]))
+        .collect();
+    let q = std::num::NonZeroUsize::new(k).expect("k > 0");
+    // Pass 1: the true k-th distance of each (at most the radius its set lists reach).
+    let reach: Vec<([f32; 3], f64)> = wanted.iter().map(|&(i, r, _)| (set.pos[i], r)).collect();
+    let mut best: Vec<Vec<f32>> = wanted
+        .iter()
+        .map(|&(i, _, _)| nb.dist[i * nb.k..(i + 1) * nb.k].to_vec())
+        .collect();
+    for_candidates(job, &set, &have, &reach, level, |c, near| {
+        for &b in near {
+            let (centre, r) = reach[b];
+            for nn in c
+                .tree
+                .query(&centre)
+                .nearest_n::<SquaredEuclidean<f32>>(q)
+                .execute()
+            {
+                let d = nn.distance.sqrt();
+                if f64::from(d) <= r {
+                    best[b].push(d);
+                }
+            }
+        }
+    })?;
+    let balls: Vec<([f32; 3], f64)> = wanted
+        .iter()
+        .zip(&mut best)
+        .map(|(&(i, _, factor), d)| {
+            let (_, kth, _) = d.select_nth_unstable_by(k - 1, f32::total_cmp);
+            let r = f64::from(*kth) * (1.0 + 1e-5) + 2.0 * tol;
+            (set.pos[i], r * factor + 2.0 * tol)
+        })
+        .collect();
+    drop(best);
+    // Pass 2: every point within each ball.
+    let mut add: Vec<Entry> = Vec::new();
+    for_candidates(job, &set, &have, &balls, level, |c, near| {
+        let mut hit = vec![false; c.pos.len()];
+        for &b in near {
+            let (centre, r) = balls[b];
+            // Squared f32 distances: the radius is widened by a rounding margin (a
+            // point gathered beyond the ball is harmless, one missed is not).
+            let r2 = (r * (1.0 + 1e-5)) as f32;
+            for nn in c
+                .tree
+                .query(&centre)
+                .within::<SquaredEuclidean<f32>>(r2 * r2)
+                .unsorted()
+                .execute()
+            {
+                hit[nn.item as usize] = true;
+            }
+        }
+        for (t, _) in hit.iter().enumerate().filter(|(_, h)| **h) {
+            add.push((key(c.pos[t]), c.pos[t], c.id[t], u32::MAX, c.tile));
+        }
+    })?;
+    let radii = balls.iter().map(|b| b.1).collect();
+    if add.is_empty() {
+        return Ok((set, radii));
+    }
+    let mut all: Vec<Entry> = Vec::with_capacity(set.pos.len() + add.len());
+    for i in 0..set.pos.len() {
+        let own = if set.own.contains(&i) {
+            set.own_src[i - set.own.start]
+        } else {
+            u32::MAX
+        };
+        all.push((key(set.pos[i]), set.pos[i], set.id[i], own, set.owner[i]));
+    }
+    all.extend(add);
+    let base = PointSet {
+        pos: Vec::new(),
+        id: Vec::new(),
+        owner: Vec::new(),
+        own_src: Vec::new(),
+        ..set
+    };
+    Ok((assemble(all, base), radii))
 }
 
 /// Every record of tile `t`'s point file `path` is a finite point inside the tile's
@@ -226,27 +447,240 @@ fn local(m: &Manifest, p: [f64; 3]) -> [f32; 3] {
 }
 
 /// Per point: its k-NN within the set is the k-NN within the whole cloud (its k-th
-/// neighbour ball lies inside the halo box, or the box covers the cloud).
+/// neighbour ball lies inside the halo box or inside a spot ball around it or around
+/// one of its neighbours, or the box covers the cloud).
 fn exact_knn(set: &PointSet, nb: &Neighbours, k: usize, tol: f64) -> Vec<bool> {
     if set.covered {
         return vec![true; set.pos.len()];
     }
+    let spot: Vec<f64> = if set.spots.is_empty() {
+        Vec::new()
+    } else {
+        set.id
+            .par_iter()
+            .map(|id| set.spots.get(id).copied().unwrap_or(0.0))
+            .collect()
+    };
     (0..set.pos.len())
         .into_par_iter()
         .map(|i| {
-            if nb.k < k {
+            let Some(r) = kth_reach(nb, k, tol, i) else {
                 return false;
-            }
-            let s = i * nb.k;
-            let last = nb.idx[s + nb.k - 1];
-            if last == knn::NONE {
-                return false;
-            }
-            let r = f64::from(nb.dist[s + nb.k - 1]) * (1.0 + 1e-6) + tol;
+            };
             let p = set.pos[i];
-            (0..3).all(|a| f64::from(p[a]) - set.lo[a] >= r && set.hi[a] - f64::from(p[a]) >= r)
+            if (0..3).all(|a| f64::from(p[a]) - set.lo[a] >= r && set.hi[a] - f64::from(p[a]) >= r)
+            {
+                return true;
+            }
+            !spot.is_empty()
+                && std::iter::once(i)
+                    .chain(nb.idx[i * nb.k..(i + 1) * nb.k].iter().map(|&j| j as usize))
+                    .filter(|&j| j != knn::NONE as usize && spot[j] > 0.0)
+                    .any(|j| distance(p, set.pos[j]) + r <= spot[j])
         })
         .collect()
+}
+
+/// The radius point `i`'s k-NN depends on: its k-th neighbour's distance, widened by
+/// rounding; `None` when its list is not full (fewer points than `k + 1`).
+fn kth_reach(nb: &Neighbours, k: usize, tol: f64, i: usize) -> Option<f64> {
+    if nb.k < k {
+        return None;
+    }
+    let s = i * nb.k;
+    if nb.idx[s + nb.k - 1] == knn::NONE {
+        return None;
+    }
+    Some(f64::from(nb.dist[s + nb.k - 1]) * (1.0 + 1e-6) + tol)
+}
+
+fn distance(a: [f32; 3], b: [f32; 3]) -> f64 {
+    (0..3)
+        .map(|t| (f64::from(a[t]) - f64::from(b[t])).powi(2))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// The box halo holds at most this share of the tile's own points; the spot gathers
+/// add what the neighbourhoods beyond it need.
+const HALO_BOX_SHARE: f64 = 0.25;
+
+/// Spot-gather rounds of one halo before it falls back to doubling the box.
+const MAX_SPOT_ROUNDS: u32 = 6;
+
+/// How far outside tile `job`'s cell a set point lies (0 inside), the largest over
+/// the axes.
+fn outside(job: &TileJob<'_>, p: [f32; 3]) -> f64 {
+    let t = &job.m.tiles[job.index];
+    (0..3)
+        .map(|a| (t.lo[a] - f64::from(p[a])).max(f64::from(p[a]) - t.hi[a]))
+        .fold(0.0, f64::max)
+}
+
+/// The widest box width up to `w` whose halo holds at most [`HALO_BOX_SHARE`] of the
+/// own points of `set` (gathered at `w`): where the cells around the tile are far
+/// denser than the tile (a sparse corner of a survey beside its ground), the box
+/// would otherwise gather many times the tile's own points.
+fn box_width(job: &TileJob<'_>, set: &PointSet, w: f64) -> f64 {
+    let cap = (HALO_BOX_SHARE * set.own.len() as f64) as usize;
+    if set.halo() <= cap {
+        return w;
+    }
+    let mut d: Vec<f64> = (0..set.pos.len())
+        .filter(|i| !set.own.contains(i))
+        .map(|i| outside(job, set.pos[i]))
+        .collect();
+    d.sort_unstable_by(f64::total_cmp);
+    // The `cap`-th distance itself would admit more than `cap` on a tie: just below it.
+    let x = d[cap];
+    let below = d[..cap]
+        .iter()
+        .rev()
+        .find(|&&v| v < x)
+        .copied()
+        .unwrap_or(0.0);
+    below.min(w)
+}
+
+/// `set` (gathered at a wider box) cut to the box of width `w`.
+fn narrow_box(job: &TileJob<'_>, set: PointSet, w: f64) -> PointSet {
+    let (m, t) = (job.m, &job.m.tiles[job.index]);
+    let key = |p: [f32; 3]| octasplat_format::morton::key(p, m.lmin, m.lmax);
+    let lo = [0, 1, 2].map(|a| t.lo[a] - w);
+    let hi = [0, 1, 2].map(|a| t.hi[a] + w);
+    let covered = (0..3).all(|a| lo[a] <= f64::from(m.lmin[a]) && hi[a] >= f64::from(m.lmax[a]));
+    let all: Vec<Entry> = (0..set.pos.len())
+        .filter_map(|i| {
+            let p = set.pos[i];
+            if set.own.contains(&i) {
+                let o = set.own_src[i - set.own.start];
+                Some((key(p), p, set.id[i], o, set.owner[i]))
+            } else if in_box(&lo, &hi, p) {
+                Some((key(p), p, set.id[i], u32::MAX, set.owner[i]))
+            } else {
+                None
+            }
+        })
+        .collect();
+    let base = PointSet {
+        pos: Vec::new(),
+        id: Vec::new(),
+        owner: Vec::new(),
+        own_src: Vec::new(),
+        lo,
+        hi,
+        covered,
+        ..set
+    };
+    assemble(all, base)
+}
+
+/// The point set of own points `own` at `level` whose k-NN are exact up to `hops`
+/// neighbour hops from an own point, with its raw neighbours and, per point, whether
+/// its own k-NN is exact. The box halo of width `w` comes first; the points it leaves
+/// inexact (isolated returns, sparse vegetation, a border of the tile's sheet) then
+/// get spot gathers, each a ball around the point as wide as its k-th neighbour
+/// (wider for fewer hops out, so their neighbours' balls are mostly inside it),
+/// repeated until every point needed is exact: each point is asked for at most once
+/// (its own ball then holds its k-NN), so the halo is what the neighbourhoods need,
+/// not the widest of them across the whole tile. A set too small for full k-NN lists
+/// doubles the box instead. Seconds go to `laps` (read, neighbours).
+fn complete(
+    job: &TileJob<'_>,
+    own: &[([f32; 3], u64)],
+    mut w: f64,
+    level: u8,
+    hops: u8,
+    laps: &mut Laps,
+) -> Result<(PointSet, Neighbours, Vec<bool>, f64), BakeError> {
+    let k = job.opts.k;
+    let mut set = gather(job.wd, job.m, job.index, own, w, level)?;
+    let narrow = box_width(job, &set, w);
+    if narrow < w {
+        w = narrow;
+        set = narrow_box(job, set, w);
+    }
+    laps.lap(|s| &mut s.read);
+    // After a spot gather: the lists before it and each point's index then.
+    let mut before: Option<(Neighbours, Vec<u32>)> = None;
+    let mut rounds = 0;
+    loop {
+        let nb = match before.take() {
+            Some((prev, old)) => knn::neighbours_grown(&set.pos, k, &prev, &old),
+            None => knn::neighbours_raw(&set.pos, k, &|_| {}),
+        };
+        let exact = exact_knn(&set, &nb, k, job.tol);
+        laps.lap(|s| &mut s.neighbours);
+        // How many hops each point is from an own point (`u8::MAX`: more than `hops`).
+        let mut hop = vec![u8::MAX; set.pos.len()];
+        for i in set.own.clone() {
+            hop[i] = 0;
+        }
+        let mut front: Vec<usize> = set.own.clone().collect();
+        for h in 1..=hops {
+            let mut next = Vec::new();
+            for &i in &front {
+                for (j, _) in nb.of(i) {
+                    if hop[j] == u8::MAX {
+                        hop[j] = h;
+                        next.push(j);
+                    }
+                }
+            }
+            front = next;
+        }
+        let wanted: Vec<usize> = (0..set.pos.len())
+            .filter(|&i| hop[i] != u8::MAX && !exact[i])
+            .collect();
+        if wanted.is_empty() {
+            return Ok((set, nb, exact, w));
+        }
+        rounds += 1;
+        // A set too small for full lists, or spot gathers that do not settle within
+        // [`MAX_SPOT_ROUNDS`] (a volumetric cloud: each round's points need their
+        // own): the box is doubled from then on, as before spot gathers.
+        if rounds > MAX_SPOT_ROUNDS
+            || wanted
+                .iter()
+                .any(|&i| kth_reach(&nb, k, job.tol, i).is_none())
+        {
+            rounds = MAX_SPOT_ROUNDS + 1;
+            w *= 2.0;
+            set = gather(job.wd, job.m, job.index, own, w, level)?;
+            laps.lap(|s| &mut s.read);
+            continue;
+        }
+        let ask: Vec<(usize, f64, f64)> = wanted
+            .iter()
+            .map(|&i| {
+                let r = kth_reach(&nb, k, job.tol, i).expect("full lists");
+                (i, r, 1.0 + 0.25 * f64::from(hops - hop[i]))
+            })
+            .collect();
+        drop(exact);
+        let ids: Vec<u64> = ask.iter().map(|a| set.id[a.0]).collect();
+        let prev_ids = set.id.clone();
+        let (next, radii) = spot_gather(job, set, &nb, &ask, level)?;
+        set = next;
+        // The earlier points keep their order (a subsequence of the new set).
+        let mut old = vec![knn::NONE; set.pos.len()];
+        let mut p = 0;
+        for (t, id) in set.id.iter().enumerate() {
+            if p < prev_ids.len() && prev_ids[p] == *id {
+                old[t] = p as u32;
+                p += 1;
+            }
+        }
+        // (Every earlier point is kept; were one merged away, all lists are queried.)
+        if p == prev_ids.len() {
+            before = Some((nb, old));
+        }
+        for (id, r) in ids.into_iter().zip(radii) {
+            let e = set.spots.entry(id).or_insert(0.0);
+            *e = e.max(r);
+        }
+        laps.lap(|s| &mut s.read);
+    }
 }
 
 /// `e[i]` and every raw neighbour of `i` satisfies `e`.
@@ -521,13 +955,15 @@ struct Halo0 {
     width: f64,
 }
 
-/// Grow the level-0 halo (doubling) until every own point's splat inputs are
-/// complete. The first width assumes a flat sheet across the cell; two hops of k-NN
-/// reach about 3 k-th-neighbour distances beyond a point (the widths that sufficed
-/// were 2.8–4.5 times the own points' median on the torus, bunny, Igea and Autzen),
-/// so the widths of the doubling below [`HALO_START`] times that median are skipped:
-/// each would cost a k-NN of the whole set only to fail. The width it stops at, hence
-/// the tile, is the same unless the median overshoots it.
+/// The level-0 halo: every own point's splat inputs complete (the k-NN of every point
+/// within two neighbour hops of an own point exact, [`complete`]). The box comes
+/// first, at the first width of the doubling at least [`HALO_START`] times the own
+/// points' median k-th-neighbour distance (two hops of k-NN reach about 3 of them
+/// beyond a point: the widths that sufficed were 2.8–4.5 times that median on the
+/// torus, bunny, Igea and Autzen) or narrower when that box would hold more than
+/// [`HALO_BOX_SHARE`] of the own points; spot gathers complete the rest. Growing the
+/// box for the whole tile until its worst point was exact gave real lidar (isolated
+/// returns far from the ground, sparse vegetation) halos of 3 times the tile.
 fn grow_halo(job: &TileJob<'_>, own: &OwnPoints, laps: &mut Laps) -> Result<Halo0, BakeError> {
     let k = job.opts.k;
     let mut w = (6.0 * job.side / (own.recs.len().max(1) as f64).sqrt()).max(job.tol);
@@ -537,26 +973,18 @@ fn grow_halo(job: &TileJob<'_>, own: &OwnPoints, laps: &mut Laps) -> Result<Halo
     while w < start {
         w *= 2.0;
     }
-    loop {
-        let set = gather(job.wd, job.m, job.index, &own.local, w, 0)?;
-        laps.lap(|s| &mut s.read);
-        let nb = knn::neighbours_raw(&set.pos, k, &|_| {});
-        let exact = spread(&spread(&exact_knn(&set, &nb, k, job.tol), &nb), &nb);
-        // A halo too narrow costs its k-NN: counted as neighbours, not as reading.
-        laps.lap(|s| &mut s.neighbours);
-        if set.own.clone().all(|i| exact[i]) {
-            let mut h = Halo0 {
-                set,
-                nb,
-                exact,
-                width: w,
-            };
-            knn::remove_outliers(&mut h.nb, job.opts.outlier_ratio);
-            laps.lap(|s| &mut s.neighbours);
-            return Ok(h);
-        }
-        w *= 2.0;
-    }
+    let (set, nb, exact, w) = complete(job, &own.local, w, 0, 3, laps)?;
+    let exact = spread(&spread(&exact, &nb), &nb);
+    debug_assert!(set.own.clone().all(|i| exact[i]));
+    let mut h = Halo0 {
+        set,
+        nb,
+        exact,
+        width: w,
+    };
+    knn::remove_outliers(&mut h.nb, job.opts.outlier_ratio);
+    laps.lap(|s| &mut s.neighbours);
+    Ok(h)
 }
 
 /// Per set point, its dense piece id (in order of first appearance; `u32::MAX` for
@@ -957,8 +1385,9 @@ struct Coarse {
 }
 
 /// Coarse levels inside the tile, 1 .. `merge_level`: each level's points (handed up
-/// from the level below) with a halo grown as at level 0 (from twice the width per
-/// level) until their neighbours are exact, coarse splats fitted and appended.
+/// from the level below) with a halo completed as at level 0 (a box from twice the
+/// width per level, then spot gathers) until their own k-NN are exact, coarse splats
+/// fitted and appended.
 #[allow(clippy::too_many_arguments)]
 fn coarse_levels(
     job: &TileJob<'_>,
@@ -971,7 +1400,7 @@ fn coarse_levels(
     out: &mut Out<'_>,
     counts: &mut TileCounts,
 ) -> Result<Coarse, BakeError> {
-    let (k, max) = (job.opts.k, job.opts.node_splats as usize);
+    let max = job.opts.node_splats as usize;
     let mut c = Coarse {
         ids: (0..nodes.len() as u32).collect(),
         list: (0..fine.used.len() as u32).collect(),
@@ -982,16 +1411,15 @@ fn coarse_levels(
         let (next, per_node) = hand_up(&c.cells, &c.list, upos, level);
         let groups = lod::parents_counted(&c.cells, &per_node, max);
         let own_l: Vec<([f32; 3], u64)> = next.iter().map(|&j| (upos(j), fine.id(j))).collect();
-        let mut wl = w0 * f64::from(1u32 << level);
-        let (cset, cnb) = loop {
-            let cset = gather(job.wd, job.m, job.index, &own_l, wl, level)?;
-            let cnb = knn::neighbours_raw(&cset.pos, k, &|_| {});
-            let exact = exact_knn(&cset, &cnb, k, job.tol);
-            if cset.own.clone().all(|i| exact[i]) {
-                break (cset, cnb);
-            }
-            wl *= 2.0;
-        };
+        let mut laps = Laps::new();
+        let (cset, cnb, _, wl) = complete(
+            job,
+            &own_l,
+            w0 * f64::from(1u32 << level),
+            level,
+            0,
+            &mut laps,
+        )?;
         halo.widths.push(wl);
         halo.points.push(cset.halo() as u64);
         let cframes = crate::normals::frames(&cset.pos, &cnb, job.opts.centroid, &|_| {});
