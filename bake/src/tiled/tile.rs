@@ -522,7 +522,8 @@ fn outside(job: &TileJob<'_>, p: [f32; 3]) -> f64 {
 /// denser than the tile (a sparse corner of a survey beside its ground), the box
 /// would otherwise gather many times the tile's own points.
 fn box_width(job: &TileJob<'_>, set: &PointSet, w: f64) -> f64 {
-    let cap = (HALO_BOX_SHARE * set.own.len() as f64) as usize;
+    // A small tile keeps a box of at least a few neighbour lists' worth of points.
+    let cap = ((HALO_BOX_SHARE * set.own.len() as f64) as usize).max(8 * job.opts.k);
     if set.halo() <= cap {
         return w;
     }
@@ -539,7 +540,8 @@ fn box_width(job: &TileJob<'_>, set: &PointSet, w: f64) -> f64 {
         .find(|&&v| v < x)
         .copied()
         .unwrap_or(0.0);
-    below.min(w)
+    // Never zero: the box doubles from it when a set is too small for full lists.
+    below.min(w).max(job.tol)
 }
 
 /// `set` (gathered at a wider box) cut to the box of width `w`.
