@@ -11,12 +11,7 @@ fn fitted_camera_sees_the_whole_box_inside_the_clip_volume() {
         for (dir, up) in [(Vec3::Z, Vec3::Y), (Vec3::new(1.0, -2.0, 0.3), Vec3::Z)] {
             let c = Camera::fit_from(lo, hi, aspect, dir, up);
             let vp = c.view_proj(aspect, lo, hi);
-            for i in 0..8 {
-                let p = Vec3::new(
-                    if i & 1 == 0 { lo.x } else { hi.x },
-                    if i & 2 == 0 { lo.y } else { hi.y },
-                    if i & 4 == 0 { lo.z } else { hi.z },
-                );
+            for p in corners(lo, hi) {
                 let q = vp * p.extend(1.0);
                 let n = q.xyz() / q.w;
                 assert!(q.w > 0.0, "corner behind the eye");
@@ -137,7 +132,13 @@ fn home_is_oblique_from_above_and_top_looks_down_the_up_axis() {
                 (down + up).length() < 1e-5,
                 "{axis:?}: top looks along {down}"
             );
-            assert!(fit_check(&t, lo, hi, aspect));
+            // The projected box fills the frame along its tighter axis, centred.
+            let (w, h, cx, cy) = projected_span(&t, lo, hi, aspect);
+            assert!(
+                w.max(h) >= 0.97 && w <= 1.0 && h <= 1.0,
+                "{axis:?}: top fills {w} x {h}"
+            );
+            assert!(cx.abs() < 0.02 && cy.abs() < 0.02, "{axis:?}: top centred");
         }
     }
 }
@@ -175,17 +176,23 @@ fn fit_box_cases() -> Vec<(Vec3, Vec3, f32, octasplat_format::UpAxis, f32)> {
     out
 }
 
+/// The 8 corners of the box `lo..hi`.
+fn corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        Vec3::new(
+            if i & 1 == 0 { lo.x } else { hi.x },
+            if i & 2 == 0 { lo.y } else { hi.y },
+            if i & 4 == 0 { lo.z } else { hi.z },
+        )
+    })
+}
+
 /// The extent of the box's 8 projected corners in NDC: (half width, half
 /// height, centre x, centre y).
 fn projected_span(c: &Camera, lo: Vec3, hi: Vec3, aspect: f32) -> (f32, f32, f32, f32) {
     let vp = c.view_proj(aspect, lo, hi);
     let (mut x0, mut x1, mut y0, mut y1) = (f32::MAX, f32::MIN, f32::MAX, f32::MIN);
-    for k in 0..8 {
-        let p = Vec3::new(
-            if k & 1 == 0 { lo.x } else { hi.x },
-            if k & 2 == 0 { lo.y } else { hi.y },
-            if k & 4 == 0 { lo.z } else { hi.z },
-        );
+    for p in corners(lo, hi) {
         let q = vp * p.extend(1.0);
         assert!(q.w > 0.0, "corner {p} behind the eye");
         let (x, y) = (q.x / q.w, q.y / q.w);
@@ -246,7 +253,8 @@ fn default_view_fills_the_frame_with_the_projected_box() {
 }
 
 /// `Camera::fit_box` and the web player's `fitBox` (`web/src/camera.ts`, run
-/// under node after an esbuild bundle) give the same camera.
+/// under node after an esbuild bundle) give the same camera; so do the T
+/// key's `Camera::top` and the web's `top`.
 #[test]
 fn default_view_equals_the_web_players_fit_box() {
     let web = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../web");
@@ -256,16 +264,15 @@ fn default_view_equals_the_web_players_fit_box() {
         "this test runs web/src/camera.ts under node: it needs Node.js and web/node_modules \
          (`npm ci --prefix web`)"
     );
-    let dir = tempfile::tempdir().unwrap();
-    let entry = dir.path().join("fit.ts");
+    let (dir, entry) = octasplat_testkit::temp_path("fit.ts");
     let camera_ts = web.join("src/camera.ts").canonicalize().unwrap();
     std::fs::write(
         &entry,
         format!(
-            "import {{ fitBox }} from {:?};\n\
+            "import {{ fitBox, top }} from {:?};\n\
              import {{ readFileSync }} from \"node:fs\";\n\
              const cases = JSON.parse(readFileSync(0, \"utf8\"));\n\
-             const out = cases.map(([lo, hi, aspect, up, fov]) => fitBox(lo, hi, Math.fround(aspect), up, fov));\n\
+             const out = cases.map(([lo, hi, aspect, up, fov]) => ({{ box: fitBox(lo, hi, Math.fround(aspect), up, fov), top: top(lo, hi, Math.fround(aspect), up) }}));\n\
              process.stdout.write(JSON.stringify(out));\n",
             camera_ts.to_str().unwrap()
         ),
@@ -310,18 +317,33 @@ fn default_view_equals_the_web_players_fit_box() {
     let v3 =
         |v: &serde_json::Value| Vec3::from_array([0, 1, 2].map(|i| v[i].as_f64().unwrap() as f32));
     for ((lo, hi, aspect, up, fov), w) in cases.iter().zip(&web_cams) {
-        let c = Camera::fit_box(*lo, *hi, *aspect, *up, *fov);
         let scale = (*hi - *lo).length();
-        for (name, native, web) in [
-            ("eye", c.eye, v3(&w["eye"])),
-            ("target", c.target, v3(&w["target"])),
-            ("up", c.up, v3(&w["up"])),
+        // The default view (fitBox) and the T key's top view (top).
+        for (view, c, w, fov) in [
+            (
+                "fit_box",
+                Camera::fit_box(*lo, *hi, *aspect, *up, *fov),
+                &w["box"],
+                *fov,
+            ),
+            (
+                "top",
+                Camera::top(*lo, *hi, *aspect, *up),
+                &w["top"],
+                octasplat_player::camera::DEFAULT_FOV_Y_DEG,
+            ),
         ] {
-            assert!(
-                (native - web).length() <= 1e-5 * scale.max(1.0),
-                "{lo} {hi} {up:?} {aspect}: {name} {native} (native) vs {web} (web)"
-            );
+            for (name, native, web) in [
+                ("eye", c.eye, v3(&w["eye"])),
+                ("target", c.target, v3(&w["target"])),
+                ("up", c.up, v3(&w["up"])),
+            ] {
+                assert!(
+                    (native - web).length() <= 1e-5 * scale.max(1.0),
+                    "{view} {lo} {hi} {up:?} {aspect}: {name} {native} (native) vs {web} (web)"
+                );
+            }
+            assert_eq!(w["fovYDeg"].as_f64().unwrap() as f32, fov);
         }
-        assert_eq!(w["fovYDeg"].as_f64().unwrap() as f32, *fov);
     }
 }

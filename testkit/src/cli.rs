@@ -11,7 +11,9 @@ use std::sync::OnceLock;
 /// test's target directory (`target/PROFILE/octabake`), built with cargo first (once
 /// per test process; a no-op when it is up to date, and `cargo test --workspace` has
 /// built it already). A root test cannot name it with `CARGO_BIN_EXE_*`: it belongs
-/// to another package.
+/// to another package. Built with `--workspace`, so its dependencies' features are
+/// resolved as in `cargo test --workspace` (with `-p` they differ, and cargo would
+/// rebuild the dependencies, and then the binary again for the next workspace run).
 pub fn octabake() -> &'static Path {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
@@ -26,7 +28,7 @@ pub fn octabake() -> &'static Path {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| env!("CARGO").into());
         let mut build = Command::new(cargo);
         build
-            .args(["build", "-p", "octasplat-bake", "--bin", "octabake"])
+            .args(["build", "--workspace", "--bin", "octabake"])
             .arg("--target-dir")
             .arg(target_dir)
             .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
@@ -36,7 +38,7 @@ pub fn octabake() -> &'static Path {
         let status = build.status().expect("run cargo build for octabake");
         assert!(
             status.success(),
-            "cargo build -p octasplat-bake --bin octabake failed"
+            "cargo build --workspace --bin octabake failed"
         );
         let bin = profile_dir.join(format!("octabake{}", std::env::consts::EXE_SUFFIX));
         assert!(bin.is_file(), "no octabake at {}", bin.display());
@@ -64,6 +66,17 @@ pub fn octabake_ok<S: AsRef<OsStr>>(args: &[S]) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8(out.stdout).expect("octabake writes UTF-8")
+}
+
+/// The arguments `bake INPUT -o OUTPUT EXTRA...` of `octabake` (both paths UTF-8).
+pub fn bake_args<'a>(input: &'a Path, output: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let utf8 = |p: &'a Path| {
+        p.to_str()
+            .unwrap_or_else(|| panic!("{} is not UTF-8", p.display()))
+    };
+    let mut args = vec!["bake", utf8(input), "-o", utf8(output)];
+    args.extend_from_slice(extra);
+    args
 }
 
 /// What a failed run printed, for the checks of [`assert_clean_failure`].
@@ -97,6 +110,22 @@ pub fn assert_clean_failure(out: &Output, file: &Path) -> String {
     err
 }
 
+/// Assert that `out` is an error exit: code 1 (not a panic, abort or signal) and a
+/// stderr that starts with `error: ` and has no panic in it. `what` names the case in
+/// the failure. Returns stderr.
+pub fn assert_error_exit(out: &Output, what: &str) -> String {
+    let err = stderr_of(out);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{what}: expected a clean failure, got {:?} (a panic, abort or signal): {err}",
+        out.status
+    );
+    assert!(err.starts_with("error: "), "{what}: {err}");
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    err
+}
+
 /// Assert that nothing but `keep` is left in `dir` (no output, no temporary file).
 pub fn assert_only(dir: &Path, keep: &[&str]) {
     let mut want: Vec<String> = keep.iter().map(|s| s.to_string()).collect();
@@ -127,21 +156,35 @@ pub fn run_in(bin: impl AsRef<Path>, dir: &Path, args: &[&str]) -> Output {
 
 /// Run `bin ARGS` to completion (stdout and stderr captured).
 pub fn run<S: AsRef<OsStr>>(bin: impl AsRef<Path>, args: &[S]) -> Output {
-    let bin = bin.as_ref();
-    Command::new(bin)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("run {}: {e}", bin.display()))
+    output_of(Command::new(bin.as_ref()).args(args))
 }
 
 /// Run `bin ARGS` on the CPU adapter (`OCTASPLAT_ADAPTER=cpu`), to completion.
 pub fn run_cpu<S: AsRef<OsStr>>(bin: impl AsRef<Path>, args: &[S]) -> Output {
-    let bin = bin.as_ref();
-    Command::new(bin)
-        .args(args)
+    output_of(
+        Command::new(bin.as_ref())
+            .args(args)
+            .env("OCTASPLAT_ADAPTER", "cpu"),
+    )
+}
+
+/// `cmd` on the CPU adapter (`OCTASPLAT_ADAPTER=cpu`), with no Wayland display and
+/// the X display `display` (`None`: `DISPLAY` removed), as the headless and window
+/// tests run the binaries.
+pub fn on_cpu_adapter<'a>(cmd: &'a mut Command, display: Option<&str>) -> &'a mut Command {
+    match display {
+        Some(d) => cmd.env("DISPLAY", d),
+        None => cmd.env_remove("DISPLAY"),
+    };
+    cmd.env_remove("WAYLAND_DISPLAY")
         .env("OCTASPLAT_ADAPTER", "cpu")
-        .output()
-        .unwrap_or_else(|e| panic!("run {}: {e}", bin.display()))
+}
+
+/// Run `cmd` to completion (stdout and stderr captured); a failure to start it
+/// panics naming the program.
+pub fn output_of(cmd: &mut Command) -> Output {
+    cmd.output()
+        .unwrap_or_else(|e| panic!("run {}: {e}", Path::new(cmd.get_program()).display()))
 }
 
 /// The stderr of `out`, which must be a failure (a non-zero exit).

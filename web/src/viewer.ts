@@ -13,7 +13,7 @@ import * as cam from "./camera.js";
 import {
   checkNode,
   parsePrefix,
-  prefixNeeded,
+  firstFrameNeeded,
   upVector,
   type Attribute,
   type OsplatHeader,
@@ -46,6 +46,8 @@ export interface ViewerOptions {
   target?: [number, number, number];
   up?: [number, number, number];
   fov?: number;
+  /** The initial view from the file's scanner N (`view=scanner:N`, native `--view`); absent: the default view. */
+  view?: number;
   color?: ColorMode;
   /** Most splats drawn (default 2 000 000). */
   budget?: number;
@@ -217,17 +219,7 @@ export class Viewer extends EventTarget {
     // Stopped: the canvas shows the background only.
     this.stopped = true;
     if (this.renderer && this.header && this.camera) {
-      void this.renderer
-        .draw(
-          this.globals(),
-          this.background,
-          [],
-          this.attrs !== null,
-          this.canvas.width,
-          this.canvas.height,
-          false,
-        )
-        .catch(() => undefined);
+      void this.drawFrame([], false).catch(() => undefined);
     }
     this.state = "loading";
     this.setState("error");
@@ -288,9 +280,10 @@ export class Viewer extends EventTarget {
     const prefixBytes = this.options.prefixBytes ?? 262144;
     const rendererP = this.makeRenderer();
     let prefix = await this.fetchRange(0, prefixBytes);
-    let need = prefixNeeded(prefix);
+    const need = firstFrameNeeded(prefix);
     if (need !== null && need > prefix.length && prefix.length === prefixBytes) {
-      // The tables are longer than the first request: read the rest (the header's own count).
+      // The tables and the root are longer than the first request: read the
+      // rest of both in one range (the header's own count, the root's entry).
       const rest = await this.fetchRange(prefix.length, need);
       const all = new Uint8Array(prefix.length + rest.length);
       all.set(prefix);
@@ -354,6 +347,11 @@ export class Viewer extends EventTarget {
   private initialCamera(): cam.Camera {
     const h = this.header!;
     const o = this.options;
+    if (o.view !== undefined) {
+      const c = cam.scannerCamera(h, o.view, this.url, o.fov ?? cam.DEFAULT_FOV_Y_DEG);
+      this.scannerView = o.view;
+      return cam.resolveCamera({ up: o.up }, h.origin, c);
+    }
     const base = cam.fitBox(
       h.boundsMin,
       h.boundsMax,
@@ -369,15 +367,32 @@ export class Viewer extends EventTarget {
     return base;
   }
 
-  /** Back to the default view (the R key). */
+  /** Back to the initial view, the options' or the default (the R key, as native's home). */
   resetView(): void {
     if (!this.header) return;
-    const h = this.header;
-    this.camera = cam.fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis);
+    this.camera = this.initialCamera();
     this.invalidate();
   }
 
-  /** Looking down the up axis (the T key). */
+  /** The scanner view shown last (-1: the default view), for the V key. */
+  private scannerView = -1;
+
+  /** The next scanner view the file records, then the default view again (the V key); false when it records none. */
+  nextView(): boolean {
+    if (!this.header) return false;
+    const h = this.header;
+    const n = cam.scannersOf(h.metadata).length;
+    if (n === 0) return false;
+    this.scannerView = this.scannerView + 1 < n ? this.scannerView + 1 : -1;
+    this.camera =
+      this.scannerView < 0
+        ? cam.fitBox(h.boundsMin, h.boundsMax, this.aspect(), h.upAxis)
+        : cam.scannerCamera(h, this.scannerView, this.url);
+    this.invalidate();
+    return true;
+  }
+
+  /** Looking down the up axis, the projected box filling the frame (the T key, `Camera::top`). */
   topView(): void {
     if (!this.header) return;
     const h = this.header;
@@ -502,13 +517,8 @@ export class Viewer extends EventTarget {
       // What this frame is drawn from, before it asks for more.
       const from = { bytes: this.stats.bytesFetched, responses: this.stats.responses };
       this.pump(s);
-      await this.renderer.draw(
-        this.globals(),
-        this.background,
+      await this.drawFrame(
         s.draw.map((i) => this.gpu[i]!).filter((g) => g !== null),
-        this.attrs !== null,
-        this.canvas.width,
-        this.canvas.height,
         false,
       );
       this.stats.drawnNodes = s.draw.length;
@@ -543,16 +553,24 @@ export class Viewer extends EventTarget {
   async readPixels(): Promise<Uint8Array> {
     if (!this.renderer || !this.camera || !this.header) throw new Error("nothing loaded");
     const s = this.selection ?? this.selectNow();
-    const px = await this.renderer.draw(
-      this.globals(),
-      this.background,
+    const px = await this.drawFrame(
       this.stopped ? [] : s.draw.map((i) => this.gpu[i]!).filter((g) => g !== null),
-      this.attrs !== null,
-      this.canvas.width,
-      this.canvas.height,
       true,
     );
     return px!;
+  }
+
+  /** Draw `nodes` in the current view, over the background, at the canvas's size. */
+  private drawFrame(nodes: GpuNode[], readback: boolean): Promise<Uint8Array | null> {
+    return this.renderer!.draw({
+      globals: this.globals(),
+      background: this.background,
+      nodes,
+      withAttrs: this.attrs !== null,
+      width: this.canvas.width,
+      height: this.canvas.height,
+      readback,
+    });
   }
 
   private globals(): Globals {
@@ -687,7 +705,13 @@ export class Viewer extends EventTarget {
       attrs = repack(block.subarray(recBytes), n.splatCount, h.attributeStride, this.attrs);
       if (i === 0 && this.attrs.intensity) this.intensityMax = intensityMax(attrs, n.splatCount);
     }
-    this.gpu[i] = this.renderer!.upload(records, attrs, n.quantMin, n.quantMax, n.splatCount);
+    this.gpu[i] = this.renderer!.upload({
+      records,
+      attrs,
+      quantMin: n.quantMin,
+      quantMax: n.quantMax,
+      splatCount: n.splatCount,
+    });
     this.resident[i] = true;
     this.stats.residentNodes++;
     this.stats.residentBytes += this.table[i]!.bytes + NODE_OVERHEAD_BYTES;

@@ -105,6 +105,23 @@ pub struct PointCloud {
     pub lidar: Option<LidarAttributes>,
     /// Coordinate reference system records found in the sources, in file order.
     pub crs: Vec<CrsRecord>,
+    /// Scanner poses recorded by the sources (E57 poses, PCD `VIEWPOINT`), in file order.
+    pub scanners: Vec<ScannerPose>,
+}
+
+/// Where a scanner stood, as its input file records it: an E57 scan's pose, a
+/// PCD header's `VIEWPOINT`. In the scan's WORLD coordinates (the frame the
+/// reader delivers points in), so the scanner sits where it stood relative to
+/// the points.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ScannerPose {
+    /// The file it came from (its name, in the metadata).
+    pub source: PathBuf,
+    /// The scanner's position (world coordinates).
+    pub position: [f64; 3],
+    /// The scanner's orientation, a unit quaternion `[w, x, y, z]` that turns
+    /// the scanner's own axes into world axes.
+    pub rotation: [f64; 4],
 }
 
 /// One coordinate reference system record of an input file, kept verbatim.
@@ -189,18 +206,22 @@ impl InputFormat {
             .and_then(|e| e.to_str())
             .unwrap_or("")
             .to_ascii_lowercase();
-        Ok(match ext.as_str() {
+        Self::from_name(&ext).ok_or_else(|| InputError::UnknownFormat {
+            path: path.to_path_buf(),
+            ext,
+        })
+    }
+
+    /// The format of an extension or `--format` name (case-insensitive): `ply`,
+    /// `xyz` (also `pts`, `txt`, `csv`), `las` (also `laz`), `e57`, `pcd`.
+    fn from_name(name: &str) -> Option<Self> {
+        Some(match name.to_ascii_lowercase().as_str() {
             "ply" => Self::Ply,
             "xyz" | "pts" | "txt" | "csv" => Self::Xyz,
             "las" | "laz" => Self::Las,
             "e57" => Self::E57,
             "pcd" => Self::Pcd,
-            _ => {
-                return Err(InputError::UnknownFormat {
-                    path: path.to_path_buf(),
-                    ext,
-                });
-            }
+            _ => return None,
         })
     }
 }
@@ -267,17 +288,8 @@ impl std::str::FromStr for InputFormat {
     /// Parse a `--format` value: `ply`, `xyz` (also `pts`, `txt`, `csv`),
     /// `las` (also `laz`), `e57`, `pcd`; case-insensitive.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Ok(match s.to_ascii_lowercase().as_str() {
-            "ply" => Self::Ply,
-            "xyz" | "pts" | "txt" | "csv" => Self::Xyz,
-            "las" | "laz" => Self::Las,
-            "e57" => Self::E57,
-            "pcd" => Self::Pcd,
-            _ => {
-                return Err(format!(
-                    "unknown input format {s:?}; expected one of ply, xyz, las, e57, pcd"
-                ));
-            }
+        Self::from_name(s).ok_or_else(|| {
+            format!("unknown input format {s:?}; expected one of ply, xyz, las, e57, pcd")
         })
     }
 }
@@ -540,6 +552,7 @@ pub fn read_all(
         merged.skipped_invalid += c.skipped_invalid;
         merged.sources.extend(c.sources);
         merged.crs.extend(c.crs);
+        merged.scanners.extend(c.scanners);
     }
     merged.colors = colors;
     merged.viewpoint_index = vindex;

@@ -244,6 +244,7 @@ struct Spooled {
     inputs: Vec<ManifestInput>,
     sources: Vec<PathBuf>,
     crs: Vec<crate::io::CrsRecord>,
+    scanners: Vec<crate::io::ScannerPose>,
     /// Finite points spooled (their ids are `0..n_finite`).
     n_finite: u64,
 }
@@ -266,6 +267,7 @@ fn spool_inputs(
     let mut inputs = Vec::new();
     let mut sources: Vec<PathBuf> = Vec::new();
     let mut crs = Vec::new();
+    let mut scanners = Vec::new();
     let mut next_id = 0u64;
     let mut reader_skipped = 0u64;
     let mut push_block =
@@ -321,6 +323,7 @@ fn spool_inputs(
             push_block(block, 0, &mut spool)?;
             sources.extend(cloud.sources.iter().cloned());
             crs.extend(cloud.crs.iter().cloned());
+            scanners.extend(cloud.scanners.iter().cloned());
         }
         Source::Files(paths, format) => {
             let sizes: Vec<u64> = paths
@@ -377,6 +380,7 @@ fn spool_inputs(
                 progress(offset, total);
                 sources.push(path.clone());
                 crs.extend(summary.crs);
+                scanners.extend(summary.scanners);
                 inputs.push(watched.fingerprint()?);
             }
         }
@@ -394,6 +398,7 @@ fn spool_inputs(
         inputs,
         sources,
         crs,
+        scanners,
         n_finite: next_id,
     })
 }
@@ -492,6 +497,7 @@ pub(crate) fn plan(
         inputs,
         sources,
         crs,
+        scanners,
         n_finite,
         ..
     } = sp;
@@ -568,6 +574,7 @@ pub(crate) fn plan(
         inputs,
         sources: names,
         crs,
+        scanners,
         points_read: n_finite + skipped_invalid,
         skipped_invalid,
         far_outliers,
@@ -1026,26 +1033,7 @@ mod tests {
     /// A noisy 120 k-point torus and the options of a `--memory 1M` plan (tiles of
     /// at most 4 096 points: dozens of them).
     fn many_tiles() -> (PointCloud, BakeOptions) {
-        use octasplat_testkit::synth::{Sampling, Surface, sample};
-        // The test kit's cloud is the bake library's type as the kit's dependency, not
-        // this test build's: move the positions over.
-        let cloud = crate::io::PointCloud {
-            positions: sample(
-                Surface::Torus {
-                    major: 1.0,
-                    minor: 0.35,
-                },
-                Sampling {
-                    n: 120_000,
-                    density_ratio: 4.0,
-                    noise: 0.1,
-                    seed: 23,
-                },
-            )
-            .cloud
-            .positions,
-            ..Default::default()
-        };
+        let cloud = crate::tiled::noisy_torus(120_000, 23);
         let mut opts = BakeOptions::quiet();
         opts.run.memory = MemoryBudget::new(1 << 20).unwrap();
         (cloud, opts)
