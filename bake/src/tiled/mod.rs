@@ -14,10 +14,16 @@
 //!   order), then splits each bucket the same way, level by level, so the buffers and
 //!   the open files stay bounded whatever the input and the tile files are the same,
 //!   byte for byte, as one pass's.
-//! - **Halos**: a tile is baked with every point within a width `W` of its cell, `W`
-//!   grown until the neighbourhoods its splats depend on are complete (k-NN of every
-//!   point within three neighbour hops of a tile point lie inside the halo box), so a
-//!   tile's splats are those of an in-core bake of the same points.
+//! - **Halos**: a tile is baked with a box halo (every point within a width `W` of
+//!   its cell, `W` at most what holds a quarter of the tile's own points, at least
+//!   8·k points) and then *spot gathers*: for each point within three neighbour hops
+//!   of a tile point whose k-NN is not proven exact, its true k-th-neighbour distance
+//!   is found over the neighbour tiles and every point within that ball (widened by
+//!   the hops left) is added, round after round, until the k-NN of every such point is
+//!   exact (after six rounds the box doubles instead, as before). So a tile's splats
+//!   are those of an in-core bake of the same points up to the order of k-NN ties,
+//!   and a few isolated returns no longer widen the halo of the whole tile (real
+//!   lidar: 283 % of the points in halos before, 59 % now; BENCHMARKS.md).
 //! - **Orientation**: each tile orients by MST over its points and halo; the merge
 //!   compares the normals of halo points with their owners' and flips whole
 //!   (tile, component) pieces so that every connected surface agrees, seeded at its
