@@ -11,7 +11,7 @@ import { execFileSync } from "node:child_process";
 import { copyFileSync, existsSync, mkdirSync, mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { chromium } from "playwright-core";
+import { launch, open as openPage } from "./browser.mjs";
 import { OUTPUT, bunny, octaplay } from "./env.mjs";
 import { startOctaplay } from "./harness.mjs";
 import { startNodeServer } from "./server.mjs";
@@ -21,23 +21,10 @@ const out = join(OUTPUT, "serve");
 let browser;
 let served;
 
-function chromiumPath() {
-  const c = [process.env.CHROMIUM, "/usr/lib/chromium/chromium", "/usr/bin/chromium"].filter(
-    Boolean,
-  );
-  const found = c.find((p) => existsSync(p));
-  if (!found) throw new Error("no Chromium: apt-get install -y chromium (or set CHROMIUM)");
-  return found;
-}
-
 before(async () => {
   mkdirSync(out, { recursive: true });
   served = await startOctaplay(octaplay(), [bunny()]);
-  browser = await chromium.launch({
-    executablePath: chromiumPath(),
-    headless: true,
-    args: ["--use-angle=swiftshader", "--enable-unsafe-swiftshader"],
-  });
+  browser = await launch("webgl2");
 });
 
 after(async () => {
@@ -45,24 +32,8 @@ after(async () => {
   await served?.close();
 });
 
-/** Open `url`, wait for data-state to settle; the state, the log and the page. */
-async function open(url) {
-  const page = await browser.newPage({
-    viewport: { width: SIZE, height: SIZE },
-    deviceScaleFactor: 1,
-  });
-  const logs = [];
-  page.on("console", (m) => logs.push(m.text()));
-  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
-  await page.goto(url);
-  await page.waitForFunction(
-    () => ["converged", "error"].includes(document.documentElement.dataset.state),
-    null,
-    { timeout: 240000 },
-  );
-  const state = await page.evaluate(() => document.documentElement.dataset.state);
-  return { page, state, logs };
-}
+/** Open `url` in a SIZE² page until data-state settles: { page, state, logs }. */
+const open = (url) => openPage(browser, url, SIZE);
 
 /** The viewer's frame: RGBA pixels, the share of non-background pixels and the rows/columns they span. */
 async function picture(page) {
