@@ -50,7 +50,9 @@ pub mod tiled;
 mod union_find;
 
 pub use output::{merge_to_file, merge_to_memory, up_axis_of};
-pub use params::{BakeOptions, BakeParams, MemoryBudget, Recipe, RunOptions};
+pub use params::{
+    BakeOptions, BakeParams, Cancel, MemoryBudget, ProgressReport, ProgressSink, Recipe, RunOptions,
+};
 pub use pipeline::{bake_cloud, bake_cloud_to_file, bake_files, default_work};
 pub use stage::{Baked, BakedNode, MAX_NODE_SPLATS, MIN_NODE_SPLATS};
 pub use summary::{BakeSummary, FitCounts, PointCounts, StageStat};
@@ -171,6 +173,9 @@ pub enum BakeError {
     /// The tiled bake's work directory.
     #[error(transparent)]
     Tiled(#[from] tiled::TiledError),
+    /// The bake was cancelled ([`RunOptions::cancel`]); nothing was written.
+    #[error("the bake was cancelled; nothing was written")]
+    Cancelled,
     /// An option is out of range.
     #[error("invalid option: {0}")]
     InvalidOption(String),

@@ -275,16 +275,7 @@ fn main() -> std::process::ExitCode {
         Err(e) => {
             // The chain, without repeating a cause that its parent already quotes
             // (the typed errors include their source in their own message).
-            let mut msg = format!("error: {e}");
-            let mut last = e.to_string();
-            for cause in e.chain().skip(1) {
-                let c = cause.to_string();
-                if !last.contains(&c) {
-                    msg += &format!("\n  caused by: {c}");
-                }
-                last = c;
-            }
-            eprintln!("{msg}");
+            eprintln!("error: {}", octasplat_format::error_chain(e.as_ref()));
             std::process::ExitCode::FAILURE
         }
     }

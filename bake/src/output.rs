@@ -36,6 +36,7 @@ pub(crate) fn merge_memory(work: &Path, progress: &Progress) -> Result<Baked, Ba
         crate::tiled::merge::merge(
             work,
             &mut |n: NodeOut| {
+                progress.check_cancel()?;
                 let (list, cols) = if n.level == 0 {
                     (&mut out.splats, &mut out.colors)
                 } else {
@@ -89,7 +90,10 @@ pub(crate) fn merge_file(
     tiled::refuse_output_in(output, work)?;
     tiled::refuse_input_output(output, &m)?;
     octasplat_format::atomic::refuse_overwrite(output, &ins).map_err(out_err)?;
-    let up_axis = up_axis_of(&paths, m.options.format);
+    // From the sources' names: the input files, or the name an in-memory cloud was
+    // given (`PointCloud::sources`), so a cloud named `scan.las` is +z up like the file.
+    let names: Vec<PathBuf> = m.sources.iter().map(PathBuf::from).collect();
+    let up_axis = up_axis_of(&names, m.options.format);
     let desc = |name: &str, ty, count| AttributeDesc {
         name: name.into(),
         ty,
@@ -149,6 +153,7 @@ pub(crate) fn merge_file(
     let merged = crate::tiled::merge::merge(
         work,
         &mut |n: NodeOut| {
+            progress.check_cancel()?;
             let mut attrs = vec![0u8; stride * n.splats.len()];
             if let Some(c) = &n.colors {
                 for (rec, c) in attrs.chunks_exact_mut(stride).zip(c) {

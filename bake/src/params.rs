@@ -235,6 +235,53 @@ impl Default for MemoryBudget {
     }
 }
 
+/// A switch another thread sets to stop a bake ([`RunOptions::cancel`]): the bake
+/// checks it before each tile and each merged node and then fails with
+/// [`BakeError::Cancelled`], leaving no output (a tile already started finishes first).
+#[derive(Clone, Debug, Default)]
+pub struct Cancel(std::sync::Arc<std::sync::atomic::AtomicBool>);
+
+impl Cancel {
+    /// Ask the bake to stop.
+    pub fn cancel(&self) {
+        self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+    }
+    /// Whether it was asked.
+    pub fn is_cancelled(&self) -> bool {
+        self.0.load(std::sync::atomic::Ordering::SeqCst)
+    }
+    /// [`BakeError::Cancelled`] when it was asked.
+    pub fn check(&self) -> Result<(), BakeError> {
+        if self.is_cancelled() {
+            return Err(BakeError::Cancelled);
+        }
+        Ok(())
+    }
+}
+
+/// One progress report ([`ProgressSink`]): what the bar on a terminal shows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgressReport {
+    /// The stage: `plan`, `tiles` (`tile`) or `merge`.
+    pub stage: &'static str,
+    /// The share of the expected total time gone (0..=1; never moves back), when known.
+    pub fraction: Option<f64>,
+    /// The status line (tiles, points per second, ETA).
+    pub line: String,
+}
+
+/// Where a bake's progress reports go besides stderr (a library caller's own
+/// display, such as the Python bindings' tqdm bar): called from the bake's threads,
+/// on every progress event and every 200 ms, so it must be quick.
+#[derive(Clone)]
+pub struct ProgressSink(pub std::sync::Arc<dyn Fn(&ProgressReport) + Send + Sync>);
+
+impl std::fmt::Debug for ProgressSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ProgressSink(..)")
+    }
+}
+
 /// How a run goes: none of it changes the output bytes.
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {
@@ -247,6 +294,10 @@ pub struct RunOptions {
     /// The tiled bake's work directory (`None`: a temporary one, removed at the end).
     /// A given one is kept, so a failed or killed bake resumes from it.
     pub work: Option<PathBuf>,
+    /// Set from another thread to stop the bake.
+    pub cancel: Cancel,
+    /// Progress reports for the caller (`quiet` silences only stderr).
+    pub report: Option<ProgressSink>,
 }
 
 impl RunOptions {

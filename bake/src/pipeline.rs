@@ -48,6 +48,7 @@ fn plan_and_tiles(
     stages: &mut Stages,
     progress: &Progress,
 ) -> Result<tiled::Manifest, BakeError> {
+    progress.check_cancel()?;
     stages.begin("plan");
     let plan_progress = |d: u64, t: u64| progress.plan(d, t);
     let (m, reused) = match tiled::plan(source, work, opts, &plan_progress) {
@@ -90,6 +91,7 @@ fn plan_and_tiles(
     let n = m.tiles.len();
     let (mut skipped, mut halo, mut own) = (0usize, 0u64, 0u64);
     for (i, tile) in m.tiles.iter().enumerate() {
+        progress.check_cancel()?;
         progress.tile_begin(i, tile.points);
         match tiled::bake_tile(work, i, &opts.run, &|d| progress.tile_fitted(d))? {
             TileOutcome::Skipped => {

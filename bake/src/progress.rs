@@ -430,6 +430,10 @@ enum Out {
 struct Shared {
     state: Mutex<State>,
     out: Out,
+    /// The caller's reports ([`RunOptions::report`]).
+    sink: Option<crate::ProgressSink>,
+    /// The last fraction reported to the sink (it never moves back).
+    sink_fraction: Mutex<f64>,
     start: Instant,
     stop: Mutex<bool>,
     wake: Condvar,
@@ -443,6 +447,20 @@ impl Shared {
     /// Redraw the bar, or print a line if the interval has passed.
     fn show(&self, s: &mut State) {
         let now = Instant::now();
+        if let Some(sink) = &self.sink {
+            let e = s.at(now);
+            let elapsed = now.duration_since(self.start).as_secs_f64();
+            let fraction = e.remaining().map(|r| {
+                let mut last = self.sink_fraction.lock().unwrap_or_else(|e| e.into_inner());
+                *last = last.max((elapsed / (elapsed + r).max(1e-9)).min(1.0));
+                *last
+            });
+            (sink.0)(&crate::ProgressReport {
+                stage: stage_name(e.scope, e.stage),
+                fraction,
+                line: e.line(elapsed),
+            });
+        }
         match &self.out {
             Out::Hidden => {}
             Out::Bar(bar) => {
@@ -497,6 +515,7 @@ fn line_interval() -> Duration {
 pub struct Progress {
     shared: Arc<Shared>,
     ticker: Option<JoinHandle<()>>,
+    cancel: crate::Cancel,
 }
 
 impl Progress {
@@ -538,12 +557,14 @@ impl Progress {
         let shared = Arc::new(Shared {
             state: Mutex::new(state),
             out,
+            sink: opts.report.clone(),
+            sink_fraction: Mutex::new(0.0),
             start: now,
             stop: Mutex::new(false),
             wake: Condvar::new(),
         });
         let ticker = match shared.out {
-            Out::Hidden => None,
+            Out::Hidden if shared.sink.is_none() => None,
             _ => {
                 let s = Arc::clone(&shared);
                 let tick = match s.out {
@@ -568,11 +589,20 @@ impl Progress {
                     .ok()
             }
         };
-        Self { shared, ticker }
+        Self {
+            shared,
+            ticker,
+            cancel: opts.cancel.clone(),
+        }
+    }
+
+    /// [`crate::BakeError::Cancelled`] when the run was cancelled ([`RunOptions::cancel`]).
+    pub fn check_cancel(&self) -> Result<(), crate::BakeError> {
+        self.cancel.check()
     }
 
     fn update(&self, f: impl FnOnce(&mut State)) {
-        if matches!(self.shared.out, Out::Hidden) {
+        if matches!(self.shared.out, Out::Hidden) && self.shared.sink.is_none() {
             return;
         }
         let mut s = self.shared.lock();

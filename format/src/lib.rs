@@ -46,6 +46,7 @@ pub mod morton;
 mod reader;
 pub mod size;
 pub mod spec;
+mod world;
 mod writer;
 
 pub use codec::{
@@ -59,6 +60,7 @@ pub use error::FormatError;
 pub use layout::{Attribute, Header, Layout, SectionIndex, SectionInfo};
 pub use mapped::MappedSplatFile;
 pub use reader::{AlignedBytes, LevelSummary, SplatFile};
+pub use world::{FileError, WorldColumns, error_chain, open_file};
 pub use writer::{
     AttributeDesc, EncodedNode, NodeId, SplatWriter, WriteSummary, WriterOptions, encode_node,
 };

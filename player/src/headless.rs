@@ -375,6 +375,18 @@ pub fn render_file_to_png(
     out_png: &Path,
     opts: &RenderOptions,
 ) -> Result<Vec<Warning>, PlayerError> {
+    let (image, warnings) = render_file(file, opts)?;
+    image.save_png(out_png)?;
+    Ok(warnings)
+}
+
+/// Render one frame of `file` through the streaming viewer, after it converges, into
+/// an [`Image`] (what [`render_file_to_png`] writes; the Python bindings' `render`),
+/// with the warnings (damaged nodes drawn as an ancestor).
+pub fn render_file(
+    file: &Path,
+    opts: &RenderOptions,
+) -> Result<(Image, Vec<Warning>), PlayerError> {
     let aspect = opts.width as f32 / opts.height as f32;
     // Map, parse and validate once, and resolve the camera, before touching the GPU.
     let index = FileIndex::open(file)?;
@@ -389,6 +401,5 @@ pub fn render_file_to_png(
     // Everything drawn came from the mapped file: is it still the file?
     lod.intact()?;
     let warnings = lod.take_warnings();
-    image.save_png(out_png)?;
-    Ok(warnings)
+    Ok((image, warnings))
 }

@@ -39,7 +39,7 @@ pub use error::{
     WindowError,
 };
 pub use gpu::{Gpu, GpuOptions};
-pub use headless::{Headless, RenderOptions, render_file_to_png};
+pub use headless::{Headless, RenderOptions, render_file, render_file_to_png};
 pub use image::Image;
 pub use lod::{AdapterClass, Lod, LodOptions, LodStats};
 pub use mask::Mask;

@@ -9,7 +9,7 @@ use anyhow::{Context, bail};
 use octasplat_format::atomic::AtomicFile;
 use octasplat_format::mmap::MappedFile;
 use octasplat_format::{
-    RECORD_BYTES, SPLAT_INDICES, SplatFile, VERTS_PER_SPLAT, attr, spec::NODE_BYTES,
+    FileError, RECORD_BYTES, SPLAT_INDICES, SplatFile, VERTS_PER_SPLAT, attr, spec::NODE_BYTES,
 };
 use rayon::prelude::*;
 use serde_json::json;
@@ -18,16 +18,26 @@ use std::path::Path;
 use std::time::Instant;
 
 fn open(path: &Path) -> anyhow::Result<MappedFile> {
-    MappedFile::open(path).with_context(|| format!("opening {}", path.display()))
+    MappedFile::open(path).map_err(|source| {
+        FileError::Open {
+            path: path.to_path_buf(),
+            source,
+        }
+        .into()
+    })
 }
 
 /// Parse, and check the small sections every command reads (metadata, tables)
 /// against their checksums: `info` prints the metadata, `export` names the source.
 fn parse<'a>(path: &Path, map: &'a MappedFile) -> anyhow::Result<SplatFile<'a>> {
-    let f = SplatFile::parse(map.bytes())
-        .with_context(|| format!("{}: not a valid .osplat file", path.display()))?;
-    f.verify_sections()
-        .with_context(|| format!("{}: corrupted", path.display()))?;
+    let f = SplatFile::parse(map.bytes()).map_err(|source| FileError::Invalid {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    f.verify_sections().map_err(|source| FileError::Sections {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(f)
 }
 
@@ -62,14 +72,7 @@ fn verify_nodes(path: &Path, f: &SplatFile<'_>, nodes: &[usize], full: bool) -> 
         .par_iter()
         .find_map_first(|&i| check(i).err().map(|e| (i, e)));
     if let Some((i, e)) = bad {
-        let n = &f.nodes()[i];
-        let end = n.first_splat + u64::from(n.splat_count);
-        return Err(anyhow::Error::new(e).context(format!(
-            "{}: corrupted: node {i} (level {}, splats {}..{end})",
-            path.display(),
-            n.level,
-            n.first_splat
-        )));
+        return Err(FileError::node(path, f, i, e).into());
     }
     Ok(())
 }
