@@ -12,10 +12,7 @@
 #![allow(unsafe_code)]
 
 use numpy::ndarray::{ArrayView1, ArrayView2};
-use numpy::{
-    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-    PyUntypedArrayMethods,
-};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use octasplat_bake::io::{InputFormat, LidarAttributes, PointCloud};
 use octasplat_bake::{
     Axes, BakeError, BakeOptions, MemoryBudget, Orient, ProgressReport, ProgressSink, Recipe,
@@ -47,11 +44,26 @@ fn file_error(py: Python<'_>, e: &FileError) -> PyErr {
     exception(py, "FormatError", error_chain(e))
 }
 
-fn bake_error(py: Python<'_>, e: BakeError) -> PyErr {
+/// A failed bake of `out`, worded as `octabake bake` reports it.
+#[derive(Debug, thiserror::Error)]
+#[error("baking {}", out.display())]
+struct Baking {
+    out: PathBuf,
+    source: BakeError,
+}
+
+fn bake_error(py: Python<'_>, out: &Path, e: BakeError) -> PyErr {
     match e {
         BakeError::InvalidOption(m) => PyValueError::new_err(format!("invalid option: {m}")),
         BakeError::Cancelled => PyKeyboardInterrupt::new_err(e.to_string()),
-        e => exception(py, "BakeError", error_chain(&e)),
+        source => exception(
+            py,
+            "BakeError",
+            error_chain(&Baking {
+                out: out.to_path_buf(),
+                source,
+            }),
+        ),
     }
 }
 
@@ -275,6 +287,7 @@ fn options(
 /// fraction, line)`.
 fn run_bake(
     py: Python<'_>,
+    out: PathBuf,
     mut opts: BakeOptions,
     progress: Option<Bound<'_, PyAny>>,
     bake: impl FnOnce(&BakeOptions) -> Result<octasplat_bake::BakeSummary, BakeError> + Send + 'static,
@@ -288,6 +301,15 @@ fn run_bake(
     }
     let cancel = opts.run.cancel.clone();
     let (tx, rx) = mpsc::channel();
+    // A `Receiver` is not `Sync`: the GIL-free waits borrow it through a mutex.
+    let rx = Mutex::new(rx);
+    let recv = |timeout: Option<Duration>| {
+        let rx = rx.lock().unwrap_or_else(|e| e.into_inner());
+        match timeout {
+            Some(t) => rx.recv_timeout(t),
+            None => rx.recv().map_err(|_| mpsc::RecvTimeoutError::Disconnected),
+        }
+    };
     std::thread::Builder::new()
         .name("octasplat-bake".into())
         .spawn(move || {
@@ -304,7 +326,7 @@ fn run_bake(
         Ok(())
     };
     let result = loop {
-        match py.detach(|| rx.recv_timeout(Duration::from_millis(100))) {
+        match py.detach(|| recv(Some(Duration::from_millis(100)))) {
             Ok(r) => break r,
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => {
@@ -316,7 +338,7 @@ fn run_bake(
         if let Err(e) = py.check_signals().and_then(|()| report(py)) {
             cancel.cancel();
             // The bake stops at its next check and removes its temporary output.
-            let _ = py.detach(|| rx.recv());
+            let _ = py.detach(|| recv(None));
             return Err(e);
         }
     };
@@ -327,7 +349,7 @@ fn run_bake(
                 .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
             Ok(py.import("json")?.call_method1("loads", (json,))?.unbind())
         }
-        Ok(Err(e)) => Err(bake_error(py, e)),
+        Ok(Err(e)) => Err(bake_error(py, &out, e)),
         Err(panic) => {
             let m = panic
                 .downcast_ref::<String>()
@@ -423,7 +445,7 @@ fn bake_arrays(
         threads,
         None,
     )?;
-    run_bake(py, opts, progress, move |o| {
+    run_bake(py, out.clone(), opts, progress, move |o| {
         octasplat_bake::bake_cloud_to_file(&cloud, &out, o)
     })
 }

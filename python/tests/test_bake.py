@@ -182,7 +182,8 @@ def test_an_option_out_of_range_is_the_cli_message(tmp_path, bunny_points, flag,
         # octabake checks --threads before the parameter model does (1 to 1024).
         assert "--threads" in str(e.value) and "--threads 0" in want
     else:
-        assert str(e.value) == want
+        # The CLI names the output it was baking, then this cause.
+        assert want == f"baking {tmp_path / 'c.osplat'}\n  caused by: {e.value}"
 
 
 def test_input_errors_are_the_cli_message(tmp_path):
@@ -190,7 +191,7 @@ def test_input_errors_are_the_cli_message(tmp_path):
     bad.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\nend_header\n")
     want = cli_error("bake", str(bad), "-o", str(tmp_path / "o.osplat"))
     with pytest.raises(octasplat.BakeError) as e:
-        octasplat.bake_files(bad, out=tmp_path / "p.osplat", progress=False)
+        octasplat.bake_files(bad, out=tmp_path / "o.osplat", progress=False)
     assert str(e.value) == want
     assert isinstance(e.value, OSError) and isinstance(e.value, ValueError)
 
