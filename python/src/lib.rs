@@ -483,7 +483,7 @@ fn bake_files(
         threads,
         work,
     )?;
-    run_bake(py, opts, progress, move |o| {
+    run_bake(py, out.clone(), opts, progress, move |o| {
         octasplat_bake::bake_files(&inputs, &out, o)
     })
 }
