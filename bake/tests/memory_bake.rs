@@ -8,6 +8,9 @@ use octasplat_testkit::{inputs, opts_with_nodes, temp_path};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
+/// A progress report as the test records it: the stage and the fraction.
+type Seen = (String, Option<f64>);
+
 /// A cloud of `pts` named `name` (what the bindings build from arrays).
 fn cloud(name: &str, pts: &[[f64; 3]]) -> PointCloud {
     PointCloud {
@@ -89,7 +92,7 @@ fn a_cancelled_bake_fails_and_leaves_no_file_and_reports_reach_the_sink() {
         "nothing left behind"
     );
 
-    let seen: Arc<Mutex<Vec<(String, Option<f64>)>>> = Arc::default();
+    let seen: Arc<Mutex<Vec<Seen>>> = Arc::default();
     let mut opts: BakeOptions = opts_with_nodes(1024);
     let s = Arc::clone(&seen);
     opts.run.report = Some(ProgressSink(Arc::new(move |r| {

@@ -375,6 +375,23 @@ impl SplatRecord {
         s
     }
 
+    /// Only the centre and the centre's normal (vertex 0), exactly as [`decode`](Self::decode)
+    /// gives them, at a fraction of its cost (no extents, lifts or ring normals): what a
+    /// reader of point clouds (the Python bindings' `read(vertices=False)`) needs.
+    pub fn decode_centre_normal(&self, qmin: [f32; 3], qmax: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+        let q = [0, 1, 2].map(|a| self.get(BIT_POSITION[a], POSITION_BITS[a]));
+        let centre = [0, 1, 2].map(|a| dequantize_axis(q[a], qmin[a], qmax[a], a));
+        let idx = self.get(BIT_QUAT_IDX, QUAT_IDX_BITS);
+        let abc = [0, 1, 2].map(|j| self.get_signed(BIT_QUAT + j * QUAT_BITS, QUAT_BITS));
+        let frame = quat_to_frame(decode_quat(idx, abc));
+        let l = decode_hemi([
+            self.get_signed(BIT_NORMAL, NORMAL_BITS),
+            self.get_signed(BIT_NORMAL + NORMAL_BITS, NORMAL_BITS),
+        ]);
+        let n = [0, 1, 2].map(|a| frame[0][a] * l[0] + frame[1][a] * l[1] + frame[2][a] * l[2]);
+        (centre, n)
+    }
+
     /// Decode everything but the normals (left as `n`): enough for
     /// [`Splat::vertices`], at a fraction of the cost.
     pub fn decode_geometry(&self, qmin: [f32; 3], qmax: [f32; 3]) -> Splat {

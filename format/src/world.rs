@@ -152,6 +152,16 @@ impl SplatFile<'_> {
             mut vertices,
             mut vertex_normals,
         } = out;
+        if vertices.is_none() && vertex_normals.is_none() {
+            // The centres and normals alone: without the full decode.
+            let rec = self.nodes()[i];
+            for (j, r) in self.node_records(i).iter().enumerate() {
+                let (c, n) = r.decode_centre_normal(rec.quant_min, rec.quant_max);
+                centers[j] = world(c);
+                normals[j] = n;
+            }
+            return Ok(());
+        }
         for (j, s) in self.node_splats(i).enumerate() {
             centers[j] = world(s.centre);
             normals[j] = s.normals[0];

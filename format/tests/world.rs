@@ -32,6 +32,21 @@ fn decode_world_is_origin_plus_the_decoded_splat_and_columns_are_the_attributes(
             },
         )
         .unwrap();
+        // Without vertices (the centre and normal alone): the same values.
+        let mut c2 = vec![[0f64; 3]; n];
+        let mut n2 = vec![[0f32; 3]; n];
+        file.decode_world(
+            i,
+            WorldColumns {
+                centers: &mut c2,
+                normals: &mut n2,
+                vertices: None,
+                vertex_normals: None,
+            },
+        )
+        .unwrap();
+        assert_eq!(c2, c);
+        assert_eq!(n2, nn);
         for (j, s) in file.node_splats(i).enumerate() {
             for a in 0..3 {
                 assert_eq!(c[j][a], origin[a] + f64::from(s.centre[a]));
