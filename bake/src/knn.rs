@@ -156,8 +156,17 @@ fn finish(k: usize, idx: Vec<u32>, dist: Vec<f32>) -> Neighbours {
 /// [`neighbours_raw`] gave them): `old[t]` is point `t`'s index in `prev`'s set, or
 /// [`NONE`] for a point added since. Only the lists an added point may enter (it lies
 /// within the list's last distance) and the added points' lists are queried; the others
-/// are `prev`'s, renumbered. Deterministic for any thread count.
-pub fn neighbours_grown(pos: &[[f32; 3]], k: usize, prev: &Neighbours, old: &[u32]) -> Neighbours {
+/// are `prev`'s, renumbered. `unreached(t, r)` may say that no added point lies within
+/// `r` of point `t` (the caller knows where the points were added: a tile's spot gathers
+/// add only points outside its halo box), which spares that point's search for the
+/// nearest added point; it must never say so wrongly. Deterministic for any thread count.
+pub fn neighbours_grown(
+    pos: &[[f32; 3]],
+    k: usize,
+    prev: &Neighbours,
+    old: &[u32],
+    unreached: &(dyn Fn(usize, f64) -> bool + Sync),
+) -> Neighbours {
     let n = pos.len();
     let kk = k.min(n.saturating_sub(1)).max(1);
     let added: Vec<[f32; 3]> = (0..n).filter(|&t| old[t] == NONE).map(|t| pos[t]).collect();
@@ -187,13 +196,17 @@ pub fn neighbours_grown(pos: &[[f32; 3]], k: usize, prev: &Neighbours, old: &[u3
                     return true;
                 }
                 let last = f64::from(prev.dist[s + kk - 1]);
+                // Generous: a list queried again though unchanged costs only time.
+                let reach = last * (1.0 + 1e-5) + 1e-30;
+                if unreached(t, reach) {
+                    return false;
+                }
                 let d = small
                     .query(&pos[t])
                     .nearest_one::<SquaredEuclidean<f32>>()
                     .execute()
                     .distance;
-                // Generous: a list queried again though unchanged costs only time.
-                f64::from(d).sqrt() <= last * (1.0 + 1e-5) + 1e-30
+                f64::from(d).sqrt() <= reach
             })
             .collect()
     };

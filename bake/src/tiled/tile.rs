@@ -353,10 +353,15 @@ fn spot_gather(
     for_candidates(job, &set, &have, &reach, level, |c, near| {
         for &b in near {
             let (centre, r) = reach[b];
+            // Bounded by the radius (widened for the f32 distances): the distances within
+            // `r` are those of the unbounded k nearest, and the search stays near the
+            // ball instead of finding k points anywhere in the other tile.
+            let r2 = (r * (1.0 + 1e-5)) as f32;
             for nn in c
                 .tree
                 .query(&centre)
                 .nearest_n::<SquaredEuclidean<f32>>(q)
+                .within(r2 * r2)
                 .execute()
             {
                 let d = nn.distance.sqrt();
@@ -608,7 +613,18 @@ fn complete(
     let mut rounds = 0;
     loop {
         let nb = match before.take() {
-            Some((prev, old)) => knn::neighbours_grown(&set.pos, k, &prev, &old),
+            Some((prev, old)) => {
+                // Spot gathers add points outside the box only (`for_candidates`): a
+                // list whose ball lies inside the box, with a margin for the f32
+                // distances, cannot take any of them.
+                let (pos, lo, hi, tol) = (&set.pos, set.lo, set.hi, job.tol);
+                let unreached = move |t: usize, r: f64| {
+                    let p = pos[t];
+                    let r = r * (1.0 + 1e-4) + 2.0 * tol;
+                    (0..3).all(|a| f64::from(p[a]) - lo[a] > r && hi[a] - f64::from(p[a]) > r)
+                };
+                knn::neighbours_grown(&set.pos, k, &prev, &old, &unreached)
+            }
             None => knn::neighbours_raw(&set.pos, k, &|_| {}),
         };
         let exact = exact_knn(&set, &nb, k, job.tol);
