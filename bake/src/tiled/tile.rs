@@ -181,16 +181,25 @@ fn in_box(lo: &[f64; 3], hi: &[f64; 3], p: [f32; 3]) -> bool {
     (0..3).all(|a| f64::from(p[a]) >= lo[a] && f64::from(p[a]) <= hi[a])
 }
 
+/// The order of a set's entries: Morton key, then position, then id.
+fn entry_order(a: &Entry, b: &Entry) -> std::cmp::Ordering {
+    a.0.cmp(&b.0)
+        .then_with(|| a.1[0].total_cmp(&b.1[0]))
+        .then_with(|| a.1[1].total_cmp(&b.1[1]))
+        .then_with(|| a.1[2].total_cmp(&b.1[2]))
+        .then_with(|| a.2.cmp(&b.2))
+}
+
 /// The set of the entries `all` (Morton-sorted, equal positions merged: the first of
 /// the sort, the lowest id, is kept), with `base`'s box, cover and spot balls.
 fn assemble(mut all: Vec<Entry>, base: PointSet) -> PointSet {
-    all.par_sort_unstable_by(|a, b| {
-        a.0.cmp(&b.0)
-            .then_with(|| a.1[0].total_cmp(&b.1[0]))
-            .then_with(|| a.1[1].total_cmp(&b.1[1]))
-            .then_with(|| a.1[2].total_cmp(&b.1[2]))
-            .then_with(|| a.2.cmp(&b.2))
-    });
+    all.par_sort_unstable_by(entry_order);
+    assemble_sorted(all, base)
+}
+
+/// [`assemble`] of entries already in [`entry_order`].
+fn assemble_sorted(all: Vec<Entry>, base: PointSet) -> PointSet {
+    debug_assert!(all.is_sorted_by(|a, b| entry_order(a, b).is_le()));
     let mut set = PointSet {
         pos: Vec::with_capacity(all.len()),
         id: Vec::with_capacity(all.len()),
@@ -408,14 +417,22 @@ fn spot_gather(
     if add.is_empty() {
         return Ok((set, radii));
     }
+    // The set is in entry order already: the added entries are sorted and merged in
+    // (the same order as sorting the whole, in one pass).
+    add.par_sort_unstable_by(entry_order);
     let mut all: Vec<Entry> = Vec::with_capacity(set.pos.len() + add.len());
+    let mut add = add.into_iter().peekable();
     for i in 0..set.pos.len() {
         let own = if set.own.contains(&i) {
             set.own_src[i - set.own.start]
         } else {
             u32::MAX
         };
-        all.push((key(set.pos[i]), set.pos[i], set.id[i], own, set.owner[i]));
+        let e = (key(set.pos[i]), set.pos[i], set.id[i], own, set.owner[i]);
+        while let Some(a) = add.next_if(|a| entry_order(a, &e).is_lt()) {
+            all.push(a);
+        }
+        all.push(e);
     }
     all.extend(add);
     let base = PointSet {
@@ -425,7 +442,7 @@ fn spot_gather(
         own_src: Vec::new(),
         ..set
     };
-    Ok((assemble(all, base), radii))
+    Ok((assemble_sorted(all, base), radii))
 }
 
 /// Every record of tile `t`'s point file `path` is a finite point inside the tile's
@@ -579,7 +596,8 @@ fn narrow_box(job: &TileJob<'_>, set: PointSet, w: f64) -> PointSet {
         covered,
         ..set
     };
-    assemble(all, base)
+    // A part of a set, in the set's order.
+    assemble_sorted(all, base)
 }
 
 /// The point set of own points `own` at `level` whose k-NN are exact up to `hops`
