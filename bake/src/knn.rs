@@ -341,6 +341,63 @@ mod tests {
     use super::*;
 
     #[test]
+    fn grown_lists_equal_those_of_the_whole_set_when_the_box_spares_searches() {
+        // Points in the unit cube; the first set is the box [0.2, 0.8]³, then every
+        // point outside it is added (as spot gathers add points outside a tile's box).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let all: Vec<[f32; 3]> = (0..6000).map(|_| [next(), next(), next()]).collect();
+        let inside = |p: [f32; 3]| p.iter().all(|&c| (0.2..=0.8).contains(&c));
+        let first: Vec<[f32; 3]> = all.iter().copied().filter(|&p| inside(p)).collect();
+        let k = 12;
+        let prev = neighbours_raw(&first, k, &|_| {});
+        // The grown set: the first set's points in their order, the added ones after.
+        let mut pos = first.clone();
+        pos.extend(all.iter().copied().filter(|&p| !inside(p)));
+        let old: Vec<u32> = (0..pos.len())
+            .map(|t| if t < first.len() { t as u32 } else { NONE })
+            .collect();
+        let spared = std::sync::atomic::AtomicUsize::new(0);
+        let unreached = |t: usize, r: f64| {
+            let p = pos[t];
+            let far = p
+                .iter()
+                .all(|&c| f64::from(c) - 0.2 > r && 0.8 - f64::from(c) > r);
+            if far {
+                spared.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            far
+        };
+        let grown = neighbours_grown(&pos, k, &prev, &old, &unreached);
+        let whole = neighbours_raw(&pos, k, &|_| {});
+        assert_eq!(grown.idx, whole.idx);
+        assert_eq!(grown.dist, whole.dist);
+        // The box did spare searches, and lists near its faces did take added points.
+        let spared = spared.into_inner();
+        assert!(
+            spared > first.len() / 4,
+            "{spared} of {} spared",
+            first.len()
+        );
+        let changed = (0..first.len())
+            .filter(|&t| {
+                whole.idx[t * k..(t + 1) * k]
+                    .iter()
+                    .any(|&j| j as usize >= first.len())
+            })
+            .count();
+        assert!(changed > 100, "{changed} lists took added points");
+        // Spared wrongly (every list), the lists near the faces would miss them.
+        let wrong = neighbours_grown(&pos, k, &prev, &old, &|_, _| true);
+        assert_ne!(wrong.idx, whole.idx);
+    }
+
+    #[test]
     fn the_median_kth_distance_of_a_grid_is_its_spacing_ring() {
         // A 100 × 100 grid of spacing 0.5 in a plane: the 4 nearest neighbours of an
         // inner point are at 0.5, the 8 nearest within 0.5·√2, the 12 nearest at 1.0.
