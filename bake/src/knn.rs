@@ -156,8 +156,17 @@ fn finish(k: usize, idx: Vec<u32>, dist: Vec<f32>) -> Neighbours {
 /// [`neighbours_raw`] gave them): `old[t]` is point `t`'s index in `prev`'s set, or
 /// [`NONE`] for a point added since. Only the lists an added point may enter (it lies
 /// within the list's last distance) and the added points' lists are queried; the others
-/// are `prev`'s, renumbered. Deterministic for any thread count.
-pub fn neighbours_grown(pos: &[[f32; 3]], k: usize, prev: &Neighbours, old: &[u32]) -> Neighbours {
+/// are `prev`'s, renumbered. `unreached(t, r)` may say that no added point lies within
+/// `r` of point `t` (the caller knows where the points were added: a tile's spot gathers
+/// add only points outside its halo box), which spares that point's search for the
+/// nearest added point; it must never say so wrongly. Deterministic for any thread count.
+pub fn neighbours_grown(
+    pos: &[[f32; 3]],
+    k: usize,
+    prev: &Neighbours,
+    old: &[u32],
+    unreached: &(dyn Fn(usize, f64) -> bool + Sync),
+) -> Neighbours {
     let n = pos.len();
     let kk = k.min(n.saturating_sub(1)).max(1);
     let added: Vec<[f32; 3]> = (0..n).filter(|&t| old[t] == NONE).map(|t| pos[t]).collect();
@@ -187,13 +196,17 @@ pub fn neighbours_grown(pos: &[[f32; 3]], k: usize, prev: &Neighbours, old: &[u3
                     return true;
                 }
                 let last = f64::from(prev.dist[s + kk - 1]);
+                // Generous: a list queried again though unchanged costs only time.
+                let reach = last * (1.0 + 1e-5) + 1e-30;
+                if unreached(t, reach) {
+                    return false;
+                }
                 let d = small
                     .query(&pos[t])
                     .nearest_one::<SquaredEuclidean<f32>>()
                     .execute()
                     .distance;
-                // Generous: a list queried again though unchanged costs only time.
-                f64::from(d).sqrt() <= last * (1.0 + 1e-5) + 1e-30
+                f64::from(d).sqrt() <= reach
             })
             .collect()
     };
@@ -326,6 +339,63 @@ pub fn remove_outliers(nb: &mut Neighbours, outlier_ratio: f32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grown_lists_equal_those_of_the_whole_set_when_the_box_spares_searches() {
+        // Points in the unit cube; the first set is the box [0.2, 0.8]³, then every
+        // point outside it is added (as spot gathers add points outside a tile's box).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let all: Vec<[f32; 3]> = (0..6000).map(|_| [next(), next(), next()]).collect();
+        let inside = |p: [f32; 3]| p.iter().all(|&c| (0.2..=0.8).contains(&c));
+        let first: Vec<[f32; 3]> = all.iter().copied().filter(|&p| inside(p)).collect();
+        let k = 12;
+        let prev = neighbours_raw(&first, k, &|_| {});
+        // The grown set: the first set's points in their order, the added ones after.
+        let mut pos = first.clone();
+        pos.extend(all.iter().copied().filter(|&p| !inside(p)));
+        let old: Vec<u32> = (0..pos.len())
+            .map(|t| if t < first.len() { t as u32 } else { NONE })
+            .collect();
+        let spared = std::sync::atomic::AtomicUsize::new(0);
+        let unreached = |t: usize, r: f64| {
+            let p = pos[t];
+            let far = p
+                .iter()
+                .all(|&c| f64::from(c) - 0.2 > r && 0.8 - f64::from(c) > r);
+            if far {
+                spared.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+            far
+        };
+        let grown = neighbours_grown(&pos, k, &prev, &old, &unreached);
+        let whole = neighbours_raw(&pos, k, &|_| {});
+        assert_eq!(grown.idx, whole.idx);
+        assert_eq!(grown.dist, whole.dist);
+        // The box did spare searches, and lists near its faces did take added points.
+        let spared = spared.into_inner();
+        assert!(
+            spared > first.len() / 4,
+            "{spared} of {} spared",
+            first.len()
+        );
+        let changed = (0..first.len())
+            .filter(|&t| {
+                whole.idx[t * k..(t + 1) * k]
+                    .iter()
+                    .any(|&j| j as usize >= first.len())
+            })
+            .count();
+        assert!(changed > 100, "{changed} lists took added points");
+        // Spared wrongly (every list), the lists near the faces would miss them.
+        let wrong = neighbours_grown(&pos, k, &prev, &old, &|_, _| true);
+        assert_ne!(wrong.idx, whole.idx);
+    }
 
     #[test]
     fn the_median_kth_distance_of_a_grid_is_its_spacing_ring() {

@@ -181,16 +181,25 @@ fn in_box(lo: &[f64; 3], hi: &[f64; 3], p: [f32; 3]) -> bool {
     (0..3).all(|a| f64::from(p[a]) >= lo[a] && f64::from(p[a]) <= hi[a])
 }
 
+/// The order of a set's entries: Morton key, then position, then id.
+fn entry_order(a: &Entry, b: &Entry) -> std::cmp::Ordering {
+    a.0.cmp(&b.0)
+        .then_with(|| a.1[0].total_cmp(&b.1[0]))
+        .then_with(|| a.1[1].total_cmp(&b.1[1]))
+        .then_with(|| a.1[2].total_cmp(&b.1[2]))
+        .then_with(|| a.2.cmp(&b.2))
+}
+
 /// The set of the entries `all` (Morton-sorted, equal positions merged: the first of
 /// the sort, the lowest id, is kept), with `base`'s box, cover and spot balls.
 fn assemble(mut all: Vec<Entry>, base: PointSet) -> PointSet {
-    all.par_sort_unstable_by(|a, b| {
-        a.0.cmp(&b.0)
-            .then_with(|| a.1[0].total_cmp(&b.1[0]))
-            .then_with(|| a.1[1].total_cmp(&b.1[1]))
-            .then_with(|| a.1[2].total_cmp(&b.1[2]))
-            .then_with(|| a.2.cmp(&b.2))
-    });
+    all.par_sort_unstable_by(entry_order);
+    assemble_sorted(all, base)
+}
+
+/// [`assemble`] of entries already in [`entry_order`].
+fn assemble_sorted(all: Vec<Entry>, base: PointSet) -> PointSet {
+    debug_assert!(all.is_sorted_by(|a, b| entry_order(a, b).is_le()));
     let mut set = PointSet {
         pos: Vec::with_capacity(all.len()),
         id: Vec::with_capacity(all.len()),
@@ -353,10 +362,15 @@ fn spot_gather(
     for_candidates(job, &set, &have, &reach, level, |c, near| {
         for &b in near {
             let (centre, r) = reach[b];
+            // Bounded by the radius (widened for the f32 distances): the distances within
+            // `r` are those of the unbounded k nearest, and the search stays near the
+            // ball instead of finding k points anywhere in the other tile.
+            let r2 = (r * (1.0 + 1e-5)) as f32;
             for nn in c
                 .tree
                 .query(&centre)
                 .nearest_n::<SquaredEuclidean<f32>>(q)
+                .within(r2 * r2)
                 .execute()
             {
                 let d = nn.distance.sqrt();
@@ -403,14 +417,22 @@ fn spot_gather(
     if add.is_empty() {
         return Ok((set, radii));
     }
+    // The set is in entry order already: the added entries are sorted and merged in
+    // (the same order as sorting the whole, in one pass).
+    add.par_sort_unstable_by(entry_order);
     let mut all: Vec<Entry> = Vec::with_capacity(set.pos.len() + add.len());
+    let mut add = add.into_iter().peekable();
     for i in 0..set.pos.len() {
         let own = if set.own.contains(&i) {
             set.own_src[i - set.own.start]
         } else {
             u32::MAX
         };
-        all.push((key(set.pos[i]), set.pos[i], set.id[i], own, set.owner[i]));
+        let e = (key(set.pos[i]), set.pos[i], set.id[i], own, set.owner[i]);
+        while let Some(a) = add.next_if(|a| entry_order(a, &e).is_lt()) {
+            all.push(a);
+        }
+        all.push(e);
     }
     all.extend(add);
     let base = PointSet {
@@ -420,7 +442,7 @@ fn spot_gather(
         own_src: Vec::new(),
         ..set
     };
-    Ok((assemble(all, base), radii))
+    Ok((assemble_sorted(all, base), radii))
 }
 
 /// Every record of tile `t`'s point file `path` is a finite point inside the tile's
@@ -574,7 +596,8 @@ fn narrow_box(job: &TileJob<'_>, set: PointSet, w: f64) -> PointSet {
         covered,
         ..set
     };
-    assemble(all, base)
+    // A part of a set, in the set's order.
+    assemble_sorted(all, base)
 }
 
 /// The point set of own points `own` at `level` whose k-NN are exact up to `hops`
@@ -608,7 +631,18 @@ fn complete(
     let mut rounds = 0;
     loop {
         let nb = match before.take() {
-            Some((prev, old)) => knn::neighbours_grown(&set.pos, k, &prev, &old),
+            Some((prev, old)) => {
+                // Spot gathers add points outside the box only (`for_candidates`): a
+                // list whose ball lies inside the box, with a margin for the f32
+                // distances, cannot take any of them.
+                let (pos, lo, hi, tol) = (&set.pos, set.lo, set.hi, job.tol);
+                let unreached = move |t: usize, r: f64| {
+                    let p = pos[t];
+                    let r = r * (1.0 + 1e-4) + 2.0 * tol;
+                    (0..3).all(|a| f64::from(p[a]) - lo[a] > r && hi[a] - f64::from(p[a]) > r)
+                };
+                knn::neighbours_grown(&set.pos, k, &prev, &old, &unreached)
+            }
             None => knn::neighbours_raw(&set.pos, k, &|_| {}),
         };
         let exact = exact_knn(&set, &nb, k, job.tol);
