@@ -24,18 +24,26 @@
 //! ring vertex normals (the curved octagon's shading) are measured and printed
 //! too, each against the mesh's normal nearest that vertex.
 //!
+//! Against the strongest standard simplification (issue 21): the reference
+//! mesh simplified by meshoptimizer's quadric simplifier (the `meshopt` crate,
+//! in the test itself) to as many vertices as level `L` has splats is scored
+//! from the same cameras at the same 1-px distance, and level `L`'s PSNR there
+//! may be at most [`MAX_QEM_GAP_DB`] below the QEM mesh's; a coarse level's
+//! mean ring-normal error may be at most [`MAX_RING_RATIO`] times level 0's.
+//! And at a fixed size (the bounds' sphere fitted to [`FIXED`] px, 6 views)
+//! every level and its QEM mesh are scored against the full mesh (PSNR), so a
+//! level's absolute quality is on the page, not only its gap.
+//!
 //! Cases: the analytic sphere (`octasplat_testkit::synth`, silhouette exact,
-//! mesh a fine tessellation, normals exact) and the embedded bunny (no mesh
-//! in the repository: its silhouette is level 0 drawn alone, as in
-//! `tests/lod_bunny.rs`) in the default suite; the bunny against
-//! `bun_zipper.ply` (the embedded points are its vertices) and Igea against
-//! its own mesh behind `--features shared-data` (which fails loudly without
-//! `../shared/data`).
+//! mesh a fine tessellation, normals exact) and the embedded bunny against
+//! `bun_zipper.ply`'s faces over its points (`tests/data/bunny_faces.ply`) in
+//! the default suite; Igea against its own mesh behind
+//! `--features shared-data` (which fails loudly without `../shared/data`).
 //!
 //! Each case prints its table (the one in QUALITY.md, "Every level alone"):
 //! `cargo test --release --test lod_levels [--features shared-data] -- --nocapture`.
 //!
-//! Two switches measure why a coarse level falls short at its 1-px distance
+//! Switches that measure why a coarse level falls short at its 1-px distance
 //! (QUALITY.md); they change no threshold and are off in CI:
 //! - `OCTASPLAT_LEVELS_SWEEP=SS:BACK,...` also scores level `L` and level 0
 //!   rendered at `SS × SS` supersampling (box-filtered to the test's size) with
@@ -47,6 +55,9 @@
 //!   height of the mesh vertex nearest it (`heights`: the best ring
 //!   geometry), or both (the bunny and Igea, which have meshes; another
 //!   case panics);
+//! - `OCTASPLAT_LEVELS_PICTURES=DIR` writes, per coarse level and view,
+//!   `DIR/<case>-L<L>-v<view>.png`: level `L`, its QEM mesh and the full mesh
+//!   side by side at the level's 1-px distance;
 //! - `OCTASPLAT_LEVELS_MESHES=DIR` scores, for each coarse level `L` of a
 //!   mesh case, `DIR/<case>-L<L>.ply` (a mesh in the scan's coordinates, such
 //!   as the reference decimated to as many vertices as the level has splats;
@@ -78,6 +89,13 @@ const MAX_BLOBS: f64 = 0.005;
 const MAX_PSNR_LOSS_DB: f64 = 1.5;
 /// Mean angle allowed between a coarse level's splat normals and the surface's.
 const MAX_NORMAL_DEG: f64 = 2.0;
+/// Level `L` at its 1-px distance may score this much below the QEM mesh with as
+/// many vertices there (issue 21's target is 1 dB; see QUALITY.md for the gap).
+const MAX_QEM_GAP_DB: f64 = 1.0;
+/// A coarse level's mean ring-normal error may be this many times level 0's.
+const MAX_RING_RATIO: f64 = 2.0;
+/// The fixed-size score's image side (px): the views fit the bounds' sphere to it.
+const FIXED: u32 = 256;
 
 fn headless(test: &str) -> Option<Headless> {
     octasplat_testkit::headless(test, SIZE, SIZE)
@@ -99,25 +117,19 @@ struct MeshRef {
 }
 
 /// Where the silhouette of a view comes from.
-#[cfg_attr(not(feature = "shared-data"), allow(dead_code))]
 enum Silhouette {
     /// The analytic sphere (local frame).
     Sphere { centre: Vec3, radius: f32 },
     /// The reference mesh drawn alone.
     Mesh,
-    /// Level 0 drawn alone (no mesh).
-    Level0,
 }
 
 /// The surface normals coarse splats are compared with.
-#[cfg_attr(not(feature = "shared-data"), allow(dead_code))]
 enum Normals {
     /// Radial from this centre.
     Sphere(Vec3),
     /// The mesh's vertex normals, nearest vertex.
     Mesh(Grid),
-    /// None to compare with.
-    None,
 }
 
 struct Case {
@@ -153,6 +165,12 @@ struct Row {
     normal_deg: Option<(f64, f64)>,
     /// Mean angle of the ring vertex normals (degrees).
     ring_deg: Option<f64>,
+    /// The reference mesh simplified by QEM to the level's splat count: its
+    /// vertices and its mean PSNR at the level's 1-px distance (as `psnr`'s).
+    qem: Option<(usize, f64)>,
+    /// Mean PSNR against the full mesh at the fixed size ([`FIXED`] px):
+    /// level L, and the QEM mesh (none at level 0).
+    fixed: Option<(f64, Option<f64>)>,
 }
 
 /// Six views: the four sides, above and below at oblique angles.
@@ -206,7 +224,6 @@ struct Grid {
     normals: Vec<Vec3>,
 }
 
-#[cfg_attr(not(feature = "shared-data"), allow(dead_code))]
 impl Grid {
     fn new(mesh: &MeshRef) -> Self {
         let mut used = vec![false; mesh.positions.len()];
@@ -333,30 +350,19 @@ fn bake_file(input: &Path, out: &Path) {
         .unwrap_or_else(|e| panic!("bake {}: {e}", input.display()));
 }
 
-fn bounds_of(file: &Path) -> (Vec3, Vec3) {
-    let map = MappedFile::open(file).unwrap();
-    let parsed = SplatFile::parse(map.bytes()).unwrap();
-    let (lo, hi) = parsed.bounds();
-    (Vec3::from(lo), Vec3::from(hi))
-}
-
+/// The embedded bunny (`assets/bunny.ply`: the used vertices of `bun_zipper.ply`)
+/// against `bun_zipper.ply`'s faces over them (`tests/data/bunny_faces.ply`).
 fn embedded_bunny_case(dir: &Path) -> Case {
-    let file = dir.join("bunny.osplat");
-    bake_file(&repo().join("assets/bunny.ply"), &file);
-    let bounds = bounds_of(&file);
-    Case {
-        name: "bunny",
-        file,
-        mesh: None,
-        silhouette: Silhouette::Level0,
-        normals: Normals::None,
-        bounds,
-    }
+    let mesh = octasplat::quality::Mesh::read_ply_pair(
+        &repo().join("assets/bunny.ply"),
+        &repo().join("tests/data/bunny_faces.ply"),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    mesh_case("bunny", &repo().join("assets/bunny.ply"), &mesh, dir)
 }
 
-/// A case of the quality harness (points and mesh from `../shared/data`),
-/// baked from `points` at default settings.
-#[cfg(feature = "shared-data")]
+/// A case with a reference mesh (world coordinates), baked from `points` at
+/// default settings.
 fn mesh_case(
     name: &'static str,
     points: &Path,
@@ -396,7 +402,7 @@ fn load_level(h: &mut Headless, path: &Path, level: u8) {
 }
 
 /// Measure every level of `case`; panics (after printing the table) if a threshold fails.
-fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
+fn run_case(h: &mut Headless, big: &mut Headless, case: &Case) -> Vec<Row> {
     let t0 = Instant::now();
     let map = MappedFile::open(&case.file).unwrap();
     let patched = std::env::var(ORACLE_ENV)
@@ -435,12 +441,6 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                 let m = case.mesh.as_ref().expect("mesh");
                 Mask::not_background(&render_mesh(h, m, cam, MAGENTA), MAGENTA)
             }
-            Silhouette::Level0 => {
-                load_level(h, &source, 0);
-                let img = h.render(cam, &style(MAGENTA)).unwrap();
-                // Closed by 1 px, so a pinhole in the reference counts against every level.
-                Mask::not_background(&img, MAGENTA).dilated(1).eroded(1)
-            }
         })
         .collect();
     for (v, s) in silhouettes.iter().enumerate() {
@@ -473,6 +473,8 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
             psnr: None,
             normal_deg: None,
             ring_deg: None,
+            qem: None,
+            fixed: None,
         };
         for (v, cam) in cams.iter().enumerate() {
             // The level's largest projected error in this view (as `Lod::select` projects it).
@@ -520,7 +522,6 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
                 Some(Box::new(move |p: Vec3| (p - c).normalize()))
             }
             Normals::Mesh(g) => Some(Box::new(|p: Vec3| g.nearest_normal(p))),
-            Normals::None => None,
         };
         if let Some(reference) = reference {
             let angle = |n: [f32; 3], p: [f32; 3]| {
@@ -543,10 +544,28 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
         }
         rows.push(row);
     }
-    // Faithfulness at the 1-px distance of each coarse level.
+    // Faithfulness at the 1-px distance of each coarse level, against the QEM mesh
+    // with as many vertices there, and every level at the fixed size.
     if let Some(mesh) = &case.mesh {
         let centre = (lo + hi) * 0.5;
-        for row in rows.iter_mut().skip(1) {
+        let fixed_cams: Vec<Camera> = view_dirs()
+            .iter()
+            .map(|&(d, up)| Camera::fit_from(lo, hi, 1.0, d, up))
+            .collect();
+        let fixed_refs = mesh_renders(big, mesh, &fixed_cams, 1);
+        for row in rows.iter_mut() {
+            let qem = (row.level > 0).then(|| qem_mesh(mesh, row.splats as usize));
+            let at_fixed = mean_psnr(
+                &level_renders(big, &source, row.level, &fixed_cams, 1),
+                &fixed_refs,
+            );
+            let qem_fixed = qem
+                .as_ref()
+                .map(|(q, _)| mean_psnr(&mesh_renders(big, q, &fixed_cams, 1), &fixed_refs));
+            row.fixed = Some((at_fixed, qem_fixed));
+            let Some((qem, qem_vertices)) = qem else {
+                continue;
+            };
             let err = row.error;
             let cams: Vec<Camera> = cams
                 .iter()
@@ -564,6 +583,18 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
             let mean =
                 [row.level, 0].map(|l| mean_psnr(&level_renders(h, &source, l, &cams, 1), &refs));
             row.psnr = Some((mean[0], mean[1]));
+            let qem_imgs = mesh_renders(h, &qem, &cams, 1);
+            row.qem = Some((qem_vertices, mean_psnr(&qem_imgs, &refs)));
+            if let Ok(dir) = std::env::var(PICTURES_ENV) {
+                save_pictures(
+                    Path::new(&dir),
+                    case.name,
+                    row.level,
+                    &level_renders(h, &source, row.level, &cams, 1),
+                    &qem_imgs,
+                    &refs,
+                );
+            }
             if let Ok(dir) = std::env::var(MESHES_ENV) {
                 let tag = case.name.split(' ').next().unwrap_or(case.name);
                 let path = Path::new(&dir).join(format!("{tag}-L{}.ply", row.level));
@@ -609,9 +640,9 @@ fn run_case(h: &mut Headless, case: &Case) -> Vec<Row> {
 fn print_table(name: &str, rows: &[Row]) {
     println!("\n{name}:\n");
     println!(
-        "| level | nodes | splats | geometric error | error in the fitted views | holes (worst view) | blobs (worst view) | PSNR at 1 px: level L / level 0 | normal error, mean / p95 | ring normals, mean |"
+        "| level | nodes | splats | geometric error | error in the fitted views | holes (worst view) | blobs (worst view) | PSNR at 1 px: level L / level 0 | QEM mesh at 1 px (vertices) | gap to QEM | at {FIXED} px vs full mesh: level L / QEM | normal error, mean / p95 | ring normals, mean |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let psnr = r.psnr.map_or("—".to_string(), |(l, z)| {
             format!("{l:.2} / {z:.2} dB ({:+.2})", l - z)
@@ -620,13 +651,24 @@ fn print_table(name: &str, rows: &[Row]) {
             .normal_deg
             .map_or("—".to_string(), |(m, p)| format!("{m:.2}° / {p:.2}°"));
         let ring = r.ring_deg.map_or("—".to_string(), |m| format!("{m:.2}°"));
+        let qem = r
+            .qem
+            .map_or("—".to_string(), |(v, q)| format!("{q:.2} dB ({v})"));
+        let gap = match (r.psnr, r.qem) {
+            (Some((l, _)), Some((_, q))) => format!("{:+.2} dB", l - q),
+            _ => "—".to_string(),
+        };
+        let fixed = r.fixed.map_or("—".to_string(), |(l, q)| match q {
+            Some(q) => format!("{l:.2} / {q:.2} dB"),
+            None => format!("{l:.2} dB"),
+        });
         let other = if r.other_nodes > 0 {
             format!(" ({} of another level)", r.other_nodes)
         } else {
             String::new()
         };
         println!(
-            "| {} | {}{other} | {} | {:.5} | {:.1} px | {:.4}% (v{}) | {:.4}% (v{}) | {psnr} | {nrm} | {ring} |",
+            "| {} | {}{other} | {} | {:.5} | {:.1} px | {:.4}% (v{}) | {:.4}% (v{}) | {psnr} | {qem} | {gap} | {fixed} | {nrm} | {ring} |",
             r.level,
             r.nodes,
             r.splats,
@@ -646,6 +688,102 @@ const SWEEP_ENV: &str = "OCTASPLAT_LEVELS_SWEEP";
 const ORACLE_ENV: &str = "OCTASPLAT_LEVELS_ORACLE";
 /// Diagnostic: other meshes scored in place of the coarse levels (module docs).
 const MESHES_ENV: &str = "OCTASPLAT_LEVELS_MESHES";
+/// Pictures of each coarse level beside its QEM mesh and the full mesh (module docs).
+const PICTURES_ENV: &str = "OCTASPLAT_LEVELS_PICTURES";
+
+/// Writes `DIR/<case>-L<level>-v<view>.png`: level L, the QEM mesh and the full
+/// mesh side by side, each view at the level's 1-px distance.
+fn save_pictures(dir: &Path, case: &str, level: u8, lv: &[Image], qem: &[Image], full: &[Image]) {
+    std::fs::create_dir_all(dir).unwrap();
+    let tag = case.split(' ').next().unwrap_or(case);
+    for (v, ((a, b), c)) in lv.iter().zip(qem).zip(full).enumerate() {
+        let (w, h) = (a.width, a.height);
+        let mut rgba = vec![0u8; (3 * w * h * 4) as usize];
+        for y in 0..h {
+            for (k, img) in [a, b, c].into_iter().enumerate() {
+                let row = (y * w * 4) as usize..((y + 1) * w * 4) as usize;
+                let at = ((y * 3 * w + k as u32 * w) * 4) as usize;
+                rgba[at..at + (w * 4) as usize].copy_from_slice(&img.rgba[row]);
+            }
+        }
+        let strip = Image {
+            width: 3 * w,
+            height: h,
+            rgba,
+        };
+        strip
+            .save_png(&dir.join(format!("{tag}-L{level}-v{v}.png")))
+            .unwrap();
+    }
+}
+
+/// `m` simplified by meshoptimizer's quadric (QEM) simplifier, edge collapses
+/// onto existing vertices with no error limit, to about `vertices` used
+/// vertices (a coarse level's splat count; triangles about twice that), with
+/// area-weighted vertex normals of the simplified faces; and its vertex count.
+/// The index target is searched (secant steps) until the vertices come within
+/// 2 % of `vertices`, or the closest of 8 tries.
+fn qem_mesh(m: &MeshRef, vertices: usize) -> (MeshRef, usize) {
+    let adapter =
+        meshopt::VertexDataAdapter::new(meshopt::typed_to_bytes(&m.positions), 12, 0).unwrap();
+    let used = |idx: &[u32]| {
+        let mut u = idx.to_vec();
+        u.sort_unstable();
+        u.dedup();
+        u.len()
+    };
+    let simplify = |target: usize| {
+        meshopt::simplify(
+            &m.indices,
+            &adapter,
+            target,
+            1.0,
+            meshopt::SimplifyOptions::None,
+            None,
+        )
+    };
+    let mut target = (6 * vertices).min(m.indices.len());
+    let mut best: Option<(Vec<u32>, usize)> = None;
+    for _ in 0..8 {
+        let idx = simplify(target);
+        let got = used(&idx);
+        let closer = best
+            .as_ref()
+            .is_none_or(|(_, b)| got.abs_diff(vertices) < b.abs_diff(vertices));
+        if closer {
+            best = Some((idx, got));
+        }
+        if got.abs_diff(vertices) * 50 <= vertices || target >= m.indices.len() && got < vertices {
+            break;
+        }
+        let next = (target as f64 * vertices as f64 / got.max(1) as f64).round() as usize;
+        target = (next / 3 * 3).clamp(3, m.indices.len());
+    }
+    let (indices, got) = best.expect("one try");
+    let p = |i: u32| Vec3::from(m.positions[i as usize]);
+    let mut acc = vec![Vec3::ZERO; m.positions.len()];
+    for t in indices.chunks(3) {
+        let n = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
+        for &i in t {
+            acc[i as usize] += n;
+        }
+    }
+    // On the side of the reference's normal at the same vertex.
+    let normals = acc
+        .iter()
+        .zip(&m.normals)
+        .map(|(n, r)| {
+            let n = n.normalize_or_zero();
+            if n.dot(Vec3::from(*r)) < 0.0 { -n } else { n }.to_array()
+        })
+        .collect();
+    let mesh = MeshRef {
+        positions: m.positions.clone(),
+        normals,
+        indices,
+    };
+    (mesh, got)
+}
 
 /// `"4:1,4:4"` as `[(4, 1.0), (4, 4.0)]`.
 fn parse_sweep(spec: &str) -> Vec<(u32, f32)> {
@@ -800,12 +938,36 @@ enum What {
     Normals,
     /// PSNR at the 1-px distance.
     Psnr,
+    /// PSNR at the 1-px distance against the QEM mesh's there.
+    Qem,
+    /// Mean ring-normal error against level 0's.
+    Ring,
 }
 
 /// The thresholds, checked after the table is printed so that a failure shows every number.
 fn check(name: &str, rows: &[Row], what: &[What]) {
     let mut failures = Vec::new();
+    let ring0 = rows.iter().find(|r| r.level == 0).and_then(|r| r.ring_deg);
     for r in rows {
+        if what.contains(&What::Qem)
+            && let (Some((l, _)), Some((_, q))) = (r.psnr, r.qem)
+            && l < q - MAX_QEM_GAP_DB
+        {
+            failures.push(format!(
+                "{name} level {}: PSNR at 1 px {l:.2} dB, the QEM mesh there {q:.2} dB (max gap {MAX_QEM_GAP_DB} dB)",
+                r.level
+            ));
+        }
+        if what.contains(&What::Ring)
+            && let (Some(m), Some(m0)) = (r.ring_deg, ring0)
+            && m > MAX_RING_RATIO * m0
+        {
+            failures.push(format!(
+                "{name} level {}: ring normals {m:.2}°, {:.2}× level 0's {m0:.2}° (max {MAX_RING_RATIO}×)",
+                r.level,
+                m / m0
+            ));
+        }
         if what.contains(&What::Holes) && r.holes > MAX_HOLES {
             failures.push(format!(
                 "{name} level {}: holes {:.4}% in view {} (max {:.2}%)",
@@ -848,39 +1010,20 @@ fn check(name: &str, rows: &[Row], what: &[What]) {
 }
 
 fn default_cases(what: &[What], test: &str) {
-    let Some(mut h) = headless(test) else {
+    let (Some(mut h), Some(mut big)) = (
+        headless(test),
+        octasplat_testkit::headless(test, FIXED, FIXED),
+    ) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let sphere = run_case(&mut h, &sphere_case(dir.path()));
-    let bunny = run_case(&mut h, &embedded_bunny_case(dir.path()));
+    let sphere = run_case(&mut h, &mut big, &sphere_case(dir.path()));
+    let bunny = run_case(&mut h, &mut big, &embedded_bunny_case(dir.path()));
     check("sphere", &sphere, what);
-    // Without its mesh (in ../shared/data: the shared-data suite measures it there,
-    // 0 holes at every level), the bunny's reference silhouette is level 0's own,
-    // closed by 1 px, which still has level 0's own pinholes at this size (up to
-    // 0.11 % in one view). So a coarse level may have no more holes than the larger
-    // of the limit and level 0's own there; blobs and the rest are checked as is.
-    let floor = bunny
-        .iter()
-        .filter(|r| r.level == 0)
-        .map(|r| r.holes)
-        .fold(0.0, f64::max);
-    let mut coarse: Vec<Row> = bunny.into_iter().filter(|r| r.level > 0).collect();
-    if what.contains(&What::Holes) {
-        for r in &mut coarse {
-            assert!(
-                r.holes <= MAX_HOLES.max(floor),
-                "bunny level {}: holes {:.4}% in view {} (max {:.2}%, level 0 has {:.4}%)",
-                r.level,
-                r.holes * 100.0,
-                r.holes_view,
-                MAX_HOLES * 100.0,
-                floor * 100.0
-            );
-            r.holes = 0.0;
-        }
-    }
-    check("bunny", &coarse, what);
+    // Against level 0 at the 1-px distance only the sphere (issue 10's criterion,
+    // withdrawn for real scans by issue 21: the QEM mesh is their standard).
+    let scan: Vec<What> = what.iter().copied().filter(|w| *w != What::Psnr).collect();
+    check("bunny", &bunny, &scan);
 }
 
 #[test]
@@ -892,10 +1035,10 @@ fn every_level_of_the_sphere_and_the_bunny_alone_is_hole_free() {
 }
 
 #[test]
-fn every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance() {
+fn every_coarse_level_of_the_sphere_and_the_bunny_is_faithful_at_its_1_px_distance() {
     default_cases(
-        &[What::Psnr, What::Normals],
-        "every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance",
+        &[What::Psnr, What::Normals, What::Qem, What::Ring],
+        "every_coarse_level_of_the_sphere_and_the_bunny_is_faithful_at_its_1_px_distance",
     );
 }
 
@@ -903,55 +1046,37 @@ fn every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance() {
 fn shared_cases(what: &[What], test: &str) {
     let data = repo().join("../shared/data");
     let bake = default_options();
-    // Both fail loudly, naming the file, when ../shared/data is missing.
-    let bunny = octasplat::quality::harness::bunny(&data, &bake).unwrap_or_else(|e| panic!("{e}"));
+    // Fails loudly, naming the file, when ../shared/data is missing.
     let igea = octasplat::quality::harness::igea(&data, &bake).unwrap_or_else(|e| panic!("{e}"));
-    let Some(mut h) = headless(test) else {
+    let (Some(mut h), Some(mut big)) = (
+        headless(test),
+        octasplat_testkit::headless(test, FIXED, FIXED),
+    ) else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    // The embedded bunny: the vertices of bun_zipper.ply.
-    let b = run_case(
-        &mut h,
-        &mesh_case(
-            "bunny (bun_zipper)",
-            &repo().join("assets/bunny.ply"),
-            &bunny.mesh,
-            dir.path(),
-        ),
-    );
     let i = run_case(
         &mut h,
+        &mut big,
         &mesh_case("igea", &igea.points, &igea.mesh, dir.path()),
     );
-    check("bunny (bun_zipper)", &b, what);
     check("igea", &i, what);
 }
 
 #[cfg(feature = "shared-data")]
 #[test]
-fn every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes() {
+fn every_level_of_igea_alone_is_hole_free_against_its_mesh() {
     shared_cases(
         &[What::Holes],
-        "every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes",
+        "every_level_of_igea_alone_is_hole_free_against_its_mesh",
     );
 }
 
 #[cfg(feature = "shared-data")]
 #[test]
-fn the_coarse_normals_of_the_bunny_and_igea_are_within_2_degrees_of_their_meshes() {
+fn every_coarse_level_of_igea_is_faithful_at_its_1_px_distance() {
     shared_cases(
-        &[What::Normals],
-        "the_coarse_normals_of_the_bunny_and_igea_are_within_2_degrees_of_their_meshes",
-    );
-}
-
-#[cfg(feature = "shared-data")]
-#[test]
-#[ignore = "fails: bunny L1/L2 at 1 px lose 8.3/13.0 dB against level 0, Igea L1-L3 5.6/14.7/15.7 dB; a quadric-decimated mesh with as many vertices loses 11-15 dB from level 2 on; QUALITY.md"]
-fn every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance() {
-    shared_cases(
-        &[What::Psnr],
-        "every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance",
+        &[What::Normals, What::Qem, What::Ring],
+        "every_coarse_level_of_igea_is_faithful_at_its_1_px_distance",
     );
 }

@@ -89,8 +89,46 @@ impl Mesh {
         })
     }
 
+    /// Read a mesh whose vertices and faces are in two PLY files: the vertex
+    /// element of `vertices` (its faces, if any, ignored) and the face or
+    /// tristrips elements of `faces` (which needs no vertex element), such as
+    /// `assets/bunny.ply` and `tests/data/bunny_faces.ply`. Errors name the file.
+    pub fn read_ply_pair(vertices: &Path, faces: &Path) -> Result<Self, QualityError> {
+        let read = |path: &Path| {
+            let bytes = std::fs::read(path).map_err(|source| QualityError::Io {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            let at = |what| QualityError::Mesh {
+                path: path.to_path_buf(),
+                what,
+            };
+            Self::parse_elements(&bytes).map_err(at)
+        };
+        let (v, _) = read(vertices)?;
+        let (f, have_faces) = read(faces)?;
+        let mesh = Mesh {
+            positions: v.positions,
+            triangles: f.triangles,
+        };
+        mesh.validate(have_faces)
+            .map_err(|what| QualityError::Mesh {
+                path: faces.to_path_buf(),
+                what,
+            })?;
+        Ok(mesh)
+    }
+
     /// Parse PLY bytes (see [`Mesh::read_ply`]); the error says what is wrong.
     pub fn parse_ply(bytes: &[u8]) -> Result<Self, String> {
+        let (mesh, have_faces) = Self::parse_elements(bytes)?;
+        mesh.validate(have_faces)?;
+        Ok(mesh)
+    }
+
+    /// The vertices and triangles of PLY bytes, unchecked against each other, and
+    /// whether a face or tristrips element has instances.
+    fn parse_elements(bytes: &[u8]) -> Result<(Self, bool), String> {
         let (elements, enc, body_start) = parse_header(bytes)?;
         let mut body = Body {
             bytes: &bytes[body_start..],
@@ -179,6 +217,12 @@ impl Mesh {
                 }
             }
         }
+        Ok((mesh, have_faces))
+    }
+
+    /// Faces present and every index in range.
+    fn validate(&self, have_faces: bool) -> Result<(), String> {
+        let mesh = self;
         if !have_faces || mesh.triangles.is_empty() {
             return Err("no faces (neither a face nor a tristrips element with triangles)".into());
         }
@@ -190,7 +234,7 @@ impl Mesh {
         {
             return Err(format!("triangle {t:?} indexes past the {n} vertices"));
         }
-        Ok(mesh)
+        Ok(())
     }
 
     fn push_triangle(&mut self, t: [Option<u32>; 3]) {
