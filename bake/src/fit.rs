@@ -52,6 +52,8 @@ pub struct FitParams {
     /// frame (the surface's own curvature directions) instead of the covariance's
     /// eigenvectors (the paper, which calls them approximately the curvature directions).
     pub curvature_axes: bool,
+    /// Width of the fit's Gaussian weight as a multiple of `h` (1: the paper's).
+    pub weight_width: f32,
 }
 
 /// Rotate the tangent axes `(k1, k2)` onto the principal curvature directions of a
@@ -311,7 +313,7 @@ pub fn splat_of(
     let r = pos[i];
     let h = nb.h[i] as f64;
     let axes = splat_axes(pos, nb, frame, flip, i, h, p);
-    let (samples, m, omega) = local_samples(pos, nb, i, h, axes, p.include_center);
+    let (samples, m, omega) = local_samples(pos, nb, i, h, axes, p.include_center, p.weight_width);
     let samples = &samples[..m];
     let omega = clamp_extents(omega, h as f32, p, &mut info);
     let ring2 = ring(omega);
@@ -368,6 +370,7 @@ fn local_samples(
     h: f64,
     (n, k1, k2): ([f32; 3], [f32; 3], [f32; 3]),
     include_center: bool,
+    width: f32,
 ) -> ([[f64; 4]; 65], usize, [f32; 4]) {
     let r = pos[i];
     let r64 = [r[0] as f64, r[1] as f64, r[2] as f64];
@@ -384,7 +387,7 @@ fn local_samples(
         let x = dv[0] * k1[0] as f64 + dv[1] * k1[1] as f64 + dv[2] * k1[2] as f64;
         let y = dv[0] * k2[0] as f64 + dv[1] * k2[1] as f64 + dv[2] * k2[2] as f64;
         let f = dv[0] * n[0] as f64 + dv[1] * n[1] as f64 + dv[2] * n[2] as f64;
-        samples[m] = [x / h, y / h, f / h, theta(d as f64, h)];
+        samples[m] = [x / h, y / h, f / h, theta(d as f64, h * f64::from(width))];
         m += 1;
         // Sectors of 90° centred on +κ1, +κ2, −κ1, −κ2; lists are nearest first.
         let (sector, ext) = if x.abs() >= y.abs() {

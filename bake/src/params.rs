@@ -115,6 +115,7 @@ impl Recipe {
             omega_max: self.omega_max,
             select_degree: self.select_degree,
             curvature_axes: self.axes == Axes::Curvature,
+            weight_width: 1.0,
         }
     }
 }

@@ -763,8 +763,18 @@ fn flip_rows(file: &std::fs::File, flip: &[bool]) -> std::io::Result<()> {
     })
 }
 
+/// Width of a coarse fit's Gaussian weight as a multiple of its `h` (level 0's is 1).
+/// A coarse point's 24 neighbours lie twice as far apart per level, so the full width
+/// smooths the polynomial over a wider patch than the splat covers; measured on the
+/// bunny and Igea (QUALITY.md, "Every level alone"; 0.4–1.0 tried), 0.7 brings 3 of
+/// their 5 coarse levels closer to the QEM mesh at the 1-px distance (bunny L1 / L2
+/// +0.5 / +0.7 dB, Igea L3 +1.3 dB; Igea L1 / L2 −0.2 / −0.3 dB), every fixed-size
+/// score up or equal and every level's ring normals closer to the mesh's.
+pub(crate) const COARSE_WEIGHT_WIDTH: f32 = 0.7;
+
 /// A coarse splat of point `j` of `p`, centred on the point, with `r` (the level-0
 /// splat's centre normal of the same point) as its normal and centre vertex normal.
+/// Its polynomial is fitted with the narrower weight [`COARSE_WEIGHT_WIDTH`].
 pub(crate) fn coarse_splat(
     p: &[[f32; 3]],
     nb: &Neighbours,
@@ -788,6 +798,7 @@ pub(crate) fn coarse_splat(
     // side of a thin part, even), and `r` would no longer be the normal there.
     let params = FitParams {
         project_center: false,
+        weight_width: COARSE_WEIGHT_WIDTH,
         ..*params
     };
     let (mut s, _) = splat_of(p, nb, frame, fl, j, &params);
