@@ -269,29 +269,33 @@ fn flipping_a_splat_equals_fitting_it_the_other_way() {
     let nb = octasplat_bake::knn::neighbours(&pos, 24, 4.0, &|_| {});
     let frames = octasplat_bake::normals::frames(&pos, &nb, true, &|_| {});
     use octasplat_bake::fit::*;
-    let params = FitParams {
-        flat: false,
-        include_center: DEFAULT_FIT_INCLUDES_CENTER,
-        project_center: DEFAULT_PROJECT_CENTER,
-        omega_min: DEFAULT_OMEGA_MIN,
-        omega_max: DEFAULT_OMEGA_MAX,
-        select_degree: DEFAULT_SELECT_DEGREE,
-        curvature_axes: false,
-    };
-    let mut same = 0;
-    for (i, frame) in frames.iter().enumerate() {
-        let (a, _) = splat_of(&pos, &nb, frame, false, i, &params);
-        let (b, _) = splat_of(&pos, &nb, frame, true, i, &params);
-        if flipped(&a) == b {
-            same += 1;
+    // Level 0's weight and the coarse fits' narrower one (0.7 h).
+    for weight_width in [1.0, 0.7] {
+        let params = FitParams {
+            flat: false,
+            include_center: DEFAULT_FIT_INCLUDES_CENTER,
+            project_center: DEFAULT_PROJECT_CENTER,
+            omega_min: DEFAULT_OMEGA_MIN,
+            omega_max: DEFAULT_OMEGA_MAX,
+            select_degree: DEFAULT_SELECT_DEGREE,
+            curvature_axes: false,
+            weight_width,
+        };
+        let mut same = 0;
+        for (i, frame) in frames.iter().enumerate() {
+            let (a, _) = splat_of(&pos, &nb, frame, false, i, &params);
+            let (b, _) = splat_of(&pos, &nb, frame, true, i, &params);
+            if flipped(&a) == b {
+                same += 1;
+            }
         }
+        println!("width {weight_width}: {same} of {} bit-identical", pos.len());
+        assert!(
+            same as f64 >= 0.9999 * pos.len() as f64,
+            "width {weight_width}: {same} of {}",
+            pos.len()
+        );
     }
-    println!("{same} of {} bit-identical", pos.len());
-    assert!(
-        same as f64 >= 0.9999 * pos.len() as f64,
-        "{same} of {}",
-        pos.len()
-    );
 }
 
 fn write_xyz(path: &Path, cloud: &PointCloud) {
