@@ -289,7 +289,10 @@ fn flipping_a_splat_equals_fitting_it_the_other_way() {
                 same += 1;
             }
         }
-        println!("width {weight_width}: {same} of {} bit-identical", pos.len());
+        println!(
+            "width {weight_width}: {same} of {} bit-identical",
+            pos.len()
+        );
         assert!(
             same as f64 >= 0.9999 * pos.len() as f64,
             "width {weight_width}: {same} of {}",
