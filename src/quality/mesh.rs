@@ -442,6 +442,47 @@ mod tests {
     }
 
     #[test]
+    fn a_mesh_from_two_files_reads_vertices_from_one_and_faces_from_the_other() {
+        let dir = tempfile::tempdir().unwrap();
+        let (v, f, bad) = (
+            dir.path().join("v.ply"),
+            dir.path().join("f.ply"),
+            dir.path().join("bad.ply"),
+        );
+        let faces = |i: u32| {
+            format!(
+                "ply\nformat ascii 1.0\nelement face 2\nproperty list uchar int vertex_indices\n\
+                 end_header\n3 0 1 2\n3 0 2 {i}\n"
+            )
+        };
+        std::fs::write(&v, ASCII_QUAD).unwrap();
+        std::fs::write(&f, faces(3)).unwrap();
+        std::fs::write(&bad, faces(4)).unwrap();
+        let m = Mesh::read_ply_pair(&v, &f).unwrap();
+        assert_eq!(m.positions.len(), 4);
+        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+        // An index past the vertices: the error names the faces' file.
+        let e = Mesh::read_ply_pair(&v, &bad).unwrap_err().to_string();
+        assert!(
+            e.contains("bad.ply") && e.contains("past the 4 vertices"),
+            "{e}"
+        );
+        // A vertex file without x: named.
+        std::fs::write(
+            &bad,
+            faces(3)
+                .replace(
+                    "element face 2",
+                    "element vertex 1\nproperty float y\nelement face 2",
+                )
+                .replace("end_header\n", "end_header\n0\n"),
+        )
+        .unwrap();
+        let e = Mesh::read_ply_pair(&bad, &f).unwrap_err().to_string();
+        assert!(e.contains("bad.ply") && e.contains("lacks x"), "{e}");
+    }
+
+    #[test]
     fn binary_tristrips_keep_a_consistent_winding() {
         // A strip over a 2x3 grid of vertices in the z = 0 plane, then a restart and one more triangle.
         let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 6\nproperty float x\n\
