@@ -37,10 +37,11 @@
 //! level's absolute quality is on the page, not only its gap.
 //!
 //! Cases: the analytic sphere (`octasplat_testkit::synth`, silhouette exact,
-//! mesh a fine tessellation, normals exact) and the embedded bunny against
-//! `bun_zipper.ply`'s faces over its points (`tests/data/bunny_faces.ply`) in
-//! the default suite; Igea against its own mesh behind
-//! `--features shared-data` (which fails loudly without `../shared/data`).
+//! mesh a fine tessellation, normals exact) in the default suite; the embedded
+//! bunny (the vertices of `bun_zipper.ply`) against `bun_zipper.ply` and Igea
+//! against its own mesh behind `--features shared-data` (which CI runs, and
+//! which fails loudly without `../shared/data`: the scans' terms allow no copy
+//! of the bunny's mesh in this repository beyond the embedded points).
 //!
 //! Each case prints its table (the one in QUALITY.md, "Every level alone"):
 //! `cargo test --release --test lod_levels [--features shared-data] -- --nocapture`.
@@ -93,10 +94,13 @@ const MAX_PSNR_LOSS_DB: f64 = 1.5;
 const MAX_NORMAL_DEG: f64 = 2.0;
 /// Level `L` at its 1-px distance may score this much below the QEM mesh with as
 /// many vertices there. Issue 21's target is 1 dB and is not met: measured gaps are
-/// 1.7–4.8 dB (bunny L1 4.49, Igea L1 4.83 the worst; QUALITY.md, "Every level
-/// alone"), so this holds today's worst and fails a construction that loses more
-/// (the weight width 0.4 lost 7.7 dB, the full width 5.0 dB at bunny L1).
-const MAX_QEM_GAP_DB: f64 = 4.9;
+/// 0.3–6.7 dB (bunny L1 6.68 against `bun_zipper.ply` as distributed, Igea L1 4.83;
+/// QUALITY.md, "Every level alone"), so this holds today's worst and fails a
+/// construction that loses more. (meshoptimizer's result depends on the vertex array
+/// it is given: on the bunny's 34,834 used vertices alone its level-1 mesh scores
+/// 34.66 dB, with bun_zipper's 1,113 unused vertices kept 36.85 dB; the test takes the
+/// file as it is, the stronger baseline.)
+const MAX_QEM_GAP_DB: f64 = 6.8;
 /// A coarse level's mean ring-normal error may be this many times level 0's
 /// (issue 21's target), or [`MAX_RING_VS_QEM`] times the QEM mesh's own error
 /// at its triangles' centroids, whichever is larger: the QEM mesh with as many
@@ -361,17 +365,6 @@ fn bake_file(input: &Path, out: &Path) {
     assert!(input.exists(), "missing {}", input.display());
     octasplat_bake::bake_files(&[input.to_path_buf()], out, &default_options())
         .unwrap_or_else(|e| panic!("bake {}: {e}", input.display()));
-}
-
-/// The embedded bunny (`assets/bunny.ply`: the used vertices of `bun_zipper.ply`)
-/// against `bun_zipper.ply`'s faces over them (`tests/data/bunny_faces.ply`).
-fn embedded_bunny_case(dir: &Path) -> Case {
-    let mesh = octasplat::quality::Mesh::read_ply_pair(
-        &repo().join("assets/bunny.ply"),
-        &repo().join("tests/data/bunny_faces.ply"),
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    mesh_case("bunny", &repo().join("assets/bunny.ply"), &mesh, dir)
 }
 
 /// A case with a reference mesh (world coordinates), baked from `points` at
@@ -1087,27 +1080,22 @@ fn default_cases(what: &[What], test: &str) {
     };
     let dir = tempfile::tempdir().unwrap();
     let sphere = run_case(&mut h, &mut big, &sphere_case(dir.path()));
-    let bunny = run_case(&mut h, &mut big, &embedded_bunny_case(dir.path()));
     check("sphere", &sphere, what);
-    // Against level 0 at the 1-px distance only the sphere (issue 10's criterion,
-    // withdrawn for real scans by issue 21: the QEM mesh is their standard).
-    let scan: Vec<What> = what.iter().copied().filter(|w| *w != What::Psnr).collect();
-    check("bunny", &bunny, &scan);
 }
 
 #[test]
-fn every_level_of_the_sphere_and_the_bunny_alone_is_hole_free() {
+fn every_level_of_the_sphere_alone_is_hole_free() {
     default_cases(
         &[What::Holes],
-        "every_level_of_the_sphere_and_the_bunny_alone_is_hole_free",
+        "every_level_of_the_sphere_alone_is_hole_free",
     );
 }
 
 #[test]
-fn every_coarse_level_of_the_sphere_and_the_bunny_is_faithful_at_its_1_px_distance() {
+fn every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance() {
     default_cases(
         &[What::Psnr, What::Normals, What::Qem, What::Ring],
-        "every_coarse_level_of_the_sphere_and_the_bunny_is_faithful_at_its_1_px_distance",
+        "every_coarse_level_of_the_sphere_is_faithful_at_its_1_px_distance",
     );
 }
 
@@ -1115,7 +1103,8 @@ fn every_coarse_level_of_the_sphere_and_the_bunny_is_faithful_at_its_1_px_distan
 fn shared_cases(what: &[What], test: &str) {
     let data = repo().join("../shared/data");
     let bake = default_options();
-    // Fails loudly, naming the file, when ../shared/data is missing.
+    // Both fail loudly, naming the file, when ../shared/data is missing.
+    let bunny = octasplat::quality::harness::bunny(&data, &bake).unwrap_or_else(|e| panic!("{e}"));
     let igea = octasplat::quality::harness::igea(&data, &bake).unwrap_or_else(|e| panic!("{e}"));
     let (Some(mut h), Some(mut big)) = (
         headless(test),
@@ -1124,28 +1113,40 @@ fn shared_cases(what: &[What], test: &str) {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
+    // The embedded bunny: the vertices of bun_zipper.ply.
+    let b = run_case(
+        &mut h,
+        &mut big,
+        &mesh_case(
+            "bunny",
+            &repo().join("assets/bunny.ply"),
+            &bunny.mesh,
+            dir.path(),
+        ),
+    );
     let i = run_case(
         &mut h,
         &mut big,
         &mesh_case("igea", &igea.points, &igea.mesh, dir.path()),
     );
+    check("bunny", &b, what);
     check("igea", &i, what);
 }
 
 #[cfg(feature = "shared-data")]
 #[test]
-fn every_level_of_igea_alone_is_hole_free_against_its_mesh() {
+fn every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes() {
     shared_cases(
         &[What::Holes],
-        "every_level_of_igea_alone_is_hole_free_against_its_mesh",
+        "every_level_of_the_bunny_and_igea_alone_is_hole_free_against_their_meshes",
     );
 }
 
 #[cfg(feature = "shared-data")]
 #[test]
-fn every_coarse_level_of_igea_is_faithful_at_its_1_px_distance() {
+fn every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance() {
     shared_cases(
         &[What::Normals, What::Qem, What::Ring],
-        "every_coarse_level_of_igea_is_faithful_at_its_1_px_distance",
+        "every_coarse_level_of_the_bunny_and_igea_is_faithful_at_its_1_px_distance",
     );
 }

@@ -89,46 +89,8 @@ impl Mesh {
         })
     }
 
-    /// Read a mesh whose vertices and faces are in two PLY files: the vertex
-    /// element of `vertices` (its faces, if any, ignored) and the face or
-    /// tristrips elements of `faces` (which needs no vertex element), such as
-    /// `assets/bunny.ply` and `tests/data/bunny_faces.ply`. Errors name the file.
-    pub fn read_ply_pair(vertices: &Path, faces: &Path) -> Result<Self, QualityError> {
-        let read = |path: &Path| {
-            let bytes = std::fs::read(path).map_err(|source| QualityError::Io {
-                path: path.to_path_buf(),
-                source,
-            })?;
-            let at = |what| QualityError::Mesh {
-                path: path.to_path_buf(),
-                what,
-            };
-            Self::parse_elements(&bytes).map_err(at)
-        };
-        let (v, _) = read(vertices)?;
-        let (f, have_faces) = read(faces)?;
-        let mesh = Mesh {
-            positions: v.positions,
-            triangles: f.triangles,
-        };
-        mesh.validate(have_faces)
-            .map_err(|what| QualityError::Mesh {
-                path: faces.to_path_buf(),
-                what,
-            })?;
-        Ok(mesh)
-    }
-
     /// Parse PLY bytes (see [`Mesh::read_ply`]); the error says what is wrong.
     pub fn parse_ply(bytes: &[u8]) -> Result<Self, String> {
-        let (mesh, have_faces) = Self::parse_elements(bytes)?;
-        mesh.validate(have_faces)?;
-        Ok(mesh)
-    }
-
-    /// The vertices and triangles of PLY bytes, unchecked against each other, and
-    /// whether a face or tristrips element has instances.
-    fn parse_elements(bytes: &[u8]) -> Result<(Self, bool), String> {
         let (elements, enc, body_start) = parse_header(bytes)?;
         let mut body = Body {
             bytes: &bytes[body_start..],
@@ -217,12 +179,6 @@ impl Mesh {
                 }
             }
         }
-        Ok((mesh, have_faces))
-    }
-
-    /// Faces present and every index in range.
-    fn validate(&self, have_faces: bool) -> Result<(), String> {
-        let mesh = self;
         if !have_faces || mesh.triangles.is_empty() {
             return Err("no faces (neither a face nor a tristrips element with triangles)".into());
         }
@@ -234,7 +190,7 @@ impl Mesh {
         {
             return Err(format!("triangle {t:?} indexes past the {n} vertices"));
         }
-        Ok(())
+        Ok(mesh)
     }
 
     fn push_triangle(&mut self, t: [Option<u32>; 3]) {
@@ -439,47 +395,6 @@ mod tests {
             assert!((n[2] - 1.0).abs() < 1e-12, "{n:?}");
         }
         assert_eq!(m.used_vertices(), vec![0, 1, 2, 3]);
-    }
-
-    #[test]
-    fn a_mesh_from_two_files_reads_vertices_from_one_and_faces_from_the_other() {
-        let dir = tempfile::tempdir().unwrap();
-        let (v, f, bad) = (
-            dir.path().join("v.ply"),
-            dir.path().join("f.ply"),
-            dir.path().join("bad.ply"),
-        );
-        let faces = |i: u32| {
-            format!(
-                "ply\nformat ascii 1.0\nelement face 2\nproperty list uchar int vertex_indices\n\
-                 end_header\n3 0 1 2\n3 0 2 {i}\n"
-            )
-        };
-        std::fs::write(&v, ASCII_QUAD).unwrap();
-        std::fs::write(&f, faces(3)).unwrap();
-        std::fs::write(&bad, faces(4)).unwrap();
-        let m = Mesh::read_ply_pair(&v, &f).unwrap();
-        assert_eq!(m.positions.len(), 4);
-        assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
-        // An index past the vertices: the error names the faces' file.
-        let e = Mesh::read_ply_pair(&v, &bad).unwrap_err().to_string();
-        assert!(
-            e.contains("bad.ply") && e.contains("past the 4 vertices"),
-            "{e}"
-        );
-        // A vertex file without x: named.
-        std::fs::write(
-            &bad,
-            faces(3)
-                .replace(
-                    "element face 2",
-                    "element vertex 1\nproperty float y\nelement face 2",
-                )
-                .replace("end_header\n", "end_header\n0\n"),
-        )
-        .unwrap();
-        let e = Mesh::read_ply_pair(&bad, &f).unwrap_err().to_string();
-        assert!(e.contains("bad.ply") && e.contains("lacks x"), "{e}");
     }
 
     #[test]
