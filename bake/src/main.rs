@@ -213,6 +213,16 @@ enum Cmd {
         #[arg(long)]
         json: bool,
     },
+    /// Pack a splat file: every node lossy-compressed within the format's bound
+    /// (every vertex within 1/16 of its node's geometric error, normals within 2°;
+    /// attributes exact), decoded to the same 56-byte records by every reader.
+    Pack {
+        /// The .osplat file.
+        input: PathBuf,
+        /// Output .osplat file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Describe a splat file.
     Info {
         /// The .osplat file.
@@ -364,6 +374,11 @@ fn run() -> Result<()> {
             let summary = octasplat_bake::merge_to_file(&work, &output, &run)
                 .with_context(|| format!("merging {} into {}", work.display(), output.display()))?;
             summary_text(&summary, json)?
+        }
+        Cmd::Pack { input, output } => {
+            check_output_dir(&output)?;
+            octasplat_format::atomic::refuse_overwrite(&output, &[&input])?;
+            cli::pack::pack(&input, &output)?
         }
         Cmd::Info { file, json } => inspect::info(&file, json)?,
         Cmd::Verify { file } => inspect::verify(&file)?,

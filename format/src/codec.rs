@@ -254,7 +254,7 @@ pub struct SplatRecord {
 const _: () = assert!(std::mem::size_of::<SplatRecord>() == RECORD_BYTES);
 
 impl SplatRecord {
-    fn get(&self, bit: u32, width: u32) -> u32 {
+    pub(crate) fn get(&self, bit: u32, width: u32) -> u32 {
         debug_assert!((1..=32).contains(&width));
         let (i, s) = ((bit / 32) as usize, bit % 32);
         let mut v = u64::from(self.words[i]) >> s;
@@ -263,7 +263,7 @@ impl SplatRecord {
         }
         (v & ((1u64 << width) - 1)) as u32
     }
-    fn set(&mut self, bit: u32, width: u32, value: u32) {
+    pub(crate) fn set(&mut self, bit: u32, width: u32, value: u32) {
         let value = u64::from(value) & ((1u64 << width) - 1);
         let (i, s) = ((bit / 32) as usize, bit % 32);
         let lo = (value << s) as u32;
@@ -275,7 +275,7 @@ impl SplatRecord {
             self.words[i + 1] = (self.words[i + 1] & !mask_hi) | hi;
         }
     }
-    fn get_signed(&self, bit: u32, width: u32) -> i32 {
+    pub(crate) fn get_signed(&self, bit: u32, width: u32) -> i32 {
         let v = self.get(bit, width);
         ((v << (32 - width)) as i32) >> (32 - width)
     }
@@ -595,7 +595,7 @@ fn quat_to_frame(q: [f32; 4]) -> [[f32; 3]; 3] {
 }
 
 /// Hemi-octahedral projection of a direction with `z ≥ 0` (clamped) to `[-1, 1]²`.
-fn hemi_project(n: [f32; 3]) -> [f64; 2] {
+pub(crate) fn hemi_project(n: [f32; 3]) -> [f64; 2] {
     let [x, y, z] = n.map(f64::from);
     let z = z.max(0.0);
     let l1 = x.abs() + y.abs() + z;
@@ -636,7 +636,7 @@ fn encode_hemi(n: [f32; 3]) -> [i32; 2] {
 
 /// Decode a hemi-octahedral snorm pair into a frame-local unit normal (`z ≥ 0`).
 /// Every bit pattern decodes to a unit vector.
-fn decode_hemi(e: [i32; 2]) -> [f32; 3] {
+pub(crate) fn decode_hemi(e: [i32; 2]) -> [f32; 3] {
     let u = (e[0] as f32 / NORMAL_MAX as f32).max(-1.0);
     let v = (e[1] as f32 / NORMAL_MAX as f32).max(-1.0);
     let (px, py) = (0.5 * (u + v), 0.5 * (u - v));

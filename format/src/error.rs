@@ -37,7 +37,9 @@ pub enum FormatError {
         found: Vec<u8>,
     },
     /// The major version is not one this reader knows.
-    #[error("unsupported .osplat major version {major}.{minor} (this reader reads {supported}.x)")]
+    #[error(
+        "unsupported .osplat major version {major}.{minor} (this reader reads 2.x, and {supported}.x: files with packed nodes)"
+    )]
     UnsupportedVersion {
         /// Major version in the file.
         major: u16,
@@ -202,6 +204,16 @@ pub enum FormatError {
         stored: u64,
         /// Computed value.
         computed: u64,
+    },
+    /// A packed node's stored bytes do not decode (SPEC.md, *Packed nodes*).
+    #[error("node {node} (level {level}): {source}")]
+    PackedNode {
+        /// Node index.
+        node: usize,
+        /// Its level.
+        level: u8,
+        /// What is wrong with its block.
+        source: crate::PackedError,
     },
     /// A node record is inconsistent (structure checked by `parse`, content by `verify`).
     #[error("node {node}: {reason}")]

@@ -137,6 +137,8 @@ pub struct Layout {
     attributes: Vec<Attribute>,
     node_table: Range<usize>,
     blocks: Vec<Range<usize>>,
+    /// Splats of every node, and whether it is packed (bit 31), as validated.
+    splats: Vec<u32>,
     metadata: String,
 }
 
@@ -153,7 +155,7 @@ impl Layout {
         let sections = validate_section_table(bytes, &header)?;
         let index = index_sections(&sections, &header)?;
         let attributes = validate_attributes(bytes, &header, &sections, index.attributes)?;
-        let (node_table, blocks) = validate_nodes(bytes, &header, &sections, &index)?;
+        let (node_table, blocks, splats) = validate_nodes(bytes, &header, &sections, &index)?;
         let metadata = validate_metadata(bytes, &sections[index.metadata])?;
         Ok(Self {
             header,
@@ -162,6 +164,7 @@ impl Layout {
             attributes,
             node_table,
             blocks,
+            splats,
             metadata,
         })
     }
@@ -196,7 +199,16 @@ impl Layout {
     }
     /// Splats in node `i` (as validated).
     pub fn block_splats(&self, i: usize) -> usize {
-        self.blocks[i].len() / (RECORD_BYTES + self.header.attribute_stride)
+        (self.splats[i] & !PACKED_BIT) as usize
+    }
+    /// Whether node `i` is packed (as validated): its block is a packed block
+    /// ([`crate::packed`]), not records.
+    pub fn is_packed(&self, i: usize) -> bool {
+        self.splats[i] & PACKED_BIT != 0
+    }
+    /// Whether any node is packed (a v3 file).
+    pub fn has_packed(&self) -> bool {
+        self.header.version.0 == VERSION_MAJOR_PACKED
     }
     /// The metadata JSON text (UTF-8; whether it is JSON is checked by
     /// [`SplatFile::verify_sections`](crate::SplatFile::verify_sections)).
@@ -204,6 +216,9 @@ impl Layout {
         &self.metadata
     }
 }
+
+/// Bit 31 of [`Layout`]'s per-node splat counts: the node is packed.
+const PACKED_BIT: u32 = 1 << 31;
 
 /// Whether a file of this minor is checked strictly (a minor this reader knows).
 fn strict(minor: u16) -> bool {
@@ -337,8 +352,8 @@ fn validate_preamble(bytes: &[u8]) -> Result<((u16, u16), u32, u32), FormatError
                 sources,
             });
         }
-        if major != VERSION_MAJOR {
-            let supported = VERSION_MAJOR;
+        if major != VERSION_MAJOR && major != VERSION_MAJOR_PACKED {
+            let supported = VERSION_MAJOR_PACKED;
             return Err(FormatError::UnsupportedVersion {
                 major,
                 minor,
@@ -753,7 +768,7 @@ fn validate_nodes(
     h: &Header,
     sections: &[SectionInfo],
     index: &SectionIndex,
-) -> Result<(Range<usize>, Vec<Range<usize>>), FormatError> {
+) -> Result<(Range<usize>, Vec<Range<usize>>, Vec<u32>), FormatError> {
     let node_table = checksummed(bytes, sections, index.node_table)?;
     let address = bytes.as_ptr() as usize;
     let align = align_of::<NodeRecord>();
@@ -767,8 +782,19 @@ fn validate_nodes(
         })?;
     let table = &sections[index.node_table];
     let mut walk = NodeWalk::new(h, &sections[index.node_data], nodes.len());
+    let v3 = h.version.0 == VERSION_MAJOR_PACKED;
     for (i, n) in nodes.iter().enumerate() {
-        if h.strict() && (n.flags != 0 || n.reserved != 0) {
+        // In v3 the packed flag and the packed length are checked for every
+        // minor: a reader cannot ignore them.
+        let (flags, reserved_field) = if v3 {
+            (
+                n.flags & !NODE_FLAG_PACKED,
+                if n.is_packed() { 0 } else { n.reserved },
+            )
+        } else {
+            (n.flags, n.reserved)
+        };
+        if (h.strict() && (flags != 0 || reserved_field != 0)) || (v3 && reserved_field != 0) {
             return Err(reserved(format!(
                 "node {i} flags or reserved field (node table entry at byte {})",
                 table.offset + (i * NODE_BYTES) as u64
@@ -779,7 +805,13 @@ fn validate_nodes(
         walk.data(bytes, i, n)?;
     }
     walk.finish(h, index.node_data)?;
-    Ok((table.range(), walk.blocks))
+    if v3 && !walk.splats.iter().any(|&s| s & PACKED_BIT != 0) {
+        return Err(node_bad(
+            0,
+            "a v3 file without packed nodes (such a file is written as v2.0)".into(),
+        ));
+    }
+    Ok((table.range(), walk.blocks, walk.splats))
 }
 
 /// The state of the walk over the node table (parents come first).
@@ -802,6 +834,10 @@ struct NodeWalk {
     parent_level: Vec<u8>,
     /// Every node's block range so far.
     blocks: Vec<Range<usize>>,
+    /// Every node's splat count, with [`PACKED_BIT`] for a packed node.
+    splats: Vec<u32>,
+    /// Whether the file is v3 (packed nodes allowed).
+    v3: bool,
 }
 
 impl NodeWalk {
@@ -816,6 +852,8 @@ impl NodeWalk {
             union: None,
             parent_level: vec![u8::MAX; nodes],
             blocks: Vec::with_capacity(nodes),
+            splats: Vec::with_capacity(nodes),
+            v3: h.version.0 == VERSION_MAJOR_PACKED,
         }
     }
 
@@ -918,7 +956,23 @@ impl NodeWalk {
                 n.data_offset
             )));
         }
-        let len = u64::from(n.splat_count) * self.block_bytes;
+        let packed = self.v3 && n.is_packed();
+        let raw_len = u64::from(n.splat_count) * self.block_bytes;
+        let len = if packed {
+            // A packed block holds at least its header and is never larger than
+            // the raw block (a writer keeps such a node raw).
+            let most = raw_len;
+            if n.reserved < crate::packed::PACKED_HEADER_BYTES as u64 || n.reserved > most {
+                return Err(bad(format!(
+                    "packed block length {} outside {}..={most}",
+                    n.reserved,
+                    crate::packed::PACKED_HEADER_BYTES
+                )));
+            }
+            n.reserved
+        } else {
+            raw_len
+        };
         let end = n.data_offset.saturating_add(len);
         let data_end = self.data.offset + self.data.length;
         if end > data_end {
@@ -934,6 +988,8 @@ impl NodeWalk {
         )?;
         self.data_end = end;
         self.blocks.push(n.data_offset as usize..end as usize);
+        self.splats
+            .push(n.splat_count | if packed { PACKED_BIT } else { 0 });
         let u = self.union.get_or_insert((n.bounds_min, n.bounds_max));
         for a in 0..3 {
             u.0[a] = u.0[a].min(n.bounds_min[a]);

@@ -43,6 +43,7 @@ mod layout;
 mod mapped;
 pub mod mmap;
 pub mod morton;
+pub mod packed;
 mod reader;
 pub mod size;
 pub mod spec;
@@ -58,9 +59,11 @@ pub use codec::{
 pub use error::FormatError;
 pub use layout::{Attribute, Header, Layout, SectionIndex, SectionInfo};
 pub use mapped::MappedSplatFile;
-pub use reader::{AlignedBytes, LevelSummary, SplatFile};
+pub use packed::PackedError;
+pub use reader::{AlignedBytes, DecodedNode, LevelSummary, SplatFile};
 pub use writer::{
     AttributeDesc, EncodedNode, NodeId, SplatWriter, WriteSummary, WriterOptions, encode_node,
+    pack_encoded,
 };
 
 use bytemuck::{Pod, Zeroable};
@@ -81,7 +84,8 @@ pub struct NodeRecord {
     pub quant_min: [f32; 3],
     /// Level: 0 is the finest; a child's level is below its parent's.
     pub level: u8,
-    /// Flags, zero in v2.0 (bit 0 is set aside for a paged hierarchy).
+    /// Flags: zero in v2; in v3 bit 1 ([`spec::NODE_FLAG_PACKED`]) marks a packed
+    /// node (bit 0 is set aside for a paged hierarchy).
     pub flags: u8,
     /// Number of children (0 for a leaf).
     pub child_count: u16,
@@ -95,7 +99,8 @@ pub struct NodeRecord {
     pub data_offset: u64,
     /// xxh3-64 of the node's splat records followed by its attribute records.
     pub checksum: u64,
-    /// Reserved, zero (set aside for a paged hierarchy).
+    /// v2: reserved, zero. v3: a packed node's block length in bytes (zero for
+    /// a raw node).
     pub reserved: u64,
 }
 const _: () = assert!(std::mem::size_of::<NodeRecord>() == spec::NODE_BYTES);
@@ -105,6 +110,10 @@ impl NodeRecord {
     pub fn children(&self) -> std::ops::Range<usize> {
         let f = self.first_child as usize;
         f..f + self.child_count as usize
+    }
+    /// Whether the node is packed ([`spec::NODE_FLAG_PACKED`]; only in v3 files).
+    pub fn is_packed(&self) -> bool {
+        self.flags & spec::NODE_FLAG_PACKED != 0
     }
 }
 

@@ -2,7 +2,7 @@
 //! layout kept together, so a file is validated once per opening by construction.
 
 use crate::mmap::MappedFile;
-use crate::{Attribute, FormatError, Layout, NodeRecord, SplatFile, SplatRecord};
+use crate::{Attribute, DecodedNode, FormatError, Layout, NodeRecord, SplatFile, SplatRecord};
 use std::ops::Range;
 use std::path::Path;
 
@@ -121,6 +121,20 @@ impl MappedSplatFile {
     /// Bytes of one splat's attribute record.
     pub fn attribute_stride(&self) -> usize {
         self.layout.header().attribute_stride
+    }
+    /// [`SplatFile::node_decoded`]: node `i`'s records and attribute records,
+    /// whatever its encoding (borrowed for a raw node, decoded for a packed one).
+    pub fn node_decoded(&self, i: usize) -> Result<DecodedNode<'_>, FormatError> {
+        self.file().node_decoded(i)
+    }
+    /// [`SplatFile::checked_node`]: [`check_node`](Self::check_node), then the
+    /// node's records and attribute records.
+    pub fn checked_node(&self, i: usize) -> Result<DecodedNode<'_>, FormatError> {
+        self.file().checked_node(i)
+    }
+    /// Whether node `i` is packed.
+    pub fn is_packed(&self, i: usize) -> bool {
+        self.layout.is_packed(i)
     }
     /// [`SplatFile::check_node`]: node `i`'s checksum and scales, at memory speed.
     pub fn check_node(&self, i: usize) -> Result<(), FormatError> {

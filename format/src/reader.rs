@@ -33,6 +33,24 @@ pub struct SplatFile<'a> {
     nodes: &'a [NodeRecord],
 }
 
+/// A node's splat records and attribute records, whatever its encoding: borrowed
+/// from the file for a raw node, decoded for a packed one
+/// ([`SplatFile::node_decoded`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecodedNode<'a> {
+    /// The 56-byte records (what a player uploads).
+    pub records: Cow<'a, [SplatRecord]>,
+    /// The attribute records (`attribute_stride` bytes a splat).
+    pub attributes: Cow<'a, [u8]>,
+}
+
+impl DecodedNode<'_> {
+    /// The records as bytes.
+    pub fn record_bytes(&self) -> &[u8] {
+        bytemuck::cast_slice(&self.records)
+    }
+}
+
 /// An owned byte buffer with 8-byte alignment, for parsing a file that is
 /// read into memory (or embedded) rather than memory-mapped.
 #[derive(Clone, Debug, Default)]
@@ -203,9 +221,10 @@ impl<'a> SplatFile<'a> {
     pub fn verify_node(&self, i: usize) -> Result<(), FormatError> {
         self.node_checksum(i)?;
         let n = &self.nodes[i];
+        let decoded = self.node_decoded(i)?;
         let mut bmin = [f32::INFINITY; 3];
         let mut bmax = [f32::NEG_INFINITY; 3];
-        for (j, r) in self.node_records(i).iter().enumerate() {
+        for (j, r) in decoded.records.iter().enumerate() {
             let s = r.decode_geometry(n.quant_min, n.quant_max);
             let vertices = s.vertices();
             // `min`/`max` skip NaN, so the bounds check alone would pass NaN splats.
@@ -227,7 +246,8 @@ impl<'a> SplatFile<'a> {
         }
         for a in self.attributes().iter().filter(|a| a.ty == AttrType::F32) {
             for j in 0..self.layout.block_splats(i) {
-                let b = self.splat_attribute(i, j, a);
+                let start = j * self.attribute_stride() + a.offset;
+                let b = &decoded.attributes[start..start + a.size()];
                 for (c, x) in b.chunks_exact(4).enumerate() {
                     let value = f32::from_le_bytes([x[0], x[1], x[2], x[3]]);
                     if !value.is_finite() {
@@ -261,10 +281,25 @@ impl<'a> SplatFile<'a> {
     /// and the node's finite box). It does not decode the splats, so it does not check
     /// the node's bounds against its vertices (`verify_node` does, at about 200 ns a
     /// splat).
+    ///
+    /// A packed node is decoded (every stored value range-checked, SPEC.md,
+    /// *Packed nodes*); [`checked_node`](Self::checked_node) does this check and
+    /// returns the records, so a consumer decodes once.
     pub fn check_node(&self, i: usize) -> Result<(), FormatError> {
+        self.checked_node(i).map(|_| ())
+    }
+
+    /// [`check_node`](Self::check_node), returning node `i`'s records and
+    /// attribute records ([`node_decoded`](Self::node_decoded)).
+    pub fn checked_node(&self, i: usize) -> Result<DecodedNode<'a>, FormatError> {
         self.node_checksum(i)?;
+        let decoded = self.node_decoded(i)?;
+        if self.layout.is_packed(i) {
+            // The decoder refused every non-finite scale.
+            return Ok(decoded);
+        }
         let n = &self.nodes[i];
-        for (j, r) in self.node_records(i).iter().enumerate() {
+        for (j, r) in decoded.records.iter().enumerate() {
             let scale = r.scale();
             if !scale.is_finite() {
                 return Err(FormatError::NonFinite {
@@ -276,7 +311,42 @@ impl<'a> SplatFile<'a> {
                 });
             }
         }
-        Ok(())
+        Ok(decoded)
+    }
+
+    /// Node `i`'s records and attribute records, whatever its encoding: the
+    /// one accessor for every consumer (player, export, bindings). A raw node's
+    /// are borrowed from the file (no copy, no check: see
+    /// [`checked_node`](Self::checked_node)); a packed node's are decoded
+    /// ([`crate::packed::decode_packed`]), which checks every stored byte but
+    /// not the checksum.
+    pub fn node_decoded(&self, i: usize) -> Result<DecodedNode<'a>, FormatError> {
+        let splats = self.layout.block_splats(i);
+        if !self.layout.is_packed(i) {
+            let block = self.node_block(i);
+            let (records, attributes) = block.split_at(splats * RECORD_BYTES);
+            return Ok(DecodedNode {
+                records: Cow::Borrowed(bytemuck::cast_slice(records)),
+                attributes: Cow::Borrowed(attributes),
+            });
+        }
+        let (records, attributes) =
+            crate::packed::decode_packed(self.node_block(i), splats, self.attribute_stride())
+                .map_err(|source| FormatError::PackedNode {
+                    node: i,
+                    level: self.nodes[i].level,
+                    source,
+                })?;
+        Ok(DecodedNode {
+            records: Cow::Owned(records),
+            attributes: Cow::Owned(attributes),
+        })
+    }
+
+    /// Whether node `i` is packed (its block is not records: read it through
+    /// [`node_decoded`](Self::node_decoded)).
+    pub fn is_packed(&self, i: usize) -> bool {
+        self.layout.is_packed(i)
     }
 
     fn node_checksum(&self, i: usize) -> Result<(), FormatError> {
@@ -348,7 +418,8 @@ impl<'a> SplatFile<'a> {
     pub fn attribute_stride(&self) -> usize {
         self.layout.header().attribute_stride
     }
-    /// Node `i`'s whole data block: its splat records, then its attribute records.
+    /// Node `i`'s whole data block as stored: its splat records, then its
+    /// attribute records (a packed node: its packed block).
     pub fn node_block(&self, i: usize) -> &'a [u8] {
         let bytes: &'a [u8] = self.bytes;
         &bytes[self.layout.block_range(i)]
@@ -357,26 +428,38 @@ impl<'a> SplatFile<'a> {
     pub fn node_block_range(&self, i: usize) -> Range<usize> {
         self.layout.block_range(i)
     }
-    /// Node `i`'s splat records as bytes (what the player uploads).
+    /// Node `i`'s splat records as bytes, in place, for a raw node; **empty for a
+    /// packed node** (use [`node_decoded`](Self::node_decoded), which reads both).
     pub fn node_record_bytes(&self, i: usize) -> &'a [u8] {
+        if self.layout.is_packed(i) {
+            return &[];
+        }
         &self.node_block(i)[..self.layout.block_splats(i) * RECORD_BYTES]
     }
-    /// Node `i`'s splat records.
+    /// Node `i`'s splat records in place (raw nodes; empty for a packed node).
     pub fn node_records(&self, i: usize) -> &'a [SplatRecord] {
         bytemuck::cast_slice(self.node_record_bytes(i))
     }
     /// Node `i`'s attribute records (`attribute_stride()` bytes per splat).
+    ///
+    /// In place for a raw node; empty for a packed node (use
+    /// [`node_decoded`](Self::node_decoded)).
     pub fn node_attribute_bytes(&self, i: usize) -> &'a [u8] {
+        if self.layout.is_packed(i) {
+            return &[];
+        }
         &self.node_block(i)[self.layout.block_splats(i) * RECORD_BYTES..]
     }
-    /// Node `i`'s splats, decoded.
+    /// Node `i`'s splats, decoded (a raw node's; see
+    /// [`node_decoded`](Self::node_decoded) for any node).
     pub fn node_splats(&self, i: usize) -> impl Iterator<Item = Splat> + 'a {
         let n = self.nodes[i];
         self.node_records(i)
             .iter()
             .map(move |r| r.decode(n.quant_min, n.quant_max))
     }
-    /// The bytes of attribute `a` for splat `j` of node `i`.
+    /// The bytes of attribute `a` for splat `j` of raw node `i` (panics for a
+    /// packed node: use [`node_decoded`](Self::node_decoded)).
     pub fn splat_attribute(&self, i: usize, j: usize, a: &Attribute) -> &'a [u8] {
         let start = j * self.attribute_stride() + a.offset;
         &self.node_attribute_bytes(i)[start..start + a.size()]

@@ -5,6 +5,14 @@
 pub const MAGIC: [u8; 8] = *b"\x89OSPLAT\n";
 /// Major version this crate reads and writes. A reader refuses any other major.
 pub const VERSION_MAJOR: u16 = 2;
+/// Major version of a file with packed nodes (SPEC.md, *Packed nodes*): a reader
+/// that cannot decode packed nodes cannot ignore them, so they take a new major,
+/// which a v2 reader refuses by name (`unsupported .osplat major version 3.0`). A
+/// file without packed nodes is written as v2.0, byte for byte as before.
+pub const VERSION_MAJOR_PACKED: u16 = 3;
+/// Node flag (v3): the node's block is packed ([`crate::packed`]); the node's
+/// `reserved` field holds the block's length.
+pub const NODE_FLAG_PACKED: u8 = 1 << 1;
 /// Minor version this crate writes. Files with a newer minor are read; what a
 /// newer minor adds (flag bits, reserved fields, section kinds) is ignored.
 pub const VERSION_MINOR: u16 = 0;

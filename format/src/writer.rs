@@ -288,14 +288,14 @@ impl SplatWriter {
             splat_count: node.splat_count,
             quant_min: node.qmin,
             level,
-            flags: 0,
+            flags: if node.packed { NODE_FLAG_PACKED } else { 0 },
             child_count: children.len() as u16,
             quant_max: node.qmax,
             first_child: 0,
             first_splat: 0,
             data_offset: 0,
             checksum: node.checksum,
-            reserved: 0,
+            reserved: if node.packed { block_len } else { 0 },
         };
         for c in children {
             self.nodes[c.0 as usize].has_parent = true;
@@ -393,7 +393,12 @@ impl SplatWriter {
         let (bmin, bmax) = t.bounds;
         let mut head = vec![0u8; table_end];
         head[0..8].copy_from_slice(&MAGIC);
-        head[8..10].copy_from_slice(&VERSION_MAJOR.to_le_bytes());
+        let major = if t.packed {
+            VERSION_MAJOR_PACKED
+        } else {
+            VERSION_MAJOR
+        };
+        head[8..10].copy_from_slice(&major.to_le_bytes());
         head[10..12].copy_from_slice(&VERSION_MINOR.to_le_bytes());
         head[12..16].copy_from_slice(&(HEADER_BYTES as u32).to_le_bytes());
         head[16..20].copy_from_slice(&0u32.to_le_bytes());
@@ -498,6 +503,7 @@ impl SplatWriter {
             max_node,
             bounds: (bmin, bmax),
             level_count,
+            packed: table.iter().any(NodeRecord::is_packed),
         };
         let head = self.head(&totals, &entries);
         // Write it all out.
@@ -559,6 +565,8 @@ struct Totals {
     bounds: ([f32; 3], [f32; 3]),
     /// The root's level + 1.
     level_count: u32,
+    /// Whether any node is packed (the file is v3).
+    packed: bool,
 }
 
 impl std::fmt::Debug for SplatWriter {
@@ -581,6 +589,75 @@ pub struct EncodedNode {
     bmax: [f32; 3],
     splat_count: u32,
     attributes: usize,
+    packed: bool,
+}
+
+impl EncodedNode {
+    /// A node's block as a file stores it (`record`'s quantization box, bounds
+    /// and checksum, whether it is packed; `stride` bytes of attributes a
+    /// splat), to write it again unchanged (`octabake pack` keeps packed nodes
+    /// as they are). The checksum is computed again from `block`.
+    pub fn from_stored(record: &NodeRecord, block: &[u8], stride: usize) -> Self {
+        Self {
+            block: block.to_vec(),
+            checksum: xxhash_rust::xxh3::xxh3_64(block),
+            qmin: record.quant_min,
+            qmax: record.quant_max,
+            bmin: record.bounds_min,
+            bmax: record.bounds_max,
+            splat_count: record.splat_count,
+            attributes: record.splat_count as usize * stride,
+            packed: record.is_packed(),
+        }
+    }
+    /// Whether the block is packed.
+    pub fn is_packed(&self) -> bool {
+        self.packed
+    }
+    /// Bytes of the block as it will be stored.
+    pub fn stored_len(&self) -> usize {
+        self.block.len()
+    }
+    /// Splats in the node.
+    pub fn splat_count(&self) -> u32 {
+        self.splat_count
+    }
+}
+
+/// The packed form of a raw node ([`crate::packed::pack_records`], its bound
+/// from `geometric_error`, the error the node will be written with), with its
+/// bounds over the decoded vertices; the node unchanged when it is packed
+/// already, when the bound cannot be met, or when packing would not make it
+/// smaller. Pure and deterministic; call it from any thread.
+pub fn pack_encoded(node: EncodedNode, geometric_error: f32) -> EncodedNode {
+    if node.packed {
+        return node;
+    }
+    let n = node.splat_count as usize;
+    let stride = node.attributes / n.max(1);
+    let (records, attributes) = node.block.split_at(n * RECORD_BYTES);
+    let records: Vec<SplatRecord> = records
+        .chunks_exact(RECORD_BYTES)
+        .map(bytemuck::pod_read_unaligned)
+        .collect();
+    match crate::packed::pack_records(
+        &records,
+        attributes,
+        stride,
+        node.qmin,
+        node.qmax,
+        geometric_error,
+    ) {
+        Some(p) if p.block.len() < node.block.len() => EncodedNode {
+            checksum: xxhash_rust::xxh3::xxh3_64(&p.block),
+            block: p.block,
+            bmin: p.bounds_min,
+            bmax: p.bounds_max,
+            packed: true,
+            ..node
+        },
+        _ => node,
+    }
 }
 
 /// Encode a node's splats and attribute records into its data block: the
@@ -646,5 +723,6 @@ pub fn encode_node(splats: &[Splat], attributes: &[u8]) -> Result<EncodedNode, F
         bmax,
         splat_count: splats.len() as u32,
         attributes: attributes.len(),
+        packed: false,
     })
 }

@@ -124,10 +124,10 @@ fn empty_and_wrong_magic() {
 
 #[test]
 fn versions() {
-    for major in [0u16, 3, 0xFFFF] {
+    for major in [0u16, 4, 0xFFFF] {
         let r = header_edit(|b| put_u16(b, 8, major));
         assert!(
-            matches!(r, Err(FormatError::UnsupportedVersion { major: m, supported: 2, .. }) if m == major),
+            matches!(r, Err(FormatError::UnsupportedVersion { major: m, supported: 3, .. }) if m == major),
             "{r:?}"
         );
     }

@@ -128,6 +128,19 @@ fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> 
     let node_table = (NODE_BYTES * f.node_count()) as u64;
     let node_share = 100.0 * node_table as f64 / f.file_len().max(1) as f64;
     let levels = f.levels();
+    // Stored bytes (blocks, as stored) and packed nodes per level.
+    let mut stored = vec![(0u64, 0usize); levels.len()];
+    for i in 0..f.node_count() {
+        let l = &mut stored[f.nodes()[i].level as usize];
+        l.0 += f.node_block_range(i).len() as u64;
+        l.1 += usize::from(f.is_packed(i));
+    }
+    let packed_nodes: usize = stored.iter().map(|l| l.1).sum();
+    let encoding = match packed_nodes {
+        0 => "raw".to_string(),
+        p if p == f.node_count() => "packed".to_string(),
+        p => format!("packed ({p} of {} nodes; the others raw)", f.node_count()),
+    };
     let metadata: serde_json::Value = serde_json::from_str(f.metadata())
         .unwrap_or_else(|_| serde_json::Value::String(f.metadata().to_owned()));
     if json {
@@ -145,6 +158,9 @@ fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> 
                     "splats": l.splats,
                     "geometric_error_min": l.error_min,
                     "geometric_error_max": l.error_max,
+                    "packed_nodes": stored[l.level as usize].1,
+                    "stored_bytes": stored[l.level as usize].0,
+                    "stored_bytes_per_splat": stored[l.level as usize].0 as f64 / l.splats.max(1) as f64,
                 })
             })
             .collect();
@@ -157,6 +173,7 @@ fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> 
             "file": path.display().to_string(),
             "file_bytes": f.file_len(),
             "version": format!("{major}.{minor}"),
+            "encoding": encoding,
             "splats": splats,
             "nodes": f.node_count(),
             "max_node_splats": f.max_node_splats(),
@@ -185,6 +202,7 @@ fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> 
     };
     line(format!("file:            {}", path.display()));
     line(format!("format:          .osplat v{major}.{minor}"));
+    line(format!("encoding:        {encoding}"));
     line(format!("size:            {}", human_bytes(f.file_len())));
     line(format!("splats:          {splats} (all levels)"));
     line(format!(
@@ -195,8 +213,17 @@ fn info_of(path: &Path, map: &MappedFile, json: bool) -> anyhow::Result<String> 
     line(format!("levels:          {}", f.level_count()));
     for l in &levels {
         line(format!(
-            "  level {:>2}: {:>7} nodes {:>12} splats  geometric error {:.6} .. {:.6}",
-            l.level, l.nodes, l.splats, l.error_min, l.error_max
+            "  level {:>2}: {:>7} nodes {:>12} splats  geometric error {:.6} .. {:.6}  {:.2} bytes/splat stored{}",
+            l.level,
+            l.nodes,
+            l.splats,
+            l.error_min,
+            l.error_max,
+            stored[l.level as usize].0 as f64 / l.splats.max(1) as f64,
+            match stored[l.level as usize].1 {
+                0 => String::new(),
+                p => format!(" ({p} packed)"),
+            }
         ));
     }
     line(format!(
@@ -388,9 +415,18 @@ fn export_of(
             buf.extend_from_slice(c);
         }
     };
+    let stride = f.attribute_stride();
     for &i in &cut {
-        for (j, s) in f.node_splats(i).enumerate() {
-            let c = rgba.as_ref().map(|a| f.splat_attribute(i, j, a));
+        // Raw or packed: the one accessor (verified above).
+        let node = f
+            .node_decoded(i)
+            .with_context(|| format!("{}: node {i}", path.display()))?;
+        let n = f.nodes()[i];
+        for (j, r) in node.records.iter().enumerate() {
+            let s = r.decode(n.quant_min, n.quant_max);
+            let c = rgba
+                .as_ref()
+                .map(|a| &node.attributes[j * stride + a.offset..j * stride + a.offset + a.size()]);
             if mesh {
                 for (&v, &n) in s.vertices().iter().zip(&s.normals) {
                     put_vertex(&mut buf, v, n, c);

@@ -3,3 +3,4 @@
 //! `octasplat_format` directly.
 
 pub mod inspect;
+pub mod pack;
