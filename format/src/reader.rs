@@ -438,6 +438,10 @@ impl<'a> SplatFile<'a> {
     }
     /// Node `i`'s splat records in place (raw nodes; empty for a packed node).
     pub fn node_records(&self, i: usize) -> &'a [SplatRecord] {
+        if self.layout.is_packed(i) {
+            // Not a cast of an empty byte slice, whose address may be unaligned.
+            return &[];
+        }
         bytemuck::cast_slice(self.node_record_bytes(i))
     }
     /// Node `i`'s attribute records (`attribute_stride()` bytes per splat).

@@ -257,7 +257,7 @@ pub struct Lod {
     warnings: Vec<Warning>,
     loader: Option<std::thread::JoinHandle<()>>,
     loading: usize,
-    ready: VecDeque<u32>,
+    ready: VecDeque<(u32, Option<Decoded>)>,
     stats: LodStats,
     repacked: Vec<u8>,
     /// Bounds of all nodes (local frame).
@@ -273,7 +273,10 @@ pub struct Lod {
 const NO_PARENT: u32 = u32::MAX;
 
 /// A node the loader has read: its index and whether it verified.
-type Loaded = (u32, Result<(), octasplat_format::FormatError>);
+type Loaded = (u32, Result<Option<Decoded>, octasplat_format::FormatError>);
+/// A packed node's records and attribute records, decoded on the loader thread
+/// (a raw node's are uploaded straight from the mapping: `None`).
+type Decoded = (Vec<u8>, Vec<u8>);
 
 /// GPU memory charged per resident node beyond its vertex data: its uniform
 /// buffer, bind group and the driver's per-buffer overhead. It bounds the
@@ -545,7 +548,11 @@ impl Lod {
                     // Checking reads (faults in) every page of the node, here, not on the
                     // render thread; bytes changed since they were validated (the file
                     // shrank) fail the checksum.
-                    let check = m.check_node(i as usize);
+                    // A packed node is decoded here too, off the render thread.
+                    let packed = m.is_packed(i as usize);
+                    let check = m.checked_node(i as usize).map(|d| {
+                        packed.then(|| (d.record_bytes().to_vec(), d.attributes.into_owned()))
+                    });
                     if !delay.is_zero() {
                         std::thread::sleep(delay);
                     }
@@ -826,9 +833,9 @@ impl Lod {
                 self.from_loader.try_recv().ok()
             };
             match got {
-                Some((i, Ok(()))) => {
+                Some((i, Ok(decoded))) => {
                     self.loading -= 1;
-                    self.ready.push_back(i);
+                    self.ready.push_back((i, decoded));
                 }
                 Some((i, Err(e))) => {
                     self.loading -= 1;
@@ -841,7 +848,7 @@ impl Lod {
         let mut uploaded = 0u64;
         let mut resident = self.resident_bytes();
         while uploaded < upload_bytes.max(1) {
-            let Some(i) = self.ready.pop_front() else {
+            let Some((i, decoded)) = self.ready.pop_front() else {
                 break;
             };
             let i = i as usize;
@@ -860,7 +867,7 @@ impl Lod {
                 // Stale (not wanted now) and no room: drop it.
                 continue;
             }
-            let g = self.upload_node(gpu, i)?;
+            let g = self.upload_node(gpu, i, decoded.as_ref())?;
             resident += g.bytes;
             uploaded += g.bytes;
             let mut g = g;
@@ -942,7 +949,12 @@ impl Lod {
         self.mapped.path()
     }
 
-    fn upload_node(&mut self, gpu: &Gpu, i: usize) -> Result<GpuNode, PlayerError> {
+    fn upload_node(
+        &mut self,
+        gpu: &Gpu,
+        i: usize,
+        decoded: Option<&Decoded>,
+    ) -> Result<GpuNode, PlayerError> {
         let device = &gpu.device;
         let (r, c) = self.node_bytes(i);
         let scope = device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -978,10 +990,14 @@ impl Lod {
         }
         let bind_group = self.shared.node_bind_group(device, &uniforms);
         let count = self.mapped.node_splats(i);
-        gpu.queue
-            .write_buffer(&records, 0, self.mapped.node_record_bytes(i));
+        let mapped = &self.mapped;
+        let (record_bytes, attribute_bytes) = match decoded {
+            Some((r, a)) => (r.as_slice(), a.as_slice()),
+            None => (mapped.node_record_bytes(i), mapped.node_attribute_bytes(i)),
+        };
+        gpu.queue.write_buffer(&records, 0, record_bytes);
         if let (Some(a), Some(buf)) = (self.attrs, &colors) {
-            let src = self.mapped.node_attribute_bytes(i);
+            let src = attribute_bytes;
             let data: &[u8] = if a.direct {
                 src
             } else {
