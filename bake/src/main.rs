@@ -80,6 +80,10 @@ struct BakeArgs {
     /// Input format (default: from each file's extension).
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
+    /// Pack the nodes (as `octabake pack` does): every vertex within 1/16 of its node's
+    /// geometric error, normals within 2°, attributes exact; about half the bytes.
+    #[arg(long)]
+    pack: bool,
     /// Memory the bake may use (e.g. 8G, 512M; default: a quarter of the RAM). It sets
     /// the tile size: the peak stays under it for any input size.
     #[arg(long, value_parser = MemoryBudget::parse)]
@@ -111,6 +115,7 @@ impl BakeArgs {
                 FormatArg::E57 => InputFormat::E57,
                 FormatArg::Pcd => InputFormat::Pcd,
             }),
+            pack: self.pack,
             ..Recipe::default()
         };
         let run = RunOptions {

@@ -133,11 +133,20 @@ pub(crate) fn merge_file(
     }
     let mut pending: Vec<Pending> = Vec::new();
     let mut pending_splats = 0usize;
+    let pack = m.options.pack;
     let flush = |writer: &mut SplatWriter, pending: &mut Vec<Pending>| -> Result<(), BakeError> {
         use rayon::prelude::*;
         let encoded: Vec<_> = pending
             .par_iter()
-            .map(|p| octasplat_format::encode_node(&p.splats, &p.attrs))
+            .map(|p| {
+                let e = octasplat_format::encode_node(&p.splats, &p.attrs)?;
+                // `--pack`: packed against the node's own geometric error.
+                Ok(if pack {
+                    octasplat_format::pack_encoded(e, p.err)
+                } else {
+                    e
+                })
+            })
             .collect();
         for (p, e) in pending.drain(..).zip(encoded) {
             writer

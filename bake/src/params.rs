@@ -49,6 +49,11 @@ pub struct Recipe {
     pub omega_max: f32,
     /// A point whose `h` exceeds this multiple of its neighbours' median `h` is an isolated outlier.
     pub outlier_ratio: f32,
+    /// Pack the nodes (format/SPEC.md, *Packed nodes*: every vertex within 1/16 of its
+    /// node's geometric error, normals within 2°, attributes exact; a v3 file). Absent
+    /// from the manifest and the metadata when off, so unpacked bakes keep their bytes.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub pack: bool,
 }
 
 impl Default for Recipe {
@@ -68,6 +73,7 @@ impl Default for Recipe {
             omega_min: crate::fit::DEFAULT_OMEGA_MIN,
             omega_max: crate::fit::DEFAULT_OMEGA_MAX,
             outlier_ratio: crate::knn::DEFAULT_OUTLIER_RATIO,
+            pack: false,
         }
     }
 }
@@ -342,6 +348,9 @@ impl Serialize for BakeParams {
         m.serialize_field("omega_max", &r.omega_max)?;
         m.serialize_field("outlier_ratio", &r.outlier_ratio)?;
         m.serialize_field("h_neighbour", &self.h_neighbour)?;
+        if r.pack {
+            m.serialize_field("pack", &r.pack)?;
+        }
         m.end()
     }
 }
@@ -367,6 +376,7 @@ mod tests {
             omega_min: 0.1,
             omega_max: 3.3,
             outlier_ratio: 2.7,
+            pack: true,
         }
     }
 
@@ -375,7 +385,7 @@ mod tests {
     fn the_manifest_form_is_the_options_record_byte_for_byte() {
         let got = serde_json::to_string(&odd()).unwrap();
         let want = format!(
-            r#"{{"k":17,"orient":"viewpoint","viewpoint":[1.5,-2.0,0.001],"flat":true,"node_splats":300,"format":"pcd","centroid":{},"axes":"curvature","fit_includes_center":{},"project_center":{},"select_degree":{},"omega_min":0.1,"omega_max":3.3,"outlier_ratio":2.7}}"#,
+            r#"{{"k":17,"orient":"viewpoint","viewpoint":[1.5,-2.0,0.001],"flat":true,"node_splats":300,"format":"pcd","centroid":{},"axes":"curvature","fit_includes_center":{},"project_center":{},"select_degree":{},"omega_min":0.1,"omega_max":3.3,"outlier_ratio":2.7,"pack":true}}"#,
             !Recipe::default().centroid,
             !Recipe::default().fit_includes_center,
             !Recipe::default().project_center,
@@ -406,7 +416,7 @@ mod tests {
         let got = serde_json::to_string(&p).unwrap();
         let d = Recipe::default();
         let want = format!(
-            r#"{{"k":17,"orient":"viewpoint","orient_used":"viewpoint","viewpoint":[1.5,-2.0,0.001],"threads":0,"flat":true,"node_splats":300,"centroid":{},"fit_includes_center":{},"project_center":{},"select_degree":{},"axes":"curvature","omega_min":0.1,"omega_max":3.3,"outlier_ratio":2.7,"h_neighbour":7}}"#,
+            r#"{{"k":17,"orient":"viewpoint","orient_used":"viewpoint","viewpoint":[1.5,-2.0,0.001],"threads":0,"flat":true,"node_splats":300,"centroid":{},"fit_includes_center":{},"project_center":{},"select_degree":{},"axes":"curvature","omega_min":0.1,"omega_max":3.3,"outlier_ratio":2.7,"h_neighbour":7,"pack":true}}"#,
             !d.centroid, !d.fit_includes_center, !d.project_center, !d.select_degree,
         );
         assert_eq!(got, want);

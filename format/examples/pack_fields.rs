@@ -87,6 +87,25 @@ fn main() {
         f.file_len() as f64 / f.splat_count() as f64
     );
     println!("  shifts (centre x y z, quat, omega, lift, normal): {shifts_seen:?}");
+    // The entropy decoder alone (meshopt, the geometry streams), one core.
+    let t = Instant::now();
+    let mut out = 0usize;
+    for _ in 0..5 {
+        for i in (0..f.node_count()).filter(|&i| f.is_packed(i)) {
+            let block = f.node_block(i);
+            let n = f.nodes()[i].splat_count as usize;
+            let o = PACKED_HEADER_BYTES;
+            let g = u32::from_le_bytes(block[o..o + 4].try_into().unwrap()) as usize;
+            let head = PACKED_HEADER_BYTES + 4 * (1 + stride / 4);
+            let lanes: Vec<Lanes> =
+                meshopt::decode_vertex_buffer(&block[head..head + g], n).unwrap();
+            out += lanes.len() * 56;
+        }
+    }
+    println!(
+        "  meshopt geometry decode alone: {:.0} MB/s of 56-byte records",
+        out as f64 / t.elapsed().as_secs_f64() / 1e6
+    );
     // Native decode speed of the whole file, one core.
     let t = Instant::now();
     let mut out = 0usize;

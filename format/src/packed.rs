@@ -142,6 +142,25 @@ impl Shifts {
     }
 }
 
+/// The field groups the encoder coarsens after its first fit, in this order:
+/// indices into [`Shifts::bytes`] (lift, ω, quaternion, centre x y z).
+const COARSEN_ORDER: [&[usize]; 4] = [&[5], &[4], &[3], &[0, 1, 2]];
+/// Most steps one group is coarsened by.
+const COARSEN_STEPS: usize = 2;
+
+impl Shifts {
+    /// One step coarser on the shifts `group` (indices into [`Shifts::bytes`]);
+    /// `None` when all are at their most.
+    fn coarser(self, group: &[usize]) -> Option<Self> {
+        let mut b = self.bytes();
+        let before = b;
+        for &k in group {
+            b[k] = (b[k] + 1).min(Self::MAX[k]);
+        }
+        (b != before).then(|| Self::from_bytes(b))
+    }
+}
+
 /// Why a packed node's block cannot be decoded: every way its stored bytes can
 /// lie. Its checksum covers the stored bytes, so a block with a good checksum
 /// and one of these errors was written so (a hostile or broken writer).
@@ -716,12 +735,26 @@ pub fn pack_records(
     let bound = f64::from(geometric_error) * f64::from(PACKED_VERTEX_FRACTION);
     let cos_bound = PACKED_NORMAL_DEGREES.to_radians().cos();
     let mut shifts = initial_shifts(records, qmin, qmax, geometric_error);
-    let lanes = loop {
+    let mut lanes = loop {
         match attempt(records, qmin, qmax, &shifts, bound, cos_bound) {
             Attempt::Fits(l) => break l,
             Attempt::Misses(v, n) => shifts = shifts.finer(v, n)?,
         }
     };
+    // The starting shifts assume every error at its worst at once; the check is
+    // exact, so coarsen one field group at a time while the node still fits
+    // (the costliest fields first).
+    for group in COARSEN_ORDER {
+        for _ in 0..COARSEN_STEPS {
+            let Some(next) = shifts.coarser(group) else {
+                break;
+            };
+            match attempt(records, qmin, qmax, &next, bound, cos_bound) {
+                Attempt::Fits(l) => (shifts, lanes) = (next, l),
+                Attempt::Misses(..) => break,
+            }
+        }
+    }
     let encode = |bytes: &[u8], count: usize| -> Vec<u8> {
         let stride = bytes.len() / count;
         match stride {
