@@ -8,6 +8,9 @@ use octasplat_format::packed::{Lanes, PACKED_HEADER_BYTES, packed_shifts};
 use octasplat_format::{AlignedBytes, SplatFile};
 use std::time::Instant;
 
+/// Copies one field group from the first lanes into the second.
+type Take = fn(&Lanes, &mut Lanes);
+
 fn main() {
     let path = std::env::args()
         .nth(1)
@@ -15,7 +18,7 @@ fn main() {
     let bytes = AlignedBytes::read(std::path::Path::new(&path)).expect("read");
     let f = SplatFile::parse(bytes.bytes()).expect("parse");
     let stride = f.attribute_stride();
-    let groups: [(&str, fn(&Lanes, &mut Lanes)); 8] = [
+    let groups: [(&str, Take); 8] = [
         ("centre", |s, d| d.centre = s.centre),
         ("quaternion", |s, d| {
             d.quat = s.quat;

@@ -760,6 +760,10 @@ fn validate_attribute(
     })
 }
 
+/// The node table's byte range, every node's block range and every node's splat
+/// count (with [`PACKED_BIT`]).
+type NodeRanges = (Range<usize>, Vec<Range<usize>>, Vec<u32>);
+
 /// The node table: its checksum, that it can be viewed in place, then every
 /// node ([`NodeWalk`]) and the totals. Returns the table's byte range and every
 /// node's block range.
@@ -768,7 +772,7 @@ fn validate_nodes(
     h: &Header,
     sections: &[SectionInfo],
     index: &SectionIndex,
-) -> Result<(Range<usize>, Vec<Range<usize>>, Vec<u32>), FormatError> {
+) -> Result<NodeRanges, FormatError> {
     let node_table = checksummed(bytes, sections, index.node_table)?;
     let address = bytes.as_ptr() as usize;
     let align = align_of::<NodeRecord>();

@@ -314,13 +314,9 @@ fn parse_header(
     }
     let mut sb = [0u8; 7];
     sb.copy_from_slice(&block[8..15]);
-    for k in 0..7 {
-        if sb[k] > Shifts::MAX[k] {
-            return Err(PackedError::Shift {
-                field: Shifts::NAMES[k],
-                value: sb[k],
-                max: Shifts::MAX[k],
-            });
+    for ((&value, &max), &field) in sb.iter().zip(&Shifts::MAX).zip(&Shifts::NAMES) {
+        if value > max {
+            return Err(PackedError::Shift { field, value, max });
         }
     }
     if block[15] != 0 {
@@ -516,7 +512,8 @@ fn shift_for(allowed: f64, unit: f64, max: u8) -> u8 {
         return max;
     }
     let r = allowed / unit;
-    if !(r >= 1.0) {
+    // NaN (and anything below one step) gives no shift.
+    if r.is_nan() || r < 1.0 {
         return 0;
     }
     (r.log2().floor().min(f64::from(max))) as u8
@@ -701,10 +698,13 @@ fn attempt(
         // Check the bound on what a decoder will produce.
         let d = c.decode(qmin, qmax);
         let dv = d.vertices();
-        if (0..VERTS_PER_SPLAT).any(|k| !(dist(dv[k], verts[k]) <= bound)) {
+        // A NaN distance or angle is a miss.
+        let fits = |d: f64| d <= bound;
+        if (0..VERTS_PER_SPLAT).any(|k| !fits(dist(dv[k], verts[k]))) {
             vert_miss = true;
         }
-        if (0..VERTS_PER_SPLAT).any(|k| !(cos_angle(d.normals[k], orig.normals[k]) >= cos_bound)) {
+        let turns = |c: f64| c >= cos_bound;
+        if (0..VERTS_PER_SPLAT).any(|k| !turns(cos_angle(d.normals[k], orig.normals[k]))) {
             normal_miss = true;
         }
         out.push(l);

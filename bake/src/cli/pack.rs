@@ -43,7 +43,7 @@ fn pack_of(input: &Path, map: &MappedFile, output: &Path) -> anyhow::Result<Stri
             .map(|a| AttributeDesc {
                 name: a.name.clone(),
                 ty: a.ty,
-                count: a.count as u8,
+                count: a.count,
             })
             .collect(),
         metadata: f.metadata().to_owned(),
