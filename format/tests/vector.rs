@@ -199,3 +199,90 @@ fn test_vector_decodes_to_its_expected_values() {
         committed.len()
     );
 }
+
+/// The packed test vector: one node of 64 splats (seeded random curved octagons,
+/// colour and intensity), packed (SPEC.md, *Packed nodes*).
+fn write_packed(path: &std::path::Path) {
+    let options = WriterOptions {
+        origin: [1000.0, 2000.0, 3000.5],
+        up_axis: UpAxis::PosZ,
+        attributes: vec![
+            octasplat_testkit::attr_desc(attr::RGBA8, AttrType::U8, 4),
+            octasplat_testkit::attr_desc(attr::INTENSITY, AttrType::U16, 1),
+        ],
+        metadata: r#"{"tool":"octasplat packed test vector"}"#.into(),
+    };
+    let splats = octasplat_testkit::random_splats(24, 64, 0.5, 0.02);
+    let attrs: Vec<u8> = (0..64u16)
+        .flat_map(|j| {
+            let i = (1000 + 7 * j).to_le_bytes();
+            [j as u8 * 4, 255 - j as u8, 128, 255, i[0], i[1], 0, 0]
+        })
+        .collect();
+    let mut w = SplatWriter::create(path, options).unwrap();
+    let raw = octasplat_format::encode_node(&splats, &attrs).unwrap();
+    let packed = octasplat_format::pack_encoded(raw, 0.05);
+    assert!(packed.is_packed(), "the vector's node packs");
+    w.add_encoded(0, 0.05, packed, &[]).unwrap();
+    w.finish().unwrap();
+}
+
+/// The packed vector decoded: its records as words (what every decoder must
+/// produce, exactly), with the structure as in [`decode`].
+fn decode_packed_vector(bytes: &[u8]) -> Value {
+    let aligned = AlignedBytes::from_slice(bytes);
+    let f = SplatFile::parse(aligned.bytes()).unwrap();
+    f.verify().unwrap();
+    let nodes: Vec<Value> = (0..f.node_count())
+        .map(|i| {
+            let n = f.nodes()[i];
+            let d = f.node_decoded(i).unwrap();
+            json!({
+                "packed": f.is_packed(i),
+                "stored_bytes": f.node_block(i).len(),
+                "bounds_min": n.bounds_min,
+                "bounds_max": n.bounds_max,
+                "quant_min": n.quant_min,
+                "quant_max": n.quant_max,
+                "records": d.records.iter().map(|r| r.words.to_vec()).collect::<Vec<_>>(),
+                "attributes": d.attributes.to_vec(),
+            })
+        })
+        .collect();
+    json!({
+        "version": [f.version().0, f.version().1],
+        "file_length": f.file_len(),
+        "nodes": nodes,
+    })
+}
+
+#[test]
+fn packed_test_vector_is_reproduced_and_decodes_to_its_records() {
+    let (_dir, fresh) = octasplat_testkit::temp_path("vector-packed.osplat");
+    write_packed(&fresh);
+    let fresh = std::fs::read(&fresh).unwrap();
+    if std::env::var_os("OCTASPLAT_REGEN_VECTOR").is_some() {
+        std::fs::write(data("vector-packed.osplat"), &fresh).unwrap();
+        let text = serde_json::to_string(&decode_packed_vector(&fresh)).unwrap();
+        std::fs::write(data("vector-packed.json"), text + "\n").unwrap();
+    }
+    let committed =
+        std::fs::read(data("vector-packed.osplat")).expect("tests/data/vector-packed.osplat");
+    assert_eq!(
+        committed, fresh,
+        "the encoder no longer produces the committed packed test vector"
+    );
+    let expected: Value =
+        serde_json::from_str(&std::fs::read_to_string(data("vector-packed.json")).unwrap())
+            .unwrap();
+    let got = decode_packed_vector(&committed);
+    assert_eq!(got["version"], json!([3, 0]));
+    assert_eq!(got["nodes"][0]["packed"], json!(true));
+    // Records and attributes are integers: exactly equal.
+    assert_eq!(got, expected);
+    assert!(
+        committed.len() < 4096,
+        "a tiny file: {} bytes",
+        committed.len()
+    );
+}
