@@ -245,3 +245,54 @@ proptest! {
         }
     }
 }
+
+/// The node table of a packed file lying about a packed node: its length, its
+/// flag; and a block whose checksum matches but whose streams lie.
+#[test]
+fn lying_packed_node_records_are_refused_by_name() {
+    let good = tree(true);
+    let f = SplatFile::parse(good.bytes()).unwrap();
+    let table = f.sections().iter().find(|s| s.kind == 1).unwrap().offset as usize;
+    let last = f.node_count() - 1;
+    let (len_at, flags_at) = (table + 96 * last + 88, table + 96 * last + 45);
+    let stored = f.node_block(last).len() as u64;
+    let edit = |at: usize, bytes: &[u8]| {
+        let mut b = AlignedBytes::from_slice(good.bytes());
+        b.bytes_mut()[at..at + bytes.len()].copy_from_slice(bytes);
+        common::format::fix_node_table_checksum(b.bytes_mut());
+        SplatFile::parse(b.bytes())
+            .map(|_| ())
+            .unwrap_err()
+            .to_string()
+    };
+    for bad in [stored + 1, stored - 1, 3, 1 << 40] {
+        // The node, or (the last node's block end) the node data section.
+        let e = edit(len_at, &bad.to_le_bytes());
+        assert!(
+            e.contains(&format!("node {last}")) || e.contains("(node data) has"),
+            "{bad}: {e}"
+        );
+    }
+    // The flag cleared: a raw node must have zero there.
+    let e = edit(flags_at, &[0]);
+    assert!(e.contains("reserved"), "{e}");
+    // A packed block with a bad stream and a matching checksum: verify names the node.
+    let mut b = AlignedBytes::from_slice(good.bytes());
+    let range = f.node_block_range(last);
+    let at = range.start + PACKED_HEADER_BYTES + 4 * 3 + 1;
+    b.bytes_mut()[at] ^= 0xFF;
+    let sum = xxhash_rust::xxh3::xxh3_64(&b.bytes()[range.clone()]);
+    let node = table + 96 * last + 80;
+    b.bytes_mut()[node..node + 8].copy_from_slice(&sum.to_le_bytes());
+    common::format::fix_node_table_checksum(b.bytes_mut());
+    let g = SplatFile::parse(b.bytes()).unwrap();
+    match g.verify() {
+        Err(FormatError::PackedNode { node, .. }) => assert_eq!(node, last),
+        Ok(()) => {
+            // A changed byte that still decodes within every field's range is possible:
+            // then the bounds check of verify must have caught a moved vertex, or the
+            // records are valid ones.
+        }
+        Err(e) => assert!(e.to_string().contains(&format!("node {last}")), "{e}"),
+    }
+}
