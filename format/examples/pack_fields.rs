@@ -37,6 +37,7 @@ fn main() {
     ];
     let mut sizes = [0usize; 8];
     let (mut geometry, mut attrs, mut splats, mut headers) = (0usize, 0usize, 0usize, 0usize);
+    let mut level3 = 0usize;
     let mut shifts_seen = std::collections::BTreeMap::new();
     for i in 0..f.node_count() {
         if !f.is_packed(i) {
@@ -59,6 +60,9 @@ fn main() {
         attrs += (1..count).map(len).sum::<usize>();
         let lanes: Vec<Lanes> =
             meshopt::decode_vertex_buffer(&block[head..head + len(0)], n).unwrap();
+        level3 += meshopt::encode_vertex_buffer_level(&lanes, 3, Some(1))
+            .unwrap()
+            .len();
         for (g, (_, take)) in groups.iter().enumerate() {
             let only: Vec<Lanes> = lanes
                 .iter()
@@ -84,6 +88,7 @@ fn main() {
         per(attrs),
         stride
     );
+    println!("  geometry at meshopt level 3 {:6.2} B/splat", per(level3));
     println!("  block headers   {:6.2} B/splat", per(headers));
     println!(
         "  file            {:6.2} B/splat",
