@@ -80,6 +80,10 @@ struct BakeArgs {
     /// Input format (default: from each file's extension).
     #[arg(long, value_enum)]
     format: Option<FormatArg>,
+    /// Pack the nodes (as `octabake pack` does): every vertex within 1/16 of its node's
+    /// geometric error, normals within 2°, attributes exact; about half the bytes.
+    #[arg(long)]
+    pack: bool,
     /// Memory the bake may use (e.g. 8G, 512M; default: a quarter of the RAM). It sets
     /// the tile size: the peak stays under it for any input size.
     #[arg(long, value_parser = MemoryBudget::parse)]
@@ -111,6 +115,7 @@ impl BakeArgs {
                 FormatArg::E57 => InputFormat::E57,
                 FormatArg::Pcd => InputFormat::Pcd,
             }),
+            pack: self.pack,
             ..Recipe::default()
         };
         let run = RunOptions {
@@ -212,6 +217,16 @@ enum Cmd {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
+    },
+    /// Pack a splat file: every node lossy-compressed within the format's bound
+    /// (every vertex within 1/16 of its node's geometric error, normals within 2°;
+    /// attributes exact), decoded to the same 56-byte records by every reader.
+    Pack {
+        /// The .osplat file.
+        input: PathBuf,
+        /// Output .osplat file.
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Describe a splat file.
     Info {
@@ -355,6 +370,11 @@ fn run() -> Result<()> {
             let summary = octasplat_bake::merge_to_file(&work, &output, &run)
                 .with_context(|| format!("merging {} into {}", work.display(), output.display()))?;
             summary_text(&summary, json)?
+        }
+        Cmd::Pack { input, output } => {
+            check_output_dir(&output)?;
+            octasplat_format::atomic::refuse_overwrite(&output, &[&input])?;
+            cli::pack::pack(&input, &output)?
         }
         Cmd::Info { file, json } => inspect::info(&file, json)?,
         Cmd::Verify { file } => inspect::verify(&file)?,

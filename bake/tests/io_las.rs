@@ -220,9 +220,9 @@ fn lidar_attributes_reach_every_level_of_the_bake() {
         let level = f.nodes()[i].level;
         for (j, s) in f.node_splats(i).enumerate() {
             let got = (
-                u16::from_le_bytes(f.splat_attribute(i, j, &ai).try_into().unwrap()),
-                f.splat_attribute(i, j, &ac)[0],
-                f.splat_attribute(i, j, &ar)[0],
+                u16::from_le_bytes(f.splat_attribute(i, j, &ai).unwrap().try_into().unwrap()),
+                f.splat_attribute(i, j, &ac).unwrap()[0],
+                f.splat_attribute(i, j, &ar).unwrap()[0],
             );
             // The point nearest the splat centre in x, y (the grid is 5 cm, the
             // centre moves onto the fitted surface by far less).

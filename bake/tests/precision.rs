@@ -160,7 +160,11 @@ fn precision(name: &str, cloud: &octasplat_bake::io::PointCloud, o: &BakeOptions
                 max_deg = max_deg.max(angle_deg(got.normals[v], want.normals[v]));
             }
             if let (Some(a), Some(c)) = (&rgba, colors) {
-                assert_eq!(f.splat_attribute(k, j, a), &c[j], "node {k} splat {j}");
+                assert_eq!(
+                    f.splat_attribute(k, j, a).unwrap(),
+                    &c[j],
+                    "node {k} splat {j}"
+                );
             }
         }
     }

@@ -134,7 +134,8 @@ impl SplatFile<'_> {
     /// # Panics
     /// When a column's length is not the node's splat count (a caller's bug).
     pub fn decode_world(&self, i: usize, out: WorldColumns<'_>) -> Result<(), FormatError> {
-        self.check_node(i)?;
+        // Raw or packed: the records as a player uploads them, checked first.
+        let decoded = self.checked_node(i)?;
         let n = self.layout().block_splats(i);
         let lengths_ok = out.centers.len() == n
             && out.normals.len() == n
@@ -146,6 +147,7 @@ impl SplatFile<'_> {
         );
         let origin = self.origin();
         let world = |p: [f32; 3]| [0, 1, 2].map(|a| origin[a] + f64::from(p[a]));
+        let rec = self.nodes()[i];
         let WorldColumns {
             centers,
             normals,
@@ -154,15 +156,18 @@ impl SplatFile<'_> {
         } = out;
         if vertices.is_none() && vertex_normals.is_none() {
             // The centres and normals alone: without the full decode.
-            let rec = self.nodes()[i];
-            for (j, r) in self.node_records(i).iter().enumerate() {
+            for (j, r) in decoded.records.iter().enumerate() {
                 let (c, n) = r.decode_centre_normal(rec.quant_min, rec.quant_max);
                 centers[j] = world(c);
                 normals[j] = n;
             }
             return Ok(());
         }
-        for (j, s) in self.node_splats(i).enumerate() {
+        let splats = decoded
+            .records
+            .iter()
+            .map(|r| r.decode(rec.quant_min, rec.quant_max));
+        for (j, s) in splats.enumerate() {
             centers[j] = world(s.centre);
             normals[j] = s.normals[0];
             if let Some(v) = vertices.as_deref_mut() {
@@ -178,16 +183,25 @@ impl SplatFile<'_> {
     /// Attribute `a` of node `i`'s splats, one after the other (`a.size()` bytes a
     /// splat) into `out` (the column; the node's data is checked by
     /// [`decode_world`](Self::decode_world) or [`check_node`](Self::check_node)).
+    /// A packed node is decoded ([`node_decoded`](Self::node_decoded)); its error
+    /// is returned and nothing is written.
     ///
     /// # Panics
     /// When `out` is not `a.size()` bytes for each of the node's splats.
-    pub fn attribute_column(&self, i: usize, a: &Attribute, out: &mut [u8]) {
+    pub fn attribute_column(
+        &self,
+        i: usize,
+        a: &Attribute,
+        out: &mut [u8],
+    ) -> Result<(), FormatError> {
         let size = a.size();
         let stride = self.attribute_stride();
-        let bytes = self.node_attribute_bytes(i);
         assert_eq!(out.len(), size * self.layout().block_splats(i));
+        let decoded = self.node_decoded(i)?;
+        let bytes = &decoded.attributes[..];
         for (dst, rec) in out.chunks_exact_mut(size).zip(bytes.chunks_exact(stride)) {
             dst.copy_from_slice(&rec[a.offset..a.offset + size]);
         }
+        Ok(())
     }
 }

@@ -45,7 +45,7 @@ fn exercise(bytes: &[u8]) -> bool {
             sink += 1;
         }
         for a in f.attributes() {
-            sink += f.splat_attribute(i, 0, a).len() as u64;
+            sink += f.splat_attribute(i, 0, a).unwrap().len() as u64;
         }
     }
     sink += f.metadata().len() as u64 + f.level_cut(0).len() as u64 + f.levels().len() as u64;

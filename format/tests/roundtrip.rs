@@ -115,8 +115,8 @@ fn attributes_and_header_fields_round_trip() {
         let idx = node_indices(&file, i, &splats, &held);
         for (j, &k) in idx.iter().enumerate() {
             let rec = lidar_record(k);
-            assert_eq!(file.splat_attribute(i, j, &rgba), &rec[0..4]);
-            assert_eq!(file.splat_attribute(i, j, &int), &rec[4..6]);
+            assert_eq!(file.splat_attribute(i, j, &rgba).unwrap(), &rec[0..4]);
+            assert_eq!(file.splat_attribute(i, j, &int).unwrap(), &rec[4..6]);
         }
     }
 }

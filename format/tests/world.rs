@@ -59,11 +59,11 @@ fn decode_world_is_origin_plus_the_decoded_splat_and_columns_are_the_attributes(
         }
         for a in file.attributes() {
             let mut col = vec![0u8; a.size() * n];
-            file.attribute_column(i, a, &mut col);
+            file.attribute_column(i, a, &mut col).unwrap();
             for j in 0..n {
                 assert_eq!(
                     &col[j * a.size()..(j + 1) * a.size()],
-                    file.splat_attribute(i, j, a)
+                    file.splat_attribute(i, j, a).unwrap()
                 );
             }
         }

@@ -385,7 +385,8 @@ class File:
     def raw(self, node: int):
         """Node ``node``'s 56-byte splat records as a zero-copy, read-only (n, 56)
         uint8 view of the mapped file, checked first; its ``base`` is the mapping,
-        which the array keeps alive."""
+        which the array keeps alive. A packed node (``octabake pack``) stores no
+        records: they are decoded, checked, into a new read-only array."""
         return self._m().raw(int(node))
 
     def verify(self) -> None:

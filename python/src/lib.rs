@@ -701,6 +701,24 @@ impl Mapping {
             .check_node(i)
             .map_err(|e| file_error(py, &FileError::node(&me.path, &me.file.file(), i, e)))?;
         me.intact(py)?;
+        if me.file.is_packed(i) {
+            // A packed node has no 56-byte records in the file: they are decoded
+            // (checked) into a new array, as the players decode them before upload.
+            let d = me
+                .file
+                .checked_node(i)
+                .map_err(|e| file_error(py, &FileError::node(&me.path, &me.file.file(), i, e)))?;
+            let bytes = d.record_bytes();
+            let rows = bytes.len() / octasplat_format::RECORD_BYTES;
+            let owned = numpy::ndarray::Array2::from_shape_vec(
+                (rows, octasplat_format::RECORD_BYTES),
+                bytes.to_vec(),
+            )
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+            let arr = PyArray2::from_owned_array(py, owned);
+            arr.call_method1("setflags", (false,))?;
+            return Ok(arr);
+        }
         let bytes = me.file.node_record_bytes(i);
         let view = ArrayView2::from_shape(
             (
@@ -816,7 +834,9 @@ fn decode_nodes(
             return Some((j.node, e));
         }
         for (out, a) in j.attrs.into_iter().zip(attrs) {
-            f.attribute_column(j.node, a, out);
+            if let Err(e) = f.attribute_column(j.node, a, out) {
+                return Some((j.node, e));
+            }
         }
         None
     });

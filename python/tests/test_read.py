@@ -178,3 +178,35 @@ def test_a_node_out_of_range_is_an_index_error(baked_bunny):
             f.raw(f.node_count)
         with pytest.raises(IndexError):
             f.read(nodes=[-1])
+
+
+def test_a_packed_file_reads_as_octabake_export_reads_it(baked_bunny, tmp_path):
+    """`octabake pack`'s nodes decode in read() and raw() as in `octabake export`
+    (the same decoder), attributes exact, within the packing bound of the raw file."""
+    packed = tmp_path / "packed.osplat"
+    r = run_cli("pack", str(baked_bunny), "-o", str(packed))
+    assert r.returncode == 0, r.stderr
+    ply = tmp_path / "packed.ply"
+    r = run_cli("export", str(packed), "--ply", str(ply), "--level", "0")
+    assert r.returncode == 0, r.stderr
+    e = read_ply(ply)
+    with octasplat.open(packed) as f, octasplat.open(baked_bunny) as raw:
+        d = f.read(level=0)
+        d0 = raw.read(level=0)
+        assert len(e) == len(d["centers"]) == len(d0["centers"]) > 1000
+        ct = e["x"].dtype
+        for a, name in enumerate("xyz"):
+            assert np.array_equal(d["centers"][:, a].astype(ct), e[name])
+        assert np.array_equal(d["normals"], np.stack([e["nx"], e["ny"], e["nz"]], axis=1))
+        # Attributes are packed exactly.
+        assert np.array_equal(d["rgba8"], d0["rgba8"])
+        # Centres moved by at most 1/16 of the node's geometric error (SPEC.md,
+        # *Packed nodes*): far below a thousandth of the model's size.
+        diag = np.linalg.norm(np.ptp(d0["centers"], axis=0))
+        assert np.abs(d["centers"] - d0["centers"]).max() < 1e-3 * diag
+        # raw() of a packed node: the decoded records, (n, 56), read-only.
+        level0 = [i for i, n in enumerate(f.nodes) if n["level"] == 0]
+        rec = f.raw(level0[0])
+        assert rec.shape == (f.nodes[level0[0]]["splat_count"], 56)
+        assert not rec.flags.writeable
+        assert rec.shape == raw.raw(level0[0]).shape
