@@ -67,6 +67,10 @@
 //!   `<case>` is the case name's first word) in place of level `L`, from the
 //!   same cameras, and prints it beside level `L` and level 0.
 
+// The mesh cases (the bunny, Igea) are in the shared-data suite alone: without
+// the feature their code is compiled but not called.
+#![cfg_attr(not(feature = "shared-data"), allow(dead_code))]
+
 use glam::Vec3;
 use octasplat::quality::metrics::psnr;
 use octasplat_bake::{BakeOptions, bake_cloud_to_file};

@@ -212,8 +212,8 @@ pub enum FormatError {
         node: usize,
         /// Its level.
         level: u8,
-        /// What is wrong with its block.
-        source: crate::PackedError,
+        /// What is wrong with its block (boxed: it is the largest error).
+        source: Box<crate::PackedError>,
     },
     /// A node record is inconsistent (structure checked by `parse`, content by `verify`).
     #[error("node {node}: {reason}")]

@@ -335,7 +335,7 @@ impl<'a> SplatFile<'a> {
                 .map_err(|source| FormatError::PackedNode {
                     node: i,
                     level: self.nodes[i].level,
-                    source,
+                    source: Box::new(source),
                 })?;
         Ok(DecodedNode {
             records: Cow::Owned(records),

@@ -402,13 +402,21 @@ pub fn intensity_max(file: &SplatFile<'_>) -> f32 {
     else {
         return 65535.0;
     };
-    let n = file.nodes()[0].splat_count as usize;
-    let mut v: Vec<u16> = (0..n)
-        .map(|j| {
-            let b = file.splat_attribute(0, j, a);
-            u16::from_le_bytes([b[0], b[1]])
-        })
+    // Raw or packed (decoded); a root that does not decode is reported by the
+    // loader when it is checked, and the ramp falls back to the full range.
+    let Ok(root) = file.node_decoded(0) else {
+        return 65535.0;
+    };
+    let stride = file.attribute_stride();
+    let mut v: Vec<u16> = root
+        .attributes
+        .chunks_exact(stride)
+        .map(|r| u16::from_le_bytes([r[a.offset], r[a.offset + 1]]))
         .collect();
+    let n = v.len();
+    if n == 0 {
+        return 65535.0;
+    }
     v.sort_unstable();
     f32::from(v[(n - 1) * 99 / 100]).max(1.0)
 }

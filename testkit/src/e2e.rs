@@ -130,6 +130,7 @@ pub fn bake_verify_export(inputs: &[PathBuf], dir: &Path, stem: &str, o: &BakeOp
                 n: s.normals[0],
                 c: rgba.as_ref().map(|a| {
                     f.splat_attribute(i, j, a)
+                        .expect("a raw node's splat")
                         .try_into()
                         .expect("rgba8 is 4 bytes")
                 }),
