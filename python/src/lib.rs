@@ -292,11 +292,18 @@ fn run_bake(
     progress: Option<Bound<'_, PyAny>>,
     bake: impl FnOnce(&BakeOptions) -> Result<octasplat_bake::BakeSummary, BakeError> + Send + 'static,
 ) -> PyResult<Py<PyAny>> {
-    let latest: Arc<Mutex<Option<ProgressReport>>> = Arc::default();
+    // The reports not yet handed over: the latest of each stage, in order, so the
+    // callback sees every stage however fast it passes, and at most one report a
+    // stage per poll (every 100 ms) however often the bake reports.
+    let latest: Arc<Mutex<Vec<ProgressReport>>> = Arc::default();
     if progress.is_some() {
         let l = Arc::clone(&latest);
         opts.run.report = Some(ProgressSink(Arc::new(move |r| {
-            *l.lock().unwrap_or_else(|e| e.into_inner()) = Some(r.clone());
+            let mut pending = l.lock().unwrap_or_else(|e| e.into_inner());
+            match pending.last_mut() {
+                Some(last) if last.stage == r.stage => *last = r.clone(),
+                _ => pending.push(r.clone()),
+            }
         })));
     }
     let cancel = opts.run.cancel.clone();
@@ -318,9 +325,11 @@ fn run_bake(
         })
         .map_err(|e| PyRuntimeError::new_err(format!("cannot start the bake thread: {e}")))?;
     let report = |py: Python<'_>| -> PyResult<()> {
-        let r = latest.lock().unwrap_or_else(|e| e.into_inner()).take();
-        if let (Some(cb), Some(r)) = (&progress, r) {
-            cb.call1((r.stage, r.fraction, r.line))?;
+        let pending = std::mem::take(&mut *latest.lock().unwrap_or_else(|e| e.into_inner()));
+        if let Some(cb) = &progress {
+            for r in pending {
+                cb.call1((r.stage, r.fraction, r.line))?;
+            }
         }
         let _ = py;
         Ok(())

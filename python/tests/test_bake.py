@@ -223,7 +223,9 @@ def test_the_gil_is_released_while_baking(tmp_path):
     t = threading.Thread(target=tick)
     t0 = time.monotonic()
     t.start()
-    octasplat.bake(sphere(60_000), out=tmp_path / "g.osplat", progress=False)
+    # Large enough to take well over 0.5 s on an idle 2-core machine (60 000 points
+    # took 0.33 s there).
+    octasplat.bake(sphere(300_000), out=tmp_path / "g.osplat", progress=False)
     took = time.monotonic() - t0
     stop.set()
     t.join()
