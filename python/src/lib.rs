@@ -572,38 +572,25 @@ impl Mapping {
     fn node_columns<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let nodes = self.file.nodes();
         let d = PyDict::new(py);
-        d.set_item(
-            "level",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.level)),
-        )?;
-        d.set_item(
-            "splat_count",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.splat_count)),
-        )?;
-        d.set_item(
-            "first_splat",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.first_splat)),
-        )?;
-        d.set_item(
-            "first_child",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.first_child)),
-        )?;
-        d.set_item(
-            "child_count",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.child_count)),
-        )?;
-        d.set_item(
-            "geometric_error",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.geometric_error)),
-        )?;
-        d.set_item(
-            "data_offset",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.data_offset)),
-        )?;
-        d.set_item(
-            "checksum",
-            PyArray1::from_iter(py, nodes.iter().map(|n| n.checksum)),
-        )?;
+        // One column per scalar field of the node record, named as the field.
+        macro_rules! columns {
+            ($($field:ident),*) => { $(
+                d.set_item(
+                    stringify!($field),
+                    PyArray1::from_iter(py, nodes.iter().map(|n| n.$field)),
+                )?;
+            )* };
+        }
+        columns!(
+            level,
+            splat_count,
+            first_splat,
+            first_child,
+            child_count,
+            geometric_error,
+            data_offset,
+            checksum
+        );
         let b = |g: fn(&octasplat_format::NodeRecord) -> [f32; 3]| {
             let v: Vec<Vec<f32>> = nodes.iter().map(|n| g(n).to_vec()).collect();
             PyArray2::from_vec2(py, &v)
